@@ -1,0 +1,202 @@
+//! The `raydiant` command: a thin shell over the library. Exit codes: 0 success, 2 bad input
+//! (scene, options, paths), 1 an internal failure.
+
+use anyhow::{anyhow, Context, Result};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use raydiant::scene::desc::Resolution;
+use raydiant::{Error, RenderOptions};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "raydiant",
+    version,
+    about = "A ray tracer: scene file in, image out"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file to an image (PNG or PPM, by the output's extension).
+    Render {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Output image; overrides the scene's [output] file.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Image size WIDTHxHEIGHT, e.g. 800x600.
+        #[arg(long, value_name = "WxH")]
+        resolution: Option<String>,
+        /// Samples per pixel.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        spp: Option<u32>,
+        /// Seed of the sample pattern.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: every core).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
+        threads: Option<u32>,
+        /// No progress bar and no summary.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Check a scene file without rendering it.
+    Check {
+        /// The scene file (TOML).
+        scene: PathBuf,
+    },
+}
+
+/// An error caused by the input: exit code 2.
+#[derive(Debug)]
+struct InputError;
+
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("bad input")
+    }
+}
+
+impl std::error::Error for InputError {}
+
+fn input<E: Into<anyhow::Error>>(e: E) -> anyhow::Error {
+    e.into().context(InputError)
+}
+
+fn lib_err(e: Error) -> anyhow::Error {
+    if e.is_input_error() {
+        input(e)
+    } else {
+        e.into()
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let bad_input = e.chain().any(|c| c.is::<InputError>());
+            let msg: Vec<String> = e
+                .chain()
+                .filter(|c| !c.is::<InputError>())
+                .map(|c| c.to_string())
+                .collect();
+            eprintln!("raydiant: error: {}", msg.join(": "));
+            ExitCode::from(if bad_input { 2 } else { 1 })
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Check { scene } => {
+            let s = raydiant::load_scene(&scene).map_err(lib_err)?;
+            println!(
+                "{}: ok: {} objects, {} lights, {} materials, {}x{} at {} spp",
+                scene.display(),
+                s.objects.len(),
+                s.lights.len(),
+                s.materials.len() - 1,
+                s.settings.width,
+                s.settings.height,
+                s.settings.spp
+            );
+            Ok(())
+        }
+        Command::Render {
+            scene,
+            output,
+            resolution,
+            spp,
+            seed,
+            threads,
+            quiet,
+        } => render(&scene, output, resolution, spp, seed, threads, quiet),
+    }
+}
+
+fn render(
+    scene_path: &Path,
+    output: Option<PathBuf>,
+    resolution: Option<String>,
+    spp: Option<u32>,
+    seed: Option<u64>,
+    threads: Option<u32>,
+    quiet: bool,
+) -> Result<()> {
+    let mut scene = raydiant::load_scene(scene_path).map_err(lib_err)?;
+    if let Some(r) = resolution {
+        let Resolution(w, h) =
+            Resolution::parse(&r).map_err(|m| input(anyhow!("--resolution: {m}")))?;
+        scene.settings.width = w;
+        scene.settings.height = h;
+    }
+    if let Some(n) = spp {
+        scene.settings.spp = n;
+    }
+    if let Some(s) = seed {
+        scene.settings.seed = s;
+    }
+    let out = output
+        .or_else(|| scene.output.file.clone())
+        .ok_or_else(|| {
+            input(anyhow!(
+                "no output file: give -o FILE or set file in the scene's [output]"
+            ))
+        })?;
+    raydiant::check_output_path(&out).map_err(lib_err)?;
+
+    let show = !quiet && std::io::stderr().is_terminal();
+    let bar = ProgressBar::hidden();
+    if show {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{spinner} rendering [{bar:40}] {percent:>3}% {elapsed} (eta {eta})",
+            )
+            .context("progress bar template")?
+            .progress_chars("=> "),
+        );
+    }
+    let progress = |done: usize, total: usize| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    };
+    let options = RenderOptions {
+        threads: threads.map(|t| t as usize),
+        ..RenderOptions::default()
+    };
+    let done = raydiant::render(&scene, &options, Some(&progress)).map_err(lib_err)?;
+    bar.finish_and_clear();
+    raydiant::write_image(&done.image, &out, &scene.output).map_err(lib_err)?;
+    if !quiet {
+        let st = &done.stats;
+        eprintln!(
+            "{}: {}x{}, {} spp, {:.3} s, {:.2} M rays ({:.2} M camera, {:.2} M secondary, {:.2} M shadow), {:.1} M rays/s",
+            out.display(),
+            scene.settings.width,
+            scene.settings.height,
+            scene.settings.spp,
+            done.seconds,
+            st.total_rays() as f64 * 1e-6,
+            st.camera_rays as f64 * 1e-6,
+            st.secondary_rays as f64 * 1e-6,
+            st.shadow_rays as f64 * 1e-6,
+            st.total_rays() as f64 * 1e-6 / done.seconds.max(1e-9)
+        );
+        if st.bad_samples > 0 {
+            eprintln!(
+                "warning: {} samples were NaN or infinite and were dropped",
+                st.bad_samples
+            );
+        }
+    }
+    Ok(())
+}

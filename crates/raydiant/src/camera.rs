@@ -1,0 +1,159 @@
+//! The lecture's pinhole camera: one ray from the eye through each pixel of the image plane.
+
+use crate::math::{Ray, Vec3};
+
+/// A pinhole camera placed by position, look-at point and up vector.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    pub position: Vec3,
+    /// Unit vectors: where the camera looks, and the image plane's right and up directions.
+    pub forward: Vec3,
+    pub right: Vec3,
+    pub up: Vec3,
+    /// Horizontal field of view, in degrees.
+    pub fov_degrees: f32,
+    /// The part of the image plane the image covers, `[x_min, x_max, y_min, y_max]`, in units of
+    /// `f = tan(fov / 2)` (pbrt's `screenwindow`). `None`: `[-1, 1]` horizontally and
+    /// `[-h/w, h/w]` vertically, the lecture's camera.
+    pub screen_window: Option<[f32; 4]>,
+}
+
+/// Why a camera cannot be built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CameraError {
+    LookAtIsPosition,
+    UpParallelToView,
+    BadFov,
+}
+
+impl std::fmt::Display for CameraError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            CameraError::LookAtIsPosition => "look_at is the camera's position: no view direction",
+            CameraError::UpParallelToView => "up is parallel to the view direction",
+            CameraError::BadFov => "fov must be between 0 and 180 degrees (exclusive)",
+        })
+    }
+}
+
+impl Camera {
+    /// The camera at `position` looking at `look_at`, with `up` (need not be perpendicular to the
+    /// view) giving the image's vertical, and a horizontal field of view `fov_degrees`.
+    pub fn look_at(
+        position: Vec3,
+        look_at: Vec3,
+        up: Vec3,
+        fov_degrees: f32,
+    ) -> Result<Camera, CameraError> {
+        let forward = (look_at - position).normalize_or_zero();
+        if forward == Vec3::ZERO {
+            return Err(CameraError::LookAtIsPosition);
+        }
+        let right = forward.cross(up).normalize_or_zero();
+        if right == Vec3::ZERO || !right.is_finite() {
+            return Err(CameraError::UpParallelToView);
+        }
+        if !(fov_degrees > 0.0 && fov_degrees < 180.0) {
+            return Err(CameraError::BadFov);
+        }
+        Ok(Camera {
+            position,
+            forward,
+            right,
+            up: right.cross(forward),
+            fov_degrees,
+            screen_window: None,
+        })
+    }
+
+    /// A ray through the raster position `(x, y)`, with `x` in `[0, w]` from the left and `y` in
+    /// `[0, h]` from the top; a pixel's centre is `(i + 0.5, j + 0.5)`.
+    ///
+    /// The lecture's formulas, with `f = tan(fov / 2)`:
+    /// `d_x(x) = (2x - res_x) f / res_x` and `d_y(y) = aspect (2 f y / res_y - f) = (2y - res_y) f / res_x`,
+    /// and the ray `P = O + t (d_x, d_y, 1)` in camera coordinates. Here `y` counts down from the top,
+    /// so `d_y` changes sign, and the camera frame maps `(d_x, d_y, 1)` to `d_x right + d_y up + forward`.
+    /// A screen window generalises the `[-1, 1]` range of `2x / res_x - 1` to `[x_min, x_max]`.
+    #[inline]
+    pub fn ray(&self, width: u32, height: u32, x: f32, y: f32) -> Ray {
+        let f = (self.fov_degrees.to_radians() * 0.5).tan();
+        let (w, h) = (width as f32, height as f32);
+        let (dx, dy) = match self.screen_window {
+            None => ((2.0 * x - w) * f / w, (h - 2.0 * y) * f / w),
+            Some([x0, x1, y0, y1]) => ((x0 + (x1 - x0) * x / w) * f, (y1 - (y1 - y0) * y / h) * f),
+        };
+        let d = (self.right * dx + self.up * dy + self.forward).normalize();
+        Ray::new(self.position, d)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cam() -> Camera {
+        Camera::look_at(Vec3::ZERO, Vec3::new(0.0, 0.0, -1.0), Vec3::Y, 90.0).unwrap()
+    }
+
+    #[test]
+    fn centre_ray_looks_forward() {
+        let r = cam().ray(100, 50, 50.0, 25.0);
+        assert!((r.d - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-6);
+        assert_eq!(r.o, Vec3::ZERO);
+    }
+
+    #[test]
+    fn corner_rays_span_the_field_of_view() {
+        let c = cam();
+        // fov 90: the left and right image edges are at 45 degrees
+        let left = c.ray(100, 50, 0.0, 25.0);
+        assert!((left.d.x.atan2(-left.d.z).to_degrees() + 45.0).abs() < 1e-4);
+        let right = c.ray(100, 50, 100.0, 25.0);
+        assert!((right.d.x.atan2(-right.d.z).to_degrees() - 45.0).abs() < 1e-4);
+        // top edge: d_y = (h / w) f = 0.5
+        let top = c.ray(100, 50, 50.0, 0.0);
+        assert!((top.d.y / -top.d.z - 0.5).abs() < 1e-6);
+        // top-left corner is up and to the left
+        let tl = c.ray(100, 50, 0.0, 0.0);
+        assert!(tl.d.x < 0.0 && tl.d.y > 0.0);
+    }
+
+    #[test]
+    fn camera_frame_is_right_handed_and_orthonormal() {
+        let c = Camera::look_at(Vec3::new(1.0, 2.0, 3.0), Vec3::ZERO, Vec3::Y, 40.0).unwrap();
+        assert!(c.right.dot(c.up).abs() < 1e-6 && c.forward.dot(c.up).abs() < 1e-6);
+        assert!((c.right.cross(c.up) + c.forward).length() < 1e-5);
+    }
+
+    #[test]
+    fn screen_window_shifts_the_image() {
+        let mut c = cam();
+        c.screen_window = Some([-1.0, 1.0, -0.5, 0.5]);
+        let r = c.ray(100, 50, 50.0, 25.0);
+        assert!(
+            (r.d - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-6,
+            "default window equals lecture"
+        );
+        // a window shifted by half a pixel puts pixel corners where centres were
+        c.screen_window = Some([-1.0 - 0.01, 1.0 - 0.01, -0.5, 0.5]);
+        let shifted = c.ray(100, 50, 50.5, 25.0);
+        let plain = cam().ray(100, 50, 50.0, 25.0);
+        assert!((shifted.d - plain.d).length() < 1e-6);
+    }
+
+    #[test]
+    fn rejects_degenerate_cameras() {
+        assert_eq!(
+            Camera::look_at(Vec3::ONE, Vec3::ONE, Vec3::Y, 45.0),
+            Err(CameraError::LookAtIsPosition)
+        );
+        assert_eq!(
+            Camera::look_at(Vec3::ZERO, Vec3::Y, Vec3::Y, 45.0),
+            Err(CameraError::UpParallelToView)
+        );
+        assert_eq!(
+            Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 180.0),
+            Err(CameraError::BadFov)
+        );
+    }
+}

@@ -1,0 +1,260 @@
+//! Images in memory and on disk: linear RGB in `f32`, written as PNG (8-bit) or PPM (binary P6),
+//! chosen by the file's extension. A file is written under a temporary name and renamed, so a failed
+//! run never leaves a broken image behind.
+
+use crate::error::Error;
+use crate::scene::{Encoding, OutputSettings};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// A linear RGB image, row by row from the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<[f32; 3]>,
+}
+
+impl Image {
+    pub fn get(&self, x: u32, y: u32) -> [f32; 3] {
+        self.pixels[(y * self.width + x) as usize]
+    }
+
+    /// 8-bit RGB, through exposure and the output encoding, clamped to `[0, 255]`.
+    pub fn to_rgb8(&self, out: &OutputSettings) -> Vec<u8> {
+        let scale = out.exposure.exp2();
+        self.pixels
+            .iter()
+            .flat_map(|p| p.map(|v| encode(v * scale, out.encoding)))
+            .collect()
+    }
+}
+
+/// The sRGB transfer curve: linear below 0.0031308, then `1.055 v^(1/2.4) - 0.055`.
+#[inline]
+pub fn linear_to_srgb(v: f32) -> f32 {
+    if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+#[inline]
+fn encode(v: f32, enc: Encoding) -> u8 {
+    if !(v > 0.0) {
+        return 0; // also NaN
+    }
+    let e = match enc {
+        Encoding::Srgb => linear_to_srgb(v.min(1.0)),
+        Encoding::Gamma(g) if g == 1.0 => v,
+        Encoding::Gamma(g) => v.min(1.0).powf(1.0 / g),
+    };
+    (e.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// The image formats raydiant writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Png,
+    Ppm,
+}
+
+impl Format {
+    /// The format for a path's extension.
+    pub fn from_path(path: &Path) -> Result<Format, Error> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("png") => Ok(Format::Png),
+            Some("ppm") => Ok(Format::Ppm),
+            other => Err(Error::Options(format!(
+                "{}: unknown image format {:?}: use .png or .ppm",
+                path.display(),
+                other.unwrap_or("")
+            ))),
+        }
+    }
+}
+
+/// Checks, before a long render, that `path` has a known extension and that its folder can be
+/// written to (by creating and removing the temporary file the image will be written to).
+pub fn check_output_path(path: &Path) -> Result<(), Error> {
+    Format::from_path(path)?;
+    let tmp = temp_path(path);
+    std::fs::File::create(&tmp).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let _ = std::fs::remove_file(&tmp);
+    Ok(())
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// Writes `image` to `path` in the format its extension names.
+pub fn write_image(image: &Image, path: &Path, out: &OutputSettings) -> Result<(), Error> {
+    let format = Format::from_path(path)?;
+    let rgb = image.to_rgb8(out);
+    let tmp = temp_path(path);
+    let io_err = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let result = (|| -> Result<(), Error> {
+        let file = std::fs::File::create(&tmp).map_err(io_err)?;
+        let mut w = std::io::BufWriter::new(file);
+        match format {
+            Format::Png => {
+                let enc = image::codecs::png::PngEncoder::new(&mut w);
+                image::ImageEncoder::write_image(
+                    enc,
+                    &rgb,
+                    image.width,
+                    image.height,
+                    image::ExtendedColorType::Rgb8,
+                )
+                .map_err(|e| Error::Image {
+                    path: path.to_path_buf(),
+                    message: e.to_string(),
+                })?;
+            }
+            Format::Ppm => {
+                write!(w, "P6\n{} {}\n255\n", image.width, image.height).map_err(io_err)?;
+                w.write_all(&rgb).map_err(io_err)?;
+            }
+        }
+        w.into_inner()
+            .map_err(|e| io_err(e.into_error()))?
+            .sync_all()
+            .map_err(io_err)?;
+        std::fs::rename(&tmp, path).map_err(io_err)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Reads an 8-bit PNG or PPM (P3 or P6) as RGB bytes: for comparing renders with references.
+pub fn read_rgb8(path: &Path) -> Result<(u32, u32, Vec<u8>), Error> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let bad = |m: &str| Error::Image {
+        path: path.to_path_buf(),
+        message: m.to_string(),
+    };
+    if bytes.starts_with(b"P3") || bytes.starts_with(b"P6") {
+        // header: magic, width, height, maxval, separated by white space (comments not supported)
+        let mut fields = Vec::new();
+        let mut i = 2;
+        while fields.len() < 3 {
+            while i < bytes.len() && bytes[i].is_ascii_whitespace() {
+                i += 1;
+            }
+            let s = i;
+            while i < bytes.len() && bytes[i].is_ascii_digit() {
+                i += 1;
+            }
+            let v: u32 = std::str::from_utf8(&bytes[s..i])
+                .ok()
+                .and_then(|t| t.parse().ok())
+                .ok_or_else(|| bad("malformed PPM header"))?;
+            fields.push(v);
+        }
+        let (w, h, maxval) = (fields[0], fields[1], fields[2]);
+        if maxval != 255 {
+            return Err(bad("only 8-bit PPM is supported"));
+        }
+        let n = w as usize * h as usize * 3;
+        let data = if bytes.starts_with(b"P6") {
+            bytes
+                .get(i + 1..i + 1 + n)
+                .ok_or_else(|| bad("truncated PPM"))?
+                .to_vec()
+        } else {
+            let text = std::str::from_utf8(&bytes[i..]).map_err(|_| bad("PPM is not text"))?;
+            let v: Result<Vec<u8>, _> = text
+                .split_ascii_whitespace()
+                .map(|t| t.parse::<u8>())
+                .collect();
+            let v = v.map_err(|_| bad("PPM value is not a number in 0..=255"))?;
+            if v.len() != n {
+                return Err(bad("PPM has the wrong number of values"));
+            }
+            v
+        };
+        return Ok((w, h, data));
+    }
+    let img = image::load_from_memory(&bytes).map_err(|e| bad(&e.to_string()))?;
+    let rgb = img.to_rgb8();
+    Ok((rgb.width(), rgb.height(), rgb.into_raw()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_curve_endpoints_and_midpoint() {
+        assert_eq!(linear_to_srgb(0.0), 0.0);
+        assert!((linear_to_srgb(1.0) - 1.0).abs() < 1e-6);
+        // 18% grey encodes to about 46%
+        assert!((linear_to_srgb(0.18) - 0.4614).abs() < 1e-3);
+    }
+
+    #[test]
+    fn encoding_clamps_and_drops_nan() {
+        let lin = Encoding::Gamma(1.0);
+        assert_eq!(encode(f32::NAN, lin), 0);
+        assert_eq!(encode(-1.0, lin), 0);
+        assert_eq!(encode(2.0, lin), 255);
+        assert_eq!(encode(0.5, lin), 128);
+        assert_eq!(encode(f32::INFINITY, Encoding::Srgb), 255);
+    }
+
+    #[test]
+    fn round_trip_png_and_ppm() {
+        let dir = std::env::temp_dir().join(format!("raydiant-io-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let img = Image {
+            width: 2,
+            height: 1,
+            pixels: vec![[1.0, 0.0, 0.5], [0.0, 0.25, 1.0]],
+        };
+        let out = OutputSettings {
+            encoding: Encoding::Gamma(1.0),
+            ..Default::default()
+        };
+        for name in ["a.png", "a.ppm"] {
+            let p = dir.join(name);
+            write_image(&img, &p, &out).unwrap();
+            let (w, h, rgb) = read_rgb8(&p).unwrap();
+            assert_eq!((w, h), (2, 1));
+            assert_eq!(rgb, vec![255, 0, 128, 0, 64, 255]);
+        }
+        assert!(write_image(&img, &dir.join("a.gif"), &out).is_err());
+        let leftovers = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .ends_with(".tmp")
+            })
+            .count();
+        assert_eq!(leftovers, 0, "no temporary files left");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,38 @@
+//! Integrators: given a camera ray, the light that comes back along it.
+
+mod whitted;
+
+pub use whitted::Whitted;
+
+use crate::math::{Color, Ray};
+use crate::scene::Scene;
+
+/// Rays traced, by kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    pub camera_rays: u64,
+    /// Reflected and refracted rays.
+    pub secondary_rays: u64,
+    pub shadow_rays: u64,
+    /// Samples that came out NaN or infinite and were dropped.
+    pub bad_samples: u64,
+}
+
+impl Stats {
+    pub fn total_rays(&self) -> u64 {
+        self.camera_rays + self.secondary_rays + self.shadow_rays
+    }
+
+    pub fn add(&mut self, o: &Stats) {
+        self.camera_rays += o.camera_rays;
+        self.secondary_rays += o.secondary_rays;
+        self.shadow_rays += o.shadow_rays;
+        self.bad_samples += o.bad_samples;
+    }
+}
+
+/// One call per camera sample, so a trait object.
+pub trait Integrator: Sync {
+    /// Radiance arriving along the camera ray `ray`.
+    fn li(&self, scene: &Scene, ray: &Ray, stats: &mut Stats) -> Color;
+}

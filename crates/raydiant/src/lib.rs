@@ -1,0 +1,38 @@
+//! # raydiant
+//!
+//! A ray tracer that follows the classic ray-tracing lecture (ray casting, ray-object intersection,
+//! Whitted recursion with shadow rays, reflection and refraction, Phong lighting) and grows toward
+//! physically based rendering.
+//!
+//! ```no_run
+//! use std::path::Path;
+//! let scene = raydiant::load_scene(Path::new("scenes/whitted.toml"))?;
+//! let done = raydiant::render(&scene, &raydiant::RenderOptions::default(), None)?;
+//! raydiant::write_image(&done.image, Path::new("whitted.png"), &scene.output)?;
+//! # Ok::<(), raydiant::Error>(())
+//! ```
+//!
+//! A scene can also be built in code: see `examples/spheres.rs`.
+//!
+//! Data flow: scene file -> [`scene::desc::SceneDesc`] (serde) -> [`Scene`] -> [`render`]: tiles
+//! in parallel, a camera ray per sample -> integrator ([`integrator::Whitted`]) -> [`Image`] ->
+//! [`write_image`].
+
+pub mod camera;
+pub mod error;
+pub mod image_io;
+pub mod integrator;
+pub mod light;
+pub mod material;
+pub mod math;
+pub mod render;
+pub mod sampler;
+pub mod scene;
+pub mod shape;
+pub mod texture;
+
+pub use camera::Camera;
+pub use error::Error;
+pub use image_io::{check_output_path, read_rgb8, write_image, Image};
+pub use render::{render, RenderOptions, Rendered};
+pub use scene::{load_scene, parse_scene, Scene};

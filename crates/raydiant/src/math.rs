@@ -1,0 +1,311 @@
+//! Rays, boxes, transforms and the two laws of geometric optics the lecture uses
+//! (`reflect`, `refract`), on glam's SIMD vectors.
+
+pub use glam::{Affine3A, Mat3A, Vec2};
+
+/// Points, directions and normals. glam's 16-byte aligned SIMD vector.
+pub type Vec3 = glam::Vec3A;
+/// Linear RGB radiance or reflectance.
+pub type Color = glam::Vec3A;
+
+/// The lecture's ray in parametric form: `r(t) = S + c t` (here `o + t d`), valid for `0 < t < t_max`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    /// Origin `S`.
+    pub o: Vec3,
+    /// Direction `c`: unit length for rays in world space; an object-space ray keeps the
+    /// scaled direction so that `t` means the same point in both spaces.
+    pub d: Vec3,
+}
+
+impl Ray {
+    pub fn new(o: Vec3, d: Vec3) -> Ray {
+        Ray { o, d }
+    }
+
+    /// The point at parameter `t`: `o + t d`.
+    #[inline]
+    pub fn at(&self, t: f32) -> Vec3 {
+        self.o + self.d * t
+    }
+}
+
+/// Relative size of the offset that moves a spawned ray's origin off the surface it leaves.
+pub const OFFSET_SCALE: f32 = 1.0 / 8192.0;
+
+/// The lecture's "self-shadowing" problem: a shadow feeler (or any secondary ray) started exactly at
+/// the hit point may hit the surface it starts on, because the point computed in floating point lies a
+/// little above or below it. The cure is to move the start point a little, along the normal, to the
+/// side the new ray goes. How far: floating-point error grows with the magnitude of the coordinates,
+/// so the offset is scaled by the largest coordinate of the point (as pbrt does), not one fixed epsilon.
+#[inline]
+pub fn offset_ray_origin(p: Vec3, n: Vec3, dir: Vec3) -> Vec3 {
+    let eps = OFFSET_SCALE * (1.0 + p.abs().max_element());
+    if n.dot(dir) < 0.0 {
+        p - n * eps
+    } else {
+        p + n * eps
+    }
+}
+
+/// The lecture's mirror direction: `reflect(dir, N) = (2 N . -dir) N + dir`.
+/// The component of `dir` along `N` changes sign, the tangential part stays.
+#[inline]
+pub fn reflect(dir: Vec3, n: Vec3) -> Vec3 {
+    n * (2.0 * n.dot(-dir)) + dir
+}
+
+/// The lecture's refraction direction. With `u` the unit incident direction, `n` the unit normal on
+/// the incident side (`u . n < 0`) and `eta = n_i / n_r`, Snell's law `sin(theta_r) = eta sin(theta_i)`
+/// and the decomposition of `u` and `T` into normal and tangential parts give
+/// `T = eta u - (cos(theta_r) - eta cos(theta_i)) n`, with `cos(theta_i) = -u . n` and
+/// `cos(theta_r) = sqrt(1 - eta^2 (1 - cos^2(theta_i)))`. When the root is imaginary there is no
+/// refracted ray: total internal reflection, and `None` is returned.
+#[inline]
+pub fn refract(u: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
+    let cos_i = -u.dot(n);
+    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    if k < 0.0 {
+        return None;
+    }
+    let cos_r = k.sqrt();
+    Some(u * eta - n * (cos_r - eta * cos_i))
+}
+
+/// Two unit vectors that with `n` form a right-handed orthonormal frame (Duff et al. 2017).
+pub fn orthonormal_basis(n: Vec3) -> (Vec3, Vec3) {
+    let sign = 1.0f32.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    let t = Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
+    let bt = Vec3::new(b, sign + n.y * n.y * a, -n.y);
+    (t, bt)
+}
+
+/// An axis-aligned bounding box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Aabb {
+    /// The empty box: the identity of `union`.
+    pub const EMPTY: Aabb = Aabb {
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+    };
+    /// A box that holds everything (for unbounded shapes such as the infinite plane).
+    pub const INFINITE: Aabb = Aabb {
+        min: Vec3::splat(f32::NEG_INFINITY),
+        max: Vec3::splat(f32::INFINITY),
+    };
+
+    pub fn from_points(points: impl IntoIterator<Item = Vec3>) -> Aabb {
+        points.into_iter().fold(Aabb::EMPTY, |b, p| b.grow(p))
+    }
+
+    pub fn grow(self, p: Vec3) -> Aabb {
+        Aabb {
+            min: self.min.min(p),
+            max: self.max.max(p),
+        }
+    }
+
+    pub fn union(self, o: Aabb) -> Aabb {
+        Aabb {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.min.is_finite() && self.max.is_finite()
+    }
+
+    /// The box around this box's eight corners after `m`.
+    pub fn transformed(&self, m: &Affine3A) -> Aabb {
+        if !self.is_finite() {
+            return Aabb::INFINITE;
+        }
+        let mut b = Aabb::EMPTY;
+        for i in 0..8 {
+            let c = Vec3::new(
+                if i & 1 == 0 { self.min.x } else { self.max.x },
+                if i & 2 == 0 { self.min.y } else { self.max.y },
+                if i & 4 == 0 { self.min.z } else { self.max.z },
+            );
+            b = b.grow(m.transform_point3a(c));
+        }
+        b
+    }
+
+    /// Slab test: does the ray meet the box for some `t` in `[0, t_max]`? `inv_d` is `1 / ray.d`
+    /// (infinite for a zero component). A ray with a NaN origin or direction never gets through. The
+    /// one NaN an honest ray makes, `0 * inf` for an axis-parallel ray that starts exactly on a slab
+    /// plane, means the ray runs inside that plane: the axis then does not limit `t`.
+    #[inline]
+    pub fn hit(&self, o: Vec3, inv_d: Vec3, t_max: f32) -> bool {
+        if o.is_nan() || inv_d.is_nan() {
+            return false;
+        }
+        let t0 = (self.min - o) * inv_d;
+        let t1 = (self.max - o) * inv_d;
+        let mut t_near = 0.0f32;
+        let mut t_far = t_max;
+        for a in 0..3 {
+            let (lo, hi) = if t0[a] <= t1[a] {
+                (t0[a], t1[a])
+            } else if t1[a] < t0[a] {
+                (t1[a], t0[a])
+            } else {
+                continue; // a NaN: parallel and on the plane
+            };
+            t_near = t_near.max(lo);
+            t_far = t_far.min(hi);
+        }
+        t_near <= t_far
+    }
+}
+
+/// An affine transform with its inverse and the matrix that carries normals (the inverse transpose).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform {
+    pub m: Affine3A,
+    pub inv: Affine3A,
+    normal: Mat3A,
+}
+
+impl Transform {
+    /// `None` where `m` is singular (cannot be inverted) or not finite.
+    pub fn new(m: Affine3A) -> Option<Transform> {
+        let det = m.matrix3.determinant();
+        if !det.is_finite() || det.abs() < 1e-12 || !m.translation.is_finite() {
+            return None;
+        }
+        let inv = m.inverse();
+        Some(Transform {
+            m,
+            inv,
+            normal: inv.matrix3.transpose(),
+        })
+    }
+
+    pub fn identity() -> Transform {
+        Transform::new(Affine3A::IDENTITY).expect("the identity is invertible")
+    }
+
+    /// The ray in object space. The direction is not renormalised, so `t` is shared.
+    #[inline]
+    pub fn ray_to_local(&self, r: &Ray) -> Ray {
+        Ray::new(
+            self.inv.transform_point3a(r.o),
+            self.inv.transform_vector3a(r.d),
+        )
+    }
+
+    #[inline]
+    pub fn point(&self, p: Vec3) -> Vec3 {
+        self.m.transform_point3a(p)
+    }
+
+    /// A normal is carried by the inverse transpose, so that it stays perpendicular to the surface.
+    #[inline]
+    pub fn normal(&self, n: Vec3) -> Vec3 {
+        (self.normal * n).normalize()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit(x: f32, y: f32, z: f32) -> Vec3 {
+        Vec3::new(x, y, z).normalize()
+    }
+
+    #[test]
+    fn reflect_mirrors_the_normal_component() {
+        let d = unit(1.0, -1.0, 0.0);
+        let r = reflect(d, Vec3::Y);
+        assert!((r - unit(1.0, 1.0, 0.0)).length() < 1e-6);
+        assert!((r.length() - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn refract_obeys_snell_law() {
+        let n = Vec3::Y;
+        for deg in [0.0f32, 10.0, 30.0, 45.0, 60.0, 80.0, 89.0] {
+            let th = deg.to_radians();
+            let u = Vec3::new(th.sin(), -th.cos(), 0.0);
+            let (n1, n2) = (1.0, 1.5);
+            let t = refract(u, n, n1 / n2).expect("air to glass always refracts");
+            assert!((t.length() - 1.0).abs() < 1e-5, "unit length");
+            let sin_t = t.cross(-n).length();
+            assert!((n1 * th.sin() - n2 * sin_t).abs() < 1e-5, "Snell at {deg}");
+            assert!(t.dot(n) < 0.0, "goes through the surface");
+            // incident, normal and refracted ray lie in one plane
+            assert!(t.z.abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn total_internal_reflection_past_the_critical_angle() {
+        let n = Vec3::Y;
+        let eta = 1.5f32; // glass to air
+        let critical = (1.0 / eta).asin().to_degrees();
+        for deg in [critical - 1.0, critical - 0.1] {
+            let th = deg.to_radians();
+            let u = Vec3::new(th.sin(), -th.cos(), 0.0);
+            assert!(refract(u, n, eta).is_some(), "below critical at {deg}");
+        }
+        for deg in [critical + 0.1, critical + 5.0, 89.0] {
+            let th = deg.to_radians();
+            let u = Vec3::new(th.sin(), -th.cos(), 0.0);
+            assert!(refract(u, n, eta).is_none(), "TIR at {deg}");
+        }
+    }
+
+    #[test]
+    fn basis_is_orthonormal() {
+        for n in [Vec3::X, Vec3::Y, Vec3::Z, -Vec3::Z, unit(1.0, 2.0, -3.0)] {
+            let (t, b) = orthonormal_basis(n);
+            assert!(t.dot(n).abs() < 1e-6 && b.dot(n).abs() < 1e-6 && t.dot(b).abs() < 1e-6);
+            assert!((t.length() - 1.0).abs() < 1e-5 && (b.length() - 1.0).abs() < 1e-5);
+            assert!((t.cross(b) - n).length() < 1e-5, "right-handed");
+        }
+    }
+
+    #[test]
+    fn slab_test_handles_axis_parallel_rays() {
+        let b = Aabb {
+            min: Vec3::splat(-1.0),
+            max: Vec3::splat(1.0),
+        };
+        let o = Vec3::new(0.5, 0.5, -5.0);
+        assert!(b.hit(o, Vec3::Z.recip(), f32::INFINITY));
+        assert!(!b.hit(o, (-Vec3::Z).recip(), f32::INFINITY));
+        assert!(!b.hit(o, Vec3::Z.recip(), 3.0), "t_max before the box");
+        // origin on a slab plane with a zero direction component gives 0 * inf = NaN
+        let o = Vec3::new(1.0, 0.0, -5.0);
+        assert!(b.hit(o, Vec3::Z.recip(), f32::INFINITY));
+        let o = Vec3::new(2.0, 0.0, -5.0);
+        assert!(!b.hit(o, Vec3::Z.recip(), f32::INFINITY));
+        // NaN never lets a ray through
+        let nan = Vec3::new(f32::NAN, 0.0, -5.0);
+        assert!(!b.hit(nan, Vec3::Z.recip(), f32::INFINITY));
+        assert!(!b.hit(Vec3::ZERO, Vec3::splat(f32::NAN), f32::INFINITY));
+    }
+
+    #[test]
+    fn offset_moves_to_the_side_of_the_new_ray() {
+        let p = Vec3::new(100.0, 0.0, 0.0);
+        let up = offset_ray_origin(p, Vec3::Y, Vec3::Y);
+        let down = offset_ray_origin(p, Vec3::Y, -Vec3::Y);
+        assert!(up.y > 0.0 && down.y < 0.0);
+        assert!(
+            up.y > offset_ray_origin(Vec3::ZERO, Vec3::Y, Vec3::Y).y,
+            "scales with |p|"
+        );
+    }
+}

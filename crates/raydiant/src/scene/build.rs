@@ -1,0 +1,416 @@
+//! From a scene file to a [`Scene`]: parse (serde), then resolve names to indices and turn
+//! descriptions into shapes, materials and lights. Every error names the file, line and column.
+
+use super::desc::*;
+use super::{Background, Encoding, Object, OutputSettings, RenderSettings, Scene};
+use crate::camera::Camera;
+use crate::error::Error;
+use crate::light::{Falloff, Light};
+use crate::material::{Material, TotalInternalReflection};
+use crate::math::{Affine3A, Color, Transform, Vec2, Vec3};
+use crate::shape::{Cube, Cylinder, Disk, Plane, Polygon, Quad, Shape, Sphere, Triangle};
+use crate::texture::Texture;
+use glam::{Mat3A, Mat4};
+use std::collections::HashMap;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// Reads and builds the scene file at `path`.
+pub fn load_scene(path: &Path) -> Result<Scene, Error> {
+    let src = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_scene(&src, path)
+}
+
+/// Builds a scene from the text of a scene file; `path` is used in messages.
+pub fn parse_scene(src: &str, path: &Path) -> Result<Scene, Error> {
+    let cx = Cx {
+        file: path.to_path_buf(),
+        src,
+    };
+    let desc: SceneDesc = toml::from_str(src).map_err(|e| {
+        let span = e.span().unwrap_or(0..0);
+        cx.err(span, e.message().trim_end().to_string())
+    })?;
+    cx.build(desc)
+}
+
+struct Cx<'a> {
+    file: PathBuf,
+    src: &'a str,
+}
+
+fn v3(v: Vec3D) -> Vec3 {
+    Vec3::from(v.0)
+}
+fn rgb(c: Rgb) -> Color {
+    Color::from(c.0)
+}
+
+impl Cx<'_> {
+    /// An error at the byte range `span` of the file.
+    fn err(&self, span: Range<usize>, message: String) -> Error {
+        let at = span.start.min(self.src.len());
+        let before = &self.src[..at];
+        let line = before.matches('\n').count() + 1;
+        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        Error::Scene {
+            file: self.file.clone(),
+            line,
+            column,
+            message,
+        }
+    }
+
+    fn build(&self, d: SceneDesc) -> Result<Scene, Error> {
+        let c = d.camera.get_ref();
+        let mut camera =
+            Camera::look_at(v3(c.position), v3(c.look_at), Vec3::from(c.up.0), c.fov.0)
+                .map_err(|e| self.err(d.camera.span(), format!("camera: {e}")))?;
+        if let Some(w) = c.screen_window {
+            let w = w.map(|r| r.0);
+            if !(w[0] < w[1] && w[2] < w[3]) {
+                return Err(self.err(
+                    d.camera.span(),
+                    format!(
+                        "camera: screen_window {w:?} must have x_min < x_max and y_min < y_max"
+                    ),
+                ));
+            }
+            camera.screen_window = Some(w);
+        }
+        let mut scene = Scene::new(camera);
+
+        scene.settings = RenderSettings {
+            width: d.render.resolution.0,
+            height: d.render.resolution.1,
+            spp: d.render.spp.0,
+            seed: d.render.seed,
+            max_depth: d.render.max_depth.0,
+        };
+        scene.output = OutputSettings {
+            file: d.output.file.as_ref().map(PathBuf::from),
+            exposure: d.output.exposure.0,
+            encoding: match d.output.encoding {
+                EncodingDesc::Srgb => Encoding::Srgb,
+                EncodingDesc::Linear => Encoding::Gamma(1.0),
+                EncodingDesc::Gamma => Encoding::Gamma(d.output.gamma.0),
+            },
+        };
+        if let Some(w) = &d.world {
+            let wd = w.get_ref();
+            scene.ambient_light = rgb(wd.ambient_light);
+            scene.background = match (wd.background, wd.background_top, wd.background_bottom) {
+                (Some(c), None, None) => Background::Color(rgb(c)),
+                (None, Some(t), Some(b)) => Background::Gradient {
+                    top: rgb(t),
+                    bottom: rgb(b),
+                    up: Vec3::from(wd.up.0).normalize(),
+                },
+                (None, None, None) => Background::Color(Color::ZERO),
+                _ => return Err(self.err(
+                    w.span(),
+                    "world: give either background, or both background_top and background_bottom"
+                        .into(),
+                )),
+            };
+        }
+
+        // materials: the built-in default first, then the file's, by name
+        let mut materials: HashMap<&str, u32> = HashMap::new();
+        scene.materials.push(Material::default());
+        for (name, m) in &d.material {
+            let idx = scene.add_material(self.material(name, m, &d)?);
+            materials.insert(name.as_str(), idx);
+        }
+        let material = |m: &Option<Spanned<String>>| -> Result<u32, Error> {
+            match m {
+                None => Ok(0),
+                Some(s) => materials.get(s.get_ref().as_str()).copied().ok_or_else(|| {
+                    self.err(
+                        s.span(),
+                        format!(
+                            "unknown material {:?}{}",
+                            s.get_ref(),
+                            known(materials.keys())
+                        ),
+                    )
+                }),
+            }
+        };
+
+        let mut names: HashMap<String, u32> = HashMap::new();
+        macro_rules! add {
+            ($list:expr, $kind:literal, |$o:ident| $make:expr) => {
+                for item in &$list {
+                    let $o = item.get_ref();
+                    let shape: Result<Shape, String> = $make;
+                    let shape = shape
+                        .map_err(|m| self.err(item.span(), format!(concat!($kind, ": {}"), m)))?;
+                    let mut obj = Object::new(shape, material(&$o.material)?);
+                    if let Some(t) = &$o.transform {
+                        obj.transform = Some(self.transform(t)?);
+                    }
+                    if let Some(n) = &$o.name {
+                        let idx = scene.objects.len() as u32;
+                        if names.insert(n.get_ref().clone(), idx).is_some() {
+                            return Err(self.err(
+                                n.span(),
+                                format!("two objects are named {:?}", n.get_ref()),
+                            ));
+                        }
+                        obj.name = Some(n.get_ref().clone());
+                    }
+                    scene.objects.push(obj);
+                }
+            };
+        }
+        add!(d.sphere, "sphere", |o| Ok(Shape::Sphere(Sphere::new(
+            v3(o.center),
+            o.radius.0
+        ))));
+        add!(d.plane, "plane", |o| Ok(Shape::Plane(Plane::new(
+            v3(o.point),
+            Vec3::from(o.normal.0)
+        ))));
+        add!(d.disk, "disk", |o| {
+            if o.inner_radius.0 >= o.radius.0 {
+                Err(format!(
+                    "inner_radius {} must be less than radius {}",
+                    o.inner_radius.0, o.radius.0
+                ))
+            } else {
+                Ok(Shape::Disk(Disk::new(
+                    v3(o.center),
+                    Vec3::from(o.normal.0),
+                    o.radius.0,
+                    o.inner_radius.0,
+                )))
+            }
+        });
+        add!(d.cylinder, "cylinder", |o| {
+            if o.base == o.top {
+                Err(format!("base and top are the same point {:?}", o.base.0))
+            } else {
+                Ok(Shape::Cylinder(Cylinder::new(
+                    v3(o.base),
+                    v3(o.top),
+                    o.radius.0,
+                    o.capped,
+                )))
+            }
+        });
+        add!(d.triangle, "triangle", |o| {
+            let [a, b, c] = o.vertices.map(v3);
+            let mut t = Triangle::new(a, b, c);
+            t.normals = o.normals.map(|n| n.map(|d| Vec3::from(d.0).normalize()));
+            t.uvs = o.uvs.map(|u| u.map(|[x, y]| Vec2::new(x.0, y.0)));
+            if t.double_area() > 0.0 {
+                Ok(Shape::Triangle(t))
+            } else {
+                Err(format!(
+                    "degenerate (no area): vertices {:?}",
+                    o.vertices.map(|v| v.0)
+                ))
+            }
+        });
+        add!(d.polygon, "polygon", |o| Polygon::new(
+            o.vertices.iter().map(|v| v3(*v)).collect()
+        )
+        .map(Shape::Polygon)
+        .map_err(|e| e.to_string()));
+        add!(d.quad, "quad", |o| {
+            let (u, v) = (v3(o.edge_u), v3(o.edge_v));
+            if u.cross(v).length_squared() > 0.0 {
+                Ok(Shape::Quad(Quad::new(v3(o.corner), u, v)))
+            } else {
+                Err(format!(
+                    "edge_u {:?} and edge_v {:?} are parallel or zero",
+                    o.edge_u.0, o.edge_v.0
+                ))
+            }
+        });
+        add!(d.cube, "box", |o| {
+            let (a, b) = (v3(o.min), v3(o.max));
+            if (b - a).abs().min_element() > 0.0 {
+                Ok(Shape::Cube(Cube::new(a, b)))
+            } else {
+                Err(format!(
+                    "min {:?} and max {:?} give a box with no volume",
+                    o.min.0, o.max.0
+                ))
+            }
+        });
+
+        let falloff = |f: FalloffDesc| match f {
+            FalloffDesc::InverseSquare => Falloff::InverseSquare,
+            FalloffDesc::None => Falloff::None,
+        };
+        for l in &d.point_light {
+            let ld = l.get_ref();
+            let body = match &ld.body {
+                None => None,
+                Some(b) => Some(*names.get(b.get_ref()).ok_or_else(|| {
+                    self.err(
+                        b.span(),
+                        format!(
+                            "point_light: body {:?} names no object{}",
+                            b.get_ref(),
+                            known(names.keys())
+                        ),
+                    )
+                })?),
+            };
+            scene.lights.push(Light::Point {
+                position: v3(ld.position),
+                intensity: rgb(ld.color) * ld.intensity.0,
+                falloff: falloff(ld.falloff),
+                body,
+            });
+        }
+        for l in &d.directional_light {
+            let ld = l.get_ref();
+            scene.lights.push(Light::Directional {
+                to_light: -Vec3::from(ld.direction.0).normalize(),
+                radiance: rgb(ld.color) * ld.intensity.0,
+            });
+        }
+        for l in &d.spot_light {
+            let ld = l.get_ref();
+            let axis = (v3(ld.look_at) - v3(ld.position)).normalize_or_zero();
+            if axis == Vec3::ZERO {
+                return Err(self.err(
+                    l.span(),
+                    "spot_light: look_at is the light's position".into(),
+                ));
+            }
+            let outer = ld.angle.0;
+            if outer >= 180.0 || ld.soft_edge.0 > outer {
+                return Err(self.err(
+                    l.span(),
+                    format!(
+                        "spot_light: angle {outer} must be below 180 and soft_edge {} no larger than it",
+                        ld.soft_edge.0
+                    ),
+                ));
+            }
+            scene.lights.push(Light::Spot {
+                position: v3(ld.position),
+                axis,
+                intensity: rgb(ld.color) * ld.intensity.0,
+                falloff: falloff(ld.falloff),
+                cos_outer: outer.to_radians().cos(),
+                cos_inner: (outer - ld.soft_edge.0).to_radians().cos(),
+            });
+        }
+        Ok(scene)
+    }
+
+    fn material(
+        &self,
+        name: &str,
+        m: &Spanned<MaterialDesc>,
+        d: &SceneDesc,
+    ) -> Result<Material, Error> {
+        let md = m.get_ref();
+        let color = match (&md.color, &md.texture) {
+            (Some(_), Some(_)) => {
+                return Err(self.err(
+                    m.span(),
+                    format!("material {name:?}: give color or texture, not both"),
+                ))
+            }
+            (Some(c), None) => Texture::Constant(rgb(*c)),
+            (None, None) => Texture::Constant(Color::splat(0.8)),
+            (None, Some(t)) => {
+                let c = d.checker.get(t.get_ref()).ok_or_else(|| {
+                    self.err(
+                        t.span(),
+                        format!(
+                            "unknown texture {:?}{}",
+                            t.get_ref(),
+                            known(d.checker.keys())
+                        ),
+                    )
+                })?;
+                Texture::Checker {
+                    even: rgb(c.even),
+                    odd: rgb(c.odd),
+                    scale: c.scale.0,
+                }
+            }
+        };
+        Ok(Material {
+            color,
+            ambient: md.ambient.0,
+            diffuse: md.diffuse.0,
+            specular: rgb(md.specular),
+            shininess: md.shininess.0,
+            reflect: rgb(md.reflect),
+            transmit: rgb(md.transmit),
+            ior: md.ior.0,
+            emission: rgb(md.emission),
+            tir: match md.total_internal_reflection {
+                TirDesc::Reflect => TotalInternalReflection::Reflect,
+                TirDesc::Black => TotalInternalReflection::Black,
+            },
+            transmit_shadows: md.transmit_shadows,
+        })
+    }
+
+    /// The steps compose left to right: the first listed is applied to the shape first.
+    fn transform(&self, t: &Spanned<Vec<TransformOp>>) -> Result<Transform, Error> {
+        let mut m = Affine3A::IDENTITY;
+        for op in t.get_ref() {
+            let step = match op {
+                TransformOp::Translate(v) => Affine3A::from_translation(Vec3::from(v.0).into()),
+                TransformOp::Scale(s) => Affine3A::from_scale(Vec3::from(s.0).into()),
+                TransformOp::RotateX(a) => Affine3A::from_rotation_x(a.0.to_radians()),
+                TransformOp::RotateY(a) => Affine3A::from_rotation_y(a.0.to_radians()),
+                TransformOp::RotateZ(a) => Affine3A::from_rotation_z(a.0.to_radians()),
+                TransformOp::Rotate { axis, degrees } => Affine3A::from_axis_angle(
+                    Vec3::from(axis.0).normalize().into(),
+                    degrees.0.to_radians(),
+                ),
+                TransformOp::Matrix(rows) => {
+                    let r = rows.map(|row| row.map(|x| x.0));
+                    if r[3] != [0.0, 0.0, 0.0, 1.0] {
+                        return Err(self.err(
+                            t.span(),
+                            format!(
+                                "transform: a matrix's last row must be [0, 0, 0, 1], found {:?}",
+                                r[3]
+                            ),
+                        ));
+                    }
+                    let m4 = Mat4::from_cols_array_2d(&r).transpose();
+                    Affine3A {
+                        matrix3: Mat3A::from_mat4(m4),
+                        translation: m4.w_axis.truncate().into(),
+                    }
+                }
+            };
+            m = step * m;
+        }
+        Transform::new(m).ok_or_else(|| {
+            self.err(
+                t.span(),
+                "transform: the matrix is singular (cannot be inverted)".into(),
+            )
+        })
+    }
+}
+
+/// ", known: a, b" for messages about unknown names.
+fn known<'a, S: AsRef<str> + 'a>(names: impl Iterator<Item = &'a S>) -> String {
+    let mut v: Vec<&str> = names.map(|s| s.as_ref()).collect();
+    v.sort();
+    if v.is_empty() {
+        " (none are defined)".into()
+    } else {
+        format!(" (known: {})", v.join(", "))
+    }
+}

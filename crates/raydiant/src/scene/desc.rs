@@ -1,0 +1,564 @@
+//! The scene file format, as serde types: TOML in, with unknown keys rejected and every value
+//! checked as it is read (finite numbers, positive radii, non-zero directions), so that an error
+//! carries the line and column of the bad value. `docs/scene-format.md` documents every field.
+
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::fmt;
+use toml::Spanned;
+
+use crate::render::MAX_PIXELS;
+
+macro_rules! checked_float {
+    ($(#[$m:meta])* $name:ident, $what:literal, $ok:expr) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct $name(pub f32);
+
+        impl<'de> Deserialize<'de> for $name {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let v = f64::deserialize(d)?;
+                let ok: fn(f64) -> bool = $ok;
+                if v.is_finite() && ok(v) && (v as f32).is_finite() {
+                    Ok($name(v as f32))
+                } else {
+                    Err(de::Error::custom(format!(concat!("expected ", $what, ", found {}"), v)))
+                }
+            }
+        }
+    };
+}
+
+checked_float!(
+    /// Any finite number.
+    Real, "a finite number", |_| true
+);
+checked_float!(
+    /// A finite number greater than zero.
+    Positive, "a positive number", |v| v > 0.0
+);
+checked_float!(
+    /// A finite number not below zero.
+    NonNegative, "a number >= 0", |v| v >= 0.0
+);
+
+fn finite3(v: [f64; 3]) -> Option<[f32; 3]> {
+    let f = v.map(|x| x as f32);
+    f.iter().all(|x| x.is_finite()).then_some(f)
+}
+
+/// A point or vector: three finite numbers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vec3D(pub [f32; 3]);
+
+impl<'de> Deserialize<'de> for Vec3D {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = <[f64; 3]>::deserialize(d)?;
+        finite3(v)
+            .map(Vec3D)
+            .ok_or_else(|| de::Error::custom(format!("expected three finite numbers, found {v:?}")))
+    }
+}
+
+/// A direction: three finite numbers, not all zero (need not be unit length).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Direction(pub [f32; 3]);
+
+impl<'de> Deserialize<'de> for Direction {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let Vec3D(v) = Vec3D::deserialize(d)?;
+        let len2: f32 = v.iter().map(|x| x * x).sum();
+        if len2 > 0.0 && len2.is_finite() {
+            Ok(Direction(v))
+        } else {
+            Err(de::Error::custom(format!(
+                "expected a direction (a non-zero vector), found {v:?}"
+            )))
+        }
+    }
+}
+
+/// A colour: `[r, g, b]` or one number for grey; finite and not negative.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rgb(pub [f32; 3]);
+
+impl Rgb {
+    pub const BLACK: Rgb = Rgb([0.0; 3]);
+    pub const WHITE: Rgb = Rgb([1.0; 3]);
+}
+
+impl<'de> Deserialize<'de> for Rgb {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = [f64; 3];
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a colour: [r, g, b] or a number")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<[f64; 3], E> {
+                Ok([v; 3])
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<[f64; 3], E> {
+                Ok([v as f64; 3])
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<[f64; 3], A::Error> {
+                let mut out = [0.0; 3];
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = seq
+                        .next_element()?
+                        .ok_or_else(|| de::Error::invalid_length(i, &"three numbers"))?;
+                }
+                if seq.next_element::<f64>()?.is_some() {
+                    return Err(de::Error::invalid_length(4, &"three numbers"));
+                }
+                Ok(out)
+            }
+        }
+        let v = d.deserialize_any(V)?;
+        match finite3(v) {
+            Some(c) if c.iter().all(|x| *x >= 0.0) => Ok(Rgb(c)),
+            _ => Err(de::Error::custom(format!(
+                "expected a colour with finite components >= 0, found {v:?}"
+            ))),
+        }
+    }
+}
+
+/// A scale: one number for all axes or `[x, y, z]`; finite and non-zero.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scale(pub [f32; 3]);
+
+impl<'de> Deserialize<'de> for Scale {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum S {
+            One(f64),
+            Three([f64; 3]),
+        }
+        let v = match S::deserialize(d)? {
+            S::One(s) => [s; 3],
+            S::Three(v) => v,
+        };
+        match finite3(v) {
+            Some(s) if s.iter().all(|x| *x != 0.0) => Ok(Scale(s)),
+            _ => Err(de::Error::custom(format!(
+                "expected a finite, non-zero scale, found {v:?}"
+            ))),
+        }
+    }
+}
+
+/// Image size `[width, height]`: each at least 1, and at most `MAX_PIXELS` pixels in all.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Resolution(pub u32, pub u32);
+
+impl Resolution {
+    pub fn new(w: u64, h: u64) -> Result<Resolution, String> {
+        if w == 0
+            || h == 0
+            || w.saturating_mul(h) > MAX_PIXELS
+            || w > u32::MAX as u64
+            || h > u32::MAX as u64
+        {
+            return Err(format!(
+                "resolution {w}x{h} is out of range: each side must be at least 1 and the image at most {MAX_PIXELS} pixels"
+            ));
+        }
+        Ok(Resolution(w as u32, h as u32))
+    }
+
+    /// Parses `WxH`, as given on the command line.
+    pub fn parse(s: &str) -> Result<Resolution, String> {
+        let (w, h) = s
+            .split_once(['x', 'X'])
+            .ok_or_else(|| format!("resolution {s:?} is not of the form WIDTHxHEIGHT"))?;
+        let n = |t: &str| {
+            t.trim()
+                .parse::<u64>()
+                .map_err(|_| format!("resolution {s:?}: {t:?} is not a whole number"))
+        };
+        Resolution::new(n(w)?, n(h)?)
+    }
+}
+
+impl<'de> Deserialize<'de> for Resolution {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let [w, h] = <[i64; 2]>::deserialize(d)?;
+        if w < 0 || h < 0 {
+            return Err(de::Error::custom(format!(
+                "resolution {w}x{h} is out of range: sides must be positive"
+            )));
+        }
+        Resolution::new(w as u64, h as u64).map_err(de::Error::custom)
+    }
+}
+
+/// A whole number of at least 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AtLeastOne(pub u32);
+
+impl<'de> Deserialize<'de> for AtLeastOne {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = i64::deserialize(d)?;
+        if (1..=u32::MAX as i64).contains(&v) {
+            Ok(AtLeastOne(v as u32))
+        } else {
+            Err(de::Error::custom(format!(
+                "expected a whole number >= 1, found {v}"
+            )))
+        }
+    }
+}
+
+fn one() -> NonNegative {
+    NonNegative(1.0)
+}
+fn white() -> Rgb {
+    Rgb::WHITE
+}
+fn y_up() -> Direction {
+    Direction([0.0, 1.0, 0.0])
+}
+fn yes() -> bool {
+    true
+}
+
+/// The whole scene file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    pub camera: Spanned<CameraDesc>,
+    #[serde(default)]
+    pub render: RenderDesc,
+    #[serde(default)]
+    pub output: OutputDesc,
+    pub world: Option<Spanned<WorldDesc>>,
+    #[serde(default)]
+    pub material: BTreeMap<String, Spanned<MaterialDesc>>,
+    #[serde(default)]
+    pub checker: BTreeMap<String, CheckerDesc>,
+    #[serde(default)]
+    pub sphere: Vec<Spanned<SphereDesc>>,
+    #[serde(default)]
+    pub plane: Vec<Spanned<PlaneDesc>>,
+    #[serde(default)]
+    pub disk: Vec<Spanned<DiskDesc>>,
+    #[serde(default)]
+    pub cylinder: Vec<Spanned<CylinderDesc>>,
+    #[serde(default)]
+    pub triangle: Vec<Spanned<TriangleDesc>>,
+    #[serde(default)]
+    pub polygon: Vec<Spanned<PolygonDesc>>,
+    #[serde(default)]
+    pub quad: Vec<Spanned<QuadDesc>>,
+    #[serde(default, rename = "box")]
+    pub cube: Vec<Spanned<BoxDesc>>,
+    #[serde(default)]
+    pub point_light: Vec<Spanned<PointLightDesc>>,
+    #[serde(default)]
+    pub directional_light: Vec<Spanned<DirectionalLightDesc>>,
+    #[serde(default)]
+    pub spot_light: Vec<Spanned<SpotLightDesc>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    pub position: Vec3D,
+    pub look_at: Vec3D,
+    #[serde(default = "y_up")]
+    pub up: Direction,
+    /// Horizontal field of view in degrees.
+    pub fov: Positive,
+    pub screen_window: Option<[Real; 4]>,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum IntegratorKind {
+    #[default]
+    Whitted,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderDesc {
+    #[serde(default = "default_resolution")]
+    pub resolution: Resolution,
+    #[serde(default = "default_spp")]
+    pub spp: AtLeastOne,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default = "default_depth")]
+    pub max_depth: AtLeastOne,
+    #[serde(default)]
+    pub integrator: IntegratorKind,
+}
+
+fn default_resolution() -> Resolution {
+    Resolution(640, 480)
+}
+fn default_spp() -> AtLeastOne {
+    AtLeastOne(1)
+}
+fn default_depth() -> AtLeastOne {
+    AtLeastOne(8)
+}
+
+impl Default for RenderDesc {
+    fn default() -> RenderDesc {
+        RenderDesc {
+            resolution: default_resolution(),
+            spp: default_spp(),
+            seed: 0,
+            max_depth: default_depth(),
+            integrator: IntegratorKind::default(),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum EncodingDesc {
+    #[default]
+    Srgb,
+    Linear,
+    Gamma,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputDesc {
+    pub file: Option<String>,
+    #[serde(default = "zero")]
+    pub exposure: Real,
+    #[serde(default)]
+    pub encoding: EncodingDesc,
+    #[serde(default = "default_gamma")]
+    pub gamma: Positive,
+}
+
+fn zero() -> Real {
+    Real(0.0)
+}
+fn default_gamma() -> Positive {
+    Positive(2.2)
+}
+
+impl Default for OutputDesc {
+    fn default() -> OutputDesc {
+        OutputDesc {
+            file: None,
+            exposure: zero(),
+            encoding: EncodingDesc::Srgb,
+            gamma: default_gamma(),
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldDesc {
+    pub background: Option<Rgb>,
+    pub background_top: Option<Rgb>,
+    pub background_bottom: Option<Rgb>,
+    #[serde(default = "y_up")]
+    pub up: Direction,
+    #[serde(default = "black")]
+    pub ambient_light: Rgb,
+}
+
+fn black() -> Rgb {
+    Rgb::BLACK
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum TirDesc {
+    #[default]
+    Reflect,
+    Black,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDesc {
+    pub color: Option<Rgb>,
+    pub texture: Option<Spanned<String>>,
+    #[serde(default = "one")]
+    pub ambient: NonNegative,
+    #[serde(default = "one")]
+    pub diffuse: NonNegative,
+    #[serde(default = "black")]
+    pub specular: Rgb,
+    #[serde(default = "default_shininess")]
+    pub shininess: Positive,
+    #[serde(default = "black")]
+    pub reflect: Rgb,
+    #[serde(default = "black")]
+    pub transmit: Rgb,
+    #[serde(default = "default_ior")]
+    pub ior: Positive,
+    #[serde(default = "black")]
+    pub emission: Rgb,
+    #[serde(default)]
+    pub total_internal_reflection: TirDesc,
+    #[serde(default)]
+    pub transmit_shadows: bool,
+}
+
+fn default_shininess() -> Positive {
+    Positive(50.0)
+}
+fn default_ior() -> Positive {
+    Positive(1.5)
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckerDesc {
+    pub even: Rgb,
+    pub odd: Rgb,
+    #[serde(default = "one_pos")]
+    pub scale: Positive,
+}
+
+fn one_pos() -> Positive {
+    Positive(1.0)
+}
+
+/// One step of an object's transform; the steps apply in the order they are listed.
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum TransformOp {
+    Translate(Vec3D),
+    Scale(Scale),
+    RotateX(Real),
+    RotateY(Real),
+    RotateZ(Real),
+    Rotate {
+        axis: Direction,
+        degrees: Real,
+    },
+    /// Row-major 4x4; the last row must be `[0, 0, 0, 1]`.
+    Matrix([[Real; 4]; 4]),
+}
+
+macro_rules! object_desc {
+    ($name:ident { $($(#[$fm:meta])* $f:ident : $t:ty),* $(,)? }) => {
+        #[derive(Debug, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            /// A name, for lights' `body` and for messages.
+            pub name: Option<Spanned<String>>,
+            /// The material's name; a matte grey when absent.
+            pub material: Option<Spanned<String>>,
+            /// Object-to-world steps, applied in order.
+            pub transform: Option<Spanned<Vec<TransformOp>>>,
+            $($(#[$fm])* pub $f: $t),*
+        }
+    };
+}
+
+object_desc!(SphereDesc {
+    center: Vec3D,
+    radius: Positive
+});
+object_desc!(PlaneDesc {
+    point: Vec3D,
+    normal: Direction
+});
+object_desc!(DiskDesc {
+    center: Vec3D,
+    normal: Direction,
+    radius: Positive,
+    #[serde(default = "zero_nn")]
+    inner_radius: NonNegative,
+});
+object_desc!(CylinderDesc {
+    base: Vec3D,
+    top: Vec3D,
+    radius: Positive,
+    #[serde(default = "yes")]
+    capped: bool,
+});
+object_desc!(TriangleDesc {
+    vertices: [Vec3D; 3],
+    normals: Option<[Direction; 3]>,
+    uvs: Option<[[Real; 2]; 3]>,
+});
+object_desc!(PolygonDesc { vertices: Vec<Vec3D> });
+object_desc!(QuadDesc {
+    corner: Vec3D,
+    edge_u: Vec3D,
+    edge_v: Vec3D
+});
+object_desc!(BoxDesc {
+    min: Vec3D,
+    max: Vec3D
+});
+
+fn zero_nn() -> NonNegative {
+    NonNegative(0.0)
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum FalloffDesc {
+    #[default]
+    InverseSquare,
+    None,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointLightDesc {
+    pub position: Vec3D,
+    #[serde(default = "white")]
+    pub color: Rgb,
+    #[serde(default = "one")]
+    pub intensity: NonNegative,
+    #[serde(default)]
+    pub falloff: FalloffDesc,
+    /// Name of the object that is the light's visible body.
+    pub body: Option<Spanned<String>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DirectionalLightDesc {
+    /// The direction the light travels.
+    pub direction: Direction,
+    #[serde(default = "white")]
+    pub color: Rgb,
+    #[serde(default = "one")]
+    pub intensity: NonNegative,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpotLightDesc {
+    pub position: Vec3D,
+    pub look_at: Vec3D,
+    #[serde(default = "white")]
+    pub color: Rgb,
+    #[serde(default = "one")]
+    pub intensity: NonNegative,
+    #[serde(default)]
+    pub falloff: FalloffDesc,
+    /// Half-angle of the cone, degrees.
+    #[serde(default = "default_spot_angle")]
+    pub angle: Positive,
+    /// Width of the soft edge inside the cone, degrees.
+    #[serde(default = "default_soft_edge")]
+    pub soft_edge: NonNegative,
+}
+
+fn default_spot_angle() -> Positive {
+    Positive(30.0)
+}
+fn default_soft_edge() -> NonNegative {
+    NonNegative(5.0)
+}

@@ -1,0 +1,122 @@
+//! Axis-aligned box (`[[box]]` in a scene file; rotate it with a transform): the intersection of
+//! three slabs `min_i <= x_i <= max_i`.
+
+use super::LocalHit;
+use crate::math::{Aabb, Ray, Vec2, Vec3};
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cube {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Cube {
+    pub fn new(min: Vec3, max: Vec3) -> Cube {
+        Cube {
+            min: min.min(max),
+            max: min.max(max),
+        }
+    }
+
+    /// Each slab is entered at `t = (min_i - o_i) / d_i` or `(max_i - o_i) / d_i`, whichever is
+    /// smaller. The ray is inside the box between the last entry and the first exit; the hit is the
+    /// entry, or the exit when the ray starts inside. The normal is the axis of that slab.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        let inv = ray.d.recip();
+        let t0 = (self.min - ray.o) * inv;
+        let t1 = (self.max - ray.o) * inv;
+        let (mut t_near, mut t_far) = (f32::NEG_INFINITY, f32::INFINITY);
+        let (mut near_axis, mut far_axis) = (0, 0);
+        for a in 0..3 {
+            if ray.d[a] == 0.0 {
+                if ray.o[a] < self.min[a] || ray.o[a] > self.max[a] {
+                    return None;
+                }
+                continue;
+            }
+            let (lo, hi) = if t0[a] < t1[a] {
+                (t0[a], t1[a])
+            } else {
+                (t1[a], t0[a])
+            };
+            if lo > t_near {
+                t_near = lo;
+                near_axis = a;
+            }
+            if hi < t_far {
+                t_far = hi;
+                far_axis = a;
+            }
+        }
+        if !(t_near <= t_far) {
+            return None;
+        }
+        let (t, axis) = if t_near > 0.0 {
+            (t_near, near_axis)
+        } else {
+            (t_far, far_axis)
+        };
+        if !(t > 0.0 && t < t_max) {
+            return None;
+        }
+        let p = ray.at(t);
+        let mid = (self.min + self.max) * 0.5;
+        let mut n = Vec3::ZERO;
+        n[axis] = if p[axis] > mid[axis] { 1.0 } else { -1.0 };
+        let rel = (p - self.min) / (self.max - self.min);
+        let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
+        Some(LocalHit::flat(t, p, n, Vec2::new(rel[i], rel[j])))
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        Aabb {
+            min: self.min,
+            max: self.max,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::test_util::*;
+
+    fn unit() -> Cube {
+        Cube::new(Vec3::splat(-1.0), Vec3::splat(1.0))
+    }
+
+    #[test]
+    fn hits_each_face_from_outside() {
+        for axis in 0..3 {
+            for s in [-1.0f32, 1.0] {
+                let mut o = [0.2f32, 0.3, 0.1];
+                o[axis] = 4.0 * s;
+                let mut d = [0.0f32; 3];
+                d[axis] = -s;
+                let r = ray(o, d);
+                let h = unit().intersect(&r, f32::INFINITY).unwrap();
+                check_hit(&r, &h);
+                assert!((h.t - 3.0).abs() < 1e-5);
+                assert_eq!(h.ng[axis], s);
+            }
+        }
+    }
+
+    #[test]
+    fn inside_behind_miss_and_oblique() {
+        let r = ray([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        let h = unit().intersect(&r, f32::INFINITY).unwrap();
+        assert!((h.t - 1.0).abs() < 1e-6 && h.ng == Vec3::Y);
+        assert!(unit()
+            .intersect(&ray([0.0, 3.0, 0.0], [0.0, 1.0, 0.0]), f32::INFINITY)
+            .is_none());
+        assert!(unit()
+            .intersect(&ray([2.0, 3.0, 0.0], [0.0, -1.0, 0.0]), f32::INFINITY)
+            .is_none());
+        let r = ray([-3.0, -2.5, 0.0], [1.0, 1.0, 0.0]);
+        let h = unit().intersect(&r, f32::INFINITY).unwrap();
+        check_hit(&r, &h);
+        assert_eq!(h.ng, -Vec3::X);
+    }
+}

@@ -1,0 +1,94 @@
+//! Disk (or annulus): the plane `n . (x - c) = 0`, kept where `inner <= |x - c| <= radius`.
+
+use super::{plane_t, LocalHit};
+use crate::math::{orthonormal_basis, Aabb, Ray, Vec2, Vec3};
+use std::f32::consts::PI;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Disk {
+    pub center: Vec3,
+    pub normal: Vec3,
+    pub radius: f32,
+    pub inner_radius: f32,
+    tangent: Vec3,
+    bitangent: Vec3,
+}
+
+impl Disk {
+    pub fn new(center: Vec3, normal: Vec3, radius: f32, inner_radius: f32) -> Disk {
+        let normal = normal.normalize();
+        let (tangent, bitangent) = orthonormal_basis(normal);
+        Disk {
+            center,
+            normal,
+            radius,
+            inner_radius,
+            tangent,
+            bitangent,
+        }
+    }
+
+    /// Ray-plane `t`, then a distance test in the plane. uv = (r / radius, angle / 2 pi).
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        let t = plane_t(ray, self.normal, self.normal.dot(self.center), t_max)?;
+        let p = ray.at(t);
+        let q = p - self.center;
+        let (x, y) = (q.dot(self.tangent), q.dot(self.bitangent));
+        let r2 = x * x + y * y;
+        if r2 > self.radius * self.radius || r2 < self.inner_radius * self.inner_radius {
+            return None;
+        }
+        let phi = y.atan2(x);
+        let uv = Vec2::new(r2.sqrt() / self.radius, 0.5 + phi / (2.0 * PI));
+        Some(LocalHit::flat(t, p, self.normal, uv))
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        // extent along each axis of a circle of radius r with normal n: r sqrt(1 - n_i^2)
+        let e = (Vec3::ONE - self.normal * self.normal)
+            .max(Vec3::ZERO)
+            .powf(0.5)
+            * self.radius;
+        Aabb {
+            min: self.center - e,
+            max: self.center + e,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::test_util::*;
+
+    #[test]
+    fn inside_outside_and_hole() {
+        let d = Disk::new(Vec3::ZERO, Vec3::Z, 1.0, 0.25);
+        let r = ray([0.5, 0.0, 2.0], [0.0, 0.0, -1.0]);
+        let h = d.intersect(&r, f32::INFINITY).unwrap();
+        check_hit(&r, &h);
+        assert!((h.uv.x - 0.5).abs() < 1e-6);
+        assert!(d
+            .intersect(&ray([1.1, 0.0, 2.0], [0.0, 0.0, -1.0]), f32::INFINITY)
+            .is_none());
+        assert!(d
+            .intersect(&ray([0.1, 0.0, 2.0], [0.0, 0.0, -1.0]), f32::INFINITY)
+            .is_none());
+        assert!(d
+            .intersect(&ray([0.5, 0.0, 2.0], [0.0, 0.0, 1.0]), f32::INFINITY)
+            .is_none());
+    }
+
+    #[test]
+    fn bounds_hold_the_rim() {
+        let d = Disk::new(Vec3::ZERO, Vec3::new(1.0, 1.0, 0.0), 2.0, 0.0);
+        let b = d.bounds();
+        let (t, bt) = orthonormal_basis(d.normal);
+        for k in 0..64 {
+            let a = k as f32 / 64.0 * 2.0 * PI;
+            let p = (t * a.cos() + bt * a.sin()) * 2.0;
+            assert!(p.cmpge(b.min - 1e-5).all() && p.cmple(b.max + 1e-5).all());
+        }
+    }
+}

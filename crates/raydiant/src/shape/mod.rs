@@ -1,0 +1,195 @@
+//! The shapes a ray can hit, one file each, each with the lecture's derivation beside its code.
+//!
+//! Every shape is intersected in its own coordinates ("object space"); an [`crate::scene::Object`]
+//! carries the transform that places it in the world.
+
+mod cube;
+mod cylinder;
+mod disk;
+mod plane;
+mod polygon;
+mod quad;
+mod sphere;
+mod triangle;
+
+pub use cube::Cube;
+pub use cylinder::Cylinder;
+pub use disk::Disk;
+pub use plane::Plane;
+pub use polygon::Polygon;
+pub use quad::Quad;
+pub use sphere::Sphere;
+pub use triangle::Triangle;
+
+use crate::math::{Aabb, Ray, Vec2, Vec3};
+
+/// What a shape reports about the nearest hit, in its own coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalHit {
+    /// Ray parameter of the hit: the point is `ray.o + t ray.d`.
+    pub t: f32,
+    /// The hit point.
+    pub p: Vec3,
+    /// Geometric normal, unit length, pointing out of a solid (or along the surface's own normal).
+    pub ng: Vec3,
+    /// Shading normal (interpolated vertex normals for a triangle), on the same side as `ng`.
+    pub ns: Vec3,
+    /// Surface coordinates.
+    pub uv: Vec2,
+}
+
+impl LocalHit {
+    /// A hit whose shading normal is its geometric normal.
+    pub fn flat(t: f32, p: Vec3, n: Vec3, uv: Vec2) -> LocalHit {
+        LocalHit {
+            t,
+            p,
+            ng: n,
+            ns: n,
+            uv,
+        }
+    }
+}
+
+/// Every kind of shape: a closed set, so an enum (no virtual call per ray).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    Sphere(Sphere),
+    Plane(Plane),
+    Disk(Disk),
+    Cylinder(Cylinder),
+    Triangle(Triangle),
+    Polygon(Polygon),
+    Quad(Quad),
+    Cube(Cube),
+}
+
+impl Shape {
+    /// The nearest hit with `0 < t < t_max`, if any.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        match self {
+            Shape::Sphere(s) => s.intersect(ray, t_max),
+            Shape::Plane(s) => s.intersect(ray, t_max),
+            Shape::Disk(s) => s.intersect(ray, t_max),
+            Shape::Cylinder(s) => s.intersect(ray, t_max),
+            Shape::Triangle(s) => s.intersect(ray, t_max),
+            Shape::Polygon(s) => s.intersect(ray, t_max),
+            Shape::Quad(s) => s.intersect(ray, t_max),
+            Shape::Cube(s) => s.intersect(ray, t_max),
+        }
+    }
+
+    /// A box around the shape in its own coordinates ([`Aabb::INFINITE`] for the plane).
+    pub fn bounds(&self) -> Aabb {
+        match self {
+            Shape::Sphere(s) => s.bounds(),
+            Shape::Plane(_) => Aabb::INFINITE,
+            Shape::Disk(s) => s.bounds(),
+            Shape::Cylinder(s) => s.bounds(),
+            Shape::Triangle(s) => s.bounds(),
+            Shape::Polygon(s) => s.bounds(),
+            Shape::Quad(s) => s.bounds(),
+            Shape::Cube(s) => s.bounds(),
+        }
+    }
+
+    /// The name used in scene files and messages.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Shape::Sphere(_) => "sphere",
+            Shape::Plane(_) => "plane",
+            Shape::Disk(_) => "disk",
+            Shape::Cylinder(_) => "cylinder",
+            Shape::Triangle(_) => "triangle",
+            Shape::Polygon(_) => "polygon",
+            Shape::Quad(_) => "quad",
+            Shape::Cube(_) => "box",
+        }
+    }
+}
+
+/// The two real roots `t0 <= t1` of `a t^2 + 2 b t + c = 0` (note the half `b`), or `None`.
+///
+/// The textbook `(-b +- sqrt(b^2 - a c)) / a` loses every digit to cancellation in the root where
+/// `-b` and the square root nearly cancel. Instead take the root where they add,
+/// `q = -(b + sign(b) sqrt(b^2 - a c))`, and get the other from the product of the roots,
+/// `t0 t1 = c / a`: `t = q / a` and `t = c / q` (Numerical Recipes 5.6). The caller passes the
+/// discriminant `b^2 - a c` because it can often compute it more accurately than by subtraction.
+#[inline]
+pub(crate) fn solve_quadratic(a: f32, b: f32, c: f32, discriminant: f32) -> Option<(f32, f32)> {
+    if !(discriminant >= 0.0) || a == 0.0 {
+        return None;
+    }
+    let q = -(b + discriminant.sqrt().copysign(b));
+    if q == 0.0 {
+        // b == 0 and discriminant == 0: the double root at 0
+        return Some((0.0, 0.0));
+    }
+    let (t0, t1) = (q / a, c / q);
+    Some(if t0 <= t1 { (t0, t1) } else { (t1, t0) })
+}
+
+/// The nearer of two roots that lies in `(0, t_max)`.
+#[inline]
+pub(crate) fn nearest_root(roots: (f32, f32), t_max: f32) -> Option<f32> {
+    let (t0, t1) = roots;
+    if t0 > 0.0 && t0 < t_max {
+        Some(t0)
+    } else if t1 > 0.0 && t1 < t_max {
+        Some(t1)
+    } else {
+        None
+    }
+}
+
+/// Ray-plane parameter for the plane `n . x = k`: substituting `x = o + t d` gives
+/// `t = (k - n . o) / (n . d)`. `None` for a ray parallel to the plane or outside `(0, t_max)`.
+#[inline]
+pub(crate) fn plane_t(ray: &Ray, n: Vec3, k: f32, t_max: f32) -> Option<f32> {
+    let denom = n.dot(ray.d);
+    if denom == 0.0 {
+        return None;
+    }
+    let t = (k - n.dot(ray.o)) / denom;
+    (t > 0.0 && t < t_max).then_some(t)
+}
+
+#[cfg(test)]
+pub(crate) mod test_util {
+    use super::*;
+
+    pub fn ray(o: [f32; 3], d: [f32; 3]) -> Ray {
+        Ray::new(Vec3::from(o), Vec3::from(d).normalize())
+    }
+
+    pub fn close(a: Vec3, b: Vec3, eps: f32) -> bool {
+        (a - b).length() < eps
+    }
+
+    /// The hit point lies where the ray says, and the normals are unit length.
+    pub fn check_hit(r: &Ray, h: &LocalHit) {
+        assert!(
+            close(r.at(h.t), h.p, 1e-4 * (1.0 + h.p.length())),
+            "p = o + t d"
+        );
+        assert!((h.ng.length() - 1.0).abs() < 1e-4, "unit ng");
+        assert!((h.ns.length() - 1.0).abs() < 1e-4, "unit ns");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quadratic_is_accurate_for_both_roots() {
+        // roots 1e-4 and 1e4: the naive formula loses the small one in f32
+        let (a, b, c) = (1.0f32, -(1e4 + 1e-4) / 2.0, 1.0);
+        let (t0, t1) = solve_quadratic(a, b, c, b * b - a * c).unwrap();
+        assert!((t0 - 1e-4).abs() / 1e-4 < 1e-3, "{t0}");
+        assert!((t1 - 1e4).abs() / 1e4 < 1e-5, "{t1}");
+        assert!(solve_quadratic(1.0, 0.0, 1.0, -1.0).is_none());
+        assert!(solve_quadratic(1.0, 0.0, 1.0, f32::NAN).is_none());
+    }
+}

@@ -1,0 +1,182 @@
+//! Triangle: the lecture's barycentric form and its solution by Cramer's rule (Moller-Trumbore).
+
+use super::LocalHit;
+use crate::math::{Aabb, Ray, Vec2, Vec3};
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Triangle {
+    pub a: Vec3,
+    pub b: Vec3,
+    pub c: Vec3,
+    /// Vertex normals for smooth shading, if given.
+    pub normals: Option<[Vec3; 3]>,
+    /// Vertex uv, if given; otherwise the barycentric (u, v).
+    pub uvs: Option<[Vec2; 3]>,
+}
+
+impl Triangle {
+    pub fn new(a: Vec3, b: Vec3, c: Vec3) -> Triangle {
+        Triangle {
+            a,
+            b,
+            c,
+            normals: None,
+            uvs: None,
+        }
+    }
+
+    /// Twice the area; zero for a degenerate triangle.
+    pub fn double_area(&self) -> f32 {
+        (self.b - self.a).cross(self.c - self.a).length()
+    }
+
+    /// A point on the triangle is `(1 - u - v) A + u B + v C`; setting it equal to the ray
+    /// `O + t D` gives the linear system `(-D, B - A, C - A) (t, u, v)^T = O - A`. Cramer's rule
+    /// with `det(a, b, c) = (a x b) . c` rewritten as in the lecture, and the names
+    /// `E1 = B - A`, `E2 = C - A`, `S = O - A`, `P = D x E2`, `Q = S x E1`, gives
+    /// `(t, u, v) = (Q.E2, P.S, Q.D) / (P.E1)`. The hit is inside when `u >= 0, v >= 0, u + v <= 1`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        let (t, u, v) = moller_trumbore(ray, self.a, self.b, self.c, t_max)?;
+        let e1 = self.b - self.a;
+        let e2 = self.c - self.a;
+        let ng = e1.cross(e2).normalize();
+        let w = 1.0 - u - v;
+        let ns = match &self.normals {
+            Some([na, nb, nc]) => {
+                let n = (*na * w + *nb * u + *nc * v).normalize_or_zero();
+                // keep the shading normal on the geometric normal's side
+                if n == Vec3::ZERO {
+                    ng
+                } else if n.dot(ng) < 0.0 {
+                    -n
+                } else {
+                    n
+                }
+            }
+            None => ng,
+        };
+        let uv = match &self.uvs {
+            Some([ua, ub, uc]) => *ua * w + *ub * u + *uc * v,
+            None => Vec2::new(u, v),
+        };
+        Some(LocalHit {
+            t,
+            p: self.a * w + self.b * u + self.c * v,
+            ng,
+            ns,
+            uv,
+        })
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        Aabb::from_points([self.a, self.b, self.c])
+    }
+}
+
+/// The lecture's `rayTriIntersect`: `(t, u, v)` of the hit with `0 < t < t_max`, if any.
+/// Only an exactly zero determinant (ray parallel to the plane) is rejected: a fixed epsilon
+/// would wrongly reject small triangles, and a tiny determinant still gives a finite `1/det`.
+#[inline]
+pub fn moller_trumbore(
+    ray: &Ray,
+    a: Vec3,
+    b: Vec3,
+    c: Vec3,
+    t_max: f32,
+) -> Option<(f32, f32, f32)> {
+    let e1 = b - a;
+    let e2 = c - a;
+    let p = ray.d.cross(e2);
+    let det_m = p.dot(e1);
+    if det_m == 0.0 || !det_m.is_finite() {
+        return None;
+    }
+    let f = 1.0 / det_m;
+    let s = ray.o - a;
+    let u = f * p.dot(s);
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = f * q.dot(ray.d);
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = f * q.dot(e2);
+    (t > 0.0 && t < t_max).then_some((t, u, v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::test_util::*;
+
+    fn tri() -> Triangle {
+        Triangle::new(Vec3::ZERO, Vec3::X, Vec3::Y)
+    }
+
+    #[test]
+    fn hit_gives_barycentrics() {
+        let r = ray([0.25, 0.5, 1.0], [0.0, 0.0, -1.0]);
+        let h = tri().intersect(&r, f32::INFINITY).unwrap();
+        check_hit(&r, &h);
+        assert!((h.t - 1.0).abs() < 1e-6);
+        assert!(close(
+            Vec3::new(h.uv.x, h.uv.y, 0.0),
+            Vec3::new(0.25, 0.5, 0.0),
+            1e-6
+        ));
+        assert!(close(h.ng, Vec3::Z, 1e-6));
+    }
+
+    #[test]
+    fn misses_outside_edges_parallel_and_behind() {
+        let t = tri();
+        for o in [[0.6, 0.6, 1.0], [-0.1, 0.5, 1.0], [0.5, -0.1, 1.0]] {
+            assert!(t
+                .intersect(&ray(o, [0.0, 0.0, -1.0]), f32::INFINITY)
+                .is_none());
+        }
+        assert!(t
+            .intersect(&ray([0.2, 0.2, 1.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+            .is_none());
+        assert!(t
+            .intersect(&ray([0.2, 0.2, 1.0], [0.0, 0.0, 1.0]), f32::INFINITY)
+            .is_none());
+    }
+
+    #[test]
+    fn back_side_and_grazing() {
+        let h = tri()
+            .intersect(&ray([0.2, 0.2, -1.0], [0.0, 0.0, 1.0]), f32::INFINITY)
+            .unwrap();
+        assert!(close(h.ng, Vec3::Z, 1e-6), "geometric normal does not flip");
+        // a ray through a vertex grazes it
+        assert!(tri()
+            .intersect(&ray([0.0, 0.0, 1.0], [0.0, 0.0, -1.0]), f32::INFINITY)
+            .is_some());
+    }
+
+    #[test]
+    fn small_triangles_are_not_rejected() {
+        let s = 1e-4;
+        let t = Triangle::new(Vec3::ZERO, Vec3::X * s, Vec3::Y * s);
+        assert!(t
+            .intersect(
+                &ray([s / 4.0, s / 4.0, 1.0], [0.0, 0.0, -1.0]),
+                f32::INFINITY
+            )
+            .is_some());
+    }
+
+    #[test]
+    fn vertex_normals_interpolate() {
+        let mut t = tri();
+        t.normals = Some([Vec3::Z, Vec3::Z, Vec3::new(0.0, 1.0, 1.0).normalize()]);
+        let h = t
+            .intersect(&ray([0.0, 0.999, 1.0], [0.0, 0.0, -1.0]), 9.0)
+            .unwrap();
+        assert!(h.ns.y > 0.6 && close(h.ng, Vec3::Z, 1e-6));
+    }
+}
