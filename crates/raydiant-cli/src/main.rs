@@ -27,7 +27,7 @@ enum Command {
     Render {
         /// The scene file (TOML).
         scene: PathBuf,
-        /// Output image; overrides the scene's [output] file.
+        /// Output image; overrides `file` in the scene's `[output]` table.
         #[arg(short, long)]
         output: Option<PathBuf>,
         /// Image size WIDTHxHEIGHT, e.g. 800x600.
@@ -82,10 +82,10 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let bad_input = e.chain().any(|c| c.is::<InputError>());
+            let bad_input = e.downcast_ref::<InputError>().is_some();
             let msg: Vec<String> = e
                 .chain()
-                .filter(|c| !c.is::<InputError>())
+                .skip(bad_input as usize)
                 .map(|c| c.to_string())
                 .collect();
             eprintln!("raydiant: error: {}", msg.join(": "));
@@ -151,7 +151,9 @@ fn render(
                 "no output file: give -o FILE or set file in the scene's [output]"
             ))
         })?;
-    raydiant::check_output_path(&out).map_err(lib_err)?;
+    raydiant::check_output_path(&out)
+        .map_err(lib_err)
+        .context("cannot write the output image")?;
 
     let show = !quiet && std::io::stderr().is_terminal();
     let bar = ProgressBar::hidden();
@@ -175,7 +177,9 @@ fn render(
     };
     let done = raydiant::render(&scene, &options, Some(&progress)).map_err(lib_err)?;
     bar.finish_and_clear();
-    raydiant::write_image(&done.image, &out, &scene.output).map_err(lib_err)?;
+    raydiant::write_image(&done.image, &out, &scene.output)
+        .map_err(lib_err)
+        .context("cannot write the output image")?;
     if !quiet {
         let st = &done.stats;
         eprintln!(

@@ -26,6 +26,8 @@ pub enum CameraError {
     BadFov,
 }
 
+impl std::error::Error for CameraError {}
+
 impl std::fmt::Display for CameraError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {

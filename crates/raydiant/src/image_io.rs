@@ -47,7 +47,7 @@ fn encode(v: f32, enc: Encoding) -> u8 {
     }
     let e = match enc {
         Encoding::Srgb => linear_to_srgb(v.min(1.0)),
-        Encoding::Gamma(g) if g == 1.0 => v,
+        Encoding::Gamma(1.0) => v,
         Encoding::Gamma(g) => v.min(1.0).powf(1.0 / g),
     };
     (e.clamp(0.0, 1.0) * 255.0).round() as u8
@@ -84,9 +84,9 @@ impl Format {
 pub fn check_output_path(path: &Path) -> Result<(), Error> {
     Format::from_path(path)?;
     let tmp = temp_path(path);
-    std::fs::File::create(&tmp).map_err(|source| Error::Io {
+    std::fs::File::create(&tmp).map_err(|error| Error::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     let _ = std::fs::remove_file(&tmp);
     Ok(())
@@ -105,9 +105,9 @@ pub fn write_image(image: &Image, path: &Path, out: &OutputSettings) -> Result<(
     let format = Format::from_path(path)?;
     let rgb = image.to_rgb8(out);
     let tmp = temp_path(path);
-    let io_err = |source| Error::Io {
+    let io_err = |error| Error::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let result = (|| -> Result<(), Error> {
         let file = std::fs::File::create(&tmp).map_err(io_err)?;
@@ -146,9 +146,9 @@ pub fn write_image(image: &Image, path: &Path, out: &OutputSettings) -> Result<(
 
 /// Reads an 8-bit PNG or PPM (P3 or P6) as RGB bytes: for comparing renders with references.
 pub fn read_rgb8(path: &Path) -> Result<(u32, u32, Vec<u8>), Error> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+    let bytes = std::fs::read(path).map_err(|error| Error::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     let bad = |m: &str| Error::Image {
         path: path.to_path_buf(),

@@ -14,9 +14,12 @@
 //!
 //! A scene can also be built in code: see `examples/spheres.rs`.
 //!
-//! Data flow: scene file -> [`scene::desc::SceneDesc`] (serde) -> [`Scene`] -> [`render`]: tiles
+//! Data flow: scene file -> [`scene::desc::SceneDesc`] (serde) -> [`Scene`] -> [`render()`]: tiles
 //! in parallel, a camera ray per sample -> integrator ([`integrator::Whitted`]) -> [`Image`] ->
 //! [`write_image`].
+
+// `!(a <= b)` is how this crate says "not (a <= b), or a NaN": it is meant, not a slip.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod camera;
 pub mod error;

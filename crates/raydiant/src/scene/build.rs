@@ -18,9 +18,9 @@ use toml::Spanned;
 
 /// Reads and builds the scene file at `path`.
 pub fn load_scene(path: &Path) -> Result<Scene, Error> {
-    let src = std::fs::read_to_string(path).map_err(|source| Error::Io {
+    let src = std::fs::read_to_string(path).map_err(|error| Error::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     parse_scene(&src, path)
 }
@@ -33,7 +33,13 @@ pub fn parse_scene(src: &str, path: &Path) -> Result<Scene, Error> {
     };
     let desc: SceneDesc = toml::from_str(src).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
-        cx.err(span, e.message().trim_end().to_string())
+        let lines: Vec<&str> = e
+            .message()
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect();
+        cx.err(span, lines.join(": "))
     })?;
     cx.build(desc)
 }

@@ -21,6 +21,8 @@ pub enum PolygonError {
     NotConvex,
 }
 
+impl std::error::Error for PolygonError {}
+
 impl std::fmt::Display for PolygonError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {

@@ -1,0 +1,272 @@
+//! The command line, tested by running the binary: exit codes, messages, and files left behind.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn raydiant(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_raydiant"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("runs")
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A fresh folder for one test.
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("raydiant-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const CAMERA: &str = "[camera]\nposition = [0, 1, -5]\nlook_at = [0, 0, 0]\nfov = 40\n";
+
+/// Writes `scene.toml` with `body` after a valid camera, renders it, and checks that it fails with
+/// exit code 2, a one-line message holding each of `needles`, no panic and no image written.
+fn bad_scene(name: &str, body: &str, needles: &[&str]) {
+    let d = tmp(name);
+    std::fs::write(d.join("scene.toml"), format!("{CAMERA}{body}")).unwrap();
+    for cmd in [
+        &["check", "scene.toml"][..],
+        &["render", "scene.toml", "-o", "out.png"][..],
+    ] {
+        let out = raydiant(cmd, &d);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{name}: exit code; stderr: {err}"
+        );
+        assert!(!err.contains("panicked"), "{name}: panicked: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{name}: one line: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: {err:?} should contain {n:?}");
+        }
+    }
+    assert!(!d.join("out.png").exists(), "{name}: no image written");
+    let leftovers: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        leftovers.len(),
+        1,
+        "{name}: only the scene file remains: {leftovers:?}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn malformed_toml() {
+    bad_scene(
+        "malformed",
+        "[[sphere]\ncenter = [0, 0, 0]\n",
+        &["scene.toml:5:9", "invalid table header"],
+    );
+}
+
+#[test]
+fn unknown_key() {
+    bad_scene(
+        "unknown",
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\ncolour = 3\n",
+        &["scene.toml:8:1", "unknown field `colour`"],
+    );
+}
+
+#[test]
+fn name_that_refers_to_nothing() {
+    bad_scene(
+        "noname",
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"nope\"\n",
+        &["scene.toml:8:12", "unknown material \"nope\""],
+    );
+    bad_scene(
+        "nobody",
+        "[[point_light]]\nposition = [0, 2, 0]\nbody = \"ghost\"\n",
+        &["scene.toml:7:8", "\"ghost\""],
+    );
+}
+
+#[test]
+fn negative_radius() {
+    bad_scene(
+        "negradius",
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = -1\n",
+        &["scene.toml:7:10", "positive", "-1"],
+    );
+}
+
+#[test]
+fn zero_vector() {
+    bad_scene(
+        "zerovec",
+        "[[plane]]\npoint = [0, 0, 0]\nnormal = [0, 0, 0]\n",
+        &["scene.toml:7:10", "non-zero", "[0.0, 0.0, 0.0]"],
+    );
+}
+
+#[test]
+fn nan_and_infinity() {
+    bad_scene(
+        "nan",
+        "[[sphere]]\ncenter = [0, nan, 0]\nradius = 1\n",
+        &["scene.toml:6:10", "finite", "NaN"],
+    );
+    bad_scene(
+        "inf",
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = inf\n",
+        &["scene.toml:7:10", "inf"],
+    );
+}
+
+#[test]
+fn resolution_zero_and_too_large() {
+    bad_scene(
+        "res0",
+        "[render]\nresolution = [0, 10]\n",
+        &["scene.toml:6:14", "0x10"],
+    );
+    bad_scene(
+        "reshuge",
+        "[render]\nresolution = [100000, 100000]\n",
+        &["scene.toml:6:14", "100000x100000"],
+    );
+    let d = tmp("resflag");
+    std::fs::write(d.join("s.toml"), CAMERA).unwrap();
+    for r in ["0x5", "100000x100000", "12", "axb"] {
+        let out = raydiant(&["render", "s.toml", "-o", "o.png", "--resolution", r], &d);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("--resolution") && err.contains(r), "{err}");
+        assert!(!d.join("o.png").exists());
+    }
+}
+
+#[test]
+fn missing_scene_file() {
+    let d = tmp("missing");
+    let out = raydiant(&["render", "nothere.toml", "-o", "o.png"], &d);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        err.contains("nothere.toml") && err.contains("No such file"),
+        "{err}"
+    );
+    let out = raydiant(&["check", "nothere.toml"], &d);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn output_that_cannot_be_written() {
+    let d = tmp("unwritable");
+    std::fs::write(d.join("s.toml"), CAMERA).unwrap();
+    let out = raydiant(&["render", "s.toml", "-o", "no/such/dir/o.png"], &d);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("no/such/dir/o.png"), "{err}");
+    let out = raydiant(&["render", "s.toml", "-o", "o.gif"], &d);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("o.gif") && err.contains("gif"), "{err}");
+    let out = raydiant(&["render", "s.toml"], &d);
+    assert_eq!(out.status.code(), Some(2), "no output file given");
+}
+
+#[test]
+fn bad_flag_values_are_usage_errors() {
+    let d = tmp("flags");
+    std::fs::write(d.join("s.toml"), CAMERA).unwrap();
+    for args in [["--spp", "0"], ["--threads", "0"], ["--seed", "-1"]] {
+        let mut a = vec!["render", "s.toml", "-o", "o.png"];
+        a.extend(args);
+        assert_eq!(raydiant(&a, &d).status.code(), Some(2), "{args:?}");
+    }
+}
+
+#[test]
+fn renders_png_and_ppm_with_overrides() {
+    let d = tmp("ok");
+    let scene = root().join("scenes/whitted.toml");
+    let scene = scene.to_str().unwrap();
+    for name in ["w.png", "w.ppm"] {
+        let out = raydiant(
+            &[
+                "render",
+                scene,
+                "-o",
+                name,
+                "--resolution",
+                "40x30",
+                "--spp",
+                "2",
+                "--seed",
+                "3",
+            ],
+            &d,
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("40x30") && err.contains("rays/s"),
+            "summary: {err}"
+        );
+        let (w, h, _) = raydiant::read_rgb8(&d.join(name)).unwrap();
+        assert_eq!((w, h), (40, 30));
+    }
+    let out = raydiant(
+        &[
+            "render",
+            scene,
+            "-o",
+            "q.png",
+            "--resolution",
+            "8x8",
+            "--quiet",
+        ],
+        &d,
+    );
+    assert!(out.status.success());
+    assert!(out.stderr.is_empty(), "--quiet prints nothing");
+    let out = raydiant(&["check", scene], &d);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("ok"));
+}
+
+#[test]
+fn same_bytes_on_one_thread_and_four() {
+    let d = tmp("threads");
+    let scene = root().join("scenes/shapes.toml");
+    let scene = scene.to_str().unwrap();
+    for t in ["1", "4"] {
+        let out = raydiant(
+            &[
+                "render",
+                scene,
+                "-o",
+                &format!("t{t}.ppm"),
+                "--resolution",
+                "64x40",
+                "--spp",
+                "3",
+                "--threads",
+                t,
+                "-q",
+            ],
+            &d,
+        );
+        assert!(out.status.success());
+    }
+    assert_eq!(
+        std::fs::read(d.join("t1.ppm")).unwrap(),
+        std::fs::read(d.join("t4.ppm")).unwrap()
+    );
+}
