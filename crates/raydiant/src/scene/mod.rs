@@ -10,7 +10,7 @@ use crate::camera::Camera;
 use crate::light::Light;
 use crate::material::Material;
 use crate::math::{Aabb, Color, Ray, Transform, Vec2, Vec3};
-use crate::shape::Shape;
+use crate::shape::{Candidate, LocalHit, Shape};
 
 /// A shape placed in the world with a material.
 #[derive(Clone, Debug, PartialEq)]
@@ -52,18 +52,31 @@ impl Object {
         }
     }
 
-    /// The nearest hit with `0 < t < t_max`, in world coordinates. A transformed shape is hit by
-    /// the ray carried into its own space; its normals come back through the inverse transpose.
+    /// The nearest hit with `0 < t < t_max`: a transformed shape is hit by the ray carried into
+    /// its own space (where `t` means the same point).
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<(f32, Vec3, Vec3, Vec3, Vec2)> {
+    pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
         match &self.transform {
-            None => {
-                let h = self.shape.intersect(ray, t_max)?;
-                Some((h.t, h.p, h.ng, h.ns, h.uv))
-            }
+            None => self.shape.hit(ray, t_max),
+            Some(tr) => self.shape.hit(&tr.ray_to_local(ray), t_max),
+        }
+    }
+
+    /// The surface at a hit this object reported for `ray`, in world coordinates; normals come
+    /// back through the inverse transpose.
+    #[inline]
+    pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
+        match &self.transform {
+            None => self.shape.surface(ray, c),
             Some(tr) => {
-                let h = self.shape.intersect(&tr.ray_to_local(ray), t_max)?;
-                Some((h.t, tr.point(h.p), tr.normal(h.ng), tr.normal(h.ns), h.uv))
+                let h = self.shape.surface(&tr.ray_to_local(ray), c);
+                LocalHit {
+                    t: h.t,
+                    p: tr.point(h.p),
+                    ng: tr.normal(h.ng),
+                    ns: tr.normal(h.ns),
+                    uv: h.uv,
+                }
             }
         }
     }
@@ -201,21 +214,23 @@ impl Scene {
     /// The lecture's `intersect(ray)`: for each object, find the minimum `t > 0` where the ray
     /// hits it; the nearest over all objects wins.
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
-        let mut best = None;
+        let mut best: Option<(usize, Candidate)> = None;
         let mut t_best = t_max;
         for (i, obj) in self.objects.iter().enumerate() {
-            if let Some((t, p, ng, ns, uv)) = obj.intersect(ray, t_best) {
-                t_best = t;
-                best = Some((i, p, ng, ns, uv));
+            if let Some(c) = obj.hit(ray, t_best) {
+                t_best = c.t;
+                best = Some((i, c));
             }
         }
-        best.map(|(i, p, ng, ns, uv)| Hit {
-            t: t_best,
-            p,
-            ng,
-            ns,
-            uv,
-            front_face: ray.d.dot(ng) < 0.0,
+        let (i, c) = best?;
+        let h = self.objects[i].surface(ray, &c);
+        Some(Hit {
+            t: h.t,
+            p: h.p,
+            ng: h.ng,
+            ns: h.ns,
+            uv: h.uv,
+            front_face: ray.d.dot(h.ng) < 0.0,
             object: i as u32,
         })
     }
@@ -224,10 +239,7 @@ impl Scene {
     /// whose first hit is that body reaches the light (Heckbert's `intersect(P, U) == l`).
     pub fn occluded(&self, ray: &Ray, t_max: f32, body: Option<u32>) -> bool {
         match body {
-            None => self
-                .objects
-                .iter()
-                .any(|o| o.intersect(ray, t_max).is_some()),
+            None => self.objects.iter().any(|o| o.hit(ray, t_max).is_some()),
             Some(b) => match self.intersect(ray, t_max) {
                 Some(h) => h.object != b,
                 None => false,

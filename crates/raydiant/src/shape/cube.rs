@@ -1,7 +1,7 @@
 //! Axis-aligned box (`[[box]]` in a scene file; rotate it with a transform): the intersection of
 //! three slabs `min_i <= x_i <= max_i`.
 
-use super::LocalHit;
+use super::{Candidate, LocalHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -22,7 +22,7 @@ impl Cube {
     /// smaller. The ray is inside the box between the last entry and the first exit; the hit is the
     /// entry, or the exit when the ray starts inside. The normal is the axis of that slab.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+    pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
         let inv = ray.d.recip();
         let t0 = (self.min - ray.o) * inv;
         let t1 = (self.max - ray.o) * inv;
@@ -60,13 +60,31 @@ impl Cube {
         if !(t > 0.0 && t < t_max) {
             return None;
         }
+        Some(Candidate {
+            t,
+            u: 0.0,
+            v: 0.0,
+            part: axis as u32,
+        })
+    }
+
+    /// The normal is the hit slab's axis, pointing away from the box's middle.
+    #[inline]
+    pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
+        let (t, axis) = (c.t, c.part as usize);
         let p = ray.at(t);
         let mid = (self.min + self.max) * 0.5;
         let mut n = Vec3::ZERO;
         n[axis] = if p[axis] > mid[axis] { 1.0 } else { -1.0 };
         let rel = (p - self.min) / (self.max - self.min);
         let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
-        Some(LocalHit::flat(t, p, n, Vec2::new(rel[i], rel[j])))
+        LocalHit::flat(t, p, n, Vec2::new(rel[i], rel[j]))
+    }
+
+    /// The nearest hit with its surface details.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
     pub fn bounds(&self) -> Aabb {

@@ -1,7 +1,7 @@
 //! Finite cylinder with optional end caps: the lecture's `x^2 + y^2 - r^2 = 0, 0 < z < h`,
 //! in a frame whose z axis runs from `base` to `top`.
 
-use super::{plane_t, solve_quadratic, LocalHit};
+use super::{plane_t, solve_quadratic, Candidate, LocalHit};
 use crate::math::{orthonormal_basis, Aabb, Ray, Vec2, Vec3};
 use std::f32::consts::PI;
 
@@ -41,12 +41,12 @@ impl Cylinder {
     /// `(dx^2 + dy^2) t^2 + 2 (ox dx + oy dy) t + (ox^2 + oy^2 - r^2) = 0`; a root counts if its `z`
     /// is in `[0, h]`. Each cap is a disk: the plane `z = 0` or `z = h`, kept where `x^2 + y^2 <= r^2`.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+    pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
         let q = ray.o - self.base;
         let (ox, oy, oz) = (q.dot(self.ex), q.dot(self.ey), q.dot(self.axis));
         let (dx, dy, dz) = (ray.d.dot(self.ex), ray.d.dot(self.ey), ray.d.dot(self.axis));
         let r2 = self.radius * self.radius;
-        let mut best: Option<LocalHit> = None;
+        let mut best: Option<Candidate> = None;
         let mut t_best = t_max;
 
         let a = dx * dx + dy * dy;
@@ -60,15 +60,7 @@ impl Cylinder {
                 for t in [t0, t1] {
                     let z = oz + t * dz;
                     if t > 0.0 && t < t_best && (0.0..=self.height).contains(&z) {
-                        let (x, y) = (ox + t * dx, oy + t * dy);
-                        let n = (self.ex * x + self.ey * y).normalize();
-                        let u = 0.5 + y.atan2(x) / (2.0 * PI);
-                        best = Some(LocalHit::flat(
-                            t,
-                            ray.at(t),
-                            n,
-                            Vec2::new(u, z / self.height),
-                        ));
+                        best = Some(Candidate::at(t));
                         t_best = t;
                         break;
                     }
@@ -76,20 +68,55 @@ impl Cylinder {
             }
         }
         if self.capped {
-            for (k, n) in [(0.0, -self.axis), (self.height, self.axis)] {
+            for (part, k) in [(1, 0.0), (2, self.height)] {
                 // plane z = k in the local frame: axis . (x - base) = k
                 let kk = k + self.axis.dot(self.base);
                 if let Some(t) = plane_t(ray, self.axis, kk, t_best) {
                     let (x, y) = (ox + t * dx, oy + t * dy);
                     if x * x + y * y <= r2 {
-                        let uv = Vec2::new((x * x + y * y).sqrt() / self.radius, k / self.height);
-                        best = Some(LocalHit::flat(t, ray.at(t), n, uv));
+                        best = Some(Candidate {
+                            t,
+                            u: 0.0,
+                            v: 0.0,
+                            part,
+                        });
                         t_best = t;
                     }
                 }
             }
         }
         best
+    }
+
+    /// Side (part 0): the normal is the radial direction `(x, y, 0) / r`; caps (parts 1 and 2):
+    /// `-axis` and `+axis`.
+    #[inline]
+    pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
+        let p = ray.at(c.t);
+        let q = p - self.base;
+        let (x, y, z) = (q.dot(self.ex), q.dot(self.ey), q.dot(self.axis));
+        match c.part {
+            0 => {
+                let n = (self.ex * x + self.ey * y).normalize();
+                let u = 0.5 + y.atan2(x) / (2.0 * PI);
+                LocalHit::flat(c.t, p, n, Vec2::new(u, (z / self.height).clamp(0.0, 1.0)))
+            }
+            part => {
+                let (n, v) = if part == 1 {
+                    (-self.axis, 0.0)
+                } else {
+                    (self.axis, 1.0)
+                };
+                let uv = Vec2::new((x * x + y * y).sqrt() / self.radius, v);
+                LocalHit::flat(c.t, p, n, uv)
+            }
+        }
+    }
+
+    /// The nearest hit with its surface details.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
     pub fn bounds(&self) -> Aabb {

@@ -1,6 +1,6 @@
 //! Disk (or annulus): the plane `n . (x - c) = 0`, kept where `inner <= |x - c| <= radius`.
 
-use super::{plane_t, LocalHit};
+use super::{plane_t, Candidate, LocalHit};
 use crate::math::{orthonormal_basis, Aabb, Ray, Vec2, Vec3};
 use std::f32::consts::PI;
 
@@ -30,18 +30,36 @@ impl Disk {
 
     /// Ray-plane `t`, then a distance test in the plane. uv = (r / radius, angle / 2 pi).
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+    pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
         let t = plane_t(ray, self.normal, self.normal.dot(self.center), t_max)?;
-        let p = ray.at(t);
-        let q = p - self.center;
+        let q = ray.at(t) - self.center;
         let (x, y) = (q.dot(self.tangent), q.dot(self.bitangent));
         let r2 = x * x + y * y;
         if r2 > self.radius * self.radius || r2 < self.inner_radius * self.inner_radius {
             return None;
         }
-        let phi = y.atan2(x);
-        let uv = Vec2::new(r2.sqrt() / self.radius, 0.5 + phi / (2.0 * PI));
-        Some(LocalHit::flat(t, p, self.normal, uv))
+        Some(Candidate {
+            t,
+            u: x,
+            v: y,
+            part: 0,
+        })
+    }
+
+    #[inline]
+    pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
+        let (x, y) = (c.u, c.v);
+        let uv = Vec2::new(
+            (x * x + y * y).sqrt() / self.radius,
+            0.5 + y.atan2(x) / (2.0 * PI),
+        );
+        LocalHit::flat(c.t, ray.at(c.t), self.normal, uv)
+    }
+
+    /// The nearest hit with its surface details.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
     pub fn bounds(&self) -> Aabb {

@@ -51,6 +51,31 @@ impl LocalHit {
     }
 }
 
+/// A hit found by [`Shape::hit`]: enough to rebuild the surface details with [`Shape::surface`]
+/// once the nearest hit over all shapes is known (most hits a ray finds are not the nearest, and
+/// their normals and uv would be wasted work).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    pub t: f32,
+    /// Shape-specific coordinates of the hit (a triangle's barycentrics, a quad's edge coordinates).
+    pub u: f32,
+    pub v: f32,
+    /// Which part of the shape was hit (a cylinder's side or caps, a box's slab axis).
+    pub part: u32,
+}
+
+impl Candidate {
+    #[inline]
+    pub fn at(t: f32) -> Candidate {
+        Candidate {
+            t,
+            u: 0.0,
+            v: 0.0,
+            part: 0,
+        }
+    }
+}
+
 /// Every kind of shape: a closed set, so an enum (no virtual call per ray).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
@@ -65,19 +90,41 @@ pub enum Shape {
 }
 
 impl Shape {
-    /// The nearest hit with `0 < t < t_max`, if any.
+    /// The nearest hit with `0 < t < t_max`, if any: only the ray parameter and what
+    /// [`Shape::surface`] needs.
+    #[inline]
+    pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
+        match self {
+            Shape::Sphere(s) => s.hit(ray, t_max),
+            Shape::Plane(s) => s.hit(ray, t_max),
+            Shape::Disk(s) => s.hit(ray, t_max),
+            Shape::Cylinder(s) => s.hit(ray, t_max),
+            Shape::Triangle(s) => s.hit(ray, t_max),
+            Shape::Polygon(s) => s.hit(ray, t_max),
+            Shape::Quad(s) => s.hit(ray, t_max),
+            Shape::Cube(s) => s.hit(ray, t_max),
+        }
+    }
+
+    /// Point, normals and uv of a hit that [`Shape::hit`] found for the same ray.
+    #[inline]
+    pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
+        match self {
+            Shape::Sphere(s) => s.surface(ray, c),
+            Shape::Plane(s) => s.surface(ray, c),
+            Shape::Disk(s) => s.surface(ray, c),
+            Shape::Cylinder(s) => s.surface(ray, c),
+            Shape::Triangle(s) => s.surface(ray, c),
+            Shape::Polygon(s) => s.surface(ray, c),
+            Shape::Quad(s) => s.surface(ray, c),
+            Shape::Cube(s) => s.surface(ray, c),
+        }
+    }
+
+    /// The nearest hit with `0 < t < t_max` and its surface details.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
-        match self {
-            Shape::Sphere(s) => s.intersect(ray, t_max),
-            Shape::Plane(s) => s.intersect(ray, t_max),
-            Shape::Disk(s) => s.intersect(ray, t_max),
-            Shape::Cylinder(s) => s.intersect(ray, t_max),
-            Shape::Triangle(s) => s.intersect(ray, t_max),
-            Shape::Polygon(s) => s.intersect(ray, t_max),
-            Shape::Quad(s) => s.intersect(ray, t_max),
-            Shape::Cube(s) => s.intersect(ray, t_max),
-        }
+        self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
     /// A box around the shape in its own coordinates ([`Aabb::INFINITE`] for the plane).

@@ -1,6 +1,6 @@
 //! Infinite plane: the lecture's implicit form `n . x + d = 0`, here `n . (x - p0) = 0`.
 
-use super::{plane_t, LocalHit};
+use super::{plane_t, Candidate, LocalHit};
 use crate::math::{orthonormal_basis, Ray, Vec2, Vec3};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -28,12 +28,22 @@ impl Plane {
     /// `t = n.(p0 - S) / n.c`; uv are the hit's coordinates along two axes in the plane, in scene
     /// units, so a checkerboard of scale 1 has unit squares.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
-        let t = plane_t(ray, self.normal, self.normal.dot(self.point), t_max)?;
-        let p = ray.at(t);
+    pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
+        plane_t(ray, self.normal, self.normal.dot(self.point), t_max).map(Candidate::at)
+    }
+
+    #[inline]
+    pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
+        let p = ray.at(c.t);
         let q = p - self.point;
         let uv = Vec2::new(q.dot(self.tangent), q.dot(self.bitangent));
-        Some(LocalHit::flat(t, p, self.normal, uv))
+        LocalHit::flat(c.t, p, self.normal, uv)
+    }
+
+    /// The nearest hit with its surface details.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 }
 

@@ -1,7 +1,7 @@
 //! Convex polygon: the lecture's recipe "plug the ray into the plane, solve for t, then check that
 //! the point falls within the polygon".
 
-use super::{plane_t, LocalHit};
+use super::{plane_t, Candidate, LocalHit};
 use crate::math::{orthonormal_basis, Aabb, Ray, Vec2, Vec3};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -77,7 +77,7 @@ impl Polygon {
     /// Inside a convex polygon the point is on the left of every edge (seen along the normal):
     /// `((V_{i+1} - V_i) x (P - V_i)) . n >= 0` for all `i`.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+    pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
         let v0 = self.vertices[0];
         let t = plane_t(ray, self.normal, self.normal.dot(v0), t_max)?;
         let p = ray.at(t);
@@ -89,9 +89,21 @@ impl Polygon {
                 return None;
             }
         }
-        let q = p - v0;
+        Some(Candidate::at(t))
+    }
+
+    #[inline]
+    pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
+        let p = ray.at(c.t);
+        let q = p - self.vertices[0];
         let uv = Vec2::new(q.dot(self.tangent), q.dot(self.bitangent));
-        Some(LocalHit::flat(t, p, self.normal, uv))
+        LocalHit::flat(c.t, p, self.normal, uv)
+    }
+
+    /// The nearest hit with its surface details.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
     pub fn bounds(&self) -> Aabb {

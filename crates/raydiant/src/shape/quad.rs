@@ -1,6 +1,6 @@
 //! Quad (parallelogram): `corner + a edge_u + b edge_v` for `a, b` in `[0, 1]`.
 
-use super::{plane_t, LocalHit};
+use super::{plane_t, Candidate, LocalHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -30,7 +30,7 @@ impl Quad {
     /// crossing with `v` and `u` and dotting with `w` isolates the coefficients:
     /// `a = w . (q x v)`, `b = w . (u x q)`.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+    pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
         let t = plane_t(ray, self.normal, self.normal.dot(self.corner), t_max)?;
         let p = ray.at(t);
         let q = p - self.corner;
@@ -39,7 +39,23 @@ impl Quad {
         if !(0.0..=1.0).contains(&a) || !(0.0..=1.0).contains(&b) {
             return None;
         }
-        Some(LocalHit::flat(t, p, self.normal, Vec2::new(a, b)))
+        Some(Candidate {
+            t,
+            u: a,
+            v: b,
+            part: 0,
+        })
+    }
+
+    #[inline]
+    pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
+        LocalHit::flat(c.t, ray.at(c.t), self.normal, Vec2::new(c.u, c.v))
+    }
+
+    /// The nearest hit with its surface details.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
     pub fn bounds(&self) -> Aabb {

@@ -1,6 +1,6 @@
 //! Sphere: the lecture's implicit surface `|p - p_c|^2 = r^2`.
 
-use super::{nearest_root, solve_quadratic, LocalHit};
+use super::{nearest_root, solve_quadratic, Candidate, LocalHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 use std::f32::consts::PI;
 
@@ -22,7 +22,7 @@ impl Sphere {
     /// not cancel catastrophically for a small sphere far away (Ray Tracing Gems, ch. 7).
     /// The stable solver then gives both roots accurately; the nearest positive one is the hit.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+    pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
         let f = ray.o - self.center;
         let a = ray.d.dot(ray.d);
         let b = ray.d.dot(f);
@@ -30,13 +30,25 @@ impl Sphere {
         let l = f - ray.d * (b / a);
         let disc = a * (self.radius * self.radius - l.dot(l));
         let t = nearest_root(solve_quadratic(a, b, cc, disc)?, t_max)?;
+        Some(Candidate::at(t))
+    }
+
+    /// The normal is `(p - p_c) / r`; uv are longitude and colatitude, with +y as the pole.
+    #[inline]
+    pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
+        let t = c.t;
         let p = ray.at(t);
         let n = (p - self.center) / self.radius;
         let n = n.normalize();
-        // uv: longitude and colatitude, with +y as the pole
         let u = 0.5 + n.z.atan2(n.x) / (2.0 * PI);
         let v = n.y.clamp(-1.0, 1.0).acos() / PI;
-        Some(LocalHit::flat(t, p, n, Vec2::new(u, v)))
+        LocalHit::flat(t, p, n, Vec2::new(u, v))
+    }
+
+    /// The nearest hit with its surface details.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
     pub fn bounds(&self) -> Aabb {

@@ -1,6 +1,6 @@
 //! Triangle: the lecture's barycentric form and its solution by Cramer's rule (Moller-Trumbore).
 
-use super::LocalHit;
+use super::{Candidate, LocalHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -36,8 +36,15 @@ impl Triangle {
     /// `E1 = B - A`, `E2 = C - A`, `S = O - A`, `P = D x E2`, `Q = S x E1`, gives
     /// `(t, u, v) = (Q.E2, P.S, Q.D) / (P.E1)`. The hit is inside when `u >= 0, v >= 0, u + v <= 1`.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+    pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
         let (t, u, v) = moller_trumbore(ray, self.a, self.b, self.c, t_max)?;
+        Some(Candidate { t, u, v, part: 0 })
+    }
+
+    /// The point, normals and uv at the barycentrics `(u, v)` of the hit.
+    #[inline]
+    pub fn surface(&self, _ray: &Ray, c: &Candidate) -> LocalHit {
+        let (t, u, v) = (c.t, c.u, c.v);
         let e1 = self.b - self.a;
         let e2 = self.c - self.a;
         let ng = e1.cross(e2).normalize();
@@ -60,13 +67,19 @@ impl Triangle {
             Some([ua, ub, uc]) => *ua * w + *ub * u + *uc * v,
             None => Vec2::new(u, v),
         };
-        Some(LocalHit {
+        LocalHit {
             t,
             p: self.a * w + self.b * u + self.c * v,
             ng,
             ns,
             uv,
-        })
+        }
+    }
+
+    /// The nearest hit with its surface details.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
     pub fn bounds(&self) -> Aabb {
