@@ -287,3 +287,145 @@ impl Scene {
         Color::ZERO
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::{Cube, Cylinder, Disk, Plane, Polygon, Quad, Sphere, Triangle};
+    use glam::Affine3A;
+
+    /// Each shape placed by a transform is hit where the same shape built directly in world
+    /// coordinates is hit, with the same normal.
+    #[test]
+    fn transformed_shapes_agree_with_shapes_built_in_place() {
+        // a rigid motion plus uniform scale: maps each shape to a shape of the same kind
+        let m = Affine3A::from_translation(glam::Vec3::new(0.5, -1.0, 3.0))
+            * Affine3A::from_rotation_y(90f32.to_radians())
+            * Affine3A::from_scale(glam::Vec3::splat(2.0));
+        let t = Transform::new(m).unwrap();
+        let p = |v: Vec3| t.point(v);
+        let d = |v: Vec3| t.m.transform_vector3a(v);
+        let pairs: Vec<(Shape, Shape)> = vec![
+            (
+                Shape::Sphere(Sphere::new(Vec3::new(0.1, 0.2, 0.3), 0.7)),
+                Shape::Sphere(Sphere::new(p(Vec3::new(0.1, 0.2, 0.3)), 1.4)),
+            ),
+            (
+                Shape::Plane(Plane::new(Vec3::ZERO, Vec3::Y)),
+                Shape::Plane(Plane::new(p(Vec3::ZERO), d(Vec3::Y))),
+            ),
+            (
+                Shape::Disk(Disk::new(Vec3::ZERO, Vec3::Z, 1.0, 0.2)),
+                Shape::Disk(Disk::new(p(Vec3::ZERO), d(Vec3::Z), 2.0, 0.4)),
+            ),
+            (
+                Shape::Cylinder(Cylinder::new(Vec3::ZERO, Vec3::Y, 0.5, true)),
+                Shape::Cylinder(Cylinder::new(p(Vec3::ZERO), p(Vec3::Y), 1.0, true)),
+            ),
+            (
+                Shape::Triangle(Triangle::new(Vec3::ZERO, Vec3::X, Vec3::Y)),
+                Shape::Triangle(Triangle::new(p(Vec3::ZERO), p(Vec3::X), p(Vec3::Y))),
+            ),
+            (
+                Shape::Polygon(
+                    Polygon::new(vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y])
+                        .unwrap(),
+                ),
+                Shape::Polygon(
+                    Polygon::new(vec![
+                        p(Vec3::ZERO),
+                        p(Vec3::X),
+                        p(Vec3::new(1.0, 1.0, 0.0)),
+                        p(Vec3::Y),
+                    ])
+                    .unwrap(),
+                ),
+            ),
+            (
+                Shape::Quad(Quad::new(Vec3::ZERO, Vec3::X, Vec3::Z)),
+                Shape::Quad(Quad::new(p(Vec3::ZERO), d(Vec3::X), d(Vec3::Z))),
+            ),
+            (
+                Shape::Cube(Cube::new(Vec3::splat(-0.5), Vec3::new(0.5, 1.0, 0.25))),
+                Shape::Cube(Cube::new(
+                    p(Vec3::splat(-0.5)),
+                    p(Vec3::new(0.5, 1.0, 0.25)),
+                )),
+            ),
+        ];
+        for (local, world) in pairs {
+            let kind = local.kind();
+            let a = Object::new(local, 0).with_transform(t);
+            let b = Object::new(world, 0);
+            let target = a.bounds();
+            let centre = if target.is_finite() {
+                (target.min + target.max) * 0.5
+            } else {
+                p(Vec3::ZERO)
+            };
+            let (mut hits, mut mismatches) = (0, 0);
+            for i in 0..400u32 {
+                let u = |k: u32| crate::sampler::uniform(5, i, k, 0, 0) * 2.0 - 1.0;
+                let o = centre + Vec3::new(u(0), u(1), u(2)).normalize() * 8.0;
+                let aim = centre + Vec3::new(u(3), u(4), u(5)) * 1.5;
+                let ray = Ray::new(o, (aim - o).normalize());
+                match (a.hit(&ray, f32::INFINITY), b.hit(&ray, f32::INFINITY)) {
+                    (None, None) => {}
+                    (Some(ca), Some(cb)) => {
+                        hits += 1;
+                        assert!((ca.t - cb.t).abs() < 1e-3, "{kind}: t {} vs {}", ca.t, cb.t);
+                        let (ha, hb) = (a.surface(&ray, &ca), b.surface(&ray, &cb));
+                        assert!((ha.p - hb.p).length() < 1e-3, "{kind}: point");
+                        assert!(
+                            (ha.ng - hb.ng).length() < 1e-3,
+                            "{kind}: normal {:?} vs {:?}",
+                            ha.ng,
+                            hb.ng
+                        );
+                    }
+                    // a ray that grazes an edge may fall either way, by rounding
+                    _ => mismatches += 1,
+                }
+            }
+            assert!(hits > 40, "{kind}: the rays should hit often ({hits})");
+            assert!(
+                mismatches <= 2,
+                "{kind}: {mismatches} rays hit one and miss the other"
+            );
+        }
+    }
+
+    #[test]
+    fn shadow_feelers_stop_at_opaque_objects_and_pass_filtering_ones() {
+        let cam = crate::Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap();
+        let mut s = Scene::new(cam);
+        let glass = s.add_material(crate::material::Material {
+            transmit: Color::splat(0.5),
+            transmit_shadows: true,
+            ..Default::default()
+        });
+        s.objects.push(Object::new(
+            Shape::Sphere(Sphere::new(Vec3::new(0.0, 0.0, 5.0), 1.0)),
+            glass,
+        ));
+        let ray = Ray::new(Vec3::ZERO, Vec3::Z);
+        // two crossings of a sphere that passes half: a quarter gets through
+        let through = s.shadow_transmittance(&ray, 10.0, None);
+        assert!(
+            (through - Color::splat(0.25)).length() < 1e-6,
+            "{through:?}"
+        );
+        assert_eq!(
+            s.shadow_transmittance(&ray, 3.0, None),
+            Color::ONE,
+            "light before it"
+        );
+        s.materials[glass as usize].transmit_shadows = false;
+        assert_eq!(s.shadow_transmittance(&ray, 10.0, None), Color::ZERO);
+        assert_eq!(
+            s.shadow_transmittance(&ray, 10.0, Some(0)),
+            Color::ONE,
+            "the light's own body"
+        );
+    }
+}
