@@ -18,6 +18,9 @@ pub enum Error {
         column: usize,
         message: String,
     },
+    /// A mesh file is malformed, truncated or of an unknown kind.
+    #[error("{}: {message}", path.display())]
+    Mesh { path: PathBuf, message: String },
     /// A render or output option is out of range.
     #[error("{0}")]
     Options(String),

@@ -21,6 +21,7 @@
 // `!(a <= b)` is how this crate says "not (a <= b), or a NaN": it is meant, not a slip.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod accel;
 pub mod camera;
 pub mod error;
 pub mod image_io;

@@ -31,8 +31,7 @@ impl Whitted {
     }
 
     fn shade(&self, scene: &Scene, ray: &Ray, hit: &Hit, depth: u32, stats: &mut Stats) -> Color {
-        let obj = &scene.objects[hit.object as usize];
-        let m = &scene.materials[obj.material as usize];
+        let m = &scene.materials[hit.material as usize];
         // Leaving a solid, the ray meets the back of the surface: flip the normals so they face the
         // ray (Heckbert's `if (d < 0) N = -N`), and the relative index becomes `1 / ior`.
         let (n, ng, eta) = if hit.front_face {

@@ -2,18 +2,20 @@
 //! descriptions into shapes, materials and lights. Every error names the file, line and column.
 
 use super::desc::*;
+use super::import;
 use super::{Background, Encoding, Object, OutputSettings, RenderSettings, Scene};
 use crate::camera::Camera;
 use crate::error::Error;
 use crate::light::{Falloff, Light};
 use crate::material::{Material, TotalInternalReflection};
 use crate::math::{Affine3A, Color, Transform, Vec2, Vec3};
-use crate::shape::{Cube, Cylinder, Disk, Plane, Polygon, Quad, Shape, Sphere, Triangle};
+use crate::shape::{Cube, Cylinder, Disk, Mesh, Plane, Polygon, Quad, Shape, Sphere, Triangle};
 use crate::texture::Texture;
 use glam::{Mat3A, Mat4};
 use std::collections::HashMap;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use toml::Spanned;
 
 /// Reads and builds the scene file at `path`.
@@ -251,6 +253,10 @@ impl Cx<'_> {
             }
         });
 
+        self.meshes(&d, &mut scene, &material, &mut names)?;
+
+        self.meshes(&d, &mut scene, &material, &mut names)?;
+
         let falloff = |f: FalloffDesc| match f {
             FalloffDesc::InverseSquare => Falloff::InverseSquare,
             FalloffDesc::None => Falloff::None,
@@ -312,7 +318,82 @@ impl Cx<'_> {
                 cos_inner: (outer - ld.soft_edge.0).to_radians().cos(),
             });
         }
+        scene.commit();
         Ok(scene)
+    }
+
+    /// `[[mesh]]` objects. A file placed several times is loaded once and shared (instancing).
+    fn meshes(
+        &self,
+        d: &SceneDesc,
+        scene: &mut Scene,
+        material: &dyn Fn(&Option<Spanned<String>>) -> Result<u32, Error>,
+        names: &mut HashMap<String, u32>,
+    ) -> Result<(), Error> {
+        let base = self.file.parent().unwrap_or(Path::new("."));
+        // (path, smooth) -> mesh and the scene materials of its slots
+        let mut cache: HashMap<(PathBuf, bool), (Arc<Mesh>, Vec<u32>)> = HashMap::new();
+        for item in &d.mesh {
+            let o = item.get_ref();
+            let path = base.join(o.file.get_ref());
+            let key = (
+                std::fs::canonicalize(&path).unwrap_or(path.clone()),
+                o.smooth,
+            );
+            let (mesh, slots) = match cache.get(&key) {
+                Some(hit) => hit.clone(),
+                None => {
+                    let file = import::load_mesh(&path)
+                        .map_err(|e| self.err(o.file.span(), format!("mesh: {e}")))?;
+                    let mut data = file.data;
+                    if !o.smooth {
+                        data.normals.clear();
+                    }
+                    let mesh = Arc::new(Mesh::new(data));
+                    if mesh.degenerate > 0 {
+                        scene.warnings.push(format!(
+                            "{}: skipped {} degenerate triangles",
+                            path.display(),
+                            mesh.degenerate
+                        ));
+                    }
+                    if mesh.triangle_count() == 0 {
+                        return Err(self.err(
+                            o.file.span(),
+                            format!("mesh {}: has no triangles", path.display()),
+                        ));
+                    }
+                    let mut slots: Vec<u32> = file
+                        .materials
+                        .into_iter()
+                        .map(|(_, m)| scene.add_material(m))
+                        .collect();
+                    if !slots.is_empty() {
+                        slots.push(0); // triangles with no material: the default
+                    }
+                    cache.insert(key, (mesh.clone(), slots.clone()));
+                    (mesh, slots)
+                }
+            };
+            let mut obj = Object::new(Shape::Mesh(mesh), material(&o.material)?);
+            if o.material.is_none() {
+                obj.slot_materials = slots;
+            }
+            if let Some(t) = &o.transform {
+                obj.transform = Some(self.transform(t)?);
+            }
+            if let Some(n) = &o.name {
+                let idx = scene.objects.len() as u32;
+                if names.insert(n.get_ref().clone(), idx).is_some() {
+                    return Err(
+                        self.err(n.span(), format!("two objects are named {:?}", n.get_ref()))
+                    );
+                }
+                obj.name = Some(n.get_ref().clone());
+            }
+            scene.objects.push(obj);
+        }
+        Ok(())
     }
 
     fn material(

@@ -256,6 +256,8 @@ pub struct SceneDesc {
     #[serde(default, rename = "box")]
     pub cube: Vec<Spanned<BoxDesc>>,
     #[serde(default)]
+    pub mesh: Vec<Spanned<MeshDesc>>,
+    #[serde(default)]
     pub point_light: Vec<Spanned<PointLightDesc>>,
     #[serde(default)]
     pub directional_light: Vec<Spanned<DirectionalLightDesc>>,
@@ -498,6 +500,13 @@ object_desc!(QuadDesc {
 object_desc!(BoxDesc {
     min: Vec3D,
     max: Vec3D
+});
+object_desc!(MeshDesc {
+    /// An `.obj` or `.ply` file, relative to the scene file.
+    file: Spanned<String>,
+    /// Use the file's vertex normals (smooth shading) when it has them.
+    #[serde(default = "yes")]
+    smooth: bool,
 });
 
 fn zero_nn() -> NonNegative {

@@ -3,9 +3,11 @@
 
 mod build;
 pub mod desc;
+pub mod import;
 
 pub use build::{load_scene, parse_scene};
 
+use crate::accel::bvh::{BuildOptions, Bvh, RayInv};
 use crate::camera::Camera;
 use crate::light::Light;
 use crate::material::Material;
@@ -20,6 +22,9 @@ pub struct Object {
     pub transform: Option<Transform>,
     /// Index into [`Scene::materials`].
     pub material: u32,
+    /// For a mesh with several materials: the scene material of each of the mesh's material
+    /// slots (empty: `material` everywhere).
+    pub slot_materials: Vec<u32>,
     pub name: Option<String>,
 }
 
@@ -29,6 +34,7 @@ impl Object {
             shape,
             transform: None,
             material,
+            slot_materials: Vec::new(),
             name: None,
         }
     }
@@ -59,6 +65,27 @@ impl Object {
         match &self.transform {
             None => self.shape.hit(ray, t_max),
             Some(tr) => self.shape.hit(&tr.ray_to_local(ray), t_max),
+        }
+    }
+
+    /// Is the object hit anywhere in `(0, t_max)`?
+    #[inline]
+    pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
+        match &self.transform {
+            None => self.shape.occluded(ray, t_max),
+            Some(tr) => self.shape.occluded(&tr.ray_to_local(ray), t_max),
+        }
+    }
+
+    /// The material at a hit: the object's, or that of the mesh triangle's material slot.
+    #[inline]
+    pub fn material_at(&self, c: &Candidate) -> u32 {
+        match &self.shape {
+            Shape::Mesh(m) if !self.slot_materials.is_empty() => m
+                .material_slot(c.part)
+                .and_then(|s| self.slot_materials.get(s as usize).copied())
+                .unwrap_or(self.material),
+            _ => self.material,
         }
     }
 
@@ -96,6 +123,8 @@ pub struct Hit {
     pub front_face: bool,
     /// Index into [`Scene::objects`].
     pub object: u32,
+    /// Index into [`Scene::materials`].
+    pub material: u32,
 }
 
 /// What a ray that hits nothing sees.
@@ -188,6 +217,23 @@ pub struct Scene {
     pub ambient_light: Color,
     pub settings: RenderSettings,
     pub output: OutputSettings,
+    /// Things worth telling the user that did not stop the scene from loading (degenerate
+    /// triangles skipped, ...).
+    pub warnings: Vec<String>,
+    /// The BVH over the objects; rebuilt by [`Scene::commit`].
+    accel: SceneAccel,
+}
+
+/// The instance level: a BVH over the objects that have finite bounds, and a list of those that
+/// do not (infinite planes).
+#[derive(Clone, Debug, Default, PartialEq)]
+struct SceneAccel {
+    bvh: Bvh,
+    /// Object indices in BVH order.
+    order: Vec<u32>,
+    unbounded: Vec<u32>,
+    /// Number of objects when it was built, to notice objects added since.
+    built_for: usize,
 }
 
 impl Scene {
@@ -202,7 +248,34 @@ impl Scene {
             ambient_light: Color::ZERO,
             settings: RenderSettings::default(),
             output: OutputSettings::default(),
+            warnings: Vec::new(),
+            accel: SceneAccel::default(),
         }
+    }
+
+    /// Builds the BVH over the objects. Call it after adding or moving objects; [`crate::render`]
+    /// does it on a copy when the scene has more objects than when it was last committed.
+    pub fn commit(&mut self) {
+        let boxes: Vec<Aabb> = self.objects.iter().map(|o| o.bounds()).collect();
+        let unbounded = (0..self.objects.len() as u32)
+            .filter(|&i| !boxes[i as usize].is_finite())
+            .collect();
+        let options = BuildOptions {
+            max_leaf: 2,
+            ..BuildOptions::default()
+        };
+        let (bvh, order) = Bvh::build(&boxes, options);
+        self.accel = SceneAccel {
+            bvh,
+            order,
+            unbounded,
+            built_for: self.objects.len(),
+        };
+    }
+
+    /// True when objects were added since the last [`Scene::commit`].
+    pub fn needs_commit(&self) -> bool {
+        self.accel.built_for != self.objects.len()
     }
 
     /// Adds a material and returns its index, for [`Object::new`].
@@ -214,16 +287,25 @@ impl Scene {
     /// The lecture's `intersect(ray)`: for each object, find the minimum `t > 0` where the ray
     /// hits it; the nearest over all objects wins.
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
-        let mut best: Option<(usize, Candidate)> = None;
+        debug_assert!(!self.needs_commit(), "Scene::commit after adding objects");
+        let mut best: Option<(u32, Candidate)> = None;
         let mut t_best = t_max;
-        for (i, obj) in self.objects.iter().enumerate() {
-            if let Some(c) = obj.hit(ray, t_best) {
+        for &i in &self.accel.unbounded {
+            if let Some(c) = self.objects[i as usize].hit(ray, t_best) {
                 t_best = c.t;
                 best = Some((i, c));
             }
         }
+        let inv = RayInv::new(ray);
+        self.accel.bvh.closest(&inv, t_best, |k, t_max| {
+            let i = self.accel.order[k as usize];
+            let c = self.objects[i as usize].hit(ray, t_max)?;
+            best = Some((i, c));
+            Some(c.t)
+        });
         let (i, c) = best?;
-        let h = self.objects[i].surface(ray, &c);
+        let obj = &self.objects[i as usize];
+        let h = obj.surface(ray, &c);
         Some(Hit {
             t: h.t,
             p: h.p,
@@ -231,7 +313,8 @@ impl Scene {
             ns: h.ns,
             uv: h.uv,
             front_face: ray.d.dot(h.ng) < 0.0,
-            object: i as u32,
+            object: i,
+            material: obj.material_at(&c),
         })
     }
 
@@ -239,7 +322,15 @@ impl Scene {
     /// whose first hit is that body reaches the light (Heckbert's `intersect(P, U) == l`).
     pub fn occluded(&self, ray: &Ray, t_max: f32, body: Option<u32>) -> bool {
         match body {
-            None => self.objects.iter().any(|o| o.hit(ray, t_max).is_some()),
+            None => {
+                self.accel
+                    .unbounded
+                    .iter()
+                    .any(|&i| self.objects[i as usize].occluded(ray, t_max))
+                    || self.accel.bvh.any(&RayInv::new(ray), t_max, |k, t_max| {
+                        self.objects[self.accel.order[k as usize] as usize].occluded(ray, t_max)
+                    })
+            }
             Some(b) => match self.intersect(ray, t_max) {
                 Some(h) => h.object != b,
                 None => false,
@@ -269,7 +360,7 @@ impl Scene {
             if Some(h.object) == body {
                 return through;
             }
-            let m = &self.materials[self.objects[h.object as usize].material as usize];
+            let m = &self.materials[h.material as usize];
             if !m.transmit_shadows {
                 return Color::ZERO;
             }
@@ -408,6 +499,7 @@ mod tests {
             Shape::Sphere(Sphere::new(Vec3::new(0.0, 0.0, 5.0), 1.0)),
             glass,
         ));
+        s.commit();
         let ray = Ray::new(Vec3::ZERO, Vec3::Z);
         // two crossings of a sphere that passes half: a quarter gets through
         let through = s.shadow_transmittance(&ray, 10.0, None);

@@ -6,6 +6,7 @@
 mod cube;
 mod cylinder;
 mod disk;
+mod mesh;
 mod plane;
 mod polygon;
 mod quad;
@@ -15,6 +16,7 @@ mod triangle;
 pub use cube::Cube;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
+pub use mesh::{Mesh, MeshData};
 pub use plane::Plane;
 pub use polygon::Polygon;
 pub use quad::Quad;
@@ -22,6 +24,7 @@ pub use sphere::Sphere;
 pub use triangle::Triangle;
 
 use crate::math::{Aabb, Ray, Vec2, Vec3};
+use std::sync::Arc;
 
 /// What a shape reports about the nearest hit, in its own coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,6 +90,8 @@ pub enum Shape {
     Polygon(Polygon),
     Quad(Quad),
     Cube(Cube),
+    /// A triangle mesh, shared by every object that places it.
+    Mesh(Arc<Mesh>),
 }
 
 impl Shape {
@@ -103,6 +108,7 @@ impl Shape {
             Shape::Polygon(s) => s.hit(ray, t_max),
             Shape::Quad(s) => s.hit(ray, t_max),
             Shape::Cube(s) => s.hit(ray, t_max),
+            Shape::Mesh(s) => s.hit(ray, t_max),
         }
     }
 
@@ -118,6 +124,16 @@ impl Shape {
             Shape::Polygon(s) => s.surface(ray, c),
             Shape::Quad(s) => s.surface(ray, c),
             Shape::Cube(s) => s.surface(ray, c),
+            Shape::Mesh(s) => s.surface(ray, c),
+        }
+    }
+
+    /// Is the shape hit anywhere in `(0, t_max)`? (A mesh stops at the first triangle it finds.)
+    #[inline]
+    pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
+        match self {
+            Shape::Mesh(m) => m.occluded(ray, t_max),
+            s => s.hit(ray, t_max).is_some(),
         }
     }
 
@@ -138,6 +154,7 @@ impl Shape {
             Shape::Polygon(s) => s.bounds(),
             Shape::Quad(s) => s.bounds(),
             Shape::Cube(s) => s.bounds(),
+            Shape::Mesh(s) => s.bounds(),
         }
     }
 
@@ -152,6 +169,7 @@ impl Shape {
             Shape::Polygon(_) => "polygon",
             Shape::Quad(_) => "quad",
             Shape::Cube(_) => "box",
+            Shape::Mesh(_) => "mesh",
         }
     }
 }

@@ -88,8 +88,6 @@ impl Triangle {
 }
 
 /// The lecture's `rayTriIntersect`: `(t, u, v)` of the hit with `0 < t < t_max`, if any.
-/// Only an exactly zero determinant (ray parallel to the plane) is rejected: a fixed epsilon
-/// would wrongly reject small triangles, and a tiny determinant still gives a finite `1/det`.
 #[inline]
 pub fn moller_trumbore(
     ray: &Ray,
@@ -98,8 +96,20 @@ pub fn moller_trumbore(
     c: Vec3,
     t_max: f32,
 ) -> Option<(f32, f32, f32)> {
-    let e1 = b - a;
-    let e2 = c - a;
+    moller_trumbore_edges(ray, a, b - a, c - a, t_max)
+}
+
+/// `rayTriIntersect` with the edges `E1 = B - A`, `E2 = C - A` given (a mesh stores them).
+/// Only an exactly zero determinant (ray parallel to the plane) is rejected: a fixed epsilon
+/// would wrongly reject small triangles, and a tiny determinant still gives a finite `1/det`.
+#[inline]
+pub fn moller_trumbore_edges(
+    ray: &Ray,
+    a: Vec3,
+    e1: Vec3,
+    e2: Vec3,
+    t_max: f32,
+) -> Option<(f32, f32, f32)> {
     let p = ray.d.cross(e2);
     let det_m = p.dot(e1);
     if det_m == 0.0 || !det_m.is_finite() {
