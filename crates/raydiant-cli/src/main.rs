@@ -46,10 +46,37 @@ enum Command {
         #[arg(short, long)]
         quiet: bool,
     },
+    /// Measure the renderer's speed.
+    #[command(subcommand)]
+    Bench(BenchCommand),
     /// Check a scene file without rendering it.
     Check {
         /// The scene file (TOML).
         scene: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Build a mesh's BVH and trace 1M camera rays and 1M incoherent rays through it.
+    Mesh {
+        /// A .ply or .obj file.
+        path: PathBuf,
+        /// Trace instead the ray sets that `embree_rays.py --dump DIR` wrote, and report agreement.
+        #[arg(long, value_name = "DIR")]
+        rays: Option<PathBuf>,
+        /// Worker threads for the build and the tracing (default: every core).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
+        threads: Option<u32>,
+        /// Use only the first N triangles of the mesh.
+        #[arg(long, value_name = "N")]
+        triangles: Option<usize>,
+        /// Rays per set (default 1,000,000).
+        #[arg(long, default_value_t = 1_000_000)]
+        count: usize,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -110,6 +137,14 @@ fn run(cli: Cli) -> Result<()> {
             );
             Ok(())
         }
+        Command::Bench(BenchCommand::Mesh {
+            path,
+            rays,
+            threads,
+            triangles,
+            count,
+            json,
+        }) => bench_mesh(&path, rays.as_deref(), threads, triangles, count, json),
         Command::Render {
             scene,
             output,
@@ -203,4 +238,93 @@ fn render(
         }
     }
     Ok(())
+}
+
+fn bench_mesh(
+    path: &Path,
+    rays: Option<&Path>,
+    threads: Option<u32>,
+    triangles: Option<usize>,
+    count: usize,
+    json: bool,
+) -> Result<()> {
+    use raydiant::bench;
+    let pool = rayon_pool(threads)?;
+    let file = raydiant::scene::import::load_mesh(path).map_err(lib_err)?;
+    let data = bench::truncate(file.data, triangles);
+    let (mesh, build_s) = pool.install(|| {
+        let t0 = std::time::Instant::now();
+        let m = raydiant::shape::Mesh::new(data);
+        (m, t0.elapsed().as_secs_f64())
+    });
+    let n_tri = mesh.triangle_count();
+    let bytes_per_tri = mesh.accel_bytes() as f64 / n_tri.max(1) as f64;
+    let (primary, incoherent, reference) = match rays {
+        None => {
+            let side = (count as f64).sqrt().round() as usize;
+            (
+                bench::camera_rays(&mesh.bounds(), side),
+                bench::incoherent_rays(&mesh.bounds(), count, 12345),
+                None,
+            )
+        }
+        Some(dir) => {
+            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("mesh");
+            let (p, ph) = bench::read_embree_dump(dir, stem, "primary").map_err(lib_err)?;
+            let (i, ih) = bench::read_embree_dump(dir, stem, "incoherent").map_err(lib_err)?;
+            (p, i, Some((ph, ih)))
+        }
+    };
+    // a warm-up pass over a slice, then the timed passes
+    pool.install(|| {
+        let warm = bench::RaySet {
+            origins: primary.origins.iter().take(10_000).copied().collect(),
+            dirs: primary.dirs.iter().take(10_000).copied().collect(),
+        };
+        bench::trace(&mesh, &warm);
+    });
+    let (ph, pt) = pool.install(|| bench::trace(&mesh, &primary));
+    let (ih, it) = pool.install(|| bench::trace(&mesh, &incoherent));
+    let threads_used = pool.current_num_threads();
+    let p_mrays = primary.origins.len() as f64 / pt / 1e6;
+    let i_mrays = incoherent.origins.len() as f64 / it / 1e6;
+    let hit_frac = |h: &bench::Hits| h.iter().filter(|x| x.is_some()).count() as f64 / h.len().max(1) as f64;
+    let agree = reference.map(|(rp, ri)| (bench::agreement(&ph, &rp), bench::agreement(&ih, &ri)));
+    if json {
+        let mut s = format!(
+            "{{\"mesh\": {:?}, \"triangles\": {n_tri}, \"threads\": {threads_used}, \"build_s\": {build_s:.6}, \"bytes_per_triangle\": {bytes_per_tri:.2}, \"primary_mrays_s\": {p_mrays:.4}, \"incoherent_mrays_s\": {i_mrays:.4}, \"primary_hit_fraction\": {:.5}, \"incoherent_hit_fraction\": {:.5}",
+            path.display().to_string(),
+            hit_frac(&ph),
+            hit_frac(&ih)
+        );
+        if let Some((a, b)) = agree {
+            s += &format!(", \"primary_agreement\": {a:.6}, \"incoherent_agreement\": {b:.6}");
+        }
+        println!("{s}}}");
+    } else {
+        println!(
+            "{}: {n_tri} triangles ({} degenerate skipped), {threads_used} threads",
+            path.display(),
+            mesh.degenerate
+        );
+        println!("  build            {build_s:.4} s, {bytes_per_tri:.1} bytes per triangle");
+        println!("  primary rays     {p_mrays:.3} Mrays/s ({:.2}% hit)", 100.0 * hit_frac(&ph));
+        println!("  incoherent rays  {i_mrays:.3} Mrays/s ({:.2}% hit)", 100.0 * hit_frac(&ih));
+        if let Some((a, b)) = agree {
+            println!(
+                "  agreement with the reference hits: primary {:.4}%, incoherent {:.4}%",
+                100.0 * a,
+                100.0 * b
+            );
+        }
+    }
+    Ok(())
+}
+
+fn rayon_pool(threads: Option<u32>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        b = b.num_threads(t as usize);
+    }
+    b.build().context("cannot start the worker threads")
 }

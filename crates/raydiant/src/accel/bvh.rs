@@ -5,11 +5,14 @@
 //! intersects primitive `i` (in that order) during traversal. One type serves the instance level
 //! (objects of a scene) and the triangle level (a mesh).
 //!
-//! Layout: nodes are 32 bytes, in depth-first order, so a node's first child is the next node and
-//! only the second child's index is stored. Traversal visits the child on the near side of the
-//! split axis first, and keeps a fixed-size stack: no allocation per ray.
+//! Layout: the two children of a node are stored together, as one 64-byte, cache-line-aligned
+//! [`PairNode`] holding both boxes coordinate by coordinate (x of both, then y, then z), so that
+//! one fetch and one 4-wide SIMD slab test serve both children. Pairs are in depth-first order.
+//! Traversal visits the nearer child first, pushes the farther with its entry distance, and keeps a
+//! fixed-size stack: no allocation per ray.
 
 use crate::math::{Aabb, Ray, Vec3};
+use glam::{Vec4, Vec4Swizzles};
 
 /// A flattened node: 32 bytes, two to a cache line.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,6 +27,13 @@ pub struct Node {
 }
 
 const INTERIOR: u32 = 1 << 31;
+/// A node slot the build did not use (count 0 is neither a leaf nor an interior node).
+const UNUSED: Node = Node {
+    min: [0.0; 3],
+    index: 0,
+    max: [0.0; 3],
+    count: 0,
+};
 
 impl Node {
     #[inline]
@@ -33,13 +43,13 @@ impl Node {
 }
 
 /// A ray prepared for slab tests: its reciprocal direction, with zero components replaced by a
-/// tiny number of the same sign so that `0 * inf` (a NaN) cannot arise, and the sign of each
-/// component for near-child-first traversal.
+/// tiny number of the same sign so that `0 * inf` (a NaN) cannot arise, broadcast per axis for
+/// the 4-wide test, and which axes run backwards.
 #[derive(Clone, Copy, Debug)]
 pub struct RayInv {
-    pub o: Vec3,
-    pub inv_d: Vec3,
-    pub neg: [bool; 3],
+    o: [Vec4; 3],
+    inv: [Vec4; 3],
+    neg: [bool; 3],
     /// False for a ray with a NaN or infinite component: it hits nothing.
     pub valid: bool,
 }
@@ -54,25 +64,52 @@ impl RayInv {
                 x
             }
         };
-        let d = Vec3::new(tiny(ray.d.x), tiny(ray.d.y), tiny(ray.d.z));
         RayInv {
-            o: ray.o,
-            inv_d: d.recip(),
+            o: [ray.o.x, ray.o.y, ray.o.z].map(Vec4::splat),
+            inv: [ray.d.x, ray.d.y, ray.d.z].map(|d| Vec4::splat(1.0 / tiny(d))),
             neg: [ray.d.x < 0.0, ray.d.y < 0.0, ray.d.z < 0.0],
             valid: ray.o.is_finite() && ray.d.is_finite() && ray.d != Vec3::ZERO,
         }
     }
 
-    /// Slab test against a node's box for `t` in `[0, t_max]`. The far distance is widened by
-    /// `1 + 2 gamma_3` (pbrt's bound on the rounding error of the three operations that make it),
-    /// so that rounding never makes a ray that touches a box miss it.
+    /// Slab test against both boxes of a pair for `t` in `[0, t_max]`: the entry distance of each
+    /// child that is hit. Each axis gives `[near_a, near_b, far_a, far_b]` (halves swapped when the
+    /// ray runs backwards along it); the entry is the largest near, the exit the smallest far. The
+    /// exit is widened by `1 + 2 gamma_3` (pbrt's bound on the rounding of the three operations
+    /// that make it), so that rounding never makes a ray that touches a box miss it.
     #[inline]
-    fn hits(&self, n: &Node, t_max: f32) -> Option<f32> {
-        let t0 = (Vec3::from(n.min) - self.o) * self.inv_d;
-        let t1 = (Vec3::from(n.max) - self.o) * self.inv_d;
-        let t_near = t0.min(t1).max_element().max(0.0);
-        let t_far = t0.max(t1).min_element() * (1.0 + 2.0 * GAMMA3);
-        (t_near <= t_far.min(t_max)).then_some(t_near)
+    fn hits_pair(&self, p: &PairNode, t_max: f32) -> [Option<f32>; 2] {
+        let axis = |a: usize, c: [f32; 4]| {
+            let t = (Vec4::from(c) - self.o[a]) * self.inv[a];
+            if self.neg[a] {
+                t.zwxy()
+            } else {
+                t
+            }
+        };
+        let (tx, ty, tz) = (axis(0, p.x), axis(1, p.y), axis(2, p.z));
+        let near = tx.max(ty).max(tz).max(Vec4::ZERO);
+        let far = (tx.min(ty).min(tz) * (1.0 + 2.0 * GAMMA3))
+            .min(Vec4::splat(t_max))
+            .zwxy();
+        let hit = near.cmple(far).bitmask();
+        [
+            (hit & 1 != 0).then_some(near.x),
+            (hit & 2 != 0).then_some(near.y),
+        ]
+    }
+
+    /// The same test against one box (the root's).
+    #[inline]
+    fn hits_box(&self, b: &Aabb, t_max: f32) -> bool {
+        let p = PairNode {
+            x: [b.min.x, b.min.x, b.max.x, b.max.x],
+            y: [b.min.y, b.min.y, b.max.y, b.max.y],
+            z: [b.min.z, b.min.z, b.max.z, b.max.z],
+            child: [0; 2],
+            count: [0; 2],
+        };
+        self.hits_pair(&p, t_max)[0].is_some()
     }
 }
 
@@ -94,16 +131,31 @@ impl Default for BuildOptions {
     fn default() -> BuildOptions {
         BuildOptions {
             max_leaf: 8,
-            traversal_cost: 1.0,
+            traversal_cost: 2.0,
             parallel_threshold: 4096,
         }
     }
 }
 
+/// Two sibling nodes in one cache line: their boxes as `[min_a, min_b, max_a, max_b]` per axis,
+/// and for each child either its primitives (`count` of them from `child`) or, for an interior
+/// child (`count` with the `INTERIOR` bit), the index of the pair holding its own children.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct PairNode {
+    x: [f32; 4],
+    y: [f32; 4],
+    z: [f32; 4],
+    child: [u32; 2],
+    count: [u32; 2],
+}
+
 /// The hierarchy: nodes only. Primitives are stored by the caller in the order `build` returns.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Bvh {
-    nodes: Vec<Node>,
+    /// The root: its box, and its primitives (a leaf) or the pair of its children.
+    root: Option<Node>,
+    pairs: Vec<PairNode>,
 }
 
 const BINS: usize = 16;
@@ -121,136 +173,294 @@ impl Bvh {
             .enumerate()
             .filter(|(_, b)| b.is_finite() && b.min.cmple(b.max).all())
             .map(|(i, b)| Prim {
+                min: b.min.to_array(),
                 index: i as u32,
-                bounds: *b,
-                centroid: (b.min + b.max) * 0.5,
+                max: b.max.to_array(),
+                _pad: 0,
             })
             .collect();
         if prims.is_empty() {
             return (Bvh::default(), Vec::new());
         }
-        let nodes = build_recursive(&mut prims, 0, 0, options);
+        let span = Span::of(&prims);
+        // A subtree over n primitives has at most 2n - 1 nodes: each subtree writes into its own
+        // slice of that size (so subtrees can be built in parallel); the used slots are then laid
+        // out as sibling pairs.
+        let mut slots = vec![UNUSED; 2 * prims.len() - 1];
+        build_recursive(&mut prims, span, 0, &mut slots, 0, 0, options);
         let order = prims.iter().map(|p| p.index).collect();
-        (Bvh { nodes }, order)
+        let (root, pairs) = pair_layout(&slots);
+        (Bvh { root: Some(root), pairs }, order)
     }
 
+    /// Every leaf: (first primitive, count, box).
+    #[cfg(test)]
+    fn leaves(&self) -> Vec<(u32, u32, Aabb)> {
+        let mut out = Vec::new();
+        if let Some(r) = &self.root {
+            if r.is_leaf() {
+                out.push((r.index, r.count, node_box(r)));
+            }
+        }
+        for p in &self.pairs {
+            for k in 0..2 {
+                if p.count[k] & INTERIOR == 0 {
+                    let b = Aabb {
+                        min: Vec3::new(p.x[k], p.y[k], p.z[k]),
+                        max: Vec3::new(p.x[k + 2], p.y[k + 2], p.z[k + 2]),
+                    };
+                    out.push((p.child[k], p.count[k], b));
+                }
+            }
+        }
+        out
+    }
+}
+
+fn node_box(n: &Node) -> Aabb {
+    Aabb {
+        min: Vec3::from(n.min),
+        max: Vec3::from(n.max),
+    }
+}
+
+/// From the build's depth-first slots (first child next, second child at `index`) to sibling
+/// pairs, depth first.
+fn pair_layout(slots: &[Node]) -> (Node, Vec<PairNode>) {
+    let mut root = slots[0];
+    let mut pairs: Vec<PairNode> = Vec::new();
+    if root.is_leaf() {
+        return (root, pairs);
+    }
+    // where to write the index of a node's children's pair
+    enum Parent {
+        Root,
+        Child(usize, usize),
+    }
+    let mut todo = vec![(0usize, Parent::Root)];
+    while let Some((s, parent)) = todo.pop() {
+        let n = slots[s];
+        let (a, b) = (slots[s + 1], slots[n.index as usize]);
+        let at = pairs.len();
+        pairs.push(PairNode {
+            x: [a.min[0], b.min[0], a.max[0], b.max[0]],
+            y: [a.min[1], b.min[1], a.max[1], b.max[1]],
+            z: [a.min[2], b.min[2], a.max[2], b.max[2]],
+            child: [a.index, b.index],
+            count: [a.count, b.count],
+        });
+        match parent {
+            Parent::Root => root.index = at as u32,
+            Parent::Child(p, k) => pairs[p].child[k] = at as u32,
+        }
+        // the second child first on the stack, so the first child's subtree is laid out next
+        if !b.is_leaf() {
+            todo.push((n.index as usize, Parent::Child(at, 1)));
+        }
+        if !a.is_leaf() {
+            todo.push((s + 1, Parent::Child(at, 0)));
+        }
+    }
+    (root, pairs)
+}
+
+impl Bvh {
     pub fn is_empty(&self) -> bool {
-        self.nodes.is_empty()
+        self.root.is_none()
     }
 
+    /// Number of nodes (the root and two per pair).
     pub fn node_count(&self) -> usize {
-        self.nodes.len()
+        self.root.map_or(0, |_| 1 + 2 * self.pairs.len())
     }
 
     /// Bytes held by the nodes.
     pub fn bytes(&self) -> usize {
-        self.nodes.len() * std::mem::size_of::<Node>()
+        std::mem::size_of::<Node>() + self.pairs.len() * std::mem::size_of::<PairNode>()
     }
 
     /// The box around everything.
     pub fn bounds(&self) -> Aabb {
-        match self.nodes.first() {
-            None => Aabb::EMPTY,
-            Some(n) => Aabb {
-                min: Vec3::from(n.min),
-                max: Vec3::from(n.max),
-            },
+        self.root.as_ref().map_or(Aabb::EMPTY, node_box)
+    }
+
+    /// The pair of the root's children, or `None` when there is nothing below the root to
+    /// traverse (after handing a leaf root's primitives to `leaf`).
+    #[inline]
+    fn start(&self, ray: &RayInv, t_max: f32, leaf: impl FnOnce(u32, u32)) -> Option<usize> {
+        let root = self.root.as_ref()?;
+        if !ray.valid || !ray.hits_box(&node_box(root), t_max) {
+            return None;
         }
+        if root.is_leaf() {
+            leaf(root.index, root.count);
+            return None;
+        }
+        Some(root.index as usize)
     }
 
     /// Nearest hit: `leaf(i, t_max)` intersects primitive `i` (in build order) and returns the
     /// ray parameter of a hit closer than `t_max`, if any. Returns the nearest `t` found.
+    ///
+    /// Both children's boxes are tested at once; a hit leaf is searched at once (the nearer
+    /// first), the nearer interior child is visited next and the farther pushed with its entry
+    /// distance, so that once a hit is found a pushed subtree farther than it is dropped unvisited.
     #[inline]
-    pub fn closest<F: FnMut(u32, f32) -> Option<f32>>(
-        &self,
-        ray: &RayInv,
-        mut t_max: f32,
-        mut leaf: F,
-    ) -> Option<f32> {
-        if self.nodes.is_empty() || !ray.valid {
-            return None;
-        }
+    pub fn closest<F: FnMut(u32, f32) -> Option<f32>>(&self, ray: &RayInv, t_max: f32, mut leaf: F) -> Option<f32> {
         let mut found = None;
-        let mut stack = [0u32; STACK];
-        let mut sp = 0usize;
-        let mut i = 0usize;
-        loop {
-            let n = &self.nodes[i];
-            if ray.hits(n, t_max).is_some() {
-                if n.is_leaf() {
-                    for p in n.index..n.index + n.count {
-                        if let Some(t) = leaf(p, t_max) {
-                            t_max = t;
-                            found = Some(t);
-                        }
-                    }
-                } else {
-                    let axis = (n.count & 3) as usize;
-                    let (near, far) = if ray.neg[axis] {
-                        (n.index as usize, i + 1)
-                    } else {
-                        (i + 1, n.index as usize)
-                    };
-                    // the build bounds the depth (SAH_DEPTH + 32 < STACK), so this cannot overflow
-                    stack[sp] = far as u32;
-                    sp += 1;
-                    i = near;
-                    continue;
+        let mut t_max = t_max;
+        let mut search = |first: u32, count: u32, t_max: &mut f32| {
+            for p in first..first + count {
+                if let Some(t) = leaf(p, *t_max) {
+                    *t_max = t;
+                    found = Some(t);
                 }
             }
-            if sp == 0 {
-                return found;
+        };
+        let mut t_root = t_max;
+        let start = self.start(ray, t_max, |f, c| search(f, c, &mut t_root));
+        t_max = t_root;
+        let Some(mut cur) = start else {
+            return found;
+        };
+        let mut stack = [(0u32, 0f32); STACK];
+        let mut sp = 0usize;
+        loop {
+            let p = &self.pairs[cur];
+            let hits = ray.hits_pair(p, t_max);
+            // children in order of entry distance
+            let order = match hits {
+                [Some(a), Some(b)] if b < a => [1, 0],
+                _ => [0, 1],
+            };
+            let mut next: Option<(usize, f32)> = None;
+            for k in order {
+                let Some(t_near) = hits[k] else { continue };
+                if t_near > t_max {
+                    continue;
+                }
+                if p.count[k] & INTERIOR == 0 {
+                    search(p.child[k], p.count[k], &mut t_max);
+                } else if next.is_none() {
+                    next = Some((p.child[k] as usize, t_near));
+                } else {
+                    // the build bounds the depth (SAH_DEPTH + 32 < STACK): no overflow
+                    stack[sp] = (p.child[k], t_near);
+                    sp += 1;
+                }
             }
-            sp -= 1;
-            i = stack[sp] as usize;
+            match next {
+                Some((c, t_near)) if t_near <= t_max => cur = c,
+                _ => loop {
+                    if sp == 0 {
+                        return found;
+                    }
+                    sp -= 1;
+                    let (c, t_near) = stack[sp];
+                    if t_near <= t_max {
+                        cur = c as usize;
+                        break;
+                    }
+                },
+            }
         }
     }
 
     /// Any hit: true as soon as `leaf(i, t_max)` reports a hit (early exit, for shadow rays).
     #[inline]
     pub fn any<F: FnMut(u32, f32) -> bool>(&self, ray: &RayInv, t_max: f32, mut leaf: F) -> bool {
-        if self.nodes.is_empty() || !ray.valid {
-            return false;
-        }
+        let mut hit = false;
+        let start = self.start(ray, t_max, |f, c| hit = (f..f + c).any(|p| leaf(p, t_max)));
+        let Some(mut cur) = start else {
+            return hit;
+        };
         let mut stack = [0u32; STACK];
         let mut sp = 0usize;
-        let mut i = 0usize;
         loop {
-            let n = &self.nodes[i];
-            if ray.hits(n, t_max).is_some() {
-                if n.is_leaf() {
-                    for p in n.index..n.index + n.count {
-                        if leaf(p, t_max) {
-                            return true;
-                        }
-                    }
-                } else {
-                    let axis = (n.count & 3) as usize;
-                    let (near, far) = if ray.neg[axis] {
-                        (n.index as usize, i + 1)
-                    } else {
-                        (i + 1, n.index as usize)
-                    };
-                    stack[sp] = far as u32;
-                    sp += 1;
-                    i = near;
+            let p = &self.pairs[cur];
+            let hits = ray.hits_pair(p, t_max);
+            let mut next = None;
+            for k in 0..2 {
+                if hits[k].is_none() {
                     continue;
                 }
+                if p.count[k] & INTERIOR == 0 {
+                    if (p.child[k]..p.child[k] + p.count[k]).any(|i| leaf(i, t_max)) {
+                        return true;
+                    }
+                } else if next.is_none() {
+                    next = Some(p.child[k] as usize);
+                } else {
+                    stack[sp] = p.child[k];
+                    sp += 1;
+                }
             }
-            if sp == 0 {
-                return false;
+            match next {
+                Some(c) => cur = c,
+                None => {
+                    if sp == 0 {
+                        return false;
+                    }
+                    sp -= 1;
+                    cur = stack[sp] as usize;
+                }
             }
-            sp -= 1;
-            i = stack[sp] as usize;
         }
     }
 }
 
+/// A primitive's box and index, 32 bytes: the build streams through these many times.
 #[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
 struct Prim {
+    min: [f32; 3],
     index: u32,
+    max: [f32; 3],
+    _pad: u32,
+}
+
+impl Prim {
+    #[inline]
+    fn bounds(&self) -> Aabb {
+        Aabb {
+            min: Vec3::from(self.min),
+            max: Vec3::from(self.max),
+        }
+    }
+
+    /// Twice the centroid (the factor 2 does not change any comparison).
+    #[inline]
+    fn centroid2(&self) -> Vec3 {
+        Vec3::from(self.min) + Vec3::from(self.max)
+    }
+}
+
+/// The box of a set of primitives and the box of their (doubled) centroids.
+#[derive(Clone, Copy, Debug)]
+struct Span {
     bounds: Aabb,
-    centroid: Vec3,
+    cbounds: Aabb,
+}
+
+impl Span {
+    const EMPTY: Span = Span {
+        bounds: Aabb::EMPTY,
+        cbounds: Aabb::EMPTY,
+    };
+
+    #[inline]
+    fn add(&mut self, p: &Prim) {
+        self.bounds = self.bounds.union(p.bounds());
+        self.cbounds = self.cbounds.grow(p.centroid2());
+    }
+
+    fn of(prims: &[Prim]) -> Span {
+        let mut s = Span::EMPTY;
+        for p in prims {
+            s.add(p);
+        }
+        s
+    }
 }
 
 fn half_area(b: &Aabb) -> f32 {
@@ -267,49 +477,65 @@ fn leaf_node(b: &Aabb, first: usize, count: usize) -> Node {
     }
 }
 
-/// Builds the subtree over `prims` (which start at `offset` in the final order) and returns its
-/// nodes in depth-first order, with second-child indices relative to the subtree's first node.
+/// Builds the subtree over `prims` (which start at `offset` in the final order) into `nodes`, a
+/// slice of `2 n - 1` slots whose first slot, at index `base` of the whole array, is the root.
+///
+/// `span` is the primitives' box and centroid box, which the parent computed while partitioning:
+/// each level streams through its primitives twice, once to bin them and once to partition.
 fn build_recursive(
     prims: &mut [Prim],
+    span: Span,
     offset: usize,
+    nodes: &mut [Node],
+    base: usize,
     depth: usize,
     opt: BuildOptions,
-) -> Vec<Node> {
-    let bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.union(p.bounds));
+) {
     let n = prims.len();
+    let Span { bounds, cbounds } = span;
     if n == 1 {
-        return vec![leaf_node(&bounds, offset, 1)];
+        nodes[0] = leaf_node(&bounds, offset, 1);
+        return;
     }
-    let cbounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.grow(p.centroid));
     let extent = cbounds.max - cbounds.min;
 
-    // Binned SAH: for each axis, drop centroids into BINS bins, sweep to get the cost of every
-    // split plane between bins: C = C_trav + (A_left N_left + A_right N_right) / A_parent.
-    let mut best: Option<(f32, usize, usize)> = None; // (cost, axis, split bin)
+    // Binned SAH: drop centroids into BINS bins per axis (all three axes in one pass), then sweep
+    // to get the cost of every split plane between bins:
+    // C = C_trav + (A_left N_left + A_right N_right) / A_parent.
+    // small nodes use fewer bins: their cost is then the pass over the primitives, not the bins
+    let nb = if n < 64 { 8 } else { BINS };
+    let scale = Vec3::select(extent.cmpgt(Vec3::ZERO), Vec3::splat(nb as f32) / extent, Vec3::ZERO);
+    let bin_of = |c: Vec3| -> [usize; 3] {
+        let b = (c - cbounds.min) * scale;
+        [0, 1, 2].map(|a| (b[a] as usize).min(nb - 1))
+    };
+    let mut counts = [[0u32; BINS]; 3];
+    let mut boxes = [[Aabb::EMPTY; BINS]; 3];
+    for p in prims.iter() {
+        let b = bin_of(p.centroid2());
+        let pb = p.bounds();
+        for a in 0..3 {
+            counts[a][b[a]] += 1;
+            boxes[a][b[a]] = boxes[a][b[a]].union(pb);
+        }
+    }
+    let mut best: Option<(f32, usize, usize)> = None; // (cost, axis, last bin on the left)
     for axis in 0..3 {
         if !(extent[axis] > 0.0) {
             continue;
         }
-        let scale = BINS as f32 / extent[axis];
-        let bin_of = |c: Vec3| (((c[axis] - cbounds.min[axis]) * scale) as usize).min(BINS - 1);
-        let mut counts = [0usize; BINS];
-        let mut boxes = [Aabb::EMPTY; BINS];
-        for p in prims.iter() {
-            let b = bin_of(p.centroid);
-            counts[b] += 1;
-            boxes[b] = boxes[b].union(p.bounds);
-        }
+        let (counts, boxes) = (&counts[axis], &boxes[axis]);
         let mut right_area = [0.0f32; BINS];
-        let mut right_count = [0usize; BINS];
+        let mut right_count = [0u32; BINS];
         let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-        for b in (1..BINS).rev() {
+        for b in (1..nb).rev() {
             acc = acc.union(boxes[b]);
             cnt += counts[b];
             right_area[b] = half_area(&acc);
             right_count[b] = cnt;
         }
         let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-        for b in 0..BINS - 1 {
+        for b in 0..nb - 1 {
             acc = acc.union(boxes[b]);
             cnt += counts[b];
             if cnt == 0 || right_count[b + 1] == 0 {
@@ -322,35 +548,23 @@ fn build_recursive(
         }
     }
     let parent_area = half_area(&bounds).max(f32::MIN_POSITIVE);
-    let leaf_cost = n as f32;
-    let split = match best {
-        Some((cost, axis, bin)) => {
-            let sah = opt.traversal_cost + cost / parent_area;
-            if sah >= leaf_cost && n <= opt.max_leaf {
-                None
-            } else {
-                Some((axis, bin))
-            }
+    let split = best.filter(|&(cost, _, _)| {
+        let sah = opt.traversal_cost + cost / parent_area;
+        sah < n as f32 || n > opt.max_leaf
+    });
+    let (mid, spans) = match split {
+        Some((_, axis, bin)) if depth < SAH_DEPTH => {
+            let (lo, sc) = (cbounds.min[axis], scale[axis]);
+            partition(prims, |p| ((((p.min[axis] + p.max[axis]) - lo) * sc) as usize).min(nb - 1) <= bin)
+        },
+        None if n <= opt.max_leaf => {
+            nodes[0] = leaf_node(&bounds, offset, n);
+            return;
         }
-        None => None,
+        // all centroids coincide, or the tree is already deep: split in half
+        _ => (n / 2, None),
     };
-    let mid = match split {
-        Some((axis, bin)) => {
-            let scale = BINS as f32 / extent[axis];
-            let min = cbounds.min[axis];
-            partition(prims, |p| {
-                ((((p.centroid[axis] - min) * scale) as usize).min(BINS - 1)) <= bin
-            })
-        }
-        None if n <= opt.max_leaf => return vec![leaf_node(&bounds, offset, n)],
-        // all centroids coincide (or SAH found nothing) but too many for one leaf: split in half
-        None => n / 2,
-    };
-    let mid = if mid == 0 || mid == n || depth >= SAH_DEPTH {
-        n / 2
-    } else {
-        mid
-    };
+    let (mid, spans) = if mid == 0 || mid == n { (n / 2, None) } else { (mid, spans) };
     let widest = if extent.x >= extent.y && extent.x >= extent.z {
         0
     } else if extent.y >= extent.z {
@@ -358,54 +572,44 @@ fn build_recursive(
     } else {
         2
     };
-    let axis = split.map_or(widest, |(a, _)| a);
+    let axis = split.map_or(widest, |(_, a, _)| a);
 
     let (left, right) = prims.split_at_mut(mid);
-    let (l_nodes, r_nodes) = if n > opt.parallel_threshold {
-        rayon::join(
-            || build_recursive(left, offset, depth + 1, opt),
-            || build_recursive(right, offset + mid, depth + 1, opt),
-        )
-    } else {
-        (
-            build_recursive(left, offset, depth + 1, opt),
-            build_recursive(right, offset + mid, depth + 1, opt),
-        )
-    };
-    let mut nodes = Vec::with_capacity(1 + l_nodes.len() + r_nodes.len());
-    nodes.push(Node {
+    let (ls, rs) = spans.unwrap_or_else(|| (Span::of(left), Span::of(right)));
+    let right_base = base + 2 * mid;
+    nodes[0] = Node {
         min: bounds.min.to_array(),
-        index: (1 + l_nodes.len()) as u32,
+        index: right_base as u32,
         max: bounds.max.to_array(),
         count: INTERIOR | axis as u32,
-    });
-    let base_l = 1u32;
-    nodes.extend(l_nodes.into_iter().map(|mut nd| {
-        if !nd.is_leaf() {
-            nd.index += base_l;
-        }
-        nd
-    }));
-    let base_r = nodes.len() as u32;
-    nodes.extend(r_nodes.into_iter().map(|mut nd| {
-        if !nd.is_leaf() {
-            nd.index += base_r;
-        }
-        nd
-    }));
-    nodes
+    };
+    let (l_nodes, r_nodes) = nodes[1..].split_at_mut(2 * mid - 1);
+    if n > opt.parallel_threshold {
+        rayon::join(
+            || build_recursive(left, ls, offset, l_nodes, base + 1, depth + 1, opt),
+            || build_recursive(right, rs, offset + mid, r_nodes, right_base, depth + 1, opt),
+        );
+    } else {
+        build_recursive(left, ls, offset, l_nodes, base + 1, depth + 1, opt);
+        build_recursive(right, rs, offset + mid, r_nodes, right_base, depth + 1, opt);
+    }
 }
 
-/// Moves the primitives for which `left` holds to the front; returns how many there are.
-fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> usize {
+/// Moves the primitives for which `left` holds to the front; returns how many there are, and the
+/// spans of the two sides, gathered on the way.
+fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> (usize, Option<(Span, Span)>) {
+    let (mut ls, mut rs) = (Span::EMPTY, Span::EMPTY);
     let mut i = 0;
     for j in 0..prims.len() {
         if left(&prims[j]) {
+            ls.add(&prims[j]);
             prims.swap(i, j);
             i += 1;
+        } else {
+            rs.add(&prims[j]);
         }
     }
-    i
+    (i, Some((ls, rs)))
 }
 
 #[cfg(test)]
@@ -413,8 +617,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn nodes_are_32_bytes() {
-        assert_eq!(std::mem::size_of::<Node>(), 32);
+    fn node_pairs_are_one_cache_line() {
+        assert_eq!(std::mem::size_of::<PairNode>(), 64);
+        assert_eq!(std::mem::align_of::<PairNode>(), 64);
     }
 
     fn boxes(n: usize) -> Vec<Aabb> {
@@ -442,17 +647,12 @@ mod tests {
             sorted.sort();
             assert_eq!(sorted, (0..n as u32).collect::<Vec<_>>());
             let mut seen = vec![0; n];
-            for nd in &bvh.nodes {
-                if nd.is_leaf() {
-                    for p in nd.index..nd.index + nd.count {
-                        seen[p as usize] += 1;
-                        // the leaf's box holds the primitive's box
-                        let pb = b[order[p as usize] as usize];
-                        assert!(
-                            Vec3::from(nd.min).cmple(pb.min).all()
-                                && Vec3::from(nd.max).cmpge(pb.max).all()
-                        );
-                    }
+            for (first, count, lb) in bvh.leaves() {
+                for p in first..first + count {
+                    seen[p as usize] += 1;
+                    // the leaf's box holds the primitive's box
+                    let pb = b[order[p as usize] as usize];
+                    assert!(lb.min.cmple(pb.min).all() && lb.max.cmpge(pb.max).all());
                 }
             }
             assert!(seen.iter().all(|&s| s == 1));
@@ -469,11 +669,7 @@ mod tests {
             100
         ];
         let (bvh, _) = Bvh::build(&b, BuildOptions::default());
-        assert!(bvh
-            .nodes
-            .iter()
-            .filter(|n| n.is_leaf())
-            .all(|n| n.count as usize <= 8));
+        assert!(bvh.leaves().iter().all(|l| l.1 as usize <= 8));
     }
 
     #[test]
