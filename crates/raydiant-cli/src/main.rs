@@ -74,6 +74,9 @@ enum BenchCommand {
         /// Rays per set (default 1,000,000).
         #[arg(long, default_value_t = 1_000_000)]
         count: usize,
+        /// Runs of the build and of each ray set; the median time is reported.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+        repeat: u32,
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
@@ -143,8 +146,17 @@ fn run(cli: Cli) -> Result<()> {
             threads,
             triangles,
             count,
+            repeat,
             json,
-        }) => bench_mesh(&path, rays.as_deref(), threads, triangles, count, json),
+        }) => bench_mesh(
+            &path,
+            rays.as_deref(),
+            threads,
+            triangles,
+            count,
+            repeat,
+            json,
+        ),
         Command::Render {
             scene,
             output,
@@ -246,17 +258,31 @@ fn bench_mesh(
     threads: Option<u32>,
     triangles: Option<usize>,
     count: usize,
+    repeat: u32,
     json: bool,
 ) -> Result<()> {
     use raydiant::bench;
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
     let pool = rayon_pool(threads)?;
     let file = raydiant::scene::import::load_mesh(path).map_err(lib_err)?;
     let data = bench::truncate(file.data, triangles);
-    let (mesh, build_s) = pool.install(|| {
-        let t0 = std::time::Instant::now();
-        let m = raydiant::shape::Mesh::new(data);
-        (m, t0.elapsed().as_secs_f64())
-    });
+    let mut builds = Vec::new();
+    let mut mesh = None;
+    for _ in 0..repeat {
+        let d = data.clone();
+        let (m, s) = pool.install(|| {
+            let t0 = std::time::Instant::now();
+            let m = raydiant::shape::Mesh::new(d);
+            (m, t0.elapsed().as_secs_f64())
+        });
+        builds.push(s);
+        mesh = Some(m);
+    }
+    let mesh = mesh.expect("at least one build");
+    let build_s = median(builds);
     let n_tri = mesh.triangle_count();
     let bytes_per_tri = mesh.accel_bytes() as f64 / n_tri.max(1) as f64;
     let (primary, incoherent, reference) = match rays {
@@ -283,12 +309,23 @@ fn bench_mesh(
         };
         bench::trace(&mesh, &warm);
     });
-    let (ph, pt) = pool.install(|| bench::trace(&mesh, &primary));
-    let (ih, it) = pool.install(|| bench::trace(&mesh, &incoherent));
+    let timed = |set: &bench::RaySet| {
+        let mut times = Vec::new();
+        let mut hits = Vec::new();
+        for _ in 0..repeat {
+            let (h, t) = pool.install(|| bench::trace(&mesh, set));
+            times.push(t);
+            hits = h;
+        }
+        (hits, median(times))
+    };
+    let (ph, pt) = timed(&primary);
+    let (ih, it) = timed(&incoherent);
     let threads_used = pool.current_num_threads();
     let p_mrays = primary.origins.len() as f64 / pt / 1e6;
     let i_mrays = incoherent.origins.len() as f64 / it / 1e6;
-    let hit_frac = |h: &bench::Hits| h.iter().filter(|x| x.is_some()).count() as f64 / h.len().max(1) as f64;
+    let hit_frac =
+        |h: &bench::Hits| h.iter().filter(|x| x.is_some()).count() as f64 / h.len().max(1) as f64;
     let agree = reference.map(|(rp, ri)| (bench::agreement(&ph, &rp), bench::agreement(&ih, &ri)));
     if json {
         let mut s = format!(
@@ -308,8 +345,14 @@ fn bench_mesh(
             mesh.degenerate
         );
         println!("  build            {build_s:.4} s, {bytes_per_tri:.1} bytes per triangle");
-        println!("  primary rays     {p_mrays:.3} Mrays/s ({:.2}% hit)", 100.0 * hit_frac(&ph));
-        println!("  incoherent rays  {i_mrays:.3} Mrays/s ({:.2}% hit)", 100.0 * hit_frac(&ih));
+        println!(
+            "  primary rays     {p_mrays:.3} Mrays/s ({:.2}% hit)",
+            100.0 * hit_frac(&ph)
+        );
+        println!(
+            "  incoherent rays  {i_mrays:.3} Mrays/s ({:.2}% hit)",
+            100.0 * hit_frac(&ih)
+        );
         if let Some((a, b)) = agree {
             println!(
                 "  agreement with the reference hits: primary {:.4}%, incoherent {:.4}%",

@@ -120,11 +120,16 @@ fn read_words(path: &Path) -> Result<Vec<[u8; 4]>, Error> {
             message: format!("{} bytes is not a whole number of 4-byte values", b.len()),
         });
     }
-    Ok(b.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect())
+    Ok(b.chunks_exact(4)
+        .map(|c| [c[0], c[1], c[2], c[3]])
+        .collect())
 }
 
 fn read_f32s(path: &Path) -> Result<Vec<f32>, Error> {
-    Ok(read_words(path)?.into_iter().map(f32::from_le_bytes).collect())
+    Ok(read_words(path)?
+        .into_iter()
+        .map(f32::from_le_bytes)
+        .collect())
 }
 
 /// Reads one ray set written by `embree_rays.py --dump DIR`: `DIR/{mesh}_{set}_org.f32`,
@@ -133,7 +138,10 @@ pub fn read_embree_dump(dir: &Path, mesh: &str, set: &str) -> Result<(RaySet, Hi
     let base = |s: &str| dir.join(format!("{mesh}_{set}_{s}"));
     let org = read_f32s(&base("org.f32"))?;
     let dirs = read_f32s(&base("dir.f32"))?;
-    let prim: Vec<i32> = read_words(&base("primid.i32"))?.into_iter().map(i32::from_le_bytes).collect();
+    let prim: Vec<i32> = read_words(&base("primid.i32"))?
+        .into_iter()
+        .map(i32::from_le_bytes)
+        .collect();
     let t = read_f32s(&base("t.f32"))?;
     let n = prim.len();
     if org.len() != 3 * n || dirs.len() != 3 * n || t.len() != n {

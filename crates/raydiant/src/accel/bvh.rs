@@ -5,14 +5,14 @@
 //! intersects primitive `i` (in that order) during traversal. One type serves the instance level
 //! (objects of a scene) and the triangle level (a mesh).
 //!
-//! Layout: the two children of a node are stored together, as one 64-byte, cache-line-aligned
-//! [`PairNode`] holding both boxes coordinate by coordinate (x of both, then y, then z), so that
-//! one fetch and one 4-wide SIMD slab test serve both children. Pairs are in depth-first order.
-//! Traversal visits the nearer child first, pushes the farther with its entry distance, and keeps a
-//! fixed-size stack: no allocation per ray.
+//! The build makes a binary tree; it is then collapsed into a 4-wide tree: each [`Node4`] holds the
+//! boxes of up to four children coordinate by coordinate, so one 4-wide SIMD slab test serves all
+//! four, and a ray takes half as many dependent steps (cache misses) from the root to a leaf.
+//! Nodes are in depth-first order. Traversal visits children nearest first, pushes the others with
+//! their entry distances, and keeps a fixed-size stack: no allocation per ray.
 
 use crate::math::{Aabb, Ray, Vec3};
-use glam::{Vec4, Vec4Swizzles};
+use glam::Vec4;
 
 /// A flattened node: 32 bytes, two to a cache line.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -72,44 +72,38 @@ impl RayInv {
         }
     }
 
-    /// Slab test against both boxes of a pair for `t` in `[0, t_max]`: the entry distance of each
-    /// child that is hit. Each axis gives `[near_a, near_b, far_a, far_b]` (halves swapped when the
-    /// ray runs backwards along it); the entry is the largest near, the exit the smallest far. The
-    /// exit is widened by `1 + 2 gamma_3` (pbrt's bound on the rounding of the three operations
-    /// that make it), so that rounding never makes a ray that touches a box miss it.
+    /// Slab test against the four boxes of a node for `t` in `[0, t_max]`: a bit mask of the
+    /// children hit, and their entry distances. Per axis, `(min - o) / d` and `(max - o) / d` are
+    /// the slab's entry and exit (swapped when the ray runs backwards along it); a box's entry is
+    /// the largest entry, its exit the smallest exit. The exit is widened by `1 + 2 gamma_3`
+    /// (pbrt's bound on the rounding of the three operations that make it), so that rounding never
+    /// makes a ray that touches a box miss it.
     #[inline]
-    fn hits_pair(&self, p: &PairNode, t_max: f32) -> [Option<f32>; 2] {
-        let axis = |a: usize, c: [f32; 4]| {
-            let t = (Vec4::from(c) - self.o[a]) * self.inv[a];
+    fn hits4(&self, n: &Node4, t_max: f32) -> (u32, Vec4) {
+        let slab = |a: usize| {
+            let lo = (Vec4::from(n.min[a]) - self.o[a]) * self.inv[a];
+            let hi = (Vec4::from(n.max[a]) - self.o[a]) * self.inv[a];
             if self.neg[a] {
-                t.zwxy()
+                (hi, lo)
             } else {
-                t
+                (lo, hi)
             }
         };
-        let (tx, ty, tz) = (axis(0, p.x), axis(1, p.y), axis(2, p.z));
-        let near = tx.max(ty).max(tz).max(Vec4::ZERO);
-        let far = (tx.min(ty).min(tz) * (1.0 + 2.0 * GAMMA3))
-            .min(Vec4::splat(t_max))
-            .zwxy();
-        let hit = near.cmple(far).bitmask();
-        [
-            (hit & 1 != 0).then_some(near.x),
-            (hit & 2 != 0).then_some(near.y),
-        ]
+        let ((x0, x1), (y0, y1), (z0, z1)) = (slab(0), slab(1), slab(2));
+        let near = x0.max(y0).max(z0).max(Vec4::ZERO);
+        let far = (x1.min(y1).min(z1) * (1.0 + 2.0 * GAMMA3)).min(Vec4::splat(t_max));
+        (near.cmple(far).bitmask(), near)
     }
 
     /// The same test against one box (the root's).
     #[inline]
     fn hits_box(&self, b: &Aabb, t_max: f32) -> bool {
-        let p = PairNode {
-            x: [b.min.x, b.min.x, b.max.x, b.max.x],
-            y: [b.min.y, b.min.y, b.max.y, b.max.y],
-            z: [b.min.z, b.min.z, b.max.z, b.max.z],
-            child: [0; 2],
-            count: [0; 2],
-        };
-        self.hits_pair(&p, t_max)[0].is_some()
+        let mut n = Node4::EMPTY;
+        for a in 0..3 {
+            n.min[a][0] = b.min[a];
+            n.max[a][0] = b.max[a];
+        }
+        self.hits4(&n, t_max).0 & 1 != 0
     }
 }
 
@@ -137,25 +131,34 @@ impl Default for BuildOptions {
     }
 }
 
-/// Two sibling nodes in one cache line: their boxes as `[min_a, min_b, max_a, max_b]` per axis,
-/// and for each child either its primitives (`count` of them from `child`) or, for an interior
-/// child (`count` with the `INTERIOR` bit), the index of the pair holding its own children.
+/// Up to four children, their boxes stored coordinate by coordinate (`min[axis][child]`), and for
+/// each child either its primitives (`count` of them from `child`), or, for an interior child
+/// (`count == INTERIOR`), the index of its node. An empty slot has count 0 and an inverted box,
+/// which no ray hits. 128 bytes: two cache lines.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
-pub struct PairNode {
-    x: [f32; 4],
-    y: [f32; 4],
-    z: [f32; 4],
-    child: [u32; 2],
-    count: [u32; 2],
+pub struct Node4 {
+    min: [[f32; 4]; 3],
+    max: [[f32; 4]; 3],
+    child: [u32; 4],
+    count: [u32; 4],
+}
+
+impl Node4 {
+    const EMPTY: Node4 = Node4 {
+        min: [[f32::INFINITY; 4]; 3],
+        max: [[f32::NEG_INFINITY; 4]; 3],
+        child: [0; 4],
+        count: [0; 4],
+    };
 }
 
 /// The hierarchy: nodes only. Primitives are stored by the caller in the order `build` returns.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Bvh {
-    /// The root: its box, and its primitives (a leaf) or the pair of its children.
+    /// The root's box, and its primitives when it is a leaf (else its children are `nodes[0]`).
     root: Option<Node>,
-    pairs: Vec<PairNode>,
+    nodes: Vec<Node4>,
 }
 
 const BINS: usize = 16;
@@ -189,8 +192,18 @@ impl Bvh {
         let mut slots = vec![UNUSED; 2 * prims.len() - 1];
         build_recursive(&mut prims, span, 0, &mut slots, 0, 0, options);
         let order = prims.iter().map(|p| p.index).collect();
-        let (root, pairs) = pair_layout(&slots);
-        (Bvh { root: Some(root), pairs }, order)
+        let mut nodes = Vec::new();
+        let root = slots[0];
+        if !root.is_leaf() {
+            collapse(&slots, 0, &mut nodes);
+        }
+        (
+            Bvh {
+                root: Some(root),
+                nodes,
+            },
+            order,
+        )
     }
 
     /// Every leaf: (first primitive, count, box).
@@ -202,14 +215,14 @@ impl Bvh {
                 out.push((r.index, r.count, node_box(r)));
             }
         }
-        for p in &self.pairs {
-            for k in 0..2 {
-                if p.count[k] & INTERIOR == 0 {
+        for n in &self.nodes {
+            for k in 0..4 {
+                if n.count[k] != 0 && n.count[k] != INTERIOR {
                     let b = Aabb {
-                        min: Vec3::new(p.x[k], p.y[k], p.z[k]),
-                        max: Vec3::new(p.x[k + 2], p.y[k + 2], p.z[k + 2]),
+                        min: Vec3::new(n.min[0][k], n.min[1][k], n.min[2][k]),
+                        max: Vec3::new(n.max[0][k], n.max[1][k], n.max[2][k]),
                     };
-                    out.push((p.child[k], p.count[k], b));
+                    out.push((n.child[k], n.count[k], b));
                 }
             }
         }
@@ -224,44 +237,42 @@ fn node_box(n: &Node) -> Aabb {
     }
 }
 
-/// From the build's depth-first slots (first child next, second child at `index`) to sibling
-/// pairs, depth first.
-fn pair_layout(slots: &[Node]) -> (Node, Vec<PairNode>) {
-    let mut root = slots[0];
-    let mut pairs: Vec<PairNode> = Vec::new();
-    if root.is_leaf() {
-        return (root, pairs);
+/// Collapses the binary subtree at slot `s` (an interior node: first child next, second at
+/// `index`) into 4-wide nodes: starting from its two children, the interior child with the
+/// largest surface area is replaced by its own two children until there are four. Returns the
+/// index of the node made; children are laid out after their parent, depth first.
+fn collapse(slots: &[Node], s: usize, out: &mut Vec<Node4>) -> u32 {
+    let mut kids: Vec<usize> = vec![s + 1, slots[s].index as usize];
+    while kids.len() < 4 {
+        let area = |k: usize| half_area(&node_box(&slots[k]));
+        let widest = kids
+            .iter()
+            .enumerate()
+            .filter(|(_, &k)| !slots[k].is_leaf())
+            .max_by(|a, b| area(*a.1).total_cmp(&area(*b.1)));
+        let Some((i, &k)) = widest else { break };
+        kids[i] = k + 1;
+        kids.push(slots[k].index as usize);
     }
-    // where to write the index of a node's children's pair
-    enum Parent {
-        Root,
-        Child(usize, usize),
-    }
-    let mut todo = vec![(0usize, Parent::Root)];
-    while let Some((s, parent)) = todo.pop() {
-        let n = slots[s];
-        let (a, b) = (slots[s + 1], slots[n.index as usize]);
-        let at = pairs.len();
-        pairs.push(PairNode {
-            x: [a.min[0], b.min[0], a.max[0], b.max[0]],
-            y: [a.min[1], b.min[1], a.max[1], b.max[1]],
-            z: [a.min[2], b.min[2], a.max[2], b.max[2]],
-            child: [a.index, b.index],
-            count: [a.count, b.count],
-        });
-        match parent {
-            Parent::Root => root.index = at as u32,
-            Parent::Child(p, k) => pairs[p].child[k] = at as u32,
+    let at = out.len();
+    out.push(Node4::EMPTY);
+    let mut node = Node4::EMPTY;
+    for (c, &k) in kids.iter().enumerate() {
+        let n = &slots[k];
+        for a in 0..3 {
+            node.min[a][c] = n.min[a];
+            node.max[a][c] = n.max[a];
         }
-        // the second child first on the stack, so the first child's subtree is laid out next
-        if !b.is_leaf() {
-            todo.push((n.index as usize, Parent::Child(at, 1)));
-        }
-        if !a.is_leaf() {
-            todo.push((s + 1, Parent::Child(at, 0)));
+        if n.is_leaf() {
+            node.child[c] = n.index;
+            node.count[c] = n.count;
+        } else {
+            node.child[c] = collapse(slots, k, out);
+            node.count[c] = INTERIOR;
         }
     }
-    (root, pairs)
+    out[at] = node;
+    at as u32
 }
 
 impl Bvh {
@@ -269,14 +280,14 @@ impl Bvh {
         self.root.is_none()
     }
 
-    /// Number of nodes (the root and two per pair).
+    /// Number of 4-wide nodes (plus the root's box).
     pub fn node_count(&self) -> usize {
-        self.root.map_or(0, |_| 1 + 2 * self.pairs.len())
+        self.root.map_or(0, |_| 1 + self.nodes.len())
     }
 
     /// Bytes held by the nodes.
     pub fn bytes(&self) -> usize {
-        std::mem::size_of::<Node>() + self.pairs.len() * std::mem::size_of::<PairNode>()
+        std::mem::size_of::<Node>() + self.nodes.len() * std::mem::size_of::<Node4>()
     }
 
     /// The box around everything.
@@ -284,8 +295,8 @@ impl Bvh {
         self.root.as_ref().map_or(Aabb::EMPTY, node_box)
     }
 
-    /// The pair of the root's children, or `None` when there is nothing below the root to
-    /// traverse (after handing a leaf root's primitives to `leaf`).
+    /// The node to start from, or `None` when there is nothing below the root to traverse (after
+    /// handing a leaf root's primitives to `leaf`).
     #[inline]
     fn start(&self, ray: &RayInv, t_max: f32, leaf: impl FnOnce(u32, u32)) -> Option<usize> {
         let root = self.root.as_ref()?;
@@ -296,17 +307,22 @@ impl Bvh {
             leaf(root.index, root.count);
             return None;
         }
-        Some(root.index as usize)
+        Some(0)
     }
 
     /// Nearest hit: `leaf(i, t_max)` intersects primitive `i` (in build order) and returns the
     /// ray parameter of a hit closer than `t_max`, if any. Returns the nearest `t` found.
     ///
-    /// Both children's boxes are tested at once; a hit leaf is searched at once (the nearer
-    /// first), the nearer interior child is visited next and the farther pushed with its entry
-    /// distance, so that once a hit is found a pushed subtree farther than it is dropped unvisited.
+    /// The children a ray enters are taken nearest first: leaves are searched at once, the nearest
+    /// interior child is visited next and the others are pushed with their entry distances, so
+    /// that once a hit is found a pushed subtree farther than it is dropped unvisited.
     #[inline]
-    pub fn closest<F: FnMut(u32, f32) -> Option<f32>>(&self, ray: &RayInv, t_max: f32, mut leaf: F) -> Option<f32> {
+    pub fn closest<F: FnMut(u32, f32) -> Option<f32>>(
+        &self,
+        ray: &RayInv,
+        t_max: f32,
+        mut leaf: F,
+    ) -> Option<f32> {
         let mut found = None;
         let mut t_max = t_max;
         let mut search = |first: u32, count: u32, t_max: &mut f32| {
@@ -326,32 +342,48 @@ impl Bvh {
         let mut stack = [(0u32, 0f32); STACK];
         let mut sp = 0usize;
         loop {
-            let p = &self.pairs[cur];
-            let hits = ray.hits_pair(p, t_max);
-            // children in order of entry distance
-            let order = match hits {
-                [Some(a), Some(b)] if b < a => [1, 0],
-                _ => [0, 1],
-            };
-            let mut next: Option<(usize, f32)> = None;
-            for k in order {
-                let Some(t_near) = hits[k] else { continue };
-                if t_near > t_max {
-                    continue;
-                }
-                if p.count[k] & INTERIOR == 0 {
-                    search(p.child[k], p.count[k], &mut t_max);
-                } else if next.is_none() {
-                    next = Some((p.child[k] as usize, t_near));
-                } else {
-                    // the build bounds the depth (SAH_DEPTH + 32 < STACK): no overflow
-                    stack[sp] = (p.child[k], t_near);
-                    sp += 1;
+            let n = &self.nodes[cur];
+            let (mask, near) = ray.hits4(n, t_max);
+            // the children hit, nearest first (insertion sort of at most four)
+            let mut order = [(0f32, 0usize); 4];
+            let mut m = 0;
+            for k in 0..4 {
+                if mask & (1 << k) != 0 {
+                    let d = near[k];
+                    let mut j = m;
+                    while j > 0 && order[j - 1].0 > d {
+                        order[j] = order[j - 1];
+                        j -= 1;
+                    }
+                    order[j] = (d, k);
+                    m += 1;
                 }
             }
+            let mut next: Option<usize> = None;
+            let mut pending = [(0u32, 0f32); 4];
+            let mut np = 0;
+            for &(d, k) in &order[..m] {
+                if d > t_max {
+                    break;
+                }
+                if n.count[k] != INTERIOR {
+                    search(n.child[k], n.count[k], &mut t_max);
+                } else if next.is_none() {
+                    next = Some(n.child[k] as usize);
+                } else {
+                    pending[np] = (n.child[k], d);
+                    np += 1;
+                }
+            }
+            // farthest pushed first, so the nearer pop first
+            // (the build bounds the depth, SAH_DEPTH + 32 levels, so STACK cannot overflow)
+            for &e in pending[..np].iter().rev() {
+                stack[sp] = e;
+                sp += 1;
+            }
             match next {
-                Some((c, t_near)) if t_near <= t_max => cur = c,
-                _ => loop {
+                Some(c) => cur = c,
+                None => loop {
                     if sp == 0 {
                         return found;
                     }
@@ -377,21 +409,21 @@ impl Bvh {
         let mut stack = [0u32; STACK];
         let mut sp = 0usize;
         loop {
-            let p = &self.pairs[cur];
-            let hits = ray.hits_pair(p, t_max);
+            let n = &self.nodes[cur];
+            let (mask, _) = ray.hits4(n, t_max);
             let mut next = None;
-            for k in 0..2 {
-                if hits[k].is_none() {
+            for k in 0..4 {
+                if mask & (1 << k) == 0 {
                     continue;
                 }
-                if p.count[k] & INTERIOR == 0 {
-                    if (p.child[k]..p.child[k] + p.count[k]).any(|i| leaf(i, t_max)) {
+                if n.count[k] != INTERIOR {
+                    if (n.child[k]..n.child[k] + n.count[k]).any(|i| leaf(i, t_max)) {
                         return true;
                     }
                 } else if next.is_none() {
-                    next = Some(p.child[k] as usize);
+                    next = Some(n.child[k] as usize);
                 } else {
-                    stack[sp] = p.child[k];
+                    stack[sp] = n.child[k];
                     sp += 1;
                 }
             }
@@ -504,7 +536,11 @@ fn build_recursive(
     // C = C_trav + (A_left N_left + A_right N_right) / A_parent.
     // small nodes use fewer bins: their cost is then the pass over the primitives, not the bins
     let nb = if n < 64 { 8 } else { BINS };
-    let scale = Vec3::select(extent.cmpgt(Vec3::ZERO), Vec3::splat(nb as f32) / extent, Vec3::ZERO);
+    let scale = Vec3::select(
+        extent.cmpgt(Vec3::ZERO),
+        Vec3::splat(nb as f32) / extent,
+        Vec3::ZERO,
+    );
     let bin_of = |c: Vec3| -> [usize; 3] {
         let b = (c - cbounds.min) * scale;
         [0, 1, 2].map(|a| (b[a] as usize).min(nb - 1))
@@ -555,8 +591,10 @@ fn build_recursive(
     let (mid, spans) = match split {
         Some((_, axis, bin)) if depth < SAH_DEPTH => {
             let (lo, sc) = (cbounds.min[axis], scale[axis]);
-            partition(prims, |p| ((((p.min[axis] + p.max[axis]) - lo) * sc) as usize).min(nb - 1) <= bin)
-        },
+            partition(prims, |p| {
+                ((((p.min[axis] + p.max[axis]) - lo) * sc) as usize).min(nb - 1) <= bin
+            })
+        }
         None if n <= opt.max_leaf => {
             nodes[0] = leaf_node(&bounds, offset, n);
             return;
@@ -564,7 +602,11 @@ fn build_recursive(
         // all centroids coincide, or the tree is already deep: split in half
         _ => (n / 2, None),
     };
-    let (mid, spans) = if mid == 0 || mid == n { (n / 2, None) } else { (mid, spans) };
+    let (mid, spans) = if mid == 0 || mid == n {
+        (n / 2, None)
+    } else {
+        (mid, spans)
+    };
     let widest = if extent.x >= extent.y && extent.x >= extent.z {
         0
     } else if extent.y >= extent.z {
@@ -617,9 +659,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn node_pairs_are_one_cache_line() {
-        assert_eq!(std::mem::size_of::<PairNode>(), 64);
-        assert_eq!(std::mem::align_of::<PairNode>(), 64);
+    fn wide_nodes_are_two_cache_lines() {
+        assert_eq!(std::mem::size_of::<Node4>(), 128);
+        assert_eq!(std::mem::align_of::<Node4>(), 64);
     }
 
     fn boxes(n: usize) -> Vec<Aabb> {

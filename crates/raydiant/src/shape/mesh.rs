@@ -83,9 +83,7 @@ impl Mesh {
             boxes.push(Aabb::from_points([a, b, c]));
         }
         let degenerate = indices.len() - kept.len();
-        let t0 = std::time::Instant::now();
         let (bvh, order) = Bvh::build(&boxes, BuildOptions::default());
-        if std::env::var_os("RD_T").is_some() { eprintln!("bvh build {:.4}", t0.elapsed().as_secs_f64()); }
         let original: Vec<u32> = order.iter().map(|&k| kept[k as usize]).collect();
         let tris = original
             .iter()
