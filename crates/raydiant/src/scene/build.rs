@@ -46,6 +46,9 @@ pub fn parse_scene(src: &str, path: &Path) -> Result<Scene, Error> {
     cx.build(desc)
 }
 
+/// Resolves an object's `material` name to a material index.
+type MaterialOf<'a> = dyn Fn(&Option<Spanned<String>>) -> Result<u32, Error> + 'a;
+
 struct Cx<'a> {
     file: PathBuf,
     src: &'a str,
@@ -327,7 +330,7 @@ impl Cx<'_> {
         &self,
         d: &SceneDesc,
         scene: &mut Scene,
-        material: &dyn Fn(&Option<Spanned<String>>) -> Result<u32, Error>,
+        material: &MaterialOf,
         names: &mut HashMap<String, u32>,
     ) -> Result<(), Error> {
         let base = self.file.parent().unwrap_or(Path::new("."));
