@@ -67,7 +67,8 @@ impl RayInv {
         RayInv {
             o: [ray.o.x, ray.o.y, ray.o.z].map(Vec4::splat),
             inv: [ray.d.x, ray.d.y, ray.d.z].map(|d| Vec4::splat(1.0 / tiny(d))),
-            neg: [ray.d.x < 0.0, ray.d.y < 0.0, ray.d.z < 0.0],
+            // the sign bit, as `copysign` above sees it: -0.0 runs backwards too
+            neg: [ray.d.x, ray.d.y, ray.d.z].map(f32::is_sign_negative),
             valid: ray.o.is_finite() && ray.d.is_finite() && ray.d != Vec3::ZERO,
         }
     }
@@ -722,6 +723,13 @@ mod tests {
         let c = (target.min + target.max) * 0.5;
         // axis-parallel ray (zero components) through a box
         let r = Ray::new(Vec3::new(c.x, c.y, -5.0), Vec3::Z);
+        let hit = bvh.closest(&RayInv::new(&r), f32::INFINITY, |i, _| {
+            (order[i as usize] == 0).then_some(1.0)
+        });
+        assert_eq!(hit, Some(1.0));
+        // negative zero components (as in -Vec3::Z) are backwards, like their reciprocal
+        let r = Ray::new(Vec3::new(c.x, c.y, 5.0), -Vec3::Z);
+        assert!(r.d.x.is_sign_negative());
         let hit = bvh.closest(&RayInv::new(&r), f32::INFINITY, |i, _| {
             (order[i as usize] == 0).then_some(1.0)
         });

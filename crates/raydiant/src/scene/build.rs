@@ -258,8 +258,6 @@ impl Cx<'_> {
 
         self.meshes(&d, &mut scene, &material, &mut names)?;
 
-        self.meshes(&d, &mut scene, &material, &mut names)?;
-
         let falloff = |f: FalloffDesc| match f {
             FalloffDesc::InverseSquare => Falloff::InverseSquare,
             FalloffDesc::None => Falloff::None,
