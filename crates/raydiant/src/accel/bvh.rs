@@ -163,9 +163,11 @@ pub struct Bvh {
 }
 
 const BINS: usize = 16;
-const STACK: usize = 128;
+/// Entries of a traversal stack kept inline; a deeper stack (possible only for a pathological
+/// tree) spills to the heap rather than overflowing.
+const STACK: usize = 64;
 /// Below this depth the SAH decides; beyond it subtrees are halved, which adds at most 32 levels
-/// for 2^32 primitives, so traversal never needs more than `STACK` entries.
+/// for 2^32 primitives.
 const SAH_DEPTH: usize = 64;
 
 impl Bvh {
@@ -340,8 +342,7 @@ impl Bvh {
         let Some(mut cur) = start else {
             return found;
         };
-        let mut stack = [(0u32, 0f32); STACK];
-        let mut sp = 0usize;
+        let mut stack = Stack::new((0u32, 0f32));
         loop {
             let n = &self.nodes[cur];
             let (mask, near) = ray.hits4(n, t_max);
@@ -377,19 +378,15 @@ impl Bvh {
                 }
             }
             // farthest pushed first, so the nearer pop first
-            // (the build bounds the depth, SAH_DEPTH + 32 levels, so STACK cannot overflow)
             for &e in pending[..np].iter().rev() {
-                stack[sp] = e;
-                sp += 1;
+                stack.push(e);
             }
             match next {
                 Some(c) => cur = c,
                 None => loop {
-                    if sp == 0 {
+                    let Some((c, t_near)) = stack.pop() else {
                         return found;
-                    }
-                    sp -= 1;
-                    let (c, t_near) = stack[sp];
+                    };
                     if t_near <= t_max {
                         cur = c as usize;
                         break;
@@ -407,8 +404,7 @@ impl Bvh {
         let Some(mut cur) = start else {
             return hit;
         };
-        let mut stack = [0u32; STACK];
-        let mut sp = 0usize;
+        let mut stack = Stack::new(0u32);
         loop {
             let n = &self.nodes[cur];
             let (mask, _) = ray.hits4(n, t_max);
@@ -424,21 +420,57 @@ impl Bvh {
                 } else if next.is_none() {
                     next = Some(n.child[k] as usize);
                 } else {
-                    stack[sp] = n.child[k];
-                    sp += 1;
+                    stack.push(n.child[k]);
                 }
             }
             match next {
                 Some(c) => cur = c,
-                None => {
-                    if sp == 0 {
-                        return false;
-                    }
-                    sp -= 1;
-                    cur = stack[sp] as usize;
-                }
+                None => match stack.pop() {
+                    Some(c) => cur = c as usize,
+                    None => return false,
+                },
             }
         }
+    }
+}
+
+/// A traversal stack: `STACK` entries inline (no allocation per ray), then the heap.
+struct Stack<T: Copy> {
+    inline: [T; STACK],
+    len: usize,
+    spill: Vec<T>,
+}
+
+impl<T: Copy> Stack<T> {
+    #[inline]
+    fn new(fill: T) -> Stack<T> {
+        Stack {
+            inline: [fill; STACK],
+            len: 0,
+            spill: Vec::new(),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, v: T) {
+        if self.len < STACK {
+            self.inline[self.len] = v;
+            self.len += 1;
+        } else {
+            self.spill.push(v);
+        }
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<T> {
+        if let Some(v) = self.spill.pop() {
+            return Some(v);
+        }
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        Some(self.inline[self.len])
     }
 }
 
@@ -700,6 +732,18 @@ mod tests {
             }
             assert!(seen.iter().all(|&s| s == 1));
         }
+    }
+
+    #[test]
+    fn stack_spills_instead_of_overflowing() {
+        let mut st = Stack::new(0u32);
+        for i in 0..(3 * STACK as u32) {
+            st.push(i);
+        }
+        for i in (0..(3 * STACK as u32)).rev() {
+            assert_eq!(st.pop(), Some(i));
+        }
+        assert_eq!(st.pop(), None);
     }
 
     #[test]
