@@ -1,4 +1,6 @@
-//! The lecture's pinhole camera: one ray from the eye through each pixel of the image plane.
+//! The lecture's pinhole camera, one ray from the eye through each pixel of the image plane, and the
+//! distribution ray tracer's additions: a thin lens (depth of field) and a shutter interval during
+//! which the camera may move (motion blur).
 
 use crate::math::{Ray, Vec3};
 
@@ -16,6 +18,17 @@ pub struct Camera {
     /// `f = tan(fov / 2)` (pbrt's `screenwindow`). `None`: `[-1, 1]` horizontally and
     /// `[-h/w, h/w]` vertically, the lecture's camera.
     pub screen_window: Option<[f32; 4]>,
+    /// Radius of the lens aperture; 0 is a pinhole (everything sharp).
+    pub lens_radius: f32,
+    /// Distance along the view direction of the plane in focus.
+    pub focus_distance: f32,
+    /// The shutter opens and closes at these times; rays sample times uniformly between, and carry
+    /// their place in the interval (0 at the open, 1 at the close). Equal times: no motion blur.
+    pub shutter: [f32; 2],
+    /// Where the camera is when the shutter closes, `(position, look_at, up)`, if it moves.
+    pub motion_end: Option<(Vec3, Vec3, Vec3)>,
+    /// `(position, look_at, up)` when the shutter opens (kept to interpolate the motion).
+    start: (Vec3, Vec3, Vec3),
 }
 
 /// Why a camera cannot be built.
@@ -65,7 +78,78 @@ impl Camera {
             up: right.cross(forward),
             fov_degrees,
             screen_window: None,
+            lens_radius: 0.0,
+            focus_distance: 1.0,
+            shutter: [0.0, 0.0],
+            motion_end: None,
+            start: (position, look_at, up),
         })
+    }
+
+    /// The same camera moved so that at the shutter's close it is at `position`, looking at
+    /// `look_at`; positions in between are interpolated linearly.
+    pub fn moving_to(
+        mut self,
+        position: Vec3,
+        look_at: Vec3,
+        up: Vec3,
+    ) -> Result<Camera, CameraError> {
+        Camera::look_at(position, look_at, up, self.fov_degrees)?;
+        self.motion_end = Some((position, look_at, up));
+        Ok(self)
+    }
+
+    /// A camera ray for the raster position `(x, y)`: through a point of the lens (`lens` in
+    /// `[0, 1)^2`, mapped to the aperture disk) at the moment `time_u` (in `[0, 1)`) of the shutter.
+    ///
+    /// Thin lens: every ray through the pixel's point on the plane in focus meets there, whatever
+    /// the lens point: that point is `o + d (focus_distance / (d . forward))` for the pinhole ray
+    /// `d`, and the ray leaves the lens point toward it. Points off that plane spread over a circle
+    /// of confusion of diameter `2 lens_radius |z - focus| / focus` at distance `z`.
+    #[inline]
+    pub fn generate_ray(
+        &self,
+        width: u32,
+        height: u32,
+        x: f32,
+        y: f32,
+        lens: (f32, f32),
+        time_u: f32,
+    ) -> Ray {
+        // the ray's time is its place in the shutter interval, from 0 (open) to 1 (close)
+        let time = if self.shutter[1] > self.shutter[0] {
+            time_u
+        } else {
+            0.0
+        };
+        let moved;
+        let cam = match &self.motion_end {
+            Some((p1, l1, u1)) if self.shutter[1] > self.shutter[0] => {
+                let s = time_u;
+                let (p0, l0, u0) = self.start;
+                moved = Camera::look_at(
+                    p0.lerp(*p1, s),
+                    l0.lerp(*l1, s),
+                    u0.lerp(*u1, s),
+                    self.fov_degrees,
+                )
+                .map(|mut c| {
+                    c.screen_window = self.screen_window;
+                    c
+                })
+                .unwrap_or_else(|_| self.clone());
+                &moved
+            }
+            _ => self,
+        };
+        let pinhole = cam.ray(width, height, x, y);
+        if self.lens_radius <= 0.0 {
+            return pinhole.at_time(time);
+        }
+        let focus = pinhole.o + pinhole.d * (self.focus_distance / pinhole.d.dot(cam.forward));
+        let (lx, ly) = crate::math::concentric_disk(lens.0, lens.1);
+        let o = pinhole.o + (cam.right * lx + cam.up * ly) * self.lens_radius;
+        Ray::new(o, (focus - o).normalize()).at_time(time)
     }
 
     /// A ray through the raster position `(x, y)`, with `x` in `[0, w]` from the left and `y` in
@@ -141,6 +225,52 @@ mod tests {
         let shifted = c.ray(100, 50, 50.5, 25.0);
         let plain = cam().ray(100, 50, 50.0, 25.0);
         assert!((shifted.d - plain.d).length() < 1e-6);
+    }
+
+    #[test]
+    fn thin_lens_focus_plane_is_sharp_and_off_it_blurs_by_the_circle_of_confusion() {
+        let mut c = cam();
+        c.lens_radius = 0.1;
+        c.focus_distance = 5.0;
+        let (w, h) = (100, 50);
+        let (x, y) = (70.5, 20.5);
+        let at = |r: &Ray, z: f32| r.at(z / r.d.dot(c.forward));
+        let centre = c.generate_ray(w, h, x, y, (0.5, 0.5), 0.0);
+        let (mut spread_focus, mut spread_near) = (0.0f32, 0.0f32);
+        for i in 0..16 {
+            for j in 0..16 {
+                let r = c.generate_ray(
+                    w,
+                    h,
+                    x,
+                    y,
+                    ((i as f32 + 0.5) / 16.0, (j as f32 + 0.5) / 16.0),
+                    0.0,
+                );
+                spread_focus = spread_focus.max((at(&r, 5.0) - at(&centre, 5.0)).length());
+                spread_near = spread_near.max((at(&r, 2.5) - at(&centre, 2.5)).length());
+            }
+        }
+        assert!(
+            spread_focus < 1e-5,
+            "sharp on the focus plane: {spread_focus}"
+        );
+        // circle of confusion at z = 2.5: radius lens_radius * |z - f| / f = 0.05
+        let predicted = 0.1 * (2.5f32 - 5.0).abs() / 5.0;
+        assert!(
+            (spread_near - predicted).abs() < 0.004,
+            "{spread_near} vs {predicted}"
+        );
+    }
+
+    #[test]
+    fn moving_camera_interpolates_over_the_shutter() {
+        let mut c = cam()
+            .moving_to(Vec3::new(2.0, 0.0, 0.0), Vec3::new(2.0, 0.0, -1.0), Vec3::Y)
+            .unwrap();
+        c.shutter = [0.0, 1.0];
+        let r = c.generate_ray(10, 10, 5.0, 5.0, (0.5, 0.5), 0.25);
+        assert!((r.o - Vec3::new(0.5, 0.0, 0.0)).length() < 1e-6 && (r.time - 0.25).abs() < 1e-6);
     }
 
     #[test]

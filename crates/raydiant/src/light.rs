@@ -1,6 +1,7 @@
-//! Light sources of the classic ray tracer: point, directional and spot.
+//! Light sources: the classic ray tracer's point, directional and spot lights, and area lights
+//! (an emissive quad, disk, sphere, triangle, polygon or mesh) for soft shadows.
 
-use crate::math::{Color, Vec3};
+use crate::math::{concentric_disk, orthonormal_basis, Color, Vec3};
 
 /// How a point or spot light's intensity falls with distance `r`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -17,6 +18,124 @@ impl Falloff {
         match self {
             Falloff::InverseSquare => i / dist2,
             Falloff::None => i,
+        }
+    }
+}
+
+/// The surface of an area light in world coordinates, sampled uniformly by area.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Emitter {
+    /// `corner + u edge_u + v edge_v`; emits on the side of `edge_u x edge_v`.
+    Quad {
+        corner: Vec3,
+        edge_u: Vec3,
+        edge_v: Vec3,
+    },
+    /// Emits on the side of `normal`.
+    Disk {
+        center: Vec3,
+        normal: Vec3,
+        radius: f32,
+        inner_radius: f32,
+    },
+    /// Emits outward.
+    Sphere { center: Vec3, radius: f32 },
+    /// Triangles `(a, b, c)`, each emitting on the side of `(b - a) x (c - a)`, with the cumulative
+    /// share of the total area at each, for picking one in proportion to its area.
+    Triangles { tris: Vec<[Vec3; 3]>, cdf: Vec<f32> },
+}
+
+impl Emitter {
+    /// Triangles with their area CDF.
+    pub fn triangles(tris: Vec<[Vec3; 3]>) -> Emitter {
+        let areas: Vec<f32> = tris
+            .iter()
+            .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
+            .collect();
+        let total: f32 = areas.iter().sum();
+        let mut acc = 0.0;
+        let cdf = areas
+            .iter()
+            .map(|a| {
+                acc += a / total;
+                acc
+            })
+            .collect();
+        Emitter::Triangles { tris, cdf }
+    }
+
+    pub fn area(&self) -> f32 {
+        match self {
+            Emitter::Quad { edge_u, edge_v, .. } => edge_u.cross(*edge_v).length(),
+            Emitter::Disk {
+                radius,
+                inner_radius,
+                ..
+            } => std::f32::consts::PI * (radius * radius - inner_radius * inner_radius),
+            Emitter::Sphere { radius, .. } => 4.0 * std::f32::consts::PI * radius * radius,
+            Emitter::Triangles { tris, .. } => tris
+                .iter()
+                .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
+                .sum(),
+        }
+    }
+
+    /// A point uniformly distributed over the surface for `(u, v)` uniform in `[0, 1)^2`, and the
+    /// unit normal on the emitting side there. Strata of `(u, v)` map to compact patches.
+    pub fn sample(&self, u: f32, v: f32) -> (Vec3, Vec3) {
+        match self {
+            Emitter::Quad {
+                corner,
+                edge_u,
+                edge_v,
+            } => (
+                *corner + *edge_u * u + *edge_v * v,
+                edge_u.cross(*edge_v).normalize(),
+            ),
+            Emitter::Disk {
+                center,
+                normal,
+                radius,
+                inner_radius,
+            } => {
+                // concentric map for the angle and a radius uniform in area between the rings
+                let (x, y) = concentric_disk(u, v);
+                let r01 = (x * x + y * y).sqrt();
+                let (t, b) = orthonormal_basis(*normal);
+                let r = (inner_radius * inner_radius
+                    + r01 * r01 * (radius * radius - inner_radius * inner_radius))
+                    .sqrt();
+                let (cx, cy) = if r01 > 0.0 {
+                    (x / r01, y / r01)
+                } else {
+                    (1.0, 0.0)
+                };
+                (*center + (t * cx + b * cy) * r, *normal)
+            }
+            Emitter::Sphere { center, radius } => {
+                // z uniform in [-1, 1] and the angle uniform: uniform on the sphere (Archimedes)
+                let z = 1.0 - 2.0 * u;
+                let s = (1.0 - z * z).max(0.0).sqrt();
+                let phi = 2.0 * std::f32::consts::PI * v;
+                let n = Vec3::new(s * phi.cos(), s * phi.sin(), z);
+                (*center + n * *radius, n)
+            }
+            Emitter::Triangles { tris, cdf } => {
+                let i = cdf.partition_point(|&c| c <= u).min(tris.len() - 1);
+                let lo = if i == 0 { 0.0 } else { cdf[i - 1] };
+                let uu = ((u - lo) / (cdf[i] - lo).max(f32::MIN_POSITIVE)).clamp(0.0, 1.0);
+                // uniform barycentrics: fold the unit square onto the triangle
+                let (mut b1, mut b2) = (uu, v);
+                if b1 + b2 > 1.0 {
+                    b1 = 1.0 - b1;
+                    b2 = 1.0 - b2;
+                }
+                let [a, b, c] = tris[i];
+                (
+                    a + (b - a) * b1 + (c - a) * b2,
+                    (b - a).cross(c - a).normalize(),
+                )
+            }
         }
     }
 }
@@ -46,6 +165,16 @@ pub enum Light {
         cos_outer: f32,
         /// Cosine of the half-angle inside which the light is full.
         cos_inner: f32,
+    },
+    /// An emissive object seen as a light: the lecture's "area light as many point lights", with
+    /// `samples x samples` shadow feelers to stratified points of it from each shaded point.
+    Area {
+        /// Index of the object in the scene.
+        object: u32,
+        emitter: Emitter,
+        /// Emitted radiance.
+        radiance: Color,
+        samples: u32,
     },
 }
 
@@ -114,6 +243,8 @@ impl Light {
                     li: falloff.apply(*intensity * s, d2),
                 })
             }
+            // sampled point by point by the integrator
+            Light::Area { .. } => None,
         }
     }
 
@@ -142,6 +273,71 @@ mod tests {
         assert!((s.li.x - 0.25).abs() < 1e-6 && (s.dist - 2.0).abs() < 1e-6);
         assert_eq!(s.wi, Vec3::Y);
         assert_eq!(l(Falloff::None).sample(Vec3::ZERO).unwrap().li, Color::ONE);
+    }
+
+    #[test]
+    fn emitters_sample_their_area_uniformly() {
+        // 1/pdf summed over stratified samples is the area; and the samples lie on the surface
+        let sq = 2f32.sqrt();
+        let emitters = [
+            Emitter::Quad {
+                corner: Vec3::ZERO,
+                edge_u: Vec3::X * 2.0,
+                edge_v: Vec3::Z * 3.0,
+            },
+            Emitter::Disk {
+                center: Vec3::ONE,
+                normal: Vec3::Y,
+                radius: 2.0,
+                inner_radius: 1.0,
+            },
+            Emitter::Sphere {
+                center: Vec3::ZERO,
+                radius: 1.5,
+            },
+            Emitter::triangles(vec![
+                [Vec3::ZERO, Vec3::X, Vec3::Y],
+                [Vec3::ZERO, Vec3::X * sq, Vec3::Z * sq],
+            ]),
+        ];
+        let areas = [
+            6.0,
+            3.0 * std::f32::consts::PI,
+            9.0 * std::f32::consts::PI,
+            1.5,
+        ];
+        for (e, want) in emitters.iter().zip(areas) {
+            assert!((e.area() - want).abs() < 1e-4 * want, "{e:?}");
+            // the mean of the samples' first coordinate against the surface's centroid
+            let n = 64;
+            let mut mean = Vec3::ZERO;
+            for i in 0..n {
+                for j in 0..n {
+                    let (p, nrm) =
+                        e.sample((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+                    assert!((nrm.length() - 1.0).abs() < 1e-4);
+                    mean += p / (n * n) as f32;
+                }
+            }
+            let want_mean = match e {
+                Emitter::Quad { .. } => Vec3::new(1.0, 0.0, 1.5),
+                Emitter::Disk { .. } | Emitter::Sphere { .. } => {
+                    if matches!(e, Emitter::Disk { .. }) {
+                        Vec3::ONE
+                    } else {
+                        Vec3::ZERO
+                    }
+                }
+                // area-weighted centroids: (1/3, 1/3, 0) with weight 1/2 and (sq/3, 0, sq/3) with 1
+                Emitter::Triangles { .. } => {
+                    (Vec3::new(1.0, 1.0, 0.0) / 3.0 * 0.5 + Vec3::new(sq, 0.0, sq) / 3.0) / 1.5
+                }
+            };
+            assert!(
+                (mean - want_mean).length() < 0.01,
+                "{e:?}: {mean:?} vs {want_mean:?}"
+            );
+        }
     }
 
     #[test]

@@ -28,8 +28,13 @@ pub struct Material {
     pub shininess: f32,
     /// `k_r`: weight of the mirror ray, `C_reflected`.
     pub reflect: Color,
+    /// Roughness of the mirror in `[0, 1]`: 0 is a perfect mirror; above it the reflected ray is
+    /// drawn from a Phong lobe around the mirror direction (glossy reflection).
+    pub reflect_roughness: f32,
     /// `k_t`: weight of the refracted ray, `C_transmitted`.
     pub transmit: Color,
+    /// Roughness of the refraction (translucency), as `reflect_roughness`.
+    pub transmit_roughness: f32,
     /// Index of refraction of the inside relative to the outside.
     pub ior: f32,
     /// Light the surface gives off itself.
@@ -50,11 +55,19 @@ impl Default for Material {
             specular: Color::ZERO,
             shininess: 50.0,
             reflect: Color::ZERO,
+            reflect_roughness: 0.0,
             transmit: Color::ZERO,
+            transmit_roughness: 0.0,
             ior: 1.5,
             emission: Color::ZERO,
             tir: TotalInternalReflection::Reflect,
             transmit_shadows: false,
         }
     }
+}
+
+/// The Phong exponent that matches a roughness `r` (Walter et al. 2007: `n = 2 / r^2 - 2`).
+pub fn roughness_to_exponent(r: f32) -> f32 {
+    let r = r.clamp(1e-3, 1.0);
+    (2.0 / (r * r) - 2.0).max(0.0)
 }

@@ -16,11 +16,19 @@ pub struct Ray {
     /// Direction `c`: unit length for rays in world space; an object-space ray keeps the
     /// scaled direction so that `t` means the same point in both spaces.
     pub d: Vec3,
+    /// The moment in the shutter interval the ray samples (for motion blur).
+    pub time: f32,
 }
 
 impl Ray {
     pub fn new(o: Vec3, d: Vec3) -> Ray {
-        Ray { o, d }
+        Ray { o, d, time: 0.0 }
+    }
+
+    /// The same ray at moment `time`.
+    pub fn at_time(mut self, time: f32) -> Ray {
+        self.time = time;
+        self
     }
 
     /// The point at parameter `t`: `o + t d`.
@@ -80,6 +88,22 @@ pub fn orthonormal_basis(n: Vec3) -> (Vec3, Vec3) {
     let t = Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
     let bt = Vec3::new(b, sign + n.y * n.y * a, -n.y);
     (t, bt)
+}
+
+/// Shirley and Chiu's concentric map from the unit square to the unit disk: squares to rings,
+/// so strata stay compact and areas keep their proportion (uniform in, uniform out).
+pub fn concentric_disk(u: f32, v: f32) -> (f32, f32) {
+    let (a, b) = (2.0 * u - 1.0, 2.0 * v - 1.0);
+    if a == 0.0 && b == 0.0 {
+        return (0.0, 0.0);
+    }
+    let q = std::f32::consts::FRAC_PI_4;
+    let (r, phi) = if a.abs() > b.abs() {
+        (a, q * (b / a))
+    } else {
+        (b, 2.0 * q - q * (a / b))
+    };
+    (r * phi.cos(), r * phi.sin())
 }
 
 /// An axis-aligned bounding box.
@@ -202,6 +226,21 @@ impl Transform {
             self.inv.transform_point3a(r.o),
             self.inv.transform_vector3a(r.d),
         )
+        .at_time(r.time)
+    }
+
+    /// The transform between `self` (at `s = 0`) and `end` (at `s = 1`): scale and translation
+    /// interpolated linearly, rotation along the shortest arc (slerp), as pbrt's animated
+    /// transforms do. `None` if the blend is singular.
+    pub fn lerp(&self, end: &Transform, s: f32) -> Option<Transform> {
+        let (s0, r0, t0) = self.m.to_scale_rotation_translation();
+        let (s1, r1, t1) = end.m.to_scale_rotation_translation();
+        let m = Affine3A::from_scale_rotation_translation(
+            s0.lerp(s1, s),
+            r0.slerp(r1, s),
+            t0.lerp(t1, s),
+        );
+        Transform::new(m)
     }
 
     #[inline]
@@ -264,6 +303,22 @@ mod tests {
             let u = Vec3::new(th.sin(), -th.cos(), 0.0);
             assert!(refract(u, n, eta).is_none(), "TIR at {deg}");
         }
+    }
+
+    #[test]
+    fn concentric_disk_is_uniform() {
+        // 64 x 64 strata: the mean radius squared of a uniform unit disk is 1/2
+        let n = 64;
+        let mut r2 = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                let (x, y) =
+                    concentric_disk((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+                assert!(x * x + y * y <= 1.0 + 1e-6);
+                r2 += x * x + y * y;
+            }
+        }
+        assert!((r2 / (n * n) as f32 - 0.5).abs() < 1e-3);
     }
 
     #[test]

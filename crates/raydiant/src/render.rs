@@ -3,10 +3,11 @@
 //! number of threads or the order in which tiles finish.
 
 use crate::error::Error;
+use crate::film::FilterSampler;
 use crate::image_io::Image;
 use crate::integrator::{Integrator, Stats, Whitted};
 use crate::math::Color;
-use crate::sampler::pixel_sample;
+use crate::sampler::SampleRef;
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -77,6 +78,7 @@ pub fn render(
     let integrator = Whitted {
         max_depth: s.max_depth,
     };
+    let filter = s.filter.sampler();
     let ts = options.tile_size;
     let tiles_x = w.div_ceil(ts);
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(ts))
@@ -90,7 +92,7 @@ pub fn render(
         tiles
             .par_iter()
             .map(|&(x0, y0)| {
-                let tile = render_tile(scene, &integrator, x0, y0, ts);
+                let tile = render_tile(scene, &integrator, &filter, x0, y0, ts);
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(p) = progress {
                     p(n, total);
@@ -129,10 +131,12 @@ pub fn render(
     })
 }
 
-/// The pixels of one tile, row by row, and the rays it took.
+/// The pixels of one tile, row by row, and the rays it took. Each pixel is the filter-weighted
+/// mean of its samples; one sample per pixel goes through the pixel's centre.
 fn render_tile(
     scene: &Scene,
     integrator: &dyn Integrator,
+    filter: &FilterSampler,
     x0: u32,
     y0: u32,
     ts: u32,
@@ -144,20 +148,44 @@ fn render_tile(
     for y in y0..y1 {
         for x in x0..x1 {
             let mut sum = Color::ZERO;
+            let mut weight = 0.0f32;
             for i in 0..s.spp {
-                let (u, v) = pixel_sample(s.seed, x, y, i, s.spp);
-                let ray = scene
-                    .camera
-                    .ray(s.width, s.height, x as f32 + u, y as f32 + v);
-                let c = integrator.li(scene, &ray, &mut stats);
+                let sample = SampleRef {
+                    kind: s.sampler,
+                    seed: s.seed,
+                    x,
+                    y,
+                    index: i,
+                    spp: s.spp,
+                };
+                let (dx, dy, w) = if s.spp == 1 {
+                    (0.0, 0.0, 1.0)
+                } else {
+                    let (u, v) = sample.get2(0);
+                    filter.sample(u, v)
+                };
+                let ray = scene.camera.generate_ray(
+                    s.width,
+                    s.height,
+                    x as f32 + 0.5 + dx,
+                    y as f32 + 0.5 + dy,
+                    sample.get2(1),
+                    sample.get1(2),
+                );
+                let c = integrator.li(scene, &ray, &sample, &mut stats);
                 // NaN and infinity never reach a pixel: such a sample is counted and dropped
                 if c.is_finite() {
-                    sum += c;
+                    sum += c * w;
+                    weight += w;
                 } else {
                     stats.bad_samples += 1;
                 }
             }
-            let c = sum / s.spp as f32;
+            let c = if weight != 0.0 {
+                sum / weight
+            } else {
+                Color::ZERO
+            };
             out.push([c.x, c.y, c.z]);
         }
     }

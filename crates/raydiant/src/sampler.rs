@@ -1,5 +1,10 @@
 //! Deterministic sampling: every sample is a pure function of (seed, pixel, sample index,
 //! dimension), so an image does not depend on the number of threads or the order of tiles.
+//!
+//! Two kinds, both stratified: jittered strata (each pair of dimensions cuts the unit square into
+//! `k x k` cells, `k = ceil(sqrt(spp))`, with the cells of different dimension pairs shuffled
+//! against each other), and a low-discrepancy Sobol (0,2)-sequence with Owen scrambling (Burley
+//! 2020, "Practical hash-based Owen scrambling"), shuffled per dimension pair.
 
 /// A 64-bit mix with full avalanche (the finaliser of SplitMix64).
 #[inline]
@@ -9,43 +14,239 @@ fn mix(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// A uniform number in `[0, 1)` for one dimension of one sample of one pixel.
 #[inline]
-pub fn uniform(seed: u64, x: u32, y: u32, index: u32, dim: u32) -> f32 {
-    let h = mix(seed ^ mix(((x as u64) << 32 | y as u64) ^ mix((index as u64) << 32 | dim as u64)));
-    // 24 random bits give every float in [0, 1) with spacing 2^-24
-    (h >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+fn hash(seed: u64, x: u32, y: u32, index: u32, dim: u32) -> u64 {
+    mix(seed ^ mix(((x as u64) << 32 | y as u64) ^ mix((index as u64) << 32 | dim as u64)))
 }
 
-/// The position of sample `index` of `spp` inside a pixel, in `[0, 1)^2`. One sample sits at the
-/// centre (so a one-sample image is the lecture's ray through each pixel centre); more are
-/// stratified: the pixel is cut into `k x k` cells, `k = ceil(sqrt(spp))`, sample `i` jittered in cell `i`.
+/// A uniform number in `[0, 1)` for one dimension of one sample of one pixel, independent of all
+/// others.
 #[inline]
-pub fn pixel_sample(seed: u64, x: u32, y: u32, index: u32, spp: u32) -> (f32, f32) {
-    if spp <= 1 {
-        return (0.5, 0.5);
+pub fn uniform(seed: u64, x: u32, y: u32, index: u32, dim: u32) -> f32 {
+    // 24 random bits give every float in [0, 1) with spacing 2^-24
+    (hash(seed, x, y, index, dim) >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+}
+
+#[inline]
+fn to_unit(bits: u32) -> f32 {
+    (bits >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
+}
+
+/// A permutation of `0..n` chosen by `seed`: Kensler's hash-based permute (2013), which cycles
+/// through a power-of-two range until it lands inside `0..n`.
+#[inline]
+pub fn permute(mut i: u32, n: u32, seed: u32) -> u32 {
+    if n <= 1 {
+        return 0;
     }
-    let k = (spp as f32).sqrt().ceil() as u32;
-    let (cx, cy) = (index % k, (index / k) % k);
-    let jx = uniform(seed, x, y, index, 0);
-    let jy = uniform(seed, x, y, index, 1);
-    ((cx as f32 + jx) / k as f32, (cy as f32 + jy) / k as f32)
+    let mut w = n - 1;
+    w |= w >> 1;
+    w |= w >> 2;
+    w |= w >> 4;
+    w |= w >> 8;
+    w |= w >> 16;
+    loop {
+        i ^= seed;
+        i = i.wrapping_mul(0xe170_893d);
+        i ^= seed >> 16;
+        i ^= (i & w) >> 4;
+        i ^= seed >> 8;
+        i = i.wrapping_mul(0x0929_eb3f);
+        i ^= seed >> 23;
+        i ^= (i & w) >> 1;
+        i = i.wrapping_mul(1 | seed >> 27);
+        i = i.wrapping_mul(0x6935_fa69);
+        i ^= (i & w) >> 11;
+        i = i.wrapping_mul(0x74dc_b303);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0x9e50_1cc3);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0xc860_a3df);
+        i &= w;
+        i ^= i >> 5;
+        if i < n {
+            return i.wrapping_add(seed) % n;
+        }
+    }
+}
+
+/// The first two dimensions of the Sobol sequence: the van der Corput sequence (bit reversal) and
+/// the second generator matrix (Pascal's triangle mod 2).
+#[inline]
+fn sobol2(mut i: u32) -> (u32, u32) {
+    let x = i.reverse_bits();
+    let mut y = 0u32;
+    let mut v = 1u32 << 31;
+    while i != 0 {
+        if i & 1 != 0 {
+            y ^= v;
+        }
+        i >>= 1;
+        v ^= v >> 1;
+    }
+    (x, y)
+}
+
+/// Laine and Karras' hash, as improved by Burley: a random permutation of the bits that keeps the
+/// (0,2)-sequence property when applied to bit-reversed values.
+#[inline]
+fn laine_karras(mut x: u32, seed: u32) -> u32 {
+    x = x.wrapping_add(seed);
+    x ^= x.wrapping_mul(0x6c50_b47c);
+    x ^= x.wrapping_mul(0xb82f_1e52);
+    x ^= x.wrapping_mul(0xc7af_e638);
+    x ^= x.wrapping_mul(0x8d22_f6e6);
+    x
+}
+
+/// Owen's nested uniform scrambling of the bits of `x`.
+#[inline]
+fn owen(x: u32, seed: u32) -> u32 {
+    laine_karras(x.reverse_bits(), seed).reverse_bits()
+}
+
+/// Which sample pattern to use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SamplerKind {
+    /// Jittered strata.
+    #[default]
+    Stratified,
+    /// Owen-scrambled Sobol.
+    Sobol,
+}
+
+/// The samples of one pixel sample: call [`SampleRef::get2`] with a different dimension number for
+/// each decision (pixel position, lens, time, light, bounce...).
+#[derive(Clone, Copy, Debug)]
+pub struct SampleRef {
+    pub kind: SamplerKind,
+    pub seed: u64,
+    pub x: u32,
+    pub y: u32,
+    pub index: u32,
+    pub spp: u32,
+}
+
+impl SampleRef {
+    /// A stratified pair in `[0, 1)^2` for dimension pair `dim`. With `spp` samples each pair of
+    /// dimensions is stratified on its own, and the strata of different pairs are shuffled so that
+    /// they are not correlated.
+    #[inline]
+    pub fn get2(&self, dim: u32) -> (f32, f32) {
+        let h = hash(self.seed, self.x, self.y, 0x5eed_0000 ^ dim, 0);
+        match self.kind {
+            SamplerKind::Stratified => {
+                let k = (self.spp as f32).sqrt().ceil() as u32;
+                let cells = k * k;
+                let i = permute(self.index % cells, cells, h as u32);
+                let (cx, cy) = (i % k, i / k);
+                let jx = uniform(self.seed, self.x, self.y, self.index, 2 * dim + 1000);
+                let jy = uniform(self.seed, self.x, self.y, self.index, 2 * dim + 1001);
+                ((cx as f32 + jx) / k as f32, (cy as f32 + jy) / k as f32)
+            }
+            SamplerKind::Sobol => {
+                let i = owen(self.index, h as u32);
+                let (sx, sy) = sobol2(i);
+                (
+                    to_unit(owen(sx, (h >> 32) as u32)),
+                    to_unit(owen(sy, (h >> 16) as u32)),
+                )
+            }
+        }
+    }
+
+    /// A number in `[0, 1)` for dimension `dim` (stratified over the pixel's samples).
+    #[inline]
+    pub fn get1(&self, dim: u32) -> f32 {
+        self.get2(dim).0
+    }
+
+    /// An independent uniform number (for decisions made many times per sample, such as the
+    /// shadow feelers of an area light).
+    #[inline]
+    pub fn independent(&self, dim: u32) -> f32 {
+        uniform(self.seed, self.x, self.y, self.index, dim)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn sample(kind: SamplerKind, index: u32, spp: u32) -> SampleRef {
+        SampleRef {
+            kind,
+            seed: 7,
+            x: 3,
+            y: 4,
+            index,
+            spp,
+        }
+    }
+
     #[test]
     fn stratified_samples_fall_one_per_stratum() {
         let spp = 16;
-        let mut seen = [false; 16];
-        for i in 0..spp {
-            let (u, v) = pixel_sample(7, 3, 4, i, spp);
-            assert!((0.0..1.0).contains(&u) && (0.0..1.0).contains(&v));
-            let cell = (v * 4.0) as usize * 4 + (u * 4.0) as usize;
-            assert!(!seen[cell], "two samples in cell {cell}");
-            seen[cell] = true;
+        for dim in [0, 1, 5] {
+            let mut seen = [false; 16];
+            for i in 0..spp {
+                let (u, v) = sample(SamplerKind::Stratified, i, spp).get2(dim);
+                assert!((0.0..1.0).contains(&u) && (0.0..1.0).contains(&v));
+                let cell = (v * 4.0) as usize * 4 + (u * 4.0) as usize;
+                assert!(!seen[cell], "two samples in cell {cell}");
+                seen[cell] = true;
+            }
+        }
+    }
+
+    #[test]
+    fn sobol_points_fill_every_elementary_interval() {
+        // a (0,2)-sequence: 2^m points put one point in every elementary interval of area 2^-m
+        let m = 6;
+        let n = 1u32 << m;
+        for dim in [0, 3] {
+            let pts: Vec<(f32, f32)> = (0..n)
+                .map(|i| sample(SamplerKind::Sobol, i, n).get2(dim))
+                .collect();
+            for a in 0..=m {
+                let (nx, ny) = (1u32 << a, 1u32 << (m - a));
+                let mut seen = vec![false; n as usize];
+                for &(u, v) in &pts {
+                    let cell = ((v * ny as f32) as u32 * nx + (u * nx as f32) as u32) as usize;
+                    assert!(!seen[cell], "interval {nx}x{ny}, dim {dim}");
+                    seen[cell] = true;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn dimensions_are_not_correlated() {
+        // the correlation of the first coordinates of two dimension pairs is near zero
+        let n = 1024;
+        for kind in [SamplerKind::Stratified, SamplerKind::Sobol] {
+            let (mut sxy, mut sx, mut sy) = (0.0, 0.0, 0.0);
+            for i in 0..n {
+                let s = sample(kind, i, n);
+                let (a, b) = (s.get1(0) as f64 - 0.5, s.get1(1) as f64 - 0.5);
+                sxy += a * b;
+                sx += a * a;
+                sy += b * b;
+            }
+            let r = sxy / (sx * sy).sqrt();
+            assert!(r.abs() < 0.1, "{kind:?}: correlation {r}");
+        }
+    }
+
+    #[test]
+    fn permute_is_a_permutation() {
+        for n in [1u32, 2, 7, 16, 100] {
+            let mut seen = vec![false; n as usize];
+            for i in 0..n {
+                let p = permute(i, n, 12345) as usize;
+                assert!(!seen[p]);
+                seen[p] = true;
+            }
         }
     }
 

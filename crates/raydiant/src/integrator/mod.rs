@@ -5,6 +5,7 @@ mod whitted;
 pub use whitted::Whitted;
 
 use crate::math::{Color, Ray};
+use crate::sampler::SampleRef;
 use crate::scene::Scene;
 
 /// Rays traced, by kind.
@@ -33,6 +34,6 @@ impl Stats {
 
 /// One call per camera sample, so a trait object.
 pub trait Integrator: Sync {
-    /// Radiance arriving along the camera ray `ray`.
-    fn li(&self, scene: &Scene, ray: &Ray, stats: &mut Stats) -> Color;
+    /// Radiance arriving along the camera ray `ray`; `sample` gives the sample's random numbers.
+    fn li(&self, scene: &Scene, ray: &Ray, sample: &SampleRef, stats: &mut Stats) -> Color;
 }

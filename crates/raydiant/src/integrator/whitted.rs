@@ -1,10 +1,17 @@
 //! Whitted's recursive ray tracer (1980), as the lecture builds it:
-//! `C = C_local + C_reflected + C_transmitted`, with shadow feelers for `C_local`.
+//! `C = C_local + C_reflected + C_transmitted`, with shadow feelers for `C_local`; and the
+//! distribution ray tracer's stochastic effects on top of it (Cook, Porter and Carpenter 1984):
+//! area lights sampled by `n x n` stratified feelers (soft shadows), and glossy reflection and
+//! translucency by rays drawn around the mirror and refraction directions. Depth of field, motion
+//! blur and antialiasing come from the camera samples (`render.rs`).
 
 use super::{Integrator, Stats};
-use crate::material::TotalInternalReflection;
-use crate::math::{offset_ray_origin, reflect, refract, Color, Ray, Vec3};
+use crate::light::Light;
+use crate::material::{roughness_to_exponent, TotalInternalReflection};
+use crate::math::{offset_ray_origin, orthonormal_basis, reflect, refract, Color, Ray, Vec3};
+use crate::sampler::SampleRef;
 use crate::scene::{Hit, Scene};
+use std::f32::consts::{FRAC_1_PI, PI};
 
 pub struct Whitted {
     /// The camera ray has depth 1; a ray deeper than this returns black.
@@ -12,25 +19,55 @@ pub struct Whitted {
 }
 
 impl Integrator for Whitted {
-    fn li(&self, scene: &Scene, ray: &Ray, stats: &mut Stats) -> Color {
+    fn li(&self, scene: &Scene, ray: &Ray, sample: &SampleRef, stats: &mut Stats) -> Color {
         stats.camera_rays += 1;
-        self.trace(scene, ray, 1, stats)
+        self.trace(scene, ray, 1, sample, stats)
     }
+}
+
+/// Sample dimensions: the camera uses 0 (pixel), 1 (lens) and 2 (time); each depth then has a
+/// block for its glossy rays and its area-light feelers.
+fn dim(depth: u32, k: u32) -> u32 {
+    4 + 4 * depth + k
+}
+
+/// A direction drawn from the Phong lobe `cos^n` around `axis`: `cos(theta) = u^(1/(n+1))`.
+fn phong_lobe(axis: Vec3, n: f32, (u, v): (f32, f32)) -> Vec3 {
+    let cos_t = u.powf(1.0 / (n + 1.0));
+    let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+    let phi = 2.0 * PI * v;
+    let (t, b) = orthonormal_basis(axis);
+    (t * (sin_t * phi.cos()) + b * (sin_t * phi.sin()) + axis * cos_t).normalize()
 }
 
 impl Whitted {
     /// The colour seen along `ray`, a ray of generation `depth`.
-    pub fn trace(&self, scene: &Scene, ray: &Ray, depth: u32, stats: &mut Stats) -> Color {
+    pub fn trace(
+        &self,
+        scene: &Scene,
+        ray: &Ray,
+        depth: u32,
+        sample: &SampleRef,
+        stats: &mut Stats,
+    ) -> Color {
         if depth > self.max_depth {
             return Color::ZERO;
         }
         match scene.intersect(ray, f32::INFINITY) {
             None => scene.background.eval(ray.d),
-            Some(hit) => self.shade(scene, ray, &hit, depth, stats),
+            Some(hit) => self.shade(scene, ray, &hit, depth, sample, stats),
         }
     }
 
-    fn shade(&self, scene: &Scene, ray: &Ray, hit: &Hit, depth: u32, stats: &mut Stats) -> Color {
+    fn shade(
+        &self,
+        scene: &Scene,
+        ray: &Ray,
+        hit: &Hit,
+        depth: u32,
+        sample: &SampleRef,
+        stats: &mut Stats,
+    ) -> Color {
         let m = &scene.materials[hit.material as usize];
         // Leaving a solid, the ray meets the back of the surface: flip the normals so they face the
         // ray (Heckbert's `if (d < 0) N = -N`), and the relative index becomes `1 / ior`.
@@ -43,9 +80,64 @@ impl Whitted {
         let v = -ray.d;
 
         // C_local = C_ambient + sum over lights of (C_diffuse + C_specular), each light counted only
-        // if a shadow feeler from the point reaches it.
+        // as far as shadow feelers from the point reach it.
         let mut c_local = m.emission + color * scene.ambient_light * m.ambient;
-        for light in &scene.lights {
+        // Lambert: max(0, N.L) color I_light; Phong: k_s (R.V)^p I_light, R the mirror image of L
+        let brdf = |wi: Vec3, n_dot_l: f32| {
+            let diffuse = color * (m.diffuse * n_dot_l);
+            let specular = if m.specular != Color::ZERO {
+                m.specular * reflect(-wi, n).dot(v).max(0.0).powf(m.shininess)
+            } else {
+                Color::ZERO
+            };
+            diffuse + specular
+        };
+        for (li, light) in scene.lights.iter().enumerate() {
+            if let Light::Area {
+                emitter,
+                radiance,
+                samples,
+                ..
+            } = light
+            {
+                // The lecture's area light as n x n point lights at stratified points of it. Each
+                // stands for area A / n^2 and gives irradiance L cos(theta_light) (A / n^2) / d^2;
+                // a Lambertian surface reflects E / pi of it.
+                let ns = (*samples).max(1);
+                let per = emitter.area() / (ns * ns) as f32;
+                for i in 0..ns {
+                    for j in 0..ns {
+                        let (ju, jv) = if ns == 1 {
+                            sample.get2(dim(depth, 2) + 64 * li as u32)
+                        } else {
+                            let k = (1 << 30)
+                                ^ (depth << 24)
+                                ^ ((li as u32) << 16)
+                                ^ (2 * (i * ns + j));
+                            (sample.independent(k), sample.independent(k + 1))
+                        };
+                        let (q, nq) = emitter
+                            .sample((i as f32 + ju) / ns as f32, (j as f32 + jv) / ns as f32);
+                        let to = q - hit.p;
+                        let d2 = to.length_squared();
+                        let dist = d2.sqrt();
+                        let wi = to / dist;
+                        let n_dot_l = n.dot(wi);
+                        let cos_light = -nq.dot(wi);
+                        if n_dot_l <= 0.0 || cos_light <= 0.0 {
+                            continue;
+                        }
+                        let through =
+                            self.shadow_ray(scene, hit, ng, wi, dist * (1.0 - 1e-3), None, stats);
+                        if through == Color::ZERO {
+                            continue;
+                        }
+                        let e = *radiance * (cos_light * per / d2 * FRAC_1_PI);
+                        c_local += brdf(wi, n_dot_l) * e * through;
+                    }
+                }
+                continue;
+            }
             let Some(ls) = light.sample(hit.p) else {
                 continue;
             };
@@ -53,20 +145,11 @@ impl Whitted {
             if n_dot_l <= 0.0 || ls.li == Color::ZERO {
                 continue;
             }
-            let through = self.shadow_ray(scene, hit.p, ng, ls.wi, ls.dist, light.body(), stats);
+            let through = self.shadow_ray(scene, hit, ng, ls.wi, ls.dist, light.body(), stats);
             if through == Color::ZERO {
                 continue;
             }
-            // Lambert: max(0, N.L) color I_light
-            let diffuse = color * (m.diffuse * n_dot_l);
-            // Phong: k_s (R.V)^p, with R the mirror image of L about N
-            let specular = if m.specular != Color::ZERO {
-                let r = reflect(-ls.wi, n);
-                m.specular * r.dot(v).max(0.0).powf(m.shininess)
-            } else {
-                Color::ZERO
-            };
-            c_local += (diffuse + specular) * ls.li * through;
+            c_local += brdf(ls.wi, n_dot_l) * ls.li * through;
         }
 
         let mut k_reflect = m.reflect;
@@ -75,8 +158,18 @@ impl Whitted {
         if m.transmit != Color::ZERO {
             match refract(ray.d, n, eta) {
                 Some(t) => {
-                    let t = t.normalize();
-                    c += m.transmit * self.spawn(scene, hit.p, ng, t, depth, stats);
+                    let mut t = t.normalize();
+                    if m.transmit_roughness > 0.0 {
+                        t = phong_lobe(
+                            t,
+                            roughness_to_exponent(m.transmit_roughness),
+                            sample.get2(dim(depth, 1)),
+                        );
+                        if t.dot(ng) > 0.0 {
+                            t = reflect(t, ng); // drawn above the surface: fold it back through
+                        }
+                    }
+                    c += m.transmit * self.spawn(scene, ray, hit.p, ng, t, depth, sample, stats);
                 }
                 None if m.tir == TotalInternalReflection::Reflect => k_reflect += m.transmit,
                 None => {}
@@ -84,37 +177,51 @@ impl Whitted {
         }
         // C_reflected = k_r C(intersect(P, reflect(dir, N)))
         if k_reflect != Color::ZERO {
-            let r = reflect(ray.d, n);
-            c += k_reflect * self.spawn(scene, hit.p, ng, r, depth, stats);
+            let mut r = reflect(ray.d, n);
+            if m.reflect_roughness > 0.0 {
+                r = phong_lobe(
+                    r,
+                    roughness_to_exponent(m.reflect_roughness),
+                    sample.get2(dim(depth, 0)),
+                );
+                if r.dot(ng) < 0.0 {
+                    r = reflect(r, ng); // drawn below the surface: mirror it back above
+                }
+            }
+            c += k_reflect * self.spawn(scene, ray, hit.p, ng, r, depth, sample, stats);
         }
         c
     }
 
-    /// A reflected or refracted ray from `p`, started off the surface to the side it goes.
+    /// A reflected or refracted ray from `p`, started off the surface to the side it goes, at the
+    /// same moment as the ray that arrived.
+    #[allow(clippy::too_many_arguments)]
     fn spawn(
         &self,
         scene: &Scene,
+        from: &Ray,
         p: Vec3,
         ng: Vec3,
         dir: Vec3,
         depth: u32,
+        sample: &SampleRef,
         stats: &mut Stats,
     ) -> Color {
         if depth + 1 > self.max_depth {
             return Color::ZERO;
         }
         stats.secondary_rays += 1;
-        let ray = Ray::new(offset_ray_origin(p, ng, dir), dir);
-        self.trace(scene, &ray, depth + 1, stats)
+        let ray = Ray::new(offset_ray_origin(p, ng, dir), dir).at_time(from.time);
+        self.trace(scene, &ray, depth + 1, sample, stats)
     }
 
-    /// The lecture's shadow feeler: how much of the light gets from the light to `p` (0 when
-    /// something opaque lies between them).
+    /// The lecture's shadow feeler: how much of the light gets from the light to the hit point
+    /// (0 when something opaque lies between them).
     #[allow(clippy::too_many_arguments)]
     fn shadow_ray(
         &self,
         scene: &Scene,
-        p: Vec3,
+        hit: &Hit,
         ng: Vec3,
         to_light: Vec3,
         dist: f32,
@@ -122,12 +229,12 @@ impl Whitted {
         stats: &mut Stats,
     ) -> Color {
         stats.shadow_rays += 1;
-        let o = offset_ray_origin(p, ng, to_light);
+        let o = offset_ray_origin(hit.p, ng, to_light);
         let t_max = if dist.is_finite() {
-            (dist - (o - p).length()) * (1.0 - 1e-4)
+            (dist - (o - hit.p).length()) * (1.0 - 1e-4)
         } else {
             f32::INFINITY
         };
-        scene.shadow_transmittance(&Ray::new(o, to_light), t_max, body)
+        scene.shadow_transmittance(&Ray::new(o, to_light).at_time(hit.time), t_max, body)
     }
 }

@@ -6,9 +6,11 @@ use super::import;
 use super::{Background, Encoding, Object, OutputSettings, RenderSettings, Scene};
 use crate::camera::Camera;
 use crate::error::Error;
-use crate::light::{Falloff, Light};
+use crate::film::Filter;
+use crate::light::{Emitter, Falloff, Light};
 use crate::material::{Material, TotalInternalReflection};
 use crate::math::{Affine3A, Color, Transform, Vec2, Vec3};
+use crate::sampler::SamplerKind;
 use crate::shape::{Cube, Cylinder, Disk, Mesh, Plane, Polygon, Quad, Shape, Sphere, Triangle};
 use crate::texture::Texture;
 use glam::{Mat3A, Mat4};
@@ -93,6 +95,45 @@ impl Cx<'_> {
             }
             camera.screen_window = Some(w);
         }
+        let fov_tan = (c.fov.0.to_radians() * 0.5).tan();
+        camera.focus_distance = match c.focus_distance {
+            Some(f) => f.0,
+            None => (v3(c.look_at) - v3(c.position)).length(),
+        };
+        camera.lens_radius = match (c.aperture, c.f_number) {
+            (Some(_), Some(_)) => {
+                return Err(self.err(
+                    d.camera.span(),
+                    "camera: give aperture or f_number, not both".into(),
+                ))
+            }
+            (Some(a), None) => a.0,
+            // focal length from the field of view: f = (sensor width / 2) / tan(fov / 2)
+            (None, Some(n)) => c.sensor_width.0 * 0.5 / fov_tan / (2.0 * n.0),
+            (None, None) => 0.0,
+        };
+        if let Some([open, close]) = c.shutter {
+            if close.0 < open.0 {
+                return Err(self.err(
+                    d.camera.span(),
+                    format!(
+                        "camera: shutter closes ({}) before it opens ({})",
+                        close.0, open.0
+                    ),
+                ));
+            }
+            camera.shutter = [open.0, close.0];
+        }
+        if c.position_end.is_some() || c.look_at_end.is_some() {
+            let p = c.position_end.map_or(camera.position, v3);
+            let l = c.look_at_end.map_or(v3(c.look_at), v3);
+            camera = camera.moving_to(p, l, Vec3::from(c.up.0)).map_err(|e| {
+                self.err(
+                    d.camera.span(),
+                    format!("camera at the shutter's close: {e}"),
+                )
+            })?;
+        }
         let mut scene = Scene::new(camera);
 
         scene.settings = RenderSettings {
@@ -101,6 +142,27 @@ impl Cx<'_> {
             spp: d.render.spp.0,
             seed: d.render.seed,
             max_depth: d.render.max_depth.0,
+            sampler: match d.render.sampler {
+                SamplerDesc::Stratified => SamplerKind::Stratified,
+                SamplerDesc::Sobol => SamplerKind::Sobol,
+            },
+            filter: {
+                let f = &d.render.filter;
+                let r = |default: f32| f.radius.map_or(default, |r| r.0);
+                match f.kind {
+                    FilterKind::Box => Filter::Box { radius: r(0.5) },
+                    FilterKind::Tent => Filter::Tent { radius: r(1.0) },
+                    FilterKind::Gaussian => Filter::Gaussian {
+                        radius: r(1.5),
+                        sigma: f.sigma.map_or(0.5, |s| s.0),
+                    },
+                    FilterKind::Mitchell => Filter::Mitchell {
+                        radius: r(2.0),
+                        b: f.b.map_or(1.0 / 3.0, |b| b.0),
+                        c: f.c.map_or(1.0 / 3.0, |c| c.0),
+                    },
+                }
+            },
         };
         scene.output = OutputSettings {
             file: d.output.file.as_ref().map(PathBuf::from),
@@ -164,6 +226,9 @@ impl Cx<'_> {
                     let mut obj = Object::new(shape, material(&$o.material)?);
                     if let Some(t) = &$o.transform {
                         obj.transform = Some(self.transform(t)?);
+                    }
+                    if let Some(t) = &$o.transform_end {
+                        obj.transform_end = Some(self.transform(t)?);
                     }
                     if let Some(n) = &$o.name {
                         let idx = scene.objects.len() as u32;
@@ -319,6 +384,35 @@ impl Cx<'_> {
                 cos_inner: (outer - ld.soft_edge.0).to_radians().cos(),
             });
         }
+        for l in &d.area_light {
+            let ld = l.get_ref();
+            let name = ld.object.get_ref();
+            let idx = *names.get(name).ok_or_else(|| {
+                self.err(
+                    ld.object.span(),
+                    format!(
+                        "area_light: object {name:?} names no object{}",
+                        known(names.keys())
+                    ),
+                )
+            })?;
+            let obj = &scene.objects[idx as usize];
+            let radiance = scene.materials[obj.material as usize].emission;
+            if radiance == Color::ZERO {
+                return Err(self.err(
+                    ld.object.span(),
+                    format!("area_light: object {name:?} has a material with no emission"),
+                ));
+            }
+            let emitter = emitter_of(obj)
+                .map_err(|m| self.err(ld.object.span(), format!("area_light: {name:?} {m}")))?;
+            scene.lights.push(Light::Area {
+                object: idx,
+                emitter,
+                radiance,
+                samples: ld.samples.0,
+            });
+        }
         scene.commit();
         Ok(scene)
     }
@@ -383,6 +477,9 @@ impl Cx<'_> {
             if let Some(t) = &o.transform {
                 obj.transform = Some(self.transform(t)?);
             }
+            if let Some(t) = &o.transform_end {
+                obj.transform_end = Some(self.transform(t)?);
+            }
             if let Some(n) = &o.name {
                 let idx = scene.objects.len() as u32;
                 if names.insert(n.get_ref().clone(), idx).is_some() {
@@ -438,7 +535,9 @@ impl Cx<'_> {
             specular: rgb(md.specular),
             shininess: md.shininess.0,
             reflect: rgb(md.reflect),
+            reflect_roughness: md.reflect_roughness.0.min(1.0),
             transmit: rgb(md.transmit),
+            transmit_roughness: md.transmit_roughness.0.min(1.0),
             ior: md.ior.0,
             emission: rgb(md.emission),
             tir: match md.total_internal_reflection {
@@ -490,6 +589,71 @@ impl Cx<'_> {
             )
         })
     }
+}
+
+/// The world-space surface of an object that is an area light. Quads, triangles, polygons and meshes
+/// take any affine transform; disks and spheres a transform that scales all axes alike.
+fn emitter_of(obj: &Object) -> Result<Emitter, String> {
+    if obj.transform_end.is_some() {
+        return Err("moves: a moving area light is not supported".into());
+    }
+    let t = obj.transform.unwrap_or_else(Transform::identity);
+    let p = |v: Vec3| t.point(v);
+    let vtx = |v: Vec3| t.m.transform_vector3a(v);
+    // the scale of a similarity, or None
+    let uniform_scale = || {
+        let c = [t.m.matrix3.x_axis, t.m.matrix3.y_axis, t.m.matrix3.z_axis]
+            .map(|a| Vec3::from(a).length());
+        let ok = (c[0] - c[1]).abs() < 1e-4 * c[0] && (c[0] - c[2]).abs() < 1e-4 * c[0];
+        ok.then_some(c[0])
+    };
+    let not_uniform = || {
+        "has a transform that scales its axes differently: not supported for an area light"
+            .to_string()
+    };
+    Ok(match &obj.shape {
+        Shape::Quad(q) => Emitter::Quad {
+            corner: p(q.corner),
+            edge_u: vtx(q.edge_u),
+            edge_v: vtx(q.edge_v),
+        },
+        Shape::Disk(dk) => {
+            let s = uniform_scale().ok_or_else(not_uniform)?;
+            Emitter::Disk {
+                center: p(dk.center),
+                normal: t.normal(dk.normal),
+                radius: dk.radius * s,
+                inner_radius: dk.inner_radius * s,
+            }
+        }
+        Shape::Sphere(sp) => {
+            let s = uniform_scale().ok_or_else(not_uniform)?;
+            Emitter::Sphere {
+                center: p(sp.center),
+                radius: sp.radius * s,
+            }
+        }
+        Shape::Triangle(tr) => Emitter::triangles(vec![[p(tr.a), p(tr.b), p(tr.c)]]),
+        Shape::Polygon(pg) => {
+            let v = &pg.vertices;
+            Emitter::triangles(
+                (1..v.len() - 1)
+                    .map(|i| [p(v[0]), p(v[i]), p(v[i + 1])])
+                    .collect(),
+            )
+        }
+        Shape::Mesh(m) => Emitter::triangles(
+            (0..m.triangle_count() as u32)
+                .map(|i| m.triangle(i).map(p))
+                .collect(),
+        ),
+        other => {
+            return Err(format!(
+                "is a {}: area lights are quads, disks, spheres, triangles, polygons or meshes",
+                other.kind()
+            ))
+        }
+    })
 }
 
 /// ", known: a, b" for messages about unknown names.

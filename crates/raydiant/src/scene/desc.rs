@@ -263,6 +263,23 @@ pub struct SceneDesc {
     pub directional_light: Vec<Spanned<DirectionalLightDesc>>,
     #[serde(default)]
     pub spot_light: Vec<Spanned<SpotLightDesc>>,
+    #[serde(default)]
+    pub area_light: Vec<Spanned<AreaLightDesc>>,
+}
+
+/// An emissive object used as a light.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AreaLightDesc {
+    /// Name of the object; its material's `emission` is the light's radiance.
+    pub object: Spanned<String>,
+    /// `samples x samples` shadow feelers per shaded point.
+    #[serde(default = "default_area_samples")]
+    pub samples: AtLeastOne,
+}
+
+fn default_area_samples() -> AtLeastOne {
+    AtLeastOne(4)
 }
 
 #[derive(Debug, Deserialize)]
@@ -275,6 +292,56 @@ pub struct CameraDesc {
     /// Horizontal field of view in degrees.
     pub fov: Positive,
     pub screen_window: Option<[Real; 4]>,
+    /// Lens aperture radius (depth of field); 0 is a pinhole.
+    pub aperture: Option<NonNegative>,
+    /// Or the aperture as an f-number: radius = focal length / (2 N).
+    pub f_number: Option<Positive>,
+    /// Width of the sensor in scene units, which with `fov` gives the focal length for `f_number`.
+    #[serde(default = "default_sensor")]
+    pub sensor_width: Positive,
+    /// Distance to the plane in focus; the distance to `look_at` by default.
+    pub focus_distance: Option<Positive>,
+    /// `[open, close]` times of the shutter (motion blur when `close > open`).
+    pub shutter: Option<[Real; 2]>,
+    /// Where the camera is and looks when the shutter closes.
+    pub position_end: Option<Vec3D>,
+    pub look_at_end: Option<Vec3D>,
+}
+
+fn default_sensor() -> Positive {
+    Positive(0.036)
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SamplerDesc {
+    #[default]
+    Stratified,
+    Sobol,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum FilterKind {
+    #[default]
+    Box,
+    Tent,
+    Gaussian,
+    Mitchell,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilterDesc {
+    #[serde(default)]
+    pub kind: FilterKind,
+    /// Pixels; by default 0.5 (box), 1 (tent), 1.5 (gaussian), 2 (mitchell).
+    pub radius: Option<Positive>,
+    /// Gaussian standard deviation, pixels (default 0.5).
+    pub sigma: Option<Positive>,
+    /// Mitchell's parameters (default 1/3 each).
+    pub b: Option<Real>,
+    pub c: Option<Real>,
 }
 
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
@@ -297,6 +364,10 @@ pub struct RenderDesc {
     pub max_depth: AtLeastOne,
     #[serde(default)]
     pub integrator: IntegratorKind,
+    #[serde(default)]
+    pub sampler: SamplerDesc,
+    #[serde(default)]
+    pub filter: FilterDesc,
 }
 
 fn default_resolution() -> Resolution {
@@ -317,6 +388,8 @@ impl Default for RenderDesc {
             seed: 0,
             max_depth: default_depth(),
             integrator: IntegratorKind::default(),
+            sampler: SamplerDesc::default(),
+            filter: FilterDesc::default(),
         }
     }
 }
@@ -399,8 +472,14 @@ pub struct MaterialDesc {
     pub shininess: Positive,
     #[serde(default = "black")]
     pub reflect: Rgb,
+    /// 0 (a perfect mirror) to 1: glossy reflection.
+    #[serde(default = "zero_nn")]
+    pub reflect_roughness: NonNegative,
     #[serde(default = "black")]
     pub transmit: Rgb,
+    /// 0 (clear) to 1: translucency.
+    #[serde(default = "zero_nn")]
+    pub transmit_roughness: NonNegative,
     #[serde(default = "default_ior")]
     pub ior: Positive,
     #[serde(default = "black")]
@@ -459,6 +538,8 @@ macro_rules! object_desc {
             pub material: Option<Spanned<String>>,
             /// Object-to-world steps, applied in order.
             pub transform: Option<Spanned<Vec<TransformOp>>>,
+            /// The transform when the shutter closes, for an object that moves.
+            pub transform_end: Option<Spanned<Vec<TransformOp>>>,
             $($(#[$fm])* pub $f: $t),*
         }
     };

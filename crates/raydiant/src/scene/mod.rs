@@ -20,6 +20,9 @@ pub struct Object {
     pub shape: Shape,
     /// Object-to-world transform; `None` when the shape is given in world coordinates.
     pub transform: Option<Transform>,
+    /// For a moving object: its transform when the shutter closes (`transform`, or the identity,
+    /// is where it is when the shutter opens). In between it moves smoothly.
+    pub transform_end: Option<Transform>,
     /// Index into [`Scene::materials`].
     pub material: u32,
     /// For a mesh with several materials: the scene material of each of the mesh's material
@@ -33,6 +36,7 @@ impl Object {
         Object {
             shape,
             transform: None,
+            transform_end: None,
             material,
             slot_materials: Vec::new(),
             name: None,
@@ -49,12 +53,38 @@ impl Object {
         self
     }
 
-    /// The box around the object in world coordinates.
+    /// The box around the object in world coordinates (over its whole motion, if it moves: the
+    /// union of the boxes at 33 moments, widened by 1% for the curve between them).
     pub fn bounds(&self) -> Aabb {
         let b = self.shape.bounds();
-        match &self.transform {
-            Some(t) => b.transformed(&t.m),
-            None => b,
+        match (&self.transform, &self.transform_end) {
+            (_, Some(_)) => {
+                let mut u = Aabb::EMPTY;
+                for k in 0..=32 {
+                    if let Some(t) = self.transform_at(k as f32 / 32.0) {
+                        u = u.union(b.transformed(&t.m));
+                    }
+                }
+                let pad = (u.max - u.min) * 0.01;
+                Aabb {
+                    min: u.min - pad,
+                    max: u.max + pad,
+                }
+            }
+            (Some(t), None) => b.transformed(&t.m),
+            (None, None) => b,
+        }
+    }
+
+    /// The object-to-world transform at time `s` of the shutter (0 open, 1 close).
+    #[inline]
+    pub fn transform_at(&self, s: f32) -> Option<Transform> {
+        match &self.transform_end {
+            None => self.transform,
+            Some(end) => {
+                let start = self.transform.unwrap_or_else(Transform::identity);
+                start.lerp(end, s.clamp(0.0, 1.0)).or(Some(start))
+            }
         }
     }
 
@@ -62,6 +92,10 @@ impl Object {
     /// its own space (where `t` means the same point).
     #[inline]
     pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
+        if self.transform_end.is_some() {
+            let tr = self.transform_at(ray.time)?;
+            return self.shape.hit(&tr.ray_to_local(ray), t_max);
+        }
         match &self.transform {
             None => self.shape.hit(ray, t_max),
             Some(tr) => self.shape.hit(&tr.ray_to_local(ray), t_max),
@@ -71,6 +105,12 @@ impl Object {
     /// Is the object hit anywhere in `(0, t_max)`?
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
+        if self.transform_end.is_some() {
+            return match self.transform_at(ray.time) {
+                Some(tr) => self.shape.occluded(&tr.ray_to_local(ray), t_max),
+                None => false,
+            };
+        }
         match &self.transform {
             None => self.shape.occluded(ray, t_max),
             Some(tr) => self.shape.occluded(&tr.ray_to_local(ray), t_max),
@@ -93,7 +133,14 @@ impl Object {
     /// back through the inverse transpose.
     #[inline]
     pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
-        match &self.transform {
+        let moving;
+        let transform = if self.transform_end.is_some() {
+            moving = self.transform_at(ray.time);
+            &moving
+        } else {
+            &self.transform
+        };
+        match transform {
             None => self.shape.surface(ray, c),
             Some(tr) => {
                 let h = self.shape.surface(&tr.ray_to_local(ray), c);
@@ -125,6 +172,8 @@ pub struct Hit {
     pub object: u32,
     /// Index into [`Scene::materials`].
     pub material: u32,
+    /// The moment of the ray that found the hit (for the rays spawned from it).
+    pub time: f32,
 }
 
 /// What a ray that hits nothing sees.
@@ -162,6 +211,10 @@ pub struct RenderSettings {
     pub seed: u64,
     /// Rays deeper than this (the camera ray is depth 1) return black.
     pub max_depth: u32,
+    /// The sample pattern.
+    pub sampler: crate::sampler::SamplerKind,
+    /// The pixel reconstruction filter.
+    pub filter: crate::film::Filter,
 }
 
 impl Default for RenderSettings {
@@ -172,6 +225,8 @@ impl Default for RenderSettings {
             spp: 1,
             seed: 0,
             max_depth: 8,
+            sampler: Default::default(),
+            filter: Default::default(),
         }
     }
 }
@@ -315,6 +370,7 @@ impl Scene {
             front_face: ray.d.dot(h.ng) < 0.0,
             object: i,
             material: obj.material_at(&c),
+            time: ray.time,
         })
     }
 

@@ -140,6 +140,13 @@ impl Mesh {
             + self.materials.len() * 4
     }
 
+    /// The corners of stored triangle `i`.
+    pub fn triangle(&self, i: u32) -> [Vec3; 3] {
+        let t = &self.tris[i as usize];
+        let a = Vec3::from(t.a);
+        [a, a + Vec3::from(t.e1), a + Vec3::from(t.e2)]
+    }
+
     /// The file's triangle number of stored triangle `i` (as a hit's `part` reports it).
     pub fn original_index(&self, i: u32) -> u32 {
         self.original[i as usize]

@@ -1,0 +1,199 @@
+//! Pixel reconstruction filters, used by importance sampling: each camera sample's position in the
+//! pixel is drawn from the filter's own distribution (pbrt-v4's approach), and weighted by
+//! `f / pdf` (1 for a positive filter; the sign for Mitchell's negative lobes). A pixel is the
+//! weighted mean of its samples. Samples stray up to the filter's radius beyond the pixel, across
+//! tile borders too, and every pixel stays a pure function of its own samples.
+
+/// The filter kinds, each separable `f(x, y) = f(x) f(y)`, `x, y` in pixels from the centre.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Filter {
+    /// 1 inside the radius.
+    Box { radius: f32 },
+    /// `max(0, 1 - |x| / radius)`.
+    Tent { radius: f32 },
+    /// `exp(-x^2 / (2 sigma^2)) - exp(-r^2 / (2 sigma^2))`, clipped at the radius.
+    Gaussian { radius: f32, sigma: f32 },
+    /// Mitchell and Netravali's cubic with parameters `b` and `c` (1/3, 1/3 is their choice).
+    Mitchell { radius: f32, b: f32, c: f32 },
+}
+
+impl Default for Filter {
+    fn default() -> Filter {
+        Filter::Box { radius: 0.5 }
+    }
+}
+
+impl Filter {
+    pub fn radius(&self) -> f32 {
+        match *self {
+            Filter::Box { radius } | Filter::Tent { radius } => radius,
+            Filter::Gaussian { radius, .. } | Filter::Mitchell { radius, .. } => radius,
+        }
+    }
+
+    /// The 1D profile `f(x)`.
+    pub fn eval(&self, x: f32) -> f32 {
+        let r = self.radius();
+        if x.abs() > r {
+            return 0.0;
+        }
+        match *self {
+            Filter::Box { .. } => 1.0,
+            Filter::Tent { radius } => (1.0 - x.abs() / radius).max(0.0),
+            Filter::Gaussian { radius, sigma } => {
+                let g = |v: f32| (-v * v / (2.0 * sigma * sigma)).exp();
+                (g(x) - g(radius)).max(0.0)
+            }
+            Filter::Mitchell { radius, b, c } => {
+                // the cubic is defined on [-2, 2]: scale the radius onto it
+                let x = (2.0 * x / radius).abs();
+                if x < 1.0 {
+                    ((12.0 - 9.0 * b - 6.0 * c) * x * x * x
+                        + (-18.0 + 12.0 * b + 6.0 * c) * x * x
+                        + (6.0 - 2.0 * b))
+                        / 6.0
+                } else if x < 2.0 {
+                    ((-b - 6.0 * c) * x * x * x
+                        + (6.0 * b + 30.0 * c) * x * x
+                        + (-12.0 * b - 48.0 * c) * x
+                        + (8.0 * b + 24.0 * c))
+                        / 6.0
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// A table to sample the filter from.
+    pub fn sampler(&self) -> FilterSampler {
+        FilterSampler::new(self)
+    }
+}
+
+/// Samples the 1D profile `|f|` by a piecewise-constant table (256 bins over `[-r, r]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FilterSampler {
+    filter: Filter,
+    radius: f32,
+    /// Cumulative `|f|` at the bins' right edges, normalised to end at 1.
+    cdf: Vec<f32>,
+    /// `|f|` of each bin divided by its integral: the pdf in the bin.
+    pdf: Vec<f32>,
+    is_box: bool,
+}
+
+const BINS: usize = 256;
+
+impl FilterSampler {
+    fn new(filter: &Filter) -> FilterSampler {
+        let r = filter.radius();
+        let dx = 2.0 * r / BINS as f32;
+        let vals: Vec<f32> = (0..BINS)
+            .map(|i| filter.eval(-r + (i as f32 + 0.5) * dx).abs())
+            .collect();
+        let total: f32 = vals.iter().sum::<f32>() * dx;
+        let mut acc = 0.0;
+        let cdf = vals
+            .iter()
+            .map(|v| {
+                acc += v * dx / total;
+                acc
+            })
+            .collect();
+        FilterSampler {
+            filter: filter.clone(),
+            radius: r,
+            cdf,
+            pdf: vals.iter().map(|v| v / total).collect(),
+            is_box: matches!(filter, Filter::Box { .. }),
+        }
+    }
+
+    /// A 1D offset from the pixel centre for `u` in `[0, 1)`, and its weight `f / pdf`.
+    fn sample1(&self, u: f32) -> (f32, f32) {
+        if self.is_box {
+            return ((2.0 * u - 1.0) * self.radius, 1.0);
+        }
+        let i = self.cdf.partition_point(|&c| c <= u).min(BINS - 1);
+        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        let width = self.cdf[i] - lo;
+        let frac = if width > 0.0 { (u - lo) / width } else { 0.5 };
+        let dx = 2.0 * self.radius / BINS as f32;
+        let x = -self.radius + (i as f32 + frac.clamp(0.0, 1.0)) * dx;
+        let pdf = self.pdf[i];
+        let w = if pdf > 0.0 {
+            self.filter.eval(x) / pdf
+        } else {
+            0.0
+        };
+        (x, w)
+    }
+
+    /// An offset `(dx, dy)` in pixels from the pixel centre and the sample's weight.
+    pub fn sample(&self, u: f32, v: f32) -> (f32, f32, f32) {
+        let (x, wx) = self.sample1(u);
+        let (y, wy) = self.sample1(v);
+        (x, y, wx * wy)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sampled_offsets_follow_the_filter() {
+        // E[w g(x)] / E[w] over the sampled x equals the filter-weighted mean of g
+        for f in [
+            Filter::Box { radius: 0.5 },
+            Filter::Tent { radius: 1.0 },
+            Filter::Gaussian {
+                radius: 1.5,
+                sigma: 0.5,
+            },
+            Filter::Mitchell {
+                radius: 2.0,
+                b: 1.0 / 3.0,
+                c: 1.0 / 3.0,
+            },
+        ] {
+            let s = f.sampler();
+            let g = |x: f32| x * x;
+            let n = 20000;
+            let (mut num, mut den) = (0.0f64, 0.0f64);
+            for i in 0..n {
+                let (x, w) = s.sample1((i as f32 + 0.5) / n as f32);
+                assert!(x.abs() <= f.radius() + 1e-5);
+                num += (w * g(x)) as f64;
+                den += w as f64;
+            }
+            // the same by quadrature
+            let m = 100_000;
+            let r = f.radius();
+            let (mut qn, mut qd) = (0.0f64, 0.0f64);
+            for i in 0..m {
+                let x = -r + (i as f32 + 0.5) * 2.0 * r / m as f32;
+                qn += (f.eval(x) * g(x)) as f64;
+                qd += f.eval(x) as f64;
+            }
+            let (a, b) = (num / den, qn / qd);
+            assert!(
+                (a - b).abs() < 2e-3 * b.abs().max(0.01),
+                "{f:?}: {a} vs {b}"
+            );
+        }
+    }
+
+    #[test]
+    fn mitchell_has_negative_lobes_and_unit_centre_shape() {
+        let f = Filter::Mitchell {
+            radius: 2.0,
+            b: 1.0 / 3.0,
+            c: 1.0 / 3.0,
+        };
+        assert!(f.eval(1.5) < 0.0);
+        assert!(f.eval(0.0) > f.eval(0.5));
+        assert_eq!(f.eval(2.1), 0.0);
+    }
+}
