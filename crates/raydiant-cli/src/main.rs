@@ -42,6 +42,9 @@ enum Command {
         /// Worker threads (default: every core).
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
         threads: Option<u32>,
+        /// Sample pattern: stratified, sobol or independent.
+        #[arg(long, value_parser = ["stratified", "sobol", "independent"])]
+        sampler: Option<String>,
         /// No progress bar and no summary.
         #[arg(short, long)]
         quiet: bool,
@@ -164,11 +167,15 @@ fn run(cli: Cli) -> Result<()> {
             spp,
             seed,
             threads,
+            sampler,
             quiet,
-        } => render(&scene, output, resolution, spp, seed, threads, quiet),
+        } => render(
+            &scene, output, resolution, spp, seed, threads, sampler, quiet,
+        ),
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn render(
     scene_path: &Path,
     output: Option<PathBuf>,
@@ -176,9 +183,18 @@ fn render(
     spp: Option<u32>,
     seed: Option<u64>,
     threads: Option<u32>,
+    sampler: Option<String>,
     quiet: bool,
 ) -> Result<()> {
     let mut scene = raydiant::load_scene(scene_path).map_err(lib_err)?;
+    if let Some(k) = sampler {
+        use raydiant::sampler::SamplerKind;
+        scene.settings.sampler = match k.as_str() {
+            "sobol" => SamplerKind::Sobol,
+            "independent" => SamplerKind::Independent,
+            _ => SamplerKind::Stratified,
+        };
+    }
     if let Some(r) = resolution {
         let Resolution(w, h) =
             Resolution::parse(&r).map_err(|m| input(anyhow!("--resolution: {m}")))?;

@@ -32,6 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         top: Color::new(0.3, 0.5, 0.9),
         bottom: Color::new(0.9, 0.9, 1.0),
         up: Vec3::Y,
+        power: 1.0,
     };
     scene.ambient_light = Color::splat(0.1);
 

@@ -113,6 +113,8 @@ pub enum SamplerKind {
     Stratified,
     /// Owen-scrambled Sobol.
     Sobol,
+    /// Independent uniform numbers, no stratification (a baseline to compare against).
+    Independent,
 }
 
 /// The samples of one pixel sample: call [`SampleRef::get2`] with a different dimension number for
@@ -144,6 +146,10 @@ impl SampleRef {
                 let jy = uniform(self.seed, self.x, self.y, self.index, 2 * dim + 1001);
                 ((cx as f32 + jx) / k as f32, (cy as f32 + jy) / k as f32)
             }
+            SamplerKind::Independent => (
+                uniform(self.seed, self.x, self.y, self.index, 2 * dim + 1000),
+                uniform(self.seed, self.x, self.y, self.index, 2 * dim + 1001),
+            ),
             SamplerKind::Sobol => {
                 let i = owen(self.index, h as u32);
                 let (sx, sy) = sobol2(i);

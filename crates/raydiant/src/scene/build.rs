@@ -145,6 +145,7 @@ impl Cx<'_> {
             sampler: match d.render.sampler {
                 SamplerDesc::Stratified => SamplerKind::Stratified,
                 SamplerDesc::Sobol => SamplerKind::Sobol,
+                SamplerDesc::Independent => SamplerKind::Independent,
             },
             filter: {
                 let f = &d.render.filter;
@@ -182,6 +183,7 @@ impl Cx<'_> {
                     top: rgb(t),
                     bottom: rgb(b),
                     up: Vec3::from(wd.up.0).normalize(),
+                    power: wd.background_power.0,
                 },
                 (None, None, None) => Background::Color(Color::ZERO),
                 _ => return Err(self.err(

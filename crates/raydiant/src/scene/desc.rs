@@ -318,6 +318,7 @@ pub enum SamplerDesc {
     #[default]
     Stratified,
     Sobol,
+    Independent,
 }
 
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
@@ -439,6 +440,9 @@ pub struct WorldDesc {
     pub background: Option<Rgb>,
     pub background_top: Option<Rgb>,
     pub background_bottom: Option<Rgb>,
+    /// Shape of the gradient: 1 is linear.
+    #[serde(default = "one_pos")]
+    pub background_power: Positive,
     #[serde(default = "y_up")]
     pub up: Direction,
     #[serde(default = "black")]

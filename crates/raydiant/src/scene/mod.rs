@@ -180,12 +180,13 @@ pub struct Hit {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Background {
     Color(Color),
-    /// A blend from `bottom` (looking along `-up`) to `top` (looking along `up`), linear in the
-    /// direction's `up` component.
+    /// A blend from `bottom` (looking along `-up`) to `top` (looking along `up`):
+    /// `top + (bottom - top) (1 - s)^power` with `s = (1 + d . up) / 2`; power 1 is linear.
     Gradient {
         top: Color,
         bottom: Color,
         up: Vec3,
+        power: f32,
     },
 }
 
@@ -194,9 +195,19 @@ impl Background {
     pub fn eval(&self, dir: Vec3) -> Color {
         match self {
             Background::Color(c) => *c,
-            Background::Gradient { top, bottom, up } => {
-                let s = 0.5 * (dir.dot(*up) + 1.0);
-                *bottom + (*top - *bottom) * s.clamp(0.0, 1.0)
+            Background::Gradient {
+                top,
+                bottom,
+                up,
+                power,
+            } => {
+                let s = (0.5 * (dir.dot(*up) + 1.0)).clamp(0.0, 1.0);
+                let w = if *power == 1.0 {
+                    1.0 - s
+                } else {
+                    (1.0 - s).powf(*power)
+                };
+                *top + (*bottom - *top) * w
             }
         }
     }
