@@ -319,7 +319,7 @@ impl Scene {
         }
     }
 
-    /// Builds the BVH over the objects. Call it after adding or moving objects; [`crate::render`]
+    /// Builds the BVH over the objects. Call it after adding or moving objects; [`crate::render()`]
     /// does it on a copy when the scene has more objects than when it was last committed.
     pub fn commit(&mut self) {
         let boxes: Vec<Aabb> = self.objects.iter().map(|o| o.bounds()).collect();
