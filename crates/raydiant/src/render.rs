@@ -164,13 +164,25 @@ fn render_tile(
                     let (u, v) = sample.get2(0);
                     filter.sample(u, v)
                 };
-                let ray = scene.camera.generate_ray(
+                // lens and time samples only when the camera has a lens and an open shutter
+                let cam = &scene.camera;
+                let lens = if cam.lens_radius > 0.0 {
+                    sample.get2(1)
+                } else {
+                    (0.5, 0.5)
+                };
+                let time = if cam.shutter[1] > cam.shutter[0] {
+                    sample.get1(2)
+                } else {
+                    0.0
+                };
+                let ray = cam.generate_ray(
                     s.width,
                     s.height,
                     x as f32 + 0.5 + dx,
                     y as f32 + 0.5 + dy,
-                    sample.get2(1),
-                    sample.get1(2),
+                    lens,
+                    time,
                 );
                 let c = integrator.li(scene, &ray, &sample, &mut stats);
                 // NaN and infinity never reach a pixel: such a sample is counted and dropped

@@ -290,6 +290,9 @@ pub struct Scene {
     accel: SceneAccel,
 }
 
+/// Up to this many bounded objects, the scene tests them in a loop rather than through its BVH.
+const LINEAR_OBJECTS: usize = 4;
+
 /// The instance level: a BVH over the objects that have finite bounds, and a list of those that
 /// do not (infinite planes).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -362,13 +365,23 @@ impl Scene {
                 best = Some((i, c));
             }
         }
-        let inv = RayInv::new(ray);
-        self.accel.bvh.closest(&inv, t_best, |k, t_max| {
-            let i = self.accel.order[k as usize];
-            let c = self.objects[i as usize].hit(ray, t_max)?;
-            best = Some((i, c));
-            Some(c.t)
-        });
+        if self.accel.order.len() <= LINEAR_OBJECTS {
+            // a handful of objects: testing them all costs less than a traversal
+            for &i in &self.accel.order {
+                if let Some(c) = self.objects[i as usize].hit(ray, t_best) {
+                    t_best = c.t;
+                    best = Some((i, c));
+                }
+            }
+        } else {
+            let inv = RayInv::new(ray);
+            self.accel.bvh.closest(&inv, t_best, |k, t_max| {
+                let i = self.accel.order[k as usize];
+                let c = self.objects[i as usize].hit(ray, t_max)?;
+                best = Some((i, c));
+                Some(c.t)
+            });
+        }
         let (i, c) = best?;
         let obj = &self.objects[i as usize];
         let h = obj.surface(ray, &c);
@@ -394,9 +407,16 @@ impl Scene {
                     .unbounded
                     .iter()
                     .any(|&i| self.objects[i as usize].occluded(ray, t_max))
-                    || self.accel.bvh.any(&RayInv::new(ray), t_max, |k, t_max| {
-                        self.objects[self.accel.order[k as usize] as usize].occluded(ray, t_max)
-                    })
+                    || if self.accel.order.len() <= LINEAR_OBJECTS {
+                        self.accel
+                            .order
+                            .iter()
+                            .any(|&i| self.objects[i as usize].occluded(ray, t_max))
+                    } else {
+                        self.accel.bvh.any(&RayInv::new(ray), t_max, |k, t_max| {
+                            self.objects[self.accel.order[k as usize] as usize].occluded(ray, t_max)
+                        })
+                    }
             }
             Some(b) => match self.intersect(ray, t_max) {
                 Some(h) => h.object != b,
