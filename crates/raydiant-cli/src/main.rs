@@ -52,6 +52,16 @@ enum Command {
     /// Measure the renderer's speed.
     #[command(subcommand)]
     Bench(BenchCommand),
+    /// Compare an OpenEXR render with a reference: mean RGB of each and RMSE.
+    Compare {
+        /// The render (.exr).
+        image: PathBuf,
+        /// The reference (.exr), of the same size or an integer multiple of it (box-filtered down).
+        reference: PathBuf,
+        /// Leave out pixels where the reference exceeds this value in any channel.
+        #[arg(long)]
+        exclude_above: Option<f32>,
+    },
     /// Check a scene file without rendering it.
     Check {
         /// The scene file (TOML).
@@ -143,6 +153,11 @@ fn run(cli: Cli) -> Result<()> {
             );
             Ok(())
         }
+        Command::Compare {
+            image,
+            reference,
+            exclude_above,
+        } => compare(&image, &reference, exclude_above),
         Command::Bench(BenchCommand::Mesh {
             path,
             rays,
@@ -386,4 +401,49 @@ fn rayon_pool(threads: Option<u32>) -> Result<rayon::ThreadPool> {
         b = b.num_threads(t as usize);
     }
     b.build().context("cannot start the worker threads")
+}
+
+fn compare(image: &Path, reference: &Path, exclude_above: Option<f32>) -> Result<()> {
+    let a = raydiant::image_io::read_exr(image).map_err(lib_err)?;
+    let mut b = raydiant::image_io::read_exr(reference).map_err(lib_err)?;
+    if b.width != a.width || b.height != a.height {
+        let k = b.width / a.width.max(1);
+        if k == 0 || b.width != k * a.width || b.height != k * a.height {
+            return Err(input(anyhow!(
+                "{} is {}x{}, {} is {}x{}: not an integer multiple",
+                image.display(),
+                a.width,
+                a.height,
+                reference.display(),
+                b.width,
+                b.height
+            )));
+        }
+        b = raydiant::image_io::downsample(&b, k);
+    }
+    let (ma, mb) = (a.mean(), b.mean());
+    let (mut se, mut n) = (0.0f64, 0usize);
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        if exclude_above.is_some_and(|x| q.iter().any(|&v| v > x)) {
+            continue;
+        }
+        se += (0..3)
+            .map(|k| (p[k] as f64 - q[k] as f64).powi(2))
+            .sum::<f64>();
+        n += 3;
+    }
+    println!("mean     {:.5} {:.5} {:.5}", ma[0], ma[1], ma[2]);
+    println!("ref mean {:.5} {:.5} {:.5}", mb[0], mb[1], mb[2]);
+    println!(
+        "mean ratio {:.4} {:.4} {:.4}",
+        ma[0] / mb[0],
+        ma[1] / mb[1],
+        ma[2] / mb[2]
+    );
+    println!(
+        "rmse {:.5} over {} pixels",
+        (se / n.max(1) as f64).sqrt(),
+        n / 3
+    );
+    Ok(())
 }

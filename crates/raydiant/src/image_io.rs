@@ -1,5 +1,6 @@
-//! Images in memory and on disk: linear RGB in `f32`, written as PNG (8-bit) or PPM (binary P6),
-//! chosen by the file's extension. A file is written under a temporary name and renamed, so a failed
+//! Images in memory and on disk: linear RGB in `f32`, written as PNG (8-bit, through exposure, a
+//! tone mapper and the output encoding), PPM (binary P6, likewise), or the linear values themselves
+//! as OpenEXR (32-bit float) or Radiance HDR, chosen by the file's extension. A file is written under a temporary name and renamed, so a failed
 //! run never leaves a broken image behind.
 
 use crate::error::Error;
@@ -20,13 +21,50 @@ impl Image {
         self.pixels[(y * self.width + x) as usize]
     }
 
-    /// 8-bit RGB, through exposure and the output encoding, clamped to `[0, 255]`.
+    /// 8-bit RGB, through exposure, the tone mapper and the output encoding.
     pub fn to_rgb8(&self, out: &OutputSettings) -> Vec<u8> {
         let scale = out.exposure.exp2();
         self.pixels
             .iter()
-            .flat_map(|p| p.map(|v| encode(v * scale, out.encoding)))
+            .flat_map(|p| {
+                tonemap(p.map(|v| v * scale), out.tonemap).map(|v| encode(v, out.encoding))
+            })
             .collect()
+    }
+
+    /// Mean of each channel.
+    pub fn mean(&self) -> [f64; 3] {
+        let mut m = [0.0f64; 3];
+        for p in &self.pixels {
+            for k in 0..3 {
+                m[k] += p[k] as f64;
+            }
+        }
+        m.map(|v| v / self.pixels.len().max(1) as f64)
+    }
+}
+
+/// How linear radiance is brought into `[0, 1]` for an 8-bit image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Tonemap {
+    /// Values above 1 clip.
+    #[default]
+    Clamp,
+    /// `x / (1 + x)` on each channel (Reinhard et al. 2002).
+    Reinhard,
+    /// Narkowicz's fit of the ACES filmic curve: `x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14)`.
+    Aces,
+}
+
+/// Applies a tone mapper to linear RGB.
+pub fn tonemap(c: [f32; 3], t: Tonemap) -> [f32; 3] {
+    match t {
+        Tonemap::Clamp => c,
+        Tonemap::Reinhard => c.map(|x| if x > 0.0 { x / (1.0 + x) } else { 0.0 }),
+        Tonemap::Aces => c.map(|x| {
+            let x = x.max(0.0);
+            (x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0)
+        }),
     }
 }
 
@@ -58,6 +96,8 @@ fn encode(v: f32, enc: Encoding) -> u8 {
 pub enum Format {
     Png,
     Ppm,
+    Exr,
+    Hdr,
 }
 
 impl Format {
@@ -70,8 +110,10 @@ impl Format {
         match ext.as_deref() {
             Some("png") => Ok(Format::Png),
             Some("ppm") => Ok(Format::Ppm),
+            Some("exr") => Ok(Format::Exr),
+            Some("hdr") => Ok(Format::Hdr),
             other => Err(Error::Options(format!(
-                "{}: unknown image format {:?}: use .png or .ppm",
+                "{}: unknown image format {:?}: use .png, .ppm, .exr or .hdr",
                 path.display(),
                 other.unwrap_or("")
             ))),
@@ -103,17 +145,42 @@ fn temp_path(path: &Path) -> PathBuf {
 /// Writes `image` to `path` in the format its extension names.
 pub fn write_image(image: &Image, path: &Path, out: &OutputSettings) -> Result<(), Error> {
     let format = Format::from_path(path)?;
-    let rgb = image.to_rgb8(out);
     let tmp = temp_path(path);
     let io_err = |error| Error::Io {
         path: path.to_path_buf(),
         error,
     };
+    let img_err = |e: String| Error::Image {
+        path: path.to_path_buf(),
+        message: e,
+    };
+    let scale = out.exposure.exp2();
+    let linear = |i: usize| image.pixels[i].map(|v| if v.is_finite() { v * scale } else { 0.0 });
     let result = (|| -> Result<(), Error> {
+        if format == Format::Exr {
+            let w = image.width as usize;
+            exr::prelude::write_rgb_file(&tmp, w, image.height as usize, |x, y| {
+                let p = linear(y * w + x);
+                (p[0], p[1], p[2])
+            })
+            .map_err(|e| img_err(e.to_string()))?;
+            return std::fs::rename(&tmp, path).map_err(io_err);
+        }
         let file = std::fs::File::create(&tmp).map_err(io_err)?;
         let mut w = std::io::BufWriter::new(file);
+        let rgb = || image.to_rgb8(out);
         match format {
+            Format::Exr => unreachable!("written above"),
+            Format::Hdr => {
+                let px: Vec<image::Rgb<f32>> = (0..image.pixels.len())
+                    .map(|i| image::Rgb(linear(i)))
+                    .collect();
+                image::codecs::hdr::HdrEncoder::new(&mut w)
+                    .encode(&px, image.width as usize, image.height as usize)
+                    .map_err(|e| img_err(e.to_string()))?;
+            }
             Format::Png => {
+                let rgb = rgb();
                 let enc = image::codecs::png::PngEncoder::new(&mut w);
                 image::ImageEncoder::write_image(
                     enc,
@@ -129,7 +196,7 @@ pub fn write_image(image: &Image, path: &Path, out: &OutputSettings) -> Result<(
             }
             Format::Ppm => {
                 write!(w, "P6\n{} {}\n255\n", image.width, image.height).map_err(io_err)?;
-                w.write_all(&rgb).map_err(io_err)?;
+                w.write_all(&rgb()).map_err(io_err)?;
             }
         }
         w.into_inner()
@@ -142,6 +209,48 @@ pub fn write_image(image: &Image, path: &Path, out: &OutputSettings) -> Result<(
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// The image box-filtered down by an integer factor `k` in both directions.
+pub fn downsample(img: &Image, k: u32) -> Image {
+    let (w, h) = (img.width / k, img.height / k);
+    let mut pixels = vec![[0.0f32; 3]; (w * h) as usize];
+    let inv = 1.0 / (k * k) as f32;
+    for y in 0..h * k {
+        for x in 0..w * k {
+            let p = img.get(x, y);
+            let o = &mut pixels[((y / k) * w + x / k) as usize];
+            for c in 0..3 {
+                o[c] += p[c] * inv;
+            }
+        }
+    }
+    Image {
+        width: w,
+        height: h,
+        pixels,
+    }
+}
+
+/// Reads the first RGB(A) layer of an OpenEXR file as linear RGB.
+pub fn read_exr(path: &Path) -> Result<Image, Error> {
+    let img = exr::prelude::read_first_rgba_layer_from_file(
+        path,
+        |res, _| (res.width(), vec![[0.0f32; 3]; res.width() * res.height()]),
+        |(w, px): &mut (usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+            px[pos.y() * *w + pos.x()] = [r, g, b];
+        },
+    )
+    .map_err(|e| Error::Image {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let size = img.layer_data.size;
+    Ok(Image {
+        width: size.width() as u32,
+        height: size.height() as u32,
+        pixels: img.layer_data.channel_data.pixels.1,
+    })
 }
 
 /// Reads an 8-bit PNG or PPM (P3 or P6) as RGB bytes: for comparing renders with references.

@@ -5,10 +5,10 @@
 use crate::error::Error;
 use crate::film::FilterSampler;
 use crate::image_io::Image;
-use crate::integrator::{Integrator, Stats, Whitted};
+use crate::integrator::{Integrator, Path, Stats, Whitted};
 use crate::math::Color;
 use crate::sampler::SampleRef;
-use crate::scene::Scene;
+use crate::scene::{IntegratorKind, Scene};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -75,8 +75,15 @@ pub fn render(
         })?;
     pixels.resize(w as usize * h as usize, [0.0; 3]);
 
-    let integrator = Whitted {
+    let whitted = Whitted {
         max_depth: s.max_depth,
+    };
+    let path = Path {
+        max_depth: s.max_depth,
+    };
+    let integrator: &dyn Integrator = match s.integrator {
+        IntegratorKind::Whitted => &whitted,
+        IntegratorKind::Path => &path,
     };
     let filter = s.filter.sampler();
     let ts = options.tile_size;
@@ -92,7 +99,7 @@ pub fn render(
         tiles
             .par_iter()
             .map(|&(x0, y0)| {
-                let tile = render_tile(scene, &integrator, &filter, x0, y0, ts);
+                let tile = render_tile(scene, integrator, &filter, x0, y0, ts);
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(p) = progress {
                     p(n, total);

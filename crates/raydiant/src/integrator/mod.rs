@@ -1,7 +1,9 @@
 //! Integrators: given a camera ray, the light that comes back along it.
 
+mod path;
 mod whitted;
 
+pub use path::{power_heuristic, Path};
 pub use whitted::Whitted;
 
 use crate::math::{Color, Ray};

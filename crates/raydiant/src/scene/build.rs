@@ -142,6 +142,10 @@ impl Cx<'_> {
             spp: d.render.spp.0,
             seed: d.render.seed,
             max_depth: d.render.max_depth.0,
+            integrator: match d.render.integrator {
+                IntegratorKind::Whitted => super::IntegratorKind::Whitted,
+                IntegratorKind::Path => super::IntegratorKind::Path,
+            },
             sampler: match d.render.sampler {
                 SamplerDesc::Stratified => SamplerKind::Stratified,
                 SamplerDesc::Sobol => SamplerKind::Sobol,
@@ -168,6 +172,11 @@ impl Cx<'_> {
         scene.output = OutputSettings {
             file: d.output.file.as_ref().map(PathBuf::from),
             exposure: d.output.exposure.0,
+            tonemap: match d.output.tonemap {
+                TonemapDesc::Clamp => crate::image_io::Tonemap::Clamp,
+                TonemapDesc::Reinhard => crate::image_io::Tonemap::Reinhard,
+                TonemapDesc::Aces => crate::image_io::Tonemap::Aces,
+            },
             encoding: match d.output.encoding {
                 EncodingDesc::Srgb => Encoding::Srgb,
                 EncodingDesc::Linear => Encoding::Gamma(1.0),

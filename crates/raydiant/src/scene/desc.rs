@@ -350,6 +350,7 @@ pub struct FilterDesc {
 pub enum IntegratorKind {
     #[default]
     Whitted,
+    Path,
 }
 
 #[derive(Debug, Deserialize)]
@@ -414,6 +415,17 @@ pub struct OutputDesc {
     pub encoding: EncodingDesc,
     #[serde(default = "default_gamma")]
     pub gamma: Positive,
+    #[serde(default)]
+    pub tonemap: TonemapDesc,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum TonemapDesc {
+    #[default]
+    Clamp,
+    Reinhard,
+    Aces,
 }
 
 fn zero() -> Real {
@@ -430,6 +442,7 @@ impl Default for OutputDesc {
             exposure: zero(),
             encoding: EncodingDesc::Srgb,
             gamma: default_gamma(),
+            tonemap: TonemapDesc::Clamp,
         }
     }
 }

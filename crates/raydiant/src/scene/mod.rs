@@ -226,6 +226,18 @@ pub struct RenderSettings {
     pub sampler: crate::sampler::SamplerKind,
     /// The pixel reconstruction filter.
     pub filter: crate::film::Filter,
+    /// The light transport algorithm.
+    pub integrator: IntegratorKind,
+}
+
+/// Which integrator renders the image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum IntegratorKind {
+    /// Whitted recursion with the distribution ray tracer's stochastic effects.
+    #[default]
+    Whitted,
+    /// Physically based path tracing with next-event estimation and MIS.
+    Path,
 }
 
 impl Default for RenderSettings {
@@ -238,6 +250,7 @@ impl Default for RenderSettings {
             max_depth: 8,
             sampler: Default::default(),
             filter: Default::default(),
+            integrator: Default::default(),
         }
     }
 }
@@ -258,6 +271,8 @@ pub struct OutputSettings {
     pub file: Option<std::path::PathBuf>,
     /// Multiply by `2^exposure` before encoding.
     pub exposure: f32,
+    /// How values above 1 are brought into range for 8-bit files.
+    pub tonemap: crate::image_io::Tonemap,
     pub encoding: Encoding,
 }
 
@@ -266,6 +281,7 @@ impl Default for OutputSettings {
         OutputSettings {
             file: None,
             exposure: 0.0,
+            tonemap: Default::default(),
             encoding: Encoding::Srgb,
         }
     }
@@ -303,6 +319,81 @@ struct SceneAccel {
     unbounded: Vec<u32>,
     /// Number of objects when it was built, to notice objects added since.
     built_for: usize,
+    lights: LightPower,
+}
+
+/// The area lights with the probability of choosing each, in proportion to its power
+/// (luminance of the radiance times the area), for the path tracer's light sampling.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LightPower {
+    /// Index into `Scene::lights` of each area light.
+    light: Vec<usize>,
+    cdf: Vec<f32>,
+    prob: Vec<f32>,
+    /// For each object, the position in `light` of its area light, if it is one.
+    by_object: std::collections::HashMap<u32, usize>,
+}
+
+impl LightPower {
+    fn new(lights: &[Light]) -> LightPower {
+        let mut out = LightPower::default();
+        let mut power = Vec::new();
+        for (i, l) in lights.iter().enumerate() {
+            if let Light::Area {
+                object,
+                emitter,
+                radiance,
+                ..
+            } = l
+            {
+                out.by_object.insert(*object, out.light.len());
+                out.light.push(i);
+                power.push(crate::material::luminance(*radiance).max(1e-6) * emitter.area());
+            }
+        }
+        let total: f32 = power.iter().sum();
+        let mut acc = 0.0;
+        for p in power {
+            acc += p / total;
+            out.cdf.push(acc);
+            out.prob.push(p / total);
+        }
+        out
+    }
+
+    /// An area light for `u` in `[0, 1)`: its index in `Scene::lights` and the probability of the
+    /// choice.
+    pub fn choose(&self, u: f32) -> Option<(usize, f32)> {
+        if self.light.is_empty() {
+            return None;
+        }
+        let k = self
+            .cdf
+            .partition_point(|&c| c <= u)
+            .min(self.light.len() - 1);
+        Some((self.light[k], self.prob[k]))
+    }
+
+    /// Which area light (as a position for `pdf`) an object is.
+    pub fn index_of(&self, object: u32) -> Option<usize> {
+        self.by_object.get(&object).copied()
+    }
+
+    /// The pdf (solid angle, choice included) with which light sampling from `from` would have
+    /// chosen the point `hit` of area light `k`; and the light's index in `Scene::lights`.
+    pub fn pdf(&self, scene: &Scene, k: usize, from: Vec3, hit: &Hit) -> (f32, usize) {
+        let li = self.light[k];
+        let Light::Area { emitter, .. } = &scene.lights[li] else {
+            return (0.0, li);
+        };
+        let to = hit.p - from;
+        let d2 = to.length_squared();
+        let cos_l = hit.ng.dot(to).abs() / d2.sqrt();
+        if cos_l <= 0.0 {
+            return (0.0, li);
+        }
+        (self.prob[k] * d2 / (cos_l * emitter.area()), li)
+    }
 }
 
 impl Scene {
@@ -339,7 +430,13 @@ impl Scene {
             order,
             unbounded,
             built_for: self.objects.len(),
+            lights: LightPower::new(&self.lights),
         };
+    }
+
+    /// The area lights and their probabilities, as of the last [`Scene::commit`].
+    pub fn light_power(&self) -> &LightPower {
+        &self.accel.lights
     }
 
     /// True when objects were added since the last [`Scene::commit`].

@@ -1,0 +1,162 @@
+//! Unbiased Monte Carlo path tracing (Kajiya 1986) with next-event estimation: at each bounce a
+//! shadow ray to a point of a light chosen in proportion to its power, and a ray drawn from the
+//! BSDF; the two estimates of the light reaching the point are combined by multiple importance
+//! sampling with the power heuristic (Veach 1995). Russian roulette ends paths whose throughput
+//! has become small, without bias.
+
+use super::{Integrator, Stats};
+use crate::light::Light;
+use crate::material::{luminance, ClassicBsdf};
+use crate::math::{offset_ray_origin, Color, Ray};
+use crate::sampler::SampleRef;
+use crate::scene::Scene;
+
+pub struct Path {
+    /// Longest path, in segments from the camera.
+    pub max_depth: u32,
+}
+
+/// Veach's power heuristic with exponent 2: `w_a = p_a^2 / (p_a^2 + p_b^2)`.
+#[inline]
+pub fn power_heuristic(pa: f32, pb: f32) -> f32 {
+    let (a, b) = (pa * pa, pb * pb);
+    if a + b > 0.0 {
+        a / (a + b)
+    } else {
+        0.0
+    }
+}
+
+/// Sample dimensions of a path vertex at `depth`: light choice, light point, BSDF lobe and
+/// direction, Russian roulette.
+fn dim(depth: u32, k: u32) -> u32 {
+    8 + 8 * depth + k
+}
+
+impl Integrator for Path {
+    fn li(&self, scene: &Scene, camera_ray: &Ray, sample: &SampleRef, stats: &mut Stats) -> Color {
+        stats.camera_rays += 1;
+        let lights = scene.light_power();
+        let mut l = Color::ZERO;
+        let mut beta = Color::ONE;
+        let mut ray = *camera_ray;
+        // how the last direction was chosen: its BSDF pdf (solid angle), or None for a delta lobe
+        // or the camera (emission then counts in full)
+        let mut last_pdf: Option<f32> = None;
+        for depth in 0..self.max_depth {
+            let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
+                l += beta * scene.background.eval(ray.d);
+                break;
+            };
+            let m = &scene.materials[hit.material as usize];
+            // light emitted by the surface hit, toward the ray (emitters are one-sided)
+            if m.emission != Color::ZERO && hit.front_face {
+                let w = match (last_pdf, lights.index_of(hit.object)) {
+                    (Some(pdf_bsdf), Some(li)) => {
+                        let (light_pdf, _) = lights.pdf(scene, li, ray.o, &hit);
+                        power_heuristic(pdf_bsdf, light_pdf)
+                    }
+                    _ => 1.0,
+                };
+                l += beta * m.emission * w;
+            }
+            let (n, ng, eta) = if hit.front_face {
+                (hit.ns, hit.ng, 1.0 / m.ior)
+            } else {
+                (-hit.ns, -hit.ng, m.ior)
+            };
+            let bsdf = ClassicBsdf::new(m, m.color.eval(hit.uv), n, eta);
+            let wo = -ray.d;
+
+            // next-event estimation: one light, chosen in proportion to its power
+            if bsdf.has_smooth_part() {
+                if let Some((li, p_choose)) = lights.choose(sample.get1(dim(depth, 0))) {
+                    if let Light::Area {
+                        emitter, radiance, ..
+                    } = &scene.lights[li]
+                    {
+                        let (u, v) = sample.get2(dim(depth, 1));
+                        let (q, nq) = emitter.sample(u, v);
+                        let to = q - hit.p;
+                        let d2 = to.length_squared();
+                        let dist = d2.sqrt();
+                        let wi = to / dist;
+                        let cos_l = -nq.dot(wi);
+                        let cos_s = n.dot(wi);
+                        if cos_l > 0.0 && cos_s > 0.0 {
+                            // area to solid angle: pdf_w = d^2 / (cos_light A), times the choice
+                            let pdf_l = p_choose * d2 / (cos_l * emitter.area());
+                            let f = bsdf.eval(wo, wi);
+                            if f != Color::ZERO {
+                                stats.shadow_rays += 1;
+                                let o = offset_ray_origin(hit.p, ng, wi);
+                                let t_max = (q - o).length() * (1.0 - 1e-3);
+                                let through = scene.shadow_transmittance(
+                                    &Ray::new(o, wi).at_time(ray.time),
+                                    t_max,
+                                    None,
+                                );
+                                if through != Color::ZERO {
+                                    let w = power_heuristic(pdf_l, bsdf.pdf(wo, wi));
+                                    l += beta * f * *radiance * through * (cos_s * w / pdf_l);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            // delta lights (point, spot, directional): no other way to find them
+            for light in &scene.lights {
+                if matches!(light, Light::Area { .. }) {
+                    continue;
+                }
+                let Some(ls) = light.sample(hit.p) else {
+                    continue;
+                };
+                let cos_s = n.dot(ls.wi);
+                if cos_s <= 0.0 {
+                    continue;
+                }
+                let f = bsdf.eval(wo, ls.wi);
+                if f == Color::ZERO {
+                    continue;
+                }
+                stats.shadow_rays += 1;
+                let o = offset_ray_origin(hit.p, ng, ls.wi);
+                let t_max = if ls.dist.is_finite() {
+                    (ls.dist - (o - hit.p).length()) * (1.0 - 1e-4)
+                } else {
+                    f32::INFINITY
+                };
+                let through = scene.shadow_transmittance(
+                    &Ray::new(o, ls.wi).at_time(ray.time),
+                    t_max,
+                    light.body(),
+                );
+                l += beta * f * ls.li * through * cos_s;
+            }
+
+            // continue the path in a direction drawn from the BSDF
+            let Some(bs) = bsdf.sample(wo, sample.get1(dim(depth, 2)), sample.get2(dim(depth, 3)))
+            else {
+                break;
+            };
+            beta *= bs.weight;
+            last_pdf = (!bs.delta).then_some(bs.pdf);
+            if beta == Color::ZERO {
+                break;
+            }
+            // Russian roulette: continue with probability q, and divide by it to stay unbiased
+            if depth >= 3 {
+                let q = luminance(beta).clamp(0.05, 1.0);
+                if sample.get1(dim(depth, 4)) >= q {
+                    break;
+                }
+                beta /= q;
+            }
+            stats.secondary_rays += 1;
+            ray = Ray::new(offset_ray_origin(hit.p, ng, bs.wi), bs.wi).at_time(ray.time);
+        }
+        l
+    }
+}
