@@ -49,10 +49,12 @@ impl Integrator for Path {
                 break;
             };
             let m = &scene.materials[hit.material as usize];
-            // light emitted by the surface hit, toward the ray (emitters are one-sided)
-            if m.emission != Color::ZERO && hit.front_face {
-                let w = match (last_pdf, lights.index_of(hit.object)) {
-                    (Some(pdf_bsdf), Some(li)) => {
+            // light emitted by the surface hit, toward the ray. An area light emits on its front
+            // side only (the side its sampling counts); other glowing surfaces on both sides.
+            if m.emission != Color::ZERO {
+                let w = match (lights.index_of(hit.object), last_pdf) {
+                    (Some(_), _) if !hit.front_face => 0.0,
+                    (Some(li), Some(pdf_bsdf)) => {
                         let (light_pdf, _) = lights.pdf(scene, li, ray.o, &hit);
                         power_heuristic(pdf_bsdf, light_pdf)
                     }

@@ -1,0 +1,292 @@
+//! The path tracer against known answers: a diffuse sphere inside a uniform emitter, the white
+//! furnace, the BSDF's sampling against its pdf (a chi-square test), and the Cornell box against a
+//! reference render.
+
+mod common;
+
+use raydiant::material::{ClassicBsdf, Material};
+use raydiant::math::{Color, Vec3};
+use raydiant::scene::{Background, IntegratorKind, Object};
+use raydiant::shape::{Shape, Sphere};
+use raydiant::texture::Texture;
+use raydiant::{Camera, RenderOptions, Scene};
+
+/// A camera inside a big sphere looking at a small diffuse sphere of albedo `rho`.
+fn sphere_in_emitter(rho: f32, enclosure: bool, integrator: IntegratorKind) -> Scene {
+    let cam = Camera::look_at(Vec3::new(0.0, 0.0, -3.0), Vec3::ZERO, Vec3::Y, 20.0).unwrap();
+    let mut s = Scene::new(cam);
+    let grey = s.add_material(Material {
+        color: Texture::Constant(Color::splat(rho)),
+        ambient: 0.0,
+        ..Material::default()
+    });
+    s.objects.push(Object::new(
+        Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0)),
+        grey,
+    ));
+    if enclosure {
+        // a black emitter of radiance 1 all around, seen from inside (a glowing surface that is
+        // not an area light emits on both sides)
+        let lamp = s.add_material(Material {
+            color: Texture::Constant(Color::ZERO),
+            diffuse: 0.0,
+            ambient: 0.0,
+            emission: Color::ONE,
+            ..Material::default()
+        });
+        s.objects.push(Object::new(
+            Shape::Sphere(Sphere::new(Vec3::ZERO, 10.0)),
+            lamp,
+        ));
+    } else {
+        s.background = Background::Color(Color::ONE);
+    }
+    s.settings.width = 16;
+    s.settings.height = 16;
+    s.settings.spp = 64;
+    s.settings.max_depth = 64;
+    s.settings.integrator = integrator;
+    s.commit();
+    s
+}
+
+fn centre_mean(s: &Scene) -> f32 {
+    let img = raydiant::render(s, &RenderOptions::default(), None)
+        .unwrap()
+        .image;
+    // the sphere fills the middle of the view
+    let mut sum = 0.0;
+    let mut n = 0;
+    for y in 5..11 {
+        for x in 5..11 {
+            sum += img.get(x, y)[1];
+            n += 1;
+        }
+    }
+    sum / n as f32
+}
+
+#[test]
+fn diffuse_sphere_inside_a_uniform_emitter_reflects_rho_times_its_radiance() {
+    // The sphere sees the enclosure in every direction: incident radiance 1, so it leaves rho.
+    for rho in [0.2f32, 0.5, 0.8] {
+        let got = centre_mean(&sphere_in_emitter(rho, true, IntegratorKind::Path));
+        assert!(
+            (got - rho).abs() < 0.02 * rho.max(0.2),
+            "path, rho {rho}: {got}"
+        );
+    }
+}
+
+#[test]
+fn white_furnace() {
+    // A sphere that reflects everything, in a uniform environment, disappears: it is the
+    // environment's radiance wherever one looks.
+    let got = centre_mean(&sphere_in_emitter(1.0, false, IntegratorKind::Path));
+    assert!((got - 1.0).abs() < 0.01, "{got}");
+}
+
+#[test]
+fn whitted_sees_the_emitter_as_ambient_free_black_without_lights() {
+    // The Whitted integrator only counts lights it samples: with no light and no ambient, the
+    // sphere is black however bright the enclosure (a known answer, and the reason for the path
+    // tracer).
+    let got = centre_mean(&sphere_in_emitter(0.5, true, IntegratorKind::Whitted));
+    assert_eq!(got, 0.0);
+}
+
+/// Chi-square goodness of fit of a BSDF's sampled directions against its pdf, over a grid of
+/// theta x phi cells on the sphere (Mitsuba's approach): the expected count of each cell is the
+/// pdf integrated over it (by a fine quadrature); cells expecting fewer than 5 are pooled.
+fn chi_square(bsdf: &ClassicBsdf, n: Vec3, wo: Vec3) -> (f64, usize) {
+    let (nt, np) = (16usize, 32usize);
+    let samples = 200_000u32;
+    let (t, b) = raydiant::math::orthonormal_basis(n);
+    let cell = |w: Vec3| {
+        let (x, y, z) = (w.dot(t), w.dot(b), w.dot(n));
+        let theta = z.clamp(-1.0, 1.0).acos();
+        let phi = y.atan2(x) + std::f32::consts::PI;
+        let i = ((theta / std::f32::consts::PI) * nt as f32) as usize;
+        let j = ((phi / (2.0 * std::f32::consts::PI)) * np as f32) as usize;
+        i.min(nt - 1) * np + j.min(np - 1)
+    };
+    let mut observed = vec![0f64; nt * np];
+    for k in 0..samples {
+        let u = |d| raydiant::sampler::uniform(3, k, 0, 0, d);
+        if let Some(s) = bsdf.sample(wo, u(0), (u(1), u(2))) {
+            if !s.delta {
+                observed[cell(s.wi)] += 1.0;
+            }
+        }
+    }
+    let mut expected = vec![0f64; nt * np];
+    let q = 8; // quadrature points per cell side
+    for i in 0..nt {
+        for j in 0..np {
+            let mut e = 0.0f64;
+            for a in 0..q {
+                for c in 0..q {
+                    let theta =
+                        (i as f32 + (a as f32 + 0.5) / q as f32) / nt as f32 * std::f32::consts::PI;
+                    let phi = (j as f32 + (c as f32 + 0.5) / q as f32) / np as f32
+                        * 2.0
+                        * std::f32::consts::PI
+                        - std::f32::consts::PI;
+                    let w = t * (theta.sin() * phi.cos())
+                        + b * (theta.sin() * phi.sin())
+                        + n * theta.cos();
+                    let area = theta.sin()
+                        * (std::f32::consts::PI / nt as f32)
+                        * (2.0 * std::f32::consts::PI / np as f32)
+                        / (q * q) as f32;
+                    e += (bsdf.pdf(wo, w) * area) as f64;
+                }
+            }
+            expected[i * np + j] = e * samples as f64;
+        }
+    }
+    let (mut chi2, mut dof, mut pool_o, mut pool_e) = (0.0, 0usize, 0.0, 0.0);
+    for (o, e) in observed.iter().zip(&expected) {
+        if *e < 5.0 {
+            pool_o += o;
+            pool_e += e;
+        } else {
+            chi2 += (o - e).powi(2) / e;
+            dof += 1;
+        }
+    }
+    if pool_e >= 5.0 {
+        chi2 += (pool_o - pool_e).powi(2) / pool_e;
+        dof += 1;
+    }
+    (chi2, dof.saturating_sub(1))
+}
+
+fn lobes() -> Vec<(&'static str, Material)> {
+    let base = Material {
+        color: Texture::Constant(Color::splat(0.6)),
+        ..Material::default()
+    };
+    vec![
+        ("lambert", base.clone()),
+        (
+            "lambert + phong",
+            Material {
+                diffuse: 0.5,
+                specular: Color::splat(0.3),
+                shininess: 20.0,
+                ..base.clone()
+            },
+        ),
+        (
+            "glossy mirror",
+            Material {
+                diffuse: 0.0,
+                reflect: Color::splat(0.9),
+                reflect_roughness: 0.3,
+                ..base.clone()
+            },
+        ),
+    ]
+}
+
+#[test]
+fn sampled_directions_follow_the_pdf() {
+    let n = Vec3::Y;
+    for (name, m) in lobes() {
+        for wo in [
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(0.6, 0.8, 0.0),
+            Vec3::new(-0.9, 0.3, 0.3).normalize(),
+        ] {
+            let bsdf = ClassicBsdf::new(&m, Color::splat(0.6), n, 1.0);
+            let (chi2, dof) = chi_square(&bsdf, n, wo);
+            // the 99.9% quantile of chi-square is below dof + 4.4 sqrt(2 dof) + 10 for these dofs
+            let limit = dof as f64 + 4.4 * (2.0 * dof as f64).sqrt() + 10.0;
+            assert!(
+                chi2 < limit,
+                "{name}, wo {wo:?}: chi2 {chi2:.1} with {dof} dof (limit {limit:.1})"
+            );
+        }
+    }
+}
+
+#[test]
+fn sample_reports_the_pdf_that_pdf_gives_and_conserves_energy() {
+    let n = Vec3::Y;
+    for (name, m) in lobes() {
+        let bsdf = ClassicBsdf::new(&m, Color::splat(0.6), n, 1.0);
+        for wo in [
+            Vec3::Y,
+            Vec3::new(0.6, 0.8, 0.0),
+            Vec3::new(0.0, 0.2, 0.98).normalize(),
+        ] {
+            let mut albedo = Color::ZERO;
+            let k = 50_000u32;
+            for i in 0..k {
+                let u = |d| raydiant::sampler::uniform(5, i, 0, 0, d);
+                if let Some(s) = bsdf.sample(wo, u(0), (u(1), u(2))) {
+                    let p = bsdf.pdf(wo, s.wi);
+                    assert!(
+                        (s.pdf - p).abs() <= 1e-3 * p.max(1e-3),
+                        "{name}: {} vs {p}",
+                        s.pdf
+                    );
+                    albedo += s.weight / k as f32;
+                    // reciprocity
+                    let (f1, f2) = (bsdf.eval(wo, s.wi), bsdf.eval(s.wi, wo));
+                    assert!(
+                        (f1 - f2).abs().max_element() <= 1e-4 * f1.max_element().max(1.0),
+                        "{name}: reciprocity"
+                    );
+                }
+            }
+            assert!(
+                albedo.max_element() <= 1.0 + 0.02,
+                "{name}: albedo {albedo:?} at {wo:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn cornell_box_matches_the_reference() {
+    // Bitterli's Cornell box at 32x32, against Tungsten's 1024x1024 reference render box-filtered
+    // to 32x32 (committed as tests/data/cornell-32.exr). The mean of each channel within 2%, and
+    // the RMSE (leaving out the light) below a bound that noise at 256 spp stays under. Checked by
+    // breaking the renderer on purpose: counting emitters hit by BSDF rays at full weight (no MIS)
+    // gives a red mean 59% high, a Lambertian lobe 20% too dark gives 20% low; both fail here.
+    let mut s = common::scene("cornell-box.toml");
+    s.settings.width = 32;
+    s.settings.height = 32;
+    s.settings.spp = 256;
+    s.settings.filter = raydiant::film::Filter::Box { radius: 0.5 }; // as the reference's box downsampling
+    let img = raydiant::render(&s, &RenderOptions::default(), None)
+        .unwrap()
+        .image;
+    let reference = raydiant::image_io::read_exr(
+        &common::root().join("crates/raydiant/tests/data/cornell-32.exr"),
+    )
+    .unwrap();
+    let (a, b) = (img.mean(), reference.mean());
+    for k in 0..3 {
+        assert!(
+            (a[k] / b[k] - 1.0).abs() < 0.02,
+            "channel {k}: mean {} vs {}",
+            a[k],
+            b[k]
+        );
+    }
+    let mut se = 0.0f64;
+    let mut n = 0;
+    for (p, q) in img.pixels.iter().zip(&reference.pixels) {
+        if q.iter().all(|&v| v <= 2.0) {
+            se += (0..3)
+                .map(|k| (p[k] as f64 - q[k] as f64).powi(2))
+                .sum::<f64>();
+            n += 3;
+        }
+    }
+    let rmse = (se / n as f64).sqrt();
+    assert!(rmse < 0.02, "rmse {rmse}");
+}
