@@ -157,14 +157,7 @@ fn render_tile(
             let mut sum = Color::ZERO;
             let mut weight = 0.0f32;
             for i in 0..s.spp {
-                let sample = SampleRef {
-                    kind: s.sampler,
-                    seed: s.seed,
-                    x,
-                    y,
-                    index: i,
-                    spp: s.spp,
-                };
+                let sample = SampleRef::new(s.sampler, s.seed, x, y, i, s.spp);
                 let (dx, dy, w) = if s.spp == 1 {
                     (0.0, 0.0, 1.0)
                 } else {

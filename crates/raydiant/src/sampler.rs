@@ -70,21 +70,57 @@ pub fn permute(mut i: u32, n: u32, seed: u32) -> u32 {
     }
 }
 
-/// The first two dimensions of the Sobol sequence: the van der Corput sequence (bit reversal) and
-/// the second generator matrix (Pascal's triangle mod 2).
-#[inline]
-fn sobol2(mut i: u32) -> (u32, u32) {
-    let x = i.reverse_bits();
-    let mut y = 0u32;
-    let mut v = 1u32 << 31;
-    while i != 0 {
-        if i & 1 != 0 {
-            y ^= v;
-        }
-        i >>= 1;
-        v ^= v >> 1;
+/// The second Sobol generator matrix (Pascal's triangle mod 2): column `k` is
+/// `v_k = v_{k-1} ^ (v_{k-1} >> 1)` from `v_0 = 2^31`.
+const fn sobol1_columns() -> [u32; 32] {
+    let mut v = [0u32; 32];
+    let mut c = 1u32 << 31;
+    let mut k = 0;
+    while k < 32 {
+        v[k] = c;
+        c ^= c >> 1;
+        k += 1;
     }
-    (x, y)
+    v
+}
+
+/// The matrix times every byte value, for each of the four bytes of an index: the product is
+/// linear over GF(2), so it is the XOR of four lookups.
+const fn sobol1_tables() -> [[u32; 256]; 4] {
+    let cols = sobol1_columns();
+    let mut t = [[0u32; 256]; 4];
+    let mut byte = 0;
+    while byte < 4 {
+        let mut v = 0;
+        while v < 256 {
+            let mut acc = 0u32;
+            let mut bit = 0;
+            while bit < 8 {
+                if v & (1 << bit) != 0 {
+                    acc ^= cols[byte * 8 + bit];
+                }
+                bit += 1;
+            }
+            t[byte][v] = acc;
+            v += 1;
+        }
+        byte += 1;
+    }
+    t
+}
+
+static SOBOL1: [[u32; 256]; 4] = sobol1_tables();
+
+/// The first two dimensions of the Sobol sequence: the van der Corput sequence (bit reversal) and
+/// the second generator matrix.
+#[inline]
+fn sobol2(i: u32) -> (u32, u32) {
+    let b = i.to_le_bytes();
+    let y = SOBOL1[0][b[0] as usize]
+        ^ SOBOL1[1][b[1] as usize]
+        ^ SOBOL1[2][b[2] as usize]
+        ^ SOBOL1[3][b[3] as usize];
+    (i.reverse_bits(), y)
 }
 
 /// Laine and Karras' hash, as improved by Burley: a random permutation of the bits that keeps the
@@ -127,29 +163,50 @@ pub struct SampleRef {
     pub y: u32,
     pub index: u32,
     pub spp: u32,
+    /// A hash of (seed, pixel), computed once: each dimension's numbers derive from it.
+    pixel: u64,
 }
 
 impl SampleRef {
+    pub fn new(kind: SamplerKind, seed: u64, x: u32, y: u32, index: u32, spp: u32) -> SampleRef {
+        SampleRef {
+            kind,
+            seed,
+            x,
+            y,
+            index,
+            spp,
+            pixel: mix(seed ^ mix((x as u64) << 32 | y as u64)),
+        }
+    }
+
+    /// 64 random bits for (this pixel, `index`, `dim`).
+    #[inline]
+    fn bits(&self, index: u32, dim: u32) -> u64 {
+        mix(self.pixel ^ mix((index as u64) << 32 | dim as u64))
+    }
+
     /// A stratified pair in `[0, 1)^2` for dimension pair `dim`. With `spp` samples each pair of
     /// dimensions is stratified on its own, and the strata of different pairs are shuffled so that
     /// they are not correlated.
     #[inline]
     pub fn get2(&self, dim: u32) -> (f32, f32) {
-        let h = hash(self.seed, self.x, self.y, 0x5eed_0000 ^ dim, 0);
+        // one hash per dimension pair and pixel, shared by all the pixel's samples
+        let h = self.bits(u32::MAX, dim);
         match self.kind {
             SamplerKind::Stratified => {
                 let k = (self.spp as f32).sqrt().ceil() as u32;
                 let cells = k * k;
                 let i = permute(self.index % cells, cells, h as u32);
                 let (cx, cy) = (i % k, i / k);
-                let jx = uniform(self.seed, self.x, self.y, self.index, 2 * dim + 1000);
-                let jy = uniform(self.seed, self.x, self.y, self.index, 2 * dim + 1001);
+                let j = self.bits(self.index, dim);
+                let (jx, jy) = (to_unit(j as u32), to_unit((j >> 32) as u32));
                 ((cx as f32 + jx) / k as f32, (cy as f32 + jy) / k as f32)
             }
-            SamplerKind::Independent => (
-                uniform(self.seed, self.x, self.y, self.index, 2 * dim + 1000),
-                uniform(self.seed, self.x, self.y, self.index, 2 * dim + 1001),
-            ),
+            SamplerKind::Independent => {
+                let j = self.bits(self.index, dim);
+                (to_unit(j as u32), to_unit((j >> 32) as u32))
+            }
             SamplerKind::Sobol => {
                 let i = owen(self.index, h as u32);
                 let (sx, sy) = sobol2(i);
@@ -171,7 +228,7 @@ impl SampleRef {
     /// shadow feelers of an area light).
     #[inline]
     pub fn independent(&self, dim: u32) -> f32 {
-        uniform(self.seed, self.x, self.y, self.index, dim)
+        to_unit((self.bits(self.index, dim ^ 0x8000_0000) >> 32) as u32)
     }
 }
 
@@ -180,13 +237,21 @@ mod tests {
     use super::*;
 
     fn sample(kind: SamplerKind, index: u32, spp: u32) -> SampleRef {
-        SampleRef {
-            kind,
-            seed: 7,
-            x: 3,
-            y: 4,
-            index,
-            spp,
+        SampleRef::new(kind, 7, 3, 4, index, spp)
+    }
+
+    #[test]
+    fn sobol_table_equals_the_bit_by_bit_product() {
+        for i in [0u32, 1, 2, 3, 255, 256, 12345, u32::MAX, 0x8000_0001] {
+            let (mut y, mut v, mut k) = (0u32, 1u32 << 31, i);
+            while k != 0 {
+                if k & 1 != 0 {
+                    y ^= v;
+                }
+                k >>= 1;
+                v ^= v >> 1;
+            }
+            assert_eq!(sobol2(i).1, y, "{i}");
         }
     }
 

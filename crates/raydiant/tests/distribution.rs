@@ -69,14 +69,7 @@ fn penumbra_scene(occluder: bool) -> Scene {
 
 fn floor_radiance(scene: &Scene, x: f32) -> f32 {
     let w = Whitted { max_depth: 2 };
-    let sample = SampleRef {
-        kind: SamplerKind::Stratified,
-        seed: 1,
-        x: 0,
-        y: 0,
-        index: 0,
-        spp: 1,
-    };
+    let sample = SampleRef::new(SamplerKind::Stratified, 1, 0, 0, 0, 1);
     let ray = Ray::new(Vec3::new(x, 1.0, 0.0), -Vec3::Y);
     w.li(scene, &ray, &sample, &mut Stats::default()).x
 }
