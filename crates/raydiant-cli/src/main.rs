@@ -42,6 +42,9 @@ enum Command {
         /// Worker threads (default: every core).
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
         threads: Option<u32>,
+        /// Light transport: whitted or path.
+        #[arg(long, value_parser = ["whitted", "path"])]
+        integrator: Option<String>,
         /// Sample pattern: stratified, sobol or independent.
         #[arg(long, value_parser = ["stratified", "sobol", "independent"])]
         sampler: Option<String>,
@@ -182,10 +185,11 @@ fn run(cli: Cli) -> Result<()> {
             spp,
             seed,
             threads,
+            integrator,
             sampler,
             quiet,
         } => render(
-            &scene, output, resolution, spp, seed, threads, sampler, quiet,
+            &scene, output, resolution, spp, seed, threads, integrator, sampler, quiet,
         ),
     }
 }
@@ -198,10 +202,19 @@ fn render(
     spp: Option<u32>,
     seed: Option<u64>,
     threads: Option<u32>,
+    integrator: Option<String>,
     sampler: Option<String>,
     quiet: bool,
 ) -> Result<()> {
     let mut scene = raydiant::load_scene(scene_path).map_err(lib_err)?;
+    if let Some(i) = integrator {
+        use raydiant::scene::IntegratorKind;
+        scene.settings.integrator = if i == "path" {
+            IntegratorKind::Path
+        } else {
+            IntegratorKind::Whitted
+        };
+    }
     if let Some(k) = sampler {
         use raydiant::sampler::SamplerKind;
         scene.settings.sampler = match k.as_str() {

@@ -16,15 +16,19 @@ pub struct Path {
     pub max_depth: u32,
 }
 
-/// Veach's power heuristic with exponent 2: `w_a = p_a^2 / (p_a^2 + p_b^2)`.
+/// Veach's power heuristic with exponent 2: `w_a = p_a^2 / (p_a^2 + p_b^2)`, computed as
+/// `1 / (1 + (p_b / p_a)^2)` so that huge pdfs (a light seen from a point of the floor a million
+/// units away) do not overflow the squares into `inf / inf`.
 #[inline]
 pub fn power_heuristic(pa: f32, pb: f32) -> f32 {
-    let (a, b) = (pa * pa, pb * pb);
-    if a + b > 0.0 {
-        a / (a + b)
-    } else {
-        0.0
+    if !(pa > 0.0) {
+        return 0.0;
     }
+    let r = pb / pa;
+    if r.is_nan() {
+        return 0.5; // both infinite
+    }
+    1.0 / (1.0 + r * r)
 }
 
 /// Sample dimensions of a path vertex at `depth`: light choice, light point, BSDF lobe and
@@ -160,5 +164,28 @@ impl Integrator for Path {
             ray = Ray::new(offset_ray_origin(hit.p, ng, bs.wi), bs.wi).at_time(ray.time);
         }
         l
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::power_heuristic;
+
+    #[test]
+    fn power_heuristic_weights_sum_to_one_and_never_overflow() {
+        for (a, b) in [
+            (1.0, 1.0),
+            (2.0, 1.0),
+            (1e-30, 3.0),
+            (2e22, 5e21),
+            (f32::INFINITY, 1.0),
+            (1e38, 1e38),
+        ] {
+            let (wa, wb) = (power_heuristic(a, b), power_heuristic(b, a));
+            assert!(wa.is_finite() && wb.is_finite(), "{a} {b}");
+            assert!((wa + wb - 1.0).abs() < 1e-5, "{a} {b}: {wa} + {wb}");
+        }
+        assert_eq!(power_heuristic(0.0, 1.0), 0.0);
+        assert!((power_heuristic(3.0, 1.0) - 0.9).abs() < 1e-6);
     }
 }
