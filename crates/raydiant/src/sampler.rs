@@ -141,6 +141,9 @@ fn owen(x: u32, seed: u32) -> u32 {
     laine_karras(x.reverse_bits(), seed).reverse_bits()
 }
 
+/// Dimension pairs below this are stratified (or Sobol); the rest are independent.
+pub const STRATIFIED_DIMS: u32 = 40;
+
 /// Which sample pattern to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum SamplerKind {
@@ -191,9 +194,16 @@ impl SampleRef {
     /// they are not correlated.
     #[inline]
     pub fn get2(&self, dim: u32) -> (f32, f32) {
+        // Stratification pays in the first dimensions (pixel, lens, time, the first bounces);
+        // deep in a path the cheaper independent numbers serve as well.
+        let kind = if dim < STRATIFIED_DIMS {
+            self.kind
+        } else {
+            SamplerKind::Independent
+        };
         // one hash per dimension pair and pixel, shared by all the pixel's samples
         let h = self.bits(u32::MAX, dim);
-        match self.kind {
+        match kind {
             SamplerKind::Stratified => {
                 let k = (self.spp as f32).sqrt().ceil() as u32;
                 let cells = k * k;
