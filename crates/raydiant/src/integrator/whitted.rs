@@ -7,11 +7,11 @@
 
 use super::{Integrator, Stats};
 use crate::light::Light;
-use crate::material::{roughness_to_exponent, TotalInternalReflection};
-use crate::math::{offset_ray_origin, orthonormal_basis, reflect, refract, Color, Ray, Vec3};
+use crate::material::{phong_direction, roughness_to_exponent, TotalInternalReflection};
+use crate::math::{offset_ray_origin, reflect, refract, Color, Ray, Vec3};
 use crate::sampler::SampleRef;
 use crate::scene::{Hit, Scene};
-use std::f32::consts::{FRAC_1_PI, PI};
+use std::f32::consts::FRAC_1_PI;
 
 pub struct Whitted {
     /// The camera ray has depth 1; a ray deeper than this returns black.
@@ -29,15 +29,6 @@ impl Integrator for Whitted {
 /// block for its glossy rays and its area-light feelers.
 fn dim(depth: u32, k: u32) -> u32 {
     4 + 4 * depth + k
-}
-
-/// A direction drawn from the Phong lobe `cos^n` around `axis`: `cos(theta) = u^(1/(n+1))`.
-fn phong_lobe(axis: Vec3, n: f32, (u, v): (f32, f32)) -> Vec3 {
-    let cos_t = u.powf(1.0 / (n + 1.0));
-    let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
-    let phi = 2.0 * PI * v;
-    let (t, b) = orthonormal_basis(axis);
-    (t * (sin_t * phi.cos()) + b * (sin_t * phi.sin()) + axis * cos_t).normalize()
 }
 
 impl Whitted {
@@ -160,7 +151,7 @@ impl Whitted {
                 Some(t) => {
                     let mut t = t.normalize();
                     if m.transmit_roughness > 0.0 {
-                        t = phong_lobe(
+                        t = phong_direction(
                             t,
                             roughness_to_exponent(m.transmit_roughness),
                             sample.get2(dim(depth, 1)),
@@ -179,7 +170,7 @@ impl Whitted {
         if k_reflect != Color::ZERO {
             let mut r = reflect(ray.d, n);
             if m.reflect_roughness > 0.0 {
-                r = phong_lobe(
+                r = phong_direction(
                     r,
                     roughness_to_exponent(m.reflect_roughness),
                     sample.get2(dim(depth, 0)),

@@ -234,24 +234,15 @@ impl Cx<'_> {
                     let shape: Result<Shape, String> = $make;
                     let shape = shape
                         .map_err(|m| self.err(item.span(), format!(concat!($kind, ": {}"), m)))?;
-                    let mut obj = Object::new(shape, material(&$o.material)?);
-                    if let Some(t) = &$o.transform {
-                        obj.transform = Some(self.transform(t)?);
-                    }
-                    if let Some(t) = &$o.transform_end {
-                        obj.transform_end = Some(self.transform(t)?);
-                    }
-                    if let Some(n) = &$o.name {
-                        let idx = scene.objects.len() as u32;
-                        if names.insert(n.get_ref().clone(), idx).is_some() {
-                            return Err(self.err(
-                                n.span(),
-                                format!("two objects are named {:?}", n.get_ref()),
-                            ));
-                        }
-                        obj.name = Some(n.get_ref().clone());
-                    }
-                    scene.objects.push(obj);
+                    let obj = Object::new(shape, material(&$o.material)?);
+                    self.place(
+                        &mut scene,
+                        &mut names,
+                        obj,
+                        &$o.name,
+                        &$o.transform,
+                        &$o.transform_end,
+                    )?;
                 }
             };
         }
@@ -485,23 +476,35 @@ impl Cx<'_> {
             if o.material.is_none() {
                 obj.slot_materials = slots;
             }
-            if let Some(t) = &o.transform {
-                obj.transform = Some(self.transform(t)?);
-            }
-            if let Some(t) = &o.transform_end {
-                obj.transform_end = Some(self.transform(t)?);
-            }
-            if let Some(n) = &o.name {
-                let idx = scene.objects.len() as u32;
-                if names.insert(n.get_ref().clone(), idx).is_some() {
-                    return Err(
-                        self.err(n.span(), format!("two objects are named {:?}", n.get_ref()))
-                    );
-                }
-                obj.name = Some(n.get_ref().clone());
-            }
-            scene.objects.push(obj);
+            self.place(scene, names, obj, &o.name, &o.transform, &o.transform_end)?;
         }
+        Ok(())
+    }
+
+    /// Adds an object with its transforms and its name (which must be new).
+    fn place(
+        &self,
+        scene: &mut Scene,
+        names: &mut HashMap<String, u32>,
+        mut obj: Object,
+        name: &Option<Spanned<String>>,
+        transform: &Option<Spanned<Vec<TransformOp>>>,
+        transform_end: &Option<Spanned<Vec<TransformOp>>>,
+    ) -> Result<(), Error> {
+        if let Some(t) = transform {
+            obj.transform = Some(self.transform(t)?);
+        }
+        if let Some(t) = transform_end {
+            obj.transform_end = Some(self.transform(t)?);
+        }
+        if let Some(n) = name {
+            let idx = scene.objects.len() as u32;
+            if names.insert(n.get_ref().clone(), idx).is_some() {
+                return Err(self.err(n.span(), format!("two objects are named {:?}", n.get_ref())));
+            }
+            obj.name = Some(n.get_ref().clone());
+        }
+        scene.objects.push(obj);
         Ok(())
     }
 
