@@ -4,7 +4,7 @@
 
 mod common;
 
-use raydiant::material::{ClassicBsdf, Material};
+use raydiant::material::{Bsdf, Material, Metal};
 use raydiant::math::{Color, Vec3};
 use raydiant::scene::{Background, IntegratorKind, Object};
 use raydiant::shape::{Shape, Sphere};
@@ -98,7 +98,7 @@ fn whitted_sees_the_emitter_as_ambient_free_black_without_lights() {
 /// Chi-square goodness of fit of a BSDF's sampled directions against its pdf, over a grid of
 /// theta x phi cells on the sphere (Mitsuba's approach): the expected count of each cell is the
 /// pdf integrated over it (by a fine quadrature); cells expecting fewer than 5 are pooled.
-fn chi_square(bsdf: &ClassicBsdf, n: Vec3, wo: Vec3) -> (f64, usize) {
+fn chi_square(bsdf: &Bsdf, n: Vec3, wo: Vec3) -> (f64, usize) {
     let (nt, np) = (16usize, 32usize);
     let samples = 200_000u32;
     let (t, b) = raydiant::math::orthonormal_basis(n);
@@ -187,6 +187,20 @@ fn lobes() -> Vec<(&'static str, Material)> {
                 ..base.clone()
             },
         ),
+        (
+            "rough gold (GGX)",
+            Material {
+                conductor: Some((Metal::preset("gold").unwrap(), 0.3 * 0.3)),
+                ..base.clone()
+            },
+        ),
+        (
+            "very rough aluminium (GGX)",
+            Material {
+                conductor: Some((Metal::preset("aluminium").unwrap(), 0.7 * 0.7)),
+                ..base.clone()
+            },
+        ),
     ]
 }
 
@@ -199,7 +213,7 @@ fn sampled_directions_follow_the_pdf() {
             Vec3::new(0.6, 0.8, 0.0),
             Vec3::new(-0.9, 0.3, 0.3).normalize(),
         ] {
-            let bsdf = ClassicBsdf::new(&m, Color::splat(0.6), n, 1.0);
+            let bsdf = Bsdf::new(&m, Color::splat(0.6), n, 1.0);
             let (chi2, dof) = chi_square(&bsdf, n, wo);
             // the 99.9% quantile of chi-square is below dof + 4.4 sqrt(2 dof) + 10 for these dofs
             let limit = dof as f64 + 4.4 * (2.0 * dof as f64).sqrt() + 10.0;
@@ -215,7 +229,7 @@ fn sampled_directions_follow_the_pdf() {
 fn sample_reports_the_pdf_that_pdf_gives_and_conserves_energy() {
     let n = Vec3::Y;
     for (name, m) in lobes() {
-        let bsdf = ClassicBsdf::new(&m, Color::splat(0.6), n, 1.0);
+        let bsdf = Bsdf::new(&m, Color::splat(0.6), n, 1.0);
         for wo in [
             Vec3::Y,
             Vec3::new(0.6, 0.8, 0.0),

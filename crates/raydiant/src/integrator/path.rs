@@ -6,7 +6,7 @@
 
 use super::{Integrator, Stats};
 use crate::light::Light;
-use crate::material::{luminance, ClassicBsdf};
+use crate::material::{luminance, Bsdf};
 use crate::math::{offset_ray_origin, Color, Ray};
 use crate::sampler::SampleRef;
 use crate::scene::Scene;
@@ -71,7 +71,7 @@ impl Integrator for Path {
             } else {
                 (-hit.ns, -hit.ng, m.ior)
             };
-            let bsdf = ClassicBsdf::new(m, m.color.eval(hit.uv), n, eta);
+            let bsdf = Bsdf::new(m, m.color.eval(hit.uv), n, eta);
             let wo = -ray.d;
 
             // next-event estimation: one light, chosen in proportion to its power

@@ -8,7 +8,7 @@ use crate::camera::Camera;
 use crate::error::Error;
 use crate::film::Filter;
 use crate::light::{Emitter, Falloff, Light};
-use crate::material::{Material, TotalInternalReflection};
+use crate::material::{Material, Metal, TotalInternalReflection};
 use crate::math::{Affine3A, Color, Transform, Vec2, Vec3};
 use crate::sampler::SamplerKind;
 use crate::shape::{Cube, Cylinder, Disk, Mesh, Plane, Polygon, Quad, Shape, Sphere, Triangle};
@@ -542,14 +542,60 @@ impl Cx<'_> {
                 }
             }
         };
+        let metal = match (&md.metal, md.metal_eta, md.metal_k) {
+            (None, None, None) => None,
+            (Some(name), None, None) => Some(Metal::preset(name.get_ref()).ok_or_else(|| {
+                self.err(
+                    name.span(),
+                    format!(
+                        "material {name_:?}: unknown metal {:?} (known: {})",
+                        name.get_ref(),
+                        Metal::PRESETS.join(", "),
+                        name_ = name
+                    ),
+                )
+            })?),
+            (None, Some(e), Some(k)) => Some(Metal {
+                eta: v3(e),
+                k: v3(k),
+            }),
+            _ => {
+                return Err(self.err(
+                    m.span(),
+                    format!("material {name:?}: give metal, or both metal_eta and metal_k"),
+                ))
+            }
+        };
+        // a metal's colour is a tint, white unless given
+        let color = if metal.is_some() && md.color.is_none() && md.texture.is_none() {
+            Texture::Constant(Color::ONE)
+        } else {
+            color
+        };
+        let roughness = md.roughness.0.min(1.0);
+        let conductor = metal.map(|mt| (mt, roughness * roughness));
+        // the Whitted integrator sees a metal as a mirror of its normal-incidence colour
+        let (reflect, reflect_roughness, diffuse) = match &metal {
+            Some(mt) => (
+                crate::material::conductor::fresnel_conductor(1.0, mt) * color_tint(&color),
+                roughness,
+                0.0,
+            ),
+            None => (
+                rgb(md.reflect),
+                md.reflect_roughness.0.min(1.0),
+                md.diffuse.0,
+            ),
+        };
         Ok(Material {
+            conductor,
             color,
             ambient: md.ambient.0,
-            diffuse: md.diffuse.0,
+            diffuse,
             specular: rgb(md.specular),
             shininess: md.shininess.0,
-            reflect: rgb(md.reflect),
-            reflect_roughness: md.reflect_roughness.0.min(1.0),
+            reflect,
+            reflect_roughness,
             transmit: rgb(md.transmit),
             transmit_roughness: md.transmit_roughness.0.min(1.0),
             ior: md.ior.0,
@@ -668,6 +714,14 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
             ))
         }
     })
+}
+
+/// The constant colour of a texture, as a metal's tint (white for a textured one).
+fn color_tint(t: &Texture) -> Color {
+    match t {
+        Texture::Constant(c) => *c,
+        _ => Color::ONE,
+    }
 }
 
 /// ", known: a, b" for messages about unknown names.

@@ -505,6 +505,14 @@ pub struct MaterialDesc {
     pub total_internal_reflection: TirDesc,
     #[serde(default)]
     pub transmit_shadows: bool,
+    /// A metal for the path tracer: "gold", "silver", "copper" or "aluminium" ...
+    pub metal: Option<Spanned<String>>,
+    /// ... or its complex index of refraction `eta + i k` per primary.
+    pub metal_eta: Option<Vec3D>,
+    pub metal_k: Option<Vec3D>,
+    /// Microfacet roughness of the metal, 0 (a mirror) to 1; GGX alpha = roughness^2.
+    #[serde(default = "zero_nn")]
+    pub roughness: NonNegative,
 }
 
 fn default_shininess() -> Positive {

@@ -1,8 +1,11 @@
-//! The classic (Phong / Whitted) material: the coefficients of the lecture's
+//! Materials. The classic (Phong / Whitted) material: the coefficients of the lecture's
 //! `C = C_local + C_reflected + C_transmitted` with `C_local = C_ambient + C_diffuse + C_specular`.
+
+pub mod conductor;
 
 use crate::math::{Color, Vec3};
 use crate::texture::Texture;
+pub use conductor::{ConductorBsdf, Metal};
 
 /// What happens to the transmitted share `k_t` when refraction is impossible (total internal
 /// reflection).
@@ -43,6 +46,9 @@ pub struct Material {
     /// Shadow feelers pass through the surface, filtered by `transmit`, instead of stopping there
     /// (POV-Ray's shadows of filtering objects). The classic ray tracer's glass casts full shadows.
     pub transmit_shadows: bool,
+    /// A metal, for the path tracer: its complex index and GGX roughness `alpha` (replaces the
+    /// classic lobes; the Whitted integrator sees it as a mirror of its normal-incidence colour).
+    pub conductor: Option<(Metal, f32)>,
 }
 
 impl Default for Material {
@@ -62,6 +68,7 @@ impl Default for Material {
             emission: Color::ZERO,
             tir: TotalInternalReflection::Reflect,
             transmit_shadows: false,
+            conductor: None,
         }
     }
 }
@@ -292,4 +299,54 @@ pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
     let rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
     let rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
     0.5 * (rs * rs + rp * rp)
+}
+
+/// A BSDF at a shading point, for the path tracer: the closed set of scattering models.
+pub enum Bsdf {
+    Classic(ClassicBsdf),
+    Conductor(ConductorBsdf),
+}
+
+impl Bsdf {
+    /// The BSDF of material `m` with colour `color` at a point with shading normal `n` (on the side
+    /// the ray arrives from) and index ratio `eta`.
+    pub fn new(m: &Material, color: Color, n: Vec3, eta: f32) -> Bsdf {
+        match m.conductor {
+            Some((metal, alpha)) => Bsdf::Conductor(ConductorBsdf::new(metal, alpha, color, n)),
+            None => Bsdf::Classic(ClassicBsdf::new(m, color, n, eta)),
+        }
+    }
+
+    pub fn has_smooth_part(&self) -> bool {
+        match self {
+            Bsdf::Classic(b) => b.has_smooth_part(),
+            Bsdf::Conductor(b) => !b.is_smooth(),
+        }
+    }
+
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Color {
+        match self {
+            Bsdf::Classic(b) => b.eval(wo, wi),
+            Bsdf::Conductor(b) => b.eval(wo, wi),
+        }
+    }
+
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        match self {
+            Bsdf::Classic(b) => b.pdf(wo, wi),
+            Bsdf::Conductor(b) => b.pdf(wo, wi),
+        }
+    }
+
+    pub fn sample(&self, wo: Vec3, u_lobe: f32, u: (f32, f32)) -> Option<BsdfSample> {
+        match self {
+            Bsdf::Classic(b) => b.sample(wo, u_lobe, u),
+            Bsdf::Conductor(b) => b.sample(wo, u).map(|(wi, weight, pdf, delta)| BsdfSample {
+                wi,
+                weight,
+                pdf,
+                delta,
+            }),
+        }
+    }
 }
