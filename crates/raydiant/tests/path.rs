@@ -304,3 +304,77 @@ fn cornell_box_matches_the_reference() {
     let rmse = (se / n as f64).sqrt();
     assert!(rmse < 0.02, "rmse {rmse}");
 }
+
+#[test]
+fn environment_light_irradiance_matches_quadrature() {
+    use raydiant::integrator::{Integrator, Path, Stats};
+    use raydiant::light::Environment;
+    use raydiant::math::Ray;
+    use raydiant::sampler::{SampleRef, SamplerKind};
+    // a sky with a gradient and a small bright sun
+    let (w, h) = (64u32, 32u32);
+    let mut pixels = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let sun = (x == 40 || x == 41) && y == 6;
+            let g = 0.2 + 0.6 * (1.0 - y as f32 / h as f32);
+            pixels.push(if sun {
+                [400.0, 300.0, 200.0]
+            } else {
+                [g * 0.5, g * 0.7, g]
+            });
+        }
+    }
+    let env = Environment::new(
+        raydiant::Image {
+            width: w,
+            height: h,
+            pixels,
+        },
+        1.0,
+        0.0,
+    );
+    // what a white Lambertian of albedo rho facing up reflects: rho / pi * int L cos over the hemisphere
+    let rho = 0.5f32;
+    let (nt, np) = (w as usize * 8, h as usize * 8);
+    let mut want = 0.0f64;
+    for i in 0..nt / 2 {
+        let theta = (i as f32 + 0.5) / nt as f32 * std::f32::consts::PI;
+        for j in 0..np * 2 {
+            let phi = (j as f32 + 0.5) / (np * 2) as f32 * 2.0 * std::f32::consts::PI;
+            let d = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            );
+            let dw = theta.sin()
+                * (std::f32::consts::PI / nt as f32)
+                * (2.0 * std::f32::consts::PI / (np * 2) as f32);
+            want += (env.eval(d).y * theta.cos() * dw) as f64;
+        }
+    }
+    let want = want as f32 * rho / std::f32::consts::PI;
+
+    let cam = Camera::look_at(Vec3::new(0.0, 3.0, 0.01), Vec3::ZERO, Vec3::Y, 20.0).unwrap();
+    let mut s = Scene::new(cam);
+    let m = s.add_material(Material {
+        color: Texture::Constant(Color::splat(rho)),
+        ambient: 0.0,
+        ..Material::default()
+    });
+    s.objects
+        .push(Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0)), m));
+    s.background = Background::Environment(std::sync::Arc::new(env));
+    s.commit();
+    let path = Path { max_depth: 2 };
+    let n = 8192;
+    let ray = Ray::new(Vec3::new(0.0, 3.0, 0.0), -Vec3::Y);
+    let mut sum = 0.0f32;
+    for i in 0..n {
+        let sample = SampleRef::new(SamplerKind::Sobol, 2, 0, 0, i, n);
+        sum += path.li(&s, &ray, &sample, &mut Stats::default()).y;
+    }
+    // the camera ray's own view of the sky is not part of it: only the sphere's top is hit
+    let got = sum / n as f32;
+    assert!((got - want).abs() < 0.02 * want, "{got} vs {want}");
+}

@@ -9,7 +9,7 @@ use crate::light::Light;
 use crate::material::{luminance, Bsdf};
 use crate::math::{offset_ray_origin, Color, Ray};
 use crate::sampler::SampleRef;
-use crate::scene::Scene;
+use crate::scene::{Background, LightChoice, Scene};
 
 pub struct Path {
     /// Longest path, in segments from the camera.
@@ -49,7 +49,14 @@ impl Integrator for Path {
         let mut last_pdf: Option<f32> = None;
         for depth in 0..self.max_depth {
             let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
-                l += beta * scene.background.eval(ray.d);
+                // the sky: weighted against the chance that light sampling found the same direction
+                let w = match (&scene.background, last_pdf) {
+                    (Background::Environment(env), Some(pdf_bsdf)) => {
+                        power_heuristic(pdf_bsdf, lights.env_prob * env.pdf(ray.d))
+                    }
+                    _ => 1.0,
+                };
+                l += beta * scene.background.eval(ray.d) * w;
                 break;
             };
             let m = &scene.materials[hit.material as usize];
@@ -76,7 +83,31 @@ impl Integrator for Path {
 
             // next-event estimation: one light, chosen in proportion to its power
             if bsdf.has_smooth_part() {
-                if let Some((li, p_choose)) = lights.choose(sample.get1(dim(depth, 0))) {
+                let choice = lights.choose_any(sample.get1(dim(depth, 0)));
+                if let (Some(LightChoice::Environment(p_env)), Background::Environment(env)) =
+                    (&choice, &scene.background)
+                {
+                    let (wi, pdf) = env.sample(sample.get2(dim(depth, 1)));
+                    let pdf_l = pdf * p_env;
+                    let cos_s = n.dot(wi);
+                    if pdf_l > 0.0 && cos_s > 0.0 {
+                        let f = bsdf.eval(wo, wi);
+                        if f != Color::ZERO {
+                            stats.shadow_rays += 1;
+                            let o = offset_ray_origin(hit.p, ng, wi);
+                            let through = scene.shadow_transmittance(
+                                &Ray::new(o, wi).at_time(ray.time),
+                                f32::INFINITY,
+                                None,
+                            );
+                            if through != Color::ZERO {
+                                let w = power_heuristic(pdf_l, bsdf.pdf(wo, wi));
+                                l += beta * f * env.eval(wi) * through * (cos_s * w / pdf_l);
+                            }
+                        }
+                    }
+                }
+                if let Some(LightChoice::Area(li, p_choose)) = choice {
                     if let Light::Area {
                         emitter, radiance, ..
                     } = &scene.lights[li]

@@ -194,7 +194,23 @@ impl Cx<'_> {
                     up: Vec3::from(wd.up.0).normalize(),
                     power: wd.background_power.0,
                 },
-                (None, None, None) => Background::Color(Color::ZERO),
+                (None, None, None) => match &wd.environment {
+                    None => Background::Color(Color::ZERO),
+                    Some(f) => {
+                        let path = self
+                            .file
+                            .parent()
+                            .unwrap_or(Path::new("."))
+                            .join(f.get_ref());
+                        let img = load_hdr_image(&path)
+                            .map_err(|e| self.err(f.span(), format!("environment: {e}")))?;
+                        Background::Environment(Arc::new(crate::light::Environment::new(
+                            img,
+                            wd.environment_scale.0,
+                            wd.environment_rotation.0,
+                        )))
+                    }
+                },
                 _ => return Err(self.err(
                     w.span(),
                     "world: give either background, or both background_top and background_bottom"
@@ -714,6 +730,38 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
             ))
         }
     })
+}
+
+/// A linear image from an `.exr` or `.hdr` file.
+fn load_hdr_image(path: &Path) -> Result<crate::image_io::Image, Error> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("exr") => crate::image_io::read_exr(path),
+        Some("hdr") => {
+            let bytes = std::fs::read(path).map_err(|error| Error::Io {
+                path: path.to_path_buf(),
+                error,
+            })?;
+            let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Hdr)
+                .map_err(|e| Error::Image {
+                    path: path.to_path_buf(),
+                    message: e.to_string(),
+                })?
+                .to_rgb32f();
+            Ok(crate::image_io::Image {
+                width: img.width(),
+                height: img.height(),
+                pixels: img.pixels().map(|p| p.0).collect(),
+            })
+        }
+        _ => Err(Error::Image {
+            path: path.to_path_buf(),
+            message: "an environment image must be .exr or .hdr".into(),
+        }),
+    }
 }
 
 /// The constant colour of a texture, as a metal's tint (white for a textured one).

@@ -460,6 +460,13 @@ pub struct WorldDesc {
     pub up: Direction,
     #[serde(default = "black")]
     pub ambient_light: Rgb,
+    /// An equirectangular `.exr` or `.hdr` image of the sky, relative to the scene file.
+    pub environment: Option<Spanned<String>>,
+    #[serde(default = "one_pos")]
+    pub environment_scale: Positive,
+    /// Degrees about +y.
+    #[serde(default = "zero")]
+    pub environment_rotation: Real,
 }
 
 fn black() -> Rgb {

@@ -188,6 +188,8 @@ pub enum Background {
         up: Vec3,
         power: f32,
     },
+    /// An environment image all around (and a light the path tracer samples).
+    Environment(std::sync::Arc<crate::light::Environment>),
 }
 
 impl Background {
@@ -209,6 +211,7 @@ impl Background {
                 };
                 *top + (*bottom - *top) * w
             }
+            Background::Environment(e) => e.eval(dir),
         }
     }
 }
@@ -332,10 +335,20 @@ pub struct LightPower {
     prob: Vec<f32>,
     /// For each object, the position in `light` of its area light, if it is one.
     by_object: std::collections::HashMap<u32, usize>,
+    /// Probability of sampling the environment instead of an area light.
+    pub env_prob: f32,
+}
+
+/// What light sampling chose.
+pub enum LightChoice {
+    /// An area light: its index in `Scene::lights` and the probability of choosing it.
+    Area(usize, f32),
+    /// The environment, with the probability of choosing it.
+    Environment(f32),
 }
 
 impl LightPower {
-    fn new(lights: &[Light]) -> LightPower {
+    fn new(lights: &[Light], has_env: bool) -> LightPower {
         let mut out = LightPower::default();
         let mut power = Vec::new();
         for (i, l) in lights.iter().enumerate() {
@@ -351,14 +364,29 @@ impl LightPower {
                 power.push(crate::material::luminance(*radiance).max(1e-6) * emitter.area());
             }
         }
+        out.env_prob = match (has_env, power.is_empty()) {
+            (false, _) => 0.0,
+            (true, true) => 1.0,
+            (true, false) => 0.5,
+        };
         let total: f32 = power.iter().sum();
         let mut acc = 0.0;
         for p in power {
             acc += p / total;
             out.cdf.push(acc);
-            out.prob.push(p / total);
+            out.prob.push(p / total * (1.0 - out.env_prob));
         }
         out
+    }
+
+    /// A light for `u` in `[0, 1)`: the environment with probability `env_prob`, else an area
+    /// light in proportion to its power.
+    pub fn choose_any(&self, u: f32) -> Option<LightChoice> {
+        if u < self.env_prob {
+            return Some(LightChoice::Environment(self.env_prob));
+        }
+        let u = (u - self.env_prob) / (1.0 - self.env_prob);
+        self.choose(u).map(|(i, p)| LightChoice::Area(i, p))
     }
 
     /// An area light for `u` in `[0, 1)`: its index in `Scene::lights` and the probability of the
@@ -430,7 +458,10 @@ impl Scene {
             order,
             unbounded,
             built_for: self.objects.len(),
-            lights: LightPower::new(&self.lights),
+            lights: LightPower::new(
+                &self.lights,
+                matches!(self.background, Background::Environment(_)),
+            ),
         };
     }
 

@@ -1,7 +1,10 @@
 //! Light sources: the classic ray tracer's point, directional and spot lights, and area lights
 //! (an emissive quad, disk, sphere, triangle, polygon or mesh) for soft shadows.
 
+pub mod environment;
+
 use crate::math::{concentric_disk, orthonormal_basis, Color, Vec3};
+pub use environment::Environment;
 
 /// How a point or spot light's intensity falls with distance `r`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
