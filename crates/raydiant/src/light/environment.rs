@@ -71,7 +71,7 @@ impl Environment {
         (u, v)
     }
 
-    fn from_uv(&self, u: f32, v: f32) -> Vec3 {
+    fn direction_at(&self, u: f32, v: f32) -> Vec3 {
         let phi = u * 2.0 * PI + self.rotation;
         let theta = v * PI;
         Vec3::new(
@@ -121,7 +121,7 @@ impl Environment {
         let lx = if x == 0 { 0.0 } else { row[x - 1] };
         let fx = ((u2 - lx) / (row[x] - lx).max(1e-12)).clamp(0.0, 1.0);
         let (u, v) = ((x as f32 + fx) / w as f32, (y as f32 + fy) / h as f32);
-        let d = self.from_uv(u, v);
+        let d = self.direction_at(u, v);
         (d, self.pdf(d))
     }
 
@@ -156,7 +156,7 @@ mod tests {
     fn directions_and_uv_round_trip() {
         let e = sky();
         for &(u, v) in &[(0.1f32, 0.3f32), (0.7, 0.9), (0.5, 0.5)] {
-            let d = e.from_uv(u, v);
+            let d = e.direction_at(u, v);
             let (u2, v2) = e.to_uv(d);
             assert!((u - u2).abs() < 1e-5 && (v - v2).abs() < 1e-5);
         }
