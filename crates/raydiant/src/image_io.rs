@@ -78,6 +78,16 @@ pub fn linear_to_srgb(v: f32) -> f32 {
     }
 }
 
+/// The inverse of [`linear_to_srgb`].
+#[inline]
+pub fn srgb_to_linear(v: f32) -> f32 {
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 #[inline]
 fn encode(v: f32, enc: Encoding) -> u8 {
     if !(v > 0.0) {
@@ -320,6 +330,13 @@ mod tests {
         assert!((linear_to_srgb(1.0) - 1.0).abs() < 1e-6);
         // 18% grey encodes to about 46%
         assert!((linear_to_srgb(0.18) - 0.4614).abs() < 1e-3);
+    }
+
+    #[test]
+    fn srgb_round_trips() {
+        for v in [0.0f32, 0.001, 0.02, 0.18, 0.5, 1.0] {
+            assert!((srgb_to_linear(linear_to_srgb(v)) - v).abs() < 1e-5);
+        }
     }
 
     #[test]

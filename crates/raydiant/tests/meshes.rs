@@ -113,3 +113,36 @@ fn mesh_scene_renders_the_bunny() {
     let (r, _, b) = at(32, 26);
     assert!(r > b + 20, "clay at the centre: {:?}", at(32, 26));
 }
+
+#[test]
+fn image_texture_from_a_png_is_decoded_to_linear() {
+    let dir = common::root().join("crates/raydiant/tests/data/golden");
+    let scene = format!(
+        "[camera]\nposition = [0, 0, -3]\nlook_at = [0, 0, 0]\nfov = 40\n\
+         [image_texture.photo]\nfile = \"{}\"\n\
+         [material.m]\ntexture = \"photo\"\n\
+         [[quad]]\ncorner = [-1, -1, 0]\nedge_u = [2, 0, 0]\nedge_v = [0, 2, 0]\nmaterial = \"m\"\n",
+        dir.join("whitted.png").display()
+    );
+    let s = raydiant::parse_scene(&scene, std::path::Path::new("inline.toml")).unwrap();
+    let (w, h, rgb) = raydiant::read_rgb8(&dir.join("whitted.png")).unwrap();
+    let tex = &s.materials.last().unwrap().color;
+    // the centre of pixel (x, y): u = (x + 0.5) / w, v = 1 - (y + 0.5) / h
+    let (x, y) = (37u32, 81u32);
+    let c = tex.eval(raydiant::math::Vec2::new(
+        (x as f32 + 0.5) / w as f32,
+        1.0 - (y as f32 + 0.5) / h as f32,
+    ));
+    let want = raydiant::image_io::srgb_to_linear(rgb[3 * (y * w + x) as usize] as f32 / 255.0);
+    assert!((c.x - want).abs() < 1e-5, "{} vs {want}", c.x);
+    let e = raydiant::parse_scene(
+        "[camera]\nposition = [0, 0, -3]\nlook_at = [0, 0, 0]\nfov = 40\n[image_texture.p]\nfile = \"nope.png\"\n[material.m]\ntexture = \"p\"\n",
+        std::path::Path::new("inline.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("inline.toml:6:8") && e.contains("nope.png"),
+        "{e}"
+    );
+}

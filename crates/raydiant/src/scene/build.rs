@@ -497,6 +497,56 @@ impl Cx<'_> {
         Ok(())
     }
 
+    /// An image texture: 8-bit images are sRGB and decoded to linear; EXR and HDR are linear.
+    fn image_texture(&self, it: &Spanned<ImageTextureDesc>) -> Result<Texture, Error> {
+        let f = &it.get_ref().file;
+        let path = self
+            .file
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(f.get_ref());
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase());
+        let image = match ext.as_deref() {
+            Some("exr") | Some("hdr") => load_hdr_image(&path),
+            _ => std::fs::read(&path)
+                .map_err(|error| Error::Io {
+                    path: path.clone(),
+                    error,
+                })
+                .and_then(|bytes| {
+                    image::load_from_memory(&bytes).map_err(|e| Error::Image {
+                        path: path.clone(),
+                        message: e.to_string(),
+                    })
+                })
+                .map(|img| {
+                    let rgb = img.to_rgb8();
+                    crate::image_io::Image {
+                        width: rgb.width(),
+                        height: rgb.height(),
+                        pixels: rgb
+                            .pixels()
+                            .map(|p| {
+                                p.0.map(|c| crate::image_io::srgb_to_linear(c as f32 / 255.0))
+                            })
+                            .collect(),
+                    }
+                }),
+        }
+        .map_err(|e| self.err(f.span(), format!("image_texture: {e}")))?;
+        let scale = it
+            .get_ref()
+            .scale
+            .map_or(Vec2::ONE, |[u, v]| Vec2::new(u.0, v.0));
+        Ok(Texture::Image {
+            image: Arc::new(image),
+            scale,
+        })
+    }
+
     /// Adds an object with its transforms and its name (which must be new).
     fn place(
         &self,
@@ -540,23 +590,22 @@ impl Cx<'_> {
             }
             (Some(c), None) => Texture::Constant(rgb(*c)),
             (None, None) => Texture::Constant(Color::splat(0.8)),
-            (None, Some(t)) => {
-                let c = d.checker.get(t.get_ref()).ok_or_else(|| {
-                    self.err(
-                        t.span(),
-                        format!(
-                            "unknown texture {:?}{}",
-                            t.get_ref(),
-                            known(d.checker.keys())
-                        ),
-                    )
-                })?;
-                Texture::Checker {
+            (None, Some(t)) => match (d.checker.get(t.get_ref()), d.image_texture.get(t.get_ref()))
+            {
+                (Some(c), _) => Texture::Checker {
                     even: rgb(c.even),
                     odd: rgb(c.odd),
                     scale: c.scale.0,
+                },
+                (None, Some(it)) => self.image_texture(it)?,
+                (None, None) => {
+                    let names = d.checker.keys().chain(d.image_texture.keys());
+                    return Err(self.err(
+                        t.span(),
+                        format!("unknown texture {:?}{}", t.get_ref(), known(names)),
+                    ));
                 }
-            }
+            },
         };
         let metal = match (&md.metal, md.metal_eta, md.metal_k) {
             (None, None, None) => None,

@@ -240,6 +240,8 @@ pub struct SceneDesc {
     #[serde(default)]
     pub checker: BTreeMap<String, CheckerDesc>,
     #[serde(default)]
+    pub image_texture: BTreeMap<String, Spanned<ImageTextureDesc>>,
+    #[serde(default)]
     pub sphere: Vec<Spanned<SphereDesc>>,
     #[serde(default)]
     pub plane: Vec<Spanned<PlaneDesc>>,
@@ -536,6 +538,17 @@ pub struct CheckerDesc {
     pub odd: Rgb,
     #[serde(default = "one_pos")]
     pub scale: Positive,
+}
+
+/// An image mapped over the surface's uv square.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImageTextureDesc {
+    /// A `.png` or `.jpg` (sRGB, decoded to linear) or `.exr` / `.hdr` (linear) file, relative to
+    /// the scene file.
+    pub file: Spanned<String>,
+    /// Repeats across the uv square, `[u, v]`.
+    pub scale: Option<[Positive; 2]>,
 }
 
 fn one_pos() -> Positive {
