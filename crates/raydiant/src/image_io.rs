@@ -101,6 +101,13 @@ fn encode(v: f32, enc: Encoding) -> u8 {
     (e.clamp(0.0, 1.0) * 255.0).round() as u8
 }
 
+/// A path's extension in lower case, if it has one.
+pub fn extension(path: &Path) -> Option<String> {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+}
+
 /// The image formats raydiant writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
@@ -113,10 +120,7 @@ pub enum Format {
 impl Format {
     /// The format for a path's extension.
     pub fn from_path(path: &Path) -> Result<Format, Error> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(|e| e.to_ascii_lowercase());
+        let ext = crate::image_io::extension(path);
         match ext.as_deref() {
             Some("png") => Ok(Format::Png),
             Some("ppm") => Ok(Format::Ppm),

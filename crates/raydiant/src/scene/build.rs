@@ -505,10 +505,7 @@ impl Cx<'_> {
             .parent()
             .unwrap_or(Path::new("."))
             .join(f.get_ref());
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(|e| e.to_ascii_lowercase());
+        let ext = crate::image_io::extension(&path);
         let image = match ext.as_deref() {
             Some("exr") | Some("hdr") => load_hdr_image(&path),
             _ => std::fs::read(&path)
@@ -783,10 +780,7 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
 
 /// A linear image from an `.exr` or `.hdr` file.
 fn load_hdr_image(path: &Path) -> Result<crate::image_io::Image, Error> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
+    let ext = crate::image_io::extension(path);
     match ext.as_deref() {
         Some("exr") => crate::image_io::read_exr(path),
         Some("hdr") => {

@@ -323,6 +323,8 @@ struct SceneAccel {
     /// Number of objects when it was built, to notice objects added since.
     built_for: usize,
     lights: LightPower,
+    /// Whether any material lets shadow feelers through (else any hit blocks them).
+    transmit_shadows: bool,
 }
 
 /// The area lights with the probability of choosing each, in proportion to its power
@@ -557,7 +559,7 @@ impl Scene {
     /// 0 when an opaque surface is, and the product of the `transmit` colours of the surfaces crossed
     /// when every one in the way has `transmit_shadows` set (POV-Ray's filtered shadows).
     pub fn shadow_transmittance(&self, ray: &Ray, t_max: f32, body: Option<u32>) -> Color {
-        if !self.materials.iter().any(|m| m.transmit_shadows) {
+        if !self.accel.transmit_shadows {
             return if self.occluded(ray, t_max, body) {
                 Color::ZERO
             } else {

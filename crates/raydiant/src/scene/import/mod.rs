@@ -23,10 +23,7 @@ pub struct MeshFile {
 
 /// Loads an `.obj` or `.ply` file, by its extension.
 pub fn load_mesh(path: &Path) -> Result<MeshFile, Error> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
+    let ext = crate::image_io::extension(path);
     match ext.as_deref() {
         Some("obj") => load_obj(path),
         Some("ply") => load_ply(path).map(|data| MeshFile {
