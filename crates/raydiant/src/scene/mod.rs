@@ -464,6 +464,7 @@ impl Scene {
                 &self.lights,
                 matches!(self.background, Background::Environment(_)),
             ),
+            transmit_shadows: self.materials.iter().any(|m| m.transmit_shadows),
         };
     }
 
