@@ -4,6 +4,8 @@
 //! weighted mean of its samples. Samples stray up to the filter's radius beyond the pixel, across
 //! tile borders too, and every pixel stays a pure function of its own samples.
 
+use crate::sampler::Cdf;
+
 /// The filter kinds, each separable `f(x, y) = f(x) f(y)`, `x, y` in pixels from the centre.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Filter {
@@ -76,8 +78,8 @@ impl Filter {
 pub struct FilterSampler {
     filter: Filter,
     radius: f32,
-    /// Cumulative `|f|` at the bins' right edges, normalised to end at 1.
-    cdf: Vec<f32>,
+    /// The bins, in proportion to `|f|`.
+    cdf: Cdf,
     /// `|f|` of each bin divided by its integral: the pdf in the bin.
     pdf: Vec<f32>,
     is_box: bool,
@@ -93,18 +95,10 @@ impl FilterSampler {
             .map(|i| filter.eval(-r + (i as f32 + 0.5) * dx).abs())
             .collect();
         let total: f32 = vals.iter().sum::<f32>() * dx;
-        let mut acc = 0.0;
-        let cdf = vals
-            .iter()
-            .map(|v| {
-                acc += v * dx / total;
-                acc
-            })
-            .collect();
         FilterSampler {
             filter: filter.clone(),
             radius: r,
-            cdf,
+            cdf: Cdf::new(&vals),
             pdf: vals.iter().map(|v| v / total).collect(),
             is_box: matches!(filter, Filter::Box { .. }),
         }
@@ -115,12 +109,9 @@ impl FilterSampler {
         if self.is_box {
             return ((2.0 * u - 1.0) * self.radius, 1.0);
         }
-        let i = self.cdf.partition_point(|&c| c <= u).min(BINS - 1);
-        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
-        let width = self.cdf[i] - lo;
-        let frac = if width > 0.0 { (u - lo) / width } else { 0.5 };
+        let (i, frac) = self.cdf.sample(u);
         let dx = 2.0 * self.radius / BINS as f32;
-        let x = -self.radius + (i as f32 + frac.clamp(0.0, 1.0)) * dx;
+        let x = -self.radius + (i as f32 + frac) * dx;
         let pdf = self.pdf[i];
         let w = if pdf > 0.0 {
             self.filter.eval(x) / pdf

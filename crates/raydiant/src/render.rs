@@ -156,8 +156,10 @@ fn render_tile(
         for x in x0..x1 {
             let mut sum = Color::ZERO;
             let mut weight = 0.0f32;
+            // the pixel's hash once; each sample differs only in its index
+            let pixel = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
             for i in 0..s.spp {
-                let sample = SampleRef::new(s.sampler, s.seed, x, y, i, s.spp);
+                let sample = pixel.with_index(i);
                 let (dx, dy, w) = if s.spp == 1 {
                     (0.0, 0.0, 1.0)
                 } else {

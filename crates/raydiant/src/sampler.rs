@@ -141,6 +141,58 @@ fn owen(x: u32, seed: u32) -> u32 {
     laine_karras(x.reverse_bits(), seed).reverse_bits()
 }
 
+/// A discrete distribution: index `i` is picked with probability `w_i / sum(w)`, by a binary
+/// search of the cumulative sums. Serves the filter table, the environment's rows and columns,
+/// an emissive mesh's triangles and the choice of a light.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Cdf {
+    /// Cumulative shares, ending at 1.
+    cdf: Vec<f32>,
+}
+
+impl Cdf {
+    /// From non-negative weights with a positive sum.
+    pub fn new(weights: &[f32]) -> Cdf {
+        let total: f32 = weights.iter().sum();
+        let mut acc = 0.0;
+        Cdf {
+            cdf: weights
+                .iter()
+                .map(|w| {
+                    acc += w / total;
+                    acc
+                })
+                .collect(),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.cdf.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.cdf.is_empty()
+    }
+
+    /// The index for `u` in `[0, 1)`, and where `u` falls within that index's share, in `[0, 1]`
+    /// (so the same number can go on to choose within the index).
+    #[inline]
+    pub fn sample(&self, u: f32) -> (usize, f32) {
+        let i = self
+            .cdf
+            .partition_point(|&c| c <= u)
+            .min(self.cdf.len() - 1);
+        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        let width = self.cdf[i] - lo;
+        let frac = if width > 0.0 {
+            ((u - lo) / width).clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
+        (i, frac)
+    }
+}
+
 /// Dimension pairs below this are stratified (or Sobol); the rest are independent.
 pub const STRATIFIED_DIMS: u32 = 40;
 
@@ -181,6 +233,13 @@ impl SampleRef {
             spp,
             pixel: mix(seed ^ mix((x as u64) << 32 | y as u64)),
         }
+    }
+
+    /// Sample `index` of the same pixel (the pixel's hash is kept).
+    #[inline]
+    pub fn with_index(mut self, index: u32) -> SampleRef {
+        self.index = index;
+        self
     }
 
     /// 64 random bits for (this pixel, `index`, `dim`).
@@ -317,6 +376,22 @@ mod tests {
             let r = sxy / (sx * sy).sqrt();
             assert!(r.abs() < 0.1, "{kind:?}: correlation {r}");
         }
+    }
+
+    #[test]
+    fn cdf_picks_in_proportion_and_remaps_u() {
+        let c = Cdf::new(&[1.0, 0.0, 3.0]);
+        assert_eq!(c.len(), 3);
+        assert_eq!(c.sample(0.1), (0, 0.4));
+        let (i, f) = c.sample(0.625);
+        assert_eq!(i, 2);
+        assert!((f - 0.5).abs() < 1e-6);
+        // an index of zero weight is never picked
+        let n = 1000;
+        let picks = (0..n)
+            .filter(|k| c.sample((*k as f32 + 0.5) / n as f32).0 == 1)
+            .count();
+        assert_eq!(picks, 0);
     }
 
     #[test]

@@ -3,6 +3,7 @@
 
 use crate::image_io::Image;
 use crate::math::{Color, Vec3};
+use crate::sampler::Cdf;
 use std::f32::consts::PI;
 
 /// The sky as an image: `u` is the angle around `up` (0 to 1 from the -z direction turning toward
@@ -15,8 +16,8 @@ pub struct Environment {
     pub rotation: f32,
     /// Cumulative distribution over the rows (the marginal of `v`), and within each row over its
     /// pixels (the conditional of `u`), of luminance times `sin(theta)`.
-    row_cdf: Vec<f32>,
-    col_cdf: Vec<Vec<f32>>,
+    rows: Cdf,
+    cols: Vec<Cdf>,
     /// The piecewise-constant density of each pixel in `(u, v)`.
     pdf: Vec<f32>,
 }
@@ -34,32 +35,17 @@ impl Environment {
             }
         }
         let total: f32 = weights.iter().sum();
-        let mut row_cdf = Vec::with_capacity(h);
-        let mut col_cdf = Vec::with_capacity(h);
-        let mut acc = 0.0;
-        for y in 0..h {
-            let row = &weights[y * w..(y + 1) * w];
-            let rs: f32 = row.iter().sum();
-            acc += rs / total;
-            row_cdf.push(acc);
-            let mut a = 0.0;
-            col_cdf.push(
-                row.iter()
-                    .map(|v| {
-                        a += v / rs;
-                        a
-                    })
-                    .collect(),
-            );
-        }
+        let row_sums: Vec<f32> = weights.chunks(w).map(|r| r.iter().sum()).collect();
+        let rows = Cdf::new(&row_sums);
+        let cols = weights.chunks(w).map(Cdf::new).collect();
         // density in (u, v) space: weight / total * (w h)
         let pdf = weights.iter().map(|v| v / total * (w * h) as f32).collect();
         Environment {
             image,
             scale,
             rotation: rotation_degrees.to_radians(),
-            row_cdf,
-            col_cdf,
+            rows,
+            cols,
             pdf,
         }
     }
@@ -113,13 +99,8 @@ impl Environment {
     /// A direction drawn in proportion to luminance times `sin(theta)`, with its pdf (solid angle).
     pub fn sample(&self, (u1, u2): (f32, f32)) -> (Vec3, f32) {
         let (w, h) = (self.image.width as usize, self.image.height as usize);
-        let y = self.row_cdf.partition_point(|&c| c <= u1).min(h - 1);
-        let lo = if y == 0 { 0.0 } else { self.row_cdf[y - 1] };
-        let fy = ((u1 - lo) / (self.row_cdf[y] - lo).max(1e-12)).clamp(0.0, 1.0);
-        let row = &self.col_cdf[y];
-        let x = row.partition_point(|&c| c <= u2).min(w - 1);
-        let lx = if x == 0 { 0.0 } else { row[x - 1] };
-        let fx = ((u2 - lx) / (row[x] - lx).max(1e-12)).clamp(0.0, 1.0);
+        let (y, fy) = self.rows.sample(u1);
+        let (x, fx) = self.cols[y].sample(u2);
         let (u, v) = ((x as f32 + fx) / w as f32, (y as f32 + fy) / h as f32);
         let d = self.direction_at(u, v);
         (d, self.pdf(d))

@@ -4,6 +4,7 @@
 pub mod environment;
 
 use crate::math::{concentric_disk, orthonormal_basis, Color, Vec3};
+use crate::sampler::Cdf;
 pub use environment::Environment;
 
 /// How a point or spot light's intensity falls with distance `r`.
@@ -45,7 +46,7 @@ pub enum Emitter {
     Sphere { center: Vec3, radius: f32 },
     /// Triangles `(a, b, c)`, each emitting on the side of `(b - a) x (c - a)`, with the cumulative
     /// share of the total area at each, for picking one in proportion to its area.
-    Triangles { tris: Vec<[Vec3; 3]>, cdf: Vec<f32> },
+    Triangles { tris: Vec<[Vec3; 3]>, cdf: Cdf },
 }
 
 impl Emitter {
@@ -55,16 +56,10 @@ impl Emitter {
             .iter()
             .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
             .collect();
-        let total: f32 = areas.iter().sum();
-        let mut acc = 0.0;
-        let cdf = areas
-            .iter()
-            .map(|a| {
-                acc += a / total;
-                acc
-            })
-            .collect();
-        Emitter::Triangles { tris, cdf }
+        Emitter::Triangles {
+            tris,
+            cdf: Cdf::new(&areas),
+        }
     }
 
     pub fn area(&self) -> f32 {
@@ -124,9 +119,7 @@ impl Emitter {
                 (*center + n * *radius, n)
             }
             Emitter::Triangles { tris, cdf } => {
-                let i = cdf.partition_point(|&c| c <= u).min(tris.len() - 1);
-                let lo = if i == 0 { 0.0 } else { cdf[i - 1] };
-                let uu = ((u - lo) / (cdf[i] - lo).max(f32::MIN_POSITIVE)).clamp(0.0, 1.0);
+                let (i, uu) = cdf.sample(u);
                 // uniform barycentrics: fold the unit square onto the triangle
                 let (mut b1, mut b2) = (uu, v);
                 if b1 + b2 > 1.0 {

@@ -333,7 +333,7 @@ struct SceneAccel {
 pub struct LightPower {
     /// Index into `Scene::lights` of each area light.
     light: Vec<usize>,
-    cdf: Vec<f32>,
+    cdf: crate::sampler::Cdf,
     prob: Vec<f32>,
     /// For each object, the position in `light` of its area light, if it is one.
     by_object: std::collections::HashMap<u32, usize>,
@@ -372,12 +372,11 @@ impl LightPower {
             (true, false) => 0.5,
         };
         let total: f32 = power.iter().sum();
-        let mut acc = 0.0;
-        for p in power {
-            acc += p / total;
-            out.cdf.push(acc);
-            out.prob.push(p / total * (1.0 - out.env_prob));
-        }
+        out.prob = power
+            .iter()
+            .map(|p| p / total * (1.0 - out.env_prob))
+            .collect();
+        out.cdf = crate::sampler::Cdf::new(&power);
         out
     }
 
@@ -397,10 +396,7 @@ impl LightPower {
         if self.light.is_empty() {
             return None;
         }
-        let k = self
-            .cdf
-            .partition_point(|&c| c <= u)
-            .min(self.light.len() - 1);
+        let (k, _) = self.cdf.sample(u);
         Some((self.light[k], self.prob[k]))
     }
 
