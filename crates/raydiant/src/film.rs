@@ -19,6 +19,17 @@ pub enum Filter {
     Mitchell { radius: f32, b: f32, c: f32 },
 }
 
+/// How samples become pixels.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FilterMode {
+    /// Each sample adds its filter-weighted radiance to every pixel within the filter's radius
+    /// (Mitsuba 3, pbrt-v3): less noise, since each pixel draws on its neighbours' samples too.
+    #[default]
+    Splat,
+    /// Each sample's offset is drawn from the filter and counts for its own pixel only (pbrt-v4).
+    Importance,
+}
+
 impl Default for Filter {
     fn default() -> Filter {
         Filter::Box { radius: 0.5 }

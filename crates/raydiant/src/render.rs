@@ -3,7 +3,7 @@
 //! number of threads or the order in which tiles finish.
 
 use crate::error::Error;
-use crate::film::FilterSampler;
+use crate::film::{FilterMode, FilterSampler};
 use crate::image_io::Image;
 use crate::integrator::{Integrator, Path, Stats, Whitted};
 use crate::math::Color;
@@ -65,15 +65,15 @@ pub fn render(
     if options.tile_size == 0 {
         return Err(Error::Options("tile size must be at least 1".into()));
     }
-    let mut pixels: Vec<[f32; 3]> = Vec::new();
-    pixels
-        .try_reserve_exact(w as usize * h as usize)
+    // filter-weighted sums of radiance and of the weights, `[r, g, b, w]` per pixel
+    let mut acc: Vec<[f32; 4]> = Vec::new();
+    acc.try_reserve_exact(w as usize * h as usize)
         .map_err(|_| {
             Error::Options(format!(
                 "resolution {w}x{h}: not enough memory for the image"
             ))
         })?;
-    pixels.resize(w as usize * h as usize, [0.0; 3]);
+    acc.resize(w as usize * h as usize, [0.0; 4]);
 
     let whitted = Whitted {
         max_depth: s.max_depth,
@@ -86,6 +86,7 @@ pub fn render(
         IntegratorKind::Path => &path,
     };
     let filter = s.filter.sampler();
+    let splat = s.filter_mode == FilterMode::Splat;
     let ts = options.tile_size;
     let tiles_x = w.div_ceil(ts);
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(ts))
@@ -99,12 +100,16 @@ pub fn render(
         tiles
             .par_iter()
             .map(|&(x0, y0)| {
-                let tile = render_tile(scene, integrator, &filter, x0, y0, ts);
+                let tile = if splat {
+                    splat_tile(scene, integrator, x0, y0, ts)
+                } else {
+                    render_tile(scene, integrator, &filter, x0, y0, ts)
+                };
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(p) = progress {
                     p(n, total);
                 }
-                ((x0, y0), tile)
+                tile
             })
             .collect::<Vec<_>>()
     };
@@ -117,16 +122,38 @@ pub fn render(
             .install(work),
     };
 
+    // Tiles are gathered in their fixed order, whichever thread rendered them and whenever, so
+    // the sums (and so the bytes of the image) do not depend on the number of threads.
     let mut stats = Stats::default();
-    for ((x0, y0), (tile, tile_stats)) in results {
-        stats.add(&tile_stats);
-        let tw = ts.min(w - x0);
-        for (j, row) in tile.chunks(tw as usize).enumerate() {
-            let y = y0 as usize + j;
-            let at = y * w as usize + x0 as usize;
-            pixels[at..at + row.len()].copy_from_slice(row);
+    for tile in results {
+        stats.add(&tile.stats);
+        for (j, row) in tile.sums.chunks(tile.width as usize).enumerate() {
+            let y = tile.y0 + j as i64;
+            if y < 0 || y >= h as i64 {
+                continue;
+            }
+            for (i, v) in row.iter().enumerate() {
+                let x = tile.x0 + i as i64;
+                if x < 0 || x >= w as i64 {
+                    continue;
+                }
+                let a = &mut acc[y as usize * w as usize + x as usize];
+                for k in 0..4 {
+                    a[k] += v[k];
+                }
+            }
         }
     }
+    let pixels = acc
+        .iter()
+        .map(|a| {
+            if a[3] != 0.0 {
+                [a[0] / a[3], a[1] / a[3], a[2] / a[3]]
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect();
     Ok(Rendered {
         image: Image {
             width: w,
@@ -138,7 +165,109 @@ pub fn render(
     })
 }
 
-/// The pixels of one tile, row by row, and the rays it took. Each pixel is the filter-weighted
+/// A rendered tile: filter-weighted sums of radiance and the sums of the weights (`[r, g, b, w]`)
+/// over a rectangle of pixels, which with splatting reaches past the tile by the filter's radius.
+struct Tile {
+    x0: i64,
+    y0: i64,
+    width: u32,
+    sums: Vec<[f32; 4]>,
+    stats: Stats,
+}
+
+/// The camera ray of one sample, at `(px, py)` in the image's continuous pixel coordinates.
+fn camera_ray(scene: &Scene, sample: &SampleRef, px: f32, py: f32) -> crate::math::Ray {
+    let s = &scene.settings;
+    // lens and time samples only when the camera has a lens and an open shutter
+    let cam = &scene.camera;
+    let lens = if cam.lens_radius > 0.0 {
+        sample.get2(1)
+    } else {
+        (0.5, 0.5)
+    };
+    let time = if cam.shutter[1] > cam.shutter[0] {
+        sample.get1(2)
+    } else {
+        0.0
+    };
+    cam.generate_ray(s.width, s.height, px, py, lens, time)
+}
+
+/// Splatting (Mitsuba's and pbrt-v3's reconstruction): each sample lands uniformly in its pixel
+/// and adds `f(p - x) L` and `f(p - x)` to every pixel `p` within the filter's radius; a pixel is
+/// `sum f L / sum f`. Each pixel's estimate so draws on the samples of its neighbours too (for a
+/// tent of radius 1, 2.25 times as many effective samples as one pixel's own). The tile keeps a
+/// border as wide as the filter's reach, gathered into the image in tile order.
+fn splat_tile(scene: &Scene, integrator: &dyn Integrator, x0: u32, y0: u32, ts: u32) -> Tile {
+    let s = &scene.settings;
+    let filter = &s.filter;
+    let r = filter.radius();
+    // samples lie in [x, x + 1): pixel centres within r of them are at most this far away
+    let m = (r - 0.5).ceil().max(0.0) as u32;
+    let (x1, y1) = ((x0 + ts).min(s.width), (y0 + ts).min(s.height));
+    let bw = x1 - x0 + 2 * m;
+    let bh = y1 - y0 + 2 * m;
+    let mut sums = vec![[0.0f32; 4]; (bw * bh) as usize];
+    let mut stats = Stats::default();
+    let span = (2 * m + 1) as usize;
+    let mut wx = vec![0.0f32; span];
+    let mut wy = vec![0.0f32; span];
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let pixel = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
+            for i in 0..s.spp {
+                let sample = pixel.with_index(i);
+                // one sample per pixel goes through its centre
+                let (u, v) = if s.spp == 1 {
+                    (0.5, 0.5)
+                } else {
+                    sample.get2(0)
+                };
+                let (px, py) = (x as f32 + u, y as f32 + v);
+                let ray = camera_ray(scene, &sample, px, py);
+                let c = integrator.li(scene, &ray, &sample, &mut stats);
+                // NaN and infinity never reach a pixel: such a sample is counted and dropped
+                if !c.is_finite() {
+                    stats.bad_samples += 1;
+                    continue;
+                }
+                for k in 0..span {
+                    let d = k as f32 - m as f32 + 0.5;
+                    wx[k] = filter.eval(x as f32 + d - px);
+                    wy[k] = filter.eval(y as f32 + d - py);
+                }
+                // the buffer's (0, 0) is pixel (x0 - m, y0 - m)
+                let (bx, by) = ((x - x0) as usize, (y - y0) as usize);
+                for (j, &fy) in wy.iter().enumerate() {
+                    if fy == 0.0 {
+                        continue;
+                    }
+                    let row = (by + j) * bw as usize + bx;
+                    for (k, &fx) in wx.iter().enumerate() {
+                        let f = fx * fy;
+                        if f != 0.0 {
+                            let a = &mut sums[row + k];
+                            a[0] += f * c.x;
+                            a[1] += f * c.y;
+                            a[2] += f * c.z;
+                            a[3] += f;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Tile {
+        x0: x0 as i64 - m as i64,
+        y0: y0 as i64 - m as i64,
+        width: bw,
+        sums,
+        stats,
+    }
+}
+
+/// Importance-sampled reconstruction (pbrt-v4's): each sample's offset from its pixel's centre is
+/// drawn from the filter, weighted by `f / pdf`, and counts for its own pixel only, the weighted
 /// mean of its samples; one sample per pixel goes through the pixel's centre.
 fn render_tile(
     scene: &Scene,
@@ -147,7 +276,7 @@ fn render_tile(
     x0: u32,
     y0: u32,
     ts: u32,
-) -> (Vec<[f32; 3]>, Stats) {
+) -> Tile {
     let s = &scene.settings;
     let (x1, y1) = ((x0 + ts).min(s.width), (y0 + ts).min(s.height));
     let mut out = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
@@ -166,26 +295,7 @@ fn render_tile(
                     let (u, v) = sample.get2(0);
                     filter.sample(u, v)
                 };
-                // lens and time samples only when the camera has a lens and an open shutter
-                let cam = &scene.camera;
-                let lens = if cam.lens_radius > 0.0 {
-                    sample.get2(1)
-                } else {
-                    (0.5, 0.5)
-                };
-                let time = if cam.shutter[1] > cam.shutter[0] {
-                    sample.get1(2)
-                } else {
-                    0.0
-                };
-                let ray = cam.generate_ray(
-                    s.width,
-                    s.height,
-                    x as f32 + 0.5 + dx,
-                    y as f32 + 0.5 + dy,
-                    lens,
-                    time,
-                );
+                let ray = camera_ray(scene, &sample, x as f32 + 0.5 + dx, y as f32 + 0.5 + dy);
                 let c = integrator.li(scene, &ray, &sample, &mut stats);
                 // NaN and infinity never reach a pixel: such a sample is counted and dropped
                 if c.is_finite() {
@@ -195,13 +305,15 @@ fn render_tile(
                     stats.bad_samples += 1;
                 }
             }
-            let c = if weight != 0.0 {
-                sum / weight
-            } else {
-                Color::ZERO
-            };
-            out.push([c.x, c.y, c.z]);
+            // stored as sums so that both reconstructions gather the same way
+            out.push([sum.x, sum.y, sum.z, weight]);
         }
     }
-    (out, stats)
+    Tile {
+        x0: x0 as i64,
+        y0: y0 as i64,
+        width: x1 - x0,
+        sums: out,
+        stats,
+    }
 }

@@ -35,3 +35,34 @@ fn seed_changes_the_samples_not_the_picture() {
         "but the picture is the same: means {ma} and {mb}"
     );
 }
+
+#[test]
+fn splatted_filter_is_the_same_on_any_number_of_threads() {
+    // a tent of radius 1 splats each sample over its neighbours, across tile borders: tiles are
+    // gathered in their fixed order, so the thread count cannot change a bit of the result
+    let mut scene = common::scene("cornell-box.toml");
+    scene.settings.width = 40;
+    scene.settings.height = 24;
+    scene.settings.spp = 4;
+    assert!(scene.settings.filter.radius() > 0.5);
+    let render = |threads, tile_size| {
+        let opts = raydiant::RenderOptions {
+            threads: Some(threads),
+            tile_size,
+        };
+        raydiant::render(&scene, &opts, None).unwrap().image.pixels
+    };
+    let one = render(1, 8);
+    assert!(one == render(4, 8), "1 vs 4 threads");
+    // another tile size only regroups the float sums at tile borders
+    let other = render(3, 5);
+    let worst = one
+        .iter()
+        .zip(&other)
+        .flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs() / a[k].abs().max(1e-3)))
+        .fold(0.0f32, f32::max);
+    assert!(
+        worst < 1e-5,
+        "tile size 8 vs 5: relative difference {worst}"
+    );
+}

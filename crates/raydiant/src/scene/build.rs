@@ -168,6 +168,10 @@ impl Cx<'_> {
                     },
                 }
             },
+            filter_mode: match d.render.filter.mode {
+                FilterModeDesc::Splat => crate::film::FilterMode::Splat,
+                FilterModeDesc::Importance => crate::film::FilterMode::Importance,
+            },
         };
         scene.output = OutputSettings {
             file: d.output.file.as_ref().map(PathBuf::from),

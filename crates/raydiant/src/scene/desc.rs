@@ -345,6 +345,17 @@ pub struct FilterDesc {
     /// Mitchell's parameters (default 1/3 each).
     pub b: Option<Real>,
     pub c: Option<Real>,
+    /// `splat` (default) or `importance`.
+    #[serde(default)]
+    pub mode: FilterModeDesc,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum FilterModeDesc {
+    #[default]
+    Splat,
+    Importance,
 }
 
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]

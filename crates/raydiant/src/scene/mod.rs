@@ -229,6 +229,8 @@ pub struct RenderSettings {
     pub sampler: crate::sampler::SamplerKind,
     /// The pixel reconstruction filter.
     pub filter: crate::film::Filter,
+    /// Splatting or importance sampling of the filter.
+    pub filter_mode: crate::film::FilterMode,
     /// The light transport algorithm.
     pub integrator: IntegratorKind,
 }
@@ -253,6 +255,7 @@ impl Default for RenderSettings {
             max_depth: 8,
             sampler: Default::default(),
             filter: Default::default(),
+            filter_mode: Default::default(),
             integrator: Default::default(),
         }
     }
