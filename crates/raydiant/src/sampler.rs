@@ -109,11 +109,38 @@ const fn sobol1_tables() -> [[u32; 256]; 4] {
     t
 }
 
+#[cfg(test)]
 static SOBOL1: [[u32; 256]; 4] = sobol1_tables();
+
+/// [`SOBOL1`] with each entry's bits reversed: `(M i).reverse_bits()` by the same four lookups,
+/// for the scrambling, which works on reversed values.
+static SOBOL1_REV: [[u32; 256]; 4] = {
+    let mut t = sobol1_tables();
+    let mut byte = 0;
+    while byte < 4 {
+        let mut v = 0;
+        while v < 256 {
+            t[byte][v] = t[byte][v].reverse_bits();
+            v += 1;
+        }
+        byte += 1;
+    }
+    t
+};
+
+#[inline]
+fn sobol1_rev(i: u32) -> u32 {
+    let b = i.to_le_bytes();
+    SOBOL1_REV[0][b[0] as usize]
+        ^ SOBOL1_REV[1][b[1] as usize]
+        ^ SOBOL1_REV[2][b[2] as usize]
+        ^ SOBOL1_REV[3][b[3] as usize]
+}
 
 /// The first two dimensions of the Sobol sequence: the van der Corput sequence (bit reversal) and
 /// the second generator matrix.
-#[inline]
+/// (The definition; sampling uses the equivalent reversed-bit form in [`SampleRef::get2`].)
+#[cfg(test)]
 fn sobol2(i: u32) -> (u32, u32) {
     let b = i.to_le_bytes();
     let y = SOBOL1[0][b[0] as usize]
@@ -136,7 +163,7 @@ fn laine_karras(mut x: u32, seed: u32) -> u32 {
 }
 
 /// Owen's nested uniform scrambling of the bits of `x`.
-#[inline]
+#[cfg(test)]
 fn owen(x: u32, seed: u32) -> u32 {
     laine_karras(x.reverse_bits(), seed).reverse_bits()
 }
@@ -253,6 +280,18 @@ impl SampleRef {
     /// they are not correlated.
     #[inline]
     pub fn get2(&self, dim: u32) -> (f32, f32) {
+        self.pair::<true>(dim)
+    }
+
+    /// A number in `[0, 1)` for dimension `dim` (stratified over the pixel's samples): the first
+    /// of [`SampleRef::get2`]'s pair, without the work of the second.
+    #[inline]
+    pub fn get1(&self, dim: u32) -> f32 {
+        self.pair::<false>(dim).0
+    }
+
+    #[inline]
+    fn pair<const BOTH: bool>(&self, dim: u32) -> (f32, f32) {
         // Stratification pays in the first dimensions (pixel, lens, time, the first bounces);
         // deep in a path the cheaper independent numbers serve as well.
         let kind = if dim < STRATIFIED_DIMS {
@@ -277,20 +316,20 @@ impl SampleRef {
                 (to_unit(j as u32), to_unit((j >> 32) as u32))
             }
             SamplerKind::Sobol => {
-                let i = owen(self.index, h as u32);
-                let (sx, sy) = sobol2(i);
-                (
-                    to_unit(owen(sx, (h >> 32) as u32)),
-                    to_unit(owen(sy, (h >> 16) as u32)),
-                )
+                // the sample's index, shuffled by Owen scrambling: i = owen(index)
+                let i = laine_karras(self.index.reverse_bits(), h as u32).reverse_bits();
+                // dimension 0 is the van der Corput sequence rev(i), so its scrambling
+                // owen(rev(i)) = rev(LK(rev(rev(i)))) = rev(LK(i)); dimension 1 is M i, and the
+                // reversed table gives rev(M i) without reversing it
+                let x = laine_karras(i, (h >> 32) as u32).reverse_bits();
+                let y = if BOTH {
+                    laine_karras(sobol1_rev(i), (h >> 16) as u32).reverse_bits()
+                } else {
+                    0
+                };
+                (to_unit(x), to_unit(y))
             }
         }
-    }
-
-    /// A number in `[0, 1)` for dimension `dim` (stratified over the pixel's samples).
-    #[inline]
-    pub fn get1(&self, dim: u32) -> f32 {
-        self.get2(dim).0
     }
 
     /// An independent uniform number (for decisions made many times per sample, such as the
@@ -307,6 +346,24 @@ mod tests {
 
     fn sample(kind: SamplerKind, index: u32, spp: u32) -> SampleRef {
         SampleRef::new(kind, 7, 3, 4, index, spp)
+    }
+
+    #[test]
+    fn fast_sobol_equals_its_definition() {
+        // owen(index) -> the two Sobol dimensions -> owen of each, as Burley writes it
+        for index in [0u32, 1, 2, 7, 63, 64, 1000, 65535, 1 << 20, u32::MAX] {
+            for dim in [0u32, 1, 5, 39] {
+                let s = sample(SamplerKind::Sobol, index, 64);
+                let h = s.bits(u32::MAX, dim);
+                let (sx, sy) = sobol2(owen(index, h as u32));
+                let want = (
+                    to_unit(owen(sx, (h >> 32) as u32)),
+                    to_unit(owen(sy, (h >> 16) as u32)),
+                );
+                assert_eq!(s.get2(dim), want, "index {index} dim {dim}");
+                assert_eq!(s.get1(dim), want.0);
+            }
+        }
     }
 
     #[test]

@@ -120,6 +120,9 @@ pub struct BuildOptions {
     pub traversal_cost: f32,
     /// Subtrees with more primitives than this are built on another rayon task.
     pub parallel_threshold: usize,
+    /// Primitives are tested `block` at a time (a mesh's four SIMD lanes): a leaf of `n` costs
+    /// `ceil(n / block)` tests, and the SAH counts in those.
+    pub block: usize,
 }
 
 impl Default for BuildOptions {
@@ -128,6 +131,7 @@ impl Default for BuildOptions {
             max_leaf: 8,
             traversal_cost: 2.0,
             parallel_threshold: 4096,
+            block: 1,
         }
     }
 }
@@ -207,6 +211,23 @@ impl Bvh {
             },
             order,
         )
+    }
+
+    /// Renumbers the leaves: each leaf's `first` becomes `f(first, count)` (a mesh stores its
+    /// triangles in blocks of four, and a leaf then names its first block).
+    pub fn map_leaves(&mut self, mut f: impl FnMut(u32, u32) -> u32) {
+        if let Some(r) = &mut self.root {
+            if r.is_leaf() {
+                r.index = f(r.index, r.count);
+            }
+        }
+        for n in &mut self.nodes {
+            for k in 0..4 {
+                if n.count[k] != 0 && n.count[k] != INTERIOR {
+                    n.child[k] = f(n.child[k], n.count[k]);
+                }
+            }
+        }
     }
 
     /// Every leaf: (first primitive, count, box).
@@ -326,14 +347,34 @@ impl Bvh {
         t_max: f32,
         mut leaf: F,
     ) -> Option<f32> {
+        self.closest_leaves(ray, t_max, |first, count, t_max| {
+            let mut t_max = t_max;
+            let mut found = None;
+            for p in first..first + count {
+                if let Some(t) = leaf(p, t_max) {
+                    t_max = t;
+                    found = Some(t);
+                }
+            }
+            found
+        })
+    }
+
+    /// [`Bvh::closest`] a leaf at a time: `leaf(first, count, t_max)` searches a whole leaf (as
+    /// its `first` and `count` read after [`Bvh::map_leaves`]) and returns its nearest hit.
+    #[inline]
+    pub fn closest_leaves<F: FnMut(u32, u32, f32) -> Option<f32>>(
+        &self,
+        ray: &RayInv,
+        t_max: f32,
+        mut leaf: F,
+    ) -> Option<f32> {
         let mut found = None;
         let mut t_max = t_max;
         let mut search = |first: u32, count: u32, t_max: &mut f32| {
-            for p in first..first + count {
-                if let Some(t) = leaf(p, *t_max) {
-                    *t_max = t;
-                    found = Some(t);
-                }
+            if let Some(t) = leaf(first, count, *t_max) {
+                *t_max = t;
+                found = Some(t);
             }
         };
         let mut t_root = t_max;
@@ -342,7 +383,7 @@ impl Bvh {
         let Some(mut cur) = start else {
             return found;
         };
-        let mut stack = Stack::new((0u32, 0f32));
+        let mut stack = Stack::<(u32, f32)>::new();
         loop {
             let n = &self.nodes[cur];
             let (mask, near) = ray.hits4(n, t_max);
@@ -399,12 +440,25 @@ impl Bvh {
     /// Any hit: true as soon as `leaf(i, t_max)` reports a hit (early exit, for shadow rays).
     #[inline]
     pub fn any<F: FnMut(u32, f32) -> bool>(&self, ray: &RayInv, t_max: f32, mut leaf: F) -> bool {
+        self.any_leaves(ray, t_max, |first, count, t_max| {
+            (first..first + count).any(|p| leaf(p, t_max))
+        })
+    }
+
+    /// [`Bvh::any`] a leaf at a time, as [`Bvh::closest_leaves`].
+    #[inline]
+    pub fn any_leaves<F: FnMut(u32, u32, f32) -> bool>(
+        &self,
+        ray: &RayInv,
+        t_max: f32,
+        mut leaf: F,
+    ) -> bool {
         let mut hit = false;
-        let start = self.start(ray, t_max, |f, c| hit = (f..f + c).any(|p| leaf(p, t_max)));
+        let start = self.start(ray, t_max, |f, c| hit = leaf(f, c, t_max));
         let Some(mut cur) = start else {
             return hit;
         };
-        let mut stack = Stack::new(0u32);
+        let mut stack = Stack::<u32>::new();
         loop {
             let n = &self.nodes[cur];
             let (mask, _) = ray.hits4(n, t_max);
@@ -414,7 +468,7 @@ impl Bvh {
                     continue;
                 }
                 if n.count[k] != INTERIOR {
-                    if (n.child[k]..n.child[k] + n.count[k]).any(|i| leaf(i, t_max)) {
+                    if leaf(n.child[k], n.count[k], t_max) {
                         return true;
                     }
                 } else if next.is_none() {
@@ -434,18 +488,19 @@ impl Bvh {
     }
 }
 
-/// A traversal stack: `STACK` entries inline (no allocation per ray), then the heap.
+/// A traversal stack: `STACK` entries inline (no allocation per ray), then the heap. The inline
+/// entries start uninitialised: zeroing 512 bytes per ray cost 2% of a path tracer's time.
 struct Stack<T: Copy> {
-    inline: [T; STACK],
+    inline: [std::mem::MaybeUninit<T>; STACK],
     len: usize,
     spill: Vec<T>,
 }
 
 impl<T: Copy> Stack<T> {
     #[inline]
-    fn new(fill: T) -> Stack<T> {
+    fn new() -> Stack<T> {
         Stack {
-            inline: [fill; STACK],
+            inline: [std::mem::MaybeUninit::uninit(); STACK],
             len: 0,
             spill: Vec::new(),
         }
@@ -454,7 +509,7 @@ impl<T: Copy> Stack<T> {
     #[inline]
     fn push(&mut self, v: T) {
         if self.len < STACK {
-            self.inline[self.len] = v;
+            self.inline[self.len] = std::mem::MaybeUninit::new(v);
             self.len += 1;
         } else {
             self.spill.push(v);
@@ -470,7 +525,8 @@ impl<T: Copy> Stack<T> {
             return None;
         }
         self.len -= 1;
-        Some(self.inline[self.len])
+        // SAFETY: entries below `len` were written by `push`, and `len` only grows there
+        Some(unsafe { self.inline[self.len].assume_init() })
     }
 }
 
@@ -610,7 +666,9 @@ fn build_recursive(
             if cnt == 0 || right_count[b + 1] == 0 {
                 continue;
             }
-            let cost = half_area(&acc) * cnt as f32 + right_area[b + 1] * right_count[b + 1] as f32;
+            let blocks = |n: u32| n.div_ceil(opt.block as u32) as f32;
+            let cost =
+                half_area(&acc) * blocks(cnt) + right_area[b + 1] * blocks(right_count[b + 1]);
             if best.is_none_or(|(c, _, _)| cost < c) {
                 best = Some((cost, axis, b));
             }
@@ -619,7 +677,7 @@ fn build_recursive(
     let parent_area = half_area(&bounds).max(f32::MIN_POSITIVE);
     let split = best.filter(|&(cost, _, _)| {
         let sah = opt.traversal_cost + cost / parent_area;
-        sah < n as f32 || n > opt.max_leaf
+        sah < n.div_ceil(opt.block) as f32 || n > opt.max_leaf
     });
     let (mid, spans) = match split {
         Some((_, axis, bin)) if depth < SAH_DEPTH => {
@@ -736,7 +794,7 @@ mod tests {
 
     #[test]
     fn stack_spills_instead_of_overflowing() {
-        let mut st = Stack::new(0u32);
+        let mut st = Stack::<u32>::new();
         for i in 0..(3 * STACK as u32) {
             st.push(i);
         }

@@ -768,11 +768,7 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
                     .collect(),
             )
         }
-        Shape::Mesh(m) => Emitter::triangles(
-            (0..m.triangle_count() as u32)
-                .map(|i| m.triangle(i).map(p))
-                .collect(),
-        ),
+        Shape::Mesh(m) => Emitter::triangles(m.triangles().map(|t| t.map(p)).collect()),
         other => {
             return Err(format!(
                 "is a {}: area lights are quads, disks, spheres, triangles, polygons or meshes",

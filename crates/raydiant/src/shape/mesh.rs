@@ -2,31 +2,120 @@
 //! the triangles. A mesh is shared (`Arc`) by every object that places it: instancing costs one
 //! transform per instance, not a copy of the triangles.
 
+#[cfg(doc)]
 use super::triangle::moller_trumbore_edges;
 use super::{Candidate, LocalHit};
 use crate::accel::bvh::{BuildOptions, Bvh, RayInv};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
+use glam::Vec4;
 
-/// A triangle prepared for intersection: `A`, `E1 = B - A`, `E2 = C - A` (36 bytes).
+/// Four triangles prepared for intersection together, one per SIMD lane: `A`, `E1 = B - A`,
+/// `E2 = C - A`, each coordinate a row of four (144 bytes, 36 per triangle). A leaf of the BVH is
+/// one or more blocks; lanes past its last triangle have zero edges and are never hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct TriAccel {
-    a: [f32; 3],
-    e1: [f32; 3],
-    e2: [f32; 3],
+#[repr(C, align(16))]
+struct Tri4 {
+    a: [[f32; 4]; 3],
+    e1: [[f32; 4]; 3],
+    e2: [[f32; 4]; 3],
 }
+
+impl Tri4 {
+    const EMPTY: Tri4 = Tri4 {
+        a: [[0.0; 4]; 3],
+        e1: [[0.0; 4]; 3],
+        e2: [[0.0; 4]; 3],
+    };
+
+    fn set(&mut self, lane: usize, a: Vec3, e1: Vec3, e2: Vec3) {
+        for k in 0..3 {
+            self.a[k][lane] = a[k];
+            self.e1[k][lane] = e1[k];
+            self.e2[k][lane] = e2[k];
+        }
+    }
+
+    fn lane(&self, lane: usize) -> (Vec3, Vec3, Vec3) {
+        let g = |m: &[[f32; 4]; 3]| Vec3::new(m[0][lane], m[1][lane], m[2][lane]);
+        (g(&self.a), g(&self.e1), g(&self.e2))
+    }
+
+    /// Möller-Trumbore ([`moller_trumbore_edges`]) on four triangles at once, with the same
+    /// operations in the same order, so each lane's `t`, `u`, `v` are bit for bit the scalar
+    /// test's. Returns the lanes hit in `(0, t_max)` as a bit mask, and `t`, `u`, `v` per lane.
+    #[inline]
+    fn hit(&self, r: &Ray4, t_max: f32) -> (u32, Vec4, Vec4, Vec4) {
+        let row = |m: &[[f32; 4]; 3]| [Vec4::from(m[0]), Vec4::from(m[1]), Vec4::from(m[2])];
+        let (a, e1, e2) = (row(&self.a), row(&self.e1), row(&self.e2));
+        let d = &r.d;
+        // p = d x E2, det = p . E1
+        let p = [
+            d[1] * e2[2] - e2[1] * d[2],
+            d[2] * e2[0] - e2[2] * d[0],
+            d[0] * e2[1] - e2[0] * d[1],
+        ];
+        let det = p[0] * e1[0] + p[1] * e1[1] + p[2] * e1[2];
+        let f = Vec4::ONE / det;
+        let s = [r.o[0] - a[0], r.o[1] - a[1], r.o[2] - a[2]];
+        let u = f * (p[0] * s[0] + p[1] * s[1] + p[2] * s[2]);
+        // q = s x E1
+        let q = [
+            s[1] * e1[2] - e1[1] * s[2],
+            s[2] * e1[0] - e1[2] * s[0],
+            s[0] * e1[1] - e1[0] * s[1],
+        ];
+        let v = f * (q[0] * d[0] + q[1] * d[1] + q[2] * d[2]);
+        let t = f * (q[0] * e2[0] + q[1] * e2[1] + q[2] * e2[2]);
+        let ok = det.cmpne(Vec4::ZERO)
+            & det.is_finite_mask()
+            & u.cmpge(Vec4::ZERO)
+            & u.cmple(Vec4::ONE)
+            & v.cmpge(Vec4::ZERO)
+            & (u + v).cmple(Vec4::ONE)
+            & t.cmpgt(Vec4::ZERO)
+            & t.cmplt(Vec4::splat(t_max));
+        (ok.bitmask(), t, u, v)
+    }
+}
+
+/// A ray's origin and direction, each coordinate in all four lanes.
+struct Ray4 {
+    o: [Vec4; 3],
+    d: [Vec4; 3],
+}
+
+impl Ray4 {
+    #[inline]
+    fn new(ray: &Ray) -> Ray4 {
+        Ray4 {
+            o: [0, 1, 2].map(|k| Vec4::splat(ray.o[k])),
+            d: [0, 1, 2].map(|k| Vec4::splat(ray.d[k])),
+        }
+    }
+}
+
+/// Triangles per block.
+const LANES: u32 = 4;
+/// A `original` entry for a block's empty lane.
+const PADDING: u32 = u32::MAX;
 
 /// A mesh ready to be intersected. Triangles are stored in BVH order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
-    tris: Vec<TriAccel>,
+    /// The triangles in blocks of four, in BVH order: triangle `i` is lane `i % 4` of block
+    /// `i / 4` (a leaf starts a new block, so some lanes are empty).
+    tris: Vec<Tri4>,
     /// Vertex indices per triangle, in BVH order; kept only when there are vertex normals or uv.
     indices: Vec<[u32; 3]>,
     normals: Vec<[f32; 3]>,
     uvs: Vec<[f32; 2]>,
     /// Material slot per triangle, in BVH order; empty when the whole mesh has one material.
     materials: Vec<u32>,
-    /// For each stored triangle, its index among the triangles given to [`Mesh::new`].
+    /// For each stored triangle, its index among the triangles given to [`Mesh::new`]
+    /// ([`PADDING`] for an empty lane).
     original: Vec<u32>,
+    /// Triangles kept (not counting empty lanes).
+    triangles: usize,
     bvh: Bvh,
     vertex_count: usize,
     /// Triangles dropped because they had no area (or a bad vertex index).
@@ -83,34 +172,77 @@ impl Mesh {
             boxes.push(Aabb::from_points([a, b, c]));
         }
         let degenerate = indices.len() - kept.len();
-        let (bvh, order) = Bvh::build(&boxes, BuildOptions::default());
-        let original: Vec<u32> = order.iter().map(|&k| kept[k as usize]).collect();
-        let tris = original
-            .iter()
-            .map(|&t| {
+        // SAH in units of four-triangle block tests, a node test costing about one block:
+        // leaves up to 12 (three blocks). Measured on the bunny and the dragon against leaves
+        // of 8 single triangles: ~50 instead of ~72 bytes per triangle, and faster.
+        let opt = BuildOptions {
+            max_leaf: 12,
+            traversal_cost: 1.0,
+            block: LANES as usize,
+            ..BuildOptions::default()
+        };
+        let (mut bvh, order) = Bvh::build(&boxes, opt);
+        // Each leaf's triangles go into blocks of four of their own: a leaf's `first` becomes its
+        // first block, and the stored order gains empty lanes.
+        let mut leaves = Vec::new();
+        bvh.map_leaves(|first, count| {
+            leaves.push((first, count));
+            first
+        });
+        leaves.sort_unstable();
+        let mut original = Vec::with_capacity(order.len() + order.len() / 2);
+        let mut block_of = Vec::with_capacity(leaves.len());
+        for &(first, count) in &leaves {
+            block_of.push(original.len() as u32 / LANES);
+            original.extend(
+                order[first as usize..(first + count) as usize]
+                    .iter()
+                    .map(|&k| kept[k as usize]),
+            );
+            while original.len() % LANES as usize != 0 {
+                original.push(PADDING);
+            }
+        }
+        bvh.map_leaves(|first, _| {
+            let i = leaves.partition_point(|&(f, _)| f < first);
+            block_of[i]
+        });
+        let mut tris = vec![Tri4::EMPTY; original.len() / LANES as usize];
+        for (i, &t) in original.iter().enumerate() {
+            if t != PADDING {
                 let [a, b, c] = indices[t as usize].map(pos);
-                TriAccel {
-                    a: a.to_array(),
-                    e1: (b - a).to_array(),
-                    e2: (c - a).to_array(),
-                }
-            })
-            .collect();
+                tris[i / LANES as usize].set(i % LANES as usize, a, b - a, c - a);
+            }
+        }
+        let slot = |t: u32, f: &dyn Fn(u32) -> [u32; 3]| if t == PADDING { [0; 3] } else { f(t) };
         let keep_indices = !normals.is_empty() || !uvs.is_empty();
         Mesh {
             tris,
             indices: if keep_indices {
-                original.iter().map(|&t| indices[t as usize]).collect()
+                original
+                    .iter()
+                    .map(|&t| slot(t, &|t| indices[t as usize]))
+                    .collect()
             } else {
                 Vec::new()
             },
             normals,
             uvs,
             materials: if per_tri_material {
-                original.iter().map(|&t| materials[t as usize]).collect()
+                original
+                    .iter()
+                    .map(|&t| {
+                        if t == PADDING {
+                            0
+                        } else {
+                            materials[t as usize]
+                        }
+                    })
+                    .collect()
             } else {
                 Vec::new()
             },
+            triangles: kept.len(),
             original,
             bvh,
             vertex_count: n_v,
@@ -119,7 +251,7 @@ impl Mesh {
     }
 
     pub fn triangle_count(&self) -> usize {
-        self.tris.len()
+        self.triangles
     }
 
     pub fn vertex_count(&self) -> usize {
@@ -130,21 +262,27 @@ impl Mesh {
         !self.normals.is_empty()
     }
 
-    /// Bytes of acceleration and triangle data: BVH nodes, prepared triangles, and the index and
-    /// material arrays kept for shading (not the vertex attributes, nor `original`, which only
-    /// maps hits back to the file's triangle numbers).
+    /// Bytes of acceleration and triangle data: BVH nodes, prepared triangles (empty lanes
+    /// included), and the index and material arrays kept for shading (not the vertex attributes,
+    /// nor `original`, which only maps hits back to the file's triangle numbers).
     pub fn accel_bytes(&self) -> usize {
         self.bvh.bytes()
-            + self.tris.len() * std::mem::size_of::<TriAccel>()
+            + self.tris.len() * std::mem::size_of::<Tri4>()
             + self.indices.len() * 12
             + self.materials.len() * 4
     }
 
     /// The corners of stored triangle `i`.
     pub fn triangle(&self, i: u32) -> [Vec3; 3] {
-        let t = &self.tris[i as usize];
-        let a = Vec3::from(t.a);
-        [a, a + Vec3::from(t.e1), a + Vec3::from(t.e2)]
+        let (a, e1, e2) = self.tris[(i / LANES) as usize].lane((i % LANES) as usize);
+        [a, a + e1, a + e2]
+    }
+
+    /// The corners of every triangle (in stored order, empty lanes left out).
+    pub fn triangles(&self) -> impl Iterator<Item = [Vec3; 3]> + '_ {
+        (0..self.original.len() as u32)
+            .filter(|&i| self.original[i as usize] != PADDING)
+            .map(|i| self.triangle(i))
     }
 
     /// The file's triangle number of stored triangle `i` (as a hit's `part` reports it).
@@ -161,28 +299,43 @@ impl Mesh {
         self.bvh.bounds()
     }
 
-    #[inline]
-    fn tri_hit(&self, ray: &Ray, i: u32, t_max: f32) -> Option<(f32, f32, f32)> {
-        let t = &self.tris[i as usize];
-        moller_trumbore_edges(
-            ray,
-            Vec3::from(t.a),
-            Vec3::from(t.e1),
-            Vec3::from(t.e2),
-            t_max,
-        )
-    }
-
     /// Nearest triangle hit: `part` is the stored triangle, `(u, v)` its barycentrics.
     #[inline]
     pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
         let inv = RayInv::new(ray);
+        let r4 = Ray4::new(ray);
         let mut best = None;
-        self.bvh.closest(&inv, t_max, |i, t_max| {
-            let (t, u, v) = self.tri_hit(ray, i, t_max)?;
-            best = Some(Candidate { t, u, v, part: i });
-            Some(t)
-        })?;
+        self.bvh
+            .closest_leaves(&inv, t_max, |first, count, t_max| {
+                let mut t_best = t_max;
+                let mut found = None;
+                for b in first..first + count.div_ceil(LANES) {
+                    let (mask, t, u, v) = self.tris[b as usize].hit(&r4, t_best);
+                    if mask == 0 {
+                        continue;
+                    }
+                    // the nearest lane; on a tie the first, as a scalar loop would keep
+                    let mut lane = mask.trailing_zeros() as usize;
+                    let mut m = mask & (mask - 1);
+                    while m != 0 {
+                        let k = m.trailing_zeros() as usize;
+                        if t[k] < t[lane] {
+                            lane = k;
+                        }
+                        m &= m - 1;
+                    }
+                    t_best = t[lane];
+                    found = Some(Candidate {
+                        t: t[lane],
+                        u: u[lane],
+                        v: v[lane],
+                        part: b * LANES + lane as u32,
+                    });
+                }
+                let c = found?;
+                best = Some(c);
+                Some(c.t)
+            })?;
         best
     }
 
@@ -190,16 +343,17 @@ impl Mesh {
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
         let inv = RayInv::new(ray);
-        self.bvh.any(&inv, t_max, |i, t_max| {
-            self.tri_hit(ray, i, t_max).is_some()
+        let r4 = Ray4::new(ray);
+        self.bvh.any_leaves(&inv, t_max, |first, count, t_max| {
+            (first..first + count.div_ceil(LANES))
+                .any(|b| self.tris[b as usize].hit(&r4, t_max).0 != 0)
         })
     }
 
     /// Point, face normal, interpolated vertex normal (or the face normal), and uv (interpolated,
     /// or the barycentrics).
     pub fn surface(&self, _ray: &Ray, c: &Candidate) -> LocalHit {
-        let tri = &self.tris[c.part as usize];
-        let (a, e1, e2) = (Vec3::from(tri.a), Vec3::from(tri.e1), Vec3::from(tri.e2));
+        let (a, e1, e2) = self.tris[(c.part / LANES) as usize].lane((c.part % LANES) as usize);
         let p = a + e1 * c.u + e2 * c.v;
         let ng = e1.cross(e2).normalize();
         let w = 1.0 - c.u - c.v;
