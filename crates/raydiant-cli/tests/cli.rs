@@ -270,3 +270,32 @@ fn same_bytes_on_one_thread_and_four() {
         std::fs::read(d.join("t4.ppm")).unwrap()
     );
 }
+
+#[test]
+fn bad_material_models() {
+    bad_scene(
+        "badtype",
+        "[material.m]\ntype = \"velvet\"\n",
+        &["scene.toml:6:8", "velvet"],
+    );
+    bad_scene(
+        "blendcycle",
+        "[material.a]\ntype = \"blend\"\na = \"b\"\nb = \"b\"\n[material.b]\ntype = \"two_sided\"\nfront = \"a\"\nback = \"a\"\n",
+        &["scene.toml:5:1", "material \"a\" contains itself: a -> b -> a"],
+    );
+    bad_scene(
+        "blendref",
+        "[material.a]\ntype = \"blend\"\na = \"ghost\"\nb = \"a2\"\n[material.a2]\n",
+        &["scene.toml:7:5", "unknown material \"ghost\""],
+    );
+    bad_scene(
+        "blendweight",
+        "[material.a]\ntype = \"blend\"\na = \"a2\"\nb = \"a2\"\nweight = 1.5\n[material.a2]\n",
+        &["scene.toml:9:10", "weight must be in [0, 1], found 1.5"],
+    );
+    bad_scene(
+        "conductornometal",
+        "[material.a]\ntype = \"conductor\"\n",
+        &["scene.toml:5:1", "a conductor needs metal"],
+    );
+}

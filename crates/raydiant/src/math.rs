@@ -248,6 +248,12 @@ impl Transform {
         self.m.transform_point3a(p)
     }
 
+    /// A direction along the surface (a tangent) is carried by the matrix itself.
+    #[inline]
+    pub fn vector(&self, v: Vec3) -> Vec3 {
+        self.m.transform_vector3a(v)
+    }
+
     /// A normal is carried by the inverse transpose, so that it stays perpendicular to the surface.
     #[inline]
     pub fn normal(&self, n: Vec3) -> Vec3 {

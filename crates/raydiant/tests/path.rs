@@ -4,7 +4,7 @@
 
 mod common;
 
-use raydiant::material::{Bsdf, Material, Metal};
+use raydiant::material::{Bsdf, Material, Metal, Model, ShadingPoint};
 use raydiant::math::{Color, Vec3};
 use raydiant::scene::{Background, IntegratorKind, Object};
 use raydiant::shape::{Shape, Sphere};
@@ -162,14 +162,64 @@ fn chi_square(bsdf: &Bsdf, n: Vec3, wo: Vec3) -> (f64, usize) {
     (chi2, dof.saturating_sub(1))
 }
 
-fn lobes() -> Vec<(&'static str, Material)> {
+/// A BSDF under test: a list of materials (a blend or two-sided one refers to the others), the
+/// one to test (the last), and the side the ray arrives on.
+struct Case {
+    name: &'static str,
+    materials: Vec<Material>,
+    front_face: bool,
+}
+
+impl Case {
+    fn bsdf(&self, n: Vec3) -> Bsdf {
+        let sp = ShadingPoint {
+            n,
+            uv: raydiant::math::Vec2::ZERO,
+            front_face: self.front_face,
+        };
+        Bsdf::new(&self.materials, self.materials.len() as u32 - 1, &sp)
+    }
+}
+
+fn lobes() -> Vec<Case> {
     let base = Material {
         color: Texture::Constant(Color::splat(0.6)),
         ..Material::default()
     };
+    let rough = |r: f32| Texture::Constant(Color::splat(r));
+    let gold = Material {
+        model: Model::Conductor(Metal::preset("gold").unwrap()),
+        roughness: rough(0.3),
+        ..base.clone()
+    };
+    let diffuse = Material {
+        model: Model::Diffuse,
+        ..base.clone()
+    };
+    let glass = |r: f32| Material {
+        model: Model::Dielectric,
+        color: Texture::Constant(Color::ONE),
+        ior: 1.5,
+        roughness: rough(r),
+        ..base.clone()
+    };
+    let plastic = |r: f32| Material {
+        model: Model::Plastic {
+            fdr_inside: raydiant::material::plastic::diffuse_fresnel(1.5),
+        },
+        color: Texture::Constant(Color::new(0.2, 0.5, 0.8)),
+        ior: 1.5,
+        roughness: rough(r),
+        ..base.clone()
+    };
+    let one = |name, m: Material| Case {
+        name,
+        materials: vec![m],
+        front_face: true,
+    };
     vec![
-        ("lambert", base.clone()),
-        (
+        one("lambert (classic)", base.clone()),
+        one(
             "lambert + phong",
             Material {
                 diffuse: 0.5,
@@ -178,7 +228,7 @@ fn lobes() -> Vec<(&'static str, Material)> {
                 ..base.clone()
             },
         ),
-        (
+        one(
             "glossy mirror",
             Material {
                 diffuse: 0.0,
@@ -187,39 +237,72 @@ fn lobes() -> Vec<(&'static str, Material)> {
                 ..base.clone()
             },
         ),
-        (
-            "rough gold (GGX)",
-            Material {
-                conductor: Some((Metal::preset("gold").unwrap(), 0.3 * 0.3)),
-                ..base.clone()
-            },
-        ),
-        (
+        one("diffuse", diffuse.clone()),
+        one("rough gold (GGX)", gold.clone()),
+        one(
             "very rough aluminium (GGX)",
             Material {
-                conductor: Some((Metal::preset("aluminium").unwrap(), 0.7 * 0.7)),
+                model: Model::Conductor(Metal::preset("aluminium").unwrap()),
+                roughness: rough(0.7),
                 ..base.clone()
             },
         ),
+        one("rough glass, entering", glass(0.4)),
+        Case {
+            name: "very rough glass, leaving",
+            materials: vec![glass(0.7)],
+            front_face: false,
+        },
+        one("smooth plastic", plastic(0.0)),
+        one("rough plastic", plastic(0.4)),
+        Case {
+            name: "blend of diffuse and rough gold",
+            materials: vec![
+                diffuse.clone(),
+                gold.clone(),
+                Material {
+                    model: Model::Blend {
+                        a: 0,
+                        b: 1,
+                        weight: Texture::Constant(Color::splat(0.3)),
+                    },
+                    ..base.clone()
+                },
+            ],
+            front_face: true,
+        },
+        Case {
+            name: "two-sided, seen from the back (rough gold)",
+            materials: vec![
+                diffuse,
+                gold,
+                Material {
+                    model: Model::TwoSided { front: 0, back: 1 },
+                    ..base.clone()
+                },
+            ],
+            front_face: false,
+        },
     ]
 }
 
 #[test]
 fn sampled_directions_follow_the_pdf() {
     let n = Vec3::Y;
-    for (name, m) in lobes() {
+    for case in lobes() {
         for wo in [
             Vec3::new(0.0, 1.0, 0.0),
             Vec3::new(0.6, 0.8, 0.0),
             Vec3::new(-0.9, 0.3, 0.3).normalize(),
         ] {
-            let bsdf = Bsdf::new(&m, Color::splat(0.6), n, 1.0);
+            let bsdf = case.bsdf(n);
             let (chi2, dof) = chi_square(&bsdf, n, wo);
             // the 99.9% quantile of chi-square is below dof + 4.4 sqrt(2 dof) + 10 for these dofs
             let limit = dof as f64 + 4.4 * (2.0 * dof as f64).sqrt() + 10.0;
             assert!(
                 chi2 < limit,
-                "{name}, wo {wo:?}: chi2 {chi2:.1} with {dof} dof (limit {limit:.1})"
+                "{}, wo {wo:?}: chi2 {chi2:.1} with {dof} dof (limit {limit:.1})",
+                case.name
             );
         }
     }
@@ -228,8 +311,9 @@ fn sampled_directions_follow_the_pdf() {
 #[test]
 fn sample_reports_the_pdf_that_pdf_gives_and_conserves_energy() {
     let n = Vec3::Y;
-    for (name, m) in lobes() {
-        let bsdf = Bsdf::new(&m, Color::splat(0.6), n, 1.0);
+    for case in lobes() {
+        let name = case.name;
+        let bsdf = case.bsdf(n);
         for wo in [
             Vec3::Y,
             Vec3::new(0.6, 0.8, 0.0),
@@ -240,19 +324,29 @@ fn sample_reports_the_pdf_that_pdf_gives_and_conserves_energy() {
             for i in 0..k {
                 let u = |d| raydiant::sampler::uniform(5, i, 0, 0, d);
                 if let Some(s) = bsdf.sample(wo, u(0), (u(1), u(2))) {
-                    let p = bsdf.pdf(wo, s.wi);
                     assert!(
-                        (s.pdf - p).abs() <= 1e-3 * p.max(1e-3),
-                        "{name}: {} vs {p}",
-                        s.pdf
+                        s.weight.is_finite() && s.weight.min_element() >= 0.0,
+                        "{name}"
                     );
-                    albedo += s.weight / k as f32;
-                    // reciprocity
-                    let (f1, f2) = (bsdf.eval(wo, s.wi), bsdf.eval(s.wi, wo));
-                    assert!(
-                        (f1 - f2).abs().max_element() <= 1e-4 * f1.max_element().max(1.0),
-                        "{name}: reciprocity"
-                    );
+                    if !s.delta {
+                        let p = bsdf.pdf(wo, s.wi);
+                        assert!(
+                            (s.pdf - p).abs() <= 1e-3 * p.max(1e-3),
+                            "{name}: {} vs {p}",
+                            s.pdf
+                        );
+                    }
+                    // energy, not radiance: undo the 1 / eta^2 of a refraction
+                    albedo += s.weight * (s.eta * s.eta) / k as f32;
+                    // reciprocity of the reflection (transmission's generalised form is tested
+                    // in dielectric.rs)
+                    if !s.delta && s.wi.dot(n) > 0.0 {
+                        let (f1, f2) = (bsdf.eval(wo, s.wi), bsdf.eval(s.wi, wo));
+                        assert!(
+                            (f1 - f2).abs().max_element() <= 1e-4 * f1.max_element().max(1.0),
+                            "{name}: reciprocity"
+                        );
+                    }
                 }
             }
             assert!(
@@ -427,4 +521,59 @@ fn splatting_the_filter_lowers_the_noise() {
         r > 0.2 && r < 0.8,
         "splat {splat} / importance {importance} = {r}"
     );
+}
+
+#[test]
+fn white_plastic_and_clear_glass_lose_no_energy() {
+    // Known answers: a white smooth plastic reflects everything (coating + base with its
+    // inter-reflections), and so does smooth glass (reflected + transmitted energy, the 1 / eta^2
+    // of radiance undone); rough glass loses only GGX's missing multiple scattering, a few percent.
+    let albedo = |m: Material, front_face: bool, wo: Vec3| {
+        let case = Case {
+            name: "",
+            materials: vec![m],
+            front_face,
+        };
+        let bsdf = case.bsdf(Vec3::Z);
+        let k = 100_000u32;
+        let mut e = Color::ZERO;
+        for i in 0..k {
+            let u = |d| raydiant::sampler::uniform(9, i, 0, 0, d);
+            if let Some(s) = bsdf.sample(wo, u(0), (u(1), u(2))) {
+                e += s.weight * (s.eta * s.eta) / k as f32;
+            }
+        }
+        e.x
+    };
+    let white = Texture::Constant(Color::ONE);
+    let plastic = Material {
+        model: Model::Plastic {
+            fdr_inside: raydiant::material::plastic::diffuse_fresnel(1.5),
+        },
+        color: white.clone(),
+        ..Material::default()
+    };
+    let glass = |r: f32| Material {
+        model: Model::Dielectric,
+        color: white.clone(),
+        roughness: Texture::Constant(Color::splat(r)),
+        ..Material::default()
+    };
+    for wo in [
+        Vec3::Z,
+        Vec3::new(0.6, 0.0, 0.8),
+        Vec3::new(0.0, 0.9, 0.3).normalize(),
+    ] {
+        let p = albedo(plastic.clone(), true, wo);
+        assert!((p - 1.0).abs() < 0.015, "white plastic at {wo:?}: {p}");
+        for front in [true, false] {
+            let g = albedo(glass(0.0), front, wo);
+            assert!((g - 1.0).abs() < 1e-3, "smooth glass at {wo:?}: {g}");
+            let r = albedo(glass(0.3), front, wo);
+            assert!(
+                r > 0.93 && r <= 1.005,
+                "rough glass at {wo:?} (front {front}): {r}"
+            );
+        }
+    }
 }

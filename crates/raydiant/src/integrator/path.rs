@@ -6,7 +6,7 @@
 
 use super::{Integrator, Stats};
 use crate::light::Light;
-use crate::material::{luminance, Bsdf};
+use crate::material::{luminance, Bsdf, ShadingPoint};
 use crate::math::{offset_ray_origin, Color, Ray};
 use crate::sampler::SampleRef;
 use crate::scene::{Background, LightChoice, Scene};
@@ -47,6 +47,8 @@ impl Integrator for Path {
         // how the last direction was chosen: its BSDF pdf (solid angle), or None for a delta lobe
         // or the camera (emission then counts in full)
         let mut last_pdf: Option<f32> = None;
+        // the product of eta^2 over the refractions so far
+        let mut eta_scale = 1.0f32;
         for depth in 0..self.max_depth {
             let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
                 // the sky: weighted against the chance that light sampling found the same direction
@@ -73,12 +75,18 @@ impl Integrator for Path {
                 };
                 l += beta * m.emission * w;
             }
-            let (n, ng, eta) = if hit.front_face {
-                (hit.ns, hit.ng, 1.0 / m.ior)
+            let ns = m.shading_normal(hit.ns, hit.dpdu, hit.uv);
+            let (n, ng) = if hit.front_face {
+                (ns, hit.ng)
             } else {
-                (-hit.ns, -hit.ng, m.ior)
+                (-ns, -hit.ng)
             };
-            let bsdf = Bsdf::new(m, m.color.eval(hit.uv), n, eta);
+            let sp = ShadingPoint {
+                n,
+                uv: hit.uv,
+                front_face: hit.front_face,
+            };
+            let bsdf = Bsdf::new(&scene.materials, hit.material, &sp);
             let wo = -ray.d;
 
             // next-event estimation: one light, chosen in proportion to its power
@@ -183,9 +191,12 @@ impl Integrator for Path {
             if beta == Color::ZERO {
                 break;
             }
+            // a refraction scales radiance by 1 / eta^2; undone for the roulette (pbrt's
+            // etaScale), so that paths inside glass are not killed for it
+            eta_scale *= bs.eta * bs.eta;
             // Russian roulette: continue with probability q, and divide by it to stay unbiased
             if depth >= 3 {
-                let q = luminance(beta).clamp(0.05, 1.0);
+                let q = (luminance(beta) * eta_scale).clamp(0.05, 1.0);
                 if sample.get1(dim(depth, 4)) >= q {
                     break;
                 }

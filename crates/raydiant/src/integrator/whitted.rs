@@ -62,10 +62,11 @@ impl Whitted {
         let m = &scene.materials[hit.material as usize];
         // Leaving a solid, the ray meets the back of the surface: flip the normals so they face the
         // ray (Heckbert's `if (d < 0) N = -N`), and the relative index becomes `1 / ior`.
+        let ns = m.shading_normal(hit.ns, hit.dpdu, hit.uv);
         let (n, ng, eta) = if hit.front_face {
-            (hit.ns, hit.ng, 1.0 / m.ior)
+            (ns, hit.ng, 1.0 / m.ior)
         } else {
-            (-hit.ns, -hit.ng, m.ior)
+            (-ns, -hit.ng, m.ior)
         };
         let color = m.color.eval(hit.uv);
         let v = -ray.d;

@@ -1,11 +1,47 @@
 //! Materials. The classic (Phong / Whitted) material: the coefficients of the lecture's
 //! `C = C_local + C_reflected + C_transmitted` with `C_local = C_ambient + C_diffuse + C_specular`.
 
+pub mod blend;
+pub mod classic;
 pub mod conductor;
+pub mod dielectric;
+pub mod diffuse;
+pub mod microfacet;
+pub mod plastic;
+pub mod twosided;
 
-use crate::math::{Color, Vec3};
+use crate::math::{Color, Vec2, Vec3};
 use crate::texture::Texture;
+pub use blend::BlendBsdf;
+pub use classic::ClassicBsdf;
 pub use conductor::{ConductorBsdf, Metal};
+pub use dielectric::DielectricBsdf;
+pub use diffuse::DiffuseBsdf;
+pub use plastic::PlasticBsdf;
+use twosided::two_sided_pick;
+
+/// Which scattering model a material follows under the path tracer. The classic coefficients
+/// (`diffuse`, `specular`, `reflect`...) are what the Whitted integrator sees in every case.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Model {
+    /// The physically based reading of the classic coefficients ([`ClassicBsdf`]).
+    Classic,
+    /// Lambertian, albedo `color` ([`DiffuseBsdf`]).
+    Diffuse,
+    /// A metal ([`ConductorBsdf`]): complex index, GGX roughness, `color` a tint.
+    Conductor(Metal),
+    /// Glass ([`DielectricBsdf`]): index `ior`, GGX roughness, `color` tints the transmission.
+    Dielectric,
+    /// A diffuse base of albedo `color` under a coating of index `ior` ([`PlasticBsdf`]).
+    Plastic {
+        /// The coating's internal diffuse reflectance, computed once from `ior`.
+        fdr_inside: f32,
+    },
+    /// Material `front` on the side the geometric normal points to, `back` on the other.
+    TwoSided { front: u32, back: u32 },
+    /// `(1 - w) a + w b`, `w` from a texture (its first channel) ([`BlendBsdf`]).
+    Blend { a: u32, b: u32, weight: Texture },
+}
 
 /// What happens to the transmitted share `k_t` when refraction is impossible (total internal
 /// reflection).
@@ -46,9 +82,12 @@ pub struct Material {
     /// Shadow feelers pass through the surface, filtered by `transmit`, instead of stopping there
     /// (POV-Ray's shadows of filtering objects). The classic ray tracer's glass casts full shadows.
     pub transmit_shadows: bool,
-    /// A metal, for the path tracer: its complex index and GGX roughness `alpha` (replaces the
-    /// classic lobes; the Whitted integrator sees it as a mirror of its normal-incidence colour).
-    pub conductor: Option<(Metal, f32)>,
+    /// The path tracer's scattering model.
+    pub model: Model,
+    /// Microfacet roughness in `[0, 1]` (first channel of the texture); GGX `alpha = r^2`.
+    pub roughness: Texture,
+    /// A tangent-space normal map (`2 rgb - 1`, +z along the normal, +x along increasing u).
+    pub normal_map: Option<Texture>,
 }
 
 impl Default for Material {
@@ -68,7 +107,34 @@ impl Default for Material {
             emission: Color::ZERO,
             tir: TotalInternalReflection::Reflect,
             transmit_shadows: false,
-            conductor: None,
+            model: Model::Classic,
+            roughness: Texture::Constant(Color::ZERO),
+            normal_map: None,
+        }
+    }
+}
+
+impl Material {
+    /// The shading normal at a hit: `ns` itself, or bent by the normal map. The map's texel
+    /// `c` in `[0, 1]^3` is the normal `2 c - 1` in the tangent frame `(T, B, N)`: `N = ns`,
+    /// `T` the surface's `dp/du` made perpendicular to it (Gram-Schmidt), `B = N x T`.
+    pub fn shading_normal(&self, ns: Vec3, dpdu: Vec3, uv: Vec2) -> Vec3 {
+        let Some(map) = &self.normal_map else {
+            return ns;
+        };
+        let c = map.eval(uv) * 2.0 - Color::ONE;
+        let t = (dpdu - ns * ns.dot(dpdu)).normalize_or_zero();
+        let t = if t == Vec3::ZERO {
+            crate::math::orthonormal_basis(ns).0
+        } else {
+            t
+        };
+        let b = ns.cross(t);
+        let n = (t * c.x + b * c.y + ns * c.z).normalize_or_zero();
+        if n == Vec3::ZERO || !n.is_finite() {
+            ns
+        } else {
+            n
         }
     }
 }
@@ -93,184 +159,28 @@ pub struct BsdfSample {
     pub weight: Color,
     pub pdf: f32,
     pub delta: bool,
+    /// For a refraction, the index of the side entered over that of the side left (`n_t / n_i`):
+    /// radiance is scaled by `1 / eta^2` in `weight`. 1 for a reflection.
+    pub eta: f32,
 }
 
-/// The physically based reading of a classic material, for the path tracer: an energy-conserving
-/// mixture of a Lambertian lobe (`k_d color / pi`), a normalised Phong highlight
-/// (`k_s (p + 2) / (2 pi) cos^p`), a mirror (`k_r`, a delta lobe, or a normalised Phong lobe of
-/// the roughness' exponent) and a smooth dielectric (`k_t`, split by the exact Fresnel
-/// reflectance). When the lobes' weights add up to more than 1 they are scaled down to 1.
-pub struct ClassicBsdf {
-    n: Vec3,
-    eta: f32,
-    diffuse: Color,
-    specular: Color,
-    shininess: f32,
-    mirror: Color,
-    mirror_exponent: Option<f32>,
-    glass: Color,
-    /// Probabilities of picking each lobe when sampling, in the order above.
-    p: [f32; 4],
-}
-
-impl ClassicBsdf {
-    /// `n` is the shading normal on the side the ray arrives from; `eta` the ratio of indices
-    /// (outside over inside, as `refract` takes it) for that side.
-    pub fn new(m: &Material, color: Color, n: Vec3, eta: f32) -> ClassicBsdf {
-        let mut diffuse = (color * m.diffuse).clamp(Color::ZERO, Color::ONE);
-        let mut specular = m.specular;
-        let mut mirror = m.reflect;
-        let mut glass = m.transmit;
-        let total = (diffuse + specular + mirror + glass).max_element();
-        if total > 1.0 {
-            let s = 1.0 / total;
-            diffuse *= s;
-            specular *= s;
-            mirror *= s;
-            glass *= s;
-        }
-        let w = [diffuse, specular, mirror, glass].map(|c| c.max_element());
-        let sum: f32 = w.iter().sum();
-        let p = if sum > 0.0 {
-            w.map(|x| x / sum)
-        } else {
-            [0.0; 4]
-        };
-        ClassicBsdf {
-            n,
-            eta,
-            diffuse,
-            specular,
-            shininess: m.shininess,
-            mirror,
-            mirror_exponent: (m.reflect_roughness > 0.0)
-                .then(|| roughness_to_exponent(m.reflect_roughness)),
-            glass,
-            p,
+impl BsdfSample {
+    /// A reflected direction from a lobe that is not a delta.
+    pub fn smooth(wi: Vec3, weight: Color, pdf: f32) -> BsdfSample {
+        BsdfSample {
+            wi,
+            weight,
+            pdf,
+            delta: false,
+            eta: 1.0,
         }
     }
 
-    /// True when some lobe is not a delta, so that light sampling can reach it.
-    pub fn has_smooth_part(&self) -> bool {
-        self.p[0] > 0.0 || self.p[1] > 0.0 || (self.p[2] > 0.0 && self.mirror_exponent.is_some())
-    }
-
-    /// Normalised Phong lobe around the mirror direction of `wo`: value and pdf.
-    fn phong(&self, wo: Vec3, wi: Vec3, exponent: f32) -> (f32, f32) {
-        let r = crate::math::reflect(-wo, self.n);
-        let c = r.dot(wi).max(0.0);
-        let lobe = c.powf(exponent) * (exponent + 2.0) / (2.0 * std::f32::consts::PI);
-        let pdf = c.powf(exponent) * (exponent + 1.0) / (2.0 * std::f32::consts::PI);
-        (lobe, pdf)
-    }
-
-    /// `f(wo, wi)` of the lobes that are not deltas.
-    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Color {
-        if self.n.dot(wi) <= 0.0 || self.n.dot(wo) <= 0.0 {
-            return Color::ZERO;
-        }
-        let mut f = self.diffuse * std::f32::consts::FRAC_1_PI;
-        if self.p[1] > 0.0 {
-            f += self.specular * self.phong(wo, wi, self.shininess).0;
-        }
-        if let (true, Some(e)) = (self.p[2] > 0.0, self.mirror_exponent) {
-            f += self.mirror * self.phong(wo, wi, e).0;
-        }
-        f
-    }
-
-    /// The pdf (solid angle) with which `sample` draws `wi`, for the lobes that are not deltas.
-    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        let cos = self.n.dot(wi);
-        if cos <= 0.0 || self.n.dot(wo) <= 0.0 {
-            return 0.0;
-        }
-        let mut pdf = self.p[0] * cos * std::f32::consts::FRAC_1_PI;
-        if self.p[1] > 0.0 {
-            pdf += self.p[1] * self.phong(wo, wi, self.shininess).1;
-        }
-        if let (true, Some(e)) = (self.p[2] > 0.0, self.mirror_exponent) {
-            pdf += self.p[2] * self.phong(wo, wi, e).1;
-        }
-        pdf
-    }
-
-    /// Draws a direction: a lobe by `u_lobe`, then a direction in it by `u`.
-    pub fn sample(&self, wo: Vec3, u_lobe: f32, u: (f32, f32)) -> Option<BsdfSample> {
-        let cdf = [
-            self.p[0],
-            self.p[0] + self.p[1],
-            self.p[0] + self.p[1] + self.p[2],
-        ];
-        let lobe = if u_lobe < cdf[0] {
-            0
-        } else if u_lobe < cdf[1] {
-            1
-        } else if u_lobe < cdf[2] {
-            2
-        } else if self.p[3] > 0.0 {
-            3
-        } else {
-            return None;
-        };
-        let smooth = |wi: Vec3| -> Option<BsdfSample> {
-            let pdf = self.pdf(wo, wi);
-            let cos = self.n.dot(wi);
-            if pdf <= 0.0 || cos <= 0.0 {
-                return None;
-            }
-            Some(BsdfSample {
-                wi,
-                weight: self.eval(wo, wi) * (cos / pdf),
-                pdf,
-                delta: false,
-            })
-        };
-        match lobe {
-            0 => {
-                // cosine-weighted hemisphere: Malley's method, a disk point lifted to the hemisphere
-                let (x, y) = crate::math::concentric_disk(u.0, u.1);
-                let z = (1.0 - x * x - y * y).max(0.0).sqrt();
-                let (t, b) = crate::math::orthonormal_basis(self.n);
-                smooth((t * x + b * y + self.n * z).normalize())
-            }
-            1 => smooth(phong_direction(
-                crate::math::reflect(-wo, self.n),
-                self.shininess,
-                u,
-            )),
-            2 => match self.mirror_exponent {
-                Some(e) => smooth(phong_direction(crate::math::reflect(-wo, self.n), e, u)),
-                None => Some(BsdfSample {
-                    wi: crate::math::reflect(-wo, self.n),
-                    weight: self.mirror / self.p[2],
-                    pdf: self.p[2],
-                    delta: true,
-                }),
-            },
-            _ => {
-                // smooth dielectric: reflect with the Fresnel reflectance F, refract otherwise
-                let cos_i = self.n.dot(wo);
-                let f = fresnel_dielectric(cos_i, self.eta);
-                if u.0 < f {
-                    Some(BsdfSample {
-                        wi: crate::math::reflect(-wo, self.n),
-                        weight: self.glass / self.p[3],
-                        pdf: self.p[3] * f,
-                        delta: true,
-                    })
-                } else {
-                    let t = crate::math::refract(-wo, self.n, self.eta)?.normalize();
-                    // (radiance scales by eta^2 across the boundary; entering and leaving a
-                    // closed object cancel, so the factor is left out)
-                    Some(BsdfSample {
-                        wi: t,
-                        weight: self.glass / self.p[3],
-                        pdf: self.p[3] * (1.0 - f),
-                        delta: true,
-                    })
-                }
-            }
+    /// A reflected direction from a delta lobe (`pdf` is then the lobe's probability).
+    pub fn delta(wi: Vec3, weight: Color, pdf: f32) -> BsdfSample {
+        BsdfSample {
+            delta: true,
+            ..BsdfSample::smooth(wi, weight, pdf)
         }
     }
 }
@@ -301,52 +211,183 @@ pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
     0.5 * (rs * rs + rp * rp)
 }
 
+/// Where a BSDF is evaluated: the shading normal on the side the ray arrives from, the surface
+/// coordinates (for textures), and which side of the surface the ray arrives on.
+#[derive(Clone, Copy, Debug)]
+pub struct ShadingPoint {
+    pub n: Vec3,
+    pub uv: Vec2,
+    /// True when the ray arrives on the side the geometric normal points to (outside a solid).
+    pub front_face: bool,
+}
+
+/// Two-sided and blend materials nest; deeper than this (only a cycle, which scene files cannot
+/// make) the surface is black.
+const MAX_NESTING: u32 = 8;
+
 /// A BSDF at a shading point, for the path tracer: the closed set of scattering models.
 pub enum Bsdf {
     Classic(ClassicBsdf),
+    Diffuse(DiffuseBsdf),
     Conductor(ConductorBsdf),
+    Dielectric(DielectricBsdf),
+    Plastic(PlasticBsdf),
+    Blend(Box<BlendBsdf>),
 }
 
 impl Bsdf {
-    /// The BSDF of material `m` with colour `color` at a point with shading normal `n` (on the side
-    /// the ray arrives from) and index ratio `eta`.
-    pub fn new(m: &Material, color: Color, n: Vec3, eta: f32) -> Bsdf {
-        match m.conductor {
-            Some((metal, alpha)) => Bsdf::Conductor(ConductorBsdf::new(metal, alpha, color, n)),
-            None => Bsdf::Classic(ClassicBsdf::new(m, color, n, eta)),
+    /// The BSDF of material `index` of `materials` at `sp` (two-sided and blend materials refer
+    /// to others in the same list).
+    pub fn new(materials: &[Material], index: u32, sp: &ShadingPoint) -> Bsdf {
+        Bsdf::nested(materials, index, sp, 0)
+    }
+
+    fn nested(materials: &[Material], index: u32, sp: &ShadingPoint, depth: u32) -> Bsdf {
+        let m = &materials[index as usize];
+        let n = sp.n;
+        let color = m.color.eval(sp.uv);
+        let alpha = || {
+            let r = m.roughness.eval(sp.uv).x.clamp(0.0, 1.0);
+            r * r
+        };
+        if depth > MAX_NESTING {
+            return Bsdf::Diffuse(DiffuseBsdf::new(Color::ZERO, n));
+        }
+        match &m.model {
+            Model::Classic => {
+                let eta = if sp.front_face { 1.0 / m.ior } else { m.ior };
+                Bsdf::Classic(ClassicBsdf::new(m, color, n, eta))
+            }
+            Model::Diffuse => Bsdf::Diffuse(DiffuseBsdf::new(color, n)),
+            Model::Conductor(metal) => {
+                Bsdf::Conductor(ConductorBsdf::new(*metal, alpha(), color, n))
+            }
+            Model::Dielectric => {
+                let eta = if sp.front_face { m.ior } else { 1.0 / m.ior };
+                Bsdf::Dielectric(DielectricBsdf::new(eta, alpha(), color, n))
+            }
+            Model::Plastic { fdr_inside } => {
+                Bsdf::Plastic(PlasticBsdf::new(color, m.ior, alpha(), *fdr_inside, n))
+            }
+            Model::TwoSided { front, back } => {
+                let side = two_sided_pick(*front, *back, sp.front_face);
+                Bsdf::nested(materials, side, sp, depth + 1)
+            }
+            Model::Blend { a, b, weight } => Bsdf::Blend(Box::new(BlendBsdf::new(
+                Bsdf::nested(materials, *a, sp, depth + 1),
+                Bsdf::nested(materials, *b, sp, depth + 1),
+                weight.eval(sp.uv).x,
+                n,
+            ))),
         }
     }
 
+    /// True when some lobe is not a delta, so that light sampling can reach it.
     pub fn has_smooth_part(&self) -> bool {
         match self {
             Bsdf::Classic(b) => b.has_smooth_part(),
+            Bsdf::Diffuse(_) => true,
             Bsdf::Conductor(b) => !b.is_smooth(),
+            Bsdf::Dielectric(b) => !b.is_smooth(),
+            Bsdf::Plastic(_) => true,
+            Bsdf::Blend(b) => b.a.has_smooth_part() || b.b.has_smooth_part(),
         }
     }
 
+    /// `f(wo, wi)` of the lobes that are not deltas.
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Color {
         match self {
             Bsdf::Classic(b) => b.eval(wo, wi),
+            Bsdf::Diffuse(b) => b.eval(wo, wi),
             Bsdf::Conductor(b) => b.eval(wo, wi),
+            Bsdf::Dielectric(b) => b.eval(wo, wi),
+            Bsdf::Plastic(b) => b.eval(wo, wi),
+            Bsdf::Blend(b) => b.eval(wo, wi),
         }
     }
 
+    /// The pdf (solid angle) with which `sample` draws `wi`, for the lobes that are not deltas.
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         match self {
             Bsdf::Classic(b) => b.pdf(wo, wi),
+            Bsdf::Diffuse(b) => b.pdf(wo, wi),
             Bsdf::Conductor(b) => b.pdf(wo, wi),
+            Bsdf::Dielectric(b) => b.pdf(wo, wi),
+            Bsdf::Plastic(b) => b.pdf(wo, wi),
+            Bsdf::Blend(b) => b.pdf(wo, wi),
         }
     }
 
+    /// Draws a direction: `u_lobe` picks a lobe, `u` the direction in it.
     pub fn sample(&self, wo: Vec3, u_lobe: f32, u: (f32, f32)) -> Option<BsdfSample> {
         match self {
             Bsdf::Classic(b) => b.sample(wo, u_lobe, u),
-            Bsdf::Conductor(b) => b.sample(wo, u).map(|(wi, weight, pdf, delta)| BsdfSample {
-                wi,
-                weight,
-                pdf,
-                delta,
-            }),
+            Bsdf::Diffuse(b) => b.sample(wo, u),
+            Bsdf::Conductor(b) => b.sample(wo, u),
+            Bsdf::Dielectric(b) => b.sample(wo, u_lobe, u),
+            Bsdf::Plastic(b) => b.sample(wo, u_lobe, u),
+            Bsdf::Blend(b) => b.sample(wo, u_lobe, u),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_map_bends_the_normal_in_the_tangent_frame() {
+        // a texel for the tangent-space normal (sin 30, 0, cos 30): tilted 30 degrees toward +u
+        let (s, c) = (0.5f32, 0.75f32.sqrt());
+        let texel = Color::new(0.5 + 0.5 * s, 0.5, 0.5 + 0.5 * c);
+        let m = Material {
+            normal_map: Some(Texture::Constant(texel)),
+            ..Material::default()
+        };
+        // dp/du need not be perpendicular to the normal: Gram-Schmidt makes it so
+        for dpdu in [Vec3::X, Vec3::new(2.0, 0.0, 0.7)] {
+            let n = m.shading_normal(Vec3::Z, dpdu, Vec2::ZERO);
+            assert!((n - Vec3::new(s, 0.0, c)).length() < 2e-3, "{n:?}");
+        }
+        // +y of the map goes along N x T
+        let m = Material {
+            normal_map: Some(Texture::Constant(Color::new(
+                0.5,
+                0.5 + 0.5 * s,
+                0.5 + 0.5 * c,
+            ))),
+            ..Material::default()
+        };
+        let n = m.shading_normal(Vec3::Z, Vec3::X, Vec2::ZERO);
+        assert!((n - Vec3::new(0.0, s, c)).length() < 2e-3, "{n:?}");
+        // without a map the normal is kept
+        assert_eq!(
+            Material::default().shading_normal(Vec3::Y, Vec3::X, Vec2::ZERO),
+            Vec3::Y
+        );
+    }
+
+    #[test]
+    fn roughness_comes_from_the_texture_at_the_hit() {
+        // a checker of roughness 0 and 0.5: a mirror on one square, a rough metal on the other
+        let m = Material {
+            model: Model::Conductor(Metal::preset("gold").unwrap()),
+            roughness: Texture::Checker {
+                even: Color::ZERO,
+                odd: Color::splat(0.5),
+                scale: 1.0,
+            },
+            ..Material::default()
+        };
+        let at = |u: f32| {
+            let sp = ShadingPoint {
+                n: Vec3::Z,
+                uv: Vec2::new(u, 0.5),
+                front_face: true,
+            };
+            Bsdf::new(std::slice::from_ref(&m), 0, &sp)
+        };
+        assert!(!at(0.5).has_smooth_part());
+        assert!(at(1.5).has_smooth_part());
     }
 }

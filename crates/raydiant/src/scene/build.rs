@@ -8,7 +8,7 @@ use crate::camera::Camera;
 use crate::error::Error;
 use crate::film::Filter;
 use crate::light::{Emitter, Falloff, Light};
-use crate::material::{Material, Metal, TotalInternalReflection};
+use crate::material::{Material, Metal, Model, TotalInternalReflection};
 use crate::math::{Affine3A, Color, Transform, Vec2, Vec3};
 use crate::sampler::SamplerKind;
 use crate::shape::{Cube, Cylinder, Disk, Mesh, Plane, Polygon, Quad, Shape, Sphere, Triangle};
@@ -224,12 +224,18 @@ impl Cx<'_> {
         }
 
         // materials: the built-in default first, then the file's, by name
-        let mut materials: HashMap<&str, u32> = HashMap::new();
+        // (indices are known before any is built: two-sided and blend materials refer to others)
+        let materials: HashMap<&str, u32> = d
+            .material
+            .keys()
+            .enumerate()
+            .map(|(i, name)| (name.as_str(), i as u32 + 1))
+            .collect();
         scene.materials.push(Material::default());
         for (name, m) in &d.material {
-            let idx = scene.add_material(self.material(name, m, &d)?);
-            materials.insert(name.as_str(), idx);
+            scene.add_material(self.material(name, m, &d, &materials)?);
         }
+        self.check_material_cycles(&d, &materials)?;
         let material = |m: &Option<Spanned<String>>| -> Result<u32, Error> {
             match m {
                 None => Ok(0),
@@ -502,7 +508,7 @@ impl Cx<'_> {
     }
 
     /// An image texture: 8-bit images are sRGB and decoded to linear; EXR and HDR are linear.
-    fn image_texture(&self, it: &Spanned<ImageTextureDesc>) -> Result<Texture, Error> {
+    fn image_texture(&self, it: &Spanned<ImageTextureDesc>, data: bool) -> Result<Texture, Error> {
         let f = &it.get_ref().file;
         let path = self
             .file
@@ -531,7 +537,14 @@ impl Cx<'_> {
                         pixels: rgb
                             .pixels()
                             .map(|p| {
-                                p.0.map(|c| crate::image_io::srgb_to_linear(c as f32 / 255.0))
+                                p.0.map(|c| {
+                                    let v = c as f32 / 255.0;
+                                    if data {
+                                        v
+                                    } else {
+                                        crate::image_io::srgb_to_linear(v)
+                                    }
+                                })
                             })
                             .collect(),
                     }
@@ -575,11 +588,79 @@ impl Cx<'_> {
         Ok(())
     }
 
+    /// A texture named in the file (a checker or an image texture); `data` reads an 8-bit image
+    /// as it is stored (normal and roughness maps) instead of decoding sRGB.
+    fn named_texture(
+        &self,
+        t: &Spanned<String>,
+        d: &SceneDesc,
+        data: bool,
+    ) -> Result<Texture, Error> {
+        match (d.checker.get(t.get_ref()), d.image_texture.get(t.get_ref())) {
+            (Some(c), _) => Ok(Texture::Checker {
+                even: rgb(c.even),
+                odd: rgb(c.odd),
+                scale: c.scale.0,
+            }),
+            (None, Some(it)) => self.image_texture(it, data),
+            (None, None) => {
+                let names = d.checker.keys().chain(d.image_texture.keys());
+                Err(self.err(
+                    t.span(),
+                    format!("unknown texture {:?}{}", t.get_ref(), known(names)),
+                ))
+            }
+        }
+    }
+
+    /// Two-sided and blend materials must not refer back to themselves.
+    fn check_material_cycles(
+        &self,
+        d: &SceneDesc,
+        index: &HashMap<&str, u32>,
+    ) -> Result<(), Error> {
+        let refs = |md: &MaterialDesc| -> Vec<Spanned<String>> {
+            [&md.front, &md.back, &md.a, &md.b]
+                .into_iter()
+                .flatten()
+                .cloned()
+                .collect()
+        };
+        for (start, m) in &d.material {
+            // depth-first from each material, with the chain of names that led here
+            let mut stack: Vec<(String, Vec<String>)> = vec![(start.clone(), vec![start.clone()])];
+            while let Some((name, chain)) = stack.pop() {
+                let Some(md) = d.material.get(&name) else {
+                    continue;
+                };
+                for r in refs(md.get_ref()) {
+                    let next = r.get_ref().clone();
+                    if next == *start {
+                        return Err(self.err(
+                            m.span(),
+                            format!(
+                                "material {start:?} contains itself: {} -> {next}",
+                                chain.join(" -> ")
+                            ),
+                        ));
+                    }
+                    if index.contains_key(next.as_str()) && !chain.contains(&next) {
+                        let mut c = chain.clone();
+                        c.push(next.clone());
+                        stack.push((next, c));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     fn material(
         &self,
         name: &str,
         m: &Spanned<MaterialDesc>,
         d: &SceneDesc,
+        index: &HashMap<&str, u32>,
     ) -> Result<Material, Error> {
         let md = m.get_ref();
         let color = match (&md.color, &md.texture) {
@@ -591,22 +672,7 @@ impl Cx<'_> {
             }
             (Some(c), None) => Texture::Constant(rgb(*c)),
             (None, None) => Texture::Constant(Color::splat(0.8)),
-            (None, Some(t)) => match (d.checker.get(t.get_ref()), d.image_texture.get(t.get_ref()))
-            {
-                (Some(c), _) => Texture::Checker {
-                    even: rgb(c.even),
-                    odd: rgb(c.odd),
-                    scale: c.scale.0,
-                },
-                (None, Some(it)) => self.image_texture(it)?,
-                (None, None) => {
-                    let names = d.checker.keys().chain(d.image_texture.keys());
-                    return Err(self.err(
-                        t.span(),
-                        format!("unknown texture {:?}{}", t.get_ref(), known(names)),
-                    ));
-                }
-            },
+            (None, Some(t)) => self.named_texture(t, d, false)?,
         };
         let metal = match (&md.metal, md.metal_eta, md.metal_k) {
             (None, None, None) => None,
@@ -639,22 +705,120 @@ impl Cx<'_> {
             color
         };
         let roughness = md.roughness.0.min(1.0);
-        let conductor = metal.map(|mt| (mt, roughness * roughness));
-        // the Whitted integrator sees a metal as a mirror of its normal-incidence colour
-        let (reflect, reflect_roughness, diffuse) = match &metal {
-            Some(mt) => (
+        let kind = md.kind.as_ref().map(|k| *k.get_ref());
+        let reference = |field: &str, r: &Option<Spanned<String>>| -> Result<u32, Error> {
+            let Some(r) = r else {
+                return Err(self.err(
+                    m.span(),
+                    format!("material {name:?}: a {kind:?} material needs {field}"),
+                ));
+            };
+            index.get(r.get_ref().as_str()).copied().ok_or_else(|| {
+                self.err(
+                    r.span(),
+                    format!(
+                        "material {name:?}: unknown material {:?}{}",
+                        r.get_ref(),
+                        known(index.keys())
+                    ),
+                )
+            })
+        };
+        let model = match (kind, metal) {
+            (Some(MaterialKind::Conductor), None) => {
+                return Err(self.err(
+                    m.span(),
+                    format!("material {name:?}: a conductor needs metal, or metal_eta and metal_k"),
+                ))
+            }
+            (None | Some(MaterialKind::Conductor), Some(mt)) => Model::Conductor(mt),
+            (Some(k), Some(_)) => {
+                return Err(self.err(
+                    m.span(),
+                    format!("material {name:?}: metal is for conductors, not a {k:?} material"),
+                ))
+            }
+            (None | Some(MaterialKind::Classic), None) => Model::Classic,
+            (Some(MaterialKind::Diffuse), None) => Model::Diffuse,
+            (Some(MaterialKind::Dielectric), None) => Model::Dielectric,
+            (Some(MaterialKind::Plastic), None) => Model::Plastic {
+                fdr_inside: crate::material::plastic::diffuse_fresnel(md.ior.0),
+            },
+            (Some(MaterialKind::TwoSided), None) => Model::TwoSided {
+                front: reference("front", &md.front)?,
+                back: reference("back", &md.back)?,
+            },
+            (Some(MaterialKind::Blend), None) => Model::Blend {
+                a: reference("a", &md.a)?,
+                b: reference("b", &md.b)?,
+                weight: match (&md.weight, &md.weight_texture) {
+                    (Some(_), Some(t)) => {
+                        return Err(self.err(
+                            t.span(),
+                            format!("material {name:?}: give weight or weight_texture, not both"),
+                        ))
+                    }
+                    (Some(w), None) if w.get_ref().0 > 1.0 => {
+                        return Err(self.err(
+                            w.span(),
+                            format!(
+                                "material {name:?}: weight must be in [0, 1], found {}",
+                                w.get_ref().0
+                            ),
+                        ))
+                    }
+                    (Some(w), None) => Texture::Constant(Color::splat(w.get_ref().0)),
+                    (None, Some(t)) => self.named_texture(t, d, true)?,
+                    (None, None) => Texture::Constant(Color::splat(0.5)),
+                },
+            },
+        };
+        let roughness_texture = match &md.roughness_texture {
+            Some(t) => self.named_texture(t, d, true)?,
+            None => Texture::Constant(Color::splat(roughness)),
+        };
+        let normal_map = match &md.normal_map {
+            Some(t) => Some(self.named_texture(t, d, true)?),
+            None => None,
+        };
+        // The Whitted integrator reads the classic coefficients: a metal is a mirror of its
+        // normal-incidence colour, glass a clear refractor with its normal-incidence reflection, a
+        // plastic a diffuse surface with that reflection; two-sided and blend materials show the
+        // classic coefficients written in their own table.
+        let f0 = ((md.ior.0 - 1.0) / (md.ior.0 + 1.0)).powi(2);
+        let (reflect, reflect_roughness, diffuse, transmit) = match (&model, &metal) {
+            (_, Some(mt)) => (
                 crate::material::conductor::fresnel_conductor(1.0, mt) * color_tint(&color),
                 roughness,
                 0.0,
+                Color::ZERO,
             ),
-            None => (
+            (Model::Dielectric, _) => (
+                Color::splat(f0),
+                roughness,
+                0.0,
+                color_tint(&color) * (1.0 - f0),
+            ),
+            (Model::Plastic { .. }, _) => (Color::splat(f0), roughness, 1.0 - f0, Color::ZERO),
+            (Model::Diffuse, _) => (Color::ZERO, 0.0, 1.0, Color::ZERO),
+            _ => (
                 rgb(md.reflect),
                 md.reflect_roughness.0.min(1.0),
                 md.diffuse.0,
+                rgb(md.transmit),
             ),
         };
+        // a dielectric's colour tints what it transmits: white unless given
+        let color =
+            if matches!(model, Model::Dielectric) && md.color.is_none() && md.texture.is_none() {
+                Texture::Constant(Color::ONE)
+            } else {
+                color
+            };
         Ok(Material {
-            conductor,
+            model,
+            roughness: roughness_texture,
+            normal_map,
             color,
             ambient: md.ambient.0,
             diffuse,
@@ -662,7 +826,7 @@ impl Cx<'_> {
             shininess: md.shininess.0,
             reflect,
             reflect_roughness,
-            transmit: rgb(md.transmit),
+            transmit,
             transmit_roughness: md.transmit_roughness.0.min(1.0),
             ior: md.ior.0,
             emission: rgb(md.emission),

@@ -497,6 +497,10 @@ pub enum TirDesc {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialDesc {
+    /// The path tracer's model: classic (default; a metal if `metal` is given), diffuse,
+    /// conductor, dielectric, plastic, two_sided, blend.
+    #[serde(rename = "type", default)]
+    pub kind: Option<Spanned<MaterialKind>>,
     pub color: Option<Rgb>,
     pub texture: Option<Spanned<String>>,
     #[serde(default = "one")]
@@ -530,9 +534,34 @@ pub struct MaterialDesc {
     /// ... or its complex index of refraction `eta + i k` per primary.
     pub metal_eta: Option<Vec3D>,
     pub metal_k: Option<Vec3D>,
-    /// Microfacet roughness of the metal, 0 (a mirror) to 1; GGX alpha = roughness^2.
+    /// Microfacet roughness of a conductor, dielectric or plastic, 0 (smooth) to 1; GGX
+    /// alpha = roughness^2 ...
     #[serde(default = "zero_nn")]
     pub roughness: NonNegative,
+    /// ... or an image texture's first channel (read as data, not sRGB).
+    pub roughness_texture: Option<Spanned<String>>,
+    /// An image texture holding a tangent-space normal map (read as data).
+    pub normal_map: Option<Spanned<String>>,
+    /// two_sided: the materials of the front and back sides.
+    pub front: Option<Spanned<String>>,
+    pub back: Option<Spanned<String>>,
+    /// blend: `(1 - weight) a + weight b`, the weight a number or a texture's first channel.
+    pub a: Option<Spanned<String>>,
+    pub b: Option<Spanned<String>>,
+    pub weight: Option<Spanned<NonNegative>>,
+    pub weight_texture: Option<Spanned<String>>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum MaterialKind {
+    Classic,
+    Diffuse,
+    Conductor,
+    Dielectric,
+    Plastic,
+    TwoSided,
+    Blend,
 }
 
 fn default_shininess() -> Positive {

@@ -150,6 +150,7 @@ impl Object {
                     ng: tr.normal(h.ng),
                     ns: tr.normal(h.ns),
                     uv: h.uv,
+                    dpdu: tr.vector(h.dpdu),
                 }
             }
         }
@@ -166,6 +167,8 @@ pub struct Hit {
     /// Shading normal, on the same side as `ng`.
     pub ns: Vec3,
     pub uv: Vec2,
+    /// `dp/du`, the tangent that orients a normal map.
+    pub dpdu: Vec3,
     /// True when the ray arrives on the side `ng` points to (from outside a solid).
     pub front_face: bool,
     /// Index into [`Scene::objects`].
@@ -521,6 +524,7 @@ impl Scene {
             ng: h.ng,
             ns: h.ns,
             uv: h.uv,
+            dpdu: h.dpdu,
             front_face: ray.d.dot(h.ng) < 0.0,
             object: i,
             material: obj.material_at(&c),

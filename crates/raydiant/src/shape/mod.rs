@@ -39,10 +39,13 @@ pub struct LocalHit {
     pub ns: Vec3,
     /// Surface coordinates.
     pub uv: Vec2,
+    /// The direction in which `u` grows on the surface, `dp/du` (not unit length): the tangent
+    /// that orients a normal map. A shape without a meaningful one gives any tangent.
+    pub dpdu: Vec3,
 }
 
 impl LocalHit {
-    /// A hit whose shading normal is its geometric normal.
+    /// A hit whose shading normal is its geometric normal (and some tangent).
     pub fn flat(t: f32, p: Vec3, n: Vec3, uv: Vec2) -> LocalHit {
         LocalHit {
             t,
@@ -50,7 +53,16 @@ impl LocalHit {
             ng: n,
             ns: n,
             uv,
+            dpdu: crate::math::orthonormal_basis(n).0,
         }
+    }
+
+    /// The same hit with `dpdu` given (kept as it was when `d` is zero or not finite).
+    pub fn with_dpdu(mut self, d: Vec3) -> LocalHit {
+        if d.length_squared() > 0.0 && d.is_finite() {
+            self.dpdu = d;
+        }
+        self
     }
 }
 

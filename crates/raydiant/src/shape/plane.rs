@@ -37,7 +37,7 @@ impl Plane {
         let p = ray.at(c.t);
         let q = p - self.point;
         let uv = Vec2::new(q.dot(self.tangent), q.dot(self.bitangent));
-        LocalHit::flat(c.t, p, self.normal, uv)
+        LocalHit::flat(c.t, p, self.normal, uv).with_dpdu(self.tangent)
     }
 
     /// The nearest hit with its surface details.

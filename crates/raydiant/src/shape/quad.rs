@@ -49,7 +49,7 @@ impl Quad {
 
     #[inline]
     pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
-        LocalHit::flat(c.t, ray.at(c.t), self.normal, Vec2::new(c.u, c.v))
+        LocalHit::flat(c.t, ray.at(c.t), self.normal, Vec2::new(c.u, c.v)).with_dpdu(self.edge_u)
     }
 
     /// The nearest hit with its surface details.

@@ -42,7 +42,8 @@ impl Sphere {
         let n = n.normalize();
         let u = 0.5 + n.z.atan2(n.x) / (2.0 * PI);
         let v = n.y.clamp(-1.0, 1.0).acos() / PI;
-        LocalHit::flat(t, p, n, Vec2::new(u, v))
+        // u = 1/2 + atan2(z, x) / 2 pi grows along (-z, 0, x)
+        LocalHit::flat(t, p, n, Vec2::new(u, v)).with_dpdu(Vec3::new(-n.z, 0.0, n.x))
     }
 
     /// The nearest hit with its surface details.

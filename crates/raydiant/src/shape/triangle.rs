@@ -63,9 +63,12 @@ impl Triangle {
             }
             None => ng,
         };
-        let uv = match &self.uvs {
-            Some([ua, ub, uc]) => *ua * w + *ub * u + *uc * v,
-            None => Vec2::new(u, v),
+        let (uv, dpdu) = match &self.uvs {
+            Some([ua, ub, uc]) => (
+                *ua * w + *ub * u + *uc * v,
+                uv_tangent([self.a, self.b, self.c], [*ua, *ub, *uc]),
+            ),
+            None => (Vec2::new(u, v), e1),
         };
         LocalHit {
             t,
@@ -73,7 +76,9 @@ impl Triangle {
             ng,
             ns,
             uv,
+            dpdu: e1,
         }
+        .with_dpdu(dpdu)
     }
 
     /// The nearest hit with its surface details.
@@ -97,6 +102,19 @@ pub fn moller_trumbore(
     t_max: f32,
 ) -> Option<(f32, f32, f32)> {
     moller_trumbore_edges(ray, a, b - a, c - a, t_max)
+}
+
+/// `dp/du` of a triangle with corners `p` and texture coordinates `uv`: the solution of
+/// `p_i - p_2 = (u_i - u_2) dp/du + (v_i - v_2) dp/dv` for i = 0, 1 (zero when the uv are
+/// degenerate).
+pub fn uv_tangent(p: [Vec3; 3], uv: [Vec2; 3]) -> Vec3 {
+    let (d02, d12) = (uv[0] - uv[2], uv[1] - uv[2]);
+    let (p02, p12) = (p[0] - p[2], p[1] - p[2]);
+    let det = d02.x * d12.y - d02.y * d12.x;
+    if det == 0.0 {
+        return Vec3::ZERO;
+    }
+    (p02 * d12.y - p12 * d02.y) / det
 }
 
 /// `rayTriIntersect` with the edges `E1 = B - A`, `E2 = C - A` given (a mesh stores them).
@@ -137,6 +155,22 @@ mod tests {
 
     fn tri() -> Triangle {
         Triangle::new(Vec3::ZERO, Vec3::X, Vec3::Y)
+    }
+
+    #[test]
+    fn uv_tangent_is_dp_du() {
+        // u runs along the first edge (length 2), v along the second: dp/du = (2, 0, 0)
+        let p = [
+            Vec3::ZERO,
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 3.0, 0.0),
+        ];
+        let uv = [Vec2::ZERO, Vec2::X, Vec2::Y];
+        assert!((uv_tangent(p, uv) - Vec3::new(2.0, 0.0, 0.0)).length() < 1e-6);
+        // u mapped to the second edge instead
+        let uv = [Vec2::ZERO, Vec2::Y, Vec2::X];
+        assert!((uv_tangent(p, uv) - Vec3::new(0.0, 3.0, 0.0)).length() < 1e-6);
+        assert_eq!(uv_tangent(p, [Vec2::ZERO; 3]), Vec3::ZERO);
     }
 
     #[test]
