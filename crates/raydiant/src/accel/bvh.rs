@@ -324,13 +324,16 @@ impl Bvh {
     #[inline]
     fn start(&self, ray: &RayInv, t_max: f32, leaf: impl FnOnce(u32, u32)) -> Option<usize> {
         let root = self.root.as_ref()?;
-        if !ray.valid || !ray.hits_box(&node_box(root), t_max) {
+        if !ray.valid {
             return None;
         }
         if root.is_leaf() {
-            leaf(root.index, root.count);
+            if ray.hits_box(&node_box(root), t_max) {
+                leaf(root.index, root.count);
+            }
             return None;
         }
+        // (the root's box is not tested: its children's boxes, tested next, lie inside it)
         Some(0)
     }
 

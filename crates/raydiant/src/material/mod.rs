@@ -254,6 +254,14 @@ impl Bsdf {
             return Bsdf::Diffuse(DiffuseBsdf::new(Color::ZERO, n));
         }
         match &m.model {
+            // a classic material with only its Lambertian lobe is the diffuse BSDF (cheaper)
+            Model::Classic
+                if m.specular == Color::ZERO
+                    && m.reflect == Color::ZERO
+                    && m.transmit == Color::ZERO =>
+            {
+                Bsdf::Diffuse(DiffuseBsdf::new(color * m.diffuse, n))
+            }
             Model::Classic => {
                 let eta = if sp.front_face { 1.0 / m.ior } else { m.ior };
                 Bsdf::Classic(ClassicBsdf::new(m, color, n, eta))
