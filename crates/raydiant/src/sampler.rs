@@ -8,7 +8,7 @@
 
 /// A 64-bit mix with full avalanche (the finaliser of SplitMix64).
 #[inline]
-fn mix(mut z: u64) -> u64 {
+const fn mix(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)
@@ -220,6 +220,17 @@ impl Cdf {
     }
 }
 
+/// `mix(u32::MAX << 32 | dim)` for the stratified dimensions.
+static DIM_KEYS: [u64; STRATIFIED_DIMS as usize] = {
+    let mut k = [0u64; STRATIFIED_DIMS as usize];
+    let mut d = 0;
+    while d < k.len() {
+        k[d] = mix((u32::MAX as u64) << 32 | d as u64);
+        d += 1;
+    }
+    k
+};
+
 /// Dimension pairs below this are stratified (or Sobol); the rest are independent.
 pub const STRATIFIED_DIMS: u32 = 40;
 
@@ -275,6 +286,16 @@ impl SampleRef {
         mix(self.pixel ^ mix((index as u64) << 32 | dim as u64))
     }
 
+    /// `bits(u32::MAX, dim)`, the hash a dimension shares across a pixel's samples, with the inner
+    /// mix looked up for the first dimensions.
+    #[inline]
+    fn dim_bits(&self, dim: u32) -> u64 {
+        match DIM_KEYS.get(dim as usize) {
+            Some(k) => mix(self.pixel ^ k),
+            None => self.bits(u32::MAX, dim),
+        }
+    }
+
     /// A stratified pair in `[0, 1)^2` for dimension pair `dim`. With `spp` samples each pair of
     /// dimensions is stratified on its own, and the strata of different pairs are shuffled so that
     /// they are not correlated.
@@ -299,8 +320,13 @@ impl SampleRef {
         } else {
             SamplerKind::Independent
         };
-        // one hash per dimension pair and pixel, shared by all the pixel's samples
-        let h = self.bits(u32::MAX, dim);
+        // one hash per dimension pair and pixel, shared by all the pixel's samples (needed by
+        // the stratified kinds only)
+        if kind == SamplerKind::Independent {
+            let j = self.bits(self.index, dim);
+            return (to_unit(j as u32), to_unit((j >> 32) as u32));
+        }
+        let h = self.dim_bits(dim);
         match kind {
             SamplerKind::Stratified => {
                 let k = (self.spp as f32).sqrt().ceil() as u32;
@@ -311,10 +337,7 @@ impl SampleRef {
                 let (jx, jy) = (to_unit(j as u32), to_unit((j >> 32) as u32));
                 ((cx as f32 + jx) / k as f32, (cy as f32 + jy) / k as f32)
             }
-            SamplerKind::Independent => {
-                let j = self.bits(self.index, dim);
-                (to_unit(j as u32), to_unit((j >> 32) as u32))
-            }
+            SamplerKind::Independent => unreachable!("returned above"),
             SamplerKind::Sobol => {
                 // the sample's index, shuffled by Owen scrambling: i = owen(index)
                 let i = laine_karras(self.index.reverse_bits(), h as u32).reverse_bits();
@@ -355,6 +378,7 @@ mod tests {
             for dim in [0u32, 1, 5, 39] {
                 let s = sample(SamplerKind::Sobol, index, 64);
                 let h = s.bits(u32::MAX, dim);
+                assert_eq!(h, s.dim_bits(dim));
                 let (sx, sy) = sobol2(owen(index, h as u32));
                 let want = (
                     to_unit(owen(sx, (h >> 32) as u32)),

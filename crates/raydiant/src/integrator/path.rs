@@ -91,7 +91,7 @@ impl Integrator for Path {
 
             // next-event estimation: one light, chosen in proportion to its power
             if bsdf.has_smooth_part() {
-                let choice = lights.choose_any(sample.get1(dim(depth, 0)));
+                let choice = lights.choose_any_with(|| sample.get1(dim(depth, 0)));
                 if let (Some(LightChoice::Environment(p_env)), Background::Environment(env)) =
                     (&choice, &scene.background)
                 {
@@ -182,8 +182,13 @@ impl Integrator for Path {
             }
 
             // continue the path in a direction drawn from the BSDF
-            let Some(bs) = bsdf.sample(wo, sample.get1(dim(depth, 2)), sample.get2(dim(depth, 3)))
-            else {
+            // (the lobe's number only for a BSDF with a choice of lobes)
+            let u_lobe = if bsdf.has_lobes() {
+                sample.get1(dim(depth, 2))
+            } else {
+                0.5
+            };
+            let Some(bs) = bsdf.sample(wo, u_lobe, sample.get2(dim(depth, 3))) else {
                 break;
             };
             beta *= bs.weight;

@@ -302,6 +302,11 @@ impl Bsdf {
         }
     }
 
+    /// False when `sample` ignores its `u_lobe` (a single lobe).
+    pub fn has_lobes(&self) -> bool {
+        !matches!(self, Bsdf::Diffuse(_) | Bsdf::Conductor(_))
+    }
+
     /// `f(wo, wi)` of the lobes that are not deltas.
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Color {
         match self {

@@ -389,6 +389,19 @@ impl LightPower {
     /// A light for `u` in `[0, 1)`: the environment with probability `env_prob`, else an area
     /// light in proportion to its power.
     pub fn choose_any(&self, u: f32) -> Option<LightChoice> {
+        self.choose_any_with(|| u)
+    }
+
+    /// True when there is nothing to choose: one area light and no environment, or only the
+    /// environment (so no random number is needed).
+    pub fn single(&self) -> bool {
+        self.light.len() + (self.env_prob > 0.0) as usize == 1
+    }
+
+    /// [`LightPower::choose_any`] drawing its number from `u` only when there is a choice.
+    #[inline]
+    pub fn choose_any_with(&self, u: impl FnOnce() -> f32) -> Option<LightChoice> {
+        let u = if self.single() { 0.5 } else { u() };
         if u < self.env_prob {
             return Some(LightChoice::Environment(self.env_prob));
         }
