@@ -5,9 +5,9 @@
 //! intersects primitive `i` (in that order) during traversal. One type serves the instance level
 //! (objects of a scene) and the triangle level (a mesh).
 //!
-//! The build makes a binary tree; it is then collapsed into a 4-wide tree: each [`Node4`] holds the
-//! boxes of up to four children coordinate by coordinate, so one 4-wide SIMD slab test serves all
-//! four, and a ray takes half as many dependent steps (cache misses) from the root to a leaf.
+//! The build makes a binary tree; it is then collapsed into an 8-wide tree: each [`WideNode`] holds
+//! the boxes of up to eight children coordinate by coordinate, so two 4-wide SIMD slab tests serve
+//! all eight, and a ray takes a third as many dependent steps (cache misses) from the root to a leaf.
 //! Nodes are in depth-first order. Traversal visits children nearest first, pushes the others with
 //! their entry distances, and keeps a fixed-size stack: no allocation per ray.
 
@@ -44,7 +44,7 @@ impl Node {
 
 /// A ray prepared for slab tests: its reciprocal direction, with zero components replaced by a
 /// tiny number of the same sign so that `0 * inf` (a NaN) cannot arise, broadcast per axis for
-/// the 4-wide test, and which axes run backwards.
+/// the 4-wide tests, and which axes run backwards.
 #[derive(Clone, Copy, Debug)]
 pub struct RayInv {
     o: [Vec4; 3],
@@ -80,31 +80,38 @@ impl RayInv {
     /// (pbrt's bound on the rounding of the three operations that make it), so that rounding never
     /// makes a ray that touches a box miss it.
     #[inline]
-    fn hits4(&self, n: &Node4, t_max: f32) -> (u32, Vec4) {
-        let slab = |a: usize| {
-            let lo = (Vec4::from(n.min[a]) - self.o[a]) * self.inv[a];
-            let hi = (Vec4::from(n.max[a]) - self.o[a]) * self.inv[a];
-            if self.neg[a] {
-                (hi, lo)
-            } else {
-                (lo, hi)
-            }
-        };
-        let ((x0, x1), (y0, y1), (z0, z1)) = (slab(0), slab(1), slab(2));
-        let near = x0.max(y0).max(z0).max(Vec4::ZERO);
-        let far = (x1.min(y1).min(z1) * (1.0 + 2.0 * GAMMA3)).min(Vec4::splat(t_max));
-        (near.cmple(far).bitmask(), near)
+    fn hits(&self, n: &WideNode, t_max: f32) -> (u32, [f32; WIDTH]) {
+        let mut mask = 0;
+        let mut near = [0.0f32; WIDTH];
+        // four children at a time
+        for g in 0..WIDTH / 4 {
+            let slab = |a: usize| {
+                let lo = (Vec4::from_slice(&n.min[a][4 * g..]) - self.o[a]) * self.inv[a];
+                let hi = (Vec4::from_slice(&n.max[a][4 * g..]) - self.o[a]) * self.inv[a];
+                if self.neg[a] {
+                    (hi, lo)
+                } else {
+                    (lo, hi)
+                }
+            };
+            let ((x0, x1), (y0, y1), (z0, z1)) = (slab(0), slab(1), slab(2));
+            let n4 = x0.max(y0).max(z0).max(Vec4::ZERO);
+            let f4 = (x1.min(y1).min(z1) * (1.0 + 2.0 * GAMMA3)).min(Vec4::splat(t_max));
+            mask |= n4.cmple(f4).bitmask() << (4 * g);
+            n4.write_to_slice(&mut near[4 * g..]);
+        }
+        (mask, near)
     }
 
     /// The same test against one box (the root's).
     #[inline]
     fn hits_box(&self, b: &Aabb, t_max: f32) -> bool {
-        let mut n = Node4::EMPTY;
+        let mut n = WideNode::EMPTY;
         for a in 0..3 {
             n.min[a][0] = b.min[a];
             n.max[a][0] = b.max[a];
         }
-        self.hits4(&n, t_max).0 & 1 != 0
+        self.hits(&n, t_max).0 & 1 != 0
     }
 }
 
@@ -136,25 +143,28 @@ impl Default for BuildOptions {
     }
 }
 
-/// Up to four children, their boxes stored coordinate by coordinate (`min[axis][child]`), and for
-/// each child either its primitives (`count` of them from `child`), or, for an interior child
+/// Children per node.
+pub const WIDTH: usize = 8;
+
+/// Up to [`WIDTH`] children, their boxes stored coordinate by coordinate (`min[axis][child]`), and
+/// for each child either its primitives (`count` of them from `child`), or, for an interior child
 /// (`count == INTERIOR`), the index of its node. An empty slot has count 0 and an inverted box,
-/// which no ray hits. 128 bytes: two cache lines.
+/// which no ray hits. 256 bytes: four cache lines.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
-pub struct Node4 {
-    min: [[f32; 4]; 3],
-    max: [[f32; 4]; 3],
-    child: [u32; 4],
-    count: [u32; 4],
+pub struct WideNode {
+    min: [[f32; WIDTH]; 3],
+    max: [[f32; WIDTH]; 3],
+    child: [u32; WIDTH],
+    count: [u32; WIDTH],
 }
 
-impl Node4 {
-    const EMPTY: Node4 = Node4 {
-        min: [[f32::INFINITY; 4]; 3],
-        max: [[f32::NEG_INFINITY; 4]; 3],
-        child: [0; 4],
-        count: [0; 4],
+impl WideNode {
+    const EMPTY: WideNode = WideNode {
+        min: [[f32::INFINITY; WIDTH]; 3],
+        max: [[f32::NEG_INFINITY; WIDTH]; 3],
+        child: [0; WIDTH],
+        count: [0; WIDTH],
     };
 }
 
@@ -163,7 +173,7 @@ impl Node4 {
 pub struct Bvh {
     /// The root's box, and its primitives when it is a leaf (else its children are `nodes[0]`).
     root: Option<Node>,
-    nodes: Vec<Node4>,
+    nodes: Vec<WideNode>,
 }
 
 const BINS: usize = 16;
@@ -222,7 +232,7 @@ impl Bvh {
             }
         }
         for n in &mut self.nodes {
-            for k in 0..4 {
+            for k in 0..WIDTH {
                 if n.count[k] != 0 && n.count[k] != INTERIOR {
                     n.child[k] = f(n.child[k], n.count[k]);
                 }
@@ -240,7 +250,7 @@ impl Bvh {
             }
         }
         for n in &self.nodes {
-            for k in 0..4 {
+            for k in 0..WIDTH {
                 if n.count[k] != 0 && n.count[k] != INTERIOR {
                     let b = Aabb {
                         min: Vec3::new(n.min[0][k], n.min[1][k], n.min[2][k]),
@@ -262,12 +272,12 @@ fn node_box(n: &Node) -> Aabb {
 }
 
 /// Collapses the binary subtree at slot `s` (an interior node: first child next, second at
-/// `index`) into 4-wide nodes: starting from its two children, the interior child with the
-/// largest surface area is replaced by its own two children until there are four. Returns the
+/// `index`) into wide nodes: starting from its two children, the interior child with the
+/// largest surface area is replaced by its own two children until there are [`WIDTH`]. Returns the
 /// index of the node made; children are laid out after their parent, depth first.
-fn collapse(slots: &[Node], s: usize, out: &mut Vec<Node4>) -> u32 {
+fn collapse(slots: &[Node], s: usize, out: &mut Vec<WideNode>) -> u32 {
     let mut kids: Vec<usize> = vec![s + 1, slots[s].index as usize];
-    while kids.len() < 4 {
+    while kids.len() < WIDTH {
         let area = |k: usize| half_area(&node_box(&slots[k]));
         let widest = kids
             .iter()
@@ -279,8 +289,8 @@ fn collapse(slots: &[Node], s: usize, out: &mut Vec<Node4>) -> u32 {
         kids.push(slots[k].index as usize);
     }
     let at = out.len();
-    out.push(Node4::EMPTY);
-    let mut node = Node4::EMPTY;
+    out.push(WideNode::EMPTY);
+    let mut node = WideNode::EMPTY;
     for (c, &k) in kids.iter().enumerate() {
         let n = &slots[k];
         for a in 0..3 {
@@ -304,14 +314,14 @@ impl Bvh {
         self.root.is_none()
     }
 
-    /// Number of 4-wide nodes (plus the root's box).
+    /// Number of wide nodes (plus the root's box).
     pub fn node_count(&self) -> usize {
         self.root.map_or(0, |_| 1 + self.nodes.len())
     }
 
     /// Bytes held by the nodes.
     pub fn bytes(&self) -> usize {
-        std::mem::size_of::<Node>() + self.nodes.len() * std::mem::size_of::<Node4>()
+        std::mem::size_of::<Node>() + self.nodes.len() * std::mem::size_of::<WideNode>()
     }
 
     /// The box around everything.
@@ -389,11 +399,12 @@ impl Bvh {
         let mut stack = Stack::<(u32, f32)>::new();
         loop {
             let n = &self.nodes[cur];
-            let (mask, near) = ray.hits4(n, t_max);
-            // the children hit, nearest first (insertion sort of at most four)
-            let mut order = [(0f32, 0usize); 4];
+            let (mask, near) = ray.hits(n, t_max);
+            // the children hit, nearest first (insertion sort)
+            let mut order = [(0f32, 0usize); WIDTH];
             let mut m = 0;
-            for k in 0..4 {
+            #[allow(clippy::needless_range_loop)] // (a fixed-length loop the compiler unrolls)
+            for k in 0..WIDTH {
                 if mask & (1 << k) != 0 {
                     let d = near[k];
                     let mut j = m;
@@ -406,7 +417,7 @@ impl Bvh {
                 }
             }
             let mut next: Option<usize> = None;
-            let mut pending = [(0u32, 0f32); 4];
+            let mut pending = [(0u32, 0f32); WIDTH];
             let mut np = 0;
             for &(d, k) in &order[..m] {
                 if d > t_max {
@@ -464,12 +475,13 @@ impl Bvh {
         let mut stack = Stack::<u32>::new();
         loop {
             let n = &self.nodes[cur];
-            let (mask, _) = ray.hits4(n, t_max);
+            let (mask, _) = ray.hits(n, t_max);
             let mut next = None;
-            for k in 0..4 {
-                if mask & (1 << k) == 0 {
-                    continue;
-                }
+            // the children hit, lowest slot first
+            let mut m = mask;
+            while m != 0 {
+                let k = m.trailing_zeros() as usize;
+                m &= m - 1;
                 if n.count[k] != INTERIOR {
                     if leaf(n.child[k], n.count[k], t_max) {
                         return true;
@@ -753,9 +765,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn wide_nodes_are_two_cache_lines() {
-        assert_eq!(std::mem::size_of::<Node4>(), 128);
-        assert_eq!(std::mem::align_of::<Node4>(), 64);
+    fn wide_nodes_are_whole_cache_lines() {
+        assert_eq!(std::mem::size_of::<WideNode>(), 32 * WIDTH);
+        assert_eq!(std::mem::align_of::<WideNode>(), 64);
     }
 
     fn boxes(n: usize) -> Vec<Aabb> {
