@@ -276,18 +276,23 @@ fn node_box(n: &Node) -> Aabb {
 /// largest surface area is replaced by its own two children until there are [`WIDTH`]. Returns the
 /// index of the node made; children are laid out after their parent, depth first.
 fn collapse(slots: &[Node], s: usize, out: &mut Vec<WideNode>) -> u32 {
-    let mut kids: Vec<usize> = vec![s + 1, slots[s].index as usize];
-    while kids.len() < WIDTH {
+    // (a fixed array: no allocation per node)
+    let mut kids = [0usize; WIDTH];
+    (kids[0], kids[1]) = (s + 1, slots[s].index as usize);
+    let mut len = 2;
+    while len < WIDTH {
         let area = |k: usize| half_area(&node_box(&slots[k]));
-        let widest = kids
+        let widest = kids[..len]
             .iter()
             .enumerate()
             .filter(|(_, &k)| !slots[k].is_leaf())
             .max_by(|a, b| area(*a.1).total_cmp(&area(*b.1)));
         let Some((i, &k)) = widest else { break };
         kids[i] = k + 1;
-        kids.push(slots[k].index as usize);
+        kids[len] = slots[k].index as usize;
+        len += 1;
     }
+    let kids = &kids[..len];
     let at = out.len();
     out.push(WideNode::EMPTY);
     let mut node = WideNode::EMPTY;

@@ -12,7 +12,7 @@ use crate::camera::Camera;
 use crate::light::Light;
 use crate::material::Material;
 use crate::math::{Aabb, Color, Ray, Transform, Vec2, Vec3};
-use crate::shape::{Candidate, LocalHit, Shape};
+use crate::shape::{moller_trumbore_edges, Candidate, LocalHit, Shape};
 
 /// A shape placed in the world with a material.
 #[derive(Clone, Debug, PartialEq)]
@@ -331,6 +331,34 @@ struct SceneAccel {
     lights: LightPower,
     /// Whether any material lets shadow feelers through (else any hit blocks them).
     transmit_shadows: bool,
+    /// For each object in BVH order that is a single triangle in world coordinates (not moving):
+    /// its corner and edges, tested in the leaf without going through the object.
+    triangles: Vec<Option<[Vec3; 3]>>,
+}
+
+impl SceneAccel {
+    /// The object at BVH position `k` and its hit, if any: a world-space triangle directly (the
+    /// same arithmetic as [`crate::shape::Triangle::hit`], so the same bits), else the object.
+    #[inline]
+    fn hit(&self, objects: &[Object], k: u32, ray: &Ray, t_max: f32) -> Option<(u32, Candidate)> {
+        let i = self.order[k as usize];
+        let c = match &self.triangles[k as usize] {
+            Some([a, e1, e2]) => {
+                let (t, u, v) = moller_trumbore_edges(ray, *a, *e1, *e2, t_max)?;
+                Candidate { t, u, v, part: 0 }
+            }
+            None => objects[i as usize].hit(ray, t_max)?,
+        };
+        Some((i, c))
+    }
+
+    #[inline]
+    fn occluded(&self, objects: &[Object], k: u32, ray: &Ray, t_max: f32) -> bool {
+        match &self.triangles[k as usize] {
+            Some([a, e1, e2]) => moller_trumbore_edges(ray, *a, *e1, *e2, t_max).is_some(),
+            None => objects[self.order[k as usize] as usize].occluded(ray, t_max),
+        }
+    }
 }
 
 /// The area lights with the probability of choosing each, in proportion to its power
@@ -470,7 +498,18 @@ impl Scene {
             ..BuildOptions::default()
         };
         let (bvh, order) = Bvh::build(&boxes, options);
+        let triangles = order
+            .iter()
+            .map(|&i| {
+                let o = &self.objects[i as usize];
+                match (&o.shape, &o.transform, &o.transform_end) {
+                    (Shape::Triangle(t), None, None) => Some([t.a, t.b - t.a, t.c - t.a]),
+                    _ => None,
+                }
+            })
+            .collect();
         self.accel = SceneAccel {
+            triangles,
             bvh,
             order,
             unbounded,
@@ -522,8 +561,7 @@ impl Scene {
         } else {
             let inv = RayInv::new(ray);
             self.accel.bvh.closest(&inv, t_best, |k, t_max| {
-                let i = self.accel.order[k as usize];
-                let c = self.objects[i as usize].hit(ray, t_max)?;
+                let (i, c) = self.accel.hit(&self.objects, k, ray, t_max)?;
                 best = Some((i, c));
                 Some(c.t)
             });
@@ -561,7 +599,7 @@ impl Scene {
                             .any(|&i| self.objects[i as usize].occluded(ray, t_max))
                     } else {
                         self.accel.bvh.any(&RayInv::new(ray), t_max, |k, t_max| {
-                            self.objects[self.accel.order[k as usize] as usize].occluded(ray, t_max)
+                            self.accel.occluded(&self.objects, k, ray, t_max)
                         })
                     }
             }

@@ -21,7 +21,7 @@ pub use plane::Plane;
 pub use polygon::Polygon;
 pub use quad::Quad;
 pub use sphere::Sphere;
-pub use triangle::Triangle;
+pub use triangle::{moller_trumbore_edges, Triangle};
 
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 use std::sync::Arc;
