@@ -232,7 +232,7 @@ static DIM_KEYS: [u64; STRATIFIED_DIMS as usize] = {
 };
 
 /// Dimension pairs below this are stratified (or Sobol); the rest are independent.
-pub const STRATIFIED_DIMS: u32 = 40;
+pub const STRATIFIED_DIMS: u32 = 24;
 
 /// Which sample pattern to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -375,7 +375,7 @@ mod tests {
     fn fast_sobol_equals_its_definition() {
         // owen(index) -> the two Sobol dimensions -> owen of each, as Burley writes it
         for index in [0u32, 1, 2, 7, 63, 64, 1000, 65535, 1 << 20, u32::MAX] {
-            for dim in [0u32, 1, 5, 39] {
+            for dim in [0u32, 1, 5, STRATIFIED_DIMS - 1] {
                 let s = sample(SamplerKind::Sobol, index, 64);
                 let h = s.bits(u32::MAX, dim);
                 assert_eq!(h, s.dim_bits(dim));
