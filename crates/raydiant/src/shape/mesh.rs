@@ -174,10 +174,11 @@ impl Mesh {
         }
         let degenerate = indices.len() - kept.len();
         // SAH in units of four-triangle block tests, a node test costing about one block:
-        // leaves up to 12 (three blocks). Measured on the bunny and the dragon against leaves
-        // of 8 single triangles: ~50 instead of ~72 bytes per triangle, and faster.
+        // leaves up to 8 (two blocks). Measured on the bunny and the dragon against leaves of 8
+        // single triangles: ~53 instead of ~72 bytes per triangle, and faster; leaves of 12
+        // and traversal costs 0.5 and 1.5 were no better.
         let opt = BuildOptions {
-            max_leaf: 12,
+            max_leaf: 8,
             traversal_cost: 1.0,
             block: LANES as usize,
             ..BuildOptions::default()
