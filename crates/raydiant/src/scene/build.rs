@@ -627,9 +627,14 @@ impl Cx<'_> {
                 .collect()
         };
         for (start, m) in &d.material {
-            // depth-first from each material, with the chain of names that led here
+            // depth-first from each material, with the chain of names that led here; each
+            // material is entered once (a blend of blends would otherwise be walked exponentially)
+            let mut seen = std::collections::HashSet::new();
             let mut stack: Vec<(String, Vec<String>)> = vec![(start.clone(), vec![start.clone()])];
             while let Some((name, chain)) = stack.pop() {
+                if !seen.insert(name.clone()) {
+                    continue;
+                }
                 let Some(md) = d.material.get(&name) else {
                     continue;
                 };
