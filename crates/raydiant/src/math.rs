@@ -97,13 +97,29 @@ pub fn concentric_disk(u: f32, v: f32) -> (f32, f32) {
     if a == 0.0 && b == 0.0 {
         return (0.0, 0.0);
     }
-    let q = std::f32::consts::FRAC_PI_4;
-    let (r, phi) = if a.abs() > b.abs() {
-        (a, q * (b / a))
+    // phi = pi/4 b / a, or pi/2 - pi/4 a / b: an angle within pi/4 of an axis, chosen without a
+    // branch (which half a sample falls in is a coin toss the branch predictor loses), and its
+    // cosine and sine by short polynomials
+    let first = a.abs() > b.abs();
+    let (r, ratio) = if first { (a, b / a) } else { (b, a / b) };
+    let (s, c) = sin_cos_quarter(std::f32::consts::FRAC_PI_4 * ratio);
+    if first {
+        (r * c, r * s)
     } else {
-        (b, 2.0 * q - q * (a / b))
-    };
-    (r * phi.cos(), r * phi.sin())
+        (r * s, r * c)
+    }
+}
+
+/// `(sin x, cos x)` for `|x| <= pi / 4` by their Taylor series to `x^7` and `x^8` (the first
+/// terms left out are below 3.2e-7 and 2.5e-8 there), for sampling.
+#[inline]
+pub fn sin_cos_quarter(x: f32) -> (f32, f32) {
+    let x2 = x * x;
+    let s = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));
+    let c = 1.0
+        - x2 * 0.5
+            * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0))));
+    (s, c)
 }
 
 /// An axis-aligned bounding box.
@@ -264,6 +280,18 @@ impl Transform {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quarter_sin_cos_matches_libm() {
+        for i in 0..=1000 {
+            let x = (i as f32 / 500.0 - 1.0) * std::f32::consts::FRAC_PI_4;
+            let (s, c) = sin_cos_quarter(x);
+            assert!(
+                (s - x.sin()).abs() < 4e-7 && (c - x.cos()).abs() < 2e-7,
+                "{x}"
+            );
+        }
+    }
 
     fn unit(x: f32, y: f32, z: f32) -> Vec3 {
         Vec3::new(x, y, z).normalize()
