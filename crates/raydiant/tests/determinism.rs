@@ -6,10 +6,7 @@ mod common;
 #[test]
 fn same_bytes_on_one_thread_and_four() {
     for name in ["whitted.toml", "shapes.toml"] {
-        let mut scene = common::scene(name);
-        scene.settings.width = 96;
-        scene.settings.height = 64;
-        scene.settings.spp = 4;
+        let scene = common::scene_at(name, 96, 64, 4);
         let one = common::render_rgb8(&scene, 1, 16);
         let four = common::render_rgb8(&scene, 4, 16);
         let odd_tiles = common::render_rgb8(&scene, 4, 7);
@@ -20,10 +17,7 @@ fn same_bytes_on_one_thread_and_four() {
 
 #[test]
 fn seed_changes_the_samples_not_the_picture() {
-    let mut scene = common::scene("whitted.toml");
-    scene.settings.width = 64;
-    scene.settings.height = 48;
-    scene.settings.spp = 4;
+    let mut scene = common::scene_at("whitted.toml", 64, 48, 4);
     let a = common::render_rgb8(&scene, 2, 16);
     scene.settings.seed = 99;
     let b = common::render_rgb8(&scene, 2, 16);
@@ -40,10 +34,7 @@ fn seed_changes_the_samples_not_the_picture() {
 fn splatted_filter_is_the_same_on_any_number_of_threads() {
     // a tent of radius 1 splats each sample over its neighbours, across tile borders: tiles are
     // gathered in their fixed order, so the thread count cannot change a bit of the result
-    let mut scene = common::scene("cornell-box.toml");
-    scene.settings.width = 40;
-    scene.settings.height = 24;
-    scene.settings.spp = 4;
+    let scene = common::scene_at("cornell-box.toml", 40, 24, 4);
     assert!(scene.settings.filter.radius() > 0.5);
     let render = |threads, tile_size| {
         let opts = raydiant::RenderOptions {

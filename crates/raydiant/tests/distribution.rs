@@ -138,10 +138,7 @@ fn stochastic_scenes_are_the_same_bytes_on_any_threads_and_tiles() {
         "motion-blur.toml",
         "glossy.toml",
     ] {
-        let mut scene = common::scene(name);
-        scene.settings.width = 48;
-        scene.settings.height = 32;
-        scene.settings.spp = 4;
+        let mut scene = common::scene_at(name, 48, 32, 4);
         let one = common::render_rgb8(&scene, 1, 16);
         assert!(
             one == common::render_rgb8(&scene, 3, 16),

@@ -364,10 +364,7 @@ fn cornell_box_matches_the_reference() {
     // the RMSE (leaving out the light) below a bound that noise at 256 spp stays under. Checked by
     // breaking the renderer on purpose: counting emitters hit by BSDF rays at full weight (no MIS)
     // gives a red mean 59% high, a Lambertian lobe 20% too dark gives 20% low; both fail here.
-    let mut s = common::scene("cornell-box.toml");
-    s.settings.width = 32;
-    s.settings.height = 32;
-    s.settings.spp = 256;
+    let mut s = common::scene_at("cornell-box.toml", 32, 32, 256);
     s.settings.filter = raydiant::film::Filter::Box { radius: 0.5 }; // as the reference's box downsampling
     let img = raydiant::render(&s, &RenderOptions::default(), None)
         .unwrap()
@@ -485,10 +482,7 @@ fn splatting_the_filter_lowers_the_noise() {
         &common::root().join("crates/raydiant/tests/data/cornell-32.exr"),
     )
     .unwrap();
-    let mut s = common::scene("cornell-box.toml");
-    s.settings.width = 32;
-    s.settings.height = 32;
-    s.settings.spp = 16;
+    let mut s = common::scene_at("cornell-box.toml", 32, 32, 16);
     s.settings.sampler = raydiant::sampler::SamplerKind::Independent;
     let noise = |mode: FilterMode| {
         let mut s = s.clone();

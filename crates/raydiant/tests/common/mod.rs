@@ -13,6 +13,15 @@ pub fn scene(name: &str) -> Scene {
     raydiant::load_scene(&root().join("scenes").join(name)).expect("example scene loads")
 }
 
+/// An example scene at another resolution and number of samples.
+pub fn scene_at(name: &str, width: u32, height: u32, spp: u32) -> Scene {
+    let mut s = scene(name);
+    s.settings.width = width;
+    s.settings.height = height;
+    s.settings.spp = spp;
+    s
+}
+
 pub fn render_rgb8(scene: &Scene, threads: usize, tile_size: u32) -> Vec<u8> {
     let opts = RenderOptions {
         threads: Some(threads),
