@@ -23,7 +23,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene file to an image (PNG or PPM, by the output's extension).
+    /// Render a scene file to an image (PNG, PPM, OpenEXR or Radiance HDR, by the output's extension).
     Render {
         /// The scene file (TOML).
         scene: PathBuf,
