@@ -85,8 +85,8 @@ pub fn render(
         IntegratorKind::Whitted => &whitted,
         IntegratorKind::Path => &path,
     };
-    let filter = s.filter.sampler();
-    let splat = s.filter_mode == FilterMode::Splat;
+    // (the filter's sampling table only when samples are drawn from it)
+    let filter = (s.filter_mode == FilterMode::Importance).then(|| s.filter.sampler());
     let ts = options.tile_size;
     let tiles_x = w.div_ceil(ts);
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(ts))
@@ -100,10 +100,9 @@ pub fn render(
         tiles
             .par_iter()
             .map(|&(x0, y0)| {
-                let tile = if splat {
-                    splat_tile(scene, integrator, x0, y0, ts)
-                } else {
-                    render_tile(scene, integrator, &filter, x0, y0, ts)
+                let tile = match &filter {
+                    None => splat_tile(scene, integrator, x0, y0, ts),
+                    Some(f) => render_tile(scene, integrator, f, x0, y0, ts),
                 };
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(p) = progress {

@@ -320,15 +320,14 @@ impl SampleRef {
         } else {
             SamplerKind::Independent
         };
-        // one hash per dimension pair and pixel, shared by all the pixel's samples (needed by
-        // the stratified kinds only)
-        if kind == SamplerKind::Independent {
-            let j = self.bits(self.index, dim);
-            return (to_unit(j as u32), to_unit((j >> 32) as u32));
-        }
-        let h = self.dim_bits(dim);
+        // the stratified kinds share one hash per dimension pair and pixel over the pixel's samples
         match kind {
+            SamplerKind::Independent => {
+                let j = self.bits(self.index, dim);
+                (to_unit(j as u32), to_unit((j >> 32) as u32))
+            }
             SamplerKind::Stratified => {
+                let h = self.dim_bits(dim);
                 let k = (self.spp as f32).sqrt().ceil() as u32;
                 let cells = k * k;
                 let i = permute(self.index % cells, cells, h as u32);
@@ -337,8 +336,8 @@ impl SampleRef {
                 let (jx, jy) = (to_unit(j as u32), to_unit((j >> 32) as u32));
                 ((cx as f32 + jx) / k as f32, (cy as f32 + jy) / k as f32)
             }
-            SamplerKind::Independent => unreachable!("returned above"),
             SamplerKind::Sobol => {
+                let h = self.dim_bits(dim);
                 // the sample's index, shuffled by Owen scrambling: i = owen(index)
                 let i = laine_karras(self.index.reverse_bits(), h as u32).reverse_bits();
                 // dimension 0 is the van der Corput sequence rev(i), so its scrambling

@@ -36,6 +36,21 @@ fn rays() -> impl Strategy<Value = Vec<([f32; 3], [f32; 3])>> {
     prop::collection::vec((v3().prop_map(|o| o.map(|x| x * 2.0)), v3()), 64)
 }
 
+/// The rays as unit-direction rays, leaving out near-zero directions.
+fn unit_rays(rays: Vec<([f32; 3], [f32; 3])>) -> impl Iterator<Item = Ray> {
+    rays.into_iter().filter_map(|(o, d)| {
+        let d = Vec3::from(d);
+        (d.length() >= 1e-3).then(|| Ray::new(Vec3::from(o), d.normalize()))
+    })
+}
+
+/// The nearest `t` over every triangle, by testing them all.
+fn brute_force(tris: &[Triangle], ray: &Ray) -> Option<f32> {
+    tris.iter()
+        .filter_map(|t| t.hit(ray, f32::INFINITY).map(|c| c.t))
+        .min_by(f32::total_cmp)
+}
+
 fn triangles(d: &MeshData) -> Vec<Triangle> {
     d.indices
         .iter()
@@ -53,14 +68,8 @@ proptest! {
     fn closest_hit_equals_brute_force(data in soup(), rays in rays()) {
         let tris = triangles(&data);
         let mesh = Mesh::new(data);
-        for (o, d) in rays {
-            let d = Vec3::from(d);
-            if d.length() < 1e-3 { continue; }
-            let ray = Ray::new(Vec3::from(o), d.normalize());
-            let brute = tris
-                .iter()
-                .filter_map(|t| t.hit(&ray, f32::INFINITY).map(|c| c.t))
-                .min_by(f32::total_cmp);
+        for ray in unit_rays(rays) {
+            let brute = brute_force(&tris, &ray);
             let got = mesh.hit(&ray, f32::INFINITY).map(|c| c.t);
             prop_assert_eq!(brute, got);
             // any-hit agrees with closest-hit about occlusion, before and beyond the hit
@@ -92,14 +101,8 @@ proptest! {
             world.extend(tris.iter().map(|x| Triangle::new(tr.point(x.a), tr.point(x.b), tr.point(x.c))));
         }
         scene.commit();
-        for (o, d) in rays {
-            let d = Vec3::from(d);
-            if d.length() < 1e-3 { continue; }
-            let ray = Ray::new(Vec3::from(o), d.normalize());
-            let brute = world
-                .iter()
-                .filter_map(|t| t.hit(&ray, f32::INFINITY).map(|c| c.t))
-                .min_by(f32::total_cmp);
+        for ray in unit_rays(rays) {
+            let brute = brute_force(&world, &ray);
             let got = scene.intersect(&ray, f32::INFINITY).map(|h| h.t);
             match (brute, got) {
                 (None, None) => {}

@@ -241,8 +241,7 @@ impl Bvh {
     }
 
     /// Every leaf: (first primitive, count, box).
-    #[cfg(test)]
-    fn leaves(&self) -> Vec<(u32, u32, Aabb)> {
+    pub fn leaves(&self) -> Vec<(u32, u32, Aabb)> {
         let mut out = Vec::new();
         if let Some(r) = &self.root {
             if r.is_leaf() {

@@ -185,6 +185,15 @@ pub struct LightSample {
     pub li: Color,
 }
 
+/// From `p` toward a light at `position`: the unit direction, the distance and its square.
+#[inline]
+fn toward(position: Vec3, p: Vec3) -> (Vec3, f32, f32) {
+    let v = position - p;
+    let d2 = v.length_squared();
+    let dist = d2.sqrt();
+    (v / dist, dist, d2)
+}
+
 impl Light {
     /// The light arriving at `p`, or `None` where it gives none (outside a spot's cone).
     #[inline]
@@ -196,11 +205,9 @@ impl Light {
                 falloff,
                 ..
             } => {
-                let v = *position - p;
-                let d2 = v.length_squared();
-                let dist = d2.sqrt();
+                let (wi, dist, d2) = toward(*position, p);
                 Some(LightSample {
-                    wi: v / dist,
+                    wi,
                     dist,
                     li: falloff.apply(*intensity, d2),
                 })
@@ -218,10 +225,7 @@ impl Light {
                 cos_outer,
                 cos_inner,
             } => {
-                let v = *position - p;
-                let d2 = v.length_squared();
-                let dist = d2.sqrt();
-                let wi = v / dist;
+                let (wi, dist, d2) = toward(*position, p);
                 let cos = -wi.dot(*axis);
                 if cos <= *cos_outer {
                     return None;

@@ -1,6 +1,7 @@
 //! The physically based reading of the classic (Phong / Whitted) material, so that scenes written
 //! for the lecture's ray tracer render under the path tracer too.
 
+use super::microfacet::Frame;
 use super::{fresnel_dielectric, phong_direction, roughness_to_exponent, BsdfSample, Material};
 use crate::math::{Color, Vec3};
 
@@ -128,20 +129,13 @@ impl ClassicBsdf {
             if pdf <= 0.0 || cos <= 0.0 {
                 return None;
             }
-            Some(BsdfSample {
-                wi,
-                weight: self.eval(wo, wi) * (cos / pdf),
-                pdf,
-                delta: false,
-                eta: 1.0,
-            })
+            Some(BsdfSample::smooth(wi, self.eval(wo, wi) * (cos / pdf), pdf))
         };
         match lobe {
             0 => {
                 // cosine-weighted hemisphere
                 let l = super::diffuse::sample_cosine(u);
-                let (t, b) = crate::math::orthonormal_basis(self.n);
-                smooth((t * l.x + b * l.y + self.n * l.z).normalize())
+                smooth(Frame::new(self.n).world(l).normalize())
             }
             1 => smooth(phong_direction(
                 crate::math::reflect(-wo, self.n),

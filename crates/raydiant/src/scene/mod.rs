@@ -370,7 +370,8 @@ pub struct LightPower {
     cdf: crate::sampler::Cdf,
     prob: Vec<f32>,
     /// For each object, the position in `light` of its area light, if it is one.
-    by_object: std::collections::HashMap<u32, usize>,
+    /// (indexed by object: an emitter hit looks it up, so no hashing)
+    by_object: Vec<Option<u32>>,
     /// Probability of sampling the environment instead of an area light.
     pub env_prob: f32,
 }
@@ -395,7 +396,11 @@ impl LightPower {
                 ..
             } = l
             {
-                out.by_object.insert(*object, out.light.len());
+                let o = *object as usize;
+                if out.by_object.len() <= o {
+                    out.by_object.resize(o + 1, None);
+                }
+                out.by_object[o] = Some(out.light.len() as u32);
                 out.light.push(i);
                 power.push(crate::material::luminance(*radiance).max(1e-6) * emitter.area());
             }
@@ -449,7 +454,11 @@ impl LightPower {
 
     /// Which area light (as a position for `pdf`) an object is.
     pub fn index_of(&self, object: u32) -> Option<usize> {
-        self.by_object.get(&object).copied()
+        self.by_object
+            .get(object as usize)
+            .copied()
+            .flatten()
+            .map(|k| k as usize)
     }
 
     /// The pdf (solid angle, choice included) with which light sampling from `from` would have

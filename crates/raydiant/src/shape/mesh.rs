@@ -95,6 +95,15 @@ impl Ray4 {
     }
 }
 
+/// A per-triangle array in stored order from one indexed by input triangle (`original` maps
+/// the first to the second), `pad` in the empty lanes.
+fn per_slot<T: Copy>(original: &[u32], pad: T, f: impl Fn(usize) -> T) -> Vec<T> {
+    original
+        .iter()
+        .map(|&t| if t == PADDING { pad } else { f(t as usize) })
+        .collect()
+}
+
 /// Triangles per block.
 const LANES: u32 = 4;
 /// A `original` entry for a block's empty lane.
@@ -186,11 +195,7 @@ impl Mesh {
         let (mut bvh, order) = Bvh::build(&boxes, opt);
         // Each leaf's triangles go into blocks of four of their own: a leaf's `first` becomes its
         // first block, and the stored order gains empty lanes.
-        let mut leaves = Vec::new();
-        bvh.map_leaves(|first, count| {
-            leaves.push((first, count));
-            first
-        });
+        let mut leaves: Vec<(u32, u32)> = bvh.leaves().iter().map(|&(f, c, _)| (f, c)).collect();
         leaves.sort_unstable();
         let mut original = Vec::with_capacity(order.len() + order.len() / 2);
         let mut block_of = Vec::with_capacity(leaves.len());
@@ -216,31 +221,18 @@ impl Mesh {
                 tris[i / LANES as usize].set(i % LANES as usize, a, b - a, c - a);
             }
         }
-        let slot = |t: u32, f: &dyn Fn(u32) -> [u32; 3]| if t == PADDING { [0; 3] } else { f(t) };
         let keep_indices = !normals.is_empty() || !uvs.is_empty();
         Mesh {
             tris,
             indices: if keep_indices {
-                original
-                    .iter()
-                    .map(|&t| slot(t, &|t| indices[t as usize]))
-                    .collect()
+                per_slot(&original, [0; 3], |t| indices[t])
             } else {
                 Vec::new()
             },
             normals,
             uvs,
             materials: if per_tri_material {
-                original
-                    .iter()
-                    .map(|&t| {
-                        if t == PADDING {
-                            0
-                        } else {
-                            materials[t as usize]
-                        }
-                    })
-                    .collect()
+                per_slot(&original, 0, |t| materials[t])
             } else {
                 Vec::new()
             },
