@@ -400,7 +400,8 @@ impl Bvh {
         let Some(mut cur) = start else {
             return found;
         };
-        let mut stack = Stack::<(u32, f32)>::new();
+        let mut buffer = std::mem::MaybeUninit::uninit();
+        let mut stack = Stack::<(u32, f32)>::new(&mut buffer);
         loop {
             let n = &self.nodes[cur];
             let (mask, near) = ray.hits(n, t_max);
@@ -476,7 +477,8 @@ impl Bvh {
         let Some(mut cur) = start else {
             return hit;
         };
-        let mut stack = Stack::<u32>::new();
+        let mut buffer = std::mem::MaybeUninit::uninit();
+        let mut stack = Stack::<u32>::new(&mut buffer);
         loop {
             let n = &self.nodes[cur];
             let (mask, _) = ray.hits(n, t_max);
@@ -507,19 +509,21 @@ impl Bvh {
     }
 }
 
-/// A traversal stack: `STACK` entries inline (no allocation per ray), then the heap. The inline
-/// entries start uninitialised: zeroing 512 bytes per ray cost 2% of a path tracer's time.
-struct Stack<T: Copy> {
-    inline: [std::mem::MaybeUninit<T>; STACK],
+/// A traversal stack: `STACK` entries in a buffer on the caller's stack (no allocation per
+/// ray), then the heap. The buffer is a separate local left uninitialised: zeroing 512 bytes per
+/// ray cost 2% of a path tracer's time, and inside one struct with the zeroed fields LLVM merged
+/// it into their memset.
+struct Stack<'a, T: Copy> {
+    inline: &'a mut std::mem::MaybeUninit<[T; STACK]>,
     len: usize,
     spill: Vec<T>,
 }
 
-impl<T: Copy> Stack<T> {
-    #[inline]
-    fn new() -> Stack<T> {
+impl<'a, T: Copy> Stack<'a, T> {
+    #[inline(always)]
+    fn new(inline: &'a mut std::mem::MaybeUninit<[T; STACK]>) -> Stack<'a, T> {
         Stack {
-            inline: [std::mem::MaybeUninit::uninit(); STACK],
+            inline,
             len: 0,
             spill: Vec::new(),
         }
@@ -528,7 +532,8 @@ impl<T: Copy> Stack<T> {
     #[inline]
     fn push(&mut self, v: T) {
         if self.len < STACK {
-            self.inline[self.len] = std::mem::MaybeUninit::new(v);
+            // SAFETY: `len < STACK`, so the write stays inside the buffer
+            unsafe { self.inline.as_mut_ptr().cast::<T>().add(self.len).write(v) };
             self.len += 1;
         } else {
             self.spill.push(v);
@@ -545,7 +550,7 @@ impl<T: Copy> Stack<T> {
         }
         self.len -= 1;
         // SAFETY: entries below `len` were written by `push`, and `len` only grows there
-        Some(unsafe { self.inline[self.len].assume_init() })
+        Some(unsafe { self.inline.as_ptr().cast::<T>().add(self.len).read() })
     }
 }
 
@@ -813,7 +818,8 @@ mod tests {
 
     #[test]
     fn stack_spills_instead_of_overflowing() {
-        let mut st = Stack::<u32>::new();
+        let mut buffer = std::mem::MaybeUninit::uninit();
+        let mut st = Stack::<u32>::new(&mut buffer);
         for i in 0..(3 * STACK as u32) {
             st.push(i);
         }
