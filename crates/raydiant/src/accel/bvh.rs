@@ -49,7 +49,12 @@ impl Node {
 pub struct RayInv {
     o: [Vec4; 3],
     inv: [Vec4; 3],
-    neg: [bool; 3],
+    /// Per axis, where in a node's bounds (as [`WideNode::bounds`] lays them out) the slab the
+    /// ray enters first starts, and the one it leaves by: the `min` row for a ray running
+    /// forward along the axis, the `max` row for one running backwards. Loading from these
+    /// offsets needs no branch or blend per node.
+    entry: [usize; 3],
+    exit: [usize; 3],
     /// False for a ray with a NaN or infinite component: it hits nothing.
     pub valid: bool,
 }
@@ -64,11 +69,22 @@ impl RayInv {
                 x
             }
         };
+        // the sign bit, as `copysign` above sees it: -0.0 runs backwards too
+        // (arrays written out, not mapped: `array::map` is not always inlined)
+        let neg = [ray.d.x, ray.d.y, ray.d.z].map(f32::is_sign_negative);
+        let (min, max) = (|a: usize| a * WIDTH, |a: usize| (3 + a) * WIDTH);
+        let entry = |a: usize| if neg[a] { max(a) } else { min(a) };
+        let exit = |a: usize| if neg[a] { min(a) } else { max(a) };
+        let inv = |a: usize| Vec4::splat(1.0 / tiny(ray.d[a]));
         RayInv {
-            o: [ray.o.x, ray.o.y, ray.o.z].map(Vec4::splat),
-            inv: [ray.d.x, ray.d.y, ray.d.z].map(|d| Vec4::splat(1.0 / tiny(d))),
-            // the sign bit, as `copysign` above sees it: -0.0 runs backwards too
-            neg: [ray.d.x, ray.d.y, ray.d.z].map(f32::is_sign_negative),
+            o: [
+                Vec4::splat(ray.o.x),
+                Vec4::splat(ray.o.y),
+                Vec4::splat(ray.o.z),
+            ],
+            inv: [inv(0), inv(1), inv(2)],
+            entry: [entry(0), entry(1), entry(2)],
+            exit: [exit(0), exit(1), exit(2)],
             valid: ray.o.is_finite() && ray.d.is_finite() && ray.d != Vec3::ZERO,
         }
     }
@@ -79,39 +95,56 @@ impl RayInv {
     /// the largest entry, its exit the smallest exit. The exit is widened by `1 + 2 gamma_3`
     /// (pbrt's bound on the rounding of the three operations that make it), so that rounding never
     /// makes a ray that touches a box miss it.
-    #[inline]
+    #[inline(always)]
     fn hits(&self, n: &WideNode, t_max: f32) -> (u32, [f32; WIDTH]) {
         let mut mask = 0;
         let mut near = [0.0f32; WIDTH];
+        let b = n.bounds();
         // four children at a time
         for g in 0..WIDTH / 4 {
-            let slab = |a: usize| {
-                let lo = (Vec4::from_slice(&n.min[a][4 * g..]) - self.o[a]) * self.inv[a];
-                let hi = (Vec4::from_slice(&n.max[a][4 * g..]) - self.o[a]) * self.inv[a];
-                if self.neg[a] {
-                    (hi, lo)
-                } else {
-                    (lo, hi)
-                }
+            let at = |k: usize| {
+                let k = k + 4 * g;
+                assert!(k + 4 <= b.len()); // (offsets are row starts: the compiler drops this)
+                                           // SAFETY: the four floats from `k` lie inside `b`, as just asserted
+                Vec4::from_array(unsafe { b.as_ptr().add(k).cast::<[f32; 4]>().read() })
             };
-            let ((x0, x1), (y0, y1), (z0, z1)) = (slab(0), slab(1), slab(2));
-            let n4 = x0.max(y0).max(z0).max(Vec4::ZERO);
-            let f4 = (x1.min(y1).min(z1) * (1.0 + 2.0 * GAMMA3)).min(Vec4::splat(t_max));
-            mask |= n4.cmple(f4).bitmask() << (4 * g);
+            let (e, x) = (&self.entry, &self.exit);
+            let (m4, n4) = self.slabs(
+                [at(e[0]), at(e[1]), at(e[2])],
+                [at(x[0]), at(x[1]), at(x[2])],
+                Vec4::splat(t_max),
+            );
+            mask |= m4 << (4 * g);
             n4.write_to_slice(&mut near[4 * g..]);
         }
         (mask, near)
     }
 
+    /// The slab test of four boxes, given per axis the planes the ray enters and leaves by.
+    #[inline(always)]
+    fn slabs(&self, entry: [Vec4; 3], exit: [Vec4; 3], t_max: Vec4) -> (u32, Vec4) {
+        let slab = |a: usize| {
+            (
+                (entry[a] - self.o[a]) * self.inv[a],
+                (exit[a] - self.o[a]) * self.inv[a],
+            )
+        };
+        let ((x0, x1), (y0, y1), (z0, z1)) = (slab(0), slab(1), slab(2));
+        let n4 = x0.max(y0).max(z0).max(Vec4::ZERO);
+        let f4 = (x1.min(y1).min(z1) * (1.0 + 2.0 * GAMMA3)).min(t_max);
+        (n4.cmple(f4).bitmask(), n4)
+    }
+
     /// The same test against one box (the root's).
     #[inline]
     fn hits_box(&self, b: &Aabb, t_max: f32) -> bool {
-        let mut n = WideNode::EMPTY;
-        for a in 0..3 {
-            n.min[a][0] = b.min[a];
-            n.max[a][0] = b.max[a];
-        }
-        self.hits(&n, t_max).0 & 1 != 0
+        // a node row's offset below 3 * WIDTH is a minimum
+        let plane =
+            |k: usize, a: usize| Vec4::splat(if k < 3 * WIDTH { b.min[a] } else { b.max[a] });
+        let (e, x) = (&self.entry, &self.exit);
+        let entry = [plane(e[0], 0), plane(e[1], 1), plane(e[2], 2)];
+        let exit = [plane(x[0], 0), plane(x[1], 1), plane(x[2], 2)];
+        self.slabs(entry, exit, Vec4::splat(t_max)).0 & 1 != 0
     }
 }
 
@@ -160,6 +193,15 @@ pub struct WideNode {
 }
 
 impl WideNode {
+    /// `min` and then `max` as one array: axis `a`'s minima at `a * WIDTH`, maxima at
+    /// `(3 + a) * WIDTH`.
+    #[inline]
+    fn bounds(&self) -> &[f32; 6 * WIDTH] {
+        // SAFETY: `min` and `max` are adjacent `[[f32; WIDTH]; 3]` fields of a `repr(C)`
+        // struct, so together they are `6 * WIDTH` consecutive f32s with no padding between
+        unsafe { &*(self as *const WideNode as *const [f32; 6 * WIDTH]) }
+    }
+
     const EMPTY: WideNode = WideNode {
         min: [[f32::INFINITY; WIDTH]; 3],
         max: [[f32::NEG_INFINITY; WIDTH]; 3],

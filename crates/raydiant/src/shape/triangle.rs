@@ -130,22 +130,16 @@ pub fn moller_trumbore_edges(
 ) -> Option<(f32, f32, f32)> {
     let p = ray.d.cross(e2);
     let det_m = p.dot(e1);
-    if det_m == 0.0 || !det_m.is_finite() {
-        return None;
-    }
     let f = 1.0 / det_m;
     let s = ray.o - a;
     let u = f * p.dot(s);
-    if !(0.0..=1.0).contains(&u) {
-        return None;
-    }
     let q = s.cross(e1);
     let v = f * q.dot(ray.d);
-    if v < 0.0 || u + v > 1.0 {
-        return None;
-    }
     let t = f * q.dot(e2);
-    (t > 0.0 && t < t_max).then_some((t, u, v))
+    // every test evaluated, then one branch: a ray's outcome at each test is unpredictable, and
+    // mispredicted early exits cost more than the arithmetic they skip (NaN fails every test)
+    let inside = (det_m != 0.0) & det_m.is_finite() & (u >= 0.0) & (u <= 1.0) & (v >= 0.0);
+    (inside & (u + v <= 1.0) & (t > 0.0) & (t < t_max)).then_some((t, u, v))
 }
 
 #[cfg(test)]
