@@ -254,14 +254,23 @@ pub struct SampleRef {
     pub seed: u64,
     pub x: u32,
     pub y: u32,
-    pub index: u32,
+    /// Which of the pixel's samples (set by [`SampleRef::with_index`], which keeps
+    /// `index_rev` in step).
+    index: u32,
     pub spp: u32,
     /// A hash of (seed, pixel), computed once: each dimension's numbers derive from it.
     pixel: u64,
+    /// `index.reverse_bits()`, once per sample rather than once per Sobol pair (x86 has no
+    /// instruction for it).
+    index_rev: u32,
+    /// `dim_hash(d)` of each stratified dimension, computed once per pixel: a pixel's samples
+    /// share them.
+    dims: [u64; STRATIFIED_DIMS as usize],
 }
 
 impl SampleRef {
     pub fn new(kind: SamplerKind, seed: u64, x: u32, y: u32, index: u32, spp: u32) -> SampleRef {
+        let pixel = mix(seed ^ mix((x as u64) << 32 | y as u64));
         SampleRef {
             kind,
             seed,
@@ -269,15 +278,24 @@ impl SampleRef {
             y,
             index,
             spp,
-            pixel: mix(seed ^ mix((x as u64) << 32 | y as u64)),
+            pixel,
+            index_rev: index.reverse_bits(),
+            dims: DIM_KEYS.map(|k| mix(pixel ^ k)),
         }
     }
 
-    /// Sample `index` of the same pixel (the pixel's hash is kept).
+    /// Sample `index` of the same pixel (the pixel's hashes are kept).
     #[inline]
     pub fn with_index(mut self, index: u32) -> SampleRef {
         self.index = index;
+        self.index_rev = index.reverse_bits();
         self
+    }
+
+    /// Which of the pixel's samples this is.
+    #[inline]
+    pub fn index(&self) -> u32 {
+        self.index
     }
 
     /// 64 random bits for (this pixel, `index`, `dim`).
@@ -286,12 +304,12 @@ impl SampleRef {
         mix(self.pixel ^ mix((index as u64) << 32 | dim as u64))
     }
 
-    /// `bits(u32::MAX, dim)`, the hash a dimension shares across a pixel's samples, with the inner
-    /// mix looked up for the first dimensions.
+    /// `bits(u32::MAX, dim)`, the hash a dimension shares across a pixel's samples, looked up
+    /// for the stratified dimensions.
     #[inline]
     fn dim_bits(&self, dim: u32) -> u64 {
-        match DIM_KEYS.get(dim as usize) {
-            Some(k) => mix(self.pixel ^ k),
+        match self.dims.get(dim as usize) {
+            Some(&h) => h,
             None => self.bits(u32::MAX, dim),
         }
     }
@@ -339,7 +357,7 @@ impl SampleRef {
             SamplerKind::Sobol => {
                 let h = self.dim_bits(dim);
                 // the sample's index, shuffled by Owen scrambling: i = owen(index)
-                let i = laine_karras(self.index.reverse_bits(), h as u32).reverse_bits();
+                let i = laine_karras(self.index_rev, h as u32).reverse_bits();
                 // dimension 0 is the van der Corput sequence rev(i), so its scrambling
                 // owen(rev(i)) = rev(LK(rev(rev(i)))) = rev(LK(i)); dimension 1 is M i, and the
                 // reversed table gives rev(M i) without reversing it
