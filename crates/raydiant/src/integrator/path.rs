@@ -6,7 +6,7 @@
 
 use super::{Integrator, Stats};
 use crate::light::Light;
-use crate::material::{luminance, Bsdf, ShadingPoint};
+use crate::material::{Bsdf, ShadingPoint};
 use crate::math::{offset_ray_origin, Color, Ray};
 use crate::sampler::SampleRef;
 use crate::scene::{Background, LightChoice, Scene};
@@ -199,9 +199,12 @@ impl Integrator for Path {
             // a refraction scales radiance by 1 / eta^2; undone for the roulette (pbrt's
             // etaScale), so that paths inside glass are not killed for it
             eta_scale *= bs.eta * bs.eta;
-            // Russian roulette: continue with probability q, and divide by it to stay unbiased
-            if depth >= 3 {
-                let q = (luminance(beta) * eta_scale).clamp(0.05, 1.0);
+            // Russian roulette from the second vertex on (pbrt-v4's rule): continue with
+            // probability q, the largest channel of the throughput, and divide by it to stay
+            // unbiased. (The largest channel, not the luminance: a path off the red wall carries
+            // red light that luminance would call dim and cut, at a high price in red noise.)
+            if depth >= 1 {
+                let q = (beta.max_element() * eta_scale).clamp(0.05, 1.0);
                 if sample.get1(dim(depth, 4)) >= q {
                     break;
                 }
