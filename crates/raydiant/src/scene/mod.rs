@@ -334,6 +334,9 @@ struct SceneAccel {
     /// For each object in BVH order that is a single triangle in world coordinates (not moving):
     /// its corner and edges, tested in the leaf without going through the object.
     triangles: Vec<Option<[Vec3; 3]>>,
+    /// For the same objects, when the triangle has no vertex normals or uv: its unit normal, so
+    /// that the hit's surface is written down here without going through the object.
+    flat_normals: Vec<Option<Vec3>>,
 }
 
 impl SceneAccel {
@@ -357,6 +360,27 @@ impl SceneAccel {
         match &self.triangles[k as usize] {
             Some([a, e1, e2]) => moller_trumbore_edges(ray, *a, *e1, *e2, t_max).is_some(),
             None => objects[self.order[k as usize] as usize].occluded(ray, t_max),
+        }
+    }
+
+    /// The surface at a hit of the object at BVH position `k`: for a flat world-space triangle,
+    /// what [`crate::shape::Triangle::surface`] gives, with the normal computed once at build.
+    #[inline]
+    fn surface(&self, objects: &[Object], k: u32, ray: &Ray, c: &Candidate) -> LocalHit {
+        let obj = &objects[self.order[k as usize] as usize];
+        match (&obj.shape, self.flat_normals[k as usize]) {
+            (Shape::Triangle(tri), Some(ng)) => {
+                let w = 1.0 - c.u - c.v;
+                LocalHit {
+                    t: c.t,
+                    p: tri.a * w + tri.b * c.u + tri.c * c.v,
+                    ng,
+                    ns: ng,
+                    uv: Vec2::new(c.u, c.v),
+                    dpdu: tri.b - tri.a,
+                }
+            }
+            _ => obj.surface(ray, c),
         }
     }
 }
@@ -507,6 +531,22 @@ impl Scene {
             ..BuildOptions::default()
         };
         let (bvh, order) = Bvh::build(&boxes, options);
+        let flat_normals = order
+            .iter()
+            .map(|&i| {
+                let o = &self.objects[i as usize];
+                match (&o.shape, &o.transform, &o.transform_end) {
+                    (Shape::Triangle(t), None, None) if t.normals.is_none() && t.uvs.is_none() => {
+                        // (as Triangle::surface computes it, so the same bits)
+                        let ng = (t.b - t.a).cross(t.c - t.a).normalize();
+                        // a zero dp/du would have been kept by `with_dpdu` too: only a
+                        // degenerate triangle has one, and those are never hit
+                        Some(ng)
+                    }
+                    _ => None,
+                }
+            })
+            .collect();
         let triangles = order
             .iter()
             .map(|&i| {
@@ -519,6 +559,7 @@ impl Scene {
             .collect();
         self.accel = SceneAccel {
             triangles,
+            flat_normals,
             bvh,
             order,
             unbounded,
@@ -567,17 +608,33 @@ impl Scene {
                     best = Some((i, c));
                 }
             }
-        } else {
+        }
+        // the BVH position of the best hit, when the BVH found it (it is tried last)
+        let mut best_k = None;
+        if self.accel.order.len() > LINEAR_OBJECTS {
             let inv = RayInv::new(ray);
-            self.accel.bvh.closest(&inv, t_best, |k, t_max| {
-                let (i, c) = self.accel.hit(&self.objects, k, ray, t_max)?;
-                best = Some((i, c));
-                Some(c.t)
-            });
+            self.accel
+                .bvh
+                .closest_leaves(&inv, t_best, |first, count, t_max| {
+                    let mut t_max = t_max;
+                    let mut found = None;
+                    for k in first..first + count {
+                        if let Some((i, c)) = self.accel.hit(&self.objects, k, ray, t_max) {
+                            t_max = c.t;
+                            found = Some(c.t);
+                            best = Some((i, c));
+                            best_k = Some(k);
+                        }
+                    }
+                    found
+                });
         }
         let (i, c) = best?;
         let obj = &self.objects[i as usize];
-        let h = obj.surface(ray, &c);
+        let h = match best_k {
+            Some(k) => self.accel.surface(&self.objects, k, ray, &c),
+            None => obj.surface(ray, &c),
+        };
         Some(Hit {
             t: h.t,
             p: h.p,
