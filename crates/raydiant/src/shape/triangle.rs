@@ -138,7 +138,7 @@ pub fn moller_trumbore_edges(
     let t = f * q.dot(e2);
     // every test evaluated, then one branch: a ray's outcome at each test is unpredictable, and
     // mispredicted early exits cost more than the arithmetic they skip (NaN fails every test)
-    let inside = (det_m != 0.0) & det_m.is_finite() & (u >= 0.0) & (u <= 1.0) & (v >= 0.0);
+    let inside = (det_m != 0.0) & det_m.is_finite() & (0.0..=1.0).contains(&u) & (v >= 0.0);
     (inside & (u + v <= 1.0) & (t > 0.0) & (t < t_max)).then_some((t, u, v))
 }
 
