@@ -114,11 +114,12 @@ pub fn concentric_disk(u: f32, v: f32) -> (f32, f32) {
 /// terms left out are below 3.2e-7 and 2.5e-8 there), for sampling.
 #[inline]
 pub fn sin_cos_quarter(x: f32) -> (f32, f32) {
+    // the same series, summed by Estrin's scheme: pairs of terms in parallel, then combined
+    // with x^4, so the dependency chain is three multiply-adds long rather than seven
     let x2 = x * x;
-    let s = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));
-    let c = 1.0
-        - x2 * 0.5
-            * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0))));
+    let x4 = x2 * x2;
+    let s = x * ((1.0 - x2 * (1.0 / 6.0)) + x4 * ((1.0 / 120.0) - x2 * (1.0 / 5040.0)));
+    let c = (1.0 - x2 * 0.5) + x4 * ((1.0 / 24.0) - x2 * (1.0 / 720.0) + x4 * (1.0 / 40320.0));
     (s, c)
 }
 

@@ -213,9 +213,9 @@ fn splat_tile(scene: &Scene, integrator: &dyn Integrator, x0: u32, y0: u32, ts: 
     let mut wy = vec![0.0f32; span];
     for y in y0..y1 {
         for x in x0..x1 {
-            let pixel = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
+            let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
             for i in 0..s.spp {
-                let sample = pixel.with_index(i);
+                sample.set_index(i);
                 // one sample per pixel goes through its centre
                 let (u, v) = if s.spp == 1 {
                     (0.5, 0.5)
@@ -285,9 +285,9 @@ fn render_tile(
             let mut sum = Color::ZERO;
             let mut weight = 0.0f32;
             // the pixel's hash once; each sample differs only in its index
-            let pixel = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
+            let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
             for i in 0..s.spp {
-                let sample = pixel.with_index(i);
+                sample.set_index(i);
                 let (dx, dy, w) = if s.spp == 1 {
                     (0.0, 0.0, 1.0)
                 } else {

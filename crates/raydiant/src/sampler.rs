@@ -254,7 +254,7 @@ pub struct SampleRef {
     pub seed: u64,
     pub x: u32,
     pub y: u32,
-    /// Which of the pixel's samples (set by [`SampleRef::with_index`], which keeps
+    /// Which of the pixel's samples (set by [`SampleRef::set_index`], which keeps
     /// `index_rev` in step).
     index: u32,
     pub spp: u32,
@@ -284,12 +284,12 @@ impl SampleRef {
         }
     }
 
-    /// Sample `index` of the same pixel (the pixel's hashes are kept).
+    /// Makes this sample `index` of the same pixel (the pixel's hashes are kept: set in place,
+    /// rather than copied, since they are a few hundred bytes).
     #[inline]
-    pub fn with_index(mut self, index: u32) -> SampleRef {
+    pub fn set_index(&mut self, index: u32) {
         self.index = index;
         self.index_rev = index.reverse_bits();
-        self
     }
 
     /// Which of the pixel's samples this is.
