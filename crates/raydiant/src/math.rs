@@ -103,11 +103,11 @@ pub fn concentric_disk(u: f32, v: f32) -> (f32, f32) {
     let first = a.abs() > b.abs();
     let (r, ratio) = if first { (a, b / a) } else { (b, a / b) };
     let (s, c) = sin_cos_quarter(std::f32::consts::FRAC_PI_4 * ratio);
-    if first {
-        (r * c, r * s)
-    } else {
-        (r * s, r * c)
-    }
+    // (the swap by bit masks: written as an `if`, the compiler made it a branch)
+    let keep = 0u32.wrapping_sub(first as u32);
+    let pick = |a: f32, b: f32| f32::from_bits((a.to_bits() & keep) | (b.to_bits() & !keep));
+    let (rc, rs) = (r * c, r * s);
+    (pick(rc, rs), pick(rs, rc))
 }
 
 /// `(sin x, cos x)` for `|x| <= pi / 4` by their Taylor series to `x^7` and `x^8` (the first
