@@ -97,6 +97,24 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Trace 1M rays from inside a scene (origins in the middle half of its bounds, directions
+    /// uniform): the cost of a nearest hit and of a shadow feeler, as a path's bounces pay them.
+    Scene {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Worker threads (default: every core).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
+        threads: Option<u32>,
+        /// Rays (default 1,000,000).
+        #[arg(long, default_value_t = 1_000_000)]
+        count: usize,
+        /// Runs of each measurement; the median time is reported.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+        repeat: u32,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// An error caused by the input: exit code 2.
@@ -178,6 +196,13 @@ fn run(cli: Cli) -> Result<()> {
             repeat,
             json,
         ),
+        Command::Bench(BenchCommand::Scene {
+            scene,
+            threads,
+            count,
+            repeat,
+            json,
+        }) => bench_scene(&scene, threads, count, repeat, json),
         Command::Render {
             scene,
             output,
@@ -404,6 +429,74 @@ fn bench_mesh(
                 100.0 * b
             );
         }
+    }
+    Ok(())
+}
+
+fn bench_scene(
+    path: &Path,
+    threads: Option<u32>,
+    count: usize,
+    repeat: u32,
+    json: bool,
+) -> Result<()> {
+    use raydiant::bench;
+    let pool = rayon_pool(threads)?;
+    let mut scene = raydiant::load_scene(path).map_err(lib_err)?;
+    scene.commit();
+    let Some(bounds) = bench::scene_bounds(&scene) else {
+        return Err(input(anyhow!(
+            "{}: the scene has no bounded objects to trace rays among",
+            path.display()
+        )));
+    };
+    let rays = bench::interior_rays(&bounds, count, 12345);
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (mut nearest, mut feel) = (Vec::new(), Vec::new());
+    let (mut ts, mut blocked, mut traced) = (Vec::new(), 0, 0);
+    pool.install(|| {
+        // a warm-up pass, then the timed ones
+        bench::trace_scene(&scene, &rays);
+        for _ in 0..repeat {
+            let (t, s) = bench::trace_scene(&scene, &rays);
+            nearest.push(s);
+            ts = t;
+            let (b, n, s) = bench::feelers(&scene, &rays, &ts);
+            feel.push(s);
+            (blocked, traced) = (b, n);
+        }
+    });
+    let (nearest_s, feel_s) = (median(nearest), median(feel));
+    let threads_used = pool.current_num_threads();
+    let n = rays.origins.len().max(1) as f64;
+    let hit = traced as f64 / n;
+    // nanoseconds of one thread per ray
+    let ns = |s: f64, k: f64| s * threads_used as f64 * 1e9 / k.max(1.0);
+    let (nearest_ns, feeler_ns) = (ns(nearest_s, n), ns(feel_s, traced as f64));
+    if json {
+        println!(
+            "{{\"scene\": {:?}, \"objects\": {}, \"threads\": {threads_used}, \"rays\": {}, \"hit_fraction\": {hit:.5}, \"nearest_ns_per_ray\": {nearest_ns:.2}, \"feeler_ns_per_ray\": {feeler_ns:.2}, \"feelers_blocked\": {blocked}}}",
+            path.display().to_string(),
+            scene.objects.len(),
+            rays.origins.len()
+        );
+    } else {
+        println!(
+            "{}: {} objects, {} rays from inside, {threads_used} threads",
+            path.display(),
+            scene.objects.len(),
+            rays.origins.len()
+        );
+        println!(
+            "  nearest hits     {nearest_ns:.1} ns per ray and thread ({:.2}% hit)",
+            100.0 * hit
+        );
+        println!(
+            "  shadow feelers   {feeler_ns:.1} ns per ray and thread ({blocked} of {traced} blocked short of the hit)"
+        );
     }
     Ok(())
 }

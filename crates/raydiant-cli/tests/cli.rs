@@ -299,3 +299,48 @@ fn bad_material_models() {
         &["scene.toml:5:1", "a conductor needs metal"],
     );
 }
+
+#[test]
+fn bench_scene_traces_rays_from_inside_the_cornell_box() {
+    let d = tmp("bench-scene");
+    let scene = root().join("scenes/cornell-box.toml");
+    let out = raydiant(
+        &[
+            "bench",
+            "scene",
+            scene.to_str().unwrap(),
+            "--count",
+            "4000",
+            "--repeat",
+            "1",
+            "--threads",
+            "1",
+            "--json",
+        ],
+        &d,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let field = |k: &str| -> f64 {
+        let at = text.find(&format!("\"{k}\": ")).expect(k) + k.len() + 4;
+        let rest = &text[at..];
+        rest[..rest.find([',', '}']).unwrap()].parse().unwrap()
+    };
+    // the box is open at the front only: most rays from inside hit a wall, some leave
+    let hit = field("hit_fraction");
+    assert!(hit > 0.7 && hit < 1.0, "{text}");
+    // a feeler stopping short of the nearest hit meets nothing
+    assert_eq!(field("feelers_blocked"), 0.0, "{text}");
+    assert!(field("nearest_ns_per_ray") > 0.0 && field("feeler_ns_per_ray") > 0.0);
+    assert_eq!(field("rays"), 4000.0);
+
+    // a scene with nothing bounded to trace among is bad input
+    std::fs::write(d.join("empty.toml"), CAMERA).unwrap();
+    let out = raydiant(&["bench", "scene", "empty.toml"], &d);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("empty.toml"));
+}

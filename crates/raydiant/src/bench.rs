@@ -1,10 +1,13 @@
-//! Ray-throughput measurements on a single mesh, for `raydiant bench mesh`: the BVH build time,
+//! Ray-throughput measurements. On a single mesh, for `raydiant bench mesh`: the BVH build time,
 //! its memory, and closest-hit rays per second for coherent (camera) and incoherent rays, the same
 //! experiment as `../shared/bench/embree_rays.py`, and agreement with Embree's hits on its rays.
+//! On a whole scene, for `raydiant bench scene`: the cost of a nearest hit and of a shadow feeler
+//! for rays that start inside the scene, as a path tracer's bounces do.
 
 use crate::error::Error;
 use crate::math::{Aabb, Ray, Vec3};
 use crate::sampler::uniform;
+use crate::scene::Scene;
 use crate::shape::{Mesh, MeshData};
 use rayon::prelude::*;
 use std::path::Path;
@@ -85,6 +88,72 @@ pub fn trace(mesh: &Mesh, rays: &RaySet) -> (Hits, f64) {
     (hits, start.elapsed().as_secs_f64())
 }
 
+/// The finite bounds of a scene's objects (infinite planes left out); `None` when there are none.
+pub fn scene_bounds(scene: &Scene) -> Option<Aabb> {
+    let b = scene
+        .objects
+        .iter()
+        .map(|o| o.bounds())
+        .filter(Aabb::is_finite)
+        .fold(Aabb::EMPTY, Aabb::union);
+    b.is_finite().then_some(b)
+}
+
+/// `n` rays from inside a scene, as a path's bounces start: origins uniform in the middle half of
+/// `bounds` (the box shrunk to half its size about its centre), directions uniform on the sphere.
+pub fn interior_rays(bounds: &Aabb, n: usize, seed: u64) -> RaySet {
+    let c = (bounds.min + bounds.max) * 0.5;
+    let half = (bounds.max - bounds.min) * 0.25;
+    let mut set = RaySet::default();
+    for i in 0..n as u32 {
+        let u = |k| uniform(seed, i, 1, 0, k);
+        let o = c + half * Vec3::new(2.0 * u(0) - 1.0, 2.0 * u(1) - 1.0, 2.0 * u(2) - 1.0);
+        let z = 1.0 - 2.0 * u(3);
+        let phi = 2.0 * std::f32::consts::PI * u(4);
+        let s = (1.0 - z * z).max(0.0).sqrt();
+        set.origins.push(o.to_array());
+        set.dirs.push([s * phi.cos(), s * phi.sin(), z]);
+    }
+    set
+}
+
+/// Nearest hits of every ray through the scene ([`Scene::intersect`], `t` in `(0, inf)`) on the
+/// current rayon pool: each hit's `t`, and the seconds taken.
+pub fn trace_scene(scene: &Scene, rays: &RaySet) -> (Vec<Option<f32>>, f64) {
+    let start = Instant::now();
+    let ts = rays
+        .origins
+        .par_iter()
+        .zip(rays.dirs.par_iter())
+        .with_min_len(4096)
+        .map(|(o, d)| {
+            let ray = Ray::new(Vec3::from(*o), Vec3::from(*d));
+            scene.intersect(&ray, f32::INFINITY).map(|h| h.t)
+        })
+        .collect();
+    (ts, start.elapsed().as_secs_f64())
+}
+
+/// Shadow feelers ([`Scene::occluded`]) along the rays that hit something, each stopping just
+/// short of its ray's nearest hit (`0.999 t`), so that nothing should block it: the number
+/// blocked, the number traced, and the seconds taken. (A feeler from a path vertex to a light
+/// that nothing hides costs the same: it must look at everything on the way.)
+pub fn feelers(scene: &Scene, rays: &RaySet, ts: &[Option<f32>]) -> (usize, usize, f64) {
+    let start = Instant::now();
+    let (blocked, traced) = rays
+        .origins
+        .par_iter()
+        .zip(rays.dirs.par_iter())
+        .zip(ts.par_iter())
+        .with_min_len(4096)
+        .filter_map(|((o, d), t)| {
+            let ray = Ray::new(Vec3::from(*o), Vec3::from(*d));
+            t.map(|t| (scene.occluded(&ray, 0.999 * t, None) as usize, 1))
+        })
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    (blocked, traced, start.elapsed().as_secs_f64())
+}
+
 /// Share of rays on which two tracers agree: both miss, or both hit the same triangle, or both
 /// hit with `t` within `1e-4` relative.
 pub fn agreement(ours: &Hits, theirs: &Hits) -> f64 {
@@ -161,4 +230,39 @@ pub fn read_embree_dump(dir: &Path, mesh: &str, set: &str) -> Result<(RaySet, Hi
         .map(|(&p, &t)| (p >= 0).then_some((p as u32, t)))
         .collect();
     Ok((rays, hits))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Object;
+    use crate::shape::{Shape, Sphere};
+
+    #[test]
+    fn interior_rays_inside_a_sphere_all_hit_it_where_the_formula_says() {
+        // every origin lies within the middle half of the sphere's box, so inside the sphere:
+        // each ray leaves it at t = -o.d + sqrt((o.d)^2 - |o|^2 + r^2), and no feeler short of
+        // that is blocked
+        let cam = || crate::Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap();
+        let mut scene = Scene::new(cam());
+        let m = scene.add_material(Default::default());
+        scene
+            .objects
+            .push(Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, 2.0)), m));
+        scene.commit();
+        let b = scene_bounds(&scene).unwrap();
+        let rays = interior_rays(&b, 2000, 7);
+        let (ts, _) = trace_scene(&scene, &rays);
+        for ((o, d), t) in rays.origins.iter().zip(&rays.dirs).zip(&ts) {
+            let (o, d) = (Vec3::from(*o), Vec3::from(*d));
+            assert!(o.length() < 2.0 && (d.length() - 1.0).abs() < 1e-5);
+            let od = o.dot(d);
+            let want = -od + (od * od - o.length_squared() + 4.0).sqrt();
+            let t = t.expect("a ray from inside a sphere hits it");
+            assert!((t - want).abs() < 1e-4 * want, "{t} vs {want}");
+        }
+        assert_eq!(feelers(&scene, &rays, &ts).0, 0);
+        assert_eq!(feelers(&scene, &rays, &ts).1, 2000);
+        assert!(scene_bounds(&Scene::new(cam())).is_none());
+    }
 }
