@@ -12,7 +12,7 @@ use crate::camera::Camera;
 use crate::light::Light;
 use crate::material::Material;
 use crate::math::{Aabb, Color, Ray, Transform, Vec2, Vec3};
-use crate::shape::{moller_trumbore_edges, Candidate, LocalHit, Shape};
+use crate::shape::{moller_trumbore_edges, Candidate, LocalHit, Ray4, Shape, Tri4};
 
 /// A shape placed in the world with a material.
 #[derive(Clone, Debug, PartialEq)]
@@ -337,7 +337,14 @@ struct SceneAccel {
     /// For the same objects, when the triangle has no vertex normals or uv: its unit normal, so
     /// that the hit's surface is written down here without going through the object.
     flat_normals: Vec<Option<Vec3>>,
+    /// For each BVH position that starts a leaf whose objects are all such triangles, the index
+    /// in `blocks` of those triangles laid out for one four-wide test (else `NO_BLOCK`).
+    leaf_block: Vec<u32>,
+    blocks: Vec<Tri4>,
 }
+
+/// No block for the leaf starting here.
+const NO_BLOCK: u32 = u32::MAX;
 
 impl SceneAccel {
     /// The object at BVH position `k` and its hit, if any: a world-space triangle directly (the
@@ -547,7 +554,7 @@ impl Scene {
                 }
             })
             .collect();
-        let triangles = order
+        let triangles: Vec<Option<[Vec3; 3]>> = order
             .iter()
             .map(|&i| {
                 let o = &self.objects[i as usize];
@@ -557,7 +564,25 @@ impl Scene {
                 }
             })
             .collect();
+        // leaves of up to four world-space triangles, each as one block: one SIMD test instead of
+        // a scalar one per triangle, no branch per triangle (same t, u, v, bit for bit)
+        let mut leaf_block = vec![NO_BLOCK; order.len()];
+        let mut blocks = Vec::new();
+        for (first, count, _) in bvh.leaves() {
+            let range = first as usize..(first + count) as usize;
+            let tris: Option<Vec<[Vec3; 3]>> = triangles[range].iter().copied().collect();
+            if let Some(tris) = tris.filter(|t| t.len() <= 4) {
+                let mut b = Tri4::EMPTY;
+                for (lane, [a, e1, e2]) in tris.into_iter().enumerate() {
+                    b.set(lane, a, e1, e2);
+                }
+                leaf_block[first as usize] = blocks.len() as u32;
+                blocks.push(b);
+            }
+        }
         self.accel = SceneAccel {
+            leaf_block,
+            blocks,
             triangles,
             flat_normals,
             bvh,
@@ -613,9 +638,19 @@ impl Scene {
         let mut best_k = None;
         if self.accel.order.len() > LINEAR_OBJECTS {
             let inv = RayInv::new(ray);
-            self.accel
+            let r4 = Ray4::new(ray);
+            let accel = &self.accel;
+            accel
                 .bvh
                 .closest_leaves(&inv, t_best, |first, count, t_max| {
+                    if let Some(b) = accel.blocks.get(accel.leaf_block[first as usize] as usize) {
+                        let (lane, t, u, v) = b.nearest(&r4, t_max)?;
+                        let k = first + lane as u32;
+                        let c = Candidate { t, u, v, part: 0 };
+                        best = Some((accel.order[k as usize], c));
+                        best_k = Some(k);
+                        return Some(t);
+                    }
                     let mut t_max = t_max;
                     let mut found = None;
                     for k in first..first + count {
@@ -857,5 +892,54 @@ mod tests {
             Color::ONE,
             "the light's own body"
         );
+    }
+
+    #[test]
+    fn triangle_leaves_tested_four_wide_find_what_a_loop_over_the_triangles_finds() {
+        // a few hundred world-space triangles (so the BVH's leaves become four-wide blocks): the
+        // scene's nearest hit must be the brute-force one, bit for bit, and its surface that of
+        // the triangle's own `surface`
+        let u = |i: u32, k: u32| crate::sampler::uniform(3, i, 0, 0, k);
+        let cam = crate::Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap();
+        let mut scene = Scene::new(cam);
+        let m = scene.add_material(Material::default());
+        let point = |i: u32, k: u32| Vec3::new(u(i, k), u(i, k + 1), u(i, k + 2)) * 4.0 - 2.0;
+        for i in 0..300 {
+            let a = point(i, 0);
+            let t = Triangle::new(a, a + (point(i, 3) * 0.2), a + (point(i, 6) * 0.2));
+            scene.objects.push(Object::new(Shape::Triangle(t), m));
+        }
+        scene.commit();
+        assert!(
+            !scene.accel.blocks.is_empty(),
+            "leaves of triangles become blocks"
+        );
+        let mut hits = 0;
+        for i in 0..3000 {
+            let o = point(1000 + i, 0) * 1.5;
+            let d = (point(1000 + i, 3) - o).normalize();
+            let ray = Ray::new(o, d);
+            let mut want: Option<(u32, Candidate)> = None;
+            for (k, obj) in scene.objects.iter().enumerate() {
+                let t_max = want.map_or(f32::INFINITY, |w| w.1.t);
+                if let Some(c) = obj.hit(&ray, t_max) {
+                    want = Some((k as u32, c));
+                }
+            }
+            let got = scene.intersect(&ray, f32::INFINITY);
+            match (want, got) {
+                (None, None) => {}
+                (Some((k, c)), Some(h)) => {
+                    hits += 1;
+                    assert_eq!(h.t.to_bits(), c.t.to_bits(), "ray {i}");
+                    assert_eq!(h.object, k, "ray {i}");
+                    let s = scene.objects[k as usize].surface(&ray, &c);
+                    assert_eq!((h.p, h.ng, h.uv, h.dpdu), (s.p, s.ng, s.uv, s.dpdu));
+                    assert!(scene.occluded(&ray, h.t * 1.0001, None));
+                }
+                (w, g) => panic!("ray {i}: {w:?} vs {g:?}"),
+            }
+        }
+        assert!(hits > 300, "{hits}");
     }
 }

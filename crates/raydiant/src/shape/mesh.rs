@@ -15,20 +15,20 @@ use glam::Vec4;
 /// one or more blocks; lanes past its last triangle have zero edges and are never hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(16))]
-struct Tri4 {
+pub(crate) struct Tri4 {
     a: [[f32; 4]; 3],
     e1: [[f32; 4]; 3],
     e2: [[f32; 4]; 3],
 }
 
 impl Tri4 {
-    const EMPTY: Tri4 = Tri4 {
+    pub(crate) const EMPTY: Tri4 = Tri4 {
         a: [[0.0; 4]; 3],
         e1: [[0.0; 4]; 3],
         e2: [[0.0; 4]; 3],
     };
 
-    fn set(&mut self, lane: usize, a: Vec3, e1: Vec3, e2: Vec3) {
+    pub(crate) fn set(&mut self, lane: usize, a: Vec3, e1: Vec3, e2: Vec3) {
         for k in 0..3 {
             self.a[k][lane] = a[k];
             self.e1[k][lane] = e1[k];
@@ -45,7 +45,7 @@ impl Tri4 {
     /// operations in the same order, so each lane's `t`, `u`, `v` are bit for bit the scalar
     /// test's. Returns the lanes hit in `(0, t_max)` as a bit mask, and `t`, `u`, `v` per lane.
     #[inline]
-    fn hit(&self, r: &Ray4, t_max: f32) -> (u32, Vec4, Vec4, Vec4) {
+    pub(crate) fn hit(&self, r: &Ray4, t_max: f32) -> (u32, Vec4, Vec4, Vec4) {
         let row = |m: &[[f32; 4]; 3]| [Vec4::from(m[0]), Vec4::from(m[1]), Vec4::from(m[2])];
         let (a, e1, e2) = (row(&self.a), row(&self.e1), row(&self.e2));
         let d = &r.d;
@@ -79,15 +79,37 @@ impl Tri4 {
     }
 }
 
+impl Tri4 {
+    /// The nearest lane hit in `(0, t_max)`, with its `t, u, v`; on a tie the first lane, as a
+    /// scalar loop over the four would keep.
+    #[inline]
+    pub(crate) fn nearest(&self, r: &Ray4, t_max: f32) -> Option<(usize, f32, f32, f32)> {
+        let (mask, t, u, v) = self.hit(r, t_max);
+        if mask == 0 {
+            return None;
+        }
+        let mut lane = mask.trailing_zeros() as usize;
+        let mut m = mask & (mask - 1);
+        while m != 0 {
+            let k = m.trailing_zeros() as usize;
+            if t[k] < t[lane] {
+                lane = k;
+            }
+            m &= m - 1;
+        }
+        Some((lane, t[lane], u[lane], v[lane]))
+    }
+}
+
 /// A ray's origin and direction, each coordinate in all four lanes.
-struct Ray4 {
+pub(crate) struct Ray4 {
     o: [Vec4; 3],
     d: [Vec4; 3],
 }
 
 impl Ray4 {
     #[inline]
-    fn new(ray: &Ray) -> Ray4 {
+    pub(crate) fn new(ray: &Ray) -> Ray4 {
         Ray4 {
             o: [0, 1, 2].map(|k| Vec4::splat(ray.o[k])),
             d: [0, 1, 2].map(|k| Vec4::splat(ray.d[k])),
@@ -304,27 +326,15 @@ impl Mesh {
                 let mut t_best = t_max;
                 let mut found = None;
                 for b in first..first + count.div_ceil(LANES) {
-                    let (mask, t, u, v) = self.tris[b as usize].hit(&r4, t_best);
-                    if mask == 0 {
-                        continue;
+                    if let Some((lane, t, u, v)) = self.tris[b as usize].nearest(&r4, t_best) {
+                        t_best = t;
+                        found = Some(Candidate {
+                            t,
+                            u,
+                            v,
+                            part: b * LANES + lane as u32,
+                        });
                     }
-                    // the nearest lane; on a tie the first, as a scalar loop would keep
-                    let mut lane = mask.trailing_zeros() as usize;
-                    let mut m = mask & (mask - 1);
-                    while m != 0 {
-                        let k = m.trailing_zeros() as usize;
-                        if t[k] < t[lane] {
-                            lane = k;
-                        }
-                        m &= m - 1;
-                    }
-                    t_best = t[lane];
-                    found = Some(Candidate {
-                        t: t[lane],
-                        u: u[lane],
-                        v: v[lane],
-                        part: b * LANES + lane as u32,
-                    });
                 }
                 let c = found?;
                 best = Some(c);

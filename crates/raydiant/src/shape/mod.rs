@@ -17,6 +17,7 @@ pub use cube::Cube;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
 pub use mesh::{Mesh, MeshData};
+pub(crate) use mesh::{Ray4, Tri4};
 pub use plane::Plane;
 pub use polygon::Polygon;
 pub use quad::Quad;
