@@ -81,40 +81,37 @@ enum BenchCommand {
         /// Trace instead the ray sets that `embree_rays.py --dump DIR` wrote, and report agreement.
         #[arg(long, value_name = "DIR")]
         rays: Option<PathBuf>,
-        /// Worker threads for the build and the tracing (default: every core).
-        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
-        threads: Option<u32>,
         /// Use only the first N triangles of the mesh.
         #[arg(long, value_name = "N")]
         triangles: Option<usize>,
-        /// Rays per set (default 1,000,000).
-        #[arg(long, default_value_t = 1_000_000)]
-        count: usize,
-        /// Runs of the build and of each ray set; the median time is reported.
-        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
-        repeat: u32,
-        /// Print one JSON object instead of text.
-        #[arg(long)]
-        json: bool,
+        #[command(flatten)]
+        run: BenchRun,
     },
     /// Trace 1M rays from inside a scene (origins in the middle half of its bounds, directions
     /// uniform): the cost of a nearest hit and of a shadow feeler, as a path's bounces pay them.
     Scene {
         /// The scene file (TOML).
         scene: PathBuf,
-        /// Worker threads (default: every core).
-        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
-        threads: Option<u32>,
-        /// Rays (default 1,000,000).
-        #[arg(long, default_value_t = 1_000_000)]
-        count: usize,
-        /// Runs of each measurement; the median time is reported.
-        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
-        repeat: u32,
-        /// Print one JSON object instead of text.
-        #[arg(long)]
-        json: bool,
+        #[command(flatten)]
+        run: BenchRun,
     },
+}
+
+/// How a benchmark runs and reports.
+#[derive(clap::Args)]
+struct BenchRun {
+    /// Worker threads (default: every core).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    threads: Option<u32>,
+    /// Rays per set (default 1,000,000).
+    #[arg(long, default_value_t = 1_000_000)]
+    count: usize,
+    /// Runs of each measurement (and of a mesh's build); the median time is reported.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+    repeat: u32,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
 }
 
 /// An error caused by the input: exit code 2.
@@ -182,27 +179,10 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench(BenchCommand::Mesh {
             path,
             rays,
-            threads,
             triangles,
-            count,
-            repeat,
-            json,
-        }) => bench_mesh(
-            &path,
-            rays.as_deref(),
-            threads,
-            triangles,
-            count,
-            repeat,
-            json,
-        ),
-        Command::Bench(BenchCommand::Scene {
-            scene,
-            threads,
-            count,
-            repeat,
-            json,
-        }) => bench_scene(&scene, threads, count, repeat, json),
+            run,
+        }) => bench_mesh(&path, rays.as_deref(), triangles, &run),
+        Command::Bench(BenchCommand::Scene { scene, run }) => bench_scene(&scene, &run),
         Command::Render {
             scene,
             output,
@@ -324,13 +304,16 @@ fn render(
 fn bench_mesh(
     path: &Path,
     rays: Option<&Path>,
-    threads: Option<u32>,
     triangles: Option<usize>,
-    count: usize,
-    repeat: u32,
-    json: bool,
+    run: &BenchRun,
 ) -> Result<()> {
     use raydiant::bench;
+    let &BenchRun {
+        threads,
+        count,
+        repeat,
+        json,
+    } = run;
     let median = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
@@ -433,14 +416,14 @@ fn bench_mesh(
     Ok(())
 }
 
-fn bench_scene(
-    path: &Path,
-    threads: Option<u32>,
-    count: usize,
-    repeat: u32,
-    json: bool,
-) -> Result<()> {
+fn bench_scene(path: &Path, run: &BenchRun) -> Result<()> {
     use raydiant::bench;
+    let &BenchRun {
+        threads,
+        count,
+        repeat,
+        json,
+    } = run;
     let pool = rayon_pool(threads)?;
     let mut scene = raydiant::load_scene(path).map_err(lib_err)?;
     scene.commit();

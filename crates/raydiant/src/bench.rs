@@ -70,22 +70,26 @@ pub fn incoherent_rays(bounds: &Aabb, n: usize, seed: u64) -> RaySet {
     set
 }
 
-/// Traces every ray (closest hit, `t` in `(0, inf)`) on the current rayon pool; returns the hits
-/// and the seconds taken.
-pub fn trace(mesh: &Mesh, rays: &RaySet) -> (Hits, f64) {
+/// `f` of every ray, in order, on the current rayon pool, and the seconds taken.
+fn timed_map<T: Send>(rays: &RaySet, f: impl Fn(&Ray) -> T + Sync) -> (Vec<T>, f64) {
     let start = Instant::now();
-    let hits: Hits = rays
+    let out = rays
         .origins
         .par_iter()
         .zip(rays.dirs.par_iter())
         .with_min_len(4096)
-        .map(|(o, d)| {
-            let ray = Ray::new(Vec3::from(*o), Vec3::from(*d));
-            mesh.hit(&ray, f32::INFINITY)
-                .map(|c| (mesh.original_index(c.part), c.t))
-        })
+        .map(|(o, d)| f(&Ray::new(Vec3::from(*o), Vec3::from(*d))))
         .collect();
-    (hits, start.elapsed().as_secs_f64())
+    (out, start.elapsed().as_secs_f64())
+}
+
+/// Traces every ray (closest hit, `t` in `(0, inf)`) on the current rayon pool; returns the hits
+/// and the seconds taken.
+pub fn trace(mesh: &Mesh, rays: &RaySet) -> (Hits, f64) {
+    timed_map(rays, |ray| {
+        mesh.hit(ray, f32::INFINITY)
+            .map(|c| (mesh.original_index(c.part), c.t))
+    })
 }
 
 /// The finite bounds of a scene's objects (infinite planes left out); `None` when there are none.
@@ -120,18 +124,7 @@ pub fn interior_rays(bounds: &Aabb, n: usize, seed: u64) -> RaySet {
 /// Nearest hits of every ray through the scene ([`Scene::intersect`], `t` in `(0, inf)`) on the
 /// current rayon pool: each hit's `t`, and the seconds taken.
 pub fn trace_scene(scene: &Scene, rays: &RaySet) -> (Vec<Option<f32>>, f64) {
-    let start = Instant::now();
-    let ts = rays
-        .origins
-        .par_iter()
-        .zip(rays.dirs.par_iter())
-        .with_min_len(4096)
-        .map(|(o, d)| {
-            let ray = Ray::new(Vec3::from(*o), Vec3::from(*d));
-            scene.intersect(&ray, f32::INFINITY).map(|h| h.t)
-        })
-        .collect();
-    (ts, start.elapsed().as_secs_f64())
+    timed_map(rays, |ray| scene.intersect(ray, f32::INFINITY).map(|h| h.t))
 }
 
 /// Shadow feelers ([`Scene::occluded`]) along the rays that hit something, each stopping just
