@@ -100,12 +100,11 @@ pub fn concentric_disk(u: f32, v: f32) -> (f32, f32) {
     // phi = pi/4 b / a, or pi/2 - pi/4 a / b: an angle within pi/4 of an axis, chosen without a
     // branch (which half a sample falls in is a coin toss the branch predictor loses), and its
     // cosine and sine by short polynomials
-    let first = a.abs() > b.abs();
-    let (r, ratio) = if first { (a, b / a) } else { (b, a / b) };
-    let (s, c) = sin_cos_quarter(std::f32::consts::FRAC_PI_4 * ratio);
-    // (the swap by bit masks: written as an `if`, the compiler made it a branch)
-    let keep = 0u32.wrapping_sub(first as u32);
+    // (the choices by bit masks: written as `if`s, the compiler made them branches)
+    let keep = 0u32.wrapping_sub((a.abs() > b.abs()) as u32);
     let pick = |a: f32, b: f32| f32::from_bits((a.to_bits() & keep) | (b.to_bits() & !keep));
+    let (r, ratio) = (pick(a, b), pick(b, a) / pick(a, b));
+    let (s, c) = sin_cos_quarter(std::f32::consts::FRAC_PI_4 * ratio);
     let (rc, rs) = (r * c, r * s);
     (pick(rc, rs), pick(rs, rc))
 }
