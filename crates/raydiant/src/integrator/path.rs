@@ -89,6 +89,17 @@ impl Integrator for Path {
             let bsdf = Bsdf::new(&scene.materials, hit.material, &sp);
             let wo = -ray.d;
 
+            // the direction the path goes on in, drawn from the BSDF now though it is used after
+            // the light sampling: the two do not depend on each other, so the processor works
+            // out this long chain (a division, polynomials, a square root) while the shadow
+            // feeler is traced. (The lobe's number only for a BSDF with a choice of lobes.)
+            let u_lobe = if bsdf.has_lobes() {
+                sample.get1(dim(depth, 2))
+            } else {
+                0.5
+            };
+            let next = bsdf.sample(wo, u_lobe, sample.get2(dim(depth, 3)));
+
             // next-event estimation: one light, chosen in proportion to its power
             if bsdf.has_smooth_part() {
                 let choice = lights.choose_any_with(|| sample.get1(dim(depth, 0)));
@@ -181,14 +192,8 @@ impl Integrator for Path {
                 l += beta * f * ls.li * through * cos_s;
             }
 
-            // continue the path in a direction drawn from the BSDF
-            // (the lobe's number only for a BSDF with a choice of lobes)
-            let u_lobe = if bsdf.has_lobes() {
-                sample.get1(dim(depth, 2))
-            } else {
-                0.5
-            };
-            let Some(bs) = bsdf.sample(wo, u_lobe, sample.get2(dim(depth, 3))) else {
+            // continue the path in the direction drawn above
+            let Some(bs) = next else {
                 break;
             };
             beta *= bs.weight;
