@@ -50,6 +50,12 @@ impl Integrator for Path {
         // the product of eta^2 over the refractions so far
         let mut eta_scale = 1.0f32;
         for depth in 0..self.max_depth {
+            // this vertex's numbers for the light point and the BSDF direction, drawn before the
+            // ray is traced: they do not depend on the hit, and the processor computes them
+            // while it waits on the traversal (dimensions are numbered, so the order of the
+            // calls changes no value)
+            let u_light = sample.get2(dim(depth, 1));
+            let u_bsdf = sample.get2(dim(depth, 3));
             let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
                 // the sky: weighted against the chance that light sampling found the same direction
                 let w = match (&scene.background, last_pdf) {
@@ -98,7 +104,7 @@ impl Integrator for Path {
             } else {
                 0.5
             };
-            let next = bsdf.sample(wo, u_lobe, sample.get2(dim(depth, 3)));
+            let next = bsdf.sample(wo, u_lobe, u_bsdf);
 
             // next-event estimation: one light, chosen in proportion to its power
             if bsdf.has_smooth_part() {
@@ -106,7 +112,7 @@ impl Integrator for Path {
                 if let (Some(LightChoice::Environment(p_env)), Background::Environment(env)) =
                     (&choice, &scene.background)
                 {
-                    let (wi, pdf) = env.sample(sample.get2(dim(depth, 1)));
+                    let (wi, pdf) = env.sample(u_light);
                     let pdf_l = pdf * p_env;
                     let cos_s = n.dot(wi);
                     if pdf_l > 0.0 && cos_s > 0.0 {
@@ -131,7 +137,7 @@ impl Integrator for Path {
                         emitter, radiance, ..
                     } = &scene.lights[li]
                     {
-                        let (u, v) = sample.get2(dim(depth, 1));
+                        let (u, v) = u_light;
                         let (q, nq) = emitter.sample(u, v);
                         let to = q - hit.p;
                         let d2 = to.length_squared();
