@@ -101,14 +101,31 @@ proptest! {
             world.extend(tris.iter().map(|x| Triangle::new(tr.point(x.a), tr.point(x.b), tr.point(x.c))));
         }
         scene.commit();
+        // how close barycentrics (u, v) are to an edge of their triangle
+        let edge_distance = |u: f32, v: f32| u.min(v).min(1.0 - u - v);
         for ray in unit_rays(rays) {
             let brute = brute_force(&world, &ray);
-            let got = scene.intersect(&ray, f32::INFINITY).map(|h| h.t);
+            let hit = scene.intersect(&ray, f32::INFINITY);
+            let got = hit.map(|h| h.t);
+            // a ray grazing an edge may fall either way after the transform's rounding (and then
+            // find a farther triangle, or none): where the two disagree, the nearer hit must lie
+            // within a hair of an edge of its triangle
+            let brute_grazes = |a: f32| {
+                let c = world
+                    .iter()
+                    .filter_map(|t| t.hit(&ray, f32::INFINITY))
+                    .find(|c| c.t == a)
+                    .unwrap();
+                edge_distance(c.u, c.v) < 1e-4
+            };
+            // (a mesh hit without uv reports its barycentrics as uv)
+            let scene_grazes = || hit.is_some_and(|h| edge_distance(h.uv.x, h.uv.y) < 1e-4);
             match (brute, got) {
                 (None, None) => {}
-                (Some(a), Some(b)) => prop_assert!((a - b).abs() <= 1e-3 * a.max(1.0), "{} vs {}", a, b),
-                // a ray grazing an edge may fall either way after the transform's rounding
-                (a, b) => prop_assert!(false, "brute {:?} vs scene {:?}", a, b),
+                (Some(a), Some(b)) if (a - b).abs() <= 1e-3 * a.max(1.0) => {}
+                (Some(a), Some(b)) if a < b => prop_assert!(brute_grazes(a), "{} vs {}", a, b),
+                (Some(a), None) => prop_assert!(brute_grazes(a), "brute {} vs scene None", a),
+                (a, b) => prop_assert!(scene_grazes(), "brute {:?} vs scene {:?}", a, b),
             }
             prop_assert_eq!(scene.occluded(&ray, f32::INFINITY, None), got.is_some());
         }
