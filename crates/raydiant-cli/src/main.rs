@@ -314,10 +314,6 @@ fn bench_mesh(
         repeat,
         json,
     } = run;
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
     let pool = rayon_pool(threads)?;
     let file = raydiant::scene::import::load_mesh(path).map_err(lib_err)?;
     let data = bench::truncate(file.data, triangles);
@@ -418,32 +414,22 @@ fn bench_mesh(
 
 fn bench_scene(path: &Path, run: &BenchRun) -> Result<()> {
     use raydiant::bench;
-    let &BenchRun {
-        threads,
-        count,
-        repeat,
-        json,
-    } = run;
-    let pool = rayon_pool(threads)?;
-    let mut scene = raydiant::load_scene(path).map_err(lib_err)?;
-    scene.commit();
+    let pool = rayon_pool(run.threads)?;
+    // (loading commits the scene: its BVH is built)
+    let scene = raydiant::load_scene(path).map_err(lib_err)?;
     let Some(bounds) = bench::scene_bounds(&scene) else {
         return Err(input(anyhow!(
             "{}: the scene has no bounded objects to trace rays among",
             path.display()
         )));
     };
-    let rays = bench::interior_rays(&bounds, count, 12345);
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
+    let rays = bench::interior_rays(&bounds, run.count, 12345);
     let (mut nearest, mut feel) = (Vec::new(), Vec::new());
     let (mut ts, mut blocked, mut traced) = (Vec::new(), 0, 0);
     pool.install(|| {
         // a warm-up pass, then the timed ones
         bench::trace_scene(&scene, &rays);
-        for _ in 0..repeat {
+        for _ in 0..run.repeat {
             let (t, s) = bench::trace_scene(&scene, &rays);
             nearest.push(s);
             ts = t;
@@ -459,7 +445,7 @@ fn bench_scene(path: &Path, run: &BenchRun) -> Result<()> {
     // nanoseconds of one thread per ray
     let ns = |s: f64, k: f64| s * threads_used as f64 * 1e9 / k.max(1.0);
     let (nearest_ns, feeler_ns) = (ns(nearest_s, n), ns(feel_s, traced as f64));
-    if json {
+    if run.json {
         println!(
             "{{\"scene\": {:?}, \"objects\": {}, \"threads\": {threads_used}, \"rays\": {}, \"hit_fraction\": {hit:.5}, \"nearest_ns_per_ray\": {nearest_ns:.2}, \"feeler_ns_per_ray\": {feeler_ns:.2}, \"feelers_blocked\": {blocked}}}",
             path.display().to_string(),
@@ -482,6 +468,12 @@ fn bench_scene(path: &Path, run: &BenchRun) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The median of a benchmark's timings.
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }
 
 fn rayon_pool(threads: Option<u32>) -> Result<rayon::ThreadPool> {

@@ -263,8 +263,8 @@ pub struct SampleRef {
     /// `index.reverse_bits()`, once per sample rather than once per Sobol pair (x86 has no
     /// instruction for it).
     index_rev: u32,
-    /// `dim_hash(d)` of each stratified dimension, computed once per pixel: a pixel's samples
-    /// share them.
+    /// [`SampleRef::dim_bits`] of each stratified dimension, computed once per pixel: a pixel's
+    /// samples share them.
     dims: [u64; STRATIFIED_DIMS as usize],
 }
 

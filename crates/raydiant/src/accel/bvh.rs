@@ -104,8 +104,9 @@ impl RayInv {
         for g in 0..WIDTH / 4 {
             let at = |k: usize| {
                 let k = k + 4 * g;
-                assert!(k + 4 <= b.len()); // (offsets are row starts: the compiler drops this)
-                                           // SAFETY: the four floats from `k` lie inside `b`, as just asserted
+                // (offsets are row starts: the compiler drops this check)
+                assert!(k + 4 <= b.len());
+                // SAFETY: the four floats from `k` lie inside `b`, as just asserted
                 Vec4::from_array(unsafe { b.as_ptr().add(k).cast::<[f32; 4]>().read() })
             };
             let (e, x) = (&self.entry, &self.exit);

@@ -538,32 +538,23 @@ impl Scene {
             ..BuildOptions::default()
         };
         let (bvh, order) = Bvh::build(&boxes, options);
-        let flat_normals = order
+        // per object in BVH order: a world-space triangle's corner and edges, and for one
+        // without vertex normals or uv its unit normal (as Triangle::surface computes it, so the
+        // same bits)
+        let (triangles, flat_normals): (Vec<Option<[Vec3; 3]>>, Vec<Option<Vec3>>) = order
             .iter()
             .map(|&i| {
                 let o = &self.objects[i as usize];
                 match (&o.shape, &o.transform, &o.transform_end) {
-                    (Shape::Triangle(t), None, None) if t.normals.is_none() && t.uvs.is_none() => {
-                        // (as Triangle::surface computes it, so the same bits)
-                        let ng = (t.b - t.a).cross(t.c - t.a).normalize();
-                        // a zero dp/du would have been kept by `with_dpdu` too: only a
-                        // degenerate triangle has one, and those are never hit
-                        Some(ng)
+                    (Shape::Triangle(t), None, None) => {
+                        let (e1, e2) = (t.b - t.a, t.c - t.a);
+                        let flat = t.normals.is_none() && t.uvs.is_none();
+                        (Some([t.a, e1, e2]), flat.then(|| e1.cross(e2).normalize()))
                     }
-                    _ => None,
+                    _ => (None, None),
                 }
             })
-            .collect();
-        let triangles: Vec<Option<[Vec3; 3]>> = order
-            .iter()
-            .map(|&i| {
-                let o = &self.objects[i as usize];
-                match (&o.shape, &o.transform, &o.transform_end) {
-                    (Shape::Triangle(t), None, None) => Some([t.a, t.b - t.a, t.c - t.a]),
-                    _ => None,
-                }
-            })
-            .collect();
+            .unzip();
         // leaves of up to four world-space triangles, each as one block: one SIMD test instead of
         // a scalar one per triangle, no branch per triangle (same t, u, v, bit for bit)
         let mut leaf_block = vec![NO_BLOCK; order.len()];
@@ -625,6 +616,8 @@ impl Scene {
                 best = Some((i, c));
             }
         }
+        // the BVH position of the best hit, when the BVH found it (it is tried last)
+        let mut best_k = None;
         if self.accel.order.len() <= LINEAR_OBJECTS {
             // a handful of objects: testing them all costs less than a traversal
             for &i in &self.accel.order {
@@ -633,10 +626,7 @@ impl Scene {
                     best = Some((i, c));
                 }
             }
-        }
-        // the BVH position of the best hit, when the BVH found it (it is tried last)
-        let mut best_k = None;
-        if self.accel.order.len() > LINEAR_OBJECTS {
+        } else {
             let inv = RayInv::new(ray);
             let r4 = Ray4::new(ray);
             let accel = &self.accel;
@@ -654,7 +644,7 @@ impl Scene {
                     let mut t_max = t_max;
                     let mut found = None;
                     for k in first..first + count {
-                        if let Some((i, c)) = self.accel.hit(&self.objects, k, ray, t_max) {
+                        if let Some((i, c)) = accel.hit(&self.objects, k, ray, t_max) {
                             t_max = c.t;
                             found = Some(c.t);
                             best = Some((i, c));

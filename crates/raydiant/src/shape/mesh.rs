@@ -44,7 +44,7 @@ impl Tri4 {
     /// Möller-Trumbore ([`moller_trumbore_edges`]) on four triangles at once, with the same
     /// operations in the same order, so each lane's `t`, `u`, `v` are bit for bit the scalar
     /// test's. Returns the lanes hit in `(0, t_max)` as a bit mask, and `t`, `u`, `v` per lane.
-    #[inline(always)]
+    #[inline]
     pub(crate) fn hit(&self, r: &Ray4, t_max: f32) -> (u32, Vec4, Vec4, Vec4) {
         let row = |m: &[[f32; 4]; 3]| [Vec4::from(m[0]), Vec4::from(m[1]), Vec4::from(m[2])];
         let (a, e1, e2) = (row(&self.a), row(&self.e1), row(&self.e2));
@@ -77,9 +77,7 @@ impl Tri4 {
             & t.cmplt(Vec4::splat(t_max));
         (ok.bitmask(), t, u, v)
     }
-}
 
-impl Tri4 {
     /// The nearest lane hit in `(0, t_max)`, with its `t, u, v`; on a tie the first lane, as a
     /// scalar loop over the four would keep.
     #[inline]
@@ -326,29 +324,15 @@ impl Mesh {
                 let mut t_best = t_max;
                 let mut found = None;
                 for b in first..first + count.div_ceil(LANES) {
-                    // (the lane choice written out here rather than through `Tri4::nearest`:
-                    // that way the incoherent rays measured ~10% slower on the dragon)
-                    let (mask, t, u, v) = self.tris[b as usize].hit(&r4, t_best);
-                    if mask == 0 {
-                        continue;
+                    if let Some((lane, t, u, v)) = self.tris[b as usize].nearest(&r4, t_best) {
+                        t_best = t;
+                        found = Some(Candidate {
+                            t,
+                            u,
+                            v,
+                            part: b * LANES + lane as u32,
+                        });
                     }
-                    // the nearest lane; on a tie the first, as a scalar loop would keep
-                    let mut lane = mask.trailing_zeros() as usize;
-                    let mut m = mask & (mask - 1);
-                    while m != 0 {
-                        let k = m.trailing_zeros() as usize;
-                        if t[k] < t[lane] {
-                            lane = k;
-                        }
-                        m &= m - 1;
-                    }
-                    t_best = t[lane];
-                    found = Some(Candidate {
-                        t: t[lane],
-                        u: u[lane],
-                        v: v[lane],
-                        part: b * LANES + lane as u32,
-                    });
                 }
                 let c = found?;
                 best = Some(c);
