@@ -571,3 +571,80 @@ fn white_plastic_and_clear_glass_lose_no_energy() {
         }
     }
 }
+
+/// A diffuse quad of albedo 0.5 facing up, filling the view of a camera above it, under a sky
+/// of radiance 1: a uniform colour (found by BSDF rays only), or the same as an environment map
+/// (found by light sampling and BSDF rays, weighted by MIS), or a glowing enclosure that is no
+/// area light.
+fn quad_under_sky(sky: &str, max_depth: u32) -> Scene {
+    use raydiant::shape::Quad;
+    let cam = Camera::look_at(Vec3::new(0.0, 1.0, 0.0), Vec3::ZERO, Vec3::Z, 30.0).unwrap();
+    let mut s = Scene::new(cam);
+    let grey = s.add_material(Material {
+        model: Model::Diffuse,
+        color: Texture::Constant(Color::splat(0.5)),
+        ..Material::default()
+    });
+    let quad = Quad::new(
+        Vec3::new(-50.0, 0.0, -50.0),
+        Vec3::new(0.0, 0.0, 100.0),
+        Vec3::new(100.0, 0.0, 0.0),
+    );
+    s.objects.push(Object::new(Shape::Quad(quad), grey));
+    match sky {
+        "colour" => s.background = Background::Color(Color::ONE),
+        "environment" => {
+            let env = raydiant::light::Environment::new(
+                raydiant::Image {
+                    width: 8,
+                    height: 4,
+                    pixels: vec![[1.0; 3]; 32],
+                },
+                1.0,
+                0.0,
+            );
+            s.background = Background::Environment(std::sync::Arc::new(env));
+        }
+        _ => {
+            let glow = s.add_material(Material {
+                model: Model::Diffuse,
+                color: Texture::Constant(Color::ZERO),
+                emission: Color::ONE,
+                ..Material::default()
+            });
+            s.objects.push(Object::new(
+                Shape::Sphere(Sphere::new(Vec3::ZERO, 1000.0)),
+                glow,
+            ));
+        }
+    }
+    s.settings.width = 8;
+    s.settings.height = 8;
+    s.settings.spp = 64;
+    s.settings.max_depth = max_depth;
+    s.settings.integrator = IntegratorKind::Path;
+    s.commit();
+    s
+}
+
+#[test]
+fn the_depth_limit_cuts_no_light_from_the_last_vertex() {
+    // Every point of the quad sees the sky over its whole upper hemisphere: it reflects
+    // 0.5 x 1 at any depth from 1 (direct lighting) on. Light sampling alone at the last vertex,
+    // or a BSDF ray left untraced there, would lose part of it.
+    for sky in ["colour", "environment", "enclosure"] {
+        for depth in [1, 2, 3] {
+            let img =
+                raydiant::render(&quad_under_sky(sky, depth), &RenderOptions::default(), None)
+                    .unwrap()
+                    .image;
+            let m = img.mean();
+            for c in m {
+                assert!(
+                    (c - 0.5).abs() < 0.01,
+                    "{sky} sky, max_depth {depth}: mean {m:?}"
+                );
+            }
+        }
+    }
+}

@@ -1,7 +1,7 @@
 //! Integrators: given a camera ray, the light that comes back along it.
 
 mod path;
-mod whitted;
+pub mod whitted;
 
 pub use path::{power_heuristic, Path};
 pub use whitted::Whitted;
@@ -19,6 +19,9 @@ pub struct Stats {
     pub shadow_rays: u64,
     /// Samples that came out NaN or infinite and were dropped.
     pub bad_samples: u64,
+    /// Camera samples whose Whitted ray tree reached [`whitted::MAX_TREE_RAYS`] rays and was cut
+    /// there.
+    pub cut_trees: u64,
 }
 
 impl Stats {
@@ -31,6 +34,7 @@ impl Stats {
         self.secondary_rays += o.secondary_rays;
         self.shadow_rays += o.shadow_rays;
         self.bad_samples += o.bad_samples;
+        self.cut_trees += o.cut_trees;
     }
 }
 

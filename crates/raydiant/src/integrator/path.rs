@@ -12,7 +12,7 @@ use crate::sampler::SampleRef;
 use crate::scene::{Background, LightChoice, Scene};
 
 pub struct Path {
-    /// Longest path, in segments from the camera.
+    /// Longest path, in segments from the camera (1: direct lighting).
     pub max_depth: u32,
 }
 
@@ -49,7 +49,13 @@ impl Integrator for Path {
         let mut last_pdf: Option<f32> = None;
         // the product of eta^2 over the refractions so far
         let mut eta_scale = 1.0f32;
-        for depth in 0..self.max_depth {
+        // `max_depth` segments from the camera end at vertex `max_depth - 1`, whose light
+        // sampling and BSDF ray both look for the light reaching it; that last BSDF ray is still
+        // traced, for the light it finds only (pbrt-v4's way), so that the weights of the two
+        // strategies still sum to one there. (Without it the cut loses the BSDF's share of the
+        // direct light at every last vertex: a diffuse quad under a uniform sky came out at
+        // 0.089 of 0.5 with `max_depth = 1`.)
+        for depth in 0..=self.max_depth {
             // this vertex's numbers for the light point and the BSDF direction, drawn before the
             // ray is traced: they do not depend on the hit, and the processor computes them
             // while it waits on the traversal (dimensions are numbered, so the order of the
@@ -80,6 +86,9 @@ impl Integrator for Path {
                     _ => 1.0,
                 };
                 l += beta * m.emission * w;
+            }
+            if depth == self.max_depth {
+                break; // the ray past the last vertex: its light only
             }
             let ns = m.shading_normal(hit.ns, hit.dpdu, hit.uv);
             let (n, ng) = if hit.front_face {

@@ -18,10 +18,66 @@ pub struct Whitted {
     pub max_depth: u32,
 }
 
+/// A branch of the ray tree whose weight (the product of the `k_r` and `k_t` above it) has no
+/// channel above this is not traced: it could change no pixel by more than this fraction of the
+/// light it would find (Hall and Greenberg's adaptive depth control, 1983). Without it, a glass
+/// ball's tree doubles with every level.
+pub const MIN_RAY_WEIGHT: f32 = 1e-4;
+
+/// Most rays (camera, reflected and refracted) in one camera sample's ray tree. A tree whose
+/// coefficients sum to more than one at each level (reflect 1, transmit 1) grows as `2^depth`
+/// whatever the weights; it is cut here and counted in [`Stats::cut_trees`].
+pub const MAX_TREE_RAYS: u32 = 4096;
+
+/// A ray of the tree still to be traced: where it goes, its generation and its weight.
+#[derive(Clone, Copy)]
+struct Branch {
+    ray: Ray,
+    depth: u32,
+    weight: Color,
+}
+
+thread_local! {
+    /// Each thread's stack of branches still to trace, kept between samples.
+    static BRANCHES: std::cell::RefCell<Vec<Branch>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 impl Integrator for Whitted {
+    /// The recursion `C = C_local + k_t C_transmitted + k_r C_reflected` unrolled: every ray of
+    /// the tree carries the product of the coefficients above it, so the pixel is the sum of
+    /// each ray's `C_local` times its weight. The rays wait on an explicit stack (depth first,
+    /// as the recursion visits them), so no depth can overflow the thread's stack.
     fn li(&self, scene: &Scene, ray: &Ray, sample: &SampleRef, stats: &mut Stats) -> Color {
         stats.camera_rays += 1;
-        self.trace(scene, ray, 1, sample, stats)
+        BRANCHES.with(|b| {
+            let mut stack = b.borrow_mut();
+            stack.clear();
+            let mut c = Color::ZERO;
+            let (mut rays, mut cut) = (1u32, false);
+            let mut next = Some(Branch {
+                ray: *ray,
+                depth: 1,
+                weight: Color::ONE,
+            });
+            while let Some(br) = next.take().or_else(|| stack.pop()) {
+                let local = match scene.intersect(&br.ray, f32::INFINITY) {
+                    None => scene.background.eval(br.ray.d),
+                    Some(hit) => {
+                        self.shade(scene, &br, &hit, sample, stats, &mut |child: Branch| {
+                            if rays >= MAX_TREE_RAYS {
+                                cut = true;
+                                return;
+                            }
+                            rays += 1;
+                            stack.push(child);
+                        })
+                    }
+                };
+                c += br.weight * local;
+            }
+            stats.cut_trees += cut as u64;
+            c
+        })
     }
 }
 
@@ -32,33 +88,18 @@ fn dim(depth: u32, k: u32) -> u32 {
 }
 
 impl Whitted {
-    /// The colour seen along `ray`, a ray of generation `depth`.
-    pub fn trace(
-        &self,
-        scene: &Scene,
-        ray: &Ray,
-        depth: u32,
-        sample: &SampleRef,
-        stats: &mut Stats,
-    ) -> Color {
-        if depth > self.max_depth {
-            return Color::ZERO;
-        }
-        match scene.intersect(ray, f32::INFINITY) {
-            None => scene.background.eval(ray.d),
-            Some(hit) => self.shade(scene, ray, &hit, depth, sample, stats),
-        }
-    }
-
+    /// `C_local` at a hit of the branch `br`; the reflected and refracted rays it spawns go to
+    /// `spawn`, weighted.
     fn shade(
         &self,
         scene: &Scene,
-        ray: &Ray,
+        br: &Branch,
         hit: &Hit,
-        depth: u32,
         sample: &SampleRef,
         stats: &mut Stats,
+        spawn: &mut dyn FnMut(Branch),
     ) -> Color {
+        let (ray, depth) = (&br.ray, br.depth);
         let m = &scene.materials[hit.material as usize];
         // Leaving a solid, the ray meets the back of the surface: flip the normals so they face the
         // ray (Heckbert's `if (d < 0) N = -N`), and the relative index becomes `1 / ior`.
@@ -145,7 +186,20 @@ impl Whitted {
         }
 
         let mut k_reflect = m.reflect;
-        let mut c = c_local;
+        // a child ray of weight `k` times this one's, started off the surface to the side it
+        // goes, at the same moment; not traced below the depth limit or the weight cut-off
+        let mut child = |k: Color, dir: Vec3, stats: &mut Stats| {
+            let weight = br.weight * k;
+            if depth + 1 > self.max_depth || !(weight.max_element() > MIN_RAY_WEIGHT) {
+                return;
+            }
+            stats.secondary_rays += 1;
+            spawn(Branch {
+                ray: Ray::new(offset_ray_origin(hit.p, ng, dir), dir).at_time(ray.time),
+                depth: depth + 1,
+                weight,
+            });
+        };
         // C_transmitted = k_t C(intersect(P, refract(dir, N)))
         if m.transmit != Color::ZERO {
             match refract(ray.d, n, eta) {
@@ -161,7 +215,7 @@ impl Whitted {
                             t = reflect(t, ng); // drawn above the surface: fold it back through
                         }
                     }
-                    c += m.transmit * self.spawn(scene, ray, hit.p, ng, t, depth, sample, stats);
+                    child(m.transmit, t, stats);
                 }
                 None if m.tir == TotalInternalReflection::Reflect => k_reflect += m.transmit,
                 None => {}
@@ -180,31 +234,9 @@ impl Whitted {
                     r = reflect(r, ng); // drawn below the surface: mirror it back above
                 }
             }
-            c += k_reflect * self.spawn(scene, ray, hit.p, ng, r, depth, sample, stats);
+            child(k_reflect, r, stats);
         }
-        c
-    }
-
-    /// A reflected or refracted ray from `p`, started off the surface to the side it goes, at the
-    /// same moment as the ray that arrived.
-    #[allow(clippy::too_many_arguments)]
-    fn spawn(
-        &self,
-        scene: &Scene,
-        from: &Ray,
-        p: Vec3,
-        ng: Vec3,
-        dir: Vec3,
-        depth: u32,
-        sample: &SampleRef,
-        stats: &mut Stats,
-    ) -> Color {
-        if depth + 1 > self.max_depth {
-            return Color::ZERO;
-        }
-        stats.secondary_rays += 1;
-        let ray = Ray::new(offset_ray_origin(p, ng, dir), dir).at_time(from.time);
-        self.trace(scene, &ray, depth + 1, sample, stats)
+        c_local
     }
 
     /// The lecture's shadow feeler: how much of the light gets from the light to the hit point
