@@ -33,8 +33,8 @@ enum Command {
         /// Image size WIDTHxHEIGHT, e.g. 800x600.
         #[arg(long, value_name = "WxH")]
         resolution: Option<String>,
-        /// Samples per pixel.
-        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        /// Samples per pixel (at most 16,777,216).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=raydiant::render::MAX_SPP as i64))]
         spp: Option<u32>,
         /// Seed of the sample pattern.
         #[arg(long)]
@@ -103,11 +103,11 @@ struct BenchRun {
     /// Worker threads (default: every core).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
     threads: Option<u32>,
-    /// Rays per set (default 1,000,000).
-    #[arg(long, default_value_t = 1_000_000)]
-    count: usize,
-    /// Runs of each measurement (and of a mesh's build); the median time is reported.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+    /// Rays per set (default 1,000,000; at most 16,777,216).
+    #[arg(long, default_value_t = 1_000_000, value_parser = clap::value_parser!(u32).range(1..=(1 << 24)))]
+    count: u32,
+    /// Runs of each measurement (and of a mesh's build); the median time is reported (at most 1000).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
     repeat: u32,
     /// Print one JSON object instead of text.
     #[arg(long)]
@@ -143,12 +143,20 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            // bad input wherever the marker sits in the chain of contexts; the marker itself
+            // reads "bad input" once, after "raydiant: error:"
+            // (a context layer of the chain is anyhow's own type, so the marker is known by
+            // downcasting the whole error and by its text in the chain)
             let bad_input = e.downcast_ref::<InputError>().is_some();
-            let msg: Vec<String> = e
+            let marker = InputError.to_string();
+            let mut msg: Vec<String> = e
                 .chain()
-                .skip(bad_input as usize)
                 .map(|c| c.to_string())
+                .filter(|c| *c != marker)
                 .collect();
+            if bad_input {
+                msg.insert(0, InputError.to_string());
+            }
             eprintln!("raydiant: error: {}", msg.join(": "));
             ExitCode::from(if bad_input { 2 } else { 1 })
         }
@@ -159,6 +167,7 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { scene } => {
             let s = raydiant::load_scene(&scene).map_err(lib_err)?;
+            warn(&s.warnings);
             println!(
                 "{}: ok: {} objects, {} lights, {} materials, {}x{} at {} spp",
                 scene.display(),
@@ -247,7 +256,8 @@ fn render(
                 "no output file: give -o FILE or set file in the scene's [output]"
             ))
         })?;
-    raydiant::check_output_path(&out)
+    warn(&scene.warnings);
+    raydiant::check_output_path(&out, &scene.inputs)
         .map_err(lib_err)
         .context("cannot write the output image")?;
 
@@ -291,6 +301,13 @@ fn render(
             st.shadow_rays as f64 * 1e-6,
             st.total_rays() as f64 * 1e-6 / done.seconds.max(1e-9)
         );
+        if st.cut_trees > 0 {
+            eprintln!(
+                "warning: {} samples had ray trees of more than {} rays, cut there (reflect and transmit summing to more than 1?)",
+                st.cut_trees,
+                raydiant::integrator::whitted::MAX_TREE_RAYS
+            );
+        }
         if st.bad_samples > 0 {
             eprintln!(
                 "warning: {} samples were NaN or infinite and were dropped",
@@ -314,6 +331,7 @@ fn bench_mesh(
         repeat,
         json,
     } = run;
+    let count = count as usize;
     let pool = rayon_pool(threads)?;
     let file = raydiant::scene::import::load_mesh(path).map_err(lib_err)?;
     let data = bench::truncate(file.data, triangles);
@@ -423,7 +441,7 @@ fn bench_scene(path: &Path, run: &BenchRun) -> Result<()> {
             path.display()
         )));
     };
-    let rays = bench::interior_rays(&bounds, run.count, 12345);
+    let rays = bench::interior_rays(&bounds, run.count as usize, 12345);
     let (mut nearest, mut feel) = (Vec::new(), Vec::new());
     let (mut ts, mut blocked, mut traced) = (Vec::new(), 0, 0);
     pool.install(|| {
@@ -470,6 +488,13 @@ fn bench_scene(path: &Path, run: &BenchRun) -> Result<()> {
     Ok(())
 }
 
+/// Prints the scene's warnings to stderr.
+fn warn(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
 /// The median of a benchmark's timings.
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -501,6 +526,22 @@ fn compare(image: &Path, reference: &Path, exclude_above: Option<f32>) -> Result
             )));
         }
         b = raydiant::image_io::downsample(&b, k);
+    }
+    for (img, path) in [(&a, image), (&b, reference)] {
+        if let Some(i) = img
+            .pixels
+            .iter()
+            .position(|p| !p.iter().all(|v| v.is_finite()))
+        {
+            let w = img.width.max(1) as usize;
+            return Err(input(anyhow!(
+                "{}: pixel ({}, {}) is {:?}: no RMSE of an image holding NaN or infinity",
+                path.display(),
+                i % w,
+                i / w,
+                img.pixels[i]
+            )));
+        }
     }
     let (ma, mb) = (a.mean(), b.mean());
     let (mut se, mut n) = (0.0f64, 0usize);

@@ -212,6 +212,28 @@ pub fn read_embree_dump(dir: &Path, mesh: &str, set: &str) -> Result<(RaySet, Hi
             message: format!("ray dump files disagree on the number of rays ({n} hits)"),
         });
     }
+    if n == 0 {
+        return Err(Error::Mesh {
+            path: base("primid.i32"),
+            message: "the ray dump holds no rays".into(),
+        });
+    }
+    let bad = |what: &str, k: usize, v: &[f32]| Error::Mesh {
+        path: base(what),
+        message: format!("ray {k}: {v:?} is not finite"),
+    };
+    for (k, (o, d)) in org.chunks_exact(3).zip(dirs.chunks_exact(3)).enumerate() {
+        if !o.iter().all(|x| x.is_finite()) {
+            return Err(bad("org.f32", k, o));
+        }
+        let len2: f32 = d.iter().map(|x| x * x).sum();
+        if !(len2 > 0.0 && len2.is_finite()) {
+            return Err(Error::Mesh {
+                path: base("dir.f32"),
+                message: format!("ray {k}: direction {d:?} is zero or not finite"),
+            });
+        }
+    }
     let v3 = |v: &[f32]| v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
     let rays = RaySet {
         origins: v3(&org),

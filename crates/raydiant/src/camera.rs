@@ -37,6 +37,8 @@ pub enum CameraError {
     LookAtIsPosition,
     UpParallelToView,
     BadFov,
+    /// `look_at - position` overflows `f32`: the two are too far apart to make a direction of.
+    TooFarApart,
 }
 
 impl std::error::Error for CameraError {}
@@ -47,6 +49,9 @@ impl std::fmt::Display for CameraError {
             CameraError::LookAtIsPosition => "look_at is the camera's position: no view direction",
             CameraError::UpParallelToView => "up is parallel to the view direction",
             CameraError::BadFov => "fov must be between 0 and 180 degrees (exclusive)",
+            CameraError::TooFarApart => {
+                "position and look_at are too far apart: their difference overflows a 32-bit float"
+            }
         })
     }
 }
@@ -60,11 +65,27 @@ impl Camera {
         up: Vec3,
         fov_degrees: f32,
     ) -> Result<Camera, CameraError> {
-        let forward = (look_at - position).normalize_or_zero();
-        if forward == Vec3::ZERO {
+        let to = look_at - position;
+        if !to.is_finite() {
+            return Err(CameraError::TooFarApart);
+        }
+        // a vector so long that its squared length overflows is divided by its largest
+        // component first (only then: that division would round every other direction a little)
+        let unit = |v: Vec3| {
+            if v.length_squared().is_finite() {
+                v.normalize_or_zero()
+            } else {
+                (v / v.abs().max_element()).normalize_or_zero()
+            }
+        };
+        if to == Vec3::ZERO {
             return Err(CameraError::LookAtIsPosition);
         }
-        let right = forward.cross(up).normalize_or_zero();
+        let forward = unit(to);
+        if up == Vec3::ZERO || !up.is_finite() {
+            return Err(CameraError::UpParallelToView);
+        }
+        let right = forward.cross(unit(up)).normalize_or_zero();
         if right == Vec3::ZERO || !right.is_finite() {
             return Err(CameraError::UpParallelToView);
         }

@@ -1,10 +1,13 @@
-//! The library's errors. Each names what was wrong and where.
+//! The library's errors. Each names what was wrong and where. Every kind but
+//! [`Error::Internal`] is caused by the input (a file, an option, an output path): the command
+//! line exits with 2 for those and with 1 for an internal failure (`docs/errors.md`).
 
 use std::path::PathBuf;
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A file could not be read or written.
+    /// A file could not be read or written (an input that is missing or unreadable, an output
+    /// that cannot be written: a read-only file, a full disk).
     #[error("{}: {error}", path.display())]
     Io {
         path: PathBuf,
@@ -24,14 +27,18 @@ pub enum Error {
     /// A render or output option is out of range.
     #[error("{0}")]
     Options(String),
-    /// An image could not be encoded.
+    /// An input image is malformed, truncated, empty or of an unknown kind.
     #[error("{}: {message}", path.display())]
     Image { path: PathBuf, message: String },
+    /// Something went wrong inside raydiant, not in its input (an encoder failing on a valid
+    /// image, worker threads that could not be started).
+    #[error("{0}")]
+    Internal(String),
 }
 
 impl Error {
     /// True for errors caused by the input (scene, options, paths), as opposed to internal failures.
     pub fn is_input_error(&self) -> bool {
-        !matches!(self, Error::Image { .. })
+        !matches!(self, Error::Internal(_))
     }
 }

@@ -23,11 +23,12 @@ impl Image {
 
     /// 8-bit RGB, through exposure, the tone mapper and the output encoding.
     pub fn to_rgb8(&self, out: &OutputSettings) -> Vec<u8> {
-        let scale = out.exposure.exp2();
+        let scale = exposure_scale(out.exposure);
         self.pixels
             .iter()
             .flat_map(|p| {
-                tonemap(p.map(|v| v * scale), out.tonemap).map(|v| encode(v, out.encoding))
+                tonemap(p.map(|v| saturate(v * scale)), out.tonemap)
+                    .map(|v| encode(v, out.encoding))
             })
             .collect()
     }
@@ -41,6 +42,30 @@ impl Image {
             }
         }
         m.map(|v| v / self.pixels.len().max(1) as f64)
+    }
+}
+
+/// The largest `|exposure|` the output accepts (`docs/scene-format.md`): `2^64` keeps every
+/// scale finite and far from `f32`'s limits.
+pub const MAX_EXPOSURE: f32 = 64.0;
+
+/// `2^exposure`, with the exposure held to `[-MAX_EXPOSURE, MAX_EXPOSURE]`.
+fn exposure_scale(exposure: f32) -> f32 {
+    if exposure.is_finite() {
+        exposure.clamp(-MAX_EXPOSURE, MAX_EXPOSURE).exp2()
+    } else {
+        1.0
+    }
+}
+
+/// A linear value as it may be written: NaN becomes 0, negative values 0, and values past
+/// `f32::MAX` (an exposure's overflow) `f32::MAX`, so no file holds NaN, infinity or a negative.
+#[inline]
+fn saturate(v: f32) -> f32 {
+    if v > 0.0 {
+        v.min(f32::MAX)
+    } else {
+        0.0
     }
 }
 
@@ -135,10 +160,13 @@ impl Format {
     }
 }
 
-/// Checks, before a long render, that `path` has a known extension and that its folder can be
-/// written to (by creating and removing the temporary file the image will be written to).
-pub fn check_output_path(path: &Path) -> Result<(), Error> {
+/// Checks, before a long render, that `path` has a known extension, that writing it would
+/// replace none of `inputs` (the files the scene was read from) nor a file the user may not
+/// write, and that its folder can be written to (by creating and removing the temporary file the
+/// image will be written to).
+pub fn check_output_path(path: &Path, inputs: &[PathBuf]) -> Result<(), Error> {
     Format::from_path(path)?;
+    crate::files::check_output_target(path, inputs)?;
     let tmp = temp_path(path);
     std::fs::File::create(&tmp).map_err(|error| Error::Io {
         path: path.to_path_buf(),
@@ -164,12 +192,15 @@ pub fn write_image(image: &Image, path: &Path, out: &OutputSettings) -> Result<(
         path: path.to_path_buf(),
         error,
     };
-    let img_err = |e: String| Error::Image {
-        path: path.to_path_buf(),
-        message: e,
+    // an encoder's failure to write is the output's fault (a full disk: exit 2); any other
+    // failure of an encoder on an image raydiant made is its own (exit 1)
+    let img_err = |e: image::ImageError| match e {
+        image::ImageError::IoError(error) => io_err(error),
+        other => Error::Internal(format!("{}: {other}", path.display())),
     };
-    let scale = out.exposure.exp2();
-    let linear = |i: usize| image.pixels[i].map(|v| if v.is_finite() { v * scale } else { 0.0 });
+    crate::files::check_output_target(path, &[])?;
+    let scale = exposure_scale(out.exposure);
+    let linear = |i: usize| image.pixels[i].map(|v| saturate(v * scale));
     let result = (|| -> Result<(), Error> {
         if format == Format::Exr {
             let w = image.width as usize;
@@ -177,7 +208,10 @@ pub fn write_image(image: &Image, path: &Path, out: &OutputSettings) -> Result<(
                 let p = linear(y * w + x);
                 (p[0], p[1], p[2])
             })
-            .map_err(|e| img_err(e.to_string()))?;
+            .map_err(|e| match e {
+                exr::error::Error::Io(error) => io_err(error),
+                other => Error::Internal(format!("{}: {other}", path.display())),
+            })?;
             return std::fs::rename(&tmp, path).map_err(io_err);
         }
         let file = std::fs::File::create(&tmp).map_err(io_err)?;
@@ -191,7 +225,7 @@ pub fn write_image(image: &Image, path: &Path, out: &OutputSettings) -> Result<(
                     .collect();
                 image::codecs::hdr::HdrEncoder::new(&mut w)
                     .encode(&px, image.width as usize, image.height as usize)
-                    .map_err(|e| img_err(e.to_string()))?;
+                    .map_err(img_err)?;
             }
             Format::Png => {
                 let rgb = rgb();
@@ -203,10 +237,7 @@ pub fn write_image(image: &Image, path: &Path, out: &OutputSettings) -> Result<(
                     image.height,
                     image::ExtendedColorType::Rgb8,
                 )
-                .map_err(|e| Error::Image {
-                    path: path.to_path_buf(),
-                    message: e.to_string(),
-                })?;
+                .map_err(img_err)?;
             }
             Format::Ppm => {
                 write!(w, "P6\n{} {}\n255\n", image.width, image.height).map_err(io_err)?;
@@ -248,23 +279,179 @@ pub fn downsample(img: &Image, k: u32) -> Image {
 
 /// Reads the first RGB(A) layer of an OpenEXR file as linear RGB.
 pub fn read_exr(path: &Path) -> Result<Image, Error> {
-    let img = exr::prelude::read_first_rgba_layer_from_file(
-        path,
-        |res, _| (res.width(), vec![[0.0f32; 3]; res.width() * res.height()]),
-        |(w, px): &mut (usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-            px[pos.y() * *w + pos.x()] = [r, g, b];
-        },
-    )
-    .map_err(|e| Error::Image {
+    let bytes = crate::files::read_limited(path, crate::files::MAX_IMAGE_BYTES, "image")?;
+    decode_exr(&bytes, path)
+}
+
+/// An image with no pixels, or more than [`MAX_PIXELS`](crate::render::MAX_PIXELS), is refused
+/// before anything is allocated for it.
+fn check_size(width: u64, height: u64, path: &Path) -> Result<(), Error> {
+    if width == 0 || height == 0 || width.saturating_mul(height) > crate::render::MAX_PIXELS {
+        return Err(Error::Image {
+            path: path.to_path_buf(),
+            message: format!(
+                "the image is {width}x{height}: it must have at least one pixel and at most {} in all",
+                crate::render::MAX_PIXELS
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Decodes the first RGB(A) layer of an OpenEXR file held in memory; `path` names it in messages.
+pub fn decode_exr(bytes: &[u8], path: &Path) -> Result<Image, Error> {
+    let bad = |e: exr::error::Error| Error::Image {
         path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
+        message: format!("not a readable OpenEXR file: {e}"),
+    };
+    // the headers first: a file that claims a huge image is refused before it is allocated
+    let meta =
+        exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false).map_err(bad)?;
+    for h in meta.headers.iter() {
+        check_size(h.layer_size.0 as u64, h.layer_size.1 as u64, path)?;
+    }
+    use exr::prelude::{ReadChannels, ReadLayers};
+    let img = exr::prelude::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgba_channels(
+            |res, _| (res.width(), vec![[0.0f32; 3]; res.width() * res.height()]),
+            |(w, px): &mut (usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                if let Some(p) = px.get_mut(pos.y() * *w + pos.x()) {
+                    *p = [r, g, b];
+                }
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .map_err(bad)?;
     let size = img.layer_data.size;
+    check_size(size.width() as u64, size.height() as u64, path)?;
     Ok(Image {
         width: size.width() as u32,
         height: size.height() as u32,
         pixels: img.layer_data.channel_data.pixels.1,
     })
+}
+
+/// Decodes a Radiance HDR (RGBE) file held in memory. Both signatures are read: `#?RADIANCE`
+/// and `#?RGBE` (which Mitsuba writes).
+pub fn decode_hdr(bytes: &[u8], path: &Path) -> Result<Image, Error> {
+    let bad = |m: String| Error::Image {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let fixed;
+    let bytes = match bytes.strip_prefix(b"#?RGBE") {
+        Some(rest) => {
+            fixed = [b"#?RADIANCE".as_slice(), rest].concat();
+            &fixed[..]
+        }
+        None => bytes,
+    };
+    let cursor = std::io::Cursor::new(bytes);
+    let decoder = image::codecs::hdr::HdrDecoder::new(cursor)
+        .map_err(|e| bad(format!("not a readable Radiance HDR file: {e}")))?;
+    let (w, h) = image::ImageDecoder::dimensions(&decoder);
+    check_size(w as u64, h as u64, path)?;
+    let img = image::DynamicImage::from_decoder(decoder)
+        .map_err(|e| bad(format!("not a readable Radiance HDR file: {e}")))?
+        .into_rgb32f();
+    Ok(Image {
+        width: img.width(),
+        height: img.height(),
+        pixels: img.pixels().map(|p| p.0).collect(),
+    })
+}
+
+/// Decodes an 8-bit image (PNG, JPEG) held in memory to linear values: through the sRGB curve
+/// when `srgb` (colours), or as stored (normal and roughness maps, which hold data).
+pub fn decode_8bit(bytes: &[u8], path: &Path, srgb: bool) -> Result<Image, Error> {
+    let bad = |e: image::ImageError| Error::Image {
+        path: path.to_path_buf(),
+        message: format!("not a readable image: {e}"),
+    };
+    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|error| Error::Io {
+            path: path.to_path_buf(),
+            error,
+        })?;
+    let (w, h) = reader.into_dimensions().map_err(bad)?;
+    check_size(w as u64, h as u64, path)?;
+    let img = image::load_from_memory(bytes).map_err(bad)?;
+    let rgb = img.to_rgb8();
+    let lut: Vec<f32> = (0..256)
+        .map(|c| {
+            let v = c as f32 / 255.0;
+            if srgb {
+                srgb_to_linear(v)
+            } else {
+                v
+            }
+        })
+        .collect();
+    Ok(Image {
+        width: rgb.width(),
+        height: rgb.height(),
+        pixels: rgb.pixels().map(|p| p.0.map(|c| lut[c as usize])).collect(),
+    })
+}
+
+/// A linear image from an `.exr` or `.hdr` file, as a texture or an environment reads it.
+pub fn read_linear_image(path: &Path) -> Result<Image, Error> {
+    let ext = extension(path);
+    let decode = match ext.as_deref() {
+        Some("exr") => decode_exr,
+        Some("hdr") => decode_hdr,
+        _ => {
+            return Err(Error::Image {
+                path: path.to_path_buf(),
+                message: "a linear image must be .exr or .hdr".into(),
+            })
+        }
+    };
+    let bytes = crate::files::read_limited(path, crate::files::MAX_IMAGE_BYTES, "image")?;
+    decode(&bytes, path)
+}
+
+/// Makes an image fit to light a scene: NaN or infinite values are an error (naming the first
+/// pixel); negative values (which some HDR tools write) are clamped to zero, and the returned
+/// warning says how many there were and where the lowest was.
+pub fn clamp_radiance(img: &mut Image, path: &Path) -> Result<Option<String>, Error> {
+    let (mut negative, mut lowest, mut at) = (0usize, 0.0f32, 0usize);
+    for (i, p) in img.pixels.iter_mut().enumerate() {
+        for v in p.iter_mut() {
+            if !v.is_finite() {
+                let w = img.width.max(1) as usize;
+                return Err(Error::Image {
+                    path: path.to_path_buf(),
+                    message: format!(
+                        "pixel ({}, {}) holds {v}: values must be finite",
+                        i % w,
+                        i / w
+                    ),
+                });
+            }
+            if *v < 0.0 {
+                negative += 1;
+                if *v < lowest {
+                    (lowest, at) = (*v, i);
+                }
+                *v = 0.0;
+            }
+        }
+    }
+    let w = img.width.max(1) as usize;
+    Ok((negative > 0).then(|| {
+        format!(
+            "{}: {negative} negative values clamped to 0 (the lowest {lowest} at pixel ({}, {}))",
+            path.display(),
+            at % w,
+            at / w
+        )
+    }))
 }
 
 /// Reads an 8-bit PNG or PPM (P3 or P6) as RGB bytes: for comparing renders with references.

@@ -25,6 +25,7 @@ pub mod accel;
 pub mod bench;
 pub mod camera;
 pub mod error;
+pub mod files;
 pub mod film;
 pub mod image_io;
 pub mod integrator;

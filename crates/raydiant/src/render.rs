@@ -16,6 +16,18 @@ use std::time::Instant;
 /// Largest image, in pixels, that raydiant agrees to render (2^27: 16384 x 8192).
 pub const MAX_PIXELS: u64 = 1 << 27;
 
+/// Most samples per pixel (2^24): a stratified sampler's `k x k` cells stay within `u32`, and
+/// the largest render at this count already takes days.
+pub const MAX_SPP: u32 = 1 << 24;
+
+/// Deepest path or ray tree (segments from the camera). Paths deeper than this carry nothing a
+/// picture shows, and a bound keeps a mirror box from tracing for ever.
+pub const MAX_DEPTH: u32 = 1024;
+
+/// Widest pixel filter, in pixels of radius: a wider one blurs more than any image wants, and its
+/// splatting border grows with the square of the radius.
+pub const MAX_FILTER_RADIUS: f32 = 16.0;
+
 /// How to run a render (what to render is in the scene).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct RenderOptions {
@@ -59,8 +71,33 @@ pub fn render(
             "resolution {w}x{h} is out of range: each side must be at least 1 and the image at most {MAX_PIXELS} pixels"
         )));
     }
-    if s.spp == 0 {
-        return Err(Error::Options("spp must be at least 1".into()));
+    if s.spp == 0 || s.spp > MAX_SPP {
+        return Err(Error::Options(format!(
+            "spp {} is out of range: from 1 to {MAX_SPP}",
+            s.spp
+        )));
+    }
+    if s.max_depth == 0 || s.max_depth > MAX_DEPTH {
+        return Err(Error::Options(format!(
+            "max_depth {} is out of range: from 1 to {MAX_DEPTH}",
+            s.max_depth
+        )));
+    }
+    let r = s.filter.radius();
+    if !(r > 0.0 && r <= MAX_FILTER_RADIUS) {
+        return Err(Error::Options(format!(
+            "filter radius {r} is out of range: above 0 and at most {MAX_FILTER_RADIUS} pixels"
+        )));
+    }
+    for light in &scene.lights {
+        if let crate::light::Light::Area { samples, .. } = light {
+            if *samples == 0 || *samples > crate::light::MAX_AREA_SAMPLES {
+                return Err(Error::Options(format!(
+                    "an area light's samples {samples} is out of range: from 1 to {}",
+                    crate::light::MAX_AREA_SAMPLES
+                )));
+            }
+        }
     }
     if options.tile_size == 0 {
         return Err(Error::Options("tile size must be at least 1".into()));
@@ -117,7 +154,7 @@ pub fn render(
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))
             .build()
-            .map_err(|e| Error::Options(format!("cannot start {n} threads: {e}")))?
+            .map_err(|e| Error::Internal(format!("cannot start {n} threads: {e}")))?
             .install(work),
     };
 
@@ -143,11 +180,21 @@ pub fn render(
             }
         }
     }
+    // A pixel is its weighted sum over the sum of its weights. A filter with negative lobes
+    // (Mitchell's) can bring a pixel's weight sum near or below zero, or its value below zero at
+    // a sharp edge: such pixels are black, and every pixel is finite and not negative.
     let pixels = acc
         .iter()
         .map(|a| {
-            if a[3] != 0.0 {
-                [a[0] / a[3], a[1] / a[3], a[2] / a[3]]
+            if a[3] > 0.0 {
+                [a[0], a[1], a[2]].map(|v| {
+                    let x = v / a[3];
+                    if x > 0.0 && x.is_finite() {
+                        x
+                    } else {
+                        0.0
+                    }
+                })
             } else {
                 [0.0; 3]
             }
@@ -172,6 +219,19 @@ struct Tile {
     width: u32,
     sums: Vec<[f32; 4]>,
     stats: Stats,
+}
+
+/// What of a sample's radiance reaches the film: NaN and infinity never do (such a sample is
+/// counted in `bad_samples` and dropped), and a negative channel (which no light makes, but a
+/// bug or a wild input might) is taken as zero.
+#[inline]
+fn film_sample(c: Color, stats: &mut Stats) -> Option<Color> {
+    if c.is_finite() {
+        Some(c.max(Color::ZERO))
+    } else {
+        stats.bad_samples += 1;
+        None
+    }
 }
 
 /// The camera ray of one sample, at `(px, py)` in the image's continuous pixel coordinates.
@@ -224,12 +284,11 @@ fn splat_tile(scene: &Scene, integrator: &dyn Integrator, x0: u32, y0: u32, ts: 
                 };
                 let (px, py) = (x as f32 + u, y as f32 + v);
                 let ray = camera_ray(scene, &sample, px, py);
-                let c = integrator.li(scene, &ray, &sample, &mut stats);
-                // NaN and infinity never reach a pixel: such a sample is counted and dropped
-                if !c.is_finite() {
-                    stats.bad_samples += 1;
+                let Some(c) =
+                    film_sample(integrator.li(scene, &ray, &sample, &mut stats), &mut stats)
+                else {
                     continue;
-                }
+                };
                 for k in 0..span {
                     let d = k as f32 - m as f32 + 0.5;
                     wx[k] = filter.eval(x as f32 + d - px);
@@ -296,12 +355,9 @@ fn render_tile(
                 };
                 let ray = camera_ray(scene, &sample, x as f32 + 0.5 + dx, y as f32 + 0.5 + dy);
                 let c = integrator.li(scene, &ray, &sample, &mut stats);
-                // NaN and infinity never reach a pixel: such a sample is counted and dropped
-                if c.is_finite() {
+                if let Some(c) = film_sample(c, &mut stats) {
                     sum += c * w;
                     weight += w;
-                } else {
-                    stats.bad_samples += 1;
                 }
             }
             // stored as sums so that both reconstructions gather the same way

@@ -42,6 +42,12 @@ impl Texture {
 /// Bilinear lookup with wrap-around: `(0, 0)` is the image's bottom-left corner (v up, as OBJ's
 /// texture coordinates), and pixel centres are at half-integers.
 fn bilinear(img: &Image, uv: Vec2) -> Color {
+    if img.width == 0
+        || img.height == 0
+        || img.pixels.len() < img.width as usize * img.height as usize
+    {
+        return Color::ZERO; // (a scene file's image always has pixels; one built in code may not)
+    }
     let (w, h) = (img.width as f32, img.height as f32);
     let x = uv.x.rem_euclid(1.0) * w - 0.5;
     let y = (1.0 - uv.y.rem_euclid(1.0)) * h - 0.5;

@@ -23,7 +23,23 @@ pub struct Environment {
 }
 
 impl Environment {
-    pub fn new(image: Image, scale: f32, rotation_degrees: f32) -> Environment {
+    /// The sky from an equirectangular image, scaled by `scale` and turned about +y. Values that
+    /// no light has (negative, NaN, infinite) are taken as black, and an image without pixels
+    /// as one black pixel.
+    pub fn new(mut image: Image, scale: f32, rotation_degrees: f32) -> Environment {
+        if image.width == 0
+            || image.height == 0
+            || image.pixels.len() != image.width as usize * image.height as usize
+        {
+            image = Image {
+                width: 1,
+                height: 1,
+                pixels: vec![[0.0; 3]],
+            };
+        }
+        for p in &mut image.pixels {
+            *p = p.map(|v| if v > 0.0 && v.is_finite() { v } else { 0.0 });
+        }
         let (w, h) = (image.width as usize, image.height as usize);
         let mut weights = vec![0.0f32; w * h];
         for y in 0..h {

@@ -7,6 +7,9 @@ use crate::math::{concentric_disk, orthonormal_basis, Color, Vec3};
 use crate::sampler::Cdf;
 pub use environment::Environment;
 
+/// Most `samples` per side of an area light (256: 65,536 shadow feelers per shaded point).
+pub const MAX_AREA_SAMPLES: u32 = 256;
+
 /// How a point or spot light's intensity falls with distance `r`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Falloff {

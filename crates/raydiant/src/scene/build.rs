@@ -4,7 +4,7 @@
 use super::desc::*;
 use super::import;
 use super::{Background, Encoding, Object, OutputSettings, RenderSettings, Scene};
-use crate::camera::Camera;
+use crate::camera::{Camera, CameraError};
 use crate::error::Error;
 use crate::film::Filter;
 use crate::light::{Emitter, Falloff, Light};
@@ -22,19 +22,28 @@ use toml::Spanned;
 
 /// Reads and builds the scene file at `path`.
 pub fn load_scene(path: &Path) -> Result<Scene, Error> {
-    let src = std::fs::read_to_string(path).map_err(|error| Error::Io {
-        path: path.to_path_buf(),
-        error,
+    let bytes = crate::files::read_limited(path, crate::files::MAX_SCENE_BYTES, "scene file")?;
+    let src = String::from_utf8(bytes).map_err(|e| {
+        // the place of the first byte that is not UTF-8, counted in the text before it
+        let good = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let before = std::str::from_utf8(&bytes[..good]).unwrap_or_default();
+        let cx = Cx::new(path, before);
+        cx.err(
+            good..good,
+            format!(
+                "the file is not UTF-8 text: byte 0x{:02x} at offset {good}",
+                bytes[good]
+            ),
+        )
     })?;
     parse_scene(&src, path)
 }
 
-/// Builds a scene from the text of a scene file; `path` is used in messages.
+/// Builds a scene from the text of a scene file; `path` is used in messages, and relative paths
+/// in the file are taken from its folder.
 pub fn parse_scene(src: &str, path: &Path) -> Result<Scene, Error> {
-    let cx = Cx {
-        file: path.to_path_buf(),
-        src,
-    };
+    let cx = Cx::new(path, src);
     let desc: SceneDesc = toml::from_str(src).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
         let lines: Vec<&str> = e
@@ -45,8 +54,16 @@ pub fn parse_scene(src: &str, path: &Path) -> Result<Scene, Error> {
             .collect();
         cx.err(span, lines.join(": "))
     })?;
-    cx.build(desc)
+    let mut scene = cx.build(desc)?;
+    if path.exists() {
+        scene.inputs.insert(0, path.to_path_buf());
+    }
+    Ok(scene)
 }
+
+/// How deep two-sided and blend materials may nest (a blend of blends of ...): each level is a
+/// step of recursion when a hit is shaded.
+pub const MAX_MATERIAL_NESTING: u32 = 32;
 
 /// Resolves an object's `material` name to a material index.
 type MaterialOf<'a> = dyn Fn(&Option<Spanned<String>>) -> Result<u32, Error> + 'a;
@@ -54,6 +71,13 @@ type MaterialOf<'a> = dyn Fn(&Option<Spanned<String>>) -> Result<u32, Error> + '
 struct Cx<'a> {
     file: PathBuf,
     src: &'a str,
+    /// Textures built so far, by name and whether they are read as data: a texture that many
+    /// materials use is read once.
+    textures: std::cell::RefCell<HashMap<(String, bool), Texture>>,
+    /// The files read so far (meshes, images), for [`Scene::inputs`].
+    inputs: std::cell::RefCell<Vec<PathBuf>>,
+    /// Warnings met while reading those files.
+    warnings: std::cell::RefCell<Vec<String>>,
 }
 
 fn v3(v: Vec3D) -> Vec3 {
@@ -63,7 +87,33 @@ fn rgb(c: Rgb) -> Color {
     Color::from(c.0)
 }
 
-impl Cx<'_> {
+impl<'a> Cx<'a> {
+    fn new(path: &Path, src: &'a str) -> Cx<'a> {
+        Cx {
+            file: path.to_path_buf(),
+            src,
+            textures: Default::default(),
+            inputs: Default::default(),
+            warnings: Default::default(),
+        }
+    }
+
+    /// Notes a file that the scene reads.
+    fn read(&self, path: &Path) {
+        self.inputs.borrow_mut().push(path.to_path_buf());
+    }
+
+    /// A linear (`.exr` or `.hdr`) image the scene reads, made fit to light it: negative values
+    /// clamped to zero with a warning, NaN or infinity an error.
+    fn linear_image(&self, path: &Path) -> Result<crate::image_io::Image, Error> {
+        self.read(path);
+        let mut img = crate::image_io::read_linear_image(path)?;
+        if let Some(w) = crate::image_io::clamp_radiance(&mut img, path)? {
+            self.warnings.borrow_mut().push(w);
+        }
+        Ok(img)
+    }
+
     /// An error at the byte range `span` of the file.
     fn err(&self, span: Range<usize>, message: String) -> Error {
         let at = span.start.min(self.src.len());
@@ -80,42 +130,66 @@ impl Cx<'_> {
 
     fn build(&self, d: SceneDesc) -> Result<Scene, Error> {
         let c = d.camera.get_ref();
-        let mut camera =
-            Camera::look_at(v3(c.position), v3(c.look_at), Vec3::from(c.up.0), c.fov.0)
-                .map_err(|e| self.err(d.camera.span(), format!("camera: {e}")))?;
-        if let Some(w) = c.screen_window {
-            let w = w.map(|r| r.0);
-            if !(w[0] < w[1] && w[2] < w[3]) {
+        // an error about the camera points at the key it is about (the table's own span, which
+        // a `[camera]` header does not have, only where no key is to blame)
+        let at = |span: Range<usize>| {
+            if span == (0..0) {
+                d.camera.span()
+            } else {
+                span
+            }
+        };
+        let (position, look_at, up) = (
+            v3(*c.position.get_ref()),
+            v3(*c.look_at.get_ref()),
+            Vec3::from(c.up.get_ref().0),
+        );
+        let fov = c.fov.get_ref().0;
+        let camera_err = |e: CameraError| {
+            let span = match e {
+                CameraError::LookAtIsPosition | CameraError::TooFarApart => c.look_at.span(),
+                // (the default up is to blame only through the view direction)
+                CameraError::UpParallelToView if c.up.span() == (0..0) => c.look_at.span(),
+                CameraError::UpParallelToView => c.up.span(),
+                CameraError::BadFov => c.fov.span(),
+            };
+            self.err(at(span), format!("camera: {e}"))
+        };
+        let mut camera = Camera::look_at(position, look_at, up, fov).map_err(camera_err)?;
+        if let Some(w) = &c.screen_window {
+            let r = w.get_ref().map(|r| r.0);
+            if !(r[0] < r[1] && r[2] < r[3]) {
                 return Err(self.err(
-                    d.camera.span(),
+                    w.span(),
                     format!(
-                        "camera: screen_window {w:?} must have x_min < x_max and y_min < y_max"
+                        "camera: screen_window {r:?} must have x_min < x_max and y_min < y_max"
                     ),
                 ));
             }
-            camera.screen_window = Some(w);
+            camera.screen_window = Some(r);
         }
-        let fov_tan = (c.fov.0.to_radians() * 0.5).tan();
+        let fov_tan = (fov.to_radians() * 0.5).tan();
         camera.focus_distance = match c.focus_distance {
             Some(f) => f.0,
-            None => (v3(c.look_at) - v3(c.position)).length(),
+            None => (look_at - position).length(),
         };
-        camera.lens_radius = match (c.aperture, c.f_number) {
-            (Some(_), Some(_)) => {
+        camera.lens_radius = match (&c.aperture, &c.f_number) {
+            (Some(_), Some(n)) => {
                 return Err(self.err(
-                    d.camera.span(),
+                    n.span(),
                     "camera: give aperture or f_number, not both".into(),
                 ))
             }
-            (Some(a), None) => a.0,
+            (Some(a), None) => a.get_ref().0,
             // focal length from the field of view: f = (sensor width / 2) / tan(fov / 2)
-            (None, Some(n)) => c.sensor_width.0 * 0.5 / fov_tan / (2.0 * n.0),
+            (None, Some(n)) => c.sensor_width.0 * 0.5 / fov_tan / (2.0 * n.get_ref().0),
             (None, None) => 0.0,
         };
-        if let Some([open, close]) = c.shutter {
+        if let Some(s) = &c.shutter {
+            let [open, close] = *s.get_ref();
             if close.0 < open.0 {
                 return Err(self.err(
-                    d.camera.span(),
+                    s.span(),
                     format!(
                         "camera: shutter closes ({}) before it opens ({})",
                         close.0, open.0
@@ -125,14 +199,19 @@ impl Cx<'_> {
             camera.shutter = [open.0, close.0];
         }
         if c.position_end.is_some() || c.look_at_end.is_some() {
-            let p = c.position_end.map_or(camera.position, v3);
-            let l = c.look_at_end.map_or(v3(c.look_at), v3);
-            camera = camera.moving_to(p, l, Vec3::from(c.up.0)).map_err(|e| {
-                self.err(
-                    d.camera.span(),
-                    format!("camera at the shutter's close: {e}"),
-                )
-            })?;
+            let p = c
+                .position_end
+                .as_ref()
+                .map_or(position, |p| v3(*p.get_ref()));
+            let l = c.look_at_end.as_ref().map_or(look_at, |l| v3(*l.get_ref()));
+            let span = c
+                .look_at_end
+                .as_ref()
+                .or(c.position_end.as_ref())
+                .map_or(0..0, |s| s.span());
+            camera = camera
+                .moving_to(p, l, up)
+                .map_err(|e| self.err(at(span), format!("camera at the shutter's close: {e}")))?;
         }
         let mut scene = Scene::new(camera);
 
@@ -206,7 +285,8 @@ impl Cx<'_> {
                             .parent()
                             .unwrap_or(Path::new("."))
                             .join(f.get_ref());
-                        let img = load_hdr_image(&path)
+                        let img = self
+                            .linear_image(&path)
                             .map_err(|e| self.err(f.span(), format!("environment: {e}")))?;
                         Background::Environment(Arc::new(crate::light::Environment::new(
                             img,
@@ -442,6 +522,8 @@ impl Cx<'_> {
             });
         }
         scene.commit();
+        scene.inputs = self.inputs.take();
+        scene.warnings.extend(self.warnings.take());
         Ok(scene)
     }
 
@@ -466,8 +548,10 @@ impl Cx<'_> {
             let (mesh, slots) = match cache.get(&key) {
                 Some(hit) => hit.clone(),
                 None => {
+                    self.read(&path);
                     let file = import::load_mesh(&path)
                         .map_err(|e| self.err(o.file.span(), format!("mesh: {e}")))?;
+                    self.inputs.borrow_mut().extend(file.files.iter().cloned());
                     let mut data = file.data;
                     if !o.smooth {
                         data.normals.clear();
@@ -517,38 +601,12 @@ impl Cx<'_> {
             .join(f.get_ref());
         let ext = crate::image_io::extension(&path);
         let image = match ext.as_deref() {
-            Some("exr") | Some("hdr") => load_hdr_image(&path),
-            _ => std::fs::read(&path)
-                .map_err(|error| Error::Io {
-                    path: path.clone(),
-                    error,
-                })
-                .and_then(|bytes| {
-                    image::load_from_memory(&bytes).map_err(|e| Error::Image {
-                        path: path.clone(),
-                        message: e.to_string(),
-                    })
-                })
-                .map(|img| {
-                    let rgb = img.to_rgb8();
-                    crate::image_io::Image {
-                        width: rgb.width(),
-                        height: rgb.height(),
-                        pixels: rgb
-                            .pixels()
-                            .map(|p| {
-                                p.0.map(|c| {
-                                    let v = c as f32 / 255.0;
-                                    if data {
-                                        v
-                                    } else {
-                                        crate::image_io::srgb_to_linear(v)
-                                    }
-                                })
-                            })
-                            .collect(),
-                    }
-                }),
+            Some("exr") | Some("hdr") => self.linear_image(&path),
+            _ => {
+                self.read(&path);
+                crate::files::read_limited(&path, crate::files::MAX_IMAGE_BYTES, "image")
+                    .and_then(|bytes: Vec<u8>| crate::image_io::decode_8bit(&bytes, &path, !data))
+            }
         }
         .map_err(|e| self.err(f.span(), format!("image_texture: {e}")))?;
         let scale = it
@@ -596,7 +654,11 @@ impl Cx<'_> {
         d: &SceneDesc,
         data: bool,
     ) -> Result<Texture, Error> {
-        match (d.checker.get(t.get_ref()), d.image_texture.get(t.get_ref())) {
+        let key = (t.get_ref().clone(), data);
+        if let Some(done) = self.textures.borrow().get(&key) {
+            return Ok(done.clone());
+        }
+        let made = match (d.checker.get(t.get_ref()), d.image_texture.get(t.get_ref())) {
             (Some(c), _) => Ok(Texture::Checker {
                 even: rgb(c.even),
                 odd: rgb(c.odd),
@@ -610,51 +672,100 @@ impl Cx<'_> {
                     format!("unknown texture {:?}{}", t.get_ref(), known(names)),
                 ))
             }
-        }
+        }?;
+        self.textures.borrow_mut().insert(key, made.clone());
+        Ok(made)
     }
 
-    /// Two-sided and blend materials must not refer back to themselves.
+    /// Two-sided and blend materials must not refer back to themselves, nor nest deeper than
+    /// [`MAX_MATERIAL_NESTING`]. One depth-first walk over the references, each material
+    /// finished once: time linear in the number of materials.
     fn check_material_cycles(
         &self,
         d: &SceneDesc,
         index: &HashMap<&str, u32>,
     ) -> Result<(), Error> {
-        let refs = |md: &MaterialDesc| -> Vec<Spanned<String>> {
-            [&md.front, &md.back, &md.a, &md.b]
-                .into_iter()
+        // the references a material's own type reads (a diffuse material's stray `front` is
+        // not followed)
+        fn refs<'d>(md: &'d MaterialDesc, index: &HashMap<&str, u32>) -> Vec<&'d Spanned<String>> {
+            let r = match md.kind.as_ref().map(|k| *k.get_ref()) {
+                Some(MaterialKind::TwoSided) => [&md.front, &md.back],
+                Some(MaterialKind::Blend) => [&md.a, &md.b],
+                _ => return Vec::new(),
+            };
+            r.into_iter()
                 .flatten()
-                .cloned()
+                .filter(|n| index.contains_key(n.get_ref().as_str()))
                 .collect()
-        };
-        for (start, m) in &d.material {
-            // depth-first from each material, with the chain of names that led here; each
-            // material is entered once (a blend of blends would otherwise be walked exponentially)
-            let mut seen = std::collections::HashSet::new();
-            let mut stack: Vec<(String, Vec<String>)> = vec![(start.clone(), vec![start.clone()])];
-            while let Some((name, chain)) = stack.pop() {
-                if !seen.insert(name.clone()) {
+        }
+        let refs = |md| refs(md, index);
+        #[derive(Clone, Copy, PartialEq)]
+        enum State {
+            New,
+            OnPath,
+            Done(u32),
+        }
+        let names: Vec<&String> = d.material.keys().collect();
+        let at = |name: &str| (index[name] - 1) as usize;
+        let mut state = vec![State::New; names.len()];
+        for start in 0..names.len() {
+            if state[start] != State::New {
+                continue;
+            }
+            // the path from `start`: (material, its references, how many of them are done)
+            let mut path: Vec<(usize, Vec<&Spanned<String>>, usize)> =
+                vec![(start, refs(d.material[names[start]].get_ref()), 0)];
+            state[start] = State::OnPath;
+            while let Some(top) = path.last_mut() {
+                let m = top.0;
+                let next_ref = top.1.get(top.2).copied();
+                if let Some(r) = next_ref {
+                    top.2 += 1;
+                    let next = at(r.get_ref());
+                    match state[next] {
+                        State::OnPath => {
+                            let from = path.iter().position(|p| p.0 == next).unwrap_or(0);
+                            let mut chain: Vec<&str> =
+                                path[from..].iter().map(|p| names[p.0].as_str()).collect();
+                            chain.push(names[next]);
+                            return Err(self.err(
+                                d.material[names[next]].span(),
+                                format!(
+                                    "material {:?} contains itself: {}",
+                                    names[next],
+                                    chain.join(" -> ")
+                                ),
+                            ));
+                        }
+                        State::New => {
+                            state[next] = State::OnPath;
+                            path.push((next, refs(d.material[names[next]].get_ref()), 0));
+                        }
+                        State::Done(_) => {}
+                    }
                     continue;
                 }
-                let Some(md) = d.material.get(&name) else {
-                    continue;
-                };
-                for r in refs(md.get_ref()) {
-                    let next = r.get_ref().clone();
-                    if next == *start {
-                        return Err(self.err(
-                            m.span(),
-                            format!(
-                                "material {start:?} contains itself: {} -> {next}",
-                                chain.join(" -> ")
-                            ),
-                        ));
-                    }
-                    if index.contains_key(next.as_str()) && !chain.contains(&next) {
-                        let mut c = chain.clone();
-                        c.push(next.clone());
-                        stack.push((next, c));
-                    }
+                // every reference done: this material's depth is one more than its deepest
+                let md = d.material[names[m]].get_ref();
+                let depth = 1 + refs(md)
+                    .iter()
+                    .map(|r| match state[at(r.get_ref())] {
+                        State::Done(k) => k,
+                        _ => 0,
+                    })
+                    .max()
+                    .unwrap_or(0);
+                if depth > MAX_MATERIAL_NESTING {
+                    return Err(self.err(
+                        d.material[names[m]].span(),
+                        format!(
+                            "material {:?} nests two_sided and blend materials {depth} deep: at most {MAX_MATERIAL_NESTING} are allowed",
+                            names[m]
+                        ),
+                    ));
                 }
+                state[m] = State::Done(depth);
+                path.pop();
             }
         }
         Ok(())
@@ -878,9 +989,17 @@ impl Cx<'_> {
             m = step * m;
         }
         Transform::new(m).ok_or_else(|| {
+            let det = m.matrix3.determinant();
+            let why = if !m.matrix3.is_finite() || !m.translation.is_finite() {
+                "its entries overflow a 32-bit float".to_string()
+            } else if !det.is_finite() {
+                format!("its determinant {det} overflows: it scales by too much")
+            } else {
+                format!("it is singular (determinant {det:e}): it flattens space")
+            };
             self.err(
                 t.span(),
-                "transform: the matrix is singular (cannot be inverted)".into(),
+                format!("transform: the matrix cannot be inverted: {why}"),
             )
         })
     }
@@ -945,35 +1064,6 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
             ))
         }
     })
-}
-
-/// A linear image from an `.exr` or `.hdr` file.
-fn load_hdr_image(path: &Path) -> Result<crate::image_io::Image, Error> {
-    let ext = crate::image_io::extension(path);
-    match ext.as_deref() {
-        Some("exr") => crate::image_io::read_exr(path),
-        Some("hdr") => {
-            let bytes = std::fs::read(path).map_err(|error| Error::Io {
-                path: path.to_path_buf(),
-                error,
-            })?;
-            let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Hdr)
-                .map_err(|e| Error::Image {
-                    path: path.to_path_buf(),
-                    message: e.to_string(),
-                })?
-                .to_rgb32f();
-            Ok(crate::image_io::Image {
-                width: img.width(),
-                height: img.height(),
-                pixels: img.pixels().map(|p| p.0).collect(),
-            })
-        }
-        _ => Err(Error::Image {
-            path: path.to_path_buf(),
-            message: "an environment image must be .exr or .hdr".into(),
-        }),
-    }
 }
 
 /// The constant colour of a texture, as a metal's tint (white for a textured one).

@@ -8,7 +8,8 @@ use std::collections::BTreeMap;
 use std::fmt;
 use toml::Spanned;
 
-use crate::render::MAX_PIXELS;
+use crate::light::MAX_AREA_SAMPLES;
+use crate::render::{MAX_DEPTH, MAX_FILTER_RADIUS, MAX_PIXELS, MAX_SPP};
 
 macro_rules! checked_float {
     ($(#[$m:meta])* $name:ident, $what:literal, $ok:expr) => {
@@ -37,6 +38,23 @@ checked_float!(
 checked_float!(
     /// A finite number greater than zero.
     Positive, "a positive number", |v| v > 0.0
+);
+checked_float!(
+    /// An exposure in stops, from -64 to 64 (`2^64` keeps every pixel finite).
+    Exposure, "a number from -64 to 64", |v| v.abs() <= crate::image_io::MAX_EXPOSURE as f64
+);
+checked_float!(
+    /// A filter radius in pixels, above 0 and at most `MAX_FILTER_RADIUS`.
+    FilterRadius, "a radius above 0 and at most 16 pixels", |v| v > 0.0 && v <= MAX_FILTER_RADIUS as f64
+);
+checked_float!(
+    /// A number from 0 to 1 (Mitchell's `b` and `c`: beyond, the filter can be negative at its
+    /// centre and a pixel's weights sum to nothing).
+    UnitInterval, "a number from 0 to 1", |v| (0.0..=1.0).contains(&v)
+);
+checked_float!(
+    /// A Gaussian filter's standard deviation in pixels, from 0.001 to 16.
+    FilterSigma, "a number from 0.001 to 16", |v| (1e-3..=MAX_FILTER_RADIUS as f64).contains(&v)
 );
 checked_float!(
     /// A finite number not below zero.
@@ -195,18 +213,19 @@ impl<'de> Deserialize<'de> for Resolution {
     }
 }
 
-/// A whole number of at least 1.
+/// A whole number from 1 to `MAX`: a count whose size sets the work or memory a render takes
+/// (samples, depth), so that no value can hang or exhaust the machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct AtLeastOne(pub u32);
+pub struct Count<const MAX: u32>(pub u32);
 
-impl<'de> Deserialize<'de> for AtLeastOne {
+impl<'de, const MAX: u32> Deserialize<'de> for Count<MAX> {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let v = i64::deserialize(d)?;
-        if (1..=u32::MAX as i64).contains(&v) {
-            Ok(AtLeastOne(v as u32))
+        if (1..=MAX as i64).contains(&v) {
+            Ok(Count(v as u32))
         } else {
             Err(de::Error::custom(format!(
-                "expected a whole number >= 1, found {v}"
+                "expected a whole number from 1 to {MAX}, found {v}"
             )))
         }
     }
@@ -277,37 +296,41 @@ pub struct AreaLightDesc {
     pub object: Spanned<String>,
     /// `samples x samples` shadow feelers per shaded point.
     #[serde(default = "default_area_samples")]
-    pub samples: AtLeastOne,
+    pub samples: Count<MAX_AREA_SAMPLES>,
 }
 
-fn default_area_samples() -> AtLeastOne {
-    AtLeastOne(4)
+fn default_area_samples() -> Count<MAX_AREA_SAMPLES> {
+    Count(4)
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
-    pub position: Vec3D,
-    pub look_at: Vec3D,
-    #[serde(default = "y_up")]
-    pub up: Direction,
+    pub position: Spanned<Vec3D>,
+    pub look_at: Spanned<Vec3D>,
+    #[serde(default = "y_up_spanned")]
+    pub up: Spanned<Direction>,
     /// Horizontal field of view in degrees.
-    pub fov: Positive,
-    pub screen_window: Option<[Real; 4]>,
+    pub fov: Spanned<Positive>,
+    pub screen_window: Option<Spanned<[Real; 4]>>,
     /// Lens aperture radius (depth of field); 0 is a pinhole.
-    pub aperture: Option<NonNegative>,
+    pub aperture: Option<Spanned<NonNegative>>,
     /// Or the aperture as an f-number: radius = focal length / (2 N).
-    pub f_number: Option<Positive>,
+    pub f_number: Option<Spanned<Positive>>,
     /// Width of the sensor in scene units, which with `fov` gives the focal length for `f_number`.
     #[serde(default = "default_sensor")]
     pub sensor_width: Positive,
     /// Distance to the plane in focus; the distance to `look_at` by default.
     pub focus_distance: Option<Positive>,
     /// `[open, close]` times of the shutter (motion blur when `close > open`).
-    pub shutter: Option<[Real; 2]>,
+    pub shutter: Option<Spanned<[Real; 2]>>,
     /// Where the camera is and looks when the shutter closes.
-    pub position_end: Option<Vec3D>,
-    pub look_at_end: Option<Vec3D>,
+    pub position_end: Option<Spanned<Vec3D>>,
+    pub look_at_end: Option<Spanned<Vec3D>>,
+}
+
+fn y_up_spanned() -> Spanned<Direction> {
+    Spanned::new(0..0, y_up())
 }
 
 fn default_sensor() -> Positive {
@@ -339,12 +362,12 @@ pub struct FilterDesc {
     #[serde(default)]
     pub kind: FilterKind,
     /// Pixels; by default 0.5 (box), 1 (tent), 1.5 (gaussian), 2 (mitchell).
-    pub radius: Option<Positive>,
+    pub radius: Option<FilterRadius>,
     /// Gaussian standard deviation, pixels (default 0.5).
-    pub sigma: Option<Positive>,
-    /// Mitchell's parameters (default 1/3 each).
-    pub b: Option<Real>,
-    pub c: Option<Real>,
+    pub sigma: Option<FilterSigma>,
+    /// Mitchell's parameters (default 1/3 each), each from 0 to 1.
+    pub b: Option<UnitInterval>,
+    pub c: Option<UnitInterval>,
     /// `splat` (default) or `importance`.
     #[serde(default)]
     pub mode: FilterModeDesc,
@@ -372,11 +395,11 @@ pub struct RenderDesc {
     #[serde(default = "default_resolution")]
     pub resolution: Resolution,
     #[serde(default = "default_spp")]
-    pub spp: AtLeastOne,
+    pub spp: Count<MAX_SPP>,
     #[serde(default)]
     pub seed: u64,
     #[serde(default = "default_depth")]
-    pub max_depth: AtLeastOne,
+    pub max_depth: Count<MAX_DEPTH>,
     #[serde(default)]
     pub integrator: IntegratorKind,
     #[serde(default)]
@@ -388,11 +411,11 @@ pub struct RenderDesc {
 fn default_resolution() -> Resolution {
     Resolution(640, 480)
 }
-fn default_spp() -> AtLeastOne {
-    AtLeastOne(1)
+fn default_spp() -> Count<MAX_SPP> {
+    Count(1)
 }
-fn default_depth() -> AtLeastOne {
-    AtLeastOne(8)
+fn default_depth() -> Count<MAX_DEPTH> {
+    Count(8)
 }
 
 impl Default for RenderDesc {
@@ -422,8 +445,8 @@ pub enum EncodingDesc {
 #[serde(deny_unknown_fields)]
 pub struct OutputDesc {
     pub file: Option<String>,
-    #[serde(default = "zero")]
-    pub exposure: Real,
+    #[serde(default = "zero_exposure")]
+    pub exposure: Exposure,
     #[serde(default)]
     pub encoding: EncodingDesc,
     #[serde(default = "default_gamma")]
@@ -444,6 +467,9 @@ pub enum TonemapDesc {
 fn zero() -> Real {
     Real(0.0)
 }
+fn zero_exposure() -> Exposure {
+    Exposure(0.0)
+}
 fn default_gamma() -> Positive {
     Positive(2.2)
 }
@@ -452,7 +478,7 @@ impl Default for OutputDesc {
     fn default() -> OutputDesc {
         OutputDesc {
             file: None,
-            exposure: zero(),
+            exposure: zero_exposure(),
             encoding: EncodingDesc::Srgb,
             gamma: default_gamma(),
             tonemap: TonemapDesc::Clamp,

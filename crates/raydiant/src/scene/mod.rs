@@ -5,7 +5,7 @@ mod build;
 pub mod desc;
 pub mod import;
 
-pub use build::{load_scene, parse_scene};
+pub use build::{load_scene, parse_scene, MAX_MATERIAL_NESTING};
 
 use crate::accel::bvh::{BuildOptions, Bvh, RayInv};
 use crate::camera::Camera;
@@ -311,6 +311,9 @@ pub struct Scene {
     /// Things worth telling the user that did not stop the scene from loading (degenerate
     /// triangles skipped, ...).
     pub warnings: Vec<String>,
+    /// The files the scene was read from: the scene file, its meshes (and their material
+    /// libraries), textures and environment map. An output must not replace any of them.
+    pub inputs: Vec<std::path::PathBuf>,
     /// The BVH over the objects; rebuilt by [`Scene::commit`].
     accel: SceneAccel,
 }
@@ -522,6 +525,7 @@ impl Scene {
             settings: RenderSettings::default(),
             output: OutputSettings::default(),
             warnings: Vec::new(),
+            inputs: Vec::new(),
             accel: SceneAccel::default(),
         }
     }

@@ -141,6 +141,8 @@ pub struct Mesh {
     uvs: Vec<[f32; 2]>,
     /// Material slot per triangle, in BVH order; empty when the whole mesh has one material.
     materials: Vec<u32>,
+    /// The one material slot of every triangle, when the file gave slots that are all the same.
+    uniform_material: Option<u32>,
     /// For each stored triangle, its index among the triangles given to [`Mesh::new`]
     /// ([`PADDING`] for an empty lane).
     original: Vec<u32>,
@@ -256,6 +258,11 @@ impl Mesh {
             } else {
                 Vec::new()
             },
+            uniform_material: if materials.len() == indices.len() && !per_tri_material {
+                materials.first().copied()
+            } else {
+                None
+            },
             triangles: kept.len(),
             original,
             bvh,
@@ -304,9 +311,12 @@ impl Mesh {
         self.original[i as usize]
     }
 
-    /// Material slot of stored triangle `i`, when the mesh has more than one.
+    /// Material slot of stored triangle `i`, when the file gave the mesh material slots.
     pub fn material_slot(&self, i: u32) -> Option<u32> {
-        self.materials.get(i as usize).copied()
+        self.materials
+            .get(i as usize)
+            .copied()
+            .or(self.uniform_material)
     }
 
     pub fn bounds(&self) -> Aabb {

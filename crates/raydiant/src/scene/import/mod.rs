@@ -10,8 +10,8 @@ use crate::material::Material;
 use crate::shape::MeshData;
 use std::path::Path;
 
-pub use obj::load_obj;
-pub use ply::load_ply;
+pub use obj::{load_obj, read_obj};
+pub use ply::{load_ply, read_ply};
 
 /// A loaded mesh file: the geometry and, for OBJ, the materials its slots name.
 #[derive(Clone, Debug, Default)]
@@ -19,6 +19,8 @@ pub struct MeshFile {
     pub data: MeshData,
     /// One per material slot of `data.materials` (OBJ's MTL materials); empty for PLY.
     pub materials: Vec<(String, Material)>,
+    /// The other files it read (an OBJ's MTL libraries).
+    pub files: Vec<std::path::PathBuf>,
 }
 
 /// Loads an `.obj` or `.ply` file, by its extension.
@@ -28,7 +30,7 @@ pub fn load_mesh(path: &Path) -> Result<MeshFile, Error> {
         Some("obj") => load_obj(path),
         Some("ply") => load_ply(path).map(|data| MeshFile {
             data,
-            materials: Vec::new(),
+            ..MeshFile::default()
         }),
         _ => Err(Error::Mesh {
             path: path.to_path_buf(),
@@ -37,9 +39,43 @@ pub fn load_mesh(path: &Path) -> Result<MeshFile, Error> {
     }
 }
 
+/// What reading an MTL material library gives: its materials and their names (tobj's types).
+pub type MtlResult = tobj::MTLLoadResult;
+
+/// Reads an MTL material library held in memory.
+pub fn read_mtl(bytes: &[u8]) -> MtlResult {
+    check_mtl(bytes).map_err(|_| tobj::LoadError::MaterialParseError)?;
+    tobj::load_mtl_buf(&mut std::io::Cursor::new(bytes))
+}
+
+/// What tobj's MTL reader does not check before it relies on it: a colour (`Ka`, `Kd`, `Ks`,
+/// `Ke`) has three numbers. The first line without them, numbered from 1.
+pub fn check_mtl(bytes: &[u8]) -> Result<(), String> {
+    for (i, line) in String::from_utf8_lossy(bytes).lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if let Some(kw @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() {
+            let numbers = words.take(3).filter(|w| w.parse::<f32>().is_ok()).count();
+            if numbers < 3 {
+                return Err(format!(
+                    "line {}: {kw} needs three numbers: {:?}",
+                    i + 1,
+                    line.trim()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A mesh error on one line: a parser's message over several lines is joined with `: `.
 fn mesh_err(path: &Path, message: String) -> Error {
+    let lines: Vec<&str> = message
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
     Error::Mesh {
         path: path.to_path_buf(),
-        message,
+        message: lines.join(": "),
     }
 }

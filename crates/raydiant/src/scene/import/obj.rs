@@ -11,19 +11,59 @@ use std::path::Path;
 /// one mesh; each triangle's material slot is its OBJ material (slot `n`, after the file's `n`
 /// materials, is "no material").
 pub fn load_obj(path: &Path) -> Result<MeshFile, Error> {
-    if let Err(error) = std::fs::metadata(path) {
-        return Err(Error::Io {
-            path: path.to_path_buf(),
-            error,
-        });
-    }
+    crate::files::require_regular_file(path)?;
+    let bytes = std::fs::read(path).map_err(|error| Error::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let libraries = std::cell::RefCell::new(Vec::new());
+    // what was wrong with a library, said with its name and line (tobj's error says neither)
+    let problem = std::cell::RefCell::new(None);
+    let result = read_obj(&bytes, path, &|name: &Path| {
+        let full = base.join(name);
+        libraries.borrow_mut().push(full.clone());
+        let bytes = crate::files::read_limited(&full, crate::files::MAX_SCENE_BYTES, "MTL file")
+            .map_err(|e| {
+                problem.replace(Some(e.to_string()));
+                tobj::LoadError::OpenFileFailed
+            })?;
+        super::check_mtl(&bytes).map_err(|m| {
+            problem.replace(Some(format!("{}: {m}", full.display())));
+            tobj::LoadError::MaterialParseError
+        })?;
+        super::read_mtl(&bytes)
+    });
+    let mut out = match (result, problem.into_inner()) {
+        (Err(_), Some(p)) => return Err(mesh_err(path, format!("its material library {p}"))),
+        (r, _) => r?,
+    };
+    out.files = libraries.into_inner();
+    Ok(out)
+}
+
+/// Reads an OBJ file held in memory; `mtl` loads a material library that it names (relative to
+/// its folder). `path` names the file in messages.
+pub fn read_obj(
+    bytes: &[u8],
+    path: &Path,
+    mtl: &dyn Fn(&Path) -> super::MtlResult,
+) -> Result<MeshFile, Error> {
     let opts = tobj::LoadOptions {
         single_index: true,
         triangulate: true,
         ignore_points: true,
         ignore_lines: true,
     };
-    let (models, mats) = tobj::load_obj(path, &opts).map_err(|e| describe(path, e))?;
+    // tobj trusts what it should check: a face index past the vertices overflows its arithmetic
+    if let Some((n, line)) = first_bad_line(&String::from_utf8_lossy(bytes)) {
+        return Err(mesh_err(
+            path,
+            format!("line {n}: not a valid vertex or face: {line:?}"),
+        ));
+    }
+    let (models, mats) = tobj::load_obj_buf(&mut std::io::Cursor::new(bytes), &opts, mtl)
+        .map_err(|e| describe(path, bytes, e))?;
     let mtl = mats.map_err(|e| mesh_err(path, format!("its material library: {e}")))?;
     let mut out = MeshFile::default();
     let none_slot = mtl.len() as u32;
@@ -92,10 +132,10 @@ fn classic(m: &tobj::Material) -> Material {
     out
 }
 
-/// tobj reports what went wrong but not where: find the first line of that kind that does not
-/// parse, and name it.
-fn describe(path: &Path, e: tobj::LoadError) -> Error {
-    let text = std::fs::read_to_string(path).unwrap_or_default();
+/// The first line that tobj would misread (a vertex without three numbers, a face index that is
+/// zero, not a number or past the vertices read so far: tobj's index arithmetic overflows on
+/// those), numbered from 1, with the line. tobj reports neither where nor, for some, anything.
+fn first_bad_line(text: &str) -> Option<(usize, &str)> {
     let (mut nv, mut nt, mut nn) = (0i64, 0i64, 0i64);
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
@@ -116,25 +156,35 @@ fn describe(path: &Path, e: tobj::LoadError) -> Error {
                 nn += 1;
                 !floats(3)
             }
-            "f" => {
-                rest.len() < 3
+            "f" | "l" | "p" => {
+                rest.is_empty()
                     || rest.iter().any(|w| {
                         let parts: Vec<&str> = w.split('/').collect();
                         let ok = |s: &str, n: i64| {
                             s.is_empty() || s.parse::<i64>().is_ok_and(|k| k != 0 && k.abs() <= n)
                         };
-                        parts.is_empty()
+                        parts.len() > 3
                             || parts[0].is_empty()
                             || !ok(parts[0], nv)
                             || parts.get(1).is_some_and(|s| !ok(s, nt))
                             || parts.get(2).is_some_and(|s| !ok(s, nn))
                     })
+                    || (kw == "f" && rest.len() < 3)
             }
             _ => false,
         };
         if bad {
-            return mesh_err(path, format!("line {}: {e}: {:?}", i + 1, line.trim()));
+            return Some((i + 1, line.trim()));
         }
     }
-    mesh_err(path, e.to_string())
+    None
+}
+
+/// An error for a file tobj could not read: at the first line it would misread, if there is one.
+fn describe(path: &Path, bytes: &[u8], e: tobj::LoadError) -> Error {
+    let text = String::from_utf8_lossy(bytes);
+    match first_bad_line(&text) {
+        Some((n, line)) => mesh_err(path, format!("line {n}: {e}: {line:?}")),
+        None => mesh_err(path, e.to_string()),
+    }
 }

@@ -4,7 +4,9 @@ use super::mesh_err;
 use crate::error::Error;
 use crate::shape::MeshData;
 use ply_rs_bw::parser::{Parser, Reader};
-use ply_rs_bw::ply::{BeginList, Encoding, PropertyAccess, PropertyAccessResult};
+use ply_rs_bw::ply::{
+    BeginList, Encoding, PropertyAccess, PropertyAccessResult, PropertyType, ScalarType,
+};
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
@@ -87,6 +89,10 @@ impl Face {
     }
 }
 
+fn is_integer(t: &ScalarType) -> bool {
+    !matches!(t, ScalarType::Float | ScalarType::Double)
+}
+
 fn is_index_list(name: &str) -> bool {
     name == "vertex_indices" || name == "vertex_index"
 }
@@ -119,12 +125,18 @@ impl<R: BufRead> BufRead for Counting<R> {
 /// optionally `nx ny nz` and `u v` (or `s t`), and `face` elements with a `vertex_indices` list.
 /// Polygons are split into triangle fans.
 pub fn load_ply(path: &Path) -> Result<MeshData, Error> {
+    crate::files::require_regular_file(path)?;
     let file = std::fs::File::open(path).map_err(|error| Error::Io {
         path: path.to_path_buf(),
         error,
     })?;
+    read_ply(file, path)
+}
+
+/// [`load_ply`] from any reader; `path` names the file in messages.
+pub fn read_ply(input: impl Read, path: &Path) -> Result<MeshData, Error> {
     let mut reader = Reader::new(Counting {
-        inner: BufReader::with_capacity(1 << 16, file),
+        inner: BufReader::with_capacity(1 << 16, input),
         pos: 0,
     });
     let vparser = Parser::<Vertex>::new();
@@ -135,8 +147,7 @@ pub fn load_ply(path: &Path) -> Result<MeshData, Error> {
     let binary = header.encoding != Encoding::Ascii;
     let mut data = MeshData::default();
     for (name, element) in &header.elements {
-        let where_ = |reader: &Reader<Counting<BufReader<std::fs::File>>>,
-                      e: &dyn std::fmt::Display| {
+        let where_ = |reader: &Reader<Counting<_>>, e: &dyn std::fmt::Display| {
             let at = if binary {
                 format!("at byte {}", reader.get_ref().pos)
             } else {
@@ -150,6 +161,14 @@ pub fn load_ply(path: &Path) -> Result<MeshData, Error> {
         match name.as_str() {
             "vertex" => {
                 let keys: Vec<&str> = element.properties.keys().map(|k| k.as_str()).collect();
+                if let Some(k) = ["x", "y", "z"].iter().find(|k| !keys.contains(k)) {
+                    return Err(mesh_err(
+                        path,
+                        format!(
+                            "element 'vertex' has no '{k}' property: a vertex needs x, y and z"
+                        ),
+                    ));
+                }
                 let has_normals = ["nx", "ny", "nz"].iter().all(|k| keys.contains(k));
                 let has_uvs = (keys.contains(&"u") && keys.contains(&"v"))
                     || (keys.contains(&"s") && keys.contains(&"t"));
@@ -165,6 +184,24 @@ pub fn load_ply(path: &Path) -> Result<MeshData, Error> {
                 }
             }
             "face" => {
+                let list = element.properties.values().find(|p| is_index_list(&p.name));
+                match list.map(|p| &p.data_type) {
+                    Some(PropertyType::List(_, item)) if is_integer(item) => {}
+                    Some(t) => {
+                        return Err(mesh_err(
+                            path,
+                            format!(
+                                "element 'face': its vertex index list is of type {t:?}: indices must be integers"
+                            ),
+                        ))
+                    }
+                    None => {
+                        return Err(mesh_err(
+                            path,
+                            "element 'face' has no vertex_indices (or vertex_index) list".into(),
+                        ))
+                    }
+                }
                 let fs = fparser
                     .read_payload_for_element(&mut reader, element, &header)
                     .map_err(|e| where_(&reader, &e))?;
