@@ -6,7 +6,7 @@ mod common;
 use raydiant::math::{Ray, Vec3};
 use raydiant::scene::import::load_mesh;
 use raydiant::shape::{Mesh, Shape};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn data(name: &str) -> PathBuf {
     common::root()
@@ -145,4 +145,33 @@ fn image_texture_from_a_png_is_decoded_to_linear() {
         e.contains("inline.toml:6:8") && e.contains("nope.png"),
         "{e}"
     );
+}
+
+#[test]
+fn obj_and_mtl_that_tobj_would_misread_are_errors_not_panics() {
+    // found by `fuzz/` (obj target): an index past the vertices read so far, as a relative index
+    // whose arithmetic overflows inside tobj; an index of 0; an MTL colour of two numbers
+    use raydiant::scene::import::{read_mtl, read_obj};
+    let none = |_: &std::path::Path| read_mtl(b"");
+    for (obj, needle) in [
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/-00709551615 3/1\n",
+            "line 5",
+        ),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n", "line 4"),
+        ("v 0 0 0\nv 1 0 0\nf 1 2 3\n", "line 3"),
+        ("v 0 0\n", "line 1"),
+    ] {
+        let e = read_obj(obj.as_bytes(), Path::new("m.obj"), &none)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("m.obj") && e.contains(needle), "{obj:?}: {e}");
+    }
+    let obj = b"mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+    let short = |_: &std::path::Path| read_mtl(b"newmtl red\nKd 1 0\n");
+    assert!(read_obj(obj, Path::new("m.obj"), &short).is_err());
+    let good = |_: &std::path::Path| read_mtl(b"newmtl red\nKd 1 0 0\n");
+    let m = read_obj(obj, Path::new("m.obj"), &good).unwrap();
+    assert_eq!(m.materials.len(), 1);
+    assert_eq!(m.data.materials, vec![0]);
 }

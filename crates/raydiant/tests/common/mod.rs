@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod small_render;
+
 use raydiant::{RenderOptions, Scene};
 use std::path::{Path, PathBuf};
 

@@ -1,0 +1,26 @@
+//! A scene rendered small, as the fuzzers and the fuzz pass render what they load: its size, not
+//! its kind, held down (up to 4x4 pixels, 2 samples, depth 6, 2x2 area-light feelers, one
+//! thread), and every pixel checked finite and not negative. Shared by `tests/fuzz_pass.rs` and
+//! `fuzz/fuzz_targets/scene.rs` (which includes this file by path).
+
+/// Renders `scene` small and panics if the render fails or a pixel is NaN, infinite or negative.
+pub fn render_small(mut scene: raydiant::Scene) {
+    let s = &mut scene.settings;
+    s.width = s.width.min(4);
+    s.height = s.height.min(4);
+    s.spp = s.spp.min(2);
+    s.max_depth = s.max_depth.min(6);
+    for l in &mut scene.lights {
+        if let raydiant::light::Light::Area { samples, .. } = l {
+            *samples = (*samples).min(2);
+        }
+    }
+    let options = raydiant::RenderOptions {
+        threads: Some(1),
+        ..Default::default()
+    };
+    let done = raydiant::render(&scene, &options, None).expect("a scene that loads renders");
+    for p in &done.image.pixels {
+        assert!(p.iter().all(|v| v.is_finite() && *v >= 0.0), "pixel {p:?}");
+    }
+}
