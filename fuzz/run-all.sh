@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Runs every fuzz target for SECONDS each (default 1200: 20 minutes), one after another, on one
+# core, and prints each run's closing statistics. Crashes land in artifacts/TARGET/.
+#   bash fuzz/run-all.sh [SECONDS] [TARGET...]
+set -uo pipefail
+cd "$(dirname "$0")"
+secs=${1:-1200}
+shift || true
+targets=("$@")
+[ ${#targets[@]} -eq 0 ] && targets=(scene ply obj hdr exr)
+for t in "${targets[@]}"; do
+    mkdir -p "corpus/$t" "artifacts/$t"
+    echo "== $t: $secs s"
+    cargo +nightly fuzz run "$t" "corpus/$t" -- -max_total_time="$secs" -rss_limit_mb=4096 \
+        -timeout=10 -print_final_stats=1 -artifact_prefix="artifacts/$t/" 2>&1 |
+        grep -E "^(stat::|==|#[0-9]+ *DONE|SUMMARY|thread|panicked|ERROR|artifact_prefix|Test unit written)" | grep -v "^stat::peak" 
+    echo "corpus: $(ls "corpus/$t" | wc -l) files"
+done
