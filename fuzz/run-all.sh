@@ -8,10 +8,20 @@ secs=${1:-1200}
 shift || true
 targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=(scene ply obj hdr exr)
+# seeds beyond corpus/TARGET (where a run writes what it finds): the project's own files
+seeds() {
+    case $1 in
+        scene) echo ../scenes ;;
+        ply | obj) echo ../crates/raydiant/tests/data/mesh ;;
+        exr) echo ../crates/raydiant/tests/data ;;
+        hdr) echo ../scenes ;;
+    esac
+}
 for t in "${targets[@]}"; do
     mkdir -p "corpus/$t" "artifacts/$t"
     echo "== $t: $secs s"
-    cargo +nightly fuzz run "$t" "corpus/$t" -- -max_total_time="$secs" -rss_limit_mb=4096 \
+    # shellcheck disable=SC2046
+    cargo +nightly fuzz run "$t" "corpus/$t" $(seeds "$t") -- -max_total_time="$secs" -rss_limit_mb=4096 \
         -timeout=10 -print_final_stats=1 -artifact_prefix="artifacts/$t/" 2>&1 |
         grep -E "^(stat::|==|#[0-9]+ *DONE|SUMMARY|thread|panicked|ERROR|artifact_prefix|Test unit written)" | grep -v "^stat::peak" 
     echo "corpus: $(ls "corpus/$t" | wc -l) files"
