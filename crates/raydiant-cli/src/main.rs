@@ -4,8 +4,10 @@
 use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use raydiant::sampler::SamplerKind;
 use raydiant::scene::desc::Resolution;
-use raydiant::{Error, RenderOptions};
+use raydiant::scene::IntegratorKind;
+use raydiant::{Error, Named, RenderOptions};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -42,12 +44,12 @@ enum Command {
         /// Worker threads (default: every core).
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
         threads: Option<u32>,
-        /// Light transport: whitted or path.
-        #[arg(long, value_parser = ["whitted", "path"])]
-        integrator: Option<String>,
-        /// Sample pattern: stratified, sobol or independent.
-        #[arg(long, value_parser = ["stratified", "sobol", "independent"])]
-        sampler: Option<String>,
+        /// Light transport.
+        #[arg(long, value_parser = names::<IntegratorKind>())]
+        integrator: Option<IntegratorKind>,
+        /// Sample pattern.
+        #[arg(long, value_parser = names::<SamplerKind>())]
+        sampler: Option<SamplerKind>,
         /// No progress bar and no summary.
         #[arg(short, long)]
         quiet: bool,
@@ -112,6 +114,13 @@ struct BenchRun {
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
+}
+
+/// A parser for one of the library's named choices: clap lists and checks the names from the
+/// enum's own `NAMES`, then the enum parses the one given (an unknown name is a usage error).
+fn names<T: Named + Clone>() -> impl clap::builder::TypedValueParser<Value = T> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(T::NAMES).try_map(|s: String| s.parse::<T>())
 }
 
 /// An error caused by the input: exit code 2.
@@ -216,26 +225,16 @@ fn render(
     spp: Option<u32>,
     seed: Option<u64>,
     threads: Option<u32>,
-    integrator: Option<String>,
-    sampler: Option<String>,
+    integrator: Option<IntegratorKind>,
+    sampler: Option<SamplerKind>,
     quiet: bool,
 ) -> Result<()> {
     let mut scene = raydiant::load_scene(scene_path).map_err(lib_err)?;
     if let Some(i) = integrator {
-        use raydiant::scene::IntegratorKind;
-        scene.settings.integrator = if i == "path" {
-            IntegratorKind::Path
-        } else {
-            IntegratorKind::Whitted
-        };
+        scene.settings.integrator = i;
     }
     if let Some(k) = sampler {
-        use raydiant::sampler::SamplerKind;
-        scene.settings.sampler = match k.as_str() {
-            "sobol" => SamplerKind::Sobol,
-            "independent" => SamplerKind::Independent,
-            _ => SamplerKind::Stratified,
-        };
+        scene.settings.sampler = k;
     }
     if let Some(r) = resolution {
         let Resolution(w, h) =

@@ -181,10 +181,22 @@ fn output_that_cannot_be_written() {
 fn bad_flag_values_are_usage_errors() {
     let d = tmp("flags");
     std::fs::write(d.join("s.toml"), CAMERA).unwrap();
-    for args in [["--spp", "0"], ["--threads", "0"], ["--seed", "-1"]] {
+    for args in [
+        ["--spp", "0"],
+        ["--threads", "0"],
+        ["--seed", "-1"],
+        ["--integrator", "bdpt"],
+        ["--sampler", "halton"],
+    ] {
         let mut a = vec!["render", "s.toml", "-o", "o.png"];
         a.extend(args);
-        assert_eq!(raydiant(&a, &d).status.code(), Some(2), "{args:?}");
+        let out = raydiant(&a, &d);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        if args[0] == "--integrator" {
+            // the names come from the library's list
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(err.contains("whitted") && err.contains("path"), "{err}");
+        }
     }
 }
 

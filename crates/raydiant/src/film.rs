@@ -30,6 +30,11 @@ pub enum FilterMode {
     Importance,
 }
 
+crate::names::named!(FilterMode, "filter mode" {
+    Splat = "splat",
+    Importance = "importance",
+});
+
 impl Default for Filter {
     fn default() -> Filter {
         Filter::Box { radius: 0.5 }

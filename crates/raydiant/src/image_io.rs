@@ -81,6 +81,12 @@ pub enum Tonemap {
     Aces,
 }
 
+crate::names::named!(Tonemap, "tone mapper" {
+    Clamp = "clamp",
+    Reinhard = "reinhard",
+    Aces = "aces",
+});
+
 /// Applies a tone mapper to linear RGB.
 pub fn tonemap(c: [f32; 3], t: Tonemap) -> [f32; 3] {
     match t {

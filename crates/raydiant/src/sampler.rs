@@ -246,6 +246,12 @@ pub enum SamplerKind {
     Independent,
 }
 
+crate::names::named!(SamplerKind, "sampler" {
+    Stratified = "stratified",
+    Sobol = "sobol",
+    Independent = "independent",
+});
+
 /// The samples of one pixel sample: call [`SampleRef::get2`] with a different dimension number for
 /// each decision (pixel position, lens, time, light, bounce...).
 #[derive(Clone, Copy, Debug)]

@@ -11,13 +11,19 @@ pub use environment::Environment;
 pub const MAX_AREA_SAMPLES: u32 = 256;
 
 /// How a point or spot light's intensity falls with distance `r`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Falloff {
     /// `I / r^2`: physically right.
+    #[default]
     InverseSquare,
     /// `I`: the classic (and POV-Ray's default) choice.
     None,
 }
+
+crate::names::named!(Falloff, "falloff" {
+    InverseSquare = "inverse_square",
+    None = "none",
+});
 
 impl Falloff {
     #[inline]

@@ -45,13 +45,19 @@ pub enum Model {
 
 /// What happens to the transmitted share `k_t` when refraction is impossible (total internal
 /// reflection).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum TotalInternalReflection {
     /// Physically right: the light that cannot leave is reflected, so `k_t` joins `k_r`.
+    #[default]
     Reflect,
     /// As Heckbert's business-card program does: the transmitted term is black.
     Black,
 }
+
+crate::names::named!(TotalInternalReflection, "total internal reflection" {
+    Reflect = "reflect",
+    Black = "black",
+});
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {

@@ -7,10 +7,9 @@ use super::{Background, Encoding, Object, OutputSettings, RenderSettings, Scene}
 use crate::camera::{Camera, CameraError};
 use crate::error::Error;
 use crate::film::Filter;
-use crate::light::{Emitter, Falloff, Light};
-use crate::material::{Material, Metal, Model, TotalInternalReflection};
+use crate::light::{Emitter, Light};
+use crate::material::{Material, Metal, Model};
 use crate::math::{Affine3A, Color, Transform, Vec2, Vec3};
-use crate::sampler::SamplerKind;
 use crate::shape::{Cube, Cylinder, Disk, Mesh, Plane, Polygon, Quad, Shape, Sphere, Triangle};
 use crate::texture::Texture;
 use glam::{Mat3A, Mat4};
@@ -221,15 +220,8 @@ impl<'a> Cx<'a> {
             spp: d.render.spp.0,
             seed: d.render.seed,
             max_depth: d.render.max_depth.0,
-            integrator: match d.render.integrator {
-                IntegratorKind::Whitted => super::IntegratorKind::Whitted,
-                IntegratorKind::Path => super::IntegratorKind::Path,
-            },
-            sampler: match d.render.sampler {
-                SamplerDesc::Stratified => SamplerKind::Stratified,
-                SamplerDesc::Sobol => SamplerKind::Sobol,
-                SamplerDesc::Independent => SamplerKind::Independent,
-            },
+            integrator: d.render.integrator,
+            sampler: d.render.sampler,
             filter: {
                 let f = &d.render.filter;
                 let r = |default: f32| f.radius.map_or(default, |r| r.0);
@@ -247,19 +239,12 @@ impl<'a> Cx<'a> {
                     },
                 }
             },
-            filter_mode: match d.render.filter.mode {
-                FilterModeDesc::Splat => crate::film::FilterMode::Splat,
-                FilterModeDesc::Importance => crate::film::FilterMode::Importance,
-            },
+            filter_mode: d.render.filter.mode,
         };
         scene.output = OutputSettings {
             file: d.output.file.as_ref().map(PathBuf::from),
             exposure: d.output.exposure.0,
-            tonemap: match d.output.tonemap {
-                TonemapDesc::Clamp => crate::image_io::Tonemap::Clamp,
-                TonemapDesc::Reinhard => crate::image_io::Tonemap::Reinhard,
-                TonemapDesc::Aces => crate::image_io::Tonemap::Aces,
-            },
+            tonemap: d.output.tonemap,
             encoding: match d.output.encoding {
                 EncodingDesc::Srgb => Encoding::Srgb,
                 EncodingDesc::Linear => Encoding::Gamma(1.0),
@@ -431,10 +416,6 @@ impl<'a> Cx<'a> {
 
         self.meshes(&d, &mut scene, &material, &mut names)?;
 
-        let falloff = |f: FalloffDesc| match f {
-            FalloffDesc::InverseSquare => Falloff::InverseSquare,
-            FalloffDesc::None => Falloff::None,
-        };
         for l in &d.point_light {
             let ld = l.get_ref();
             let body = match &ld.body {
@@ -453,7 +434,7 @@ impl<'a> Cx<'a> {
             scene.lights.push(Light::Point {
                 position: v3(ld.position),
                 intensity: rgb(ld.color) * ld.intensity.0,
-                falloff: falloff(ld.falloff),
+                falloff: ld.falloff,
                 body,
             });
         }
@@ -487,7 +468,7 @@ impl<'a> Cx<'a> {
                 position: v3(ld.position),
                 axis,
                 intensity: rgb(ld.color) * ld.intensity.0,
-                falloff: falloff(ld.falloff),
+                falloff: ld.falloff,
                 cos_outer: outer.to_radians().cos(),
                 cos_inner: (outer - ld.soft_edge.0).to_radians().cos(),
             });
@@ -946,10 +927,7 @@ impl<'a> Cx<'a> {
             transmit_roughness: md.transmit_roughness.0.min(1.0),
             ior: md.ior.0,
             emission: rgb(md.emission),
-            tir: match md.total_internal_reflection {
-                TirDesc::Reflect => TotalInternalReflection::Reflect,
-                TirDesc::Black => TotalInternalReflection::Black,
-            },
+            tir: md.total_internal_reflection,
             transmit_shadows: md.transmit_shadows,
         })
     }

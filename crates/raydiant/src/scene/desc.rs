@@ -8,8 +8,14 @@ use std::collections::BTreeMap;
 use std::fmt;
 use toml::Spanned;
 
+pub use crate::film::FilterMode;
+pub use crate::image_io::Tonemap;
+pub use crate::light::Falloff;
 use crate::light::MAX_AREA_SAMPLES;
+pub use crate::material::TotalInternalReflection;
 use crate::render::{MAX_DEPTH, MAX_FILTER_RADIUS, MAX_PIXELS, MAX_SPP};
+pub use crate::sampler::SamplerKind;
+pub use crate::scene::IntegratorKind;
 
 macro_rules! checked_float {
     ($(#[$m:meta])* $name:ident, $what:literal, $ok:expr) => {
@@ -339,15 +345,6 @@ fn default_sensor() -> Positive {
 
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
-pub enum SamplerDesc {
-    #[default]
-    Stratified,
-    Sobol,
-    Independent,
-}
-
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
 pub enum FilterKind {
     #[default]
     Box,
@@ -370,23 +367,7 @@ pub struct FilterDesc {
     pub c: Option<UnitInterval>,
     /// `splat` (default) or `importance`.
     #[serde(default)]
-    pub mode: FilterModeDesc,
-}
-
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum FilterModeDesc {
-    #[default]
-    Splat,
-    Importance,
-}
-
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum IntegratorKind {
-    #[default]
-    Whitted,
-    Path,
+    pub mode: FilterMode,
 }
 
 #[derive(Debug, Deserialize)]
@@ -403,7 +384,7 @@ pub struct RenderDesc {
     #[serde(default)]
     pub integrator: IntegratorKind,
     #[serde(default)]
-    pub sampler: SamplerDesc,
+    pub sampler: SamplerKind,
     #[serde(default)]
     pub filter: FilterDesc,
 }
@@ -426,7 +407,7 @@ impl Default for RenderDesc {
             seed: 0,
             max_depth: default_depth(),
             integrator: IntegratorKind::default(),
-            sampler: SamplerDesc::default(),
+            sampler: SamplerKind::default(),
             filter: FilterDesc::default(),
         }
     }
@@ -452,16 +433,7 @@ pub struct OutputDesc {
     #[serde(default = "default_gamma")]
     pub gamma: Positive,
     #[serde(default)]
-    pub tonemap: TonemapDesc,
-}
-
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum TonemapDesc {
-    #[default]
-    Clamp,
-    Reinhard,
-    Aces,
+    pub tonemap: Tonemap,
 }
 
 fn zero() -> Real {
@@ -481,7 +453,7 @@ impl Default for OutputDesc {
             exposure: zero_exposure(),
             encoding: EncodingDesc::Srgb,
             gamma: default_gamma(),
-            tonemap: TonemapDesc::Clamp,
+            tonemap: Tonemap::Clamp,
         }
     }
 }
@@ -510,14 +482,6 @@ pub struct WorldDesc {
 
 fn black() -> Rgb {
     Rgb::BLACK
-}
-
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum TirDesc {
-    #[default]
-    Reflect,
-    Black,
 }
 
 #[derive(Debug, Deserialize)]
@@ -552,7 +516,7 @@ pub struct MaterialDesc {
     #[serde(default = "black")]
     pub emission: Rgb,
     #[serde(default)]
-    pub total_internal_reflection: TirDesc,
+    pub total_internal_reflection: TotalInternalReflection,
     #[serde(default)]
     pub transmit_shadows: bool,
     /// A metal for the path tracer: "gold", "silver", "copper" or "aluminium" ...
@@ -705,14 +669,6 @@ fn zero_nn() -> NonNegative {
     NonNegative(0.0)
 }
 
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum FalloffDesc {
-    #[default]
-    InverseSquare,
-    None,
-}
-
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointLightDesc {
@@ -722,7 +678,7 @@ pub struct PointLightDesc {
     #[serde(default = "one")]
     pub intensity: NonNegative,
     #[serde(default)]
-    pub falloff: FalloffDesc,
+    pub falloff: Falloff,
     /// Name of the object that is the light's visible body.
     pub body: Option<Spanned<String>>,
 }
@@ -748,7 +704,7 @@ pub struct SpotLightDesc {
     #[serde(default = "one")]
     pub intensity: NonNegative,
     #[serde(default)]
-    pub falloff: FalloffDesc,
+    pub falloff: Falloff,
     /// Half-angle of the cone, degrees.
     #[serde(default = "default_spot_angle")]
     pub angle: Positive,

@@ -248,6 +248,11 @@ pub enum IntegratorKind {
     Path,
 }
 
+crate::names::named!(IntegratorKind, "integrator" {
+    Whitted = "whitted",
+    Path = "path",
+});
+
 impl Default for RenderSettings {
     fn default() -> RenderSettings {
         RenderSettings {
