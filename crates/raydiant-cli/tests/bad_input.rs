@@ -354,7 +354,7 @@ fn item9_compare_says_bad_input_for_bad_images_and_refuses_nan() {
         height: 2,
         pixels: vec![[v; 3]; 4],
     };
-    let linear = raydiant::scene::OutputSettings::default();
+    let linear = raydiant::image_io::OutputSettings::default();
     raydiant::write_image(&img(0.5), &good, &linear).unwrap();
     std::fs::write(d.join("text.exr"), "not an image").unwrap();
     let bytes = std::fs::read(&good).unwrap();

@@ -12,8 +12,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let img = raydiant::image_io::read_exr(Path::new(&args[1]))?;
     let k: u32 = args[2].parse()?;
     let small = raydiant::image_io::downsample(&img, k);
-    let out = raydiant::scene::OutputSettings {
-        encoding: raydiant::scene::Encoding::Gamma(1.0),
+    let out = raydiant::image_io::OutputSettings {
+        encoding: raydiant::image_io::Encoding::Gamma(1.0),
         ..Default::default()
     };
     raydiant::write_image(&small, Path::new(&args[3]), &out)?;

@@ -4,7 +4,6 @@
 //! run never leaves a broken image behind.
 
 use crate::error::Error;
-use crate::scene::{Encoding, OutputSettings};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -42,6 +41,38 @@ impl Image {
             }
         }
         m.map(|v| v / self.pixels.len().max(1) as f64)
+    }
+}
+
+/// How linear values become 8-bit pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Encoding {
+    /// The sRGB transfer curve (the standard for PNG).
+    Srgb,
+    /// `v^(1/gamma)`; `gamma = 1` writes linear values.
+    Gamma(f32),
+}
+
+/// How the image is written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputSettings {
+    /// File to write when none is given on the command line.
+    pub file: Option<std::path::PathBuf>,
+    /// Multiply by `2^exposure` before encoding.
+    pub exposure: f32,
+    /// How values above 1 are brought into range for 8-bit files.
+    pub tonemap: Tonemap,
+    pub encoding: Encoding,
+}
+
+impl Default for OutputSettings {
+    fn default() -> OutputSettings {
+        OutputSettings {
+            file: None,
+            exposure: 0.0,
+            tonemap: Default::default(),
+            encoding: Encoding::Srgb,
+        }
     }
 }
 

@@ -277,6 +277,12 @@ impl Transform {
     }
 }
 
+/// Relative luminance of linear sRGB (Rec. 709 weights).
+#[inline]
+pub fn luminance(c: Color) -> f32 {
+    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -23,8 +23,8 @@ fn golden(name: &str, w: u32, h: u32) {
                 .map(|p| [0, 1, 2].map(|k| p[k] as f32 / 255.0))
                 .collect(),
         };
-        let out = raydiant::scene::OutputSettings {
-            encoding: raydiant::scene::Encoding::Gamma(1.0),
+        let out = raydiant::image_io::OutputSettings {
+            encoding: raydiant::image_io::Encoding::Gamma(1.0),
             ..Default::default()
         };
         raydiant::write_image(&img, &path, &out).unwrap();

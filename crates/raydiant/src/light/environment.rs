@@ -46,7 +46,7 @@ impl Environment {
             let sin_t = ((y as f32 + 0.5) / h as f32 * PI).sin();
             for x in 0..w {
                 let p = image.pixels[y * w + x];
-                let l = crate::material::luminance(Color::from(p)).max(0.0);
+                let l = crate::math::luminance(Color::from(p)).max(0.0);
                 weights[y * w + x] = (l + 1e-6) * sin_t;
             }
         }
@@ -125,7 +125,7 @@ impl Environment {
     /// Mean radiance over the sphere (for choosing it against other lights).
     pub fn power(&self) -> f32 {
         let m = self.image.mean();
-        crate::material::luminance(Color::new(m[0] as f32, m[1] as f32, m[2] as f32)) * self.scale
+        crate::math::luminance(Color::new(m[0] as f32, m[1] as f32, m[2] as f32)) * self.scale
     }
 }
 

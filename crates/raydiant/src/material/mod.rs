@@ -151,12 +151,6 @@ pub fn roughness_to_exponent(r: f32) -> f32 {
     (2.0 / (r * r) - 2.0).max(0.0)
 }
 
-/// Relative luminance of linear sRGB (Rec. 709 weights).
-#[inline]
-pub fn luminance(c: Color) -> f32 {
-    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
-}
-
 /// A direction drawn from a BSDF: the direction, `f cos / pdf` (the throughput weight), the pdf
 /// (solid angle), and whether it came from a delta lobe (a perfect mirror or refraction).
 #[derive(Clone, Copy, Debug)]

@@ -3,10 +3,11 @@
 
 use super::desc::*;
 use super::import;
-use super::{Background, Encoding, Object, OutputSettings, RenderSettings, Scene};
+use super::{Background, Object, RenderSettings, Scene};
 use crate::camera::{Camera, CameraError};
 use crate::error::Error;
 use crate::film::Filter;
+use crate::image_io::{Encoding, OutputSettings};
 use crate::light::{Emitter, Light};
 use crate::material::{Material, Metal, Model};
 use crate::math::{Affine3A, Color, Transform, Vec2, Vec3};

@@ -269,38 +269,6 @@ impl Default for RenderSettings {
     }
 }
 
-/// How linear values become 8-bit pixels.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Encoding {
-    /// The sRGB transfer curve (the standard for PNG).
-    Srgb,
-    /// `v^(1/gamma)`; `gamma = 1` writes linear values.
-    Gamma(f32),
-}
-
-/// How the image is written.
-#[derive(Clone, Debug, PartialEq)]
-pub struct OutputSettings {
-    /// File to write when none is given on the command line.
-    pub file: Option<std::path::PathBuf>,
-    /// Multiply by `2^exposure` before encoding.
-    pub exposure: f32,
-    /// How values above 1 are brought into range for 8-bit files.
-    pub tonemap: crate::image_io::Tonemap,
-    pub encoding: Encoding,
-}
-
-impl Default for OutputSettings {
-    fn default() -> OutputSettings {
-        OutputSettings {
-            file: None,
-            exposure: 0.0,
-            tonemap: Default::default(),
-            encoding: Encoding::Srgb,
-        }
-    }
-}
-
 /// Everything needed to render an image.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
@@ -312,7 +280,7 @@ pub struct Scene {
     /// `I_ambient` of the lecture's `C_ambient`.
     pub ambient_light: Color,
     pub settings: RenderSettings,
-    pub output: OutputSettings,
+    pub output: crate::image_io::OutputSettings,
     /// Things worth telling the user that did not stop the scene from loading (degenerate
     /// triangles skipped, ...).
     pub warnings: Vec<String>,
@@ -441,7 +409,7 @@ impl LightPower {
                 }
                 out.by_object[o] = Some(out.light.len() as u32);
                 out.light.push(i);
-                power.push(crate::material::luminance(*radiance).max(1e-6) * emitter.area());
+                power.push(crate::math::luminance(*radiance).max(1e-6) * emitter.area());
             }
         }
         out.env_prob = match (has_env, power.is_empty()) {
@@ -528,7 +496,7 @@ impl Scene {
             background: Background::Color(Color::ZERO),
             ambient_light: Color::ZERO,
             settings: RenderSettings::default(),
-            output: OutputSettings::default(),
+            output: Default::default(),
             warnings: Vec::new(),
             inputs: Vec::new(),
             accel: SceneAccel::default(),
