@@ -1,6 +1,8 @@
 //! The `raydiant` command: a thin shell over the library. Exit codes: 0 success, 2 bad input
 //! (scene, options, paths), 1 an internal failure.
 
+mod bench;
+
 use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -323,7 +325,6 @@ fn bench_mesh(
     triangles: Option<usize>,
     run: &BenchRun,
 ) -> Result<()> {
-    use raydiant::bench;
     let &BenchRun {
         threads,
         count,
@@ -430,7 +431,6 @@ fn bench_mesh(
 }
 
 fn bench_scene(path: &Path, run: &BenchRun) -> Result<()> {
-    use raydiant::bench;
     let pool = rayon_pool(run.threads)?;
     // (loading commits the scene: its BVH is built)
     let scene = raydiant::load_scene(path).map_err(lib_err)?;

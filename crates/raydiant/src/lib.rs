@@ -22,7 +22,6 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod accel;
-pub mod bench;
 pub mod camera;
 pub mod error;
 pub mod files;

@@ -5,7 +5,7 @@
 use crate::error::Error;
 use crate::film::{FilterMode, FilterSampler};
 use crate::image_io::Image;
-use crate::integrator::{Integrator, Path, Stats, Whitted};
+use crate::integrator::{Integrator, PathTracer, Stats, Whitted};
 use crate::math::Color;
 use crate::sampler::SampleRef;
 use crate::scene::{IntegratorKind, Scene};
@@ -115,7 +115,7 @@ pub fn render(
     let whitted = Whitted {
         max_depth: s.max_depth,
     };
-    let path = Path {
+    let path = PathTracer {
         max_depth: s.max_depth,
     };
     let integrator: &dyn Integrator = match s.integrator {

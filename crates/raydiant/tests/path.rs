@@ -398,7 +398,7 @@ fn cornell_box_matches_the_reference() {
 
 #[test]
 fn environment_light_irradiance_matches_quadrature() {
-    use raydiant::integrator::{Integrator, Path, Stats};
+    use raydiant::integrator::{Integrator, PathTracer, Stats};
     use raydiant::light::Environment;
     use raydiant::math::Ray;
     use raydiant::sampler::{SampleRef, SamplerKind};
@@ -457,7 +457,7 @@ fn environment_light_irradiance_matches_quadrature() {
         .push(Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0)), m));
     s.background = Background::Environment(std::sync::Arc::new(env));
     s.commit();
-    let path = Path { max_depth: 2 };
+    let path = PathTracer { max_depth: 2 };
     let n = 8192;
     let ray = Ray::new(Vec3::new(0.0, 3.0, 0.0), -Vec3::Y);
     let mut sum = 0.0f32;

@@ -3,7 +3,7 @@
 mod path;
 pub mod whitted;
 
-pub use path::{power_heuristic, Path};
+pub use path::{power_heuristic, PathTracer};
 pub use whitted::Whitted;
 
 use crate::math::{Color, Ray};

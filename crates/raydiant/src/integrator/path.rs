@@ -11,7 +11,7 @@ use crate::math::{offset_ray_origin, Color, Ray};
 use crate::sampler::SampleRef;
 use crate::scene::{Background, LightChoice, Scene};
 
-pub struct Path {
+pub struct PathTracer {
     /// Longest path, in segments from the camera (1: direct lighting).
     pub max_depth: u32,
 }
@@ -37,7 +37,7 @@ fn dim(depth: u32, k: u32) -> u32 {
     8 + 8 * depth + k
 }
 
-impl Integrator for Path {
+impl Integrator for PathTracer {
     fn li(&self, scene: &Scene, camera_ray: &Ray, sample: &SampleRef, stats: &mut Stats) -> Color {
         stats.camera_rays += 1;
         let lights = scene.light_power();

@@ -11,7 +11,7 @@ use crate::image_io::{Encoding, OutputSettings};
 use crate::light::{Emitter, Light};
 use crate::material::{Material, Metal, Model};
 use crate::math::{Affine3A, Color, Transform, Vec2, Vec3};
-use crate::shape::{Cube, Cylinder, Disk, Mesh, Plane, Polygon, Quad, Shape, Sphere, Triangle};
+use crate::shape::{Cuboid, Cylinder, Disk, Mesh, Plane, Polygon, Quad, Shape, Sphere, Triangle};
 use crate::texture::Texture;
 use glam::{Mat3A, Mat4};
 use std::collections::HashMap;
@@ -406,7 +406,7 @@ impl<'a> Cx<'a> {
         add!(d.cube, "box", |o| {
             let (a, b) = (v3(o.min), v3(o.max));
             if (b - a).abs().min_element() > 0.0 {
-                Ok(Shape::Cube(Cube::new(a, b)))
+                Ok(Shape::Cuboid(Cuboid::new(a, b)))
             } else {
                 Err(format!(
                     "min {:?} and max {:?} give a box with no volume",

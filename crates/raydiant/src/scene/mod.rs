@@ -722,7 +722,7 @@ impl Scene {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shape::{Cube, Cylinder, Disk, Plane, Polygon, Quad, Sphere, Triangle};
+    use crate::shape::{Cuboid, Cylinder, Disk, Plane, Polygon, Quad, Sphere, Triangle};
     use glam::Affine3A;
 
     /// Each shape placed by a transform is hit where the same shape built directly in world
@@ -777,8 +777,8 @@ mod tests {
                 Shape::Quad(Quad::new(p(Vec3::ZERO), d(Vec3::X), d(Vec3::Z))),
             ),
             (
-                Shape::Cube(Cube::new(Vec3::splat(-0.5), Vec3::new(0.5, 1.0, 0.25))),
-                Shape::Cube(Cube::new(
+                Shape::Cuboid(Cuboid::new(Vec3::splat(-0.5), Vec3::new(0.5, 1.0, 0.25))),
+                Shape::Cuboid(Cuboid::new(
                     p(Vec3::splat(-0.5)),
                     p(Vec3::new(0.5, 1.0, 0.25)),
                 )),

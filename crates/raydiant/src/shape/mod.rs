@@ -3,7 +3,7 @@
 //! Every shape is intersected in its own coordinates ("object space"); an [`crate::scene::Object`]
 //! carries the transform that places it in the world.
 
-mod cube;
+mod cuboid;
 mod cylinder;
 mod disk;
 mod mesh;
@@ -13,7 +13,7 @@ mod quad;
 mod sphere;
 mod triangle;
 
-pub use cube::Cube;
+pub use cuboid::Cuboid;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
 pub use mesh::{Mesh, MeshData};
@@ -102,7 +102,7 @@ pub enum Shape {
     Triangle(Triangle),
     Polygon(Polygon),
     Quad(Quad),
-    Cube(Cube),
+    Cuboid(Cuboid),
     /// A triangle mesh, shared by every object that places it.
     Mesh(Arc<Mesh>),
 }
@@ -120,7 +120,7 @@ impl Shape {
             Shape::Triangle(s) => s.hit(ray, t_max),
             Shape::Polygon(s) => s.hit(ray, t_max),
             Shape::Quad(s) => s.hit(ray, t_max),
-            Shape::Cube(s) => s.hit(ray, t_max),
+            Shape::Cuboid(s) => s.hit(ray, t_max),
             Shape::Mesh(s) => s.hit(ray, t_max),
         }
     }
@@ -136,7 +136,7 @@ impl Shape {
             Shape::Triangle(s) => s.surface(ray, c),
             Shape::Polygon(s) => s.surface(ray, c),
             Shape::Quad(s) => s.surface(ray, c),
-            Shape::Cube(s) => s.surface(ray, c),
+            Shape::Cuboid(s) => s.surface(ray, c),
             Shape::Mesh(s) => s.surface(ray, c),
         }
     }
@@ -166,7 +166,7 @@ impl Shape {
             Shape::Triangle(s) => s.bounds(),
             Shape::Polygon(s) => s.bounds(),
             Shape::Quad(s) => s.bounds(),
-            Shape::Cube(s) => s.bounds(),
+            Shape::Cuboid(s) => s.bounds(),
             Shape::Mesh(s) => s.bounds(),
         }
     }
@@ -181,7 +181,7 @@ impl Shape {
             Shape::Triangle(_) => "triangle",
             Shape::Polygon(_) => "polygon",
             Shape::Quad(_) => "quad",
-            Shape::Cube(_) => "box",
+            Shape::Cuboid(_) => "box",
             Shape::Mesh(_) => "mesh",
         }
     }

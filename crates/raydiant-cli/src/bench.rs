@@ -4,11 +4,11 @@
 //! On a whole scene, for `raydiant bench scene`: the cost of a nearest hit and of a shadow feeler
 //! for rays that start inside the scene, as a path tracer's bounces do.
 
-use crate::error::Error;
-use crate::math::{Aabb, Ray, Vec3};
-use crate::sampler::uniform;
-use crate::scene::Scene;
-use crate::shape::{Mesh, MeshData};
+use raydiant::error::Error;
+use raydiant::math::{Aabb, Ray, Vec3};
+use raydiant::sampler::uniform;
+use raydiant::scene::Scene;
+use raydiant::shape::{Mesh, MeshData};
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
@@ -250,15 +250,15 @@ pub fn read_embree_dump(dir: &Path, mesh: &str, set: &str) -> Result<(RaySet, Hi
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::Object;
-    use crate::shape::{Shape, Sphere};
+    use raydiant::scene::Object;
+    use raydiant::shape::{Shape, Sphere};
 
     #[test]
     fn interior_rays_inside_a_sphere_all_hit_it_where_the_formula_says() {
         // every origin lies within the middle half of the sphere's box, so inside the sphere:
         // each ray leaves it at t = -o.d + sqrt((o.d)^2 - |o|^2 + r^2), and no feeler short of
         // that is blocked
-        let cam = || crate::Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap();
+        let cam = || raydiant::Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap();
         let mut scene = Scene::new(cam());
         let m = scene.add_material(Default::default());
         scene

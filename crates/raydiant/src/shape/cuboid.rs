@@ -5,14 +5,14 @@ use super::{Candidate, LocalHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 
 #[derive(Clone, Debug, PartialEq)]
-pub struct Cube {
+pub struct Cuboid {
     pub min: Vec3,
     pub max: Vec3,
 }
 
-impl Cube {
-    pub fn new(min: Vec3, max: Vec3) -> Cube {
-        Cube {
+impl Cuboid {
+    pub fn new(min: Vec3, max: Vec3) -> Cuboid {
+        Cuboid {
             min: min.min(max),
             max: min.max(max),
         }
@@ -100,8 +100,8 @@ mod tests {
     use super::*;
     use crate::shape::test_util::*;
 
-    fn unit() -> Cube {
-        Cube::new(Vec3::splat(-1.0), Vec3::splat(1.0))
+    fn unit() -> Cuboid {
+        Cuboid::new(Vec3::splat(-1.0), Vec3::splat(1.0))
     }
 
     #[test]
