@@ -53,9 +53,23 @@ pub enum Emitter {
     },
     /// Emits outward.
     Sphere { center: Vec3, radius: f32 },
-    /// Triangles `(a, b, c)`, each emitting on the side of `(b - a) x (c - a)`, with the cumulative
-    /// share of the total area at each, for picking one in proportion to its area.
-    Triangles { tris: Vec<[Vec3; 3]>, cdf: Cdf },
+    /// Triangles, each emitting on the side of `(b - a) x (c - a)` ([`Emitter::triangles`]).
+    Triangles(TriangleSet),
+}
+
+/// Triangles `(a, b, c)` with the cumulative share of the total area at each, for picking one in
+/// proportion to its area. The two are made together and stay in step (hence private).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TriangleSet {
+    tris: Vec<[Vec3; 3]>,
+    cdf: Cdf,
+}
+
+impl TriangleSet {
+    /// The triangles.
+    pub fn triangles(&self) -> &[[Vec3; 3]] {
+        &self.tris
+    }
 }
 
 impl Emitter {
@@ -65,10 +79,10 @@ impl Emitter {
             .iter()
             .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
             .collect();
-        Emitter::Triangles {
+        Emitter::Triangles(TriangleSet {
             tris,
             cdf: Cdf::new(&areas),
-        }
+        })
     }
 
     pub fn area(&self) -> f32 {
@@ -80,7 +94,8 @@ impl Emitter {
                 ..
             } => std::f32::consts::PI * (radius * radius - inner_radius * inner_radius),
             Emitter::Sphere { radius, .. } => 4.0 * std::f32::consts::PI * radius * radius,
-            Emitter::Triangles { tris, .. } => tris
+            Emitter::Triangles(set) => set
+                .tris
                 .iter()
                 .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
                 .sum(),
@@ -127,7 +142,7 @@ impl Emitter {
                 let n = Vec3::new(s * phi.cos(), s * phi.sin(), z);
                 (*center + n * *radius, n)
             }
-            Emitter::Triangles { tris, cdf } => {
+            Emitter::Triangles(TriangleSet { tris, cdf }) => {
                 let (i, uu) = cdf.sample(u);
                 // uniform barycentrics: fold the unit square onto the triangle
                 let (mut b1, mut b2) = (uu, v);
@@ -338,7 +353,7 @@ mod tests {
                     }
                 }
                 // area-weighted centroids: (1/3, 1/3, 0) with weight 1/2 and (sq/3, 0, sq/3) with 1
-                Emitter::Triangles { .. } => {
+                Emitter::Triangles(_) => {
                     (Vec3::new(1.0, 1.0, 0.0) / 3.0 * 0.5 + Vec3::new(sq, 0.0, sq) / 3.0) / 1.5
                 }
             };
