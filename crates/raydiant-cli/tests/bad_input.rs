@@ -571,23 +571,32 @@ fn item10_material_chains_are_checked_in_linear_time() {
     // 10,000 chained blends: refused for their depth, at once
     std::fs::write(d.join("s.toml"), blend_chain(10_000)).unwrap();
     let out = run_in(&d, &["check", "s.toml"], Duration::from_secs(20));
-    assert_bad(&out, &["nests", "at most 32"]);
-    // 32 deep renders with both integrators
-    std::fs::write(d.join("s.toml"), blend_chain(32)).unwrap();
-    for i in ["whitted", "path"] {
-        let out = run(
-            &d,
-            &[
-                "render",
-                "s.toml",
-                "-o",
-                "o.exr",
-                "--integrator",
-                i,
-                "--quiet",
-            ],
+    assert_bad(&out, &["nests", "at most 8"]);
+    std::fs::write(d.join("s.toml"), blend_chain(10)).unwrap();
+    assert_bad(
+        &run(&d, &["check", "s.toml"]),
+        &["m9", "9 levels deep", "at most 8"],
+    );
+    // 8 levels render with both integrators, and so do 8 levels of blends of two blends (256
+    // BSDFs per hit: the reason for the limit)
+    std::fs::write(d.join("s.toml"), blend_chain(9)).unwrap();
+    let mut doubled =
+        format!("{CAMERA}[render]\nresolution = [4, 4]\nspp = 4\n[material.m0]\ncolor = 0.5\n");
+    for i in 1..9 {
+        doubled += &format!(
+            "[material.m{i}]\ntype = \"blend\"\na = \"m{0}\"\nb = \"m{0}\"\n",
+            i - 1
         );
-        assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    }
+    doubled += "[[sphere]]\ncenter = [0, 0, -3]\nradius = 1\nmaterial = \"m8\"\n";
+    std::fs::write(d.join("doubled.toml"), doubled).unwrap();
+    for scene in ["s.toml", "doubled.toml"] {
+        for i in ["whitted", "path"] {
+            let args = ["render", scene, "-o", "o.exr", "--integrator", i, "--quiet"];
+            let out = run(&d, &args);
+            assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+            assert_clean_exr(&d.join("o.exr"));
+        }
     }
     // a stray reference on a material that reads none is not a cycle
     let s = format!("{CAMERA}[material.d]\ntype = \"diffuse\"\nfront = \"d\"\n");

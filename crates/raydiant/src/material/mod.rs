@@ -221,9 +221,11 @@ pub struct ShadingPoint {
     pub front_face: bool,
 }
 
-/// Two-sided and blend materials nest; deeper than this (only a cycle, which scene files cannot
-/// make) the surface is black.
-const MAX_NESTING: u32 = 8;
+/// How many levels of two-sided and blend materials may stand above a plain one. A blend of two
+/// blends builds and evaluates both, so a shaded hit costs up to `2^levels` BSDFs (256 here); a
+/// scene file deeper than this is an error, and a scene built in code deeper than this (or with a
+/// cycle) shades black there.
+pub const MAX_NESTING: u32 = 8;
 
 /// A BSDF at a shading point, for the path tracer: the closed set of scattering models.
 pub enum Bsdf {

@@ -9,7 +9,7 @@ use crate::error::Error;
 use crate::film::Filter;
 use crate::image_io::{Encoding, OutputSettings};
 use crate::light::{Emitter, Light};
-use crate::material::{Material, Metal, Model};
+use crate::material::{Material, Metal, Model, MAX_NESTING};
 use crate::math::{Affine3A, Color, Transform, Vec2, Vec3};
 use crate::shape::{Cuboid, Cylinder, Disk, Mesh, Plane, Polygon, Quad, Shape, Sphere, Triangle};
 use crate::texture::Texture;
@@ -60,10 +60,6 @@ pub fn parse_scene(src: &str, path: &Path) -> Result<Scene, Error> {
     }
     Ok(scene)
 }
-
-/// How deep two-sided and blend materials may nest (a blend of blends of ...): each level is a
-/// step of recursion when a hit is shaded.
-pub const MAX_MATERIAL_NESTING: u32 = 32;
 
 /// Resolves an object's `material` name to a material index.
 type MaterialOf<'a> = dyn Fn(&Option<Spanned<String>>) -> Result<u32, Error> + 'a;
@@ -660,7 +656,7 @@ impl<'a> Cx<'a> {
     }
 
     /// Two-sided and blend materials must not refer back to themselves, nor nest deeper than
-    /// [`MAX_MATERIAL_NESTING`]. One depth-first walk over the references, each material
+    /// [`MAX_NESTING`] levels. One depth-first walk over the references, each material
     /// finished once: time linear in the number of materials.
     fn check_material_cycles(
         &self,
@@ -727,21 +723,22 @@ impl<'a> Cx<'a> {
                     }
                     continue;
                 }
-                // every reference done: this material's depth is one more than its deepest
+                // every reference done: a plain material is level 0, one that refers to others a
+                // level above the highest of them
                 let md = d.material[names[m]].get_ref();
-                let depth = 1 + refs(md)
+                let depth = refs(md)
                     .iter()
                     .map(|r| match state[at(r.get_ref())] {
-                        State::Done(k) => k,
-                        _ => 0,
+                        State::Done(k) => k + 1,
+                        _ => 1,
                     })
                     .max()
                     .unwrap_or(0);
-                if depth > MAX_MATERIAL_NESTING {
+                if depth > MAX_NESTING {
                     return Err(self.err(
                         d.material[names[m]].span(),
                         format!(
-                            "material {:?} nests two_sided and blend materials {depth} deep: at most {MAX_MATERIAL_NESTING} are allowed",
+                            "material {:?} nests two_sided and blend materials {depth} levels deep: at most {MAX_NESTING} are allowed",
                             names[m]
                         ),
                     ));

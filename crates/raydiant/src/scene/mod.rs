@@ -5,7 +5,7 @@ mod build;
 pub mod desc;
 pub mod import;
 
-pub use build::{load_scene, parse_scene, MAX_MATERIAL_NESTING};
+pub use build::{load_scene, parse_scene};
 
 use crate::accel::bvh::{BuildOptions, Bvh, RayInv};
 use crate::camera::Camera;
