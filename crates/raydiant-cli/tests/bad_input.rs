@@ -598,15 +598,18 @@ fn item10_material_chains_are_checked_in_linear_time() {
             assert_clean_exr(&d.join("o.exr"));
         }
     }
-    // a stray reference on a material that reads none is not a cycle
+    // a stray reference on a material that reads none is no cycle: it is a key not read
     let s = format!("{CAMERA}[material.d]\ntype = \"diffuse\"\nfront = \"d\"\n");
     std::fs::write(d.join("s.toml"), s).unwrap();
     let out = run(&d, &["check", "s.toml"]);
-    assert!(
-        !stderr(&out).contains("contains itself"),
-        "{}",
-        stderr(&out)
+    assert_bad(
+        &out,
+        &[
+            "s.toml:7:1",
+            "\"front\" is not read by a \"diffuse\" material",
+        ],
     );
+    assert!(!stderr(&out).contains("contains itself"));
     // a real cycle, named
     let s = format!(
         "{CAMERA}[material.a]\ntype = \"blend\"\na = \"b\"\nb = \"b\"\n\

@@ -356,3 +356,47 @@ fn bench_scene_traces_rays_from_inside_the_cornell_box() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("empty.toml"));
 }
+
+#[test]
+fn every_material_key_is_read_by_its_type() {
+    // a diffuse material's ior, shininess and roughness would be ignored: each is an error at
+    // its key, naming what the type does read
+    for key in ["ior = 1.5", "shininess = 20", "roughness = 0.3"] {
+        bad_scene(
+            "keys",
+            &format!("[material.d]\ntype = \"diffuse\"\n{key}\n"),
+            &[
+                "scene.toml:7:1",
+                "is not read by a \"diffuse\" material",
+                "(it reads type, emission, normal_map, ambient, transmit_shadows, color, texture)",
+            ],
+        );
+    }
+    bad_scene(
+        "keys-front",
+        "[material.d]\ntype = \"diffuse\"\nfront = \"nonexistent\"\n",
+        &["scene.toml:7:1", "\"front\""],
+    );
+    bad_scene(
+        "keys-metal",
+        "[material.m]\nmetal = \"gold\"\nspecular = 1\n",
+        &["scene.toml:7:1", "a conductor (it names a metal)"],
+    );
+    // what each type reads passes: the classic keys of a blend count (the Whitted integrator
+    // shows them), and an untyped material is classic
+    let d = tmp("keys-ok");
+    let s = format!(
+        "{CAMERA}[material.c]\ncolor = 0.5\nspecular = 0.2\nshininess = 30\nreflect = 0.1\n\
+         [material.g]\ntype = \"dielectric\"\nior = 1.33\nroughness = 0.1\n\
+         [material.b]\ntype = \"blend\"\na = \"c\"\nb = \"g\"\nweight = 0.3\ndiffuse = 0.5\n\
+         [material.m]\nmetal = \"gold\"\nroughness = 0.2\n"
+    );
+    std::fs::write(d.join("s.toml"), s).unwrap();
+    let out = raydiant(&["check", "s.toml"], &d);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -54,11 +54,87 @@ pub fn parse_scene(src: &str, path: &Path) -> Result<Scene, Error> {
             .collect();
         cx.err(span, lines.join(": "))
     })?;
+    // the keys written in each material's table, for the check that each is read
+    let written: WrittenKeys = toml::from_str(src).map_err(|e| cx.err(0..0, e.to_string()))?;
+    cx.check_material_keys(&desc, &written)?;
     let mut scene = cx.build(desc)?;
     if path.exists() {
         scene.inputs.insert(0, path.to_path_buf());
     }
     Ok(scene)
+}
+
+/// The keys each `[material.NAME]` table of a file writes, with their places (read apart from
+/// [`SceneDesc`], whose defaults hide which keys were given).
+#[derive(serde::Deserialize)]
+struct WrittenKeys {
+    #[serde(default)]
+    material: std::collections::BTreeMap<
+        String,
+        std::collections::BTreeMap<Spanned<String>, serde::de::IgnoredAny>,
+    >,
+}
+
+/// What every material reads: its type, its glow, its normal map, the classic ambient term (the
+/// Whitted integrator's `C_ambient` for any material) and whether shadow feelers pass it.
+const COMMON_KEYS: &[&str] = &[
+    "type",
+    "emission",
+    "normal_map",
+    "ambient",
+    "transmit_shadows",
+];
+
+/// The classic coefficients: a classic material's own, and what the Whitted integrator shows of
+/// a two-sided or blend material.
+const CLASSIC_KEYS: &[&str] = &[
+    "color",
+    "texture",
+    "diffuse",
+    "specular",
+    "shininess",
+    "reflect",
+    "reflect_roughness",
+    "transmit",
+    "transmit_roughness",
+    "ior",
+    "total_internal_reflection",
+];
+
+/// The keys a material of this type reads besides [`COMMON_KEYS`] (`None`: no `type` given; a
+/// classic material, or a conductor if it names a metal).
+fn material_keys(kind: Option<MaterialKind>, metal: bool) -> Vec<&'static str> {
+    let own: &[&str] = match (kind, metal) {
+        (None, true) | (Some(MaterialKind::Conductor), _) => &[
+            "metal",
+            "metal_eta",
+            "metal_k",
+            "color",
+            "texture",
+            "roughness",
+            "roughness_texture",
+        ],
+        (None, false) | (Some(MaterialKind::Classic), _) => CLASSIC_KEYS,
+        (Some(MaterialKind::Diffuse), _) => &["color", "texture"],
+        (Some(MaterialKind::Dielectric), _) => &[
+            "ior",
+            "color",
+            "texture",
+            "roughness",
+            "roughness_texture",
+            "total_internal_reflection",
+        ],
+        (Some(MaterialKind::Plastic), _) => {
+            &["color", "texture", "ior", "roughness", "roughness_texture"]
+        }
+        (Some(MaterialKind::TwoSided), _) => &["front", "back"],
+        (Some(MaterialKind::Blend), _) => &["a", "b", "weight", "weight_texture"],
+    };
+    let mut keys: Vec<&str> = COMMON_KEYS.iter().chain(own).copied().collect();
+    if matches!(kind, Some(MaterialKind::TwoSided | MaterialKind::Blend)) {
+        keys.extend(CLASSIC_KEYS);
+    }
+    keys
 }
 
 /// Resolves an object's `material` name to a material index.
@@ -655,6 +731,40 @@ impl<'a> Cx<'a> {
         Ok(made)
     }
 
+    /// Every key of a material is read by some integrator for the material's type (pbrt-v4's
+    /// rule: a parameter that nothing uses is an error, not a silent no-op).
+    fn check_material_keys(&self, d: &SceneDesc, written: &WrittenKeys) -> Result<(), Error> {
+        // (`metal` is a key only a conductor reads, and what makes an untyped material one)
+        for (name, m) in &d.material {
+            let md = m.get_ref();
+            let kind = md.kind.as_ref().map(|k| *k.get_ref());
+            let metal = md.metal.is_some() || md.metal_eta.is_some() || md.metal_k.is_some();
+            let allowed = material_keys(kind, metal);
+            let Some(keys) = written.material.get(name) else {
+                continue;
+            };
+            if let Some(k) = keys
+                .keys()
+                .find(|k| !allowed.contains(&k.get_ref().as_str()))
+            {
+                let what = match (kind, metal) {
+                    (None, false) => "a classic".to_string(),
+                    (None, true) => "a conductor (it names a metal)".to_string(),
+                    (Some(t), _) => format!("a {:?}", kind_name(t)),
+                };
+                return Err(self.err(
+                    k.span(),
+                    format!(
+                        "material {name:?}: {:?} is not read by {what} material (it reads {})",
+                        k.get_ref(),
+                        allowed.join(", ")
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Two-sided and blend materials must not refer back to themselves, nor nest deeper than
     /// [`MAX_NESTING`] levels. One depth-first walk over the references, each material
     /// finished once: time linear in the number of materials.
@@ -1040,6 +1150,19 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
             ))
         }
     })
+}
+
+/// A material type as the scene file names it.
+fn kind_name(k: MaterialKind) -> &'static str {
+    match k {
+        MaterialKind::Classic => "classic",
+        MaterialKind::Diffuse => "diffuse",
+        MaterialKind::Conductor => "conductor",
+        MaterialKind::Dielectric => "dielectric",
+        MaterialKind::Plastic => "plastic",
+        MaterialKind::TwoSided => "two_sided",
+        MaterialKind::Blend => "blend",
+    }
 }
 
 /// The constant colour of a texture, as a metal's tint (white for a textured one).
