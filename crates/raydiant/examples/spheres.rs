@@ -1,6 +1,8 @@
 //! Builds a scene in code (no scene file) and renders it: three spheres on a checkered floor.
 //!
 //! `cargo run --release --example spheres -- spheres.png`
+//!
+//! (`tests/examples.rs` builds this scene through [`build`] and checks its picture.)
 
 use raydiant::light::{Falloff, Light};
 use raydiant::material::Material;
@@ -11,13 +13,8 @@ use raydiant::texture::Texture;
 use raydiant::{Camera, RenderOptions, Scene};
 use std::path::PathBuf;
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = PathBuf::from(
-        std::env::args()
-            .nth(1)
-            .unwrap_or_else(|| "spheres.png".into()),
-    );
-
+/// The scene: a checkered floor, a red, a mirror and a glass sphere, one point light.
+pub fn build() -> Result<Scene, raydiant::camera::CameraError> {
     let camera = Camera::look_at(
         Vec3::new(0.0, 1.5, -5.0),
         Vec3::new(0.0, 0.7, 0.0),
@@ -78,7 +75,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         falloff: Falloff::InverseSquare,
         body: None,
     });
+    // the BVH and the light sampler, after the last object and light
+    scene.commit();
+    Ok(scene)
+}
 
+#[allow(dead_code)] // (a test includes this file for `build`)
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let out = PathBuf::from(
+        std::env::args()
+            .nth(1)
+            .unwrap_or_else(|| "spheres.png".into()),
+    );
+    let scene = build()?;
     let progress = |done: usize, total: usize| {
         if done == total {
             eprintln!("rendered {total} tiles");

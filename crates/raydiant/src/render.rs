@@ -64,6 +64,17 @@ pub fn render(
     options: &RenderOptions,
     progress: Option<Progress>,
 ) -> Result<Rendered, Error> {
+    // a scene added to since its last commit is committed on a copy: its new objects and lights
+    // would otherwise be missing from the BVH and the light sampler
+    let committed;
+    let scene = if scene.needs_commit() {
+        let mut copy = scene.clone();
+        copy.commit();
+        committed = copy;
+        &committed
+    } else {
+        scene
+    };
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
     if w == 0 || h == 0 || w as u64 * h as u64 > MAX_PIXELS {

@@ -302,8 +302,8 @@ struct SceneAccel {
     /// Object indices in BVH order.
     order: Vec<u32>,
     unbounded: Vec<u32>,
-    /// Number of objects when it was built, to notice objects added since.
-    built_for: usize,
+    /// Numbers of objects, lights and materials when it was built, to notice those added since.
+    built_for: (usize, usize, usize),
     lights: LightPower,
     /// Whether any material lets shadow feelers through (else any hit blocks them).
     transmit_shadows: bool,
@@ -503,8 +503,9 @@ impl Scene {
         }
     }
 
-    /// Builds the BVH over the objects. Call it after adding or moving objects; [`crate::render()`]
-    /// does it on a copy when the scene has more objects than when it was last committed.
+    /// Builds the BVH over the objects and the light sampler. Call it after adding or moving
+    /// objects or lights; [`crate::render()`] does it on a copy when objects, lights or materials
+    /// were added since the last commit (it cannot see an object moved in place).
     pub fn commit(&mut self) {
         let boxes: Vec<Aabb> = self.objects.iter().map(|o| o.bounds()).collect();
         let unbounded = (0..self.objects.len() as u32)
@@ -556,7 +557,7 @@ impl Scene {
             bvh,
             order,
             unbounded,
-            built_for: self.objects.len(),
+            built_for: self.counts(),
             lights: LightPower::new(
                 &self.lights,
                 matches!(self.background, Background::Environment(_)),
@@ -570,9 +571,13 @@ impl Scene {
         &self.accel.lights
     }
 
-    /// True when objects were added since the last [`Scene::commit`].
+    /// True when objects, lights or materials were added since the last [`Scene::commit`].
     pub fn needs_commit(&self) -> bool {
-        self.accel.built_for != self.objects.len()
+        self.accel.built_for != self.counts()
+    }
+
+    fn counts(&self) -> (usize, usize, usize) {
+        (self.objects.len(), self.lights.len(), self.materials.len())
     }
 
     /// Adds a material and returns its index, for [`Object::new`].
