@@ -7,10 +7,13 @@ use crate::math::{Ray, Vec3};
 /// A pinhole camera placed by position, look-at point and up vector.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Camera {
+    /// The eye: where every pinhole ray starts.
     pub position: Vec3,
     /// Unit vectors: where the camera looks, and the image plane's right and up directions.
     pub forward: Vec3,
+    /// The image plane's right, a unit vector.
     pub right: Vec3,
+    /// The image plane's up, a unit vector.
     pub up: Vec3,
     /// Horizontal field of view, in degrees.
     pub fov_degrees: f32,
@@ -34,8 +37,11 @@ pub struct Camera {
 /// Why a camera cannot be built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CameraError {
+    /// `look_at` equals `position`: there is no view direction.
     LookAtIsPosition,
+    /// `up` is parallel to the view direction (or zero): no image plane can be oriented.
     UpParallelToView,
+    /// The field of view is not between 0 and 180 degrees.
     BadFov,
     /// `look_at - position` overflows `f32`: the two are too far apart to make a direction of.
     TooFarApart,

@@ -4,32 +4,49 @@
 
 use std::path::PathBuf;
 
+/// What went wrong, and where.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A file could not be read or written (an input that is missing or unreadable, an output
     /// that cannot be written: a read-only file, a full disk).
     #[error("{}: {error}", path.display())]
     Io {
+        /// The file.
         path: PathBuf,
+        /// What the operating system said.
         error: std::io::Error,
     },
     /// A scene file is malformed or describes something impossible.
     #[error("{}:{line}:{column}: {message}", file.display())]
     Scene {
+        /// The scene file.
         file: PathBuf,
+        /// Line of the bad value, from 1.
         line: usize,
+        /// Column of the bad value, from 1 (in characters).
         column: usize,
+        /// What is wrong, and the value.
         message: String,
     },
     /// A mesh file is malformed, truncated or of an unknown kind.
     #[error("{}: {message}", path.display())]
-    Mesh { path: PathBuf, message: String },
+    Mesh {
+        /// The mesh file.
+        path: PathBuf,
+        /// What is wrong, and where in the file.
+        message: String,
+    },
     /// A render or output option is out of range.
     #[error("{0}")]
     Options(String),
     /// An input image is malformed, truncated, empty or of an unknown kind.
     #[error("{}: {message}", path.display())]
-    Image { path: PathBuf, message: String },
+    Image {
+        /// The image file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// Something went wrong inside raydiant, not in its input (an encoder failing on a valid
     /// image, worker threads that could not be started).
     #[error("{0}")]

@@ -10,13 +10,31 @@ use crate::sampler::Cdf;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Filter {
     /// 1 inside the radius.
-    Box { radius: f32 },
+    Box {
+        /// Half the width, in pixels.
+        radius: f32,
+    },
     /// `max(0, 1 - |x| / radius)`.
-    Tent { radius: f32 },
+    Tent {
+        /// Where it reaches 0, in pixels.
+        radius: f32,
+    },
     /// `exp(-x^2 / (2 sigma^2)) - exp(-r^2 / (2 sigma^2))`, clipped at the radius.
-    Gaussian { radius: f32, sigma: f32 },
+    Gaussian {
+        /// Where it is clipped, in pixels.
+        radius: f32,
+        /// Standard deviation, in pixels.
+        sigma: f32,
+    },
     /// Mitchell and Netravali's cubic with parameters `b` and `c` (1/3, 1/3 is their choice).
-    Mitchell { radius: f32, b: f32, c: f32 },
+    Mitchell {
+        /// Where it reaches 0, in pixels (the cubic's 2).
+        radius: f32,
+        /// Mitchell and Netravali's `B`.
+        b: f32,
+        /// Mitchell and Netravali's `C`.
+        c: f32,
+    },
 }
 
 /// How samples become pixels.
@@ -42,6 +60,7 @@ impl Default for Filter {
 }
 
 impl Filter {
+    /// The filter's reach from the pixel centre, in pixels.
     pub fn radius(&self) -> f32 {
         match *self {
             Filter::Box { radius } | Filter::Tent { radius } => radius,

@@ -10,12 +10,16 @@ use std::path::{Path, PathBuf};
 /// A linear RGB image, row by row from the top.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// Linear RGB, row by row from the top, `width * height` of them.
     pub pixels: Vec<[f32; 3]>,
 }
 
 impl Image {
+    /// The pixel at column `x`, row `y` (from the top left).
     pub fn get(&self, x: u32, y: u32) -> [f32; 3] {
         self.pixels[(y * self.width + x) as usize]
     }
@@ -62,6 +66,7 @@ pub struct OutputSettings {
     pub exposure: f32,
     /// How values above 1 are brought into range for 8-bit files.
     pub tonemap: Tonemap,
+    /// The transfer curve for 8-bit files.
     pub encoding: Encoding,
 }
 
@@ -173,9 +178,13 @@ pub fn extension(path: &Path) -> Option<String> {
 /// The image formats raydiant writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
+    /// PNG, 8-bit sRGB (or the chosen encoding).
     Png,
+    /// Binary PPM (P6), 8-bit.
     Ppm,
+    /// OpenEXR, 32-bit float linear RGB.
     Exr,
+    /// Radiance HDR (RGBE), linear.
     Hdr,
 }
 

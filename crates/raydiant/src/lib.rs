@@ -18,6 +18,7 @@
 //! in parallel, a camera ray per sample -> integrator ([`integrator::Whitted`]) -> [`Image`] ->
 //! [`write_image`].
 
+#![warn(missing_docs)]
 // `!(a <= b)` is how this crate says "not (a <= b), or a NaN": it is meant, not a slip.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 

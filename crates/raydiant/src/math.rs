@@ -21,6 +21,7 @@ pub struct Ray {
 }
 
 impl Ray {
+    /// A ray from `o` along `d` (not normalised here) at time 0.
     pub fn new(o: Vec3, d: Vec3) -> Ray {
         Ray { o, d, time: 0.0 }
     }
@@ -125,7 +126,9 @@ pub fn sin_cos_quarter(x: f32) -> (f32, f32) {
 /// An axis-aligned bounding box.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {
+    /// The lowest corner.
     pub min: Vec3,
+    /// The highest corner.
     pub max: Vec3,
 }
 
@@ -141,10 +144,12 @@ impl Aabb {
         max: Vec3::splat(f32::INFINITY),
     };
 
+    /// The smallest box holding every point.
     pub fn from_points(points: impl IntoIterator<Item = Vec3>) -> Aabb {
         points.into_iter().fold(Aabb::EMPTY, |b, p| b.grow(p))
     }
 
+    /// The box grown to hold `p`.
     pub fn grow(self, p: Vec3) -> Aabb {
         Aabb {
             min: self.min.min(p),
@@ -152,6 +157,7 @@ impl Aabb {
         }
     }
 
+    /// The smallest box holding both.
     pub fn union(self, o: Aabb) -> Aabb {
         Aabb {
             min: self.min.min(o.min),
@@ -159,6 +165,7 @@ impl Aabb {
         }
     }
 
+    /// True when every coordinate is finite (the box of an infinite plane is not).
     pub fn is_finite(&self) -> bool {
         self.min.is_finite() && self.max.is_finite()
     }
@@ -211,7 +218,9 @@ impl Aabb {
 /// An affine transform with its inverse and the matrix that carries normals (the inverse transpose).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transform {
+    /// Object to world.
     pub m: Affine3A,
+    /// World to object (the inverse of `m`).
     pub inv: Affine3A,
     normal: Mat3A,
 }
@@ -231,6 +240,7 @@ impl Transform {
         })
     }
 
+    /// The transform that changes nothing.
     pub fn identity() -> Transform {
         Transform::new(Affine3A::IDENTITY).expect("the identity is invertible")
     }
@@ -259,6 +269,7 @@ impl Transform {
         Transform::new(m)
     }
 
+    /// A point carried from object to world.
     #[inline]
     pub fn point(&self, p: Vec3) -> Vec3 {
         self.m.transform_point3a(p)

@@ -52,7 +52,9 @@ pub type Progress<'a> = &'a (dyn Fn(usize, usize) + Sync);
 /// A finished render.
 #[derive(Clone, Debug)]
 pub struct Rendered {
+    /// The image, linear RGB.
     pub image: Image,
+    /// Rays traced, by kind, and samples dropped.
     pub stats: Stats,
     /// Wall-clock seconds spent rendering.
     pub seconds: f64,

@@ -193,10 +193,12 @@ impl Cdf {
         }
     }
 
+    /// Number of entries.
     pub fn len(&self) -> usize {
         self.cdf.len()
     }
 
+    /// True when the table has no entries.
     pub fn is_empty(&self) -> bool {
         self.cdf.is_empty()
     }
@@ -256,13 +258,18 @@ crate::names::named!(SamplerKind, "sampler" {
 /// each decision (pixel position, lens, time, light, bounce...).
 #[derive(Clone, Copy, Debug)]
 pub struct SampleRef {
+    /// The sample pattern.
     pub kind: SamplerKind,
+    /// The seed of the pattern.
     pub seed: u64,
+    /// The pixel's column.
     pub x: u32,
+    /// The pixel's row.
     pub y: u32,
     /// Which of the pixel's samples (set by [`SampleRef::set_index`], which keeps
     /// `index_rev` in step).
     index: u32,
+    /// Samples in the pixel.
     pub spp: u32,
     /// A hash of (seed, pixel), computed once: each dimension's numbers derive from it.
     pixel: u64,
@@ -275,6 +282,7 @@ pub struct SampleRef {
 }
 
 impl SampleRef {
+    /// The samples of sample `index` of pixel `(x, y)`.
     pub fn new(kind: SamplerKind, seed: u64, x: u32, y: u32, index: u32, spp: u32) -> SampleRef {
         let pixel = mix(seed ^ mix((x as u64) << 32 | y as u64));
         SampleRef {

@@ -4,24 +4,32 @@ use crate::image_io::Image;
 use crate::math::{Color, Vec2};
 use std::sync::Arc;
 
+/// A colour over a surface, by its uv coordinates.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Texture {
+    /// One colour everywhere.
     Constant(Color),
     /// The classic floor: squares of side `1 / scale` in the surface's uv coordinates, alternating
     /// between `even` (where `floor(u s) + floor(v s)` is even) and `odd`.
     Checker {
+        /// Colour where `floor(u s) + floor(v s)` is even.
         even: Color,
+        /// Colour where it is odd.
         odd: Color,
+        /// `s`: squares per uv unit.
         scale: f32,
     },
     /// An image (linear RGB) over the uv square, repeated `scale` times, bilinearly filtered.
     Image {
+        /// The image.
         image: Arc<Image>,
+        /// Repeats across the uv square, `(u, v)`.
         scale: Vec2,
     },
 }
 
 impl Texture {
+    /// The colour at `uv`.
     #[inline]
     pub fn eval(&self, uv: Vec2) -> Color {
         match self {

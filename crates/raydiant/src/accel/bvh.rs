@@ -60,6 +60,7 @@ pub struct RayInv {
 }
 
 impl RayInv {
+    /// The reciprocal direction and the per-axis slab order of `ray`, computed once per ray.
     #[inline]
     pub fn new(ray: &Ray) -> RayInv {
         let tiny = |x: f32| {
@@ -357,6 +358,7 @@ fn collapse(slots: &[Node], s: usize, out: &mut Vec<WideNode>) -> u32 {
 }
 
 impl Bvh {
+    /// True when the BVH has no nodes (built over no boxes).
     pub fn is_empty(&self) -> bool {
         self.root.is_none()
     }

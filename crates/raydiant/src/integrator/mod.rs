@@ -13,9 +13,11 @@ use crate::scene::Scene;
 /// Rays traced, by kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
+    /// Rays from the camera, one per sample.
     pub camera_rays: u64,
     /// Reflected and refracted rays.
     pub secondary_rays: u64,
+    /// Shadow feelers toward lights.
     pub shadow_rays: u64,
     /// Samples that came out NaN or infinite and were dropped.
     pub bad_samples: u64,
@@ -25,10 +27,12 @@ pub struct Stats {
 }
 
 impl Stats {
+    /// Camera, secondary and shadow rays together.
     pub fn total_rays(&self) -> u64 {
         self.camera_rays + self.secondary_rays + self.shadow_rays
     }
 
+    /// Adds another tile's counts to these.
     pub fn add(&mut self, o: &Stats) {
         self.camera_rays += o.camera_rays;
         self.secondary_rays += o.secondary_rays;

@@ -11,6 +11,7 @@ use crate::math::{offset_ray_origin, Color, Ray};
 use crate::sampler::SampleRef;
 use crate::scene::{Background, LightChoice, Scene};
 
+/// The path tracer: Kajiya's estimator with next-event estimation, MIS and Russian roulette.
 pub struct PathTracer {
     /// Longest path, in segments from the camera (1: direct lighting).
     pub max_depth: u32,

@@ -13,6 +13,7 @@ use crate::sampler::SampleRef;
 use crate::scene::{Hit, Scene};
 use std::f32::consts::FRAC_1_PI;
 
+/// Whitted's ray tracer with the distribution ray tracer's effects (soft shadows, glossy rays).
 pub struct Whitted {
     /// The camera ray has depth 1; a ray deeper than this returns black.
     pub max_depth: u32,

@@ -11,6 +11,7 @@ use std::f32::consts::PI;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Environment {
     image: Image,
+    /// Multiplies the image's radiance.
     pub scale: f32,
     /// Rotation about the y axis, radians.
     pub rotation: f32,

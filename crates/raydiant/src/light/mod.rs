@@ -40,19 +40,31 @@ impl Falloff {
 pub enum Emitter {
     /// `corner + u edge_u + v edge_v`; emits on the side of `edge_u x edge_v`.
     Quad {
+        /// One corner.
         corner: Vec3,
+        /// The first edge from the corner.
         edge_u: Vec3,
+        /// The second edge from the corner.
         edge_v: Vec3,
     },
     /// Emits on the side of `normal`.
     Disk {
+        /// Centre of the disk.
         center: Vec3,
+        /// Unit normal, toward the emitting side.
         normal: Vec3,
+        /// Outer radius.
         radius: f32,
+        /// Radius of the hole (0 for none).
         inner_radius: f32,
     },
     /// Emits outward.
-    Sphere { center: Vec3, radius: f32 },
+    Sphere {
+        /// Centre.
+        center: Vec3,
+        /// Radius.
+        radius: f32,
+    },
     /// Triangles, each emitting on the side of `(b - a) x (c - a)` ([`Emitter::triangles`]).
     Triangles(TriangleSet),
 }
@@ -85,6 +97,7 @@ impl Emitter {
         })
     }
 
+    /// The surface area (the sum over triangles for a triangle set).
     pub fn area(&self) -> f32 {
         match self {
             Emitter::Quad { edge_u, edge_v, .. } => edge_u.cross(*edge_v).length(),
@@ -160,26 +173,37 @@ impl Emitter {
     }
 }
 
+/// A light source.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Light {
+    /// A point light: intensity `I` from one point, falling off with distance as `falloff` says.
     Point {
+        /// Where the light is.
         position: Vec3,
+        /// Intensity (radiant intensity for the path tracer).
         intensity: Color,
+        /// How the intensity falls with distance.
         falloff: Falloff,
         /// The object that is this light's visible body (a glowing sphere around it, as in
         /// Heckbert's program): a shadow feeler whose first hit is this object reaches the light.
         body: Option<u32>,
     },
+    /// A light from infinitely far away, from one direction (the sun).
     Directional {
         /// Unit vector toward the light (opposite to the direction the light travels).
         to_light: Vec3,
+        /// Radiance arriving along `-to_light` (irradiance on a surface facing it).
         radiance: Color,
     },
+    /// A spot light: a point light limited to a cone, with a soft edge.
     Spot {
+        /// Where the light is.
         position: Vec3,
         /// Unit vector along the cone's axis, away from the light.
         axis: Vec3,
+        /// Intensity on the axis.
         intensity: Color,
+        /// How the intensity falls with distance.
         falloff: Falloff,
         /// Cosine of the half-angle outside which there is no light.
         cos_outer: f32,
@@ -191,9 +215,11 @@ pub enum Light {
     Area {
         /// Index of the object in the scene.
         object: u32,
+        /// Its surface in world coordinates, for sampling points on it.
         emitter: Emitter,
         /// Emitted radiance.
         radiance: Color,
+        /// Shadow feelers per side: `samples^2` per shaded point (Whitted).
         samples: u32,
     },
 }

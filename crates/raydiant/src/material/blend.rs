@@ -5,8 +5,11 @@
 use super::{Bsdf, BsdfSample};
 use crate::math::{Color, Vec3};
 
+/// `(1 - w) f_a + w f_b`: sampled by choosing one of the two with those probabilities.
 pub struct BlendBsdf {
+    /// The BSDF of material `a`.
     pub a: Bsdf,
+    /// The BSDF of material `b`.
     pub b: Bsdf,
     /// The weight of `b`, in `[0, 1]`.
     pub w: f32,
@@ -15,6 +18,7 @@ pub struct BlendBsdf {
 }
 
 impl BlendBsdf {
+    /// The blend of `a` and `b` with weight `w` (clamped to `[0, 1]`) around normal `n`.
     pub fn new(a: Bsdf, b: Bsdf, w: f32, n: Vec3) -> BlendBsdf {
         BlendBsdf {
             a,
@@ -28,10 +32,12 @@ impl BlendBsdf {
         }
     }
 
+    /// `f(wo, wi)`: the blend of the two BSDFs.
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Color {
         self.a.eval(wo, wi) * (1.0 - self.w) + self.b.eval(wo, wi) * self.w
     }
 
+    /// The solid-angle pdf of sampling `wi`: the blend of the two pdfs.
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         self.a.pdf(wo, wi) * (1.0 - self.w) + self.b.pdf(wo, wi) * self.w
     }

@@ -9,7 +9,9 @@ use crate::math::{Color, Vec3};
 /// A metal's complex index of refraction for the red, green and blue primaries.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Metal {
+    /// The real part of the complex index of refraction, per primary.
     pub eta: Color,
+    /// The imaginary part (extinction), per primary.
     pub k: Color,
 }
 
@@ -30,6 +32,7 @@ impl Metal {
         })
     }
 
+    /// The names [`Metal::preset`] knows.
     pub const PRESETS: [&'static str; 4] = ["gold", "silver", "copper", "aluminium"];
 }
 
@@ -55,7 +58,9 @@ pub fn fresnel_conductor(cos_i: f32, m: &Metal) -> Color {
 /// Smith `G`; `alpha` below [`SMOOTH_ALPHA`](super::microfacet::SMOOTH_ALPHA) is a perfect mirror.
 #[derive(Clone, Debug)]
 pub struct ConductorBsdf {
+    /// The metal's complex index.
     pub metal: Metal,
+    /// The microfacet distribution (alpha 0: a smooth mirror).
     pub ggx: Ggx,
     /// A tint multiplied in (1 for a physical metal).
     pub tint: Color,
@@ -63,6 +68,7 @@ pub struct ConductorBsdf {
 }
 
 impl ConductorBsdf {
+    /// A conductor of `metal`, GGX roughness `alpha`, tinted by `tint`, around normal `n`.
     pub fn new(metal: Metal, alpha: f32, tint: Color, n: Vec3) -> ConductorBsdf {
         ConductorBsdf {
             metal,
@@ -72,10 +78,12 @@ impl ConductorBsdf {
         }
     }
 
+    /// True when the surface is a perfect mirror (a delta lobe).
     pub fn is_smooth(&self) -> bool {
         self.ggx.is_smooth()
     }
 
+    /// `f(wo, wi)`: Fresnel times the GGX microfacet BRDF (0 for a smooth mirror).
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Color {
         if self.is_smooth() {
             return Color::ZERO;

@@ -15,8 +15,11 @@ use crate::math::{Color, Vec3};
 /// side the light leaves toward (`n_t / n_i` for `wo`'s side), `tint` colours what is transmitted.
 #[derive(Clone, Debug)]
 pub struct DielectricBsdf {
+    /// Index of refraction inside over outside, as the ray sees it.
     pub eta: f32,
+    /// The microfacet distribution (alpha 0: smooth glass).
     pub ggx: Ggx,
+    /// Tints the transmitted light.
     pub tint: Color,
     frame: Frame,
 }
@@ -45,6 +48,7 @@ impl DielectricBsdf {
         }
     }
 
+    /// True when the surface is smooth (two delta lobes).
     pub fn is_smooth(&self) -> bool {
         self.ggx.is_smooth() || self.eta == 1.0
     }
@@ -98,6 +102,7 @@ impl DielectricBsdf {
         }
     }
 
+    /// `f(wo, wi)`: reflection and transmission through GGX microfacets (0 for smooth glass).
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Color {
         if self.is_smooth() {
             return Color::ZERO;
@@ -110,6 +115,7 @@ impl DielectricBsdf {
         }
     }
 
+    /// The solid-angle pdf of sampling `wi`.
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         if self.is_smooth() {
             return 0.0;

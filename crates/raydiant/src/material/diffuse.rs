@@ -18,11 +18,13 @@ pub fn sample_cosine((u, v): (f32, f32)) -> Vec3 {
 /// A Lambertian surface of albedo `rho`.
 #[derive(Clone, Debug)]
 pub struct DiffuseBsdf {
+    /// Reflectance, each channel in `[0, 1]`.
     pub albedo: Color,
     frame: Frame,
 }
 
 impl DiffuseBsdf {
+    /// A Lambertian surface of `albedo` around normal `n`.
     pub fn new(albedo: Color, n: Vec3) -> DiffuseBsdf {
         DiffuseBsdf {
             albedo: albedo.clamp(Color::ZERO, Color::ONE),
@@ -30,6 +32,7 @@ impl DiffuseBsdf {
         }
     }
 
+    /// `f = albedo / pi` above the surface, 0 below.
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Color {
         let n = self.frame.n;
         if n.dot(wo) <= 0.0 || n.dot(wi) <= 0.0 {
@@ -38,6 +41,7 @@ impl DiffuseBsdf {
         self.albedo * FRAC_1_PI
     }
 
+    /// `cos(theta) / pi` above the surface (cosine-weighted sampling).
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         let n = self.frame.n;
         if n.dot(wo) <= 0.0 {

@@ -8,22 +8,28 @@ use std::f32::consts::PI;
 /// `z` along `n`, where the BSDFs are written.
 #[derive(Clone, Copy, Debug)]
 pub struct Frame {
+    /// Tangent.
     pub t: Vec3,
+    /// Bitangent.
     pub b: Vec3,
+    /// Normal.
     pub n: Vec3,
 }
 
 impl Frame {
+    /// A frame around the unit normal `n`.
     pub fn new(n: Vec3) -> Frame {
         let (t, b) = orthonormal_basis(n);
         Frame { t, b, n }
     }
 
+    /// `w` in the frame's coordinates (`z` along the normal).
     #[inline]
     pub fn local(&self, w: Vec3) -> Vec3 {
         Vec3::new(w.dot(self.t), w.dot(self.b), w.dot(self.n))
     }
 
+    /// `w` from the frame's coordinates back to the world.
     #[inline]
     pub fn world(&self, w: Vec3) -> Vec3 {
         self.t * w.x + self.b * w.y + self.n * w.z
@@ -36,10 +42,12 @@ pub const SMOOTH_ALPHA: f32 = 1e-3;
 /// Trowbridge-Reitz (GGX) with roughness `alpha` (the slope scale; `alpha = roughness^2`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ggx {
+    /// GGX `alpha` (roughness squared).
     pub alpha: f32,
 }
 
 impl Ggx {
+    /// True when `alpha` is so small the surface is treated as smooth (a delta lobe).
     pub fn is_smooth(&self) -> bool {
         self.alpha < SMOOTH_ALPHA
     }

@@ -38,9 +38,21 @@ pub enum Model {
         fdr_inside: f32,
     },
     /// Material `front` on the side the geometric normal points to, `back` on the other.
-    TwoSided { front: u32, back: u32 },
+    TwoSided {
+        /// Index of the front side's material.
+        front: u32,
+        /// Index of the back side's material.
+        back: u32,
+    },
     /// `(1 - w) a + w b`, `w` from a texture (its first channel) ([`BlendBsdf`]).
-    Blend { a: u32, b: u32, weight: Texture },
+    Blend {
+        /// Index of the material at weight 0.
+        a: u32,
+        /// Index of the material at weight 1.
+        b: u32,
+        /// The weight `w`, from the texture's first channel.
+        weight: Texture,
+    },
 }
 
 /// What happens to the transmitted share `k_t` when refraction is impossible (total internal
@@ -59,6 +71,7 @@ crate::names::named!(TotalInternalReflection, "total internal reflection" {
     Black = "black",
 });
 
+/// A surface's appearance: the classic coefficients (Whitted) and the scattering model the path tracer reads (`model`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     /// Surface colour (albedo), a texture.
@@ -84,6 +97,7 @@ pub struct Material {
     pub ior: f32,
     /// Light the surface gives off itself.
     pub emission: Color,
+    /// What the transmitted share does where refraction is impossible.
     pub tir: TotalInternalReflection,
     /// Shadow feelers pass through the surface, filtered by `transmit`, instead of stopping there
     /// (POV-Ray's shadows of filtering objects). The classic ray tracer's glass casts full shadows.
@@ -155,9 +169,13 @@ pub fn roughness_to_exponent(r: f32) -> f32 {
 /// (solid angle), and whether it came from a delta lobe (a perfect mirror or refraction).
 #[derive(Clone, Copy, Debug)]
 pub struct BsdfSample {
+    /// The direction drawn (world space, unit).
     pub wi: Vec3,
+    /// `f cos / pdf`: what the path's throughput is multiplied by.
     pub weight: Color,
+    /// Its solid-angle pdf (for a delta lobe, the lobe's probability).
     pub pdf: f32,
+    /// True when it came from a delta lobe (a perfect mirror or refraction).
     pub delta: bool,
     /// For a refraction, the index of the side entered over that of the side left (`n_t / n_i`):
     /// radiance is scaled by `1 / eta^2` in `weight`. 1 for a reflection.
@@ -215,7 +233,9 @@ pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
 /// coordinates (for textures), and which side of the surface the ray arrives on.
 #[derive(Clone, Copy, Debug)]
 pub struct ShadingPoint {
+    /// Shading normal, on the side the ray arrives from.
     pub n: Vec3,
+    /// Surface coordinates of the hit, for textures.
     pub uv: Vec2,
     /// True when the ray arrives on the side the geometric normal points to (outside a solid).
     pub front_face: bool,
@@ -229,11 +249,17 @@ pub const MAX_NESTING: u32 = 8;
 
 /// A BSDF at a shading point, for the path tracer: the closed set of scattering models.
 pub enum Bsdf {
+    /// The classic material read physically.
     Classic(ClassicBsdf),
+    /// Lambertian.
     Diffuse(DiffuseBsdf),
+    /// A metal.
     Conductor(ConductorBsdf),
+    /// Glass.
     Dielectric(DielectricBsdf),
+    /// A diffuse base under a clear coating.
     Plastic(PlasticBsdf),
+    /// A blend of two.
     Blend(Box<BlendBsdf>),
 }
 

@@ -28,11 +28,14 @@ pub fn diffuse_fresnel(eta_ratio: f32) -> f32 {
         .sum()
 }
 
+/// Mitsuba's plastic and roughplastic: a Lambertian base under a dielectric coating.
 #[derive(Clone, Debug)]
 pub struct PlasticBsdf {
+    /// The base's reflectance, each channel in `[0, 1]`.
     pub albedo: Color,
     /// The coating's index over the outside's.
     pub eta: f32,
+    /// The coating's microfacet distribution (alpha 0: smooth).
     pub ggx: Ggx,
     /// `F_dr` inside the coating ([`diffuse_fresnel`] of `eta`).
     pub fdr_inside: f32,
@@ -40,6 +43,7 @@ pub struct PlasticBsdf {
 }
 
 impl PlasticBsdf {
+    /// A plastic of base `albedo`, coating index `eta` and GGX `alpha`, around normal `n`.
     pub fn new(albedo: Color, eta: f32, alpha: f32, fdr_inside: f32, n: Vec3) -> PlasticBsdf {
         PlasticBsdf {
             albedo: albedo.clamp(Color::ZERO, Color::ONE),
@@ -50,6 +54,7 @@ impl PlasticBsdf {
         }
     }
 
+    /// True when the coating is smooth (its specular lobe is a delta).
     pub fn is_smooth(&self) -> bool {
         self.ggx.is_smooth()
     }
@@ -76,6 +81,7 @@ impl PlasticBsdf {
             / (Color::ONE - self.albedo * self.fdr_inside)
     }
 
+    /// `f(wo, wi)`: the coating's glossy reflection plus the base seen through it.
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Color {
         let (o, i) = (self.frame.local(wo), self.frame.local(wi));
         if o.z <= 0.0 || i.z <= 0.0 {
@@ -90,6 +96,7 @@ impl PlasticBsdf {
         f
     }
 
+    /// The solid-angle pdf of sampling `wi`.
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         let (o, i) = (self.frame.local(wo), self.frame.local(wi));
         if o.z <= 0.0 || i.z <= 0.0 {
@@ -105,6 +112,7 @@ impl PlasticBsdf {
         pdf
     }
 
+    /// Draws a direction: the coating's reflection or the base, chosen by their Fresnel shares.
     pub fn sample(&self, wo: Vec3, u_lobe: f32, u: (f32, f32)) -> Option<BsdfSample> {
         let o = self.frame.local(wo);
         if o.z <= 0.0 {

@@ -108,7 +108,9 @@ impl<'de> Deserialize<'de> for Direction {
 pub struct Rgb(pub [f32; 3]);
 
 impl Rgb {
+    /// Black.
     pub const BLACK: Rgb = Rgb([0.0; 3]);
+    /// White.
     pub const WHITE: Rgb = Rgb([1.0; 3]);
 }
 
@@ -179,6 +181,7 @@ impl<'de> Deserialize<'de> for Scale {
 pub struct Resolution(pub u32, pub u32);
 
 impl Resolution {
+    /// A size of `w x h` pixels, if each side is at least 1 and the whole at most `MAX_PIXELS`.
     pub fn new(w: u64, h: u64) -> Result<Resolution, String> {
         if w == 0
             || h == 0
@@ -254,42 +257,62 @@ fn yes() -> bool {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneDesc {
+    /// `[camera]`.
     pub camera: Spanned<CameraDesc>,
+    /// `[render]`.
     #[serde(default)]
     pub render: RenderDesc,
+    /// `[output]`.
     #[serde(default)]
     pub output: OutputDesc,
+    /// `[world]`.
     pub world: Option<Spanned<WorldDesc>>,
+    /// `[material.NAME]`, by name.
     #[serde(default)]
     pub material: BTreeMap<String, Spanned<MaterialDesc>>,
+    /// `[checker.NAME]`, by name.
     #[serde(default)]
     pub checker: BTreeMap<String, CheckerDesc>,
+    /// `[image_texture.NAME]`, by name.
     #[serde(default)]
     pub image_texture: BTreeMap<String, Spanned<ImageTextureDesc>>,
+    /// `[[sphere]]`.
     #[serde(default)]
     pub sphere: Vec<Spanned<SphereDesc>>,
+    /// `[[plane]]`.
     #[serde(default)]
     pub plane: Vec<Spanned<PlaneDesc>>,
+    /// `[[disk]]`.
     #[serde(default)]
     pub disk: Vec<Spanned<DiskDesc>>,
+    /// `[[cylinder]]`.
     #[serde(default)]
     pub cylinder: Vec<Spanned<CylinderDesc>>,
+    /// `[[triangle]]`.
     #[serde(default)]
     pub triangle: Vec<Spanned<TriangleDesc>>,
+    /// `[[polygon]]`.
     #[serde(default)]
     pub polygon: Vec<Spanned<PolygonDesc>>,
+    /// `[[quad]]`.
     #[serde(default)]
     pub quad: Vec<Spanned<QuadDesc>>,
+    /// `[[box]]`.
     #[serde(default, rename = "box")]
     pub cube: Vec<Spanned<BoxDesc>>,
+    /// `[[mesh]]`.
     #[serde(default)]
     pub mesh: Vec<Spanned<MeshDesc>>,
+    /// `[[point_light]]`.
     #[serde(default)]
     pub point_light: Vec<Spanned<PointLightDesc>>,
+    /// `[[directional_light]]`.
     #[serde(default)]
     pub directional_light: Vec<Spanned<DirectionalLightDesc>>,
+    /// `[[spot_light]]`.
     #[serde(default)]
     pub spot_light: Vec<Spanned<SpotLightDesc>>,
+    /// `[[area_light]]`.
     #[serde(default)]
     pub area_light: Vec<Spanned<AreaLightDesc>>,
 }
@@ -309,15 +332,20 @@ fn default_area_samples() -> Count<MAX_AREA_SAMPLES> {
     Count(4)
 }
 
+/// `[camera]`: the lecture's pinhole camera, with a thin lens and a shutter.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
+    /// The eye.
     pub position: Spanned<Vec3D>,
+    /// A point the camera looks at.
     pub look_at: Spanned<Vec3D>,
+    /// The image's up (need not be perpendicular to the view).
     #[serde(default = "y_up_spanned")]
     pub up: Spanned<Direction>,
     /// Horizontal field of view in degrees.
     pub fov: Spanned<Positive>,
+    /// `[x_min, x_max, y_min, y_max]` of the image plane, in units of `tan(fov / 2)`.
     pub screen_window: Option<Spanned<[Real; 4]>>,
     /// Lens aperture radius (depth of field); 0 is a pinhole.
     pub aperture: Option<Spanned<NonNegative>>,
@@ -332,6 +360,7 @@ pub struct CameraDesc {
     pub shutter: Option<Spanned<[Real; 2]>>,
     /// Where the camera is and looks when the shutter closes.
     pub position_end: Option<Spanned<Vec3D>>,
+    /// Where the camera looks when the shutter closes.
     pub look_at_end: Option<Spanned<Vec3D>>,
 }
 
@@ -343,19 +372,26 @@ fn default_sensor() -> Positive {
     Positive(0.036)
 }
 
+/// A pixel filter's shape.
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum FilterKind {
+    /// 1 inside the radius.
     #[default]
     Box,
+    /// A tent.
     Tent,
+    /// A clipped Gaussian.
     Gaussian,
+    /// Mitchell and Netravali's cubic.
     Mitchell,
 }
 
+/// `filter = { ... }` of `[render]`.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FilterDesc {
+    /// The shape.
     #[serde(default)]
     pub kind: FilterKind,
     /// Pixels; by default 0.5 (box), 1 (tent), 1.5 (gaussian), 2 (mitchell).
@@ -364,27 +400,36 @@ pub struct FilterDesc {
     pub sigma: Option<FilterSigma>,
     /// Mitchell's parameters (default 1/3 each), each from 0 to 1.
     pub b: Option<UnitInterval>,
+    /// Mitchell's `c`.
     pub c: Option<UnitInterval>,
     /// `splat` (default) or `importance`.
     #[serde(default)]
     pub mode: FilterMode,
 }
 
+/// `[render]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RenderDesc {
+    /// Image size in pixels.
     #[serde(default = "default_resolution")]
     pub resolution: Resolution,
+    /// Samples per pixel.
     #[serde(default = "default_spp")]
     pub spp: Count<MAX_SPP>,
+    /// Seed of the sample pattern.
     #[serde(default)]
     pub seed: u64,
+    /// Deepest ray generation (Whitted) or longest path (path tracer).
     #[serde(default = "default_depth")]
     pub max_depth: Count<MAX_DEPTH>,
+    /// The light transport algorithm.
     #[serde(default)]
     pub integrator: IntegratorKind,
+    /// The sample pattern.
     #[serde(default)]
     pub sampler: SamplerKind,
+    /// The pixel filter.
     #[serde(default)]
     pub filter: FilterDesc,
 }
@@ -413,25 +458,35 @@ impl Default for RenderDesc {
     }
 }
 
+/// `encoding` of `[output]`.
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum EncodingDesc {
+    /// The sRGB curve.
     #[default]
     Srgb,
+    /// No curve.
     Linear,
+    /// `value^(1/gamma)`.
     Gamma,
 }
 
+/// `[output]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputDesc {
+    /// The image to write when `-o` is not given.
     pub file: Option<String>,
+    /// Stops: multiply by `2^exposure`.
     #[serde(default = "zero_exposure")]
     pub exposure: Exposure,
+    /// The transfer curve for 8-bit files.
     #[serde(default)]
     pub encoding: EncodingDesc,
+    /// The exponent for `encoding = "gamma"`.
     #[serde(default = "default_gamma")]
     pub gamma: Positive,
+    /// How values above 1 are brought into range for 8-bit files.
     #[serde(default)]
     pub tonemap: Tonemap,
 }
@@ -458,21 +513,28 @@ impl Default for OutputDesc {
     }
 }
 
+/// `[world]`: the background, ambient light and environment.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldDesc {
+    /// One colour for rays that hit nothing.
     pub background: Option<Rgb>,
+    /// The gradient's colour looking along `up`.
     pub background_top: Option<Rgb>,
+    /// The gradient's colour looking along `-up`.
     pub background_bottom: Option<Rgb>,
     /// Shape of the gradient: 1 is linear.
     #[serde(default = "one_pos")]
     pub background_power: Positive,
+    /// The gradient's up.
     #[serde(default = "y_up")]
     pub up: Direction,
+    /// `I_ambient`.
     #[serde(default = "black")]
     pub ambient_light: Rgb,
     /// An equirectangular `.exr` or `.hdr` image of the sky, relative to the scene file.
     pub environment: Option<Spanned<String>>,
+    /// Multiplies the environment's radiance.
     #[serde(default = "one_pos")]
     pub environment_scale: Positive,
     /// Degrees about +y.
@@ -484,6 +546,7 @@ fn black() -> Rgb {
     Rgb::BLACK
 }
 
+/// `[material.NAME]`: the classic coefficients and the path tracer's model (`docs/scene-format.md` says which keys each type reads).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialDesc {
@@ -491,38 +554,51 @@ pub struct MaterialDesc {
     /// conductor, dielectric, plastic, two_sided, blend.
     #[serde(rename = "type", default)]
     pub kind: Option<Spanned<MaterialKind>>,
+    /// Surface colour (albedo).
     pub color: Option<Rgb>,
+    /// A texture's name instead of `color`.
     pub texture: Option<Spanned<String>>,
+    /// `k_a`.
     #[serde(default = "one")]
     pub ambient: NonNegative,
+    /// `k_d`.
     #[serde(default = "one")]
     pub diffuse: NonNegative,
+    /// `k_s`, the Phong highlight.
     #[serde(default = "black")]
     pub specular: Rgb,
+    /// The Phong exponent.
     #[serde(default = "default_shininess")]
     pub shininess: Positive,
+    /// `k_r`, the mirror reflection.
     #[serde(default = "black")]
     pub reflect: Rgb,
     /// 0 (a perfect mirror) to 1: glossy reflection.
     #[serde(default = "zero_nn")]
     pub reflect_roughness: NonNegative,
+    /// `k_t`, the refraction.
     #[serde(default = "black")]
     pub transmit: Rgb,
     /// 0 (clear) to 1: translucency.
     #[serde(default = "zero_nn")]
     pub transmit_roughness: NonNegative,
+    /// Index of refraction.
     #[serde(default = "default_ior")]
     pub ior: Positive,
+    /// Emitted radiance.
     #[serde(default = "black")]
     pub emission: Rgb,
+    /// What `k_t` does where refraction is impossible.
     #[serde(default)]
     pub total_internal_reflection: TotalInternalReflection,
+    /// Whether shadow feelers pass through (filtered by `transmit`).
     #[serde(default)]
     pub transmit_shadows: bool,
     /// A metal for the path tracer: "gold", "silver", "copper" or "aluminium" ...
     pub metal: Option<Spanned<String>>,
     /// ... or its complex index of refraction `eta + i k` per primary.
     pub metal_eta: Option<Vec3D>,
+    /// ... and its imaginary part.
     pub metal_k: Option<Vec3D>,
     /// Microfacet roughness of a conductor, dielectric or plastic, 0 (smooth) to 1; GGX
     /// alpha = roughness^2 ...
@@ -534,23 +610,35 @@ pub struct MaterialDesc {
     pub normal_map: Option<Spanned<String>>,
     /// two_sided: the materials of the front and back sides.
     pub front: Option<Spanned<String>>,
+    /// two_sided: the back side's material.
     pub back: Option<Spanned<String>>,
     /// blend: `(1 - weight) a + weight b`, the weight a number or a texture's first channel.
     pub a: Option<Spanned<String>>,
+    /// blend: the material at weight 1.
     pub b: Option<Spanned<String>>,
+    /// blend: the weight, 0 to 1.
     pub weight: Option<Spanned<NonNegative>>,
+    /// blend: the weight from a texture's first channel.
     pub weight_texture: Option<Spanned<String>>,
 }
 
+/// `type` of a material.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum MaterialKind {
+    /// The classic material (the default).
     Classic,
+    /// Lambertian.
     Diffuse,
+    /// A metal.
     Conductor,
+    /// Glass.
     Dielectric,
+    /// A diffuse base under a clear coating.
     Plastic,
+    /// A material per side.
     TwoSided,
+    /// A blend of two materials.
     Blend,
 }
 
@@ -561,11 +649,15 @@ fn default_ior() -> Positive {
     Positive(1.5)
 }
 
+/// `[checker.NAME]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CheckerDesc {
+    /// Colour where `floor(u s) + floor(v s)` is even.
     pub even: Rgb,
+    /// Colour where it is odd.
     pub odd: Rgb,
+    /// `s`: squares per uv unit.
     #[serde(default = "one_pos")]
     pub scale: Positive,
 }
@@ -589,13 +681,21 @@ fn one_pos() -> Positive {
 #[derive(Debug, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum TransformOp {
+    /// Move by a vector.
     Translate(Vec3D),
+    /// Scale by one number or three.
     Scale(Scale),
+    /// Turn about x, degrees.
     RotateX(Real),
+    /// Turn about y, degrees.
     RotateY(Real),
+    /// Turn about z, degrees.
     RotateZ(Real),
+    /// Turn about an axis.
     Rotate {
+        /// The axis.
         axis: Direction,
+        /// The angle, degrees.
         degrees: Real,
     },
     /// Row-major 4x4; the last row must be `[0, 0, 0, 1]`.
@@ -603,7 +703,8 @@ pub enum TransformOp {
 }
 
 macro_rules! object_desc {
-    ($name:ident { $($(#[$fm:meta])* $f:ident : $t:ty),* $(,)? }) => {
+    ($(#[$m:meta])* $name:ident { $($(#[$fm:meta])* $f:ident : $t:ty),* $(,)? }) => {
+        $(#[$m])*
         #[derive(Debug, Deserialize)]
         #[serde(deny_unknown_fields)]
         pub struct $name {
@@ -620,89 +721,153 @@ macro_rules! object_desc {
     };
 }
 
-object_desc!(SphereDesc {
-    center: Vec3D,
-    radius: Positive
-});
-object_desc!(PlaneDesc {
-    point: Vec3D,
-    normal: Direction
-});
-object_desc!(DiskDesc {
-    center: Vec3D,
-    normal: Direction,
-    radius: Positive,
-    #[serde(default = "zero_nn")]
-    inner_radius: NonNegative,
-});
-object_desc!(CylinderDesc {
-    base: Vec3D,
-    top: Vec3D,
-    radius: Positive,
-    #[serde(default = "yes")]
-    capped: bool,
-});
-object_desc!(TriangleDesc {
-    vertices: [Vec3D; 3],
-    normals: Option<[Direction; 3]>,
-    uvs: Option<[[Real; 2]; 3]>,
-});
-object_desc!(PolygonDesc { vertices: Vec<Vec3D> });
-object_desc!(QuadDesc {
-    corner: Vec3D,
-    edge_u: Vec3D,
-    edge_v: Vec3D
-});
-object_desc!(BoxDesc {
-    min: Vec3D,
-    max: Vec3D
-});
-object_desc!(MeshDesc {
-    /// An `.obj` or `.ply` file, relative to the scene file.
-    file: Spanned<String>,
-    /// Use the file's vertex normals (smooth shading) when it has them.
-    #[serde(default = "yes")]
-    smooth: bool,
-});
+object_desc!(
+    /// `[[sphere]]`.
+    SphereDesc {
+        /// Centre.
+        center: Vec3D,
+        /// Radius.
+        radius: Positive
+    }
+);
+object_desc!(
+    /// `[[plane]]`: infinite.
+    PlaneDesc {
+        /// A point of the plane.
+        point: Vec3D,
+        /// Its normal, toward the front.
+        normal: Direction
+    }
+);
+object_desc!(
+    /// `[[disk]]`, or an annulus.
+    DiskDesc {
+        /// Centre.
+        center: Vec3D,
+        /// Normal, toward the front.
+        normal: Direction,
+        /// Outer radius.
+        radius: Positive,
+        /// Radius of the hole.
+        #[serde(default = "zero_nn")]
+        inner_radius: NonNegative,
+    }
+);
+object_desc!(
+    /// `[[cylinder]]`.
+    CylinderDesc {
+        /// Centre of one end.
+        base: Vec3D,
+        /// Centre of the other end.
+        top: Vec3D,
+        /// Radius.
+        radius: Positive,
+        /// Whether disks close the ends.
+        #[serde(default = "yes")]
+        capped: bool,
+    }
+);
+object_desc!(
+    /// `[[triangle]]`.
+    TriangleDesc {
+        /// `A, B, C`, counter-clockwise seen from the front.
+        vertices: [Vec3D; 3],
+        /// Vertex normals, for smooth shading.
+        normals: Option<[Direction; 3]>,
+        /// Vertex uv.
+        uvs: Option<[[Real; 2]; 3]>,
+    }
+);
+object_desc!(
+    /// `[[polygon]]`: convex, in one plane.
+    PolygonDesc {
+        /// Corners in order, counter-clockwise seen from the front.
+        vertices: Vec<Vec3D>
+    }
+);
+object_desc!(
+    /// `[[quad]]`: a parallelogram.
+    QuadDesc {
+        /// One corner.
+        corner: Vec3D,
+        /// The first edge from it.
+        edge_u: Vec3D,
+        /// The second edge from it.
+        edge_v: Vec3D
+    }
+);
+object_desc!(
+    /// `[[box]]`: axis-aligned before its transform.
+    BoxDesc {
+        /// The lowest corner.
+        min: Vec3D,
+        /// The highest corner.
+        max: Vec3D
+    }
+);
+object_desc!(
+    /// `[[mesh]]`: a mesh file placed in the scene (a file placed twice is loaded once).
+    MeshDesc {
+        /// An `.obj` or `.ply` file, relative to the scene file.
+        file: Spanned<String>,
+        /// Use the file's vertex normals (smooth shading) when it has them.
+        #[serde(default = "yes")]
+        smooth: bool,
+    }
+);
 
 fn zero_nn() -> NonNegative {
     NonNegative(0.0)
 }
 
+/// `[[point_light]]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointLightDesc {
+    /// Where it is.
     pub position: Vec3D,
+    /// Its colour.
     #[serde(default = "white")]
     pub color: Rgb,
+    /// Its intensity, times `color`.
     #[serde(default = "one")]
     pub intensity: NonNegative,
+    /// How it falls off with distance.
     #[serde(default)]
     pub falloff: Falloff,
     /// Name of the object that is the light's visible body.
     pub body: Option<Spanned<String>>,
 }
 
+/// `[[directional_light]]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DirectionalLightDesc {
     /// The direction the light travels.
     pub direction: Direction,
+    /// Its colour.
     #[serde(default = "white")]
     pub color: Rgb,
+    /// Its intensity, times `color`.
     #[serde(default = "one")]
     pub intensity: NonNegative,
 }
 
+/// `[[spot_light]]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpotLightDesc {
+    /// Where it is.
     pub position: Vec3D,
+    /// A point on its axis.
     pub look_at: Vec3D,
+    /// Its colour.
     #[serde(default = "white")]
     pub color: Rgb,
+    /// Its intensity on the axis, times `color`.
     #[serde(default = "one")]
     pub intensity: NonNegative,
+    /// How it falls off with distance.
     #[serde(default)]
     pub falloff: Falloff,
     /// Half-angle of the cone, degrees.

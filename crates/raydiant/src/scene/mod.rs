@@ -17,6 +17,7 @@ use crate::shape::{moller_trumbore_edges, Candidate, LocalHit, Ray4, Shape, Tri4
 /// A shape placed in the world with a material.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Object {
+    /// What it is, in its own coordinates.
     pub shape: Shape,
     /// Object-to-world transform; `None` when the shape is given in world coordinates.
     pub transform: Option<Transform>,
@@ -28,10 +29,12 @@ pub struct Object {
     /// For a mesh with several materials: the scene material of each of the mesh's material
     /// slots (empty: `material` everywhere).
     pub slot_materials: Vec<u32>,
+    /// Its name in the scene file, if any (for lights' `body` and messages).
     pub name: Option<String>,
 }
 
 impl Object {
+    /// An object of `shape` and material index `material`, in world coordinates.
     pub fn new(shape: Shape, material: u32) -> Object {
         Object {
             shape,
@@ -43,11 +46,13 @@ impl Object {
         }
     }
 
+    /// The object moved by `t` (object to world).
     pub fn with_transform(mut self, t: Transform) -> Object {
         self.transform = Some(t);
         self
     }
 
+    /// The object, named.
     pub fn named(mut self, name: &str) -> Object {
         self.name = Some(name.to_string());
         self
@@ -160,12 +165,15 @@ impl Object {
 /// A ray's nearest hit, in world coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
+    /// Distance along the ray.
     pub t: f32,
+    /// The point hit.
     pub p: Vec3,
     /// Geometric normal, pointing out of the surface (not toward the ray).
     pub ng: Vec3,
     /// Shading normal, on the same side as `ng`.
     pub ns: Vec3,
+    /// Surface coordinates at the hit.
     pub uv: Vec2,
     /// `dp/du`, the tangent that orients a normal map.
     pub dpdu: Vec3,
@@ -182,13 +190,18 @@ pub struct Hit {
 /// What a ray that hits nothing sees.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Background {
+    /// One colour everywhere.
     Color(Color),
     /// A blend from `bottom` (looking along `-up`) to `top` (looking along `up`):
     /// `top + (bottom - top) (1 - s)^power` with `s = (1 + d . up) / 2`; power 1 is linear.
     Gradient {
+        /// Colour looking along `up`.
         top: Color,
+        /// Colour looking along `-up`.
         bottom: Color,
+        /// Unit vector: the gradient's up.
         up: Vec3,
+        /// Shape of the blend: 1 is linear.
         power: f32,
     },
     /// An environment image all around (and a light the path tracer samples).
@@ -196,6 +209,7 @@ pub enum Background {
 }
 
 impl Background {
+    /// What a ray in direction `dir` sees.
     #[inline]
     pub fn eval(&self, dir: Vec3) -> Color {
         match self {
@@ -222,9 +236,13 @@ impl Background {
 /// How an image is made: resolution, samples, seed, recursion depth.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderSettings {
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
+    /// Samples per pixel.
     pub spp: u32,
+    /// Seed of the sample pattern.
     pub seed: u64,
     /// Rays deeper than this (the camera ray is depth 1) return black.
     pub max_depth: u32,
@@ -272,14 +290,21 @@ impl Default for RenderSettings {
 /// Everything needed to render an image.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
+    /// The camera.
     pub camera: Camera,
+    /// The objects.
     pub objects: Vec<Object>,
+    /// The materials; index 0 is the default matte grey.
     pub materials: Vec<Material>,
+    /// The lights.
     pub lights: Vec<Light>,
+    /// What rays that hit nothing see.
     pub background: Background,
     /// `I_ambient` of the lecture's `C_ambient`.
     pub ambient_light: Color,
+    /// Resolution, samples, depth, sampler, filter, integrator.
     pub settings: RenderSettings,
+    /// How the image is written.
     pub output: crate::image_io::OutputSettings,
     /// Things worth telling the user that did not stop the scene from loading (degenerate
     /// triangles skipped, ...).

@@ -4,13 +4,17 @@
 use super::{Candidate, LocalHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 
+/// An axis-aligned box (`[[box]]`); rotate it with a transform.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Cuboid {
+    /// The lowest corner.
     pub min: Vec3,
+    /// The highest corner.
     pub max: Vec3,
 }
 
 impl Cuboid {
+    /// The box between two corners.
     pub fn new(min: Vec3, max: Vec3) -> Cuboid {
         Cuboid {
             min: min.min(max),
@@ -87,6 +91,7 @@ impl Cuboid {
         self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
+    /// The box itself.
     pub fn bounds(&self) -> Aabb {
         Aabb {
             min: self.min,

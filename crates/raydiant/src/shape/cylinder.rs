@@ -5,11 +5,16 @@ use super::{plane_t, solve_quadratic, Candidate, LocalHit};
 use crate::math::{orthonormal_basis, Aabb, Ray, Vec2, Vec3};
 use std::f32::consts::PI;
 
+/// A cylinder between two points, with or without its end caps.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Cylinder {
+    /// Centre of one end.
     pub base: Vec3,
+    /// Centre of the other end.
     pub top: Vec3,
+    /// Radius.
     pub radius: f32,
+    /// Whether the ends are closed by disks.
     pub capped: bool,
     axis: Vec3, // unit, base -> top
     height: f32,
@@ -119,6 +124,7 @@ impl Cylinder {
         self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
+    /// A box around the cylinder and its caps.
     pub fn bounds(&self) -> Aabb {
         let e = (Vec3::ONE - self.axis * self.axis)
             .max(Vec3::ZERO)

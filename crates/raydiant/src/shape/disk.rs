@@ -4,17 +4,23 @@ use super::{plane_t, Candidate, LocalHit};
 use crate::math::{orthonormal_basis, Aabb, Ray, Vec2, Vec3};
 use std::f32::consts::PI;
 
+/// A disk (or an annulus) in a plane.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Disk {
+    /// Centre.
     pub center: Vec3,
+    /// Unit normal.
     pub normal: Vec3,
+    /// Outer radius.
     pub radius: f32,
+    /// Radius of the hole (0 for none).
     pub inner_radius: f32,
     tangent: Vec3,
     bitangent: Vec3,
 }
 
 impl Disk {
+    /// The disk at `center` facing `normal` (normalised here).
     pub fn new(center: Vec3, normal: Vec3, radius: f32, inner_radius: f32) -> Disk {
         let normal = normal.normalize();
         let (tangent, bitangent) = orthonormal_basis(normal);
@@ -46,6 +52,7 @@ impl Disk {
         })
     }
 
+    /// The surface at a hit: the plane's normal, `uv = (r / radius, angle / 360)`.
     #[inline]
     pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
         let (x, y) = (c.u, c.v);
@@ -62,6 +69,7 @@ impl Disk {
         self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
+    /// A box around the disk.
     pub fn bounds(&self) -> Aabb {
         // extent along each axis of a circle of radius r with normal n: r sqrt(1 - n_i^2)
         let e = (Vec3::ONE - self.normal * self.normal)

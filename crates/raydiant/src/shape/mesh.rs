@@ -157,7 +157,9 @@ pub struct Mesh {
 /// What a mesh is made of, as a loader reads it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MeshData {
+    /// Vertex positions.
     pub positions: Vec<[f32; 3]>,
+    /// Vertex indices of each triangle.
     pub indices: Vec<[u32; 3]>,
     /// One per vertex, or empty.
     pub normals: Vec<[f32; 3]>,
@@ -271,14 +273,17 @@ impl Mesh {
         }
     }
 
+    /// Triangles kept (degenerate ones are dropped).
     pub fn triangle_count(&self) -> usize {
         self.triangles
     }
 
+    /// Vertices in the file.
     pub fn vertex_count(&self) -> usize {
         self.vertex_count
     }
 
+    /// True when the mesh interpolates vertex normals.
     pub fn has_normals(&self) -> bool {
         !self.normals.is_empty()
     }
@@ -319,6 +324,7 @@ impl Mesh {
             .or(self.uniform_material)
     }
 
+    /// The box around every triangle.
     pub fn bounds(&self) -> Aabb {
         self.bvh.bounds()
     }

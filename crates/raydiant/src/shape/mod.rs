@@ -72,15 +72,18 @@ impl LocalHit {
 /// their normals and uv would be wasted work).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Candidate {
+    /// Distance along the ray.
     pub t: f32,
     /// Shape-specific coordinates of the hit (a triangle's barycentrics, a quad's edge coordinates).
     pub u: f32,
+    /// The second shape-specific coordinate.
     pub v: f32,
     /// Which part of the shape was hit (a cylinder's side or caps, a box's slab axis).
     pub part: u32,
 }
 
 impl Candidate {
+    /// A hit at `t` with no coordinates.
     #[inline]
     pub fn at(t: f32) -> Candidate {
         Candidate {
@@ -95,13 +98,21 @@ impl Candidate {
 /// Every kind of shape: a closed set, so an enum (no virtual call per ray).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
+    /// A sphere.
     Sphere(Sphere),
+    /// An infinite plane.
     Plane(Plane),
+    /// A disk or annulus.
     Disk(Disk),
+    /// A cylinder.
     Cylinder(Cylinder),
+    /// A triangle.
     Triangle(Triangle),
+    /// A convex polygon.
     Polygon(Polygon),
+    /// A parallelogram.
     Quad(Quad),
+    /// An axis-aligned box.
     Cuboid(Cuboid),
     /// A triangle mesh, shared by every object that places it.
     Mesh(Arc<Mesh>),

@@ -3,8 +3,10 @@
 use super::{plane_t, Candidate, LocalHit};
 use crate::math::{orthonormal_basis, Ray, Vec2, Vec3};
 
+/// An infinite plane through a point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plane {
+    /// A point of the plane.
     pub point: Vec3,
     /// Unit normal.
     pub normal: Vec3,
@@ -32,6 +34,7 @@ impl Plane {
         plane_t(ray, self.normal, self.normal.dot(self.point), t_max).map(Candidate::at)
     }
 
+    /// The surface at a hit: the plane's normal, uv the distances along two axes in it.
     #[inline]
     pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
         let p = ray.at(c.t);

@@ -4,9 +4,12 @@
 use super::{plane_t, Candidate, LocalHit};
 use crate::math::{orthonormal_basis, Aabb, Ray, Vec2, Vec3};
 
+/// A convex polygon in one plane.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Polygon {
+    /// Its corners, counter-clockwise seen from the front.
     pub vertices: Vec<Vec3>,
+    /// Unit normal, toward the front.
     pub normal: Vec3,
     tangent: Vec3,
     bitangent: Vec3,
@@ -92,6 +95,7 @@ impl Polygon {
         Some(Candidate::at(t))
     }
 
+    /// The surface at a hit: the polygon's normal, uv along two axes in its plane.
     #[inline]
     pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
         let p = ray.at(c.t);
@@ -106,6 +110,7 @@ impl Polygon {
         self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
+    /// A box around the corners.
     pub fn bounds(&self) -> Aabb {
         Aabb::from_points(self.vertices.iter().copied())
     }

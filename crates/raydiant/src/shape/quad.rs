@@ -3,10 +3,14 @@
 use super::{plane_t, Candidate, LocalHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 
+/// A parallelogram `corner + u edge_u + v edge_v`, `u, v` in `[0, 1]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Quad {
+    /// One corner.
     pub corner: Vec3,
+    /// The first edge.
     pub edge_u: Vec3,
+    /// The second edge.
     pub edge_v: Vec3,
     normal: Vec3,
     /// `w = n / |n|^2` with `n = edge_u x edge_v`: gives the in-plane coordinates (see `intersect`).
@@ -47,6 +51,7 @@ impl Quad {
         })
     }
 
+    /// The surface at a hit: the normal `edge_u x edge_v`, `uv = (u, v)`.
     #[inline]
     pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
         LocalHit::flat(c.t, ray.at(c.t), self.normal, Vec2::new(c.u, c.v)).with_dpdu(self.edge_u)
@@ -58,6 +63,7 @@ impl Quad {
         self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
+    /// A box around the four corners.
     pub fn bounds(&self) -> Aabb {
         let c = self.corner;
         Aabb::from_points([

@@ -4,13 +4,17 @@ use super::{nearest_root, solve_quadratic, Candidate, LocalHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 use std::f32::consts::PI;
 
+/// A sphere.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sphere {
+    /// Centre.
     pub center: Vec3,
+    /// Radius.
     pub radius: f32,
 }
 
 impl Sphere {
+    /// The sphere of `radius` around `center`.
     pub fn new(center: Vec3, radius: f32) -> Sphere {
         Sphere { center, radius }
     }
@@ -52,6 +56,7 @@ impl Sphere {
         self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
+    /// A box around the sphere.
     pub fn bounds(&self) -> Aabb {
         Aabb {
             min: self.center - Vec3::splat(self.radius),

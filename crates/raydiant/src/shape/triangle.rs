@@ -3,10 +3,14 @@
 use super::{Candidate, LocalHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 
+/// A triangle, with optional vertex normals and uv.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Triangle {
+    /// First corner.
     pub a: Vec3,
+    /// Second corner.
     pub b: Vec3,
+    /// Third corner.
     pub c: Vec3,
     /// Vertex normals for smooth shading, if given.
     pub normals: Option<[Vec3; 3]>,
@@ -15,6 +19,7 @@ pub struct Triangle {
 }
 
 impl Triangle {
+    /// The triangle `a, b, c` (counter-clockwise seen from the front), flat, uv barycentric.
     pub fn new(a: Vec3, b: Vec3, c: Vec3) -> Triangle {
         Triangle {
             a,
@@ -87,6 +92,7 @@ impl Triangle {
         self.hit(ray, t_max).map(|c| self.surface(ray, &c))
     }
 
+    /// A box around the corners.
     pub fn bounds(&self) -> Aabb {
         Aabb::from_points([self.a, self.b, self.c])
     }

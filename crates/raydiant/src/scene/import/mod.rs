@@ -16,6 +16,7 @@ pub use ply::{load_ply, read_ply};
 /// A loaded mesh file: the geometry and, for OBJ, the materials its slots name.
 #[derive(Clone, Debug, Default)]
 pub struct MeshFile {
+    /// Positions, triangles and what else the file holds per vertex and triangle.
     pub data: MeshData,
     /// One per material slot of `data.materials` (OBJ's MTL materials); empty for PLY.
     pub materials: Vec<(String, Material)>,
