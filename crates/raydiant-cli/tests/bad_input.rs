@@ -274,10 +274,15 @@ fn item8_a_read_only_output_is_not_replaced_for_a_user_who_may_not_write_it() {
     use std::os::unix::fs::PermissionsExt;
     std::fs::set_permissions(d.join("ro.png"), std::fs::Permissions::from_mode(0o444)).unwrap();
     std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o777)).unwrap();
-    let bin = env!("CARGO_BIN_EXE_raydiant");
+    // (a copy of the binary in the world-readable folder: the build's own folder may lie under
+    // one that user cannot enter)
+    let bin = d.join("raydiant");
+    std::fs::copy(env!("CARGO_BIN_EXE_raydiant"), &bin).unwrap();
+    std::fs::set_permissions(&bin, std::fs::Permissions::from_mode(0o755)).unwrap();
     let as_nobody = |out_name: &str| {
         Command::new(setpriv)
-            .args(["--reuid=65534", "--regid=65534", "--clear-groups", bin])
+            .args(["--reuid=65534", "--regid=65534", "--clear-groups"])
+            .arg(&bin)
             .args(["render", "s.toml", "-o", out_name, "--quiet"])
             .current_dir(&d)
             .output()
