@@ -11,7 +11,16 @@ targets=("$@")
 # seeds beyond corpus/TARGET (where a run writes what it finds): the project's own files
 seeds() {
     case $1 in
-        scene) echo ../scenes ;;
+        scene)
+            # the example scenes, but for the dragon (read from ../shared: seconds to load under
+            # the sanitizer, a timeout) and the 400 bunnies
+            local d
+            d="$(mktemp -d)"
+            for f in ../scenes/*.toml; do
+                case "$f" in *dragon.toml | *instances.toml) ;; *) cp "$f" "$d/" ;; esac
+            done
+            echo "$d"
+            ;;
         ply | obj) echo ../crates/raydiant/tests/data/mesh ;;
         exr) echo ../crates/raydiant/tests/data ;;
         hdr) echo ../scenes ;;
