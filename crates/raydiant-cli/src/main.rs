@@ -120,7 +120,7 @@ struct BenchRun {
 
 /// A parser for one of the library's named choices: clap lists and checks the names from the
 /// enum's own `NAMES`, then the enum parses the one given (an unknown name is a usage error).
-fn names<T: Named + Clone>() -> impl clap::builder::TypedValueParser<Value = T> {
+fn names<T: Named>() -> impl clap::builder::TypedValueParser<Value = T> {
     use clap::builder::TypedValueParser;
     clap::builder::PossibleValuesParser::new(T::NAMES).try_map(|s: String| s.parse::<T>())
 }
@@ -154,10 +154,9 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            // bad input wherever the marker sits in the chain of contexts; the marker itself
-            // reads "bad input" once, after "raydiant: error:"
-            // (a context layer of the chain is anyhow's own type, so the marker is known by
-            // downcasting the whole error and by its text in the chain)
+            // bad input wherever the marker sits in the chain of contexts (a context layer is
+            // anyhow's own type: the marker is found by downcasting the whole error, and
+            // dropped from the chain by its text), said once after "raydiant: error:"
             let bad_input = e.downcast_ref::<InputError>().is_some();
             let marker = InputError.to_string();
             let mut msg: Vec<String> = e
@@ -166,7 +165,7 @@ fn main() -> ExitCode {
                 .filter(|c| *c != marker)
                 .collect();
             if bad_input {
-                msg.insert(0, InputError.to_string());
+                msg.insert(0, marker);
             }
             eprintln!("raydiant: error: {}", msg.join(": "));
             ExitCode::from(if bad_input { 2 } else { 1 })

@@ -77,21 +77,21 @@ impl Camera {
         }
         // a vector so long that its squared length overflows is divided by its largest
         // component first (only then: that division would round every other direction a little)
-        let unit = |v: Vec3| {
+        let tame = |v: Vec3| {
             if v.length_squared().is_finite() {
-                v.normalize_or_zero()
+                v
             } else {
-                (v / v.abs().max_element()).normalize_or_zero()
+                v / v.abs().max_element()
             }
         };
         if to == Vec3::ZERO {
             return Err(CameraError::LookAtIsPosition);
         }
-        let forward = unit(to);
+        let forward = tame(to).normalize_or_zero();
         if up == Vec3::ZERO || !up.is_finite() {
             return Err(CameraError::UpParallelToView);
         }
-        let right = forward.cross(unit(up)).normalize_or_zero();
+        let right = forward.cross(tame(up)).normalize_or_zero();
         if right == Vec3::ZERO || !right.is_finite() {
             return Err(CameraError::UpParallelToView);
         }

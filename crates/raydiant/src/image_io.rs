@@ -373,7 +373,6 @@ pub fn decode_exr(bytes: &[u8], path: &Path) -> Result<Image, Error> {
         .from_buffered(std::io::Cursor::new(bytes))
         .map_err(bad)?;
     let size = img.layer_data.size;
-    check_size(size.width() as u64, size.height() as u64, path)?;
     Ok(Image {
         width: size.width() as u32,
         height: size.height() as u32,
@@ -467,10 +466,10 @@ pub fn read_linear_image(path: &Path) -> Result<Image, Error> {
 /// warning says how many there were and where the lowest was.
 pub fn clamp_radiance(img: &mut Image, path: &Path) -> Result<Option<String>, Error> {
     let (mut negative, mut lowest, mut at) = (0usize, 0.0f32, 0usize);
+    let w = img.width.max(1) as usize;
     for (i, p) in img.pixels.iter_mut().enumerate() {
         for v in p.iter_mut() {
             if !v.is_finite() {
-                let w = img.width.max(1) as usize;
                 return Err(Error::Image {
                     path: path.to_path_buf(),
                     message: format!(
@@ -489,7 +488,6 @@ pub fn clamp_radiance(img: &mut Image, path: &Path) -> Result<Option<String>, Er
             }
         }
     }
-    let w = img.width.max(1) as usize;
     Ok((negative > 0).then(|| {
         format!(
             "{}: {negative} negative values clamped to 0 (the lowest {lowest} at pixel ({}, {}))",

@@ -61,6 +61,9 @@ impl Integrator for Whitted {
                 weight: Color::ONE,
             });
             while let Some(br) = next.take().or_else(|| stack.pop()) {
+                // (a reflected or refracted ray is counted when it is traced, not when queued:
+                // the tree's budget may drop it)
+                stats.secondary_rays += (br.depth > 1) as u64;
                 let local = match scene.intersect(&br.ray, f32::INFINITY) {
                     None => scene.background.eval(br.ray.d),
                     Some(hit) => {
@@ -189,12 +192,11 @@ impl Whitted {
         let mut k_reflect = m.reflect;
         // a child ray of weight `k` times this one's, started off the surface to the side it
         // goes, at the same moment; not traced below the depth limit or the weight cut-off
-        let mut child = |k: Color, dir: Vec3, stats: &mut Stats| {
+        let mut child = |k: Color, dir: Vec3| {
             let weight = br.weight * k;
             if depth + 1 > self.max_depth || !(weight.max_element() > MIN_RAY_WEIGHT) {
                 return;
             }
-            stats.secondary_rays += 1;
             spawn(Branch {
                 ray: Ray::new(offset_ray_origin(hit.p, ng, dir), dir).at_time(ray.time),
                 depth: depth + 1,
@@ -216,7 +218,7 @@ impl Whitted {
                             t = reflect(t, ng); // drawn above the surface: fold it back through
                         }
                     }
-                    child(m.transmit, t, stats);
+                    child(m.transmit, t);
                 }
                 None if m.tir == TotalInternalReflection::Reflect => k_reflect += m.transmit,
                 None => {}
@@ -235,7 +237,7 @@ impl Whitted {
                     r = reflect(r, ng); // drawn below the surface: mirror it back above
                 }
             }
-            child(k_reflect, r, stats);
+            child(k_reflect, r);
         }
         c_local
     }

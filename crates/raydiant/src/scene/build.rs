@@ -54,9 +54,12 @@ pub fn parse_scene(src: &str, path: &Path) -> Result<Scene, Error> {
             .collect();
         cx.err(span, lines.join(": "))
     })?;
-    // the keys written in each material's table, for the check that each is read
-    let written: WrittenKeys = toml::from_str(src).map_err(|e| cx.err(0..0, e.to_string()))?;
-    cx.check_material_keys(&desc, &written)?;
+    // the keys written in each material's table, for the check that each is read (a second
+    // parse of the file, so only when it has materials)
+    if !desc.material.is_empty() {
+        let written: WrittenKeys = toml::from_str(src).map_err(|e| cx.err(0..0, e.to_string()))?;
+        cx.check_material_keys(&desc, &written)?;
+    }
     let mut scene = cx.build(desc)?;
     if path.exists() {
         scene.inputs.insert(0, path.to_path_buf());
@@ -750,7 +753,7 @@ impl<'a> Cx<'a> {
                 let what = match (kind, metal) {
                     (None, false) => "a classic".to_string(),
                     (None, true) => "a conductor (it names a metal)".to_string(),
-                    (Some(t), _) => format!("a {:?}", kind_name(t)),
+                    (Some(t), _) => format!("a {:?}", t.name()),
                 };
                 return Err(self.err(
                     k.span(),
@@ -793,19 +796,18 @@ impl<'a> Cx<'a> {
             OnPath,
             Done(u32),
         }
-        let names: Vec<&String> = d.material.keys().collect();
+        let mats: Vec<(&String, &Spanned<MaterialDesc>)> = d.material.iter().collect();
         let at = |name: &str| (index[name] - 1) as usize;
-        let mut state = vec![State::New; names.len()];
-        for start in 0..names.len() {
+        let mut state = vec![State::New; mats.len()];
+        for start in 0..mats.len() {
             if state[start] != State::New {
                 continue;
             }
             // the path from `start`: (material, its references, how many of them are done)
             let mut path: Vec<(usize, Vec<&Spanned<String>>, usize)> =
-                vec![(start, refs(d.material[names[start]].get_ref()), 0)];
+                vec![(start, refs(mats[start].1.get_ref()), 0)];
             state[start] = State::OnPath;
             while let Some(top) = path.last_mut() {
-                let m = top.0;
                 let next_ref = top.1.get(top.2).copied();
                 if let Some(r) = next_ref {
                     top.2 += 1;
@@ -814,20 +816,20 @@ impl<'a> Cx<'a> {
                         State::OnPath => {
                             let from = path.iter().position(|p| p.0 == next).unwrap_or(0);
                             let mut chain: Vec<&str> =
-                                path[from..].iter().map(|p| names[p.0].as_str()).collect();
-                            chain.push(names[next]);
+                                path[from..].iter().map(|p| mats[p.0].0.as_str()).collect();
+                            chain.push(mats[next].0);
                             return Err(self.err(
-                                d.material[names[next]].span(),
+                                mats[next].1.span(),
                                 format!(
                                     "material {:?} contains itself: {}",
-                                    names[next],
+                                    mats[next].0,
                                     chain.join(" -> ")
                                 ),
                             ));
                         }
                         State::New => {
                             state[next] = State::OnPath;
-                            path.push((next, refs(d.material[names[next]].get_ref()), 0));
+                            path.push((next, refs(mats[next].1.get_ref()), 0));
                         }
                         State::Done(_) => {}
                     }
@@ -835,8 +837,8 @@ impl<'a> Cx<'a> {
                 }
                 // every reference done: a plain material is level 0, one that refers to others a
                 // level above the highest of them
-                let md = d.material[names[m]].get_ref();
-                let depth = refs(md)
+                let (m, rs, _) = path.pop().expect("the path's top");
+                let depth = rs
                     .iter()
                     .map(|r| match state[at(r.get_ref())] {
                         State::Done(k) => k + 1,
@@ -846,15 +848,14 @@ impl<'a> Cx<'a> {
                     .unwrap_or(0);
                 if depth > MAX_NESTING {
                     return Err(self.err(
-                        d.material[names[m]].span(),
+                        mats[m].1.span(),
                         format!(
                             "material {:?} nests two_sided and blend materials {depth} levels deep: at most {MAX_NESTING} are allowed",
-                            names[m]
+                            mats[m].0
                         ),
                     ));
                 }
                 state[m] = State::Done(depth);
-                path.pop();
             }
         }
         Ok(())
@@ -1150,19 +1151,6 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
             ))
         }
     })
-}
-
-/// A material type as the scene file names it.
-fn kind_name(k: MaterialKind) -> &'static str {
-    match k {
-        MaterialKind::Classic => "classic",
-        MaterialKind::Diffuse => "diffuse",
-        MaterialKind::Conductor => "conductor",
-        MaterialKind::Dielectric => "dielectric",
-        MaterialKind::Plastic => "plastic",
-        MaterialKind::TwoSided => "two_sided",
-        MaterialKind::Blend => "blend",
-    }
 }
 
 /// The constant colour of a texture, as a metal's tint (white for a textured one).

@@ -623,8 +623,7 @@ pub struct MaterialDesc {
 }
 
 /// `type` of a material.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MaterialKind {
     /// The classic material (the default).
     Classic,
@@ -641,6 +640,16 @@ pub enum MaterialKind {
     /// A blend of two materials.
     Blend,
 }
+
+crate::names::named!(MaterialKind, "material type" {
+    Classic = "classic",
+    Diffuse = "diffuse",
+    Conductor = "conductor",
+    Dielectric = "dielectric",
+    Plastic = "plastic",
+    TwoSided = "two_sided",
+    Blend = "blend",
+});
 
 fn default_shininess() -> Positive {
     Positive(50.0)

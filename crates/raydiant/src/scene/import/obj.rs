@@ -28,11 +28,12 @@ pub fn load_obj(path: &Path) -> Result<MeshFile, Error> {
                 problem.replace(Some(e.to_string()));
                 tobj::LoadError::OpenFileFailed
             })?;
+        // (checked here to say where; `read_mtl` would check it again)
         super::check_mtl(&bytes).map_err(|m| {
             problem.replace(Some(format!("{}: {m}", full.display())));
             tobj::LoadError::MaterialParseError
         })?;
-        super::read_mtl(&bytes)
+        tobj::load_mtl_buf(&mut std::io::Cursor::new(&bytes))
     });
     let mut out = match (result, problem.into_inner()) {
         (Err(_), Some(p)) => return Err(mesh_err(path, format!("its material library {p}"))),
@@ -63,7 +64,7 @@ pub fn read_obj(
         ));
     }
     let (models, mats) = tobj::load_obj_buf(&mut std::io::Cursor::new(bytes), &opts, mtl)
-        .map_err(|e| describe(path, bytes, e))?;
+        .map_err(|e| mesh_err(path, e.to_string()))?;
     let mtl = mats.map_err(|e| mesh_err(path, format!("its material library: {e}")))?;
     let mut out = MeshFile::default();
     let none_slot = mtl.len() as u32;
@@ -178,13 +179,4 @@ fn first_bad_line(text: &str) -> Option<(usize, &str)> {
         }
     }
     None
-}
-
-/// An error for a file tobj could not read: at the first line it would misread, if there is one.
-fn describe(path: &Path, bytes: &[u8], e: tobj::LoadError) -> Error {
-    let text = String::from_utf8_lossy(bytes);
-    match first_bad_line(&text) {
-        Some((n, line)) => mesh_err(path, format!("line {n}: {e}: {line:?}")),
-        None => mesh_err(path, e.to_string()),
-    }
 }
