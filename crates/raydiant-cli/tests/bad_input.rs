@@ -63,6 +63,15 @@ fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
+/// Writes `scene` as `s.toml` in `d`, renders it to `o.exr` (which must succeed) and returns the
+/// image, every pixel checked.
+fn render_ok(d: &Path, scene: &str) -> raydiant::Image {
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let out = run(d, &["render", "s.toml", "-o", "o.exr", "--quiet"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert_clean_exr(&d.join("o.exr"))
+}
+
 /// Every pixel of an EXR the binary wrote: finite and not negative.
 fn assert_clean_exr(path: &Path) -> raydiant::Image {
     let img = raydiant::image_io::read_exr(path).unwrap();
@@ -108,10 +117,7 @@ fn item2_huge_exposure_is_refused_and_no_pixel_is_nan() {
         "{CAMERA}[render]\nresolution = [8, 8]\n[output]\nexposure = 64\n\
          [world]\nbackground = 1e30\n[[sphere]]\ncenter = [0, 0, -3]\nradius = 1\n"
     );
-    std::fs::write(d.join("s.toml"), s).unwrap();
-    let out = run(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"]);
-    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-    let img = assert_clean_exr(&d.join("o.exr"));
+    let img = render_ok(&d, &s);
     assert_eq!(img.get(0, 0), [f32::MAX; 3], "1e30 * 2^64 saturates");
 }
 
@@ -189,10 +195,7 @@ fn item4_item5_sample_counts_and_filter_widths_have_limits() {
     }
     // the largest filter renders
     let s = format!("{CAMERA}[render]\nresolution = [4, 4]\nfilter = {{ kind = \"gaussian\", radius = 16 }}\n[[sphere]]\ncenter = [0, 0, -3]\nradius = 1\n[[point_light]]\nposition = [0, 2, 0]\n");
-    std::fs::write(d.join("s.toml"), s).unwrap();
-    let out = run(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"]);
-    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-    assert_clean_exr(&d.join("o.exr"));
+    render_ok(&d, &s);
 }
 
 #[test]
@@ -509,10 +512,7 @@ fn item10_large_counts_end_quickly() {
         &run(&d, &["check", "s.toml"]),
         &["s.toml:20:11", "1 to 256", "65536"],
     );
-    std::fs::write(d.join("s.toml"), light(256)).unwrap();
-    let out = run(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"]);
-    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-    assert_clean_exr(&d.join("o.exr"));
+    render_ok(&d, &light(256));
     // Heckbert's scene 360 deep: its glass ball's tree is cut by weight, not traced 2^360 times
     let h = std::fs::read_to_string(root().join("scenes/heckbert.toml"))
         .unwrap()
@@ -670,10 +670,7 @@ fn item11_negative_and_nan_radiance_in_images() {
          [image_texture.t]\nfile = \"neg.exr\"\n[material.a]\ntype = \"diffuse\"\ntexture = \"t\"\n\
          [[sphere]]\ncenter = [0, 0, -3]\nradius = 1\nmaterial = \"a\"\n"
     );
-    std::fs::write(d.join("s.toml"), s).unwrap();
-    let out = run(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"]);
-    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-    assert_clean_exr(&d.join("o.exr"));
+    render_ok(&d, &s);
 }
 
 #[test]
@@ -684,10 +681,7 @@ fn item11_rgbe_signature_is_read() {
     hdr.extend_from_slice(&[128, 64, 32, 128, 128, 64, 32, 128]);
     std::fs::write(d.join("sky.hdr"), &hdr).unwrap();
     let s = format!("{CAMERA}[render]\nresolution = [2, 2]\n[world]\nenvironment = \"sky.hdr\"\n");
-    std::fs::write(d.join("s.toml"), s).unwrap();
-    let out = run(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"]);
-    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-    let img = assert_clean_exr(&d.join("o.exr"));
+    let img = render_ok(&d, &s);
     for p in &img.pixels {
         assert_eq!(*p, [0.5, 0.25, 0.125]);
     }
@@ -753,10 +747,7 @@ fn item12_one_obj_material_for_every_face_is_used() {
     let s = format!(
         "{CAMERA}[render]\nresolution = [9, 9]\n[world]\nambient_light = 1\n[[mesh]]\nfile = \"red.obj\"\n"
     );
-    std::fs::write(d.join("s.toml"), s).unwrap();
-    let out = run(&d, &["render", "s.toml", "-o", "o.exr", "--quiet"]);
-    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-    let img = assert_clean_exr(&d.join("o.exr"));
+    let img = render_ok(&d, &s);
     // the centre sees the triangle by its ambient term: red, not the default grey
     let c = img.get(4, 4);
     assert!(c[0] > 0.9 && c[1] == 0.0 && c[2] == 0.0, "{c:?}");
