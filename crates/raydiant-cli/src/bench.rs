@@ -95,7 +95,7 @@ pub fn trace(mesh: &Mesh, rays: &RaySet) -> (Hits, f64) {
 /// The finite bounds of a scene's objects (infinite planes left out); `None` when there are none.
 pub fn scene_bounds(scene: &Scene) -> Option<Aabb> {
     let b = scene
-        .objects
+        .objects()
         .iter()
         .map(|o| o.bounds())
         .filter(Aabb::is_finite)
@@ -250,7 +250,7 @@ pub fn read_embree_dump(dir: &Path, mesh: &str, set: &str) -> Result<(RaySet, Hi
 #[cfg(test)]
 mod tests {
     use super::*;
-    use raydiant::scene::Object;
+    use raydiant::scene::{Location, ObjectSpec, SceneBuilder};
     use raydiant::shape::{Shape, Sphere};
 
     #[test]
@@ -259,12 +259,16 @@ mod tests {
         // each ray leaves it at t = -o.d + sqrt((o.d)^2 - |o|^2 + r^2), and no feeler short of
         // that is blocked
         let cam = || raydiant::Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap();
-        let mut scene = Scene::new(cam());
-        let m = scene.add_material(Default::default());
-        scene
-            .objects
-            .push(Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, 2.0)), m));
-        scene.commit();
+        let builder = || {
+            let mut b = SceneBuilder::new(Location::in_code());
+            b.camera = Some(cam());
+            b
+        };
+        let mut b = builder();
+        let sphere = Shape::Sphere(Sphere::new(Vec3::ZERO, 2.0));
+        b.object(ObjectSpec::new(sphere), &Location::in_code())
+            .unwrap();
+        let scene = b.build().unwrap();
         let b = scene_bounds(&scene).unwrap();
         let rays = interior_rays(&b, 2000, 7);
         let (ts, _) = trace_scene(&scene, &rays);
@@ -278,6 +282,6 @@ mod tests {
         }
         assert_eq!(feelers(&scene, &rays, &ts).0, 0);
         assert_eq!(feelers(&scene, &rays, &ts).1, 2000);
-        assert!(scene_bounds(&Scene::new(cam())).is_none());
+        assert!(scene_bounds(&builder().build().unwrap()).is_none());
     }
 }

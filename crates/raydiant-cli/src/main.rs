@@ -177,16 +177,16 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { scene } => {
             let s = raydiant::load_scene(&scene).map_err(lib_err)?;
-            warn(&s.warnings);
+            warn(s.warnings());
             println!(
                 "{}: ok: {} objects, {} lights, {} materials, {}x{} at {} spp",
                 scene.display(),
-                s.objects.len(),
-                s.lights.len(),
-                s.materials.len() - 1,
-                s.settings.width,
-                s.settings.height,
-                s.settings.spp
+                s.objects().len(),
+                s.lights().len(),
+                s.materials().len() - 1,
+                s.settings().width,
+                s.settings().height,
+                s.settings().spp
             );
             Ok(())
         }
@@ -232,32 +232,32 @@ fn render(
 ) -> Result<()> {
     let mut scene = raydiant::load_scene(scene_path).map_err(lib_err)?;
     if let Some(i) = integrator {
-        scene.settings.integrator = i;
+        scene.settings_mut().integrator = i;
     }
     if let Some(k) = sampler {
-        scene.settings.sampler = k;
+        scene.settings_mut().sampler = k;
     }
     if let Some(r) = resolution {
         let Resolution(w, h) =
             Resolution::parse(&r).map_err(|m| input(anyhow!("--resolution: {m}")))?;
-        scene.settings.width = w;
-        scene.settings.height = h;
+        scene.settings_mut().width = w;
+        scene.settings_mut().height = h;
     }
     if let Some(n) = spp {
-        scene.settings.spp = n;
+        scene.settings_mut().spp = n;
     }
     if let Some(s) = seed {
-        scene.settings.seed = s;
+        scene.settings_mut().seed = s;
     }
     let out = output
-        .or_else(|| scene.output.file.clone())
+        .or_else(|| scene.output().file.clone())
         .ok_or_else(|| {
             input(anyhow!(
                 "no output file: give -o FILE or set file in the scene's [output]"
             ))
         })?;
-    warn(&scene.warnings);
-    raydiant::check_output_path(&out, &scene.inputs)
+    warn(scene.warnings());
+    raydiant::check_output_path(&out, scene.inputs())
         .map_err(lib_err)
         .context("cannot write the output image")?;
 
@@ -283,7 +283,7 @@ fn render(
     };
     let done = raydiant::render(&scene, &options, Some(&progress)).map_err(lib_err)?;
     bar.finish_and_clear();
-    raydiant::write_image(&done.image, &out, &scene.output)
+    raydiant::write_image(&done.image, &out, scene.output())
         .map_err(lib_err)
         .context("cannot write the output image")?;
     if !quiet {
@@ -291,9 +291,9 @@ fn render(
         eprintln!(
             "{}: {}x{}, {} spp, {:.3} s, {:.2} M rays ({:.2} M camera, {:.2} M secondary, {:.2} M shadow), {:.1} M rays/s",
             out.display(),
-            scene.settings.width,
-            scene.settings.height,
-            scene.settings.spp,
+            scene.settings().width,
+            scene.settings().height,
+            scene.settings().spp,
             done.seconds,
             st.total_rays() as f64 * 1e-6,
             st.camera_rays as f64 * 1e-6,
@@ -465,14 +465,14 @@ fn bench_scene(path: &Path, run: &BenchRun) -> Result<()> {
         println!(
             "{{\"scene\": {:?}, \"objects\": {}, \"threads\": {threads_used}, \"rays\": {}, \"hit_fraction\": {hit:.5}, \"nearest_ns_per_ray\": {nearest_ns:.2}, \"feeler_ns_per_ray\": {feeler_ns:.2}, \"feelers_blocked\": {blocked}}}",
             path.display().to_string(),
-            scene.objects.len(),
+            scene.objects().len(),
             rays.origins.len()
         );
     } else {
         println!(
             "{}: {} objects, {} rays from inside, {threads_used} threads",
             path.display(),
-            scene.objects.len(),
+            scene.objects().len(),
             rays.origins.len()
         );
         println!(

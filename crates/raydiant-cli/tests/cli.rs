@@ -313,6 +313,28 @@ fn bad_material_models() {
 }
 
 #[test]
+fn one_source_per_parameter_and_one_thing_per_name() {
+    // a roughness and a roughness texture: which would be read? (an error at the texture's key)
+    bad_scene(
+        "rough2",
+        "[checker.c]\neven = 1\nodd = 0\n[material.m]\ntype = \"plastic\"\nroughness = 0.3\nroughness_texture = \"c\"\n",
+        &["scene.toml:11:21", "give roughness or roughness_texture, not both"],
+    );
+    // a checker and an image texture of one name
+    bad_scene(
+        "texname",
+        "[checker.t]\neven = 1\nodd = 0\n[image_texture.t]\nfile = \"t.png\"\n",
+        &["scene.toml:9:8", "two textures are named \"t\""],
+    );
+    // two objects of one name: an error at the second name
+    bad_scene(
+        "objname",
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\nname = \"s\"\n[[sphere]]\ncenter = [0, 0, 3]\nradius = 1\nname = \"s\"\n",
+        &["scene.toml:12:8", "two objects are named \"s\""],
+    );
+}
+
+#[test]
 fn bench_scene_traces_rays_from_inside_the_cornell_box() {
     let d = tmp("bench-scene");
     let scene = root().join("scenes/cornell-box.toml");

@@ -9,8 +9,8 @@ use std::path::Path;
 fn whitted(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/whitted.toml");
     let mut scene = raydiant::load_scene(&path).expect("scene loads");
-    scene.settings.width = 512;
-    scene.settings.height = 512;
+    scene.settings_mut().width = 512;
+    scene.settings_mut().height = 512;
     let mut group = c.benchmark_group("whitted_512");
     group.sample_size(20);
     for threads in [1usize, 2] {

@@ -4,80 +4,105 @@
 //!
 //! (`tests/examples.rs` builds this scene through [`build`] and checks its picture.)
 
-use raydiant::light::{Falloff, Light};
-use raydiant::material::Material;
+use raydiant::light::Falloff;
 use raydiant::math::{Color, Vec3};
-use raydiant::scene::{Background, Object};
+use raydiant::scene::{
+    Background, Classic, Input, LightSpec, Location, MaterialSpec, ModelSpec, ObjectSpec,
+    SceneBuilder, TextureSpec,
+};
 use raydiant::shape::{Plane, Shape, Sphere};
-use raydiant::texture::Texture;
 use raydiant::{Camera, RenderOptions, Scene};
 use std::path::PathBuf;
 
 /// The scene: a checkered floor, a red, a mirror and a glass sphere, one point light.
-pub fn build() -> Result<Scene, raydiant::camera::CameraError> {
-    let camera = Camera::look_at(
+pub fn build() -> Result<Scene, Box<dyn std::error::Error>> {
+    let here = Location::in_code();
+    let mut b = SceneBuilder::new(here.clone());
+    b.camera = Some(Camera::look_at(
         Vec3::new(0.0, 1.5, -5.0),
         Vec3::new(0.0, 0.7, 0.0),
         Vec3::Y,
         50.0,
-    )?;
-    let mut scene = Scene::new(camera);
-    scene.settings.width = 480;
-    scene.settings.height = 320;
-    scene.settings.spp = 4;
-    scene.background = Background::Gradient {
+    )?);
+    b.settings.width = 480;
+    b.settings.height = 320;
+    b.settings.spp = 4;
+    b.background = Background::Gradient {
         top: Color::new(0.3, 0.5, 0.9),
         bottom: Color::new(0.9, 0.9, 1.0),
         up: Vec3::Y,
         power: 1.0,
     };
-    scene.ambient_light = Color::splat(0.1);
+    b.ambient_light = Color::splat(0.1);
 
-    let floor = scene.add_material(Material {
-        color: Texture::Checker {
-            even: Color::splat(0.9),
-            odd: Color::splat(0.2),
-            scale: 1.0,
+    // classic (Whitted) materials: the lecture's coefficients
+    let classic = |color: Option<Input>, classic: Classic| MaterialSpec {
+        color,
+        classic,
+        ..MaterialSpec::new(ModelSpec::Classic)
+    };
+    let checker = TextureSpec::Checker {
+        even: Color::splat(0.9),
+        odd: Color::splat(0.2),
+        scale: 1.0,
+    };
+    let checker = b.texture(None, checker, &here)?;
+    let floor = classic(
+        Some(Input::Texture(raydiant::scene::TextureRef::Id(checker))),
+        Classic::default(),
+    );
+    let red = classic(
+        Some(Input::Value(Color::new(0.8, 0.1, 0.1))),
+        Classic {
+            specular: Color::splat(0.6),
+            shininess: 80.0,
+            ..Classic::default()
         },
-        ..Material::default()
-    });
-    let red = scene.add_material(Material {
-        color: Texture::Constant(Color::new(0.8, 0.1, 0.1)),
-        specular: Color::splat(0.6),
-        shininess: 80.0,
-        ..Material::default()
-    });
-    let mirror = scene.add_material(Material {
-        diffuse: 0.05,
-        reflect: Color::splat(0.9),
-        ..Material::default()
-    });
-    let glass = scene.add_material(Material {
-        diffuse: 0.0,
+    );
+    let mirror = classic(
+        None,
+        Classic {
+            diffuse: 0.05,
+            reflect: Color::splat(0.9),
+            ..Classic::default()
+        },
+    );
+    let glass = MaterialSpec {
         ambient: 0.0,
-        transmit: Color::splat(0.95),
-        reflect: Color::splat(0.05),
-        ior: 1.5,
-        ..Material::default()
-    });
-
-    scene.objects.push(Object::new(
-        Shape::Plane(Plane::new(Vec3::ZERO, Vec3::Y)),
-        floor,
-    ));
-    for (x, m) in [(-1.6, red), (0.0, mirror), (1.6, glass)] {
+        ..classic(
+            None,
+            Classic {
+                diffuse: 0.0,
+                transmit: Color::splat(0.95),
+                reflect: Color::splat(0.05),
+                ior: 1.5,
+                ..Classic::default()
+            },
+        )
+    };
+    let floor = b.material(Some("floor"), floor, &here)?;
+    let floor_plane = Shape::Plane(Plane::new(Vec3::ZERO, Vec3::Y));
+    b.object(ObjectSpec::new(floor_plane).with_material(floor), &here)?;
+    for (x, (name, m)) in [
+        (-1.6, ("red", red)),
+        (0.0, ("mirror", mirror)),
+        (1.6, ("glass", glass)),
+    ] {
+        let m = b.material(Some(name), m, &here)?;
         let s = Sphere::new(Vec3::new(x, 0.7, 0.0), 0.7);
-        scene.objects.push(Object::new(Shape::Sphere(s), m));
+        b.object(ObjectSpec::new(Shape::Sphere(s)).with_material(m), &here)?;
     }
-    scene.lights.push(Light::Point {
-        position: Vec3::new(-4.0, 6.0, -4.0),
-        intensity: Color::splat(60.0),
-        falloff: Falloff::InverseSquare,
-        body: None,
-    });
-    // the BVH and the light sampler, after the last object and light
-    scene.commit();
-    Ok(scene)
+    b.light(
+        LightSpec::Point {
+            position: Vec3::new(-4.0, 6.0, -4.0),
+            intensity: Color::splat(60.0),
+            falloff: Falloff::InverseSquare,
+            body: None,
+        },
+        &here,
+    )?;
+    // names resolved, the BVH and the light sampler built: ready to render
+    Ok(b.build()?)
 }
 
 #[allow(dead_code)] // (a test includes this file for `build`)
@@ -94,7 +119,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     };
     let done = raydiant::render(&scene, &RenderOptions::default(), Some(&progress))?;
-    raydiant::write_image(&done.image, &out, &scene.output)?;
+    raydiant::write_image(&done.image, &out, scene.output())?;
     eprintln!(
         "{}: {:.3} s, {:.1} M rays/s",
         out.display(),

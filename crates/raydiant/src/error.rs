@@ -2,7 +2,68 @@
 //! [`Error::Internal`] is caused by the input (a file, an option, an output path): the command
 //! line exits with 2 for those and with 1 for an internal failure (`docs/errors.md`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Where something in a scene was given: a file and a place in it. Every thing a front end adds
+/// to a [`crate::scene::SceneBuilder`] carries one, so an error about it names the file (the one
+/// it was written in, where files include others) and the place.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct Location {
+    /// The file; `None` for a scene built in code.
+    pub file: Option<Arc<Path>>,
+    /// Line, from 1; 0 for the file as a whole.
+    pub line: u32,
+    /// Column, from 1, in characters.
+    pub column: u32,
+}
+
+impl Location {
+    /// Line `line`, column `column` of `file`.
+    pub fn new(file: &Arc<Path>, line: u32, column: u32) -> Location {
+        Location {
+            file: Some(file.clone()),
+            line,
+            column,
+        }
+    }
+
+    /// A file as a whole.
+    pub fn file(path: &Path) -> Location {
+        Location {
+            file: Some(Arc::from(path)),
+            line: 0,
+            column: 0,
+        }
+    }
+
+    /// A thing made by a program, in no file.
+    pub fn in_code() -> Location {
+        Location {
+            file: None,
+            line: 0,
+            column: 0,
+        }
+    }
+
+    /// An [`Error::Scene`] here.
+    pub fn error(&self, message: impl Into<String>) -> Error {
+        Error::Scene {
+            at: self.clone(),
+            message: message.into(),
+        }
+    }
+}
+
+impl std::fmt::Display for Location {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match &self.file {
+            None => write!(f, "scene built in code"),
+            Some(p) if self.line == 0 => write!(f, "{}", p.display()),
+            Some(p) => write!(f, "{}:{}:{}", p.display(), self.line, self.column),
+        }
+    }
+}
 
 /// What went wrong, and where.
 #[derive(Debug, thiserror::Error)]
@@ -16,15 +77,12 @@ pub enum Error {
         /// What the operating system said.
         error: std::io::Error,
     },
-    /// A scene file is malformed or describes something impossible.
-    #[error("{}:{line}:{column}: {message}", file.display())]
+    /// A scene is malformed or describes something impossible: the message names the value, the
+    /// location the place (file, line and column) it was given.
+    #[error("{at}: {message}")]
     Scene {
-        /// The scene file.
-        file: PathBuf,
-        /// Line of the bad value, from 1.
-        line: usize,
-        /// Column of the bad value, from 1 (in characters).
-        column: usize,
+        /// Where the bad value is.
+        at: Location,
         /// What is wrong, and the value.
         message: String,
     },

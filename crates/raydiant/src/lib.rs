@@ -8,13 +8,15 @@
 //! use std::path::Path;
 //! let scene = raydiant::load_scene(Path::new("scenes/whitted.toml"))?;
 //! let done = raydiant::render(&scene, &raydiant::RenderOptions::default(), None)?;
-//! raydiant::write_image(&done.image, Path::new("whitted.png"), &scene.output)?;
+//! raydiant::write_image(&done.image, Path::new("whitted.png"), scene.output())?;
 //! # Ok::<(), raydiant::Error>(())
 //! ```
 //!
-//! A scene can also be built in code: see `examples/spheres.rs`.
+//! A scene can also be built in code, through [`scene::SceneBuilder`] (the one way to a scene, that
+//! every front end takes): see `examples/spheres.rs`.
 //!
-//! Data flow: scene file -> [`scene::desc::SceneDesc`] (serde) -> [`Scene`] -> [`render()`]: tiles
+//! Data flow: scene file -> [`scene::desc::SceneDesc`] (serde) -> [`scene::SceneBuilder`] ->
+//! [`Scene`] -> [`render()`]: tiles
 //! in parallel, a camera ray per sample -> integrator ([`integrator::Whitted`]) -> [`Image`] ->
 //! [`write_image`].
 

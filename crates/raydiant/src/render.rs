@@ -66,17 +66,6 @@ pub fn render(
     options: &RenderOptions,
     progress: Option<Progress>,
 ) -> Result<Rendered, Error> {
-    // a scene added to since its last commit is committed on a copy: its new objects and lights
-    // would otherwise be missing from the BVH and the light sampler
-    let committed;
-    let scene = if scene.needs_commit() {
-        let mut copy = scene.clone();
-        copy.commit();
-        committed = copy;
-        &committed
-    } else {
-        scene
-    };
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
     if w == 0 || h == 0 || w as u64 * h as u64 > MAX_PIXELS {
@@ -101,16 +90,6 @@ pub fn render(
         return Err(Error::Options(format!(
             "filter radius {r} is out of range: above 0 and at most {MAX_FILTER_RADIUS} pixels"
         )));
-    }
-    for light in &scene.lights {
-        if let crate::light::Light::Area { samples, .. } = light {
-            if *samples == 0 || *samples > crate::light::MAX_AREA_SAMPLES {
-                return Err(Error::Options(format!(
-                    "an area light's samples {samples} is out of range: from 1 to {}",
-                    crate::light::MAX_AREA_SAMPLES
-                )));
-            }
-        }
     }
     if options.tile_size == 0 {
         return Err(Error::Options("tile size must be at least 1".into()));

@@ -2,12 +2,10 @@
 //! agrees with closest-hit about occlusion, and the same holds for transformed instances in a scene.
 
 use proptest::prelude::*;
-use raydiant::material::Material;
 use raydiant::math::{Ray, Transform, Vec3};
-use raydiant::scene::Object;
-use raydiant::shape::{Mesh, MeshData, Shape, Triangle};
-use raydiant::{Camera, Scene};
-use std::sync::Arc;
+use raydiant::scene::{Location, ObjectSpec, SceneBuilder};
+use raydiant::shape::{Mesh, MeshData, Triangle};
+use raydiant::Camera;
 
 fn v3() -> impl Strategy<Value = [f32; 3]> {
     [-4.0f32..4.0, -4.0f32..4.0, -4.0f32..4.0]
@@ -87,20 +85,22 @@ proptest! {
         moves in prop::collection::vec((v3(), -180.0f32..180.0, 0.3f32..2.0), 1..6),
     ) {
         let tris = triangles(&data);
-        let mesh = Arc::new(Mesh::new(data));
         let cam = Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap();
-        let mut scene = Scene::new(cam);
-        let m = scene.add_material(Material::default());
+        let here = Location::in_code();
+        let mut b = SceneBuilder::new(here.clone());
+        b.camera = Some(cam);
+        // one mesh, placed by every object (instances)
+        let mesh = b.mesh(data, Vec::new(), &here).unwrap();
         let mut world: Vec<Triangle> = Vec::new();
         for (t, deg, s) in &moves {
             let a = glam::Affine3A::from_translation(glam::Vec3::from(*t))
                 * glam::Affine3A::from_axis_angle(glam::Vec3::new(1.0, 2.0, 3.0).normalize(), deg.to_radians())
                 * glam::Affine3A::from_scale(glam::Vec3::splat(*s));
             let tr = Transform::new(a).unwrap();
-            scene.objects.push(Object::new(Shape::Mesh(mesh.clone()), m).with_transform(tr));
+            b.object(ObjectSpec::mesh(mesh).with_transform(tr), &here).unwrap();
             world.extend(tris.iter().map(|x| Triangle::new(tr.point(x.a), tr.point(x.b), tr.point(x.c))));
         }
-        scene.commit();
+        let scene = b.build().unwrap();
         // how close barycentrics (u, v) are to an edge of their triangle
         let edge_distance = |u: f32, v: f32| u.min(v).min(1.0 - u - v);
         for ray in unit_rays(rays) {

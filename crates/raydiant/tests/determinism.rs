@@ -19,7 +19,7 @@ fn same_bytes_on_one_thread_and_four() {
 fn seed_changes_the_samples_not_the_picture() {
     let mut scene = common::scene_at("whitted.toml", 64, 48, 4);
     let a = common::render_rgb8(&scene, 2, 16);
-    scene.settings.seed = 99;
+    scene.settings_mut().seed = 99;
     let b = common::render_rgb8(&scene, 2, 16);
     assert!(a != b, "a different seed jitters differently");
     let mean = |v: &[u8]| v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64;
@@ -35,7 +35,7 @@ fn splatted_filter_is_the_same_on_any_number_of_threads() {
     // a tent of radius 1 splats each sample over its neighbours, across tile borders: tiles are
     // gathered in their fixed order, so the thread count cannot change a bit of the result
     let scene = common::scene_at("cornell-box.toml", 40, 24, 4);
-    assert!(scene.settings.filter.radius() > 0.5);
+    assert!(scene.settings().filter.radius() > 0.5);
     let render = |threads, tile_size| {
         let opts = raydiant::RenderOptions {
             threads: Some(threads),

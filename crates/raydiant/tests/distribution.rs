@@ -8,7 +8,7 @@ use raydiant::light::{Emitter, Light};
 use raydiant::material::Material;
 use raydiant::math::{Color, Ray, Transform, Vec3};
 use raydiant::sampler::{SampleRef, SamplerKind};
-use raydiant::scene::Object;
+use raydiant::scene::{LightSpec, Location, ObjectRef, ObjectSpec};
 use raydiant::shape::{Disk, Plane, Quad, Shape, Sphere};
 use raydiant::texture::Texture;
 use raydiant::{Camera, Scene};
@@ -21,49 +21,57 @@ fn segment_fraction(r: f32, c: f32) -> f32 {
 
 fn penumbra_scene(occluder: bool) -> Scene {
     let cam = Camera::look_at(Vec3::new(0.0, 1.0, -1.0), Vec3::ZERO, Vec3::Y, 40.0).unwrap();
-    let mut s = Scene::new(cam);
-    let white = s.add_material(Material {
-        color: Texture::Constant(Color::ONE),
-        ambient: 0.0,
-        ..Material::default()
-    });
-    let lamp = s.add_material(Material {
-        emission: Color::splat(100.0),
-        ..Material::default()
-    });
-    s.objects.push(Object::new(
-        Shape::Plane(Plane::new(Vec3::ZERO, Vec3::Y)),
-        white,
-    ));
+    let mut b = common::builder(cam);
+    let white = common::material(
+        &mut b,
+        Material {
+            color: Texture::Constant(Color::ONE),
+            ambient: 0.0,
+            ..Material::default()
+        },
+    );
+    let lamp = common::material(
+        &mut b,
+        Material {
+            emission: Color::splat(100.0),
+            ..Material::default()
+        },
+    );
+    common::add(&mut b, Shape::Plane(Plane::new(Vec3::ZERO, Vec3::Y)), white);
     // the light: a disk of radius 0.5 at height 10, facing down
     let (r, h) = (0.5, 10.0);
-    s.objects.push(Object::new(
-        Shape::Disk(Disk::new(Vec3::new(0.0, h, 0.0), -Vec3::Y, r, 0.0)),
-        lamp,
-    ));
+    let disk = Shape::Disk(Disk::new(Vec3::new(0.0, h, 0.0), -Vec3::Y, r, 0.0));
+    let disk = common::add(&mut b, disk, lamp);
     if occluder {
         // an opaque half-plane at height 5 over x < 0
-        s.objects.push(Object::new(
-            Shape::Quad(Quad::new(
-                Vec3::new(-100.0, 5.0, -100.0),
-                Vec3::new(100.0, 0.0, 0.0),
-                Vec3::new(0.0, 0.0, 200.0),
-            )),
-            white,
+        let quad = Shape::Quad(Quad::new(
+            Vec3::new(-100.0, 5.0, -100.0),
+            Vec3::new(100.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, 200.0),
         ));
+        common::add(&mut b, quad, white);
     }
-    s.lights.push(Light::Area {
-        object: 1,
-        emitter: Emitter::Disk {
-            center: Vec3::new(0.0, h, 0.0),
-            normal: -Vec3::Y,
-            radius: r,
-            inner_radius: 0.0,
-        },
-        radiance: Color::splat(100.0),
+    let light = LightSpec::Area {
+        object: ObjectRef::Id(disk),
         samples: 64,
-    });
-    s.commit();
+    };
+    b.light(light, &Location::in_code()).unwrap();
+    let s = b.build().unwrap();
+    // the builder made the disk's emitter as it is
+    assert_eq!(
+        s.lights()[0],
+        Light::Area {
+            object: 1,
+            emitter: Emitter::Disk {
+                center: Vec3::new(0.0, h, 0.0),
+                normal: -Vec3::Y,
+                radius: r,
+                inner_radius: 0.0,
+            },
+            radiance: Color::splat(100.0),
+            samples: 64,
+        }
+    );
     s
 }
 
@@ -100,20 +108,19 @@ fn unoccluded_disk_light_gives_the_analytic_irradiance() {
 #[test]
 fn moving_sphere_smear_follows_its_path() {
     let cam = Camera::look_at(Vec3::new(0.0, 0.0, -5.0), Vec3::ZERO, Vec3::Y, 40.0).unwrap();
-    let mut s = Scene::new(cam);
-    let m = s.add_material(Material::default());
+    let mut b = common::builder(cam);
     let r = 0.25;
-    let mut obj = Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, r)), m);
     let at = |x: f32| {
         Transform::new(glam::Affine3A::from_translation(glam::Vec3::new(
             x, 0.0, 0.0,
         )))
         .unwrap()
     };
+    let mut obj = ObjectSpec::new(Shape::Sphere(Sphere::new(Vec3::ZERO, r)));
     obj.transform = Some(at(-1.0));
     obj.transform_end = Some(at(1.0));
-    s.objects.push(obj);
-    s.commit();
+    common::add_object(&mut b, obj);
+    let s = b.build().unwrap();
     // the centre is at -1 + 2t: a ray along z at x is covered while |x - (-1 + 2t)| <= r
     let n = 4000;
     for x in [-1.3f32, -1.1, -0.9, -0.5, 0.0, 0.3, 0.8, 1.05, 1.2, 1.4] {
@@ -148,7 +155,7 @@ fn stochastic_scenes_are_the_same_bytes_on_any_threads_and_tiles() {
             one == common::render_rgb8(&scene, 2, 5),
             "{name}: tile size 16 vs 5"
         );
-        scene.settings.sampler = SamplerKind::Sobol;
+        scene.settings_mut().sampler = SamplerKind::Sobol;
         let a = common::render_rgb8(&scene, 1, 16);
         assert!(a == common::render_rgb8(&scene, 2, 7), "{name}: sobol");
     }
@@ -166,14 +173,14 @@ fn the_example_scenes_for_stochastic_effects_load() {
         "business-card.toml",
     ] {
         let s = common::scene(name);
-        assert!(!s.objects.is_empty(), "{name}");
+        assert!(!s.objects().is_empty(), "{name}");
     }
     let card = common::scene("business-card.toml");
     let spheres = card
-        .objects
+        .objects()
         .iter()
         .filter(|o| matches!(o.shape, Shape::Sphere(_)))
         .count();
     assert_eq!(spheres, 49, "the card's G[] has 49 bits set");
-    assert!(card.camera.lens_radius > 0.0);
+    assert!(card.camera().lens_radius > 0.0);
 }

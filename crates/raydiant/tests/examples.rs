@@ -1,6 +1,6 @@
 //! The examples build what they say: `examples/spheres.rs`'s scene, rendered small, shows its
-//! three spheres against the sky and the floor (a scene left uncommitted once rendered the
-//! background alone).
+//! three spheres against the sky and the floor (a scene built in code once rendered the background
+//! alone: its objects were added after the BVH was built).
 
 #[path = "../examples/spheres.rs"]
 mod spheres;
@@ -8,9 +8,9 @@ mod spheres;
 #[test]
 fn the_spheres_example_renders_its_spheres() {
     let mut scene = spheres::build().unwrap();
-    scene.settings.width = 96;
-    scene.settings.height = 64;
-    scene.settings.spp = 1;
+    scene.settings_mut().width = 96;
+    scene.settings_mut().height = 64;
+    scene.settings_mut().spp = 1;
     let img = raydiant::render(&scene, &raydiant::RenderOptions::default(), None)
         .unwrap()
         .image;
@@ -26,14 +26,18 @@ fn the_spheres_example_renders_its_spheres() {
         let p = img.get(x, 30);
         assert_ne!(p, img.get(x, 2), "sphere at x = {x} is the sky");
     }
-    // the image differs from what the scene minus its objects renders
-    let mut empty = spheres::build().unwrap();
-    empty.objects.clear();
-    empty.settings = scene.settings.clone();
-    empty.commit();
-    let bare = raydiant::render(&empty, &raydiant::RenderOptions::default(), None)
-        .unwrap()
-        .image;
+    // the image differs from what the scene minus its objects renders (the sky alone)
+    let mut b = raydiant::scene::SceneBuilder::new(raydiant::scene::Location::in_code());
+    b.camera = Some(scene.camera().clone());
+    b.background = scene.background().clone();
+    b.settings = scene.settings().clone();
+    let bare = raydiant::render(
+        &b.build().unwrap(),
+        &raydiant::RenderOptions::default(),
+        None,
+    )
+    .unwrap()
+    .image;
     let differ = img
         .pixels
         .iter()
@@ -44,25 +48,24 @@ fn the_spheres_example_renders_its_spheres() {
 }
 
 #[test]
-fn an_uncommitted_scene_is_committed_by_render() {
-    // objects and a light added after build's commit: render commits a copy
-    let mut scene = spheres::build().unwrap();
-    scene.settings.width = 32;
-    scene.settings.height = 24;
-    let before = raydiant::render(&scene, &raydiant::RenderOptions::default(), None)
-        .unwrap()
-        .image;
-    let m = scene.materials.len() as u32 - 1;
-    scene.objects.push(raydiant::scene::Object::new(
-        raydiant::shape::Shape::Sphere(raydiant::shape::Sphere::new(
-            raydiant::math::Vec3::new(0.0, 2.5, 0.0),
-            0.8,
-        )),
-        m,
-    ));
-    assert!(scene.needs_commit());
-    let after = raydiant::render(&scene, &raydiant::RenderOptions::default(), None)
-        .unwrap()
-        .image;
-    assert_ne!(before, after, "the new sphere is in the picture");
+fn the_built_scene_holds_and_finds_everything_added() {
+    // the builder is the only way to a scene, and its scene is ready: every object added is in
+    // the BVH (a ray at each sphere's centre hits that sphere), every material and the light is
+    // there
+    let scene = spheres::build().unwrap();
+    assert_eq!(scene.objects().len(), 4, "floor and three spheres");
+    assert_eq!(scene.materials().len(), 5, "the default and four");
+    assert_eq!(scene.lights().len(), 1);
+    let eye = scene.camera().position;
+    for (k, o) in scene.objects().iter().enumerate().skip(1) {
+        let raydiant::shape::Shape::Sphere(s) = &o.shape else {
+            panic!("object {k} is a sphere")
+        };
+        let ray = raydiant::math::Ray::new(eye, (s.center - eye).normalize());
+        let hit = scene
+            .intersect(&ray, f32::INFINITY)
+            .expect("the sphere is hit");
+        assert_eq!(hit.object as usize, k);
+        assert_ne!(hit.material, 0, "its own material");
+    }
 }

@@ -9,8 +9,8 @@ use std::path::PathBuf;
 
 fn golden(name: &str, w: u32, h: u32) {
     let mut scene = common::scene(&format!("{name}.toml"));
-    scene.settings.width = w;
-    scene.settings.height = h;
+    scene.settings_mut().width = w;
+    scene.settings_mut().height = h;
     let ours = common::render_rgb8(&scene, 2, 16);
     let path: PathBuf =
         common::root().join(format!("crates/raydiant/tests/data/golden/{name}.png"));
@@ -59,12 +59,13 @@ fn whitted_povray_golden() {
 #[test]
 fn golden_comparison_has_teeth() {
     // a mirror that stops reflecting must fail the whitted comparison
-    let mut scene = common::scene("whitted.toml");
-    scene.settings.width = 160;
-    scene.settings.height = 120;
-    for m in &mut scene.materials {
-        m.reflect = raydiant::math::Color::ZERO;
-    }
+    let path = common::root().join("scenes/whitted.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let dull = text.replace("reflect = 0.7", "reflect = 0");
+    assert_ne!(text, dull);
+    let mut scene = raydiant::parse_scene(&dull, &path).unwrap();
+    scene.settings_mut().width = 160;
+    scene.settings_mut().height = 120;
     let ours = common::render_rgb8(&scene, 2, 16);
     let (_, _, reference) =
         raydiant::read_rgb8(&common::root().join("crates/raydiant/tests/data/golden/whitted.png"))

@@ -86,7 +86,7 @@ fn malformed_obj_names_the_line() {
 fn instances_share_one_mesh() {
     let scene = common::scene("instances.toml");
     let meshes: Vec<_> = scene
-        .objects
+        .objects()
         .iter()
         .filter_map(|o| match &o.shape {
             Shape::Mesh(m) => Some(m.clone()),
@@ -102,8 +102,8 @@ fn instances_share_one_mesh() {
 #[test]
 fn mesh_scene_renders_the_bunny() {
     let mut scene = common::scene("bunny.toml");
-    scene.settings.width = 64;
-    scene.settings.height = 48;
+    scene.settings_mut().width = 64;
+    scene.settings_mut().height = 48;
     let img = common::render_rgb8(&scene, 2, 16);
     // the bunny's clay colour (red > blue) fills the middle of the image
     let at = |x: usize, y: usize| {
@@ -126,7 +126,7 @@ fn image_texture_from_a_png_is_decoded_to_linear() {
     );
     let s = raydiant::parse_scene(&scene, std::path::Path::new("inline.toml")).unwrap();
     let (w, h, rgb) = raydiant::read_rgb8(&dir.join("whitted.png")).unwrap();
-    let tex = &s.materials.last().unwrap().color;
+    let tex = &s.materials().last().unwrap().color;
     // the centre of pixel (x, y): u = (x + 0.5) / w, v = 1 - (y + 0.5) / h
     let (x, y) = (37u32, 81u32);
     let c = tex.eval(raydiant::math::Vec2::new(

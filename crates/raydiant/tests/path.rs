@@ -6,7 +6,7 @@ mod common;
 
 use raydiant::material::{Bsdf, Material, Metal, Model, ShadingPoint};
 use raydiant::math::{Color, Vec3};
-use raydiant::scene::{Background, IntegratorKind, Object};
+use raydiant::scene::{Background, IntegratorKind};
 use raydiant::shape::{Shape, Sphere};
 use raydiant::texture::Texture;
 use raydiant::{Camera, RenderOptions, Scene};
@@ -14,30 +14,30 @@ use raydiant::{Camera, RenderOptions, Scene};
 /// A camera inside a big sphere looking at a small diffuse sphere of albedo `rho`.
 fn sphere_in_emitter(rho: f32, enclosure: bool, integrator: IntegratorKind) -> Scene {
     let cam = Camera::look_at(Vec3::new(0.0, 0.0, -3.0), Vec3::ZERO, Vec3::Y, 20.0).unwrap();
-    let mut s = Scene::new(cam);
-    let grey = s.add_material(Material {
-        color: Texture::Constant(Color::splat(rho)),
-        ambient: 0.0,
-        ..Material::default()
-    });
-    s.objects.push(Object::new(
-        Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0)),
-        grey,
-    ));
+    let mut s = common::builder(cam);
+    let grey = common::material(
+        &mut s,
+        Material {
+            color: Texture::Constant(Color::splat(rho)),
+            ambient: 0.0,
+            ..Material::default()
+        },
+    );
+    common::add(&mut s, Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0)), grey);
     if enclosure {
         // a black emitter of radiance 1 all around, seen from inside (a glowing surface that is
         // not an area light emits on both sides)
-        let lamp = s.add_material(Material {
-            color: Texture::Constant(Color::ZERO),
-            diffuse: 0.0,
-            ambient: 0.0,
-            emission: Color::ONE,
-            ..Material::default()
-        });
-        s.objects.push(Object::new(
-            Shape::Sphere(Sphere::new(Vec3::ZERO, 10.0)),
-            lamp,
-        ));
+        let lamp = common::material(
+            &mut s,
+            Material {
+                color: Texture::Constant(Color::ZERO),
+                diffuse: 0.0,
+                ambient: 0.0,
+                emission: Color::ONE,
+                ..Material::default()
+            },
+        );
+        common::add(&mut s, Shape::Sphere(Sphere::new(Vec3::ZERO, 10.0)), lamp);
     } else {
         s.background = Background::Color(Color::ONE);
     }
@@ -46,8 +46,7 @@ fn sphere_in_emitter(rho: f32, enclosure: bool, integrator: IntegratorKind) -> S
     s.settings.spp = 64;
     s.settings.max_depth = 64;
     s.settings.integrator = integrator;
-    s.commit();
-    s
+    s.build().unwrap()
 }
 
 fn centre_mean(s: &Scene) -> f32 {
@@ -365,7 +364,7 @@ fn cornell_box_matches_the_reference() {
     // breaking the renderer on purpose: counting emitters hit by BSDF rays at full weight (no MIS)
     // gives a red mean 59% high, a Lambertian lobe 20% too dark gives 20% low; both fail here.
     let mut s = common::scene_at("cornell-box.toml", 32, 32, 256);
-    s.settings.filter = raydiant::film::Filter::Box { radius: 0.5 }; // as the reference's box downsampling
+    s.settings_mut().filter = raydiant::film::Filter::Box { radius: 0.5 }; // as the reference's box downsampling
     let img = raydiant::render(&s, &RenderOptions::default(), None)
         .unwrap()
         .image;
@@ -447,16 +446,18 @@ fn environment_light_irradiance_matches_quadrature() {
     let want = want as f32 * rho / std::f32::consts::PI;
 
     let cam = Camera::look_at(Vec3::new(0.0, 3.0, 0.01), Vec3::ZERO, Vec3::Y, 20.0).unwrap();
-    let mut s = Scene::new(cam);
-    let m = s.add_material(Material {
-        color: Texture::Constant(Color::splat(rho)),
-        ambient: 0.0,
-        ..Material::default()
-    });
-    s.objects
-        .push(Object::new(Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0)), m));
+    let mut s = common::builder(cam);
+    let m = common::material(
+        &mut s,
+        Material {
+            color: Texture::Constant(Color::splat(rho)),
+            ambient: 0.0,
+            ..Material::default()
+        },
+    );
+    common::add(&mut s, Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0)), m);
     s.background = Background::Environment(std::sync::Arc::new(env));
-    s.commit();
+    let s = s.build().unwrap();
     let path = PathTracer { max_depth: 2 };
     let n = 8192;
     let ray = Ray::new(Vec3::new(0.0, 3.0, 0.0), -Vec3::Y);
@@ -483,12 +484,12 @@ fn splatting_the_filter_lowers_the_noise() {
     )
     .unwrap();
     let mut s = common::scene_at("cornell-box.toml", 32, 32, 16);
-    s.settings.sampler = raydiant::sampler::SamplerKind::Independent;
+    s.settings_mut().sampler = raydiant::sampler::SamplerKind::Independent;
     let noise = |mode: FilterMode| {
         let mut s = s.clone();
-        s.settings.filter_mode = mode;
+        s.settings_mut().filter_mode = mode;
         let a = raydiant::render(&s, &RenderOptions::default(), None).unwrap();
-        s.settings.seed = 1;
+        s.settings_mut().seed = 1;
         let b = raydiant::render(&s, &RenderOptions::default(), None).unwrap();
         let (mut se, mut n) = (0.0f64, 0);
         for ((p, q), r) in a
@@ -579,18 +580,21 @@ fn white_plastic_and_clear_glass_lose_no_energy() {
 fn quad_under_sky(sky: &str, max_depth: u32) -> Scene {
     use raydiant::shape::Quad;
     let cam = Camera::look_at(Vec3::new(0.0, 1.0, 0.0), Vec3::ZERO, Vec3::Z, 30.0).unwrap();
-    let mut s = Scene::new(cam);
-    let grey = s.add_material(Material {
-        model: Model::Diffuse,
-        color: Texture::Constant(Color::splat(0.5)),
-        ..Material::default()
-    });
+    let mut s = common::builder(cam);
+    let grey = common::material(
+        &mut s,
+        Material {
+            model: Model::Diffuse,
+            color: Texture::Constant(Color::splat(0.5)),
+            ..Material::default()
+        },
+    );
     let quad = Quad::new(
         Vec3::new(-50.0, 0.0, -50.0),
         Vec3::new(0.0, 0.0, 100.0),
         Vec3::new(100.0, 0.0, 0.0),
     );
-    s.objects.push(Object::new(Shape::Quad(quad), grey));
+    common::add(&mut s, Shape::Quad(quad), grey);
     match sky {
         "colour" => s.background = Background::Color(Color::ONE),
         "environment" => {
@@ -606,16 +610,16 @@ fn quad_under_sky(sky: &str, max_depth: u32) -> Scene {
             s.background = Background::Environment(std::sync::Arc::new(env));
         }
         _ => {
-            let glow = s.add_material(Material {
-                model: Model::Diffuse,
-                color: Texture::Constant(Color::ZERO),
-                emission: Color::ONE,
-                ..Material::default()
-            });
-            s.objects.push(Object::new(
-                Shape::Sphere(Sphere::new(Vec3::ZERO, 1000.0)),
-                glow,
-            ));
+            let glow = common::material(
+                &mut s,
+                Material {
+                    model: Model::Diffuse,
+                    color: Texture::Constant(Color::ZERO),
+                    emission: Color::ONE,
+                    ..Material::default()
+                },
+            );
+            common::add(&mut s, Shape::Sphere(Sphere::new(Vec3::ZERO, 1000.0)), glow);
         }
     }
     s.settings.width = 8;
@@ -623,8 +627,7 @@ fn quad_under_sky(sky: &str, max_depth: u32) -> Scene {
     s.settings.spp = 64;
     s.settings.max_depth = max_depth;
     s.settings.integrator = IntegratorKind::Path;
-    s.commit();
-    s
+    s.build().unwrap()
 }
 
 #[test]

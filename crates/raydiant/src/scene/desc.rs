@@ -272,7 +272,7 @@ pub struct SceneDesc {
     pub material: BTreeMap<String, Spanned<MaterialDesc>>,
     /// `[checker.NAME]`, by name.
     #[serde(default)]
-    pub checker: BTreeMap<String, CheckerDesc>,
+    pub checker: BTreeMap<String, Spanned<CheckerDesc>>,
     /// `[image_texture.NAME]`, by name.
     #[serde(default)]
     pub image_texture: BTreeMap<String, Spanned<ImageTextureDesc>>,

@@ -1,11 +1,17 @@
-//! A scene ready to render: objects (shape + transform + material), lights, camera and settings;
-//! and how to read one from a scene file (`desc`: the format, `build`: from format to scene).
+//! A scene ready to render: objects (shape + transform + material), lights, camera and settings.
+//! [`SceneBuilder`] is the one way to make one; the scene file (`desc`: the format, `native`:
+//! from the format to the builder) is its first front end.
 
-mod build;
+pub mod builder;
 pub mod desc;
 pub mod import;
+mod native;
 
-pub use build::{load_scene, parse_scene};
+pub use builder::{
+    Classic, Geometry, Input, LightSpec, Location, MaterialId, MaterialRef, MaterialSpec, MeshId,
+    ModelSpec, ObjectId, ObjectRef, ObjectSpec, SceneBuilder, TextureId, TextureRef, TextureSpec,
+};
+pub use native::{load_scene, parse_scene};
 
 use crate::accel::bvh::{BuildOptions, Bvh, RayInv};
 use crate::camera::Camera;
@@ -34,8 +40,10 @@ pub struct Object {
 }
 
 impl Object {
-    /// An object of `shape` and material index `material`, in world coordinates.
-    pub fn new(shape: Shape, material: u32) -> Object {
+    /// An object of `shape` and material index `material`, in world coordinates (the builder
+    /// makes them from [`ObjectSpec`]s; the tests here place shapes directly).
+    #[cfg(test)]
+    fn new(shape: Shape, material: u32) -> Object {
         Object {
             shape,
             transform: None,
@@ -46,15 +54,9 @@ impl Object {
         }
     }
 
-    /// The object moved by `t` (object to world).
-    pub fn with_transform(mut self, t: Transform) -> Object {
+    #[cfg(test)]
+    fn with_transform(mut self, t: Transform) -> Object {
         self.transform = Some(t);
-        self
-    }
-
-    /// The object, named.
-    pub fn named(mut self, name: &str) -> Object {
-        self.name = Some(name.to_string());
         self
     }
 
@@ -287,32 +289,22 @@ impl Default for RenderSettings {
     }
 }
 
-/// Everything needed to render an image.
+/// Everything needed to render an image, ready to render: made by [`SceneBuilder::build`],
+/// which builds its BVH and light sampler. Its geometry, materials and lights do not change
+/// after; its settings and output may ([`Scene::settings_mut`], [`Scene::output_mut`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
-    /// The camera.
-    pub camera: Camera,
-    /// The objects.
-    pub objects: Vec<Object>,
-    /// The materials; index 0 is the default matte grey.
-    pub materials: Vec<Material>,
-    /// The lights.
-    pub lights: Vec<Light>,
-    /// What rays that hit nothing see.
-    pub background: Background,
-    /// `I_ambient` of the lecture's `C_ambient`.
-    pub ambient_light: Color,
-    /// Resolution, samples, depth, sampler, filter, integrator.
-    pub settings: RenderSettings,
-    /// How the image is written.
-    pub output: crate::image_io::OutputSettings,
-    /// Things worth telling the user that did not stop the scene from loading (degenerate
-    /// triangles skipped, ...).
-    pub warnings: Vec<String>,
-    /// The files the scene was read from: the scene file, its meshes (and their material
-    /// libraries), textures and environment map. An output must not replace any of them.
-    pub inputs: Vec<std::path::PathBuf>,
-    /// The BVH over the objects; rebuilt by [`Scene::commit`].
+    pub(crate) camera: Camera,
+    pub(crate) objects: Vec<Object>,
+    /// Index 0 is the default matte grey.
+    pub(crate) materials: Vec<Material>,
+    pub(crate) lights: Vec<Light>,
+    pub(crate) background: Background,
+    pub(crate) ambient_light: Color,
+    pub(crate) settings: RenderSettings,
+    pub(crate) output: crate::image_io::OutputSettings,
+    pub(crate) warnings: Vec<String>,
+    pub(crate) inputs: Vec<std::path::PathBuf>,
     accel: SceneAccel,
 }
 
@@ -327,8 +319,6 @@ struct SceneAccel {
     /// Object indices in BVH order.
     order: Vec<u32>,
     unbounded: Vec<u32>,
-    /// Numbers of objects, lights and materials when it was built, to notice those added since.
-    built_for: (usize, usize, usize),
     lights: LightPower,
     /// Whether any material lets shadow feelers through (else any hit blocks them).
     transmit_shadows: bool,
@@ -511,8 +501,8 @@ impl LightPower {
 }
 
 impl Scene {
-    /// An empty scene seen by `camera`: no objects, no lights, a black background.
-    pub fn new(camera: Camera) -> Scene {
+    /// An empty scene seen by `camera` (the builder fills it and calls [`Scene::commit`]).
+    pub(crate) fn new(camera: Camera) -> Scene {
         Scene {
             camera,
             objects: Vec::new(),
@@ -528,10 +518,81 @@ impl Scene {
         }
     }
 
-    /// Builds the BVH over the objects and the light sampler. Call it after adding or moving
-    /// objects or lights; [`crate::render()`] does it on a copy when objects, lights or materials
-    /// were added since the last commit (it cannot see an object moved in place).
-    pub fn commit(&mut self) {
+    /// The camera.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// The objects; [`Hit::object`] indexes them.
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
+    }
+
+    /// The materials; index 0 is the default matte grey, [`Hit::material`] indexes them.
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+
+    /// The lights.
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
+    /// What rays that hit nothing see.
+    pub fn background(&self) -> &Background {
+        &self.background
+    }
+
+    /// `I_ambient` of the lecture's `C_ambient`.
+    pub fn ambient_light(&self) -> Color {
+        self.ambient_light
+    }
+
+    /// Resolution, samples, depth, sampler, filter, integrator.
+    pub fn settings(&self) -> &RenderSettings {
+        &self.settings
+    }
+
+    /// The settings, to change (they are not part of what the scene built).
+    pub fn settings_mut(&mut self) -> &mut RenderSettings {
+        &mut self.settings
+    }
+
+    /// For a quick preview: at most `n x n` shadow feelers per area light and shaded point
+    /// (the Whitted integrator's soft shadows, noisier; nothing the BVH or the light sampler
+    /// depends on changes).
+    pub fn cap_area_samples(&mut self, n: u32) {
+        for l in &mut self.lights {
+            if let Light::Area { samples, .. } = l {
+                *samples = (*samples).min(n.max(1));
+            }
+        }
+    }
+
+    /// How the image is written.
+    pub fn output(&self) -> &crate::image_io::OutputSettings {
+        &self.output
+    }
+
+    /// How the image is written, to change.
+    pub fn output_mut(&mut self) -> &mut crate::image_io::OutputSettings {
+        &mut self.output
+    }
+
+    /// Things worth telling the user that did not stop the scene from loading (degenerate
+    /// triangles skipped, ...).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// The files the scene was read from: the scene file, its meshes (and their material
+    /// libraries), textures and environment map. An output must not replace any of them.
+    pub fn inputs(&self) -> &[std::path::PathBuf] {
+        &self.inputs
+    }
+
+    /// Builds the BVH over the objects and the light sampler, once, when the builder is done.
+    pub(crate) fn commit(&mut self) {
         let boxes: Vec<Aabb> = self.objects.iter().map(|o| o.bounds()).collect();
         let unbounded = (0..self.objects.len() as u32)
             .filter(|&i| !boxes[i as usize].is_finite())
@@ -582,7 +643,6 @@ impl Scene {
             bvh,
             order,
             unbounded,
-            built_for: self.counts(),
             lights: LightPower::new(
                 &self.lights,
                 matches!(self.background, Background::Environment(_)),
@@ -591,30 +651,14 @@ impl Scene {
         };
     }
 
-    /// The area lights and their probabilities, as of the last [`Scene::commit`].
+    /// The area lights and their probabilities.
     pub fn light_power(&self) -> &LightPower {
         &self.accel.lights
-    }
-
-    /// True when objects, lights or materials were added since the last [`Scene::commit`].
-    pub fn needs_commit(&self) -> bool {
-        self.accel.built_for != self.counts()
-    }
-
-    fn counts(&self) -> (usize, usize, usize) {
-        (self.objects.len(), self.lights.len(), self.materials.len())
-    }
-
-    /// Adds a material and returns its index, for [`Object::new`].
-    pub fn add_material(&mut self, m: Material) -> u32 {
-        self.materials.push(m);
-        (self.materials.len() - 1) as u32
     }
 
     /// The lecture's `intersect(ray)`: for each object, find the minimum `t > 0` where the ray
     /// hits it; the nearest over all objects wins.
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
-        debug_assert!(!self.needs_commit(), "Scene::commit after adding objects");
         let mut best: Option<(u32, Candidate)> = None;
         let mut t_best = t_max;
         for &i in &self.accel.unbounded {
@@ -858,18 +902,26 @@ mod tests {
 
     #[test]
     fn shadow_feelers_stop_at_opaque_objects_and_pass_filtering_ones() {
-        let cam = crate::Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap();
-        let mut s = Scene::new(cam);
-        let glass = s.add_material(crate::material::Material {
-            transmit: Color::splat(0.5),
-            transmit_shadows: true,
-            ..Default::default()
-        });
-        s.objects.push(Object::new(
-            Shape::Sphere(Sphere::new(Vec3::new(0.0, 0.0, 5.0), 1.0)),
-            glass,
-        ));
-        s.commit();
+        let scene = |transmit_shadows: bool| {
+            let at = Location::in_code();
+            let mut b = SceneBuilder::new(at.clone());
+            b.camera = Some(crate::Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap());
+            let glass = b
+                .finished_material(
+                    crate::material::Material {
+                        transmit: Color::splat(0.5),
+                        transmit_shadows,
+                        ..Default::default()
+                    },
+                    &at,
+                )
+                .unwrap();
+            let sphere = Shape::Sphere(Sphere::new(Vec3::new(0.0, 0.0, 5.0), 1.0));
+            b.object(ObjectSpec::new(sphere).with_material(glass), &at)
+                .unwrap();
+            b.build().unwrap()
+        };
+        let s = scene(true);
         let ray = Ray::new(Vec3::ZERO, Vec3::Z);
         // two crossings of a sphere that passes half: a quarter gets through
         let through = s.shadow_transmittance(&ray, 10.0, None);
@@ -882,7 +934,7 @@ mod tests {
             Color::ONE,
             "light before it"
         );
-        s.materials[glass as usize].transmit_shadows = false;
+        let s = scene(false);
         assert_eq!(s.shadow_transmittance(&ray, 10.0, None), Color::ZERO);
         assert_eq!(
             s.shadow_transmittance(&ray, 10.0, Some(0)),
@@ -897,16 +949,16 @@ mod tests {
         // scene's nearest hit must be the brute-force one, bit for bit, and its surface that of
         // the triangle's own `surface`
         let u = |i: u32, k: u32| crate::sampler::uniform(3, i, 0, 0, k);
-        let cam = crate::Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap();
-        let mut scene = Scene::new(cam);
-        let m = scene.add_material(Material::default());
+        let at = Location::in_code();
+        let mut b = SceneBuilder::new(at.clone());
+        b.camera = Some(crate::Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap());
         let point = |i: u32, k: u32| Vec3::new(u(i, k), u(i, k + 1), u(i, k + 2)) * 4.0 - 2.0;
         for i in 0..300 {
             let a = point(i, 0);
             let t = Triangle::new(a, a + (point(i, 3) * 0.2), a + (point(i, 6) * 0.2));
-            scene.objects.push(Object::new(Shape::Triangle(t), m));
+            b.object(ObjectSpec::new(Shape::Triangle(t)), &at).unwrap();
         }
-        scene.commit();
+        let scene = b.build().unwrap();
         assert!(
             !scene.accel.blocks.is_empty(),
             "leaves of triangles become blocks"

@@ -182,6 +182,39 @@ impl Shape {
         }
     }
 
+    /// Why the shape cannot be rendered, if it cannot: a degenerate triangle, quad or box, a
+    /// disk whose hole is as large as itself, a cylinder with no axis. (A shape's numbers are
+    /// finite and its radii positive by the front end's types; these are what only the shape
+    /// as a whole can tell.)
+    pub fn check(&self) -> Result<(), String> {
+        match self {
+            Shape::Disk(d) if d.inner_radius >= d.radius => Err(format!(
+                "inner_radius {} must be less than radius {}",
+                d.inner_radius, d.radius
+            )),
+            Shape::Cylinder(c) if c.base == c.top => Err(format!(
+                "base and top are the same point {:?}",
+                c.base.to_array()
+            )),
+            Shape::Triangle(t) if !(t.double_area() > 0.0) => Err(format!(
+                "degenerate (no area): vertices {:?}",
+                [t.a, t.b, t.c].map(|v| v.to_array())
+            )),
+            Shape::Quad(q) if !(q.edge_u.cross(q.edge_v).length_squared() > 0.0) => Err(format!(
+                "edge_u {:?} and edge_v {:?} are parallel or zero",
+                q.edge_u.to_array(),
+                q.edge_v.to_array()
+            )),
+            Shape::Cuboid(b) if !((b.max - b.min).min_element() > 0.0) => Err(format!(
+                "min {:?} and max {:?} give a box with no volume",
+                b.min.to_array(),
+                b.max.to_array()
+            )),
+            Shape::Mesh(m) if m.triangle_count() == 0 => Err("has no triangles".into()),
+            _ => Ok(()),
+        }
+    }
+
     /// The name used in scene files and messages.
     pub fn kind(&self) -> &'static str {
         match self {

@@ -18,9 +18,9 @@ pub fn scene(name: &str) -> Scene {
 /// An example scene at another resolution and number of samples.
 pub fn scene_at(name: &str, width: u32, height: u32, spp: u32) -> Scene {
     let mut s = scene(name);
-    s.settings.width = width;
-    s.settings.height = height;
-    s.settings.spp = spp;
+    s.settings_mut().width = width;
+    s.settings_mut().height = height;
+    s.settings_mut().spp = spp;
     s
 }
 
@@ -30,7 +30,7 @@ pub fn render_rgb8(scene: &Scene, threads: usize, tile_size: u32) -> Vec<u8> {
         tile_size,
     };
     let done = raydiant::render(scene, &opts, None).expect("renders");
-    done.image.to_rgb8(&scene.output)
+    done.image.to_rgb8(scene.output())
 }
 
 /// Error statistics of an 8-bit image against a reference of the same size.
@@ -62,4 +62,38 @@ pub fn diff(a: &[u8], b: &[u8], threshold: u8) -> Diff {
         outliers: out as f64 / (a.len() / 3) as f64,
         max,
     }
+}
+
+/// A builder for a scene made in a test, seen by `cam`.
+pub fn builder(cam: raydiant::Camera) -> raydiant::scene::SceneBuilder {
+    let mut b = raydiant::scene::SceneBuilder::new(raydiant::scene::Location::in_code());
+    b.camera = Some(cam);
+    b
+}
+
+/// Adds a finished material.
+pub fn material(
+    b: &mut raydiant::scene::SceneBuilder,
+    m: raydiant::material::Material,
+) -> raydiant::scene::MaterialId {
+    b.finished_material(m, &raydiant::scene::Location::in_code())
+        .expect("a material without references")
+}
+
+/// Adds a shape of material `m` in world coordinates.
+pub fn add(
+    b: &mut raydiant::scene::SceneBuilder,
+    shape: raydiant::shape::Shape,
+    m: raydiant::scene::MaterialId,
+) -> raydiant::scene::ObjectId {
+    add_object(b, raydiant::scene::ObjectSpec::new(shape).with_material(m))
+}
+
+/// Adds an object.
+pub fn add_object(
+    b: &mut raydiant::scene::SceneBuilder,
+    o: raydiant::scene::ObjectSpec,
+) -> raydiant::scene::ObjectId {
+    b.object(o, &raydiant::scene::Location::in_code())
+        .expect("a shape that can be rendered")
 }

@@ -5,16 +5,12 @@
 
 /// Renders `scene` small and panics if the render fails or a pixel is NaN, infinite or negative.
 pub fn render_small(mut scene: raydiant::Scene) {
-    let s = &mut scene.settings;
+    let s = scene.settings_mut();
     s.width = s.width.min(4);
     s.height = s.height.min(4);
     s.spp = s.spp.min(2);
     s.max_depth = s.max_depth.min(6);
-    for l in &mut scene.lights {
-        if let raydiant::light::Light::Area { samples, .. } = l {
-            *samples = (*samples).min(2);
-        }
-    }
+    scene.cap_area_samples(2);
     let options = raydiant::RenderOptions {
         threads: Some(1),
         ..Default::default()

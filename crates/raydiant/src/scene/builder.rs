@@ -1,0 +1,1518 @@
+//! The scene builder: the one way to make a [`Scene`]. Every front end (the TOML scene file,
+//! importers of other formats, a program) describes its scene to a [`SceneBuilder`] in the
+//! renderer's own terms: shapes, materials by model, textures, meshes, lights, each with the
+//! [`Location`] it was given at. [`SceneBuilder::build`] resolves every reference by name or
+//! handle once, checks what only the whole scene can tell (a material that contains itself, an
+//! area light whose object does not glow) and returns a scene that is ready to render: it owns
+//! its BVH and light sampler, and nothing about it can be forgotten.
+//!
+//! ```
+//! use raydiant::math::{Color, Vec3};
+//! use raydiant::scene::{MaterialSpec, ModelSpec, Input, LightSpec, ObjectSpec, SceneBuilder};
+//! use raydiant::shape::{Shape, Sphere};
+//! use raydiant::light::Falloff;
+//! use raydiant::error::Location;
+//!
+//! let here = Location::in_code();
+//! let mut b = SceneBuilder::new(here.clone());
+//! b.camera = Some(raydiant::Camera::look_at(Vec3::new(0.0, 0.0, -5.0), Vec3::ZERO, Vec3::Y, 40.0)?);
+//! let red = b.material(Some("red"), MaterialSpec {
+//!     color: Some(Input::Value(Color::new(0.8, 0.1, 0.1))),
+//!     ..MaterialSpec::new(ModelSpec::Diffuse)
+//! }, &here)?;
+//! b.object(ObjectSpec::new(Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0))).with_material(red), &here)?;
+//! b.light(LightSpec::Point {
+//!     position: Vec3::new(0.0, 5.0, -5.0),
+//!     intensity: Color::splat(50.0),
+//!     falloff: Falloff::InverseSquare,
+//!     body: None,
+//! }, &here)?;
+//! let scene = b.build()?;
+//! assert_eq!(scene.objects().len(), 1);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use super::{Background, Object, RenderSettings, Scene};
+use crate::camera::Camera;
+use crate::error::Error;
+pub use crate::error::Location;
+use crate::image_io::OutputSettings;
+use crate::light::{Emitter, Falloff, Light};
+use crate::material::{Material, Metal, Model, TotalInternalReflection, MAX_NESTING};
+use crate::math::{Color, Transform, Vec2, Vec3};
+use crate::shape::{Mesh, MeshData, Shape};
+use crate::texture::Texture;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A material added to a builder (index into [`Scene::materials`] of the built scene).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct MaterialId(u32);
+
+impl MaterialId {
+    /// The built-in matte grey that an object without a material gets.
+    pub const DEFAULT: MaterialId = MaterialId(0);
+
+    /// Its index in [`Scene::materials`].
+    pub fn index(self) -> u32 {
+        self.0
+    }
+}
+
+/// A texture added to a builder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct TextureId(u32);
+
+/// A mesh added to a builder: placed by any number of objects (instances), stored once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct MeshId(u32);
+
+/// An object added to a builder (index into [`Scene::objects`] of the built scene).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ObjectId(u32);
+
+impl ObjectId {
+    /// Its index in [`Scene::objects`].
+    pub fn index(self) -> u32 {
+        self.0
+    }
+}
+
+/// A material by handle, or by name (resolved when the scene is built, so it may name a material
+/// added later; an unknown name is an error at the name's location).
+#[derive(Clone, Debug, PartialEq)]
+pub enum MaterialRef {
+    /// A material already added.
+    Id(MaterialId),
+    /// A material's name, and where the name was written.
+    Name(String, Location),
+}
+
+impl From<MaterialId> for MaterialRef {
+    fn from(id: MaterialId) -> MaterialRef {
+        MaterialRef::Id(id)
+    }
+}
+
+/// A texture by handle or by name (as [`MaterialRef`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum TextureRef {
+    /// A texture already added.
+    Id(TextureId),
+    /// A texture's name, and where the name was written.
+    Name(String, Location),
+}
+
+/// An object by handle or by name (as [`MaterialRef`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ObjectRef {
+    /// An object already added.
+    Id(ObjectId),
+    /// An object's name, and where the name was written.
+    Name(String, Location),
+}
+
+/// A material parameter: one value, or a texture.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Input {
+    /// The same everywhere (a scalar parameter reads the first channel).
+    Value(Color),
+    /// A texture's colour at the hit's uv.
+    Texture(TextureRef),
+}
+
+impl Input {
+    /// One scalar everywhere.
+    pub fn scalar(x: f32) -> Input {
+        Input::Value(Color::splat(x))
+    }
+}
+
+/// What a texture is made of.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TextureSpec {
+    /// Squares of `even` and `odd`, `scale` per uv unit ([`Texture::Checker`]).
+    Checker {
+        /// Colour where `floor(u s) + floor(v s)` is even.
+        even: Color,
+        /// Colour where it is odd.
+        odd: Color,
+        /// `s`: squares per uv unit.
+        scale: f32,
+    },
+    /// An image file over the uv square: 8-bit images are sRGB (decoded to linear where the
+    /// texture is a colour, read as stored where it is data: roughness, weight, a normal map);
+    /// EXR and HDR are linear. Read when the scene is built, once per way it is read.
+    Image {
+        /// The file.
+        file: PathBuf,
+        /// Repeats across the uv square, `(u, v)`.
+        scale: Vec2,
+    },
+}
+
+/// The classic coefficients of the lecture's shading model: what the Whitted integrator reads of
+/// a classic, two-sided or blend material (the other models derive theirs, see
+/// [`MaterialSpec`]), and the classic material's reading under the path tracer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Classic {
+    /// `k_d`.
+    pub diffuse: f32,
+    /// `k_s`, the Phong highlight.
+    pub specular: Color,
+    /// The Phong exponent `p`.
+    pub shininess: f32,
+    /// `k_r`, the mirror reflection.
+    pub reflect: Color,
+    /// 0 (a perfect mirror) to 1: glossy reflection.
+    pub reflect_roughness: f32,
+    /// `k_t`, the refraction.
+    pub transmit: Color,
+    /// 0 (clear) to 1: translucency.
+    pub transmit_roughness: f32,
+    /// Index of refraction (also a dielectric's and a plastic coating's).
+    pub ior: f32,
+    /// What `k_t` does where refraction is impossible (also a dielectric's).
+    pub tir: TotalInternalReflection,
+}
+
+impl Default for Classic {
+    /// The defaults of [`Material::default`].
+    fn default() -> Classic {
+        let m = Material::default();
+        Classic {
+            diffuse: m.diffuse,
+            specular: m.specular,
+            shininess: m.shininess,
+            reflect: m.reflect,
+            reflect_roughness: m.reflect_roughness,
+            transmit: m.transmit,
+            transmit_roughness: m.transmit_roughness,
+            ior: m.ior,
+            tir: m.tir,
+        }
+    }
+}
+
+/// A material's scattering model, with what is the model's own.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ModelSpec {
+    /// The classic coefficients, read by both integrators.
+    Classic,
+    /// Lambertian, albedo `color`.
+    Diffuse,
+    /// A metal of this complex index; `color` tints it, `roughness` is GGX's.
+    Conductor(Metal),
+    /// Glass of index `classic.ior`; `color` tints what it transmits.
+    Dielectric,
+    /// A diffuse base of albedo `color` under a coating of index `classic.ior`.
+    Plastic,
+    /// `front` on the side the geometric normal points to, `back` on the other.
+    TwoSided {
+        /// The front side's material.
+        front: MaterialRef,
+        /// The back side's material.
+        back: MaterialRef,
+    },
+    /// `(1 - w) a + w b`, `w` in [0, 1] (a texture's first channel, or a value).
+    Blend {
+        /// The material at weight 0.
+        a: MaterialRef,
+        /// The material at weight 1.
+        b: MaterialRef,
+        /// The weight.
+        weight: Input,
+    },
+}
+
+/// A material as a front end describes it. What each model reads: every model its `emission`,
+/// `normal_map`, `ambient` (the Whitted integrator's `C_ambient`) and `transmit_shadows`; a
+/// classic material `color` and the `classic` coefficients; a diffuse one `color`; a conductor
+/// `color` and `roughness`; a dielectric `color`, `roughness`, `classic.ior` and `classic.tir`; a
+/// plastic `color`, `roughness` and `classic.ior`; two-sided and blend materials their
+/// references and the `classic` coefficients the Whitted integrator shows of them. For the
+/// Whitted integrator a conductor is a mirror of its normal-incidence colour, a dielectric a
+/// clear refractor with its normal-incidence reflection, a plastic a diffuse surface with that
+/// reflection.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialSpec {
+    /// The model.
+    pub model: ModelSpec,
+    /// Surface colour (albedo; a conductor's or dielectric's tint). `None`: grey 0.8, or white
+    /// for a conductor's and a dielectric's tint under the path tracer.
+    pub color: Option<Input>,
+    /// Microfacet roughness, 0 (smooth) to 1 (GGX `alpha = r^2`); a texture's first channel.
+    pub roughness: Input,
+    /// A tangent-space normal map.
+    pub normal_map: Option<TextureRef>,
+    /// Emitted radiance.
+    pub emission: Color,
+    /// `k_a`.
+    pub ambient: f32,
+    /// Shadow feelers pass through, filtered by `classic.transmit`.
+    pub transmit_shadows: bool,
+    /// The classic coefficients.
+    pub classic: Classic,
+}
+
+impl MaterialSpec {
+    /// A material of `model` with every other parameter at its default.
+    pub fn new(model: ModelSpec) -> MaterialSpec {
+        let m = Material::default();
+        MaterialSpec {
+            model,
+            color: None,
+            roughness: Input::scalar(0.0),
+            normal_map: None,
+            emission: m.emission,
+            ambient: m.ambient,
+            transmit_shadows: m.transmit_shadows,
+            classic: Classic::default(),
+        }
+    }
+
+    /// The materials it refers to.
+    fn references(&self) -> Vec<&MaterialRef> {
+        match &self.model {
+            ModelSpec::TwoSided { front, back } => vec![front, back],
+            ModelSpec::Blend { a, b, .. } => vec![a, b],
+            _ => Vec::new(),
+        }
+    }
+}
+
+/// What an object is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Geometry {
+    /// A shape of its own.
+    Shape(Shape),
+    /// A mesh added to the builder, shared with every other object that places it.
+    Mesh(MeshId),
+}
+
+/// An object: geometry, material, placement, name.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectSpec {
+    /// What it is, in its own coordinates.
+    pub geometry: Geometry,
+    /// Its material; `None`: a mesh's own materials (by slot), else the default.
+    pub material: Option<MaterialRef>,
+    /// Object to world; `None`: the identity.
+    pub transform: Option<Transform>,
+    /// Object to world when the shutter closes, for a moving object.
+    pub transform_end: Option<Transform>,
+    /// A name that lights (`body`, area lights) refer to, and where it was written.
+    pub name: Option<(String, Location)>,
+}
+
+impl ObjectSpec {
+    /// A shape in world coordinates with the default material.
+    pub fn new(shape: Shape) -> ObjectSpec {
+        ObjectSpec {
+            geometry: Geometry::Shape(shape),
+            material: None,
+            transform: None,
+            transform_end: None,
+            name: None,
+        }
+    }
+
+    /// A placement of a mesh added to the builder.
+    pub fn mesh(mesh: MeshId) -> ObjectSpec {
+        ObjectSpec {
+            geometry: Geometry::Mesh(mesh),
+            material: None,
+            transform: None,
+            transform_end: None,
+            name: None,
+        }
+    }
+
+    /// With material `m`.
+    pub fn with_material(mut self, m: impl Into<MaterialRef>) -> ObjectSpec {
+        self.material = Some(m.into());
+        self
+    }
+
+    /// Moved by `t` (object to world).
+    pub fn with_transform(mut self, t: Transform) -> ObjectSpec {
+        self.transform = Some(t);
+        self
+    }
+}
+
+/// A light.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightSpec {
+    /// Intensity from one point.
+    Point {
+        /// Where the light is.
+        position: Vec3,
+        /// Intensity.
+        intensity: Color,
+        /// How it falls with distance.
+        falloff: Falloff,
+        /// The object that is the light's visible body (a feeler that first hits it reaches the
+        /// light).
+        body: Option<ObjectRef>,
+    },
+    /// Light from infinitely far along one direction (the sun).
+    Directional {
+        /// The direction the light travels.
+        direction: Vec3,
+        /// Radiance along it.
+        radiance: Color,
+    },
+    /// A point light limited to a cone with a soft edge.
+    Spot {
+        /// Where the light is.
+        position: Vec3,
+        /// A point on the cone's axis.
+        look_at: Vec3,
+        /// Intensity on the axis.
+        intensity: Color,
+        /// How it falls with distance.
+        falloff: Falloff,
+        /// Half-angle of the cone, degrees, below 180.
+        angle: f32,
+        /// Degrees inside `angle` over which the light fades in, at most `angle`.
+        soft_edge: f32,
+    },
+    /// An object whose material glows, sampled as a light.
+    Area {
+        /// The object.
+        object: ObjectRef,
+        /// Shadow feelers per side from each shaded point (Whitted), 1 to
+        /// [`crate::light::MAX_AREA_SAMPLES`].
+        samples: u32,
+    },
+}
+
+/// A scene under construction (see the module's documentation).
+#[derive(Debug)]
+pub struct SceneBuilder {
+    /// The camera (required).
+    pub camera: Option<Camera>,
+    /// Resolution, samples, depth, sampler, filter, integrator.
+    pub settings: RenderSettings,
+    /// How the image is written.
+    pub output: OutputSettings,
+    /// What rays that hit nothing see.
+    pub background: Background,
+    /// `I_ambient` of the lecture's `C_ambient`.
+    pub ambient_light: Color,
+    /// Where the scene as a whole comes from (for errors about it as a whole).
+    source: Location,
+    materials: Vec<(MaterialEntry, Location)>,
+    material_names: HashMap<String, MaterialId>,
+    textures: Vec<(TextureSpec, Location)>,
+    texture_names: HashMap<String, TextureId>,
+    meshes: Vec<(Arc<Mesh>, Vec<MaterialId>)>,
+    /// Mesh files loaded, by (canonical path, smooth).
+    mesh_files: HashMap<(PathBuf, bool), MeshId>,
+    objects: Vec<(ObjectSpec, Location)>,
+    object_names: HashMap<String, ObjectId>,
+    lights: Vec<(LightSpec, Location)>,
+    warnings: Vec<String>,
+    inputs: Vec<PathBuf>,
+}
+
+#[derive(Debug)]
+enum MaterialEntry {
+    Spec(MaterialSpec),
+    Built(Material),
+}
+
+impl SceneBuilder {
+    /// An empty scene from `source` (the scene file, or [`Location::in_code`]).
+    pub fn new(source: Location) -> SceneBuilder {
+        SceneBuilder {
+            camera: None,
+            settings: RenderSettings::default(),
+            output: OutputSettings::default(),
+            background: Background::Color(Color::ZERO),
+            ambient_light: Color::ZERO,
+            source,
+            materials: vec![(
+                MaterialEntry::Built(Material::default()),
+                Location::in_code(),
+            )],
+            material_names: HashMap::new(),
+            textures: Vec::new(),
+            texture_names: HashMap::new(),
+            meshes: Vec::new(),
+            mesh_files: HashMap::new(),
+            objects: Vec::new(),
+            object_names: HashMap::new(),
+            lights: Vec::new(),
+            warnings: Vec::new(),
+            inputs: Vec::new(),
+        }
+    }
+
+    /// Notes a file the scene was read from (an output must not replace it).
+    pub fn input(&mut self, path: &Path) {
+        self.inputs.push(path.to_path_buf());
+    }
+
+    /// Notes something worth telling the user that does not stop the scene from loading.
+    pub fn warn(&mut self, warning: String) {
+        self.warnings.push(warning);
+    }
+
+    /// Adds a texture, named (for [`TextureRef::Name`]) or not.
+    pub fn texture(
+        &mut self,
+        name: Option<&str>,
+        spec: TextureSpec,
+        at: &Location,
+    ) -> Result<TextureId, Error> {
+        let id = TextureId(self.textures.len() as u32);
+        new_name(&mut self.texture_names, name, id, "textures", at)?;
+        self.textures.push((spec, at.clone()));
+        Ok(id)
+    }
+
+    /// Adds a material, named (for [`MaterialRef::Name`]) or not. Its references and textures are
+    /// resolved when the scene is built.
+    pub fn material(
+        &mut self,
+        name: Option<&str>,
+        spec: MaterialSpec,
+        at: &Location,
+    ) -> Result<MaterialId, Error> {
+        if let ModelSpec::Blend {
+            weight: Input::Value(w),
+            ..
+        } = &spec.model
+        {
+            check_blend_weight(w.x).map_err(|m| at.error(m))?;
+        }
+        for r in spec.references() {
+            self.check_material_id(r, at)?;
+        }
+        self.add_material(name, MaterialEntry::Spec(spec), at)
+    }
+
+    /// Adds a finished material (an importer's, or a program's written field by field). It may not
+    /// refer to other materials: a two-sided or blend material is a [`MaterialSpec`].
+    pub fn finished_material(&mut self, m: Material, at: &Location) -> Result<MaterialId, Error> {
+        if matches!(m.model, Model::TwoSided { .. } | Model::Blend { .. }) {
+            return Err(at.error(
+                "a finished material cannot refer to other materials: give a MaterialSpec",
+            ));
+        }
+        self.add_material(None, MaterialEntry::Built(m), at)
+    }
+
+    /// A handle must be one of this builder's.
+    fn check_material_id(&self, r: &MaterialRef, at: &Location) -> Result<(), Error> {
+        match r {
+            MaterialRef::Id(id) if id.0 as usize >= self.materials.len() => {
+                Err(at.error(format!("no material {}", id.0)))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    fn add_material(
+        &mut self,
+        name: Option<&str>,
+        m: MaterialEntry,
+        at: &Location,
+    ) -> Result<MaterialId, Error> {
+        let id = MaterialId(self.materials.len() as u32);
+        new_name(&mut self.material_names, name, id, "materials", at)?;
+        self.materials.push((m, at.clone()));
+        Ok(id)
+    }
+
+    /// Loads an `.obj` or `.ply` mesh file, once: a file placed again (with the same `smooth`) is
+    /// the same mesh. `smooth = false` drops the file's vertex normals. An OBJ's MTL materials
+    /// become the mesh's materials, by slot.
+    pub fn load_mesh(&mut self, path: &Path, smooth: bool, at: &Location) -> Result<MeshId, Error> {
+        let key = (
+            std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()),
+            smooth,
+        );
+        if let Some(&id) = self.mesh_files.get(&key) {
+            return Ok(id);
+        }
+        self.input(path);
+        let file = super::import::load_mesh(path).map_err(|e| at.error(format!("mesh: {e}")))?;
+        self.inputs.extend(file.files.iter().cloned());
+        let mut data = file.data;
+        if !smooth {
+            data.normals.clear();
+        }
+        let mesh = Mesh::new(data);
+        if mesh.triangle_count() == 0 {
+            return Err(at.error(format!("mesh {}: has no triangles", path.display())));
+        }
+        if mesh.degenerate > 0 {
+            self.warn(format!(
+                "{}: skipped {} degenerate triangles",
+                path.display(),
+                mesh.degenerate
+            ));
+        }
+        let mut slots = Vec::new();
+        for (_, m) in file.materials {
+            slots.push(self.finished_material(m, at)?);
+        }
+        if !slots.is_empty() {
+            slots.push(MaterialId::DEFAULT); // triangles with no material
+        }
+        let id = self.add_mesh(Arc::new(mesh), slots);
+        self.mesh_files.insert(key, id);
+        Ok(id)
+    }
+
+    /// Adds a mesh made in memory; `slots` are the materials of its material slots (empty: the
+    /// object's material everywhere).
+    pub fn mesh(
+        &mut self,
+        data: MeshData,
+        slots: Vec<MaterialId>,
+        at: &Location,
+    ) -> Result<MeshId, Error> {
+        let mesh = Mesh::new(data);
+        if mesh.triangle_count() == 0 {
+            return Err(at.error("mesh: has no triangles"));
+        }
+        if let Some(bad) = slots.iter().find(|m| m.0 as usize >= self.materials.len()) {
+            return Err(at.error(format!("mesh: no material {}", bad.0)));
+        }
+        Ok(self.add_mesh(Arc::new(mesh), slots))
+    }
+
+    fn add_mesh(&mut self, mesh: Arc<Mesh>, slots: Vec<MaterialId>) -> MeshId {
+        self.meshes.push((mesh, slots));
+        MeshId(self.meshes.len() as u32 - 1)
+    }
+
+    /// Adds an object; its shape must be one that can be rendered ([`Shape::check`]) and its
+    /// name, if any, new.
+    pub fn object(&mut self, spec: ObjectSpec, at: &Location) -> Result<ObjectId, Error> {
+        match &spec.geometry {
+            Geometry::Shape(s) => s
+                .check()
+                .map_err(|m| at.error(format!("{}: {m}", s.kind())))?,
+            Geometry::Mesh(m) if m.0 as usize >= self.meshes.len() => {
+                return Err(at.error(format!("no mesh {}", m.0)))
+            }
+            Geometry::Mesh(_) => {}
+        }
+        if let Some(r) = &spec.material {
+            self.check_material_id(r, at)?;
+        }
+        let id = ObjectId(self.objects.len() as u32);
+        if let Some((n, name_at)) = &spec.name {
+            new_name(&mut self.object_names, Some(n), id, "objects", name_at)?;
+        }
+        self.objects.push((spec, at.clone()));
+        Ok(id)
+    }
+
+    /// Adds a light.
+    pub fn light(&mut self, spec: LightSpec, at: &Location) -> Result<(), Error> {
+        match &spec {
+            LightSpec::Spot {
+                position,
+                look_at,
+                angle,
+                soft_edge,
+                ..
+            } => {
+                if (*look_at - *position).normalize_or_zero() == Vec3::ZERO {
+                    return Err(at.error("spot light: look_at is the light's position"));
+                }
+                if !(*angle < 180.0 && *soft_edge <= *angle) {
+                    return Err(at.error(format!(
+                        "spot light: angle {angle} must be below 180 and soft_edge {soft_edge} no larger than it"
+                    )));
+                }
+            }
+            LightSpec::Directional { direction, .. } => {
+                if direction.normalize_or_zero() == Vec3::ZERO {
+                    return Err(at.error("directional light: the direction is zero"));
+                }
+            }
+            LightSpec::Area { samples, .. } => {
+                let max = crate::light::MAX_AREA_SAMPLES;
+                if !(1..=max).contains(samples) {
+                    return Err(at.error(format!(
+                        "area light: samples must be 1 to {max}, found {samples}"
+                    )));
+                }
+            }
+            LightSpec::Point { .. } => {}
+        }
+        if let LightSpec::Point {
+            body: Some(ObjectRef::Id(id)),
+            ..
+        }
+        | LightSpec::Area {
+            object: ObjectRef::Id(id),
+            ..
+        } = &spec
+        {
+            if id.0 as usize >= self.objects.len() {
+                return Err(at.error(format!("no object {}", id.0)));
+            }
+        }
+        self.lights.push((spec, at.clone()));
+        Ok(())
+    }
+
+    /// Sets an environment image (`.exr` or `.hdr`) as the background and a light, scaled by
+    /// `scale` and turned by `rotation` degrees about +y.
+    pub fn environment(
+        &mut self,
+        path: &Path,
+        scale: f32,
+        rotation: f32,
+        at: &Location,
+    ) -> Result<(), Error> {
+        let img = self
+            .linear_image(path)
+            .map_err(|e| at.error(format!("environment: {e}")))?;
+        self.background = Background::Environment(Arc::new(crate::light::Environment::new(
+            img, scale, rotation,
+        )));
+        Ok(())
+    }
+
+    /// A linear image the scene reads, made fit to light it: negative values clamped to zero
+    /// with a warning, NaN or infinity an error.
+    fn linear_image(&mut self, path: &Path) -> Result<crate::image_io::Image, Error> {
+        self.input(path);
+        let mut img = crate::image_io::read_linear_image(path)?;
+        if let Some(w) = crate::image_io::clamp_radiance(&mut img, path)? {
+            self.warn(w);
+        }
+        Ok(img)
+    }
+
+    /// The scene, ready to render: every name resolved, every material built, the BVH and the
+    /// light sampler made.
+    pub fn build(mut self) -> Result<Scene, Error> {
+        let camera = self
+            .camera
+            .take()
+            .ok_or_else(|| self.source.error("the scene has no camera"))?;
+        let resolved = self.resolve_materials()?;
+        let mut cx = Textures::default();
+        let mut materials = Vec::with_capacity(self.materials.len());
+        let entries = std::mem::take(&mut self.materials);
+        for (k, (m, _)) in entries.into_iter().enumerate() {
+            materials.push(match m {
+                MaterialEntry::Built(m) => m,
+                MaterialEntry::Spec(spec) => {
+                    let refs = &resolved[k];
+                    self.build_material(spec, refs, &mut cx)?
+                }
+            });
+        }
+        let mut scene = Scene::new(camera);
+        scene.settings = self.settings.clone();
+        scene.output = self.output.clone();
+        scene.background = self.background.clone();
+        scene.ambient_light = self.ambient_light;
+        scene.materials = materials;
+        for (spec, _) in std::mem::take(&mut self.objects) {
+            let material = match &spec.material {
+                None => MaterialId::DEFAULT,
+                Some(r) => self.material_of(r)?,
+            };
+            let (shape, slots) = match spec.geometry {
+                Geometry::Shape(s) => (s, Vec::new()),
+                Geometry::Mesh(m) => {
+                    let (mesh, slots) = &self.meshes[m.0 as usize];
+                    let slots = if spec.material.is_none() {
+                        slots.iter().map(|s| s.0).collect()
+                    } else {
+                        Vec::new()
+                    };
+                    (Shape::Mesh(mesh.clone()), slots)
+                }
+            };
+            scene.objects.push(Object {
+                shape,
+                transform: spec.transform,
+                transform_end: spec.transform_end,
+                material: material.0,
+                slot_materials: slots,
+                name: spec.name.map(|(n, _)| n),
+            });
+        }
+        for (spec, at) in std::mem::take(&mut self.lights) {
+            let light = match spec {
+                LightSpec::Point {
+                    position,
+                    intensity,
+                    falloff,
+                    body,
+                } => Light::Point {
+                    position,
+                    intensity,
+                    falloff,
+                    body: match &body {
+                        None => None,
+                        Some(b) => Some(self.object_of(b, "point light: body")?.0),
+                    },
+                },
+                LightSpec::Directional {
+                    direction,
+                    radiance,
+                } => Light::Directional {
+                    to_light: -direction.normalize(),
+                    radiance,
+                },
+                LightSpec::Spot {
+                    position,
+                    look_at,
+                    intensity,
+                    falloff,
+                    angle,
+                    soft_edge,
+                } => Light::Spot {
+                    position,
+                    axis: (look_at - position).normalize(),
+                    intensity,
+                    falloff,
+                    cos_outer: angle.to_radians().cos(),
+                    cos_inner: (angle - soft_edge).to_radians().cos(),
+                },
+                LightSpec::Area { object, samples } => {
+                    let id = self.object_of(&object, "area light: object")?;
+                    let at = match &object {
+                        ObjectRef::Name(_, a) => a.clone(),
+                        ObjectRef::Id(_) => at,
+                    };
+                    let obj = &scene.objects[id.0 as usize];
+                    let what = obj.name.clone().unwrap_or_else(|| format!("#{}", id.0));
+                    let radiance = scene.materials[obj.material as usize].emission;
+                    if radiance == Color::ZERO {
+                        return Err(at.error(format!(
+                            "area light: object {what:?} has a material with no emission"
+                        )));
+                    }
+                    let emitter = emitter_of(obj)
+                        .map_err(|m| at.error(format!("area light: {what:?} {m}")))?;
+                    Light::Area {
+                        object: id.0,
+                        emitter,
+                        radiance,
+                        samples,
+                    }
+                }
+            };
+            scene.lights.push(light);
+        }
+        scene.commit();
+        scene.warnings = self.warnings;
+        scene.inputs = self.inputs;
+        Ok(scene)
+    }
+
+    fn material_of(&self, r: &MaterialRef) -> Result<MaterialId, Error> {
+        match r {
+            // (a handle is checked when it is given)
+            MaterialRef::Id(id) => Ok(*id),
+            MaterialRef::Name(n, at) => self.material_names.get(n).copied().ok_or_else(|| {
+                at.error(format!(
+                    "unknown material {n:?}{}",
+                    known(self.material_names.keys())
+                ))
+            }),
+        }
+    }
+
+    fn object_of(&self, r: &ObjectRef, what: &str) -> Result<ObjectId, Error> {
+        match r {
+            ObjectRef::Id(id) => Ok(*id),
+            ObjectRef::Name(n, at) => self.object_names.get(n).copied().ok_or_else(|| {
+                at.error(format!(
+                    "{what} {n:?} names no object{}",
+                    known(self.object_names.keys())
+                ))
+            }),
+        }
+    }
+
+    /// Each material's references, resolved; then the check that two-sided and blend materials
+    /// do not refer back to themselves, nor nest deeper than [`MAX_NESTING`] levels: one
+    /// depth-first walk over the references, each material finished once (time linear in the
+    /// number of materials).
+    fn resolve_materials(&self) -> Result<Vec<Vec<u32>>, Error> {
+        let mut refs = Vec::with_capacity(self.materials.len());
+        for (m, _) in &self.materials {
+            refs.push(match m {
+                MaterialEntry::Built(_) => Vec::new(),
+                MaterialEntry::Spec(s) => s
+                    .references()
+                    .into_iter()
+                    .map(|r| self.material_of(r).map(|id| id.0))
+                    .collect::<Result<Vec<u32>, Error>>()?,
+            });
+        }
+        let name = |k: usize| -> String {
+            self.material_names
+                .iter()
+                .find(|(_, id)| id.0 as usize == k)
+                .map_or_else(|| format!("#{k}"), |(n, _)| n.clone())
+        };
+        #[derive(Clone, Copy, PartialEq)]
+        enum State {
+            New,
+            OnPath,
+            Done(u32),
+        }
+        let mut state = vec![State::New; refs.len()];
+        for start in 0..refs.len() {
+            if state[start] != State::New {
+                continue;
+            }
+            // the path from `start`: (material, how many of its references are done)
+            let mut path: Vec<(usize, usize)> = vec![(start, 0)];
+            state[start] = State::OnPath;
+            while let Some(top) = path.last_mut() {
+                if let Some(&next) = refs[top.0].get(top.1) {
+                    top.1 += 1;
+                    let next = next as usize;
+                    match state[next] {
+                        State::OnPath => {
+                            let from = path.iter().position(|p| p.0 == next).unwrap_or(0);
+                            let mut chain: Vec<String> =
+                                path[from..].iter().map(|p| name(p.0)).collect();
+                            chain.push(name(next));
+                            return Err(self.materials[next].1.error(format!(
+                                "material {:?} contains itself: {}",
+                                name(next),
+                                chain.join(" -> ")
+                            )));
+                        }
+                        State::New => {
+                            state[next] = State::OnPath;
+                            path.push((next, 0));
+                        }
+                        State::Done(_) => {}
+                    }
+                    continue;
+                }
+                // every reference done: a plain material is level 0, one that refers to others a
+                // level above the highest of them
+                let (m, _) = path.pop().expect("the path's top");
+                let depth = refs[m]
+                    .iter()
+                    .map(|&r| match state[r as usize] {
+                        State::Done(k) => k + 1,
+                        _ => 1,
+                    })
+                    .max()
+                    .unwrap_or(0);
+                if depth > MAX_NESTING {
+                    return Err(self.materials[m].1.error(format!(
+                        "material {:?} nests two_sided and blend materials {depth} levels deep: at most {MAX_NESTING} are allowed",
+                        name(m)
+                    )));
+                }
+                state[m] = State::Done(depth);
+            }
+        }
+        Ok(refs)
+    }
+
+    /// A texture as a material reads it; `data` reads an 8-bit image as stored (roughness,
+    /// weight, normal maps) instead of decoding sRGB. Each (texture, reading) is made once.
+    fn texture_of(
+        &mut self,
+        r: &TextureRef,
+        data: bool,
+        cx: &mut Textures,
+    ) -> Result<Texture, Error> {
+        let id = match r {
+            TextureRef::Id(id) => *id,
+            TextureRef::Name(n, at) => *self.texture_names.get(n).ok_or_else(|| {
+                at.error(format!(
+                    "unknown texture {n:?}{}",
+                    known(self.texture_names.keys())
+                ))
+            })?,
+        };
+        if let Some(t) = cx.made.get(&(id, data)) {
+            return Ok(t.clone());
+        }
+        let Some((spec, at)) = self.textures.get(id.0 as usize).cloned() else {
+            return Err(self.source.error(format!("no texture {}", id.0)));
+        };
+        let made = match spec {
+            TextureSpec::Checker { even, odd, scale } => Texture::Checker { even, odd, scale },
+            TextureSpec::Image { file, scale } => {
+                let image = match crate::image_io::extension(&file).as_deref() {
+                    Some("exr") | Some("hdr") => self.linear_image(&file),
+                    _ => {
+                        self.input(&file);
+                        crate::files::read_limited(&file, crate::files::MAX_IMAGE_BYTES, "image")
+                            .and_then(|bytes| crate::image_io::decode_8bit(&bytes, &file, !data))
+                    }
+                }
+                .map_err(|e| at.error(format!("image_texture: {e}")))?;
+                Texture::Image {
+                    image: Arc::new(image),
+                    scale,
+                }
+            }
+        };
+        cx.made.insert((id, data), made.clone());
+        Ok(made)
+    }
+
+    fn input_of(&mut self, i: &Input, data: bool, cx: &mut Textures) -> Result<Texture, Error> {
+        match i {
+            Input::Value(c) => Ok(Texture::Constant(*c)),
+            Input::Texture(t) => self.texture_of(t, data, cx),
+        }
+    }
+
+    /// The material a spec describes, its references resolved to `refs`.
+    fn build_material(
+        &mut self,
+        spec: MaterialSpec,
+        refs: &[u32],
+        cx: &mut Textures,
+    ) -> Result<Material, Error> {
+        let c = &spec.classic;
+        let given_color = match &spec.color {
+            Some(i) => Some(self.input_of(i, false, cx)?),
+            None => None,
+        };
+        // the colour the classic coefficients are derived from
+        let color = given_color
+            .clone()
+            .unwrap_or(Texture::Constant(Color::splat(0.8)));
+        let roughness = match &spec.roughness {
+            Input::Value(r) => r.x.min(1.0),
+            Input::Texture(_) => 0.0,
+        };
+        let roughness_texture = match &spec.roughness {
+            Input::Value(_) => Texture::Constant(Color::splat(roughness)),
+            Input::Texture(t) => self.texture_of(t, true, cx)?,
+        };
+        let normal_map = match &spec.normal_map {
+            Some(t) => Some(self.texture_of(t, true, cx)?),
+            None => None,
+        };
+        let model = match &spec.model {
+            ModelSpec::Classic => Model::Classic,
+            ModelSpec::Diffuse => Model::Diffuse,
+            ModelSpec::Conductor(m) => Model::Conductor(*m),
+            ModelSpec::Dielectric => Model::Dielectric,
+            ModelSpec::Plastic => Model::Plastic {
+                fdr_inside: crate::material::plastic::diffuse_fresnel(c.ior),
+            },
+            ModelSpec::TwoSided { .. } => Model::TwoSided {
+                front: refs[0],
+                back: refs[1],
+            },
+            ModelSpec::Blend { weight, .. } => Model::Blend {
+                a: refs[0],
+                b: refs[1],
+                weight: self.input_of(weight, true, cx)?,
+            },
+        };
+        // The Whitted integrator reads the classic coefficients: a metal is a mirror of its
+        // normal-incidence colour, glass a clear refractor with its normal-incidence reflection
+        // `F0 = ((n - 1) / (n + 1))^2`, a plastic a diffuse surface with that reflection.
+        let f0 = ((c.ior - 1.0) / (c.ior + 1.0)).powi(2);
+        let (reflect, reflect_roughness, diffuse, transmit) = match &model {
+            Model::Conductor(mt) => (
+                crate::material::conductor::fresnel_conductor(1.0, mt)
+                    * given_color.as_ref().map_or(Color::ONE, color_tint),
+                roughness,
+                0.0,
+                Color::ZERO,
+            ),
+            Model::Dielectric => (
+                Color::splat(f0),
+                roughness,
+                0.0,
+                color_tint(&color) * (1.0 - f0),
+            ),
+            Model::Plastic { .. } => (Color::splat(f0), roughness, 1.0 - f0, Color::ZERO),
+            Model::Diffuse => (Color::ZERO, 0.0, 1.0, Color::ZERO),
+            _ => (
+                c.reflect,
+                c.reflect_roughness.min(1.0),
+                c.diffuse,
+                c.transmit,
+            ),
+        };
+        // a metal's and a dielectric's colour is a tint: white unless given
+        let color = match (&model, given_color) {
+            (Model::Conductor(_) | Model::Dielectric, None) => Texture::Constant(Color::ONE),
+            _ => color,
+        };
+        Ok(Material {
+            model,
+            roughness: roughness_texture,
+            normal_map,
+            color,
+            ambient: spec.ambient,
+            diffuse,
+            specular: c.specular,
+            shininess: c.shininess,
+            reflect,
+            reflect_roughness,
+            transmit,
+            transmit_roughness: c.transmit_roughness.min(1.0),
+            ior: c.ior,
+            emission: spec.emission,
+            tir: c.tir,
+            transmit_shadows: spec.transmit_shadows,
+        })
+    }
+}
+
+/// Registers `id` under `name`, which must be new among the builder's `kind`.
+fn new_name<T>(
+    names: &mut HashMap<String, T>,
+    name: Option<&str>,
+    id: T,
+    kind: &str,
+    at: &Location,
+) -> Result<(), Error> {
+    match name {
+        Some(n) if names.contains_key(n) => Err(at.error(format!("two {kind} are named {n:?}"))),
+        Some(n) => {
+            names.insert(n.to_string(), id);
+            Ok(())
+        }
+        None => Ok(()),
+    }
+}
+
+/// A blend's weight is in [0, 1] (outside, one of the two materials would count negatively).
+pub(crate) fn check_blend_weight(w: f32) -> Result<(), String> {
+    if (0.0..=1.0).contains(&w) {
+        Ok(())
+    } else {
+        Err(format!("weight must be in [0, 1], found {w}"))
+    }
+}
+
+/// Textures made while building, by texture and reading.
+#[derive(Default)]
+struct Textures {
+    made: HashMap<(TextureId, bool), Texture>,
+}
+
+/// The world-space surface of an object that is an area light. Quads, triangles, polygons and
+/// meshes take any affine transform; disks and spheres a transform that scales all axes alike.
+fn emitter_of(obj: &Object) -> Result<Emitter, String> {
+    if obj.transform_end.is_some() {
+        return Err("moves: a moving area light is not supported".into());
+    }
+    let t = obj.transform.unwrap_or_else(Transform::identity);
+    let p = |v: Vec3| t.point(v);
+    let vtx = |v: Vec3| t.m.transform_vector3a(v);
+    // the scale of a similarity, or None
+    let uniform_scale = || {
+        let c = [t.m.matrix3.x_axis, t.m.matrix3.y_axis, t.m.matrix3.z_axis]
+            .map(|a| Vec3::from(a).length());
+        let ok = (c[0] - c[1]).abs() < 1e-4 * c[0] && (c[0] - c[2]).abs() < 1e-4 * c[0];
+        ok.then_some(c[0])
+    };
+    let not_uniform = || {
+        "has a transform that scales its axes differently: not supported for an area light"
+            .to_string()
+    };
+    Ok(match &obj.shape {
+        Shape::Quad(q) => Emitter::Quad {
+            corner: p(q.corner),
+            edge_u: vtx(q.edge_u),
+            edge_v: vtx(q.edge_v),
+        },
+        Shape::Disk(dk) => {
+            let s = uniform_scale().ok_or_else(not_uniform)?;
+            Emitter::Disk {
+                center: p(dk.center),
+                normal: t.normal(dk.normal),
+                radius: dk.radius * s,
+                inner_radius: dk.inner_radius * s,
+            }
+        }
+        Shape::Sphere(sp) => {
+            let s = uniform_scale().ok_or_else(not_uniform)?;
+            Emitter::Sphere {
+                center: p(sp.center),
+                radius: sp.radius * s,
+            }
+        }
+        Shape::Triangle(tr) => Emitter::triangles(vec![[p(tr.a), p(tr.b), p(tr.c)]]),
+        Shape::Polygon(pg) => {
+            let v = &pg.vertices;
+            Emitter::triangles(
+                (1..v.len() - 1)
+                    .map(|i| [p(v[0]), p(v[i]), p(v[i + 1])])
+                    .collect(),
+            )
+        }
+        Shape::Mesh(m) => Emitter::triangles(m.triangles().map(|t| t.map(p)).collect()),
+        other => {
+            return Err(format!(
+                "is a {}: area lights are quads, disks, spheres, triangles, polygons or meshes",
+                other.kind()
+            ))
+        }
+    })
+}
+
+/// The constant colour of a texture, as a tint (white for a textured one).
+fn color_tint(t: &Texture) -> Color {
+    match t {
+        Texture::Constant(c) => *c,
+        _ => Color::ONE,
+    }
+}
+
+/// ", known: a, b" for messages about unknown names.
+pub(crate) fn known<'a, S: AsRef<str> + 'a>(names: impl Iterator<Item = &'a S>) -> String {
+    let mut v: Vec<&str> = names.map(|s| s.as_ref()).collect();
+    v.sort();
+    if v.is_empty() {
+        " (none are defined)".into()
+    } else {
+        format!(" (known: {})", v.join(", "))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::{Disk, Sphere, Triangle};
+
+    fn file() -> Arc<Path> {
+        Arc::from(Path::new("scene.txt"))
+    }
+
+    fn at(line: u32) -> Location {
+        Location::new(&file(), line, 3)
+    }
+
+    fn builder() -> SceneBuilder {
+        let mut b = SceneBuilder::new(Location::file(&file()));
+        b.camera =
+            Some(Camera::look_at(Vec3::new(0.0, 0.0, -5.0), Vec3::ZERO, Vec3::Y, 40.0).unwrap());
+        b
+    }
+
+    fn sphere() -> Shape {
+        Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0))
+    }
+
+    fn name(n: &str, line: u32) -> MaterialRef {
+        MaterialRef::Name(n.into(), at(line))
+    }
+
+    fn err(r: Result<impl std::fmt::Debug, Error>) -> String {
+        r.expect_err("an error").to_string()
+    }
+
+    #[test]
+    fn locations_name_the_file_and_place() {
+        assert_eq!(at(7).to_string(), "scene.txt:7:3");
+        assert_eq!(
+            Location::file(Path::new("a/b.pbrt")).to_string(),
+            "a/b.pbrt"
+        );
+        assert_eq!(Location::in_code().to_string(), "scene built in code");
+        // an error from the builder about a thing is at that thing's location
+        let mut b = builder();
+        let flat = Triangle::new(Vec3::ZERO, Vec3::X, Vec3::X * 2.0);
+        let e = err(b.object(ObjectSpec::new(Shape::Triangle(flat)), &at(12)));
+        assert!(e.starts_with("scene.txt:12:3: triangle: degenerate"), "{e}");
+        let holed = Disk::new(Vec3::ZERO, Vec3::Y, 1.0, 1.0);
+        let e = err(b.object(ObjectSpec::new(Shape::Disk(holed)), &at(13)));
+        assert!(e.starts_with("scene.txt:13:3: disk: inner_radius"), "{e}");
+        // and a scene without a camera is an error about the scene as a whole
+        let e = err(SceneBuilder::new(Location::file(&file())).build());
+        assert_eq!(e, "scene.txt: the scene has no camera");
+    }
+
+    #[test]
+    fn names_resolve_in_any_order_and_unknown_names_are_errors_where_written() {
+        // a two-sided material names one added after it; an object names both kinds
+        let mut b = builder();
+        let two = ModelSpec::TwoSided {
+            front: name("red", 2),
+            back: name("red", 2),
+        };
+        b.material(Some("both"), MaterialSpec::new(two), &at(1))
+            .unwrap();
+        let red = MaterialSpec {
+            color: Some(Input::Value(Color::new(0.9, 0.1, 0.1))),
+            ..MaterialSpec::new(ModelSpec::Diffuse)
+        };
+        let red = b.material(Some("red"), red, &at(3)).unwrap();
+        let mut o = ObjectSpec::new(sphere()).with_material(name("both", 4));
+        o.name = Some(("ball".into(), at(4)));
+        let ball = b.object(o, &at(4)).unwrap();
+        b.object(ObjectSpec::new(sphere()).with_material(red), &at(5))
+            .unwrap();
+        let lamp = LightSpec::Point {
+            position: Vec3::Y,
+            intensity: Color::ONE,
+            falloff: Falloff::InverseSquare,
+            body: Some(ObjectRef::Name("ball".into(), at(6))),
+        };
+        b.light(lamp, &at(6)).unwrap();
+        let s = b.build().unwrap();
+        let both = s.objects()[0].material as usize;
+        assert_eq!(
+            s.materials()[both].model,
+            Model::TwoSided {
+                front: red.index(),
+                back: red.index()
+            }
+        );
+        assert_eq!(s.objects()[1].material, red.index());
+        assert_eq!(s.lights()[0].body(), Some(ball.index()));
+
+        // an unknown name: an error at the name, listing the known ones
+        let mut b = builder();
+        b.material(Some("red"), MaterialSpec::new(ModelSpec::Diffuse), &at(1))
+            .unwrap();
+        b.object(
+            ObjectSpec::new(sphere()).with_material(name("blue", 9)),
+            &at(8),
+        )
+        .unwrap();
+        assert_eq!(
+            err(b.build()),
+            "scene.txt:9:3: unknown material \"blue\" (known: red)"
+        );
+        let mut b = builder();
+        let lamp = LightSpec::Area {
+            object: ObjectRef::Name("ghost".into(), at(4)),
+            samples: 2,
+        };
+        b.light(lamp, &at(3)).unwrap();
+        let e = err(b.build());
+        assert!(
+            e.starts_with("scene.txt:4:3: area light: object \"ghost\" names no object"),
+            "{e}"
+        );
+        // two things of one kind with one name: an error at the second
+        let mut b = builder();
+        b.material(Some("m"), MaterialSpec::new(ModelSpec::Classic), &at(1))
+            .unwrap();
+        let e = err(b.material(Some("m"), MaterialSpec::new(ModelSpec::Classic), &at(2)));
+        assert_eq!(e, "scene.txt:2:3: two materials are named \"m\"");
+        let mut o = ObjectSpec::new(sphere());
+        o.name = Some(("x".into(), at(5)));
+        b.object(o.clone(), &at(5)).unwrap();
+        o.name = Some(("x".into(), at(6)));
+        assert_eq!(
+            err(b.object(o, &at(6))),
+            "scene.txt:6:3: two objects are named \"x\""
+        );
+    }
+
+    #[test]
+    fn a_material_that_contains_itself_is_an_error_at_the_first_on_the_cycle() {
+        let mut b = builder();
+        let blend = ModelSpec::Blend {
+            a: name("b", 2),
+            b: name("leaf", 2),
+            weight: Input::scalar(0.5),
+        };
+        b.material(Some("a"), MaterialSpec::new(blend), &at(1))
+            .unwrap();
+        let two = ModelSpec::TwoSided {
+            front: name("a", 4),
+            back: name("leaf", 4),
+        };
+        b.material(Some("b"), MaterialSpec::new(two), &at(3))
+            .unwrap();
+        b.material(Some("leaf"), MaterialSpec::new(ModelSpec::Diffuse), &at(5))
+            .unwrap();
+        assert_eq!(
+            err(b.build()),
+            "scene.txt:1:3: material \"a\" contains itself: a -> b -> a"
+        );
+        // a blend's weight outside [0, 1]
+        let mut b = builder();
+        let leaf = b
+            .material(None, MaterialSpec::new(ModelSpec::Diffuse), &at(1))
+            .unwrap();
+        let blend = ModelSpec::Blend {
+            a: leaf.into(),
+            b: leaf.into(),
+            weight: Input::scalar(1.5),
+        };
+        let e = err(b.material(None, MaterialSpec::new(blend), &at(2)));
+        assert_eq!(e, "scene.txt:2:3: weight must be in [0, 1], found 1.5");
+    }
+
+    #[test]
+    fn the_classic_coefficients_follow_the_model() {
+        // what the Whitted integrator reads of each model: a conductor mirrors its
+        // normal-incidence colour, glass reflects F0 = ((n-1)/(n+1))^2 and transmits the rest,
+        // plastic is diffuse under that reflection, a diffuse surface is k_d = 1 and nothing else
+        let mut b = builder();
+        let gold = Metal::preset("gold").unwrap();
+        let ids: Vec<MaterialId> = [
+            ModelSpec::Conductor(gold),
+            ModelSpec::Dielectric,
+            ModelSpec::Plastic,
+            ModelSpec::Diffuse,
+        ]
+        .into_iter()
+        .map(|m| {
+            let mut spec = MaterialSpec::new(m);
+            spec.classic.reflect = Color::splat(0.3); // read by none of these
+            b.material(None, spec, &at(1)).unwrap()
+        })
+        .collect();
+        let s = b.build().unwrap();
+        let m = |k: usize| &s.materials()[ids[k].index() as usize];
+        let f0 = (0.5f32 / 2.5).powi(2);
+        let metal = crate::material::conductor::fresnel_conductor(1.0, &gold);
+        assert_eq!((m(0).reflect, m(0).diffuse), (metal, 0.0));
+        assert_eq!(
+            m(0).color,
+            Texture::Constant(Color::ONE),
+            "a metal's tint is white"
+        );
+        assert_eq!(m(1).reflect, Color::splat(f0));
+        assert_eq!(m(1).color, Texture::Constant(Color::ONE), "clear glass");
+        assert_eq!((m(2).reflect, m(2).diffuse), (Color::splat(f0), 1.0 - f0));
+        assert_eq!((m(3).reflect, m(3).diffuse), (Color::ZERO, 1.0));
+    }
+
+    #[test]
+    fn a_mesh_file_and_a_texture_are_read_once() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/mesh");
+        let mut b = builder();
+        let ply = dir.join("tetra_ascii.ply");
+        let m1 = b.load_mesh(&ply, true, &at(1)).unwrap();
+        let m2 = b
+            .load_mesh(&dir.join("../mesh/tetra_ascii.ply"), true, &at(2))
+            .unwrap();
+        assert_eq!(m1, m2, "the same file is the same mesh");
+        let flat = b.load_mesh(&ply, false, &at(3)).unwrap();
+        assert_ne!(m1, flat, "without its normals it is another");
+        for m in [m1, m2, flat] {
+            b.object(ObjectSpec::mesh(m), &at(4)).unwrap();
+        }
+        // an OBJ's MTL materials become the mesh's, by slot
+        let quads = b
+            .load_mesh(&dir.join("two_quads.obj"), true, &at(5))
+            .unwrap();
+        b.object(ObjectSpec::mesh(quads), &at(5)).unwrap();
+        let e = err(b.load_mesh(&dir.join("bad_index.obj"), true, &at(6)));
+        assert!(
+            e.starts_with("scene.txt:6:3: mesh: ") && e.contains("bad_index.obj"),
+            "{e}"
+        );
+        // one image texture read as colour by two materials and as data by a third
+        let tex =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/textures/bumps-normal.png");
+        let spec = TextureSpec::Image {
+            file: tex,
+            scale: Vec2::ONE,
+        };
+        let t = b.texture(Some("bumps"), spec, &at(7)).unwrap();
+        for r in [TextureRef::Id(t), TextureRef::Name("bumps".into(), at(8))] {
+            let spec = MaterialSpec {
+                color: Some(Input::Texture(r.clone())),
+                normal_map: Some(r),
+                ..MaterialSpec::new(ModelSpec::Diffuse)
+            };
+            b.material(None, spec, &at(8)).unwrap();
+        }
+        let s = b.build().unwrap();
+        let Shape::Mesh(a) = &s.objects()[0].shape else {
+            panic!()
+        };
+        let Shape::Mesh(c) = &s.objects()[1].shape else {
+            panic!()
+        };
+        let Shape::Mesh(f) = &s.objects()[2].shape else {
+            panic!()
+        };
+        assert!(Arc::ptr_eq(a, c) && !Arc::ptr_eq(a, f));
+        assert!(!f.has_normals());
+        assert_eq!(
+            s.objects()[3].slot_materials.len(),
+            3,
+            "two MTL materials and the default"
+        );
+        let image = |t: &Texture| match t {
+            Texture::Image { image, .. } => image.clone(),
+            _ => panic!("an image texture"),
+        };
+        let n = s.materials().len();
+        let (p, q) = (&s.materials()[n - 2], &s.materials()[n - 1]);
+        assert!(Arc::ptr_eq(&image(&p.color), &image(&q.color)));
+        let (normal_p, normal_q) = (
+            image(p.normal_map.as_ref().unwrap()),
+            image(q.normal_map.as_ref().unwrap()),
+        );
+        assert!(Arc::ptr_eq(&normal_p, &normal_q));
+        assert!(
+            !Arc::ptr_eq(&image(&p.color), &normal_p),
+            "sRGB decoded, and as stored"
+        );
+        // every file read is an input
+        assert!(s.inputs().iter().any(|f| f.ends_with("two_quads.mtl")));
+        assert_eq!(
+            s.inputs()
+                .iter()
+                .filter(|f| f.ends_with("bumps-normal.png"))
+                .count(),
+            2
+        );
+    }
+
+    #[test]
+    fn an_area_light_is_an_object_that_glows() {
+        let mut b = builder();
+        let dull = b.object(ObjectSpec::new(sphere()), &at(1)).unwrap();
+        b.light(
+            LightSpec::Area {
+                object: ObjectRef::Id(dull),
+                samples: 2,
+            },
+            &at(2),
+        )
+        .unwrap();
+        let e = err(b.build());
+        assert!(
+            e.starts_with(
+                "scene.txt:2:3: area light: object \"#0\" has a material with no emission"
+            ),
+            "{e}"
+        );
+        let mut b = builder();
+        let e = err(b.light(
+            LightSpec::Area {
+                object: ObjectRef::Id(ObjectId(3)),
+                samples: 2,
+            },
+            &at(2),
+        ));
+        assert_eq!(e, "scene.txt:2:3: no object 3");
+        let e = err(b.light(
+            LightSpec::Area {
+                object: ObjectRef::Id(ObjectId(0)),
+                samples: 0,
+            },
+            &at(3),
+        ));
+        assert!(e.contains("samples must be 1 to 256, found 0"), "{e}");
+    }
+}

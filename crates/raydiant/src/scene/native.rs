@@ -1,0 +1,720 @@
+//! The scene file's front end: parse the TOML (serde, `desc`), check what only the file can
+//! tell (which keys a material's table writes, which key a camera error is about), and describe
+//! the scene to a [`SceneBuilder`] with each thing's place in the file. Every error names the
+//! file, line and column.
+
+use super::builder::check_blend_weight;
+use super::desc::*;
+use super::{
+    Background, Classic, Input, LightSpec, Location, MaterialRef, MaterialSpec, ModelSpec,
+    ObjectRef, ObjectSpec, RenderSettings, Scene, SceneBuilder, TextureRef, TextureSpec,
+};
+use crate::camera::{Camera, CameraError};
+use crate::error::Error;
+use crate::film::Filter;
+use crate::image_io::{Encoding, OutputSettings};
+use crate::material::Metal;
+use crate::math::{Affine3A, Color, Transform, Vec2, Vec3};
+use crate::shape::{Cuboid, Cylinder, Disk, Plane, Polygon, Quad, Shape, Sphere, Triangle};
+use glam::{Mat3A, Mat4};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use toml::Spanned;
+
+/// Reads and builds the scene file at `path`.
+pub fn load_scene(path: &Path) -> Result<Scene, Error> {
+    let bytes = crate::files::read_limited(path, crate::files::MAX_SCENE_BYTES, "scene file")?;
+    let src = String::from_utf8(bytes).map_err(|e| {
+        // the place of the first byte that is not UTF-8, counted in the text before it
+        let good = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let before = std::str::from_utf8(&bytes[..good]).unwrap_or_default();
+        let cx = Cx::new(path, before);
+        cx.err(
+            good..good,
+            format!(
+                "the file is not UTF-8 text: byte 0x{:02x} at offset {good}",
+                bytes[good]
+            ),
+        )
+    })?;
+    parse_scene(&src, path)
+}
+
+/// Builds a scene from the text of a scene file; `path` is used in messages, and relative paths
+/// in the file are taken from its folder.
+pub fn parse_scene(src: &str, path: &Path) -> Result<Scene, Error> {
+    let cx = Cx::new(path, src);
+    let desc: SceneDesc = toml::from_str(src).map_err(|e| {
+        let span = e.span().unwrap_or(0..0);
+        let lines: Vec<&str> = e
+            .message()
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect();
+        cx.err(span, lines.join(": "))
+    })?;
+    // the keys written in each material's table, for the check that each is read (a second
+    // parse of the file, so only when it has materials)
+    if !desc.material.is_empty() {
+        let written: WrittenKeys = toml::from_str(src).map_err(|e| cx.err(0..0, e.to_string()))?;
+        cx.check_material_keys(&desc, &written)?;
+    }
+    cx.build(desc)
+}
+
+/// The keys each `[material.NAME]` table of a file writes, with their places (read apart from
+/// [`SceneDesc`], whose defaults hide which keys were given).
+#[derive(serde::Deserialize)]
+struct WrittenKeys {
+    #[serde(default)]
+    material: std::collections::BTreeMap<
+        String,
+        std::collections::BTreeMap<Spanned<String>, serde::de::IgnoredAny>,
+    >,
+}
+
+/// What every material reads: its type, its glow, its normal map, the classic ambient term (the
+/// Whitted integrator's `C_ambient` for any material) and whether shadow feelers pass it.
+const COMMON_KEYS: &[&str] = &[
+    "type",
+    "emission",
+    "normal_map",
+    "ambient",
+    "transmit_shadows",
+];
+
+/// The classic coefficients: a classic material's own, and what the Whitted integrator shows of
+/// a two-sided or blend material.
+const CLASSIC_KEYS: &[&str] = &[
+    "color",
+    "texture",
+    "diffuse",
+    "specular",
+    "shininess",
+    "reflect",
+    "reflect_roughness",
+    "transmit",
+    "transmit_roughness",
+    "ior",
+    "total_internal_reflection",
+];
+
+/// The keys a material of this type reads besides [`COMMON_KEYS`] (`None`: no `type` given; a
+/// classic material, or a conductor if it names a metal).
+fn material_keys(kind: Option<MaterialKind>, metal: bool) -> Vec<&'static str> {
+    let own: &[&str] = match (kind, metal) {
+        (None, true) | (Some(MaterialKind::Conductor), _) => &[
+            "metal",
+            "metal_eta",
+            "metal_k",
+            "color",
+            "texture",
+            "roughness",
+            "roughness_texture",
+        ],
+        (None, false) | (Some(MaterialKind::Classic), _) => CLASSIC_KEYS,
+        (Some(MaterialKind::Diffuse), _) => &["color", "texture"],
+        (Some(MaterialKind::Dielectric), _) => &[
+            "ior",
+            "color",
+            "texture",
+            "roughness",
+            "roughness_texture",
+            "total_internal_reflection",
+        ],
+        (Some(MaterialKind::Plastic), _) => {
+            &["color", "texture", "ior", "roughness", "roughness_texture"]
+        }
+        (Some(MaterialKind::TwoSided), _) => &["front", "back"],
+        (Some(MaterialKind::Blend), _) => &["a", "b", "weight", "weight_texture"],
+    };
+    let mut keys: Vec<&str> = COMMON_KEYS.iter().chain(own).copied().collect();
+    if matches!(kind, Some(MaterialKind::TwoSided | MaterialKind::Blend)) {
+        keys.extend(CLASSIC_KEYS);
+    }
+    keys
+}
+
+struct Cx<'a> {
+    file: Arc<Path>,
+    src: &'a str,
+}
+
+fn v3(v: Vec3D) -> Vec3 {
+    Vec3::from(v.0)
+}
+fn rgb(c: Rgb) -> Color {
+    Color::from(c.0)
+}
+
+impl<'a> Cx<'a> {
+    fn new(path: &Path, src: &'a str) -> Cx<'a> {
+        Cx {
+            file: Arc::from(path),
+            src,
+        }
+    }
+
+    /// The place of the byte range `span` of the file.
+    fn at(&self, span: Range<usize>) -> Location {
+        let at = span.start.min(self.src.len());
+        let before = &self.src[..at];
+        let line = before.matches('\n').count() + 1;
+        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        Location::new(&self.file, line as u32, column as u32)
+    }
+
+    /// An error at the byte range `span` of the file.
+    fn err(&self, span: Range<usize>, message: String) -> Error {
+        self.at(span).error(message)
+    }
+
+    /// A path in the file, relative to the file's folder.
+    fn path(&self, p: &str) -> PathBuf {
+        self.file.parent().unwrap_or(Path::new(".")).join(p)
+    }
+
+    /// A name in the file, where it was written.
+    fn name(&self, s: &Spanned<String>) -> (String, Location) {
+        (s.get_ref().clone(), self.at(s.span()))
+    }
+
+    fn build(&self, d: SceneDesc) -> Result<Scene, Error> {
+        let c = d.camera.get_ref();
+        // an error about the camera points at the key it is about (the table's own span, which
+        // a `[camera]` header does not have, only where no key is to blame)
+        let at = |span: Range<usize>| {
+            if span == (0..0) {
+                d.camera.span()
+            } else {
+                span
+            }
+        };
+        let (position, look_at, up) = (
+            v3(*c.position.get_ref()),
+            v3(*c.look_at.get_ref()),
+            Vec3::from(c.up.get_ref().0),
+        );
+        let fov = c.fov.get_ref().0;
+        let camera_err = |e: CameraError| {
+            let span = match e {
+                CameraError::LookAtIsPosition | CameraError::TooFarApart => c.look_at.span(),
+                // (the default up is to blame only through the view direction)
+                CameraError::UpParallelToView if c.up.span() == (0..0) => c.look_at.span(),
+                CameraError::UpParallelToView => c.up.span(),
+                CameraError::BadFov => c.fov.span(),
+            };
+            self.err(at(span), format!("camera: {e}"))
+        };
+        let mut camera = Camera::look_at(position, look_at, up, fov).map_err(camera_err)?;
+        if let Some(w) = &c.screen_window {
+            let r = w.get_ref().map(|r| r.0);
+            if !(r[0] < r[1] && r[2] < r[3]) {
+                return Err(self.err(
+                    w.span(),
+                    format!(
+                        "camera: screen_window {r:?} must have x_min < x_max and y_min < y_max"
+                    ),
+                ));
+            }
+            camera.screen_window = Some(r);
+        }
+        let fov_tan = (fov.to_radians() * 0.5).tan();
+        camera.focus_distance = match c.focus_distance {
+            Some(f) => f.0,
+            None => (look_at - position).length(),
+        };
+        camera.lens_radius = match (&c.aperture, &c.f_number) {
+            (Some(_), Some(n)) => {
+                return Err(self.err(
+                    n.span(),
+                    "camera: give aperture or f_number, not both".into(),
+                ))
+            }
+            (Some(a), None) => a.get_ref().0,
+            // focal length from the field of view: f = (sensor width / 2) / tan(fov / 2)
+            (None, Some(n)) => c.sensor_width.0 * 0.5 / fov_tan / (2.0 * n.get_ref().0),
+            (None, None) => 0.0,
+        };
+        if let Some(s) = &c.shutter {
+            let [open, close] = *s.get_ref();
+            if close.0 < open.0 {
+                return Err(self.err(
+                    s.span(),
+                    format!(
+                        "camera: shutter closes ({}) before it opens ({})",
+                        close.0, open.0
+                    ),
+                ));
+            }
+            camera.shutter = [open.0, close.0];
+        }
+        if c.position_end.is_some() || c.look_at_end.is_some() {
+            let p = c
+                .position_end
+                .as_ref()
+                .map_or(position, |p| v3(*p.get_ref()));
+            let l = c.look_at_end.as_ref().map_or(look_at, |l| v3(*l.get_ref()));
+            let span = c
+                .look_at_end
+                .as_ref()
+                .or(c.position_end.as_ref())
+                .map_or(0..0, |s| s.span());
+            camera = camera
+                .moving_to(p, l, up)
+                .map_err(|e| self.err(at(span), format!("camera at the shutter's close: {e}")))?;
+        }
+        let mut b = SceneBuilder::new(Location::file(&self.file));
+        if self.file.exists() {
+            b.input(&self.file);
+        }
+        b.camera = Some(camera);
+
+        b.settings = RenderSettings {
+            width: d.render.resolution.0,
+            height: d.render.resolution.1,
+            spp: d.render.spp.0,
+            seed: d.render.seed,
+            max_depth: d.render.max_depth.0,
+            integrator: d.render.integrator,
+            sampler: d.render.sampler,
+            filter: {
+                let f = &d.render.filter;
+                let r = |default: f32| f.radius.map_or(default, |r| r.0);
+                match f.kind {
+                    FilterKind::Box => Filter::Box { radius: r(0.5) },
+                    FilterKind::Tent => Filter::Tent { radius: r(1.0) },
+                    FilterKind::Gaussian => Filter::Gaussian {
+                        radius: r(1.5),
+                        sigma: f.sigma.map_or(0.5, |s| s.0),
+                    },
+                    FilterKind::Mitchell => Filter::Mitchell {
+                        radius: r(2.0),
+                        b: f.b.map_or(1.0 / 3.0, |b| b.0),
+                        c: f.c.map_or(1.0 / 3.0, |c| c.0),
+                    },
+                }
+            },
+            filter_mode: d.render.filter.mode,
+        };
+        b.output = OutputSettings {
+            file: d.output.file.as_ref().map(PathBuf::from),
+            exposure: d.output.exposure.0,
+            tonemap: d.output.tonemap,
+            encoding: match d.output.encoding {
+                EncodingDesc::Srgb => Encoding::Srgb,
+                EncodingDesc::Linear => Encoding::Gamma(1.0),
+                EncodingDesc::Gamma => Encoding::Gamma(d.output.gamma.0),
+            },
+        };
+        if let Some(w) = &d.world {
+            let wd = w.get_ref();
+            b.ambient_light = rgb(wd.ambient_light);
+            b.background = match (wd.background, wd.background_top, wd.background_bottom) {
+                (Some(c), None, None) => Background::Color(rgb(c)),
+                (None, Some(t), Some(b)) => Background::Gradient {
+                    top: rgb(t),
+                    bottom: rgb(b),
+                    up: Vec3::from(wd.up.0).normalize(),
+                    power: wd.background_power.0,
+                },
+                (None, None, None) => match &wd.environment {
+                    None => Background::Color(Color::ZERO),
+                    Some(f) => {
+                        b.environment(
+                            &self.path(f.get_ref()),
+                            wd.environment_scale.0,
+                            wd.environment_rotation.0,
+                            &self.at(f.span()),
+                        )?;
+                        b.background.clone()
+                    }
+                },
+                _ => return Err(self.err(
+                    w.span(),
+                    "world: give either background, or both background_top and background_bottom"
+                        .into(),
+                )),
+            };
+        }
+
+        // textures, then materials, by name (references between them are resolved by the
+        // builder, in any order)
+        for (name, c) in &d.checker {
+            let cd = c.get_ref();
+            let spec = TextureSpec::Checker {
+                even: rgb(cd.even),
+                odd: rgb(cd.odd),
+                scale: cd.scale.0,
+            };
+            b.texture(Some(name), spec, &self.at(c.span()))?;
+        }
+        for (name, t) in &d.image_texture {
+            let td = t.get_ref();
+            let spec = TextureSpec::Image {
+                file: self.path(td.file.get_ref()),
+                scale: td.scale.map_or(Vec2::ONE, |[u, v]| Vec2::new(u.0, v.0)),
+            };
+            b.texture(Some(name), spec, &self.at(td.file.span()))?;
+        }
+        for (name, m) in &d.material {
+            b.material(Some(name), self.material(name, m)?, &self.at(m.span()))?;
+        }
+
+        // each kind of object: what it is, then its material, transforms and name
+        macro_rules! add {
+            ($list:expr, |$o:ident, $item:ident| $make:expr) => {
+                for $item in &$list {
+                    let $o = $item.get_ref();
+                    let spec: ObjectSpec = $make;
+                    self.place(
+                        &mut b,
+                        spec,
+                        $item,
+                        &$o.material,
+                        &$o.name,
+                        &$o.transform,
+                        &$o.transform_end,
+                    )?;
+                }
+            };
+            ($list:expr, |$o:ident| $shape:expr) => {
+                add!($list, |$o, _item| ObjectSpec::new($shape))
+            };
+        }
+        add!(d.sphere, |o| Shape::Sphere(Sphere::new(
+            v3(o.center),
+            o.radius.0
+        )));
+        add!(d.plane, |o| Shape::Plane(Plane::new(
+            v3(o.point),
+            Vec3::from(o.normal.0)
+        )));
+        add!(d.disk, |o| Shape::Disk(Disk::new(
+            v3(o.center),
+            Vec3::from(o.normal.0),
+            o.radius.0,
+            o.inner_radius.0,
+        )));
+        add!(d.cylinder, |o| Shape::Cylinder(Cylinder::new(
+            v3(o.base),
+            v3(o.top),
+            o.radius.0,
+            o.capped,
+        )));
+        add!(d.triangle, |o| {
+            let [a, b, c] = o.vertices.map(v3);
+            let mut t = Triangle::new(a, b, c);
+            t.normals = o.normals.map(|n| n.map(|d| Vec3::from(d.0).normalize()));
+            t.uvs = o.uvs.map(|u| u.map(|[x, y]| Vec2::new(x.0, y.0)));
+            Shape::Triangle(t)
+        });
+        add!(d.polygon, |o, item| {
+            let vertices = o.vertices.iter().map(|v| v3(*v)).collect();
+            let p = Polygon::new(vertices)
+                .map_err(|e| self.err(item.span(), format!("polygon: {e}")))?;
+            ObjectSpec::new(Shape::Polygon(p))
+        });
+        add!(d.quad, |o| Shape::Quad(Quad::new(
+            v3(o.corner),
+            v3(o.edge_u),
+            v3(o.edge_v)
+        )));
+        add!(d.cube, |o| Shape::Cuboid(Cuboid::new(v3(o.min), v3(o.max))));
+        // a mesh file placed several times is loaded once and shared (instancing)
+        add!(d.mesh, |o, _item| {
+            let file = self.path(o.file.get_ref());
+            ObjectSpec::mesh(b.load_mesh(&file, o.smooth, &self.at(o.file.span()))?)
+        });
+
+        for l in &d.point_light {
+            let ld = l.get_ref();
+            let spec = LightSpec::Point {
+                position: v3(ld.position),
+                intensity: rgb(ld.color) * ld.intensity.0,
+                falloff: ld.falloff,
+                body: ld.body.as_ref().map(|n| {
+                    let (n, at) = self.name(n);
+                    ObjectRef::Name(n, at)
+                }),
+            };
+            b.light(spec, &self.at(l.span()))?;
+        }
+        for l in &d.directional_light {
+            let ld = l.get_ref();
+            let spec = LightSpec::Directional {
+                direction: Vec3::from(ld.direction.0),
+                radiance: rgb(ld.color) * ld.intensity.0,
+            };
+            b.light(spec, &self.at(l.span()))?;
+        }
+        for l in &d.spot_light {
+            let ld = l.get_ref();
+            let spec = LightSpec::Spot {
+                position: v3(ld.position),
+                look_at: v3(ld.look_at),
+                intensity: rgb(ld.color) * ld.intensity.0,
+                falloff: ld.falloff,
+                angle: ld.angle.0,
+                soft_edge: ld.soft_edge.0,
+            };
+            b.light(spec, &self.at(l.span()))?;
+        }
+        for l in &d.area_light {
+            let ld = l.get_ref();
+            let (n, at) = self.name(&ld.object);
+            let spec = LightSpec::Area {
+                object: ObjectRef::Name(n, at),
+                samples: ld.samples.0,
+            };
+            b.light(spec, &self.at(l.span()))?;
+        }
+        b.build()
+    }
+
+    /// Adds an object with its material, transforms and name, at the place of its table.
+    #[allow(clippy::too_many_arguments)]
+    fn place<T>(
+        &self,
+        b: &mut SceneBuilder,
+        mut spec: ObjectSpec,
+        item: &Spanned<T>,
+        material: &Option<Spanned<String>>,
+        name: &Option<Spanned<String>>,
+        transform: &Option<Spanned<Vec<TransformOp>>>,
+        transform_end: &Option<Spanned<Vec<TransformOp>>>,
+    ) -> Result<(), Error> {
+        spec.material = material.as_ref().map(|m| {
+            let (n, at) = self.name(m);
+            MaterialRef::Name(n, at)
+        });
+        if let Some(t) = transform {
+            spec.transform = Some(self.transform(t)?);
+        }
+        if let Some(t) = transform_end {
+            spec.transform_end = Some(self.transform(t)?);
+        }
+        spec.name = name.as_ref().map(|n| self.name(n));
+        b.object(spec, &self.at(item.span()))?;
+        Ok(())
+    }
+
+    /// A texture named in the file.
+    fn texture(&self, t: &Spanned<String>) -> TextureRef {
+        let (n, at) = self.name(t);
+        TextureRef::Name(n, at)
+    }
+
+    /// A material's table as the builder's [`MaterialSpec`]: which model it is (a `type`, or a
+    /// conductor where it names a metal), and each key where the model reads it.
+    fn material(&self, name: &str, m: &Spanned<MaterialDesc>) -> Result<MaterialSpec, Error> {
+        let md = m.get_ref();
+        let color = match (&md.color, &md.texture) {
+            (Some(_), Some(_)) => {
+                return Err(self.err(
+                    m.span(),
+                    format!("material {name:?}: give color or texture, not both"),
+                ))
+            }
+            (Some(c), None) => Some(Input::Value(rgb(*c))),
+            (None, None) => None,
+            (None, Some(t)) => Some(Input::Texture(self.texture(t))),
+        };
+        let metal = match (&md.metal, md.metal_eta, md.metal_k) {
+            (None, None, None) => None,
+            (Some(name), None, None) => Some(Metal::preset(name.get_ref()).ok_or_else(|| {
+                self.err(
+                    name.span(),
+                    format!(
+                        "material {name_:?}: unknown metal {:?} (known: {})",
+                        name.get_ref(),
+                        Metal::PRESETS.join(", "),
+                        name_ = name
+                    ),
+                )
+            })?),
+            (None, Some(e), Some(k)) => Some(Metal {
+                eta: v3(e),
+                k: v3(k),
+            }),
+            _ => {
+                return Err(self.err(
+                    m.span(),
+                    format!("material {name:?}: give metal, or both metal_eta and metal_k"),
+                ))
+            }
+        };
+        let kind = md.kind.as_ref().map(|k| *k.get_ref());
+        let reference = |field: &str, r: &Option<Spanned<String>>| -> Result<MaterialRef, Error> {
+            match r {
+                None => Err(self.err(
+                    m.span(),
+                    format!("material {name:?}: a {kind:?} material needs {field}"),
+                )),
+                Some(r) => {
+                    let (n, at) = self.name(r);
+                    Ok(MaterialRef::Name(n, at))
+                }
+            }
+        };
+        let model = match (kind, metal) {
+            (Some(MaterialKind::Conductor), None) => {
+                return Err(self.err(
+                    m.span(),
+                    format!("material {name:?}: a conductor needs metal, or metal_eta and metal_k"),
+                ))
+            }
+            (None | Some(MaterialKind::Conductor), Some(mt)) => ModelSpec::Conductor(mt),
+            (Some(k), Some(_)) => {
+                return Err(self.err(
+                    m.span(),
+                    format!("material {name:?}: metal is for conductors, not a {k:?} material"),
+                ))
+            }
+            (None | Some(MaterialKind::Classic), None) => ModelSpec::Classic,
+            (Some(MaterialKind::Diffuse), None) => ModelSpec::Diffuse,
+            (Some(MaterialKind::Dielectric), None) => ModelSpec::Dielectric,
+            (Some(MaterialKind::Plastic), None) => ModelSpec::Plastic,
+            (Some(MaterialKind::TwoSided), None) => ModelSpec::TwoSided {
+                front: reference("front", &md.front)?,
+                back: reference("back", &md.back)?,
+            },
+            (Some(MaterialKind::Blend), None) => ModelSpec::Blend {
+                a: reference("a", &md.a)?,
+                b: reference("b", &md.b)?,
+                weight: match (&md.weight, &md.weight_texture) {
+                    (Some(_), Some(t)) => {
+                        return Err(self.err(
+                            t.span(),
+                            format!("material {name:?}: give weight or weight_texture, not both"),
+                        ))
+                    }
+                    (Some(w), None) => {
+                        check_blend_weight(w.get_ref().0)
+                            .map_err(|e| self.err(w.span(), format!("material {name:?}: {e}")))?;
+                        Input::scalar(w.get_ref().0)
+                    }
+                    (None, Some(t)) => Input::Texture(self.texture(t)),
+                    (None, None) => Input::scalar(0.5),
+                },
+            },
+        };
+        let roughness = match &md.roughness_texture {
+            Some(t) if md.roughness.0 != 0.0 => {
+                return Err(self.err(
+                    t.span(),
+                    format!("material {name:?}: give roughness or roughness_texture, not both"),
+                ))
+            }
+            Some(t) => Input::Texture(self.texture(t)),
+            None => Input::scalar(md.roughness.0),
+        };
+        Ok(MaterialSpec {
+            model,
+            color,
+            roughness,
+            normal_map: md.normal_map.as_ref().map(|t| self.texture(t)),
+            emission: rgb(md.emission),
+            ambient: md.ambient.0,
+            transmit_shadows: md.transmit_shadows,
+            classic: Classic {
+                diffuse: md.diffuse.0,
+                specular: rgb(md.specular),
+                shininess: md.shininess.0,
+                reflect: rgb(md.reflect),
+                reflect_roughness: md.reflect_roughness.0,
+                transmit: rgb(md.transmit),
+                transmit_roughness: md.transmit_roughness.0,
+                ior: md.ior.0,
+                tir: md.total_internal_reflection,
+            },
+        })
+    }
+
+    /// Every key of a material is read by some integrator for the material's type (pbrt-v4's
+    /// rule: a parameter that nothing uses is an error, not a silent no-op).
+    fn check_material_keys(&self, d: &SceneDesc, written: &WrittenKeys) -> Result<(), Error> {
+        // (`metal` is a key only a conductor reads, and what makes an untyped material one)
+        for (name, m) in &d.material {
+            let md = m.get_ref();
+            let kind = md.kind.as_ref().map(|k| *k.get_ref());
+            let metal = md.metal.is_some() || md.metal_eta.is_some() || md.metal_k.is_some();
+            let allowed = material_keys(kind, metal);
+            let Some(keys) = written.material.get(name) else {
+                continue;
+            };
+            if let Some(k) = keys
+                .keys()
+                .find(|k| !allowed.contains(&k.get_ref().as_str()))
+            {
+                let what = match (kind, metal) {
+                    (None, false) => "a classic".to_string(),
+                    (None, true) => "a conductor (it names a metal)".to_string(),
+                    (Some(t), _) => format!("a {:?}", t.name()),
+                };
+                return Err(self.err(
+                    k.span(),
+                    format!(
+                        "material {name:?}: {:?} is not read by {what} material (it reads {})",
+                        k.get_ref(),
+                        allowed.join(", ")
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The steps compose left to right: the first listed is applied to the shape first.
+    fn transform(&self, t: &Spanned<Vec<TransformOp>>) -> Result<Transform, Error> {
+        let mut m = Affine3A::IDENTITY;
+        for op in t.get_ref() {
+            let step = match op {
+                TransformOp::Translate(v) => Affine3A::from_translation(Vec3::from(v.0).into()),
+                TransformOp::Scale(s) => Affine3A::from_scale(Vec3::from(s.0).into()),
+                TransformOp::RotateX(a) => Affine3A::from_rotation_x(a.0.to_radians()),
+                TransformOp::RotateY(a) => Affine3A::from_rotation_y(a.0.to_radians()),
+                TransformOp::RotateZ(a) => Affine3A::from_rotation_z(a.0.to_radians()),
+                TransformOp::Rotate { axis, degrees } => Affine3A::from_axis_angle(
+                    Vec3::from(axis.0).normalize().into(),
+                    degrees.0.to_radians(),
+                ),
+                TransformOp::Matrix(rows) => {
+                    let r = rows.map(|row| row.map(|x| x.0));
+                    if r[3] != [0.0, 0.0, 0.0, 1.0] {
+                        return Err(self.err(
+                            t.span(),
+                            format!(
+                                "transform: a matrix's last row must be [0, 0, 0, 1], found {:?}",
+                                r[3]
+                            ),
+                        ));
+                    }
+                    let m4 = Mat4::from_cols_array_2d(&r).transpose();
+                    Affine3A {
+                        matrix3: Mat3A::from_mat4(m4),
+                        translation: m4.w_axis.truncate().into(),
+                    }
+                }
+            };
+            m = step * m;
+        }
+        Transform::new(m).ok_or_else(|| {
+            let det = m.matrix3.determinant();
+            let why = if !m.matrix3.is_finite() || !m.translation.is_finite() {
+                "its entries overflow a 32-bit float".to_string()
+            } else if !det.is_finite() {
+                format!("its determinant {det} overflows: it scales by too much")
+            } else {
+                format!("it is singular (determinant {det:e}): it flattens space")
+            };
+            self.err(
+                t.span(),
+                format!("transform: the matrix cannot be inverted: {why}"),
+            )
+        })
+    }
+}
