@@ -71,6 +71,64 @@ crate::names::named!(TotalInternalReflection, "total internal reflection" {
     Black = "black",
 });
 
+/// A material's model, by name (the scene file's `type`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MaterialKind {
+    /// The classic material (the default).
+    Classic,
+    /// Lambertian.
+    Diffuse,
+    /// A metal.
+    Conductor,
+    /// Glass.
+    Dielectric,
+    /// A diffuse base under a clear coating.
+    Plastic,
+    /// A material per side.
+    TwoSided,
+    /// A blend of two materials.
+    Blend,
+}
+
+crate::names::named!(MaterialKind, "material type" {
+    Classic = "classic",
+    Diffuse = "diffuse",
+    Conductor = "conductor",
+    Dielectric = "dielectric",
+    Plastic = "plastic",
+    TwoSided = "two_sided",
+    Blend = "blend",
+});
+
+impl MaterialKind {
+    /// The parameters of a [`crate::scene::MaterialSpec`] this model reads besides those every
+    /// model reads (`emission`, `normal_map`, `ambient`, `transmit_shadows`) and its own (a
+    /// metal, a blend's or two-sided material's references and weight). The classic
+    /// coefficients count for two-sided and blend materials: the Whitted integrator shows them.
+    /// Both the builder and the scene file's key check follow this one table.
+    pub fn reads(self) -> &'static [&'static str] {
+        const CLASSIC: &[&str] = &[
+            "color",
+            "diffuse",
+            "specular",
+            "shininess",
+            "reflect",
+            "reflect_roughness",
+            "transmit",
+            "transmit_roughness",
+            "ior",
+            "total_internal_reflection",
+        ];
+        match self {
+            MaterialKind::Classic | MaterialKind::TwoSided | MaterialKind::Blend => CLASSIC,
+            MaterialKind::Diffuse => &["color"],
+            MaterialKind::Conductor => &["color", "roughness"],
+            MaterialKind::Dielectric => &["ior", "color", "roughness", "total_internal_reflection"],
+            MaterialKind::Plastic => &["color", "ior", "roughness"],
+        }
+    }
+}
+
 /// A surface's appearance: the classic coefficients (Whitted) and the scattering model the path tracer reads (`model`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {

@@ -38,7 +38,7 @@ use crate::error::Error;
 pub use crate::error::Location;
 use crate::image_io::OutputSettings;
 use crate::light::{Emitter, Falloff, Light};
-use crate::material::{Material, Metal, Model, TotalInternalReflection, MAX_NESTING};
+use crate::material::{Material, MaterialKind, Metal, Model, TotalInternalReflection, MAX_NESTING};
 use crate::math::{Color, Transform, Vec2, Vec3};
 use crate::shape::{Mesh, MeshData, Shape};
 use crate::texture::Texture;
@@ -226,6 +226,21 @@ pub enum ModelSpec {
     },
 }
 
+impl ModelSpec {
+    /// The model's name.
+    pub fn kind(&self) -> MaterialKind {
+        match self {
+            ModelSpec::Classic => MaterialKind::Classic,
+            ModelSpec::Diffuse => MaterialKind::Diffuse,
+            ModelSpec::Conductor(_) => MaterialKind::Conductor,
+            ModelSpec::Dielectric => MaterialKind::Dielectric,
+            ModelSpec::Plastic => MaterialKind::Plastic,
+            ModelSpec::TwoSided { .. } => MaterialKind::TwoSided,
+            ModelSpec::Blend { .. } => MaterialKind::Blend,
+        }
+    }
+}
+
 /// A material as a front end describes it. What each model reads: every model its `emission`,
 /// `normal_map`, `ambient` (the Whitted integrator's `C_ambient`) and `transmit_shadows`; a
 /// classic material `color` and the `classic` coefficients; a diffuse one `color`; a conductor
@@ -234,7 +249,8 @@ pub enum ModelSpec {
 /// references and the `classic` coefficients the Whitted integrator shows of them. For the
 /// Whitted integrator a conductor is a mirror of its normal-incidence colour, a dielectric a
 /// clear refractor with its normal-incidence reflection, a plastic a diffuse surface with that
-/// reflection.
+/// reflection. A parameter the model does not read ([`MaterialKind::reads`]) must keep its
+/// default: given a value, it is an error (pbrt-v4's rule: nothing is silently ignored).
 #[derive(Clone, Debug, PartialEq)]
 pub struct MaterialSpec {
     /// The model.
@@ -270,6 +286,34 @@ impl MaterialSpec {
             transmit_shadows: m.transmit_shadows,
             classic: Classic::default(),
         }
+    }
+
+    /// The parameters given a value other than their default, by the names of
+    /// [`MaterialKind::reads`].
+    fn given(&self) -> Vec<&'static str> {
+        let (c, d) = (&self.classic, Classic::default());
+        [
+            ("color", self.color.is_some()),
+            ("roughness", self.roughness != Input::scalar(0.0)),
+            ("diffuse", c.diffuse != d.diffuse),
+            ("specular", c.specular != d.specular),
+            ("shininess", c.shininess != d.shininess),
+            ("reflect", c.reflect != d.reflect),
+            (
+                "reflect_roughness",
+                c.reflect_roughness != d.reflect_roughness,
+            ),
+            ("transmit", c.transmit != d.transmit),
+            (
+                "transmit_roughness",
+                c.transmit_roughness != d.transmit_roughness,
+            ),
+            ("ior", c.ior != d.ior),
+            ("total_internal_reflection", c.tir != d.tir),
+        ]
+        .into_iter()
+        .filter_map(|(name, given)| given.then_some(name))
+        .collect()
     }
 
     /// The materials it refers to.
@@ -482,6 +526,15 @@ impl SceneBuilder {
         spec: MaterialSpec,
         at: &Location,
     ) -> Result<MaterialId, Error> {
+        let kind = spec.model.kind();
+        if let Some(p) = spec.given().into_iter().find(|p| !kind.reads().contains(p)) {
+            return Err(at.error(format!(
+                "material{}: {p} is not read by a {:?} material (it reads {})",
+                name.map_or(String::new(), |n| format!(" {n:?}")),
+                kind.name(),
+                kind.reads().join(", ")
+            )));
+        }
         if let ModelSpec::Blend {
             weight: Input::Value(w),
             ..
@@ -1371,11 +1424,7 @@ mod tests {
             ModelSpec::Diffuse,
         ]
         .into_iter()
-        .map(|m| {
-            let mut spec = MaterialSpec::new(m);
-            spec.classic.reflect = Color::splat(0.3); // read by none of these
-            b.material(None, spec, &at(1)).unwrap()
-        })
+        .map(|m| b.material(None, MaterialSpec::new(m), &at(1)).unwrap())
         .collect();
         let s = b.build().unwrap();
         let m = |k: usize| &s.materials()[ids[k].index() as usize];
@@ -1391,6 +1440,27 @@ mod tests {
         assert_eq!(m(1).color, Texture::Constant(Color::ONE), "clear glass");
         assert_eq!((m(2).reflect, m(2).diffuse), (Color::splat(f0), 1.0 - f0));
         assert_eq!((m(3).reflect, m(3).diffuse), (Color::ZERO, 1.0));
+    }
+
+    #[test]
+    fn a_parameter_the_model_does_not_read_is_an_error() {
+        let mut b = builder();
+        let mut spec = MaterialSpec::new(ModelSpec::Diffuse);
+        spec.classic.specular = Color::splat(0.5);
+        assert_eq!(
+            err(b.material(Some("d"), spec, &at(4))),
+            "scene.txt:4:3: material \"d\": specular is not read by a \"diffuse\" material (it reads color)"
+        );
+        let mut spec = MaterialSpec::new(ModelSpec::Classic);
+        spec.roughness = Input::scalar(0.2);
+        let e = err(b.material(None, spec, &at(5)));
+        assert!(e.contains("roughness is not read by a \"classic\""), "{e}");
+        // what the model reads passes
+        let mut spec = MaterialSpec::new(ModelSpec::Dielectric);
+        spec.classic.ior = 1.33;
+        spec.roughness = Input::scalar(0.1);
+        spec.classic.tir = TotalInternalReflection::Black;
+        b.material(None, spec, &at(6)).unwrap();
     }
 
     #[test]

@@ -553,7 +553,7 @@ pub struct MaterialDesc {
     /// The path tracer's model: classic (default; a metal if `metal` is given), diffuse,
     /// conductor, dielectric, plastic, two_sided, blend.
     #[serde(rename = "type", default)]
-    pub kind: Option<Spanned<MaterialKind>>,
+    pub kind: Option<Spanned<crate::material::MaterialKind>>,
     /// Surface colour (albedo).
     pub color: Option<Rgb>,
     /// A texture's name instead of `color`.
@@ -621,35 +621,6 @@ pub struct MaterialDesc {
     /// blend: the weight from a texture's first channel.
     pub weight_texture: Option<Spanned<String>>,
 }
-
-/// `type` of a material.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MaterialKind {
-    /// The classic material (the default).
-    Classic,
-    /// Lambertian.
-    Diffuse,
-    /// A metal.
-    Conductor,
-    /// Glass.
-    Dielectric,
-    /// A diffuse base under a clear coating.
-    Plastic,
-    /// A material per side.
-    TwoSided,
-    /// A blend of two materials.
-    Blend,
-}
-
-crate::names::named!(MaterialKind, "material type" {
-    Classic = "classic",
-    Diffuse = "diffuse",
-    Conductor = "conductor",
-    Dielectric = "dielectric",
-    Plastic = "plastic",
-    TwoSided = "two_sided",
-    Blend = "blend",
-});
 
 fn default_shininess() -> Positive {
     Positive(50.0)

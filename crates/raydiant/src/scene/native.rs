@@ -13,7 +13,7 @@ use crate::camera::{Camera, CameraError};
 use crate::error::Error;
 use crate::film::Filter;
 use crate::image_io::{Encoding, OutputSettings};
-use crate::material::Metal;
+use crate::material::{MaterialKind, Metal};
 use crate::math::{Affine3A, Color, Transform, Vec2, Vec3};
 use crate::shape::{Cuboid, Cylinder, Disk, Plane, Polygon, Quad, Shape, Sphere, Triangle};
 use glam::{Mat3A, Mat4};
@@ -86,54 +86,29 @@ const COMMON_KEYS: &[&str] = &[
     "transmit_shadows",
 ];
 
-/// The classic coefficients: a classic material's own, and what the Whitted integrator shows of
-/// a two-sided or blend material.
-const CLASSIC_KEYS: &[&str] = &[
-    "color",
-    "texture",
-    "diffuse",
-    "specular",
-    "shininess",
-    "reflect",
-    "reflect_roughness",
-    "transmit",
-    "transmit_roughness",
-    "ior",
-    "total_internal_reflection",
-];
-
 /// The keys a material of this type reads besides [`COMMON_KEYS`] (`None`: no `type` given; a
-/// classic material, or a conductor if it names a metal).
+/// classic material, or a conductor if it names a metal): the model's own, then the keys of each
+/// parameter it reads ([`MaterialKind::reads`]; a colour or a roughness may be a texture).
 fn material_keys(kind: Option<MaterialKind>, metal: bool) -> Vec<&'static str> {
-    let own: &[&str] = match (kind, metal) {
-        (None, true) | (Some(MaterialKind::Conductor), _) => &[
-            "metal",
-            "metal_eta",
-            "metal_k",
-            "color",
-            "texture",
-            "roughness",
-            "roughness_texture",
-        ],
-        (None, false) | (Some(MaterialKind::Classic), _) => CLASSIC_KEYS,
-        (Some(MaterialKind::Diffuse), _) => &["color", "texture"],
-        (Some(MaterialKind::Dielectric), _) => &[
-            "ior",
-            "color",
-            "texture",
-            "roughness",
-            "roughness_texture",
-            "total_internal_reflection",
-        ],
-        (Some(MaterialKind::Plastic), _) => {
-            &["color", "texture", "ior", "roughness", "roughness_texture"]
-        }
-        (Some(MaterialKind::TwoSided), _) => &["front", "back"],
-        (Some(MaterialKind::Blend), _) => &["a", "b", "weight", "weight_texture"],
+    let kind = match (kind, metal) {
+        (None, true) => MaterialKind::Conductor,
+        (None, false) => MaterialKind::Classic,
+        (Some(k), _) => k,
+    };
+    let own: &[&str] = match kind {
+        MaterialKind::Conductor => &["metal", "metal_eta", "metal_k"],
+        MaterialKind::TwoSided => &["front", "back"],
+        MaterialKind::Blend => &["a", "b", "weight", "weight_texture"],
+        _ => &[],
     };
     let mut keys: Vec<&str> = COMMON_KEYS.iter().chain(own).copied().collect();
-    if matches!(kind, Some(MaterialKind::TwoSided | MaterialKind::Blend)) {
-        keys.extend(CLASSIC_KEYS);
+    for &p in kind.reads() {
+        keys.push(p);
+        match p {
+            "color" => keys.push("texture"),
+            "roughness" => keys.push("roughness_texture"),
+            _ => {}
+        }
     }
     keys
 }
