@@ -227,6 +227,18 @@ pub enum ModelSpec {
 }
 
 impl ModelSpec {
+    /// The model of this name, where it has no parameters of its own (`None` for a conductor,
+    /// a two-sided or a blend material).
+    pub fn plain(kind: MaterialKind) -> Option<ModelSpec> {
+        match kind {
+            MaterialKind::Classic => Some(ModelSpec::Classic),
+            MaterialKind::Diffuse => Some(ModelSpec::Diffuse),
+            MaterialKind::Dielectric => Some(ModelSpec::Dielectric),
+            MaterialKind::Plastic => Some(ModelSpec::Plastic),
+            MaterialKind::Conductor | MaterialKind::TwoSided | MaterialKind::Blend => None,
+        }
+    }
+
     /// The model's name.
     pub fn kind(&self) -> MaterialKind {
         match self {

@@ -682,8 +682,34 @@ pub enum TransformOp {
     Matrix([[Real; 4]; 4]),
 }
 
+/// What every object's table holds besides what it is.
+#[derive(Clone, Copy, Debug)]
+pub struct Placement<'a> {
+    /// A name, for lights' `body` and for messages.
+    pub name: &'a Option<Spanned<String>>,
+    /// The material's name.
+    pub material: &'a Option<Spanned<String>>,
+    /// Object-to-world steps.
+    pub transform: &'a Option<Spanned<Vec<TransformOp>>>,
+    /// The transform when the shutter closes.
+    pub transform_end: &'a Option<Spanned<Vec<TransformOp>>>,
+}
+
+/// An object's table.
+pub trait ObjectDesc {
+    /// Its name, material and transforms.
+    fn placement(&self) -> Placement<'_>;
+}
+
+/// The table of an object that is a shape: the shape it describes (or why it describes none,
+/// the message naming the shape).
+pub trait ShapeDesc: ObjectDesc {
+    /// The shape, in its own coordinates.
+    fn shape(&self) -> Result<crate::shape::Shape, String>;
+}
+
 macro_rules! object_desc {
-    ($(#[$m:meta])* $name:ident { $($(#[$fm:meta])* $f:ident : $t:ty),* $(,)? }) => {
+    ($(#[$m:meta])* $name:ident { $($(#[$fm:meta])* $f:ident : $t:ty),* $(,)? } $(=> |$o:ident| $shape:expr)?) => {
         $(#[$m])*
         #[derive(Debug, Deserialize)]
         #[serde(deny_unknown_fields)]
@@ -698,7 +724,32 @@ macro_rules! object_desc {
             pub transform_end: Option<Spanned<Vec<TransformOp>>>,
             $($(#[$fm])* pub $f: $t),*
         }
+
+        impl ObjectDesc for $name {
+            fn placement(&self) -> Placement<'_> {
+                Placement {
+                    name: &self.name,
+                    material: &self.material,
+                    transform: &self.transform,
+                    transform_end: &self.transform_end,
+                }
+            }
+        }
+
+        $(impl ShapeDesc for $name {
+            fn shape(&self) -> Result<crate::shape::Shape, String> {
+                let $o = self;
+                $shape
+            }
+        })?
     };
+}
+
+use crate::shape::{Cuboid, Cylinder, Disk, Plane, Polygon, Quad, Shape, Sphere, Triangle};
+
+/// A point or vector as the renderer's type.
+pub(crate) fn v3(v: Vec3D) -> crate::math::Vec3 {
+    crate::math::Vec3::from(v.0)
 }
 
 object_desc!(
@@ -708,7 +759,7 @@ object_desc!(
         center: Vec3D,
         /// Radius.
         radius: Positive
-    }
+    } => |o| Ok(Shape::Sphere(Sphere::new(v3(o.center), o.radius.0)))
 );
 object_desc!(
     /// `[[plane]]`: infinite.
@@ -717,7 +768,7 @@ object_desc!(
         point: Vec3D,
         /// Its normal, toward the front.
         normal: Direction
-    }
+    } => |o| Ok(Shape::Plane(Plane::new(v3(o.point), o.normal.0.into())))
 );
 object_desc!(
     /// `[[disk]]`, or an annulus.
@@ -731,7 +782,12 @@ object_desc!(
         /// Radius of the hole.
         #[serde(default = "zero_nn")]
         inner_radius: NonNegative,
-    }
+    } => |o| Ok(Shape::Disk(Disk::new(
+        v3(o.center),
+        o.normal.0.into(),
+        o.radius.0,
+        o.inner_radius.0,
+    )))
 );
 object_desc!(
     /// `[[cylinder]]`.
@@ -745,7 +801,7 @@ object_desc!(
         /// Whether disks close the ends.
         #[serde(default = "yes")]
         capped: bool,
-    }
+    } => |o| Ok(Shape::Cylinder(Cylinder::new(v3(o.base), v3(o.top), o.radius.0, o.capped)))
 );
 object_desc!(
     /// `[[triangle]]`.
@@ -756,6 +812,12 @@ object_desc!(
         normals: Option<[Direction; 3]>,
         /// Vertex uv.
         uvs: Option<[[Real; 2]; 3]>,
+    } => |o| {
+        let [a, b, c] = o.vertices.map(v3);
+        let mut t = Triangle::new(a, b, c);
+        t.normals = o.normals.map(|n| n.map(|d| crate::math::Vec3::from(d.0).normalize()));
+        t.uvs = o.uvs.map(|u| u.map(|[x, y]| crate::math::Vec2::new(x.0, y.0)));
+        Ok(Shape::Triangle(t))
     }
 );
 object_desc!(
@@ -763,7 +825,9 @@ object_desc!(
     PolygonDesc {
         /// Corners in order, counter-clockwise seen from the front.
         vertices: Vec<Vec3D>
-    }
+    } => |o| Polygon::new(o.vertices.iter().map(|v| v3(*v)).collect())
+        .map(Shape::Polygon)
+        .map_err(|e| format!("polygon: {e}"))
 );
 object_desc!(
     /// `[[quad]]`: a parallelogram.
@@ -774,7 +838,7 @@ object_desc!(
         edge_u: Vec3D,
         /// The second edge from it.
         edge_v: Vec3D
-    }
+    } => |o| Ok(Shape::Quad(Quad::new(v3(o.corner), v3(o.edge_u), v3(o.edge_v))))
 );
 object_desc!(
     /// `[[box]]`: axis-aligned before its transform.
@@ -783,7 +847,7 @@ object_desc!(
         min: Vec3D,
         /// The highest corner.
         max: Vec3D
-    }
+    } => |o| Ok(Shape::Cuboid(Cuboid::new(v3(o.min), v3(o.max))))
 );
 object_desc!(
     /// `[[mesh]]`: a mesh file placed in the scene (a file placed twice is loaded once).
@@ -795,6 +859,27 @@ object_desc!(
         smooth: bool,
     }
 );
+
+impl SceneDesc {
+    /// Every shape's table with its place in the file, in the order the scene's objects are
+    /// made (a new kind of shape adds its array here).
+    pub fn shapes(&self) -> Vec<(std::ops::Range<usize>, &dyn ShapeDesc)> {
+        fn each<T: ShapeDesc>(
+            v: &[Spanned<T>],
+        ) -> impl Iterator<Item = (std::ops::Range<usize>, &dyn ShapeDesc)> {
+            v.iter().map(|s| (s.span(), s.get_ref() as &dyn ShapeDesc))
+        }
+        each(&self.sphere)
+            .chain(each(&self.plane))
+            .chain(each(&self.disk))
+            .chain(each(&self.cylinder))
+            .chain(each(&self.triangle))
+            .chain(each(&self.polygon))
+            .chain(each(&self.quad))
+            .chain(each(&self.cube))
+            .collect()
+    }
+}
 
 fn zero_nn() -> NonNegative {
     NonNegative(0.0)
@@ -863,4 +948,98 @@ fn default_spot_angle() -> Positive {
 }
 fn default_soft_edge() -> NonNegative {
     NonNegative(5.0)
+}
+
+/// A light's table.
+pub trait LightDesc {
+    /// The light it describes; `at` gives the place of a span of the file (for the names a light
+    /// refers to).
+    fn light(
+        &self,
+        at: &dyn Fn(std::ops::Range<usize>) -> crate::scene::Location,
+    ) -> crate::scene::LightSpec;
+}
+
+/// An object's name in a light's table, where it was written.
+fn object_ref(
+    n: &Spanned<String>,
+    at: &dyn Fn(std::ops::Range<usize>) -> crate::scene::Location,
+) -> crate::scene::ObjectRef {
+    crate::scene::ObjectRef::Name(n.get_ref().clone(), at(n.span()))
+}
+
+/// A colour as the renderer's type.
+pub(crate) fn rgb(c: Rgb) -> crate::math::Color {
+    crate::math::Color::from(c.0)
+}
+
+impl LightDesc for PointLightDesc {
+    fn light(
+        &self,
+        at: &dyn Fn(std::ops::Range<usize>) -> crate::scene::Location,
+    ) -> crate::scene::LightSpec {
+        crate::scene::LightSpec::Point {
+            position: v3(self.position),
+            intensity: rgb(self.color) * self.intensity.0,
+            falloff: self.falloff,
+            body: self.body.as_ref().map(|n| object_ref(n, at)),
+        }
+    }
+}
+
+impl LightDesc for DirectionalLightDesc {
+    fn light(
+        &self,
+        _: &dyn Fn(std::ops::Range<usize>) -> crate::scene::Location,
+    ) -> crate::scene::LightSpec {
+        crate::scene::LightSpec::Directional {
+            direction: self.direction.0.into(),
+            radiance: rgb(self.color) * self.intensity.0,
+        }
+    }
+}
+
+impl LightDesc for SpotLightDesc {
+    fn light(
+        &self,
+        _: &dyn Fn(std::ops::Range<usize>) -> crate::scene::Location,
+    ) -> crate::scene::LightSpec {
+        crate::scene::LightSpec::Spot {
+            position: v3(self.position),
+            look_at: v3(self.look_at),
+            intensity: rgb(self.color) * self.intensity.0,
+            falloff: self.falloff,
+            angle: self.angle.0,
+            soft_edge: self.soft_edge.0,
+        }
+    }
+}
+
+impl LightDesc for AreaLightDesc {
+    fn light(
+        &self,
+        at: &dyn Fn(std::ops::Range<usize>) -> crate::scene::Location,
+    ) -> crate::scene::LightSpec {
+        crate::scene::LightSpec::Area {
+            object: object_ref(&self.object, at),
+            samples: self.samples.0,
+        }
+    }
+}
+
+impl SceneDesc {
+    /// Every light's table with its place in the file, in the order the scene's lights are
+    /// made (a new kind of light adds its array here).
+    pub fn lights(&self) -> Vec<(std::ops::Range<usize>, &dyn LightDesc)> {
+        fn each<T: LightDesc>(
+            v: &[Spanned<T>],
+        ) -> impl Iterator<Item = (std::ops::Range<usize>, &dyn LightDesc)> {
+            v.iter().map(|s| (s.span(), s.get_ref() as &dyn LightDesc))
+        }
+        each(&self.point_light)
+            .chain(each(&self.directional_light))
+            .chain(each(&self.spot_light))
+            .chain(each(&self.area_light))
+            .collect()
+    }
 }

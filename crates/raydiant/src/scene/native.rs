@@ -6,8 +6,8 @@
 use super::builder::check_blend_weight;
 use super::desc::*;
 use super::{
-    Background, Classic, Input, LightSpec, Location, MaterialRef, MaterialSpec, ModelSpec,
-    ObjectRef, ObjectSpec, RenderSettings, Scene, SceneBuilder, TextureRef, TextureSpec,
+    Background, Classic, Input, Location, MaterialRef, MaterialSpec, ModelSpec, ObjectSpec,
+    RenderSettings, Scene, SceneBuilder, TextureRef, TextureSpec,
 };
 use crate::camera::{Camera, CameraError};
 use crate::error::Error;
@@ -15,7 +15,6 @@ use crate::film::Filter;
 use crate::image_io::{Encoding, OutputSettings};
 use crate::material::{MaterialKind, Metal};
 use crate::math::{Affine3A, Color, Transform, Vec2, Vec3};
-use crate::shape::{Cuboid, Cylinder, Disk, Plane, Polygon, Quad, Shape, Sphere, Triangle};
 use glam::{Mat3A, Mat4};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -116,13 +115,6 @@ fn material_keys(kind: Option<MaterialKind>, metal: bool) -> Vec<&'static str> {
 struct Cx<'a> {
     file: Arc<Path>,
     src: &'a str,
-}
-
-fn v3(v: Vec3D) -> Vec3 {
-    Vec3::from(v.0)
-}
-fn rgb(c: Rgb) -> Color {
-    Color::from(c.0)
 }
 
 impl<'a> Cx<'a> {
@@ -339,141 +331,46 @@ impl<'a> Cx<'a> {
             b.material(Some(name), self.material(name, m)?, &self.at(m.span()))?;
         }
 
-        // each kind of object: what it is, then its material, transforms and name
-        macro_rules! add {
-            ($list:expr, |$o:ident, $item:ident| $make:expr) => {
-                for $item in &$list {
-                    let $o = $item.get_ref();
-                    let spec: ObjectSpec = $make;
-                    self.place(
-                        &mut b,
-                        spec,
-                        $item,
-                        &$o.material,
-                        &$o.name,
-                        &$o.transform,
-                        &$o.transform_end,
-                    )?;
-                }
-            };
-            ($list:expr, |$o:ident| $shape:expr) => {
-                add!($list, |$o, _item| ObjectSpec::new($shape))
-            };
+        // each shape, then each mesh: what it is, then its material, transforms and name
+        for (span, item) in d.shapes() {
+            let shape = item.shape().map_err(|m| self.err(span.clone(), m))?;
+            self.place(&mut b, ObjectSpec::new(shape), span, item.placement())?;
         }
-        add!(d.sphere, |o| Shape::Sphere(Sphere::new(
-            v3(o.center),
-            o.radius.0
-        )));
-        add!(d.plane, |o| Shape::Plane(Plane::new(
-            v3(o.point),
-            Vec3::from(o.normal.0)
-        )));
-        add!(d.disk, |o| Shape::Disk(Disk::new(
-            v3(o.center),
-            Vec3::from(o.normal.0),
-            o.radius.0,
-            o.inner_radius.0,
-        )));
-        add!(d.cylinder, |o| Shape::Cylinder(Cylinder::new(
-            v3(o.base),
-            v3(o.top),
-            o.radius.0,
-            o.capped,
-        )));
-        add!(d.triangle, |o| {
-            let [a, b, c] = o.vertices.map(v3);
-            let mut t = Triangle::new(a, b, c);
-            t.normals = o.normals.map(|n| n.map(|d| Vec3::from(d.0).normalize()));
-            t.uvs = o.uvs.map(|u| u.map(|[x, y]| Vec2::new(x.0, y.0)));
-            Shape::Triangle(t)
-        });
-        add!(d.polygon, |o, item| {
-            let vertices = o.vertices.iter().map(|v| v3(*v)).collect();
-            let p = Polygon::new(vertices)
-                .map_err(|e| self.err(item.span(), format!("polygon: {e}")))?;
-            ObjectSpec::new(Shape::Polygon(p))
-        });
-        add!(d.quad, |o| Shape::Quad(Quad::new(
-            v3(o.corner),
-            v3(o.edge_u),
-            v3(o.edge_v)
-        )));
-        add!(d.cube, |o| Shape::Cuboid(Cuboid::new(v3(o.min), v3(o.max))));
         // a mesh file placed several times is loaded once and shared (instancing)
-        add!(d.mesh, |o, _item| {
+        for item in &d.mesh {
+            let o = item.get_ref();
             let file = self.path(o.file.get_ref());
-            ObjectSpec::mesh(b.load_mesh(&file, o.smooth, &self.at(o.file.span()))?)
-        });
+            let mesh = b.load_mesh(&file, o.smooth, &self.at(o.file.span()))?;
+            self.place(&mut b, ObjectSpec::mesh(mesh), item.span(), o.placement())?;
+        }
 
-        for l in &d.point_light {
-            let ld = l.get_ref();
-            let spec = LightSpec::Point {
-                position: v3(ld.position),
-                intensity: rgb(ld.color) * ld.intensity.0,
-                falloff: ld.falloff,
-                body: ld.body.as_ref().map(|n| {
-                    let (n, at) = self.name(n);
-                    ObjectRef::Name(n, at)
-                }),
-            };
-            b.light(spec, &self.at(l.span()))?;
-        }
-        for l in &d.directional_light {
-            let ld = l.get_ref();
-            let spec = LightSpec::Directional {
-                direction: Vec3::from(ld.direction.0),
-                radiance: rgb(ld.color) * ld.intensity.0,
-            };
-            b.light(spec, &self.at(l.span()))?;
-        }
-        for l in &d.spot_light {
-            let ld = l.get_ref();
-            let spec = LightSpec::Spot {
-                position: v3(ld.position),
-                look_at: v3(ld.look_at),
-                intensity: rgb(ld.color) * ld.intensity.0,
-                falloff: ld.falloff,
-                angle: ld.angle.0,
-                soft_edge: ld.soft_edge.0,
-            };
-            b.light(spec, &self.at(l.span()))?;
-        }
-        for l in &d.area_light {
-            let ld = l.get_ref();
-            let (n, at) = self.name(&ld.object);
-            let spec = LightSpec::Area {
-                object: ObjectRef::Name(n, at),
-                samples: ld.samples.0,
-            };
-            b.light(spec, &self.at(l.span()))?;
+        for (span, l) in d.lights() {
+            let spec = l.light(&|s| self.at(s));
+            b.light(spec, &self.at(span))?;
         }
         b.build()
     }
 
     /// Adds an object with its material, transforms and name, at the place of its table.
-    #[allow(clippy::too_many_arguments)]
-    fn place<T>(
+    fn place(
         &self,
         b: &mut SceneBuilder,
         mut spec: ObjectSpec,
-        item: &Spanned<T>,
-        material: &Option<Spanned<String>>,
-        name: &Option<Spanned<String>>,
-        transform: &Option<Spanned<Vec<TransformOp>>>,
-        transform_end: &Option<Spanned<Vec<TransformOp>>>,
+        span: Range<usize>,
+        p: Placement,
     ) -> Result<(), Error> {
-        spec.material = material.as_ref().map(|m| {
+        spec.material = p.material.as_ref().map(|m| {
             let (n, at) = self.name(m);
             MaterialRef::Name(n, at)
         });
-        if let Some(t) = transform {
+        if let Some(t) = p.transform {
             spec.transform = Some(self.transform(t)?);
         }
-        if let Some(t) = transform_end {
+        if let Some(t) = p.transform_end {
             spec.transform_end = Some(self.transform(t)?);
         }
-        spec.name = name.as_ref().map(|n| self.name(n));
-        b.object(spec, &self.at(item.span()))?;
+        spec.name = p.name.as_ref().map(|n| self.name(n));
+        b.object(spec, &self.at(span))?;
         Ok(())
     }
 
@@ -549,10 +446,7 @@ impl<'a> Cx<'a> {
                     format!("material {name:?}: metal is for conductors, not a {k:?} material"),
                 ))
             }
-            (None | Some(MaterialKind::Classic), None) => ModelSpec::Classic,
-            (Some(MaterialKind::Diffuse), None) => ModelSpec::Diffuse,
-            (Some(MaterialKind::Dielectric), None) => ModelSpec::Dielectric,
-            (Some(MaterialKind::Plastic), None) => ModelSpec::Plastic,
+            (None, None) => ModelSpec::Classic,
             (Some(MaterialKind::TwoSided), None) => ModelSpec::TwoSided {
                 front: reference("front", &md.front)?,
                 back: reference("back", &md.back)?,
@@ -576,6 +470,13 @@ impl<'a> Cx<'a> {
                     (None, None) => Input::scalar(0.5),
                 },
             },
+            // a model with nothing of its own: only shared parameters
+            (Some(k), None) => ModelSpec::plain(k).ok_or_else(|| {
+                Error::Internal(format!(
+                    "material type {:?} has parameters of its own",
+                    k.name()
+                ))
+            })?,
         };
         let roughness = match &md.roughness_texture {
             Some(t) if md.roughness.0 != 0.0 => {
