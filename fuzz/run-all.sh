@@ -7,7 +7,7 @@ cd "$(dirname "$0")"
 secs=${1:-1200}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(scene ply obj hdr exr)
+[ ${#targets[@]} -eq 0 ] && targets=(scene pbrt ply obj hdr exr)
 # seeds beyond corpus/TARGET (where a run writes what it finds): the project's own files
 seeds() {
     case $1 in
@@ -21,6 +21,7 @@ seeds() {
             done
             echo "$d"
             ;;
+        pbrt) echo ../crates/raydiant/tests/data/pbrt ;;
         ply | obj) echo ../crates/raydiant/tests/data/mesh ;;
         exr) echo ../crates/raydiant/tests/data ;;
         hdr) echo ../scenes ;;

@@ -29,8 +29,11 @@ struct Cli {
 enum Command {
     /// Render a scene file to an image (PNG, PPM, OpenEXR or Radiance HDR, by the output's extension).
     Render {
-        /// The scene file (TOML).
+        /// The scene file: raydiant's TOML, or pbrt-v4's `.pbrt` / `.pbrt.gz`.
         scene: PathBuf,
+        /// A pbrt file's warnings (what is read approximately or ignored) are errors.
+        #[arg(long)]
+        strict: bool,
         /// Output image; overrides `file` in the scene's `[output]` table.
         #[arg(short, long)]
         output: Option<PathBuf>,
@@ -65,14 +68,18 @@ enum Command {
         image: PathBuf,
         /// The reference (.exr), of the same size or an integer multiple of it (box-filtered down).
         reference: PathBuf,
-        /// Leave out pixels where the reference exceeds this value in any channel.
+        /// Leave out pixels where the reference exceeds this value in any channel (from the
+        /// means and the RMSE).
         #[arg(long)]
         exclude_above: Option<f32>,
     },
     /// Check a scene file without rendering it.
     Check {
-        /// The scene file (TOML).
+        /// The scene file: raydiant's TOML, or pbrt-v4's `.pbrt` / `.pbrt.gz`.
         scene: PathBuf,
+        /// A pbrt file's warnings (what is read approximately or ignored) are errors.
+        #[arg(long)]
+        strict: bool,
     },
 }
 
@@ -94,7 +101,7 @@ enum BenchCommand {
     /// Trace 1M rays from inside a scene (origins in the middle half of its bounds, directions
     /// uniform): the cost of a nearest hit and of a shadow feeler, as a path's bounces pay them.
     Scene {
-        /// The scene file (TOML).
+        /// The scene file (TOML, or pbrt-v4).
         scene: PathBuf,
         #[command(flatten)]
         run: BenchRun,
@@ -175,8 +182,8 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Check { scene } => {
-            let s = raydiant::load_scene(&scene).map_err(lib_err)?;
+        Command::Check { scene, strict } => {
+            let s = load(&scene, strict)?;
             warn(s.warnings());
             println!(
                 "{}: ok: {} objects, {} lights, {} materials, {}x{} at {} spp",
@@ -204,6 +211,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench(BenchCommand::Scene { scene, run }) => bench_scene(&scene, &run),
         Command::Render {
             scene,
+            strict,
             output,
             resolution,
             spp,
@@ -213,14 +221,21 @@ fn run(cli: Cli) -> Result<()> {
             sampler,
             quiet,
         } => render(
-            &scene, output, resolution, spp, seed, threads, integrator, sampler, quiet,
+            &scene, strict, output, resolution, spp, seed, threads, integrator, sampler, quiet,
         ),
     }
+}
+
+/// A scene file, of either format.
+fn load(path: &Path, strict: bool) -> Result<raydiant::Scene> {
+    raydiant::scene::load_scene_with(path, raydiant::scene::pbrt::PbrtOptions { strict })
+        .map_err(lib_err)
 }
 
 #[allow(clippy::too_many_arguments)]
 fn render(
     scene_path: &Path,
+    strict: bool,
     output: Option<PathBuf>,
     resolution: Option<String>,
     spp: Option<u32>,
@@ -230,7 +245,7 @@ fn render(
     sampler: Option<SamplerKind>,
     quiet: bool,
 ) -> Result<()> {
-    let mut scene = raydiant::load_scene(scene_path).map_err(lib_err)?;
+    let mut scene = load(scene_path, strict)?;
     if let Some(i) = integrator {
         scene.settings_mut().integrator = i;
     }
@@ -525,11 +540,14 @@ fn compare(image: &Path, reference: &Path, exclude_above: Option<f32>) -> Result
         }
         b = raydiant::image_io::downsample(&b, k);
     }
+    // (a reference pixel left out by --exclude-above may be infinite: it is not compared)
+    let excluded = |q: &[f32; 3]| exclude_above.is_some_and(|x| q.iter().any(|&v| v > x));
     for (img, path) in [(&a, image), (&b, reference)] {
         if let Some(i) = img
             .pixels
             .iter()
-            .position(|p| !p.iter().all(|v| v.is_finite()))
+            .zip(&b.pixels)
+            .position(|(p, q)| !p.iter().all(|v| v.is_finite()) && !excluded(q))
         {
             let w = img.width.max(1) as usize;
             return Err(input(anyhow!(
@@ -541,17 +559,22 @@ fn compare(image: &Path, reference: &Path, exclude_above: Option<f32>) -> Result
             )));
         }
     }
-    let (ma, mb) = (a.mean(), b.mean());
+    // the means and the RMSE over the pixels kept (all of them unless some are excluded)
     let (mut se, mut n) = (0.0f64, 0usize);
+    let (mut sa, mut sb) = ([0.0f64; 3], [0.0f64; 3]);
     for (p, q) in a.pixels.iter().zip(&b.pixels) {
-        if exclude_above.is_some_and(|x| q.iter().any(|&v| v > x)) {
+        if excluded(q) {
             continue;
         }
-        se += (0..3)
-            .map(|k| (p[k] as f64 - q[k] as f64).powi(2))
-            .sum::<f64>();
+        for k in 0..3 {
+            sa[k] += p[k] as f64;
+            sb[k] += q[k] as f64;
+            se += (p[k] as f64 - q[k] as f64).powi(2);
+        }
         n += 3;
     }
+    let px = (n / 3).max(1) as f64;
+    let (ma, mb) = (sa.map(|v| v / px), sb.map(|v| v / px));
     println!("mean     {:.5} {:.5} {:.5}", ma[0], ma[1], ma[2]);
     println!("ref mean {:.5} {:.5} {:.5}", mb[0], mb[1], mb[2]);
     println!(

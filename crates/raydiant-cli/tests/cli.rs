@@ -422,3 +422,64 @@ fn every_material_key_is_read_by_its_type() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn renders_and_checks_pbrt_files() {
+    let d = tmp("pbrt");
+    let scene = root().join("crates/raydiant/tests/data/pbrt/cornell-box.pbrt");
+    let s = scene.to_str().unwrap();
+    let out = raydiant(&["check", s], &d);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("8 objects, 1 lights") && text.contains("1024x1024 at 64 spp"),
+        "{text}"
+    );
+    let out = raydiant(
+        &[
+            "render",
+            s,
+            "-o",
+            "cb.png",
+            "--resolution",
+            "16x16",
+            "--spp",
+            "2",
+            "-q",
+        ],
+        &d,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(d.join("cb.png").exists());
+    // a bad file: exit 2, one line naming the place; --strict turns a warning into that
+    std::fs::write(
+        d.join("bad.pbrt"),
+        "WorldBegin\nShape \"sphere\" \"float radius\" [ 1 2 ]\n",
+    )
+    .unwrap();
+    let out = raydiant(&["render", "bad.pbrt", "-o", "b.png"], &d);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.pbrt:2:16") && err.contains("expects one value"),
+        "{err}"
+    );
+    std::fs::write(
+        d.join("warn.pbrt"),
+        "Integrator \"bdpt\"\nWorldBegin\nShape \"sphere\"\n",
+    )
+    .unwrap();
+    assert!(raydiant(&["check", "warn.pbrt"], &d).status.success());
+    let out = raydiant(&["check", "--strict", "warn.pbrt"], &d);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!d.join("b.png").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -6,12 +6,40 @@ pub mod builder;
 pub mod desc;
 pub mod import;
 mod native;
+pub mod pbrt;
 
 pub use builder::{
     Classic, Geometry, Input, LightSpec, Location, MaterialId, MaterialRef, MaterialSpec, MeshId,
     ModelSpec, ObjectId, ObjectRef, ObjectSpec, SceneBuilder, TextureId, TextureRef, TextureSpec,
 };
-pub use native::{load_scene, parse_scene};
+pub use native::parse_scene;
+
+/// Reads the scene at `path`, by its extension: a pbrt-v4 file (`.pbrt`, `.pbrt.gz`) through
+/// [`pbrt::load_pbrt`], anything else as raydiant's own TOML.
+pub fn load_scene(path: &std::path::Path) -> Result<Scene, crate::Error> {
+    load_scene_with(path, pbrt::PbrtOptions::default())
+}
+
+/// [`load_scene`] with the options of the pbrt reader (`strict`: a warning is an error).
+pub fn load_scene_with(
+    path: &std::path::Path,
+    pbrt_options: pbrt::PbrtOptions,
+) -> Result<Scene, crate::Error> {
+    if is_pbrt(path) {
+        pbrt::load_pbrt(path, pbrt_options)
+    } else {
+        native::load_scene(path)
+    }
+}
+
+/// Whether `path` names a pbrt file (`.pbrt` or `.pbrt.gz`).
+pub fn is_pbrt(path: &std::path::Path) -> bool {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    name.ends_with(".pbrt") || name.ends_with(".pbrt.gz")
+}
 
 use crate::accel::bvh::{BuildOptions, Bvh, RayInv};
 use crate::camera::Camera;

@@ -179,12 +179,11 @@ impl<'a> Cx<'a> {
         let mut camera = Camera::look_at(position, look_at, up, fov).map_err(camera_err)?;
         if let Some(w) = &c.screen_window {
             let r = w.get_ref().map(|r| r.0);
-            if !(r[0] < r[1] && r[2] < r[3]) {
+            // (a window from right to left, or top to bottom, mirrors the image)
+            if r[0] == r[1] || r[2] == r[3] {
                 return Err(self.err(
                     w.span(),
-                    format!(
-                        "camera: screen_window {r:?} must have x_min < x_max and y_min < y_max"
-                    ),
+                    format!("camera: screen_window {r:?} has no width or no height"),
                 ));
             }
             camera.screen_window = Some(r);

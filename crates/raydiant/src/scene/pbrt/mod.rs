@@ -1,0 +1,2155 @@
+//! The pbrt-v4 front end: a `.pbrt` (or `.pbrt.gz`) file, with the files it includes, read
+//! directive by directive into a [`SceneBuilder`]. pbrt-v4's graphics state (the current
+//! transform and its motion, the material, the area light, attributes, named coordinate
+//! systems, object instances) lives here; what the scene is made of goes to the builder, each
+//! thing with the file, line and column it was written at. `docs/pbrt.md` says what is read, how
+//! pbrt-v4's models map onto raydiant's, and what is not read yet (a warning where ignoring it
+//! changes the picture little, an error otherwise; `strict` makes every warning an error).
+
+mod lexer;
+mod params;
+mod spectrum;
+mod subdiv;
+
+use crate::camera::Camera;
+use crate::error::{Error, Location};
+use crate::film::Filter;
+use crate::material::{Metal, TotalInternalReflection};
+use crate::math::{Color, Transform, Vec2, Vec3};
+use crate::sampler::SamplerKind;
+use crate::scene::{
+    Background, Input, IntegratorKind, LightSpec, MaterialId, MaterialRef, MaterialSpec, MeshId,
+    ModelSpec, ObjectRef, ObjectSpec, Scene, SceneBuilder, TextureRef, TextureSpec,
+};
+use crate::shape::{Cylinder, Disk, MeshData, Shape, Sphere};
+use glam::{DMat4, DVec3, DVec4};
+use lexer::{Kind, Lexer, Token};
+use params::{Param, Params, Spectral, Values};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Largest pbrt file read (after decompression): pbrt scenes hold their meshes inline, so they
+/// run larger than raydiant's own.
+const MAX_PBRT_BYTES: u64 = 1 << 30;
+
+/// Most triangles a `loopsubdiv` shape may become (2^25: about 2 GiB of mesh).
+const MAX_SUBDIVIDED: u64 = 1 << 25;
+
+/// Deepest chain of `Include`s (a file that includes itself is found before this).
+const MAX_INCLUDE_DEPTH: usize = 64;
+
+/// How a pbrt file is read.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PbrtOptions {
+    /// Every warning (something read approximately, or ignored) is an error.
+    pub strict: bool,
+}
+
+/// Reads the pbrt-v4 scene at `path` (`.pbrt`, or gzip-compressed `.pbrt.gz`).
+pub fn load_pbrt(path: &Path, options: PbrtOptions) -> Result<Scene, Error> {
+    let mut im = Importer::new(path, options);
+    im.file(path, None)?;
+    im.finish()
+}
+
+/// Reads a pbrt-v4 scene from its text; `path` names it in messages, and relative paths in it
+/// are taken from its folder.
+pub fn parse_pbrt(src: &str, path: &Path, options: PbrtOptions) -> Result<Scene, Error> {
+    let mut im = Importer::new(path, options);
+    im.text(src, path)?;
+    im.finish()
+}
+
+/// The text of a pbrt file: read up to the size limit, gunzipped when it ends in `.gz`, UTF-8.
+fn read_text(path: &Path, at: Option<&Location>) -> Result<String, Error> {
+    let place = |e: Error| match at {
+        Some(a) => a.error(format!("Include: {e}")),
+        None => e,
+    };
+    let bytes = crate::files::read_limited(path, MAX_PBRT_BYTES, "pbrt file").map_err(place)?;
+    let bytes = if path.extension().is_some_and(|e| e == "gz") {
+        use std::io::Read;
+        let mut out = Vec::new();
+        flate2::read::MultiGzDecoder::new(&bytes[..])
+            .take(MAX_PBRT_BYTES + 1)
+            .read_to_end(&mut out)
+            .map_err(|e| {
+                place(Error::Scene {
+                    at: Location::file(path),
+                    message: format!("not a valid gzip file: {e}"),
+                })
+            })?;
+        if out.len() as u64 > MAX_PBRT_BYTES {
+            return Err(place(Location::file(path).error(format!(
+                "decompresses to more than {MAX_PBRT_BYTES} bytes"
+            ))));
+        }
+        out
+    } else {
+        bytes
+    };
+    String::from_utf8(bytes).map_err(|e| {
+        let good = e.utf8_error().valid_up_to();
+        let before = std::str::from_utf8(&e.as_bytes()[..good]).unwrap_or_default();
+        let l = Lexer::new(Arc::from(path), before);
+        l.error(
+            good,
+            format!(
+                "the file is not UTF-8 text: byte 0x{:02x} at offset {good}",
+                e.as_bytes()[good]
+            ),
+        )
+    })
+}
+
+/// A transform and, for motion blur, the one at the shutter's close.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Ctm([DMat4; 2]);
+
+impl Ctm {
+    const IDENTITY: Ctm = Ctm([DMat4::IDENTITY; 2]);
+
+    fn moves(&self) -> bool {
+        self.0[0] != self.0[1]
+    }
+}
+
+/// The material of the shapes that follow.
+#[derive(Clone, Debug)]
+enum Mat {
+    /// `NamedMaterial`.
+    Named(String, Location),
+    /// `Material`: added to the builder when it was given.
+    Anonymous(MaterialId, Box<MaterialSpec>),
+    /// `interface` (or `""`): the shape only bounds a medium, it is not a surface.
+    Interface,
+}
+
+/// What `AttributeBegin` saves and `AttributeEnd` restores.
+#[derive(Clone, Debug)]
+struct State {
+    ctm: Ctm,
+    /// Which of the two transforms the transform directives change (`ActiveTransform`).
+    active: [bool; 2],
+    reverse_orientation: bool,
+    material: Mat,
+    /// `AreaLightSource "diffuse"`'s radiance and whether it is two-sided.
+    area_light: Option<(Color, bool, Location)>,
+    /// `Attribute` defaults, by target.
+    attributes: HashMap<String, std::rc::Rc<Vec<Param>>>,
+}
+
+/// What `TransformBegin` saves.
+struct Saved {
+    state: State,
+    /// True for `AttributeBegin` (restores everything), false for `TransformBegin`.
+    all: bool,
+    at: Location,
+}
+
+/// A shape inside `ObjectBegin`: placed when the instance is.
+#[derive(Clone, Debug)]
+struct Placed {
+    geometry: Geometry,
+    material: Option<MaterialRef>,
+    ctm: Ctm,
+}
+
+#[derive(Clone, Debug)]
+enum Geometry {
+    Shape(Shape),
+    Mesh(MeshId),
+}
+
+/// A pbrt texture, as far as it has been made.
+#[derive(Clone, Debug)]
+enum Tex {
+    /// The same value everywhere.
+    Value(Color),
+    /// A builder texture.
+    Made(crate::scene::TextureId),
+}
+
+struct Importer {
+    b: SceneBuilder,
+    options: PbrtOptions,
+    /// The folder relative paths are taken from: the main file's (pbrt-v4's search directory).
+    base: PathBuf,
+    /// The files being read, innermost last (an include of one of them is a cycle).
+    open: Vec<PathBuf>,
+    state: State,
+    saved: Vec<Saved>,
+    named_coords: HashMap<String, Ctm>,
+    named_materials: HashMap<String, (MaterialSpec, Location)>,
+    /// Named materials that are `interface`s (no surface).
+    interfaces: std::collections::HashSet<String>,
+    textures: HashMap<(String, bool), Tex>,
+    /// `ObjectBegin` ... `ObjectEnd` being read.
+    instance: Option<(String, Vec<Placed>, Location)>,
+    instances: HashMap<String, Vec<Placed>>,
+    in_world: bool,
+    /// PLY files read, by path: placed again, the same mesh.
+    plys: HashMap<PathBuf, MeshId>,
+    /// The camera's parameters and the camera-from-world transform, until `WorldBegin`.
+    camera: Option<(Params, Ctm, Location)>,
+    film: Option<(Params, Location)>,
+    /// `TransformTimes`.
+    times: [f32; 2],
+    saw_world: bool,
+}
+
+/// A number token.
+fn number(l: &Lexer, t: Token) -> Result<f64, Error> {
+    match t.kind {
+        Kind::Word(w) => w
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| l.error(t.at, format!("expected a finite number, found {w:?}"))),
+        _ => Err(l.error(t.at, "expected a number")),
+    }
+}
+
+impl Importer {
+    fn new(path: &Path, options: PbrtOptions) -> Importer {
+        let mut b = SceneBuilder::new(Location::file(path));
+        // pbrt-v4's defaults where the file is silent: Film "rgb" 1280x720, the zsobol sampler
+        // with 16 samples, a Gaussian filter of radius 1.5, volpath with maxdepth 5
+        b.settings.width = 1280;
+        b.settings.height = 720;
+        b.settings.spp = 16;
+        b.settings.sampler = SamplerKind::Sobol;
+        b.settings.filter = Filter::Gaussian {
+            radius: 1.5,
+            sigma: 0.5,
+        };
+        b.settings.integrator = IntegratorKind::Path;
+        b.settings.max_depth = 5;
+        b.output.file = Some(PathBuf::from("pbrt.exr"));
+        let default_material = MaterialSpec {
+            color: Some(Input::scalar(0.5)),
+            ..MaterialSpec::new(ModelSpec::Diffuse)
+        };
+        let here = Location::file(path);
+        let id = b
+            .material(None, default_material.clone(), &here)
+            .expect("the default material");
+        Importer {
+            b,
+            options,
+            base: path.parent().unwrap_or(Path::new(".")).to_path_buf(),
+            open: Vec::new(),
+            state: State {
+                ctm: Ctm::IDENTITY,
+                active: [true, true],
+                reverse_orientation: false,
+                material: Mat::Anonymous(id, Box::new(default_material)),
+                area_light: None,
+                attributes: HashMap::new(),
+            },
+            saved: Vec::new(),
+            named_coords: HashMap::new(),
+            named_materials: HashMap::new(),
+            interfaces: Default::default(),
+            textures: HashMap::new(),
+            instance: None,
+            instances: HashMap::new(),
+            in_world: false,
+            plys: HashMap::new(),
+            camera: None,
+            film: None,
+            times: [0.0, 1.0],
+            saw_world: false,
+        }
+    }
+
+    /// Something read approximately or ignored: a warning naming the place, or (strict) an error.
+    fn warn(&mut self, at: &Location, message: impl std::fmt::Display) -> Result<(), Error> {
+        if self.options.strict {
+            return Err(at.error(format!("{message} (an error under --strict)")));
+        }
+        self.b.warn(format!("{at}: {message}"));
+        Ok(())
+    }
+
+    /// A path in the file, relative to the main file's folder.
+    fn path(&self, p: &str) -> PathBuf {
+        self.base.join(p)
+    }
+
+    fn file(&mut self, path: &Path, at: Option<&Location>) -> Result<(), Error> {
+        let canonical = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        if let Some(at) = at {
+            if self.open.contains(&canonical) {
+                return Err(at.error(format!(
+                    "Include: {} includes itself (through {})",
+                    path.display(),
+                    self.open
+                        .iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(" -> ")
+                )));
+            }
+            if self.open.len() >= MAX_INCLUDE_DEPTH {
+                return Err(at.error(format!("Include: more than {MAX_INCLUDE_DEPTH} files deep")));
+            }
+        }
+        let text = read_text(path, at)?;
+        self.b.input(path);
+        self.open.push(canonical);
+        let r = self.text(&text, path);
+        self.open.pop();
+        r
+    }
+
+    fn text(&mut self, src: &str, path: &Path) -> Result<(), Error> {
+        let mut l = Lexer::new(Arc::from(path), src);
+        while let Some(t) = l.next()? {
+            let Kind::Word(word) = t.kind else {
+                return Err(l.error(
+                    t.at,
+                    "expected a directive (a word such as Shape or Camera)",
+                ));
+            };
+            let at = l.location(t.at);
+            self.directive(&mut l, word, t, &at)?;
+        }
+        Ok(())
+    }
+
+    /// A quoted string argument.
+    fn string(l: &mut Lexer, what: &str) -> Result<(String, Location), Error> {
+        match l.next()? {
+            Some(Token {
+                kind: Kind::Str(s),
+                at,
+            }) => Ok((lexer::unescape(s), l.location(at))),
+            Some(t) => Err(l.error(t.at, format!("{what}: expected a quoted string"))),
+            None => Err(l.error(
+                l.end(),
+                format!("{what}: the file ends before its argument"),
+            )),
+        }
+    }
+
+    /// `n` numbers, bracketed or not.
+    fn numbers(l: &mut Lexer, n: usize, what: &str) -> Result<Vec<f64>, Error> {
+        let bracket = matches!(
+            l.peek()?,
+            Some(Token {
+                kind: Kind::Open,
+                ..
+            })
+        );
+        if bracket {
+            l.next()?;
+        }
+        let mut v = Vec::with_capacity(n);
+        for _ in 0..n {
+            match l.next()? {
+                Some(t) => v.push(number(l, t).map_err(|e| match e {
+                    Error::Scene { at, message } => {
+                        at.error(format!("{what}: {message} (it takes {n} numbers)"))
+                    }
+                    e => e,
+                })?),
+                None => {
+                    return Err(l.error(
+                        l.end(),
+                        format!("{what}: the file ends after {} of its {n} numbers", v.len()),
+                    ))
+                }
+            }
+        }
+        if bracket {
+            match l.next()? {
+                Some(Token {
+                    kind: Kind::Close, ..
+                }) => {}
+                Some(t) => {
+                    return Err(l.error(t.at, format!("{what}: expected ] after {n} numbers")))
+                }
+                None => return Err(l.error(l.end(), format!("{what}: missing ]"))),
+            }
+        }
+        Ok(v)
+    }
+
+    /// A parameter list: `"type name" value` pairs up to the next directive.
+    fn params(l: &mut Lexer) -> Result<Params, Error> {
+        let mut list = Vec::new();
+        while let Some(Token {
+            kind: Kind::Str(decl),
+            at,
+        }) = l.peek()?
+        {
+            l.next()?;
+            let here = l.location(at);
+            let mut words = decl.split_whitespace();
+            let (Some(ty), Some(name), None) = (words.next(), words.next(), words.next()) else {
+                return Err(here.error(format!(
+                    "expected a parameter \"type name\", found {decl:?}"
+                )));
+            };
+            const TYPES: &[&str] = &[
+                "integer",
+                "float",
+                "point2",
+                "vector2",
+                "point3",
+                "vector3",
+                "normal",
+                "normal3",
+                "point",
+                "vector",
+                "rgb",
+                "color",
+                "spectrum",
+                "blackbody",
+                "bool",
+                "string",
+                "texture",
+            ];
+            if !TYPES.contains(&ty) {
+                return Err(here.error(format!(
+                    "parameter {name:?}: unknown type {ty:?} (known: {})",
+                    TYPES.join(", ")
+                )));
+            }
+            let mut items: Vec<Token> = Vec::new();
+            match l.next()? {
+                Some(Token {
+                    kind: Kind::Open, ..
+                }) => loop {
+                    match l.next()? {
+                        Some(Token {
+                            kind: Kind::Close, ..
+                        }) => break,
+                        Some(Token {
+                            kind: Kind::Open,
+                            at,
+                        }) => return Err(l.error(at, "a [ inside a parameter's values")),
+                        Some(t) => items.push(t),
+                        None => {
+                            return Err(here
+                                .error(format!("parameter {name:?}: the file ends before its ]")))
+                        }
+                    }
+                },
+                Some(
+                    t @ Token {
+                        kind: Kind::Word(_) | Kind::Str(_),
+                        ..
+                    },
+                ) => items.push(t),
+                Some(t) => {
+                    return Err(l.error(t.at, format!("parameter {name:?}: expected a value")))
+                }
+                None => {
+                    return Err(here.error(format!(
+                        "parameter {name:?}: the file ends before its value"
+                    )))
+                }
+            }
+            let values = match ty {
+                "string" | "texture" => Values::Strs(
+                    items
+                        .iter()
+                        .map(|t| match t.kind {
+                            Kind::Str(s) => Ok(lexer::unescape(s)),
+                            _ => Err(l.error(t.at, format!("parameter {name:?}: expected a quoted string"))),
+                        })
+                        .collect::<Result<_, _>>()?,
+                ),
+                "bool" => Values::Bools(
+                    items
+                        .iter()
+                        .map(|t| match t.kind {
+                            Kind::Str("true") | Kind::Word("true") => Ok(true),
+                            Kind::Str("false") | Kind::Word("false") => Ok(false),
+                            _ => Err(l.error(t.at, format!("parameter {name:?}: expected true or false"))),
+                        })
+                        .collect::<Result<_, _>>()?,
+                ),
+                "spectrum" if matches!(items.first().map(|t| t.kind), Some(Kind::Str(_))) => {
+                    Values::Strs(
+                        items
+                            .iter()
+                            .map(|t| match t.kind {
+                                Kind::Str(s) => Ok(lexer::unescape(s)),
+                                _ => Err(l.error(t.at, format!("parameter {name:?}: a spectrum's name, or numbers, not both"))),
+                            })
+                            .collect::<Result<_, _>>()?,
+                    )
+                }
+                _ => Values::Nums(
+                    items
+                        .iter()
+                        .map(|t| {
+                            number(l, *t).map_err(|e| match e {
+                                Error::Scene { at, message } => {
+                                    at.error(format!("parameter \"{ty} {name}\": {message}"))
+                                }
+                                e => e,
+                            })
+                        })
+                        .collect::<Result<_, _>>()?,
+                ),
+            };
+            list.push(Param::new(ty.to_string(), name.to_string(), values, here));
+        }
+        Ok(Params::new(list))
+    }
+
+    /// Applies `m` after the current transform (`CTM = CTM m`) for the active ones.
+    fn concat(&mut self, m: DMat4) {
+        for k in 0..2 {
+            if self.state.active[k] {
+                self.state.ctm.0[k] *= m;
+            }
+        }
+    }
+
+    fn set(&mut self, m: DMat4) {
+        for k in 0..2 {
+            if self.state.active[k] {
+                self.state.ctm.0[k] = m;
+            }
+        }
+    }
+
+    /// A pbrt-v3 file is told so: its names differ from pbrt-v4's in too many places to read.
+    fn v3(at: &Location, what: &str) -> Error {
+        at.error(format!(
+            "{what}: this is pbrt-v3's syntax; raydiant reads pbrt-v4 files (pbrt-v4's `pbrt --upgrade` converts a v3 scene)"
+        ))
+    }
+
+    fn directive(
+        &mut self,
+        l: &mut Lexer,
+        word: &str,
+        t: Token,
+        at: &Location,
+    ) -> Result<(), Error> {
+        let world_only = |s: &Self, name: &str| -> Result<(), Error> {
+            if s.in_world {
+                Ok(())
+            } else {
+                Err(at.error(format!("{name} is only allowed after WorldBegin")))
+            }
+        };
+        let options_only = |s: &Self, name: &str| -> Result<(), Error> {
+            if s.in_world {
+                Err(at.error(format!("{name} is only allowed before WorldBegin")))
+            } else {
+                Ok(())
+            }
+        };
+        match word {
+            "Identity" => self.set(DMat4::IDENTITY),
+            "Translate" => {
+                let v = Self::numbers(l, 3, word)?;
+                self.concat(DMat4::from_translation(DVec3::new(v[0], v[1], v[2])));
+            }
+            "Scale" => {
+                let v = Self::numbers(l, 3, word)?;
+                self.concat(DMat4::from_scale(DVec3::new(v[0], v[1], v[2])));
+            }
+            "Rotate" => {
+                let v = Self::numbers(l, 4, word)?;
+                let axis = DVec3::new(v[1], v[2], v[3]);
+                if axis.length_squared() == 0.0 {
+                    return Err(at.error("Rotate: the axis is zero"));
+                }
+                self.concat(DMat4::from_axis_angle(axis.normalize(), v[0].to_radians()));
+            }
+            "LookAt" => {
+                let v = Self::numbers(l, 9, word)?;
+                let pos = DVec3::new(v[0], v[1], v[2]);
+                let look = DVec3::new(v[3], v[4], v[5]);
+                let up = DVec3::new(v[6], v[7], v[8]);
+                let dir = (look - pos).normalize_or_zero();
+                // pbrt's left-handed camera frame: right = up x dir
+                let right = up.normalize_or_zero().cross(dir).normalize_or_zero();
+                if dir == DVec3::ZERO || right == DVec3::ZERO {
+                    return Err(at.error(
+                        "LookAt: the eye is the look-at point, or up is parallel to the view",
+                    ));
+                }
+                let new_up = dir.cross(right);
+                let world_from_camera = DMat4::from_cols(
+                    right.extend(0.0),
+                    new_up.extend(0.0),
+                    dir.extend(0.0),
+                    pos.extend(1.0),
+                );
+                self.concat(world_from_camera.inverse());
+            }
+            "Transform" | "ConcatTransform" => {
+                let v = Self::numbers(l, 16, word)?;
+                // the sixteen numbers are the matrix column by column
+                let m = DMat4::from_cols_array(&v.try_into().expect("16 numbers"));
+                if word == "Transform" {
+                    self.set(m);
+                } else {
+                    self.concat(m);
+                }
+            }
+            "CoordinateSystem" => {
+                let (name, _) = Self::string(l, word)?;
+                self.named_coords.insert(name, self.state.ctm);
+            }
+            "CoordSysTransform" => {
+                let (name, nat) = Self::string(l, word)?;
+                let Some(c) = self.named_coords.get(&name).copied() else {
+                    return Err(nat.error(format!(
+                        "CoordSysTransform: no coordinate system named {name:?}"
+                    )));
+                };
+                self.state.ctm = c;
+            }
+            "ActiveTransform" => {
+                let Some(t) = l.next()? else {
+                    return Err(l.error(l.end(), "ActiveTransform: the file ends"));
+                };
+                self.state.active = match t.kind {
+                    Kind::Word("StartTime") => [true, false],
+                    Kind::Word("EndTime") => [false, true],
+                    Kind::Word("All") => [true, true],
+                    _ => {
+                        return Err(
+                            l.error(t.at, "ActiveTransform: expected StartTime, EndTime or All")
+                        )
+                    }
+                };
+            }
+            "TransformTimes" => {
+                options_only(self, word)?;
+                let v = Self::numbers(l, 2, word)?;
+                if !(v[0] <= v[1]) {
+                    return Err(at.error("TransformTimes: the end is before the start"));
+                }
+                self.times = [v[0] as f32, v[1] as f32];
+            }
+            "ReverseOrientation" => {
+                self.state.reverse_orientation = !self.state.reverse_orientation
+            }
+            "AttributeBegin" | "TransformBegin" => {
+                if word == "TransformBegin" {
+                    self.warn(at, "TransformBegin is deprecated: AttributeBegin")?;
+                }
+                self.saved.push(Saved {
+                    state: self.state.clone(),
+                    all: word == "AttributeBegin",
+                    at: at.clone(),
+                });
+            }
+            "AttributeEnd" | "TransformEnd" => {
+                let Some(s) = self.saved.pop() else {
+                    return Err(at.error(format!("{word} without a matching begin")));
+                };
+                if s.all != (word == "AttributeEnd") {
+                    return Err(at.error(format!(
+                        "{word} closes the {} at {}",
+                        if s.all {
+                            "AttributeBegin"
+                        } else {
+                            "TransformBegin"
+                        },
+                        s.at
+                    )));
+                }
+                if s.all {
+                    self.state = s.state;
+                } else {
+                    self.state.ctm = s.state.ctm;
+                    self.state.active = s.state.active;
+                }
+            }
+            "Attribute" => {
+                let (target, tat) = Self::string(l, word)?;
+                let p = Self::params(l)?;
+                if !["shape", "light", "material", "medium", "texture"].contains(&target.as_str()) {
+                    return Err(tat.error(format!(
+                        "Attribute: unknown target {target:?} (shape, light, material, medium, texture)"
+                    )));
+                }
+                let mut list: Vec<Param> = self
+                    .state
+                    .attributes
+                    .get(&target)
+                    .map(|a| {
+                        a.iter()
+                            .map(|q| {
+                                Param::new(
+                                    q.ty.clone(),
+                                    q.name.clone(),
+                                    q.values.clone(),
+                                    q.at.clone(),
+                                )
+                            })
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                for q in p.into_list() {
+                    list.retain(|o| o.name != q.name);
+                    list.push(q);
+                }
+                self.state.attributes.insert(target, std::rc::Rc::new(list));
+            }
+            "Include" | "Import" => {
+                let (name, nat) = Self::string(l, word)?;
+                let path = self.path(&name);
+                self.file(&path, Some(&nat))?;
+            }
+            "Option" => {
+                let p = Self::params(l)?;
+                for q in p.into_list() {
+                    self.warn(&q.at, format!("Option \"{} {}\" is ignored", q.ty, q.name))?;
+                }
+            }
+            "ColorSpace" => {
+                let (name, nat) = Self::string(l, word)?;
+                if name != "srgb" {
+                    return Err(nat.error(format!(
+                        "ColorSpace {name:?}: raydiant renders in sRGB's primaries only"
+                    )));
+                }
+            }
+            "Camera" => {
+                options_only(self, word)?;
+                let (kind, kat) = Self::string(l, word)?;
+                let p = Self::params(l)?;
+                if kind != "perspective" {
+                    return Err(kat.error(format!(
+                        "Camera {kind:?}: raydiant has the perspective camera only"
+                    )));
+                }
+                // the current transform is camera-from-world; "camera" names its inverse
+                let c = self.state.ctm;
+                let inv = Ctm([c.0[0].inverse(), c.0[1].inverse()]);
+                self.named_coords.insert("camera".into(), inv);
+                self.camera = Some((p, c, at.clone()));
+            }
+            "Film" => {
+                options_only(self, word)?;
+                let (kind, kat) = Self::string(l, word)?;
+                let p = Self::params(l)?;
+                match kind.as_str() {
+                    "rgb" => {}
+                    "image" => return Err(Self::v3(&kat, "Film \"image\"")),
+                    "gbuffer" | "spectral" => {
+                        self.warn(&kat, format!("Film {kind:?} is read as \"rgb\""))?
+                    }
+                    _ => return Err(kat.error(format!("Film {kind:?}: unknown film"))),
+                }
+                self.film = Some((p, at.clone()));
+            }
+            "Sampler" => {
+                options_only(self, word)?;
+                let (kind, kat) = Self::string(l, word)?;
+                let p = Self::params(l)?;
+                self.sampler(&kind, &kat, &p)?;
+                p.check_used(&format!("Sampler {kind:?}"))?;
+            }
+            "PixelFilter" => {
+                options_only(self, word)?;
+                let (kind, kat) = Self::string(l, word)?;
+                let p = Self::params(l)?;
+                self.filter(&kind, &kat, &p)?;
+                p.check_used(&format!("PixelFilter {kind:?}"))?;
+            }
+            "Integrator" => {
+                options_only(self, word)?;
+                let (kind, kat) = Self::string(l, word)?;
+                let p = Self::params(l)?;
+                self.integrator(&kind, &kat, &p)?;
+                p.check_used(&format!("Integrator {kind:?}"))?;
+            }
+            "Accelerator" => {
+                options_only(self, word)?;
+                Self::string(l, word)?;
+                let p = Self::params(l)?;
+                // raydiant builds its own BVH: the choice changes no pixel
+                for q in p.into_list() {
+                    q.mark_read();
+                }
+            }
+            "WorldBegin" => {
+                options_only(self, word)?;
+                self.in_world = true;
+                self.saw_world = true;
+                self.named_coords.insert("world".into(), Ctm::IDENTITY);
+                self.state.ctm = Ctm::IDENTITY;
+                self.state.active = [true, true];
+            }
+            "WorldEnd" => return Err(Self::v3(at, "WorldEnd")),
+            "MakeNamedMedium" | "MediumInterface" => {
+                // `MediumInterface "" ""` (no medium on either side) is harmless
+                let mut names = Vec::new();
+                while let Some(Token {
+                    kind: Kind::Str(_), ..
+                }) = l.peek()?
+                {
+                    if word == "MakeNamedMedium" && names.len() == 1 {
+                        break;
+                    }
+                    names.push(Self::string(l, word)?.0);
+                }
+                if word == "MakeNamedMedium" {
+                    Self::params(l)?;
+                }
+                if word == "MakeNamedMedium" || names.iter().any(|n| !n.is_empty()) {
+                    return Err(
+                        at.error(format!("{word}: participating media are not supported yet"))
+                    );
+                }
+            }
+            "MakeNamedMaterial" => {
+                world_only(self, word)?;
+                let (name, nat) = Self::string(l, word)?;
+                let p = Self::params(l)?;
+                let Some(kind) = p.string("type")? else {
+                    return Err(
+                        nat.error(format!("MakeNamedMaterial {name:?}: needs \"string type\""))
+                    );
+                };
+                let p = p.with_defaults(self.attr("material"));
+                let spec = self.material(&kind, &p, &nat)?;
+                p.check_used(&format!("material {name:?} ({kind:?})"))?;
+                match spec {
+                    None => {
+                        // an interface: shapes that name it are not surfaces
+                        self.named_materials.insert(
+                            name.clone(),
+                            (MaterialSpec::new(ModelSpec::Classic), nat.clone()),
+                        );
+                        self.interfaces.insert(name);
+                    }
+                    Some(spec) => {
+                        if self.named_materials.contains_key(&name) {
+                            return Err(
+                                nat.error(format!("MakeNamedMaterial: {name:?} is defined twice"))
+                            );
+                        }
+                        self.b.material(Some(&name), spec.clone(), &nat)?;
+                        self.named_materials.insert(name, (spec, nat));
+                    }
+                }
+            }
+            "NamedMaterial" => {
+                world_only(self, word)?;
+                let (name, nat) = Self::string(l, word)?;
+                self.state.material = if self.interfaces.contains(&name) {
+                    Mat::Interface
+                } else {
+                    Mat::Named(name, nat)
+                };
+            }
+            "Material" => {
+                world_only(self, word)?;
+                let (kind, kat) = Self::string(l, word)?;
+                let p = Self::params(l)?.with_defaults(self.attr("material"));
+                let spec = self.material(&kind, &p, &kat)?;
+                p.check_used(&format!("Material {kind:?}"))?;
+                self.state.material = match spec {
+                    None => Mat::Interface,
+                    Some(spec) => {
+                        let id = self.b.material(None, spec.clone(), &kat)?;
+                        Mat::Anonymous(id, Box::new(spec))
+                    }
+                };
+            }
+            "Texture" => {
+                world_only(self, word)?;
+                let (name, nat) = Self::string(l, word)?;
+                let (kind, _) = Self::string(l, word)?;
+                let (class, cat) = Self::string(l, word)?;
+                let p = Self::params(l)?.with_defaults(self.attr("texture"));
+                let float = match kind.as_str() {
+                    "float" => true,
+                    "spectrum" | "color" => false,
+                    _ => {
+                        return Err(nat.error(format!(
+                            "Texture {name:?}: type {kind:?} must be \"float\" or \"spectrum\""
+                        )))
+                    }
+                };
+                let tex = self.texture(&class, float, &p, &cat)?;
+                p.check_used(&format!("texture {name:?} ({class:?})"))?;
+                self.textures.insert((name, float), tex);
+            }
+            "LightSource" => {
+                world_only(self, word)?;
+                let (kind, kat) = Self::string(l, word)?;
+                let p = Self::params(l)?.with_defaults(self.attr("light"));
+                self.light(&kind, &p, &kat)?;
+                p.check_used(&format!("LightSource {kind:?}"))?;
+            }
+            "AreaLightSource" => {
+                world_only(self, word)?;
+                let (kind, kat) = Self::string(l, word)?;
+                let p = Self::params(l)?.with_defaults(self.attr("light"));
+                match kind.as_str() {
+                    "diffuse" => {}
+                    "area" => return Err(Self::v3(&kat, "AreaLightSource \"area\"")),
+                    _ => {
+                        return Err(kat.error(format!(
+                            "AreaLightSource {kind:?}: only \"diffuse\" area lights exist"
+                        )))
+                    }
+                }
+                if p.has("filename") {
+                    return Err(p
+                        .at("filename")
+                        .unwrap_or(kat.clone())
+                        .error("AreaLightSource: an image on an area light is not supported yet"));
+                }
+                let l_rgb = self.light_color(&p, "L", &kat)?.unwrap_or(Color::ONE);
+                let scale = p.float("scale", 1.0)?;
+                let two_sided = p.bool("twosided", false)?;
+                if let Some(at) = p.at("power") {
+                    return Err(at.error(
+                        "AreaLightSource: \"power\" is not supported yet (give L and scale)",
+                    ));
+                }
+                p.check_used("AreaLightSource \"diffuse\"")?;
+                self.state.area_light = Some((l_rgb * scale, two_sided, kat));
+            }
+            "Shape" => {
+                world_only(self, word)?;
+                let (kind, kat) = Self::string(l, word)?;
+                let p = Self::params(l)?.with_defaults(self.attr("shape"));
+                self.shape(&kind, &p, &kat)?;
+                p.check_used(&format!("Shape {kind:?}"))?;
+            }
+            "ObjectBegin" => {
+                world_only(self, word)?;
+                let (name, nat) = Self::string(l, word)?;
+                if let Some((open, _, oat)) = &self.instance {
+                    return Err(nat.error(format!(
+                        "ObjectBegin {name:?} inside ObjectBegin {open:?} (at {oat})"
+                    )));
+                }
+                self.saved.push(Saved {
+                    state: self.state.clone(),
+                    all: true,
+                    at: at.clone(),
+                });
+                self.instance = Some((name, Vec::new(), nat));
+            }
+            "ObjectEnd" => {
+                let Some((name, shapes, nat)) = self.instance.take() else {
+                    return Err(at.error("ObjectEnd without ObjectBegin"));
+                };
+                if let Some(s) = self.saved.pop() {
+                    self.state = s.state;
+                }
+                if self.instances.insert(name.clone(), shapes).is_some() {
+                    return Err(nat.error(format!("ObjectBegin: {name:?} is defined twice")));
+                }
+            }
+            "ObjectInstance" => {
+                world_only(self, word)?;
+                let (name, nat) = Self::string(l, word)?;
+                let Some(shapes) = self.instances.get(&name).cloned() else {
+                    return Err(nat.error(format!(
+                        "ObjectInstance: no object named {name:?} (ObjectBegin defines one)"
+                    )));
+                };
+                let ctm = self.state.ctm;
+                for s in shapes {
+                    let placed = Ctm([ctm.0[0] * s.ctm.0[0], ctm.0[1] * s.ctm.0[1]]);
+                    self.place(s.geometry, s.material, placed, &nat)?;
+                }
+            }
+            _ => return Err(l.error(t.at, format!("unknown directive {word:?}"))),
+        }
+        Ok(())
+    }
+
+    fn attr(&self, target: &str) -> &[Param] {
+        self.state
+            .attributes
+            .get(target)
+            .map_or(&[][..], |a| &a[..])
+    }
+
+    fn sampler(&mut self, kind: &str, at: &Location, p: &Params) -> Result<(), Error> {
+        let s = &mut self.b.settings;
+        s.sampler = match kind {
+            "halton" | "sobol" | "zsobol" | "paddedsobol" | "pmj02bn" => SamplerKind::Sobol,
+            "stratified" => SamplerKind::Stratified,
+            "independent" => SamplerKind::Independent,
+            _ => return Err(at.error(format!("Sampler {kind:?}: unknown sampler"))),
+        };
+        if kind == "stratified" {
+            let (x, y) = (p.int("xsamples", 4)?, p.int("ysamples", 4)?);
+            p.ignore("jitter");
+            s.spp = count(x * y, at, "xsamples x ysamples")?;
+        } else {
+            s.spp = count(p.int("pixelsamples", 16)?, at, "pixelsamples")?;
+        }
+        s.seed = p.int("seed", 0)?.max(0) as u64;
+        p.ignore("randomization");
+        Ok(())
+    }
+
+    fn filter(&mut self, kind: &str, at: &Location, p: &Params) -> Result<(), Error> {
+        let (default, name) = match kind {
+            "box" => (0.5, "box"),
+            "triangle" => (2.0, "triangle"),
+            "gaussian" => (1.5, "gaussian"),
+            "mitchell" => (2.0, "mitchell"),
+            "lanczos" | "sinc" => {
+                return Err(at.error(format!("PixelFilter {kind:?} is not supported yet")))
+            }
+            _ => return Err(at.error(format!("PixelFilter {kind:?}: unknown filter"))),
+        };
+        let (x, y) = (p.float("xradius", default)?, p.float("yradius", default)?);
+        if x != y {
+            self.warn(
+                at,
+                format!("PixelFilter {name}: xradius {x} and yradius {y} differ; raydiant's filters are round: {}", x.max(y)),
+            )?;
+        }
+        let radius = x.max(y);
+        if !(radius > 0.0 && radius <= crate::render::MAX_FILTER_RADIUS) {
+            return Err(at.error(format!(
+                "PixelFilter: radius {radius} must be above 0 and at most {}",
+                crate::render::MAX_FILTER_RADIUS
+            )));
+        }
+        self.b.settings.filter = match kind {
+            "box" => Filter::Box { radius },
+            "triangle" => Filter::Tent { radius },
+            "gaussian" => Filter::Gaussian {
+                radius,
+                sigma: p.float("sigma", 0.5)?,
+            },
+            _ => Filter::Mitchell {
+                radius,
+                b: p.float("B", 1.0 / 3.0)?,
+                c: p.float("C", 1.0 / 3.0)?,
+            },
+        };
+        Ok(())
+    }
+
+    fn integrator(&mut self, kind: &str, at: &Location, p: &Params) -> Result<(), Error> {
+        match kind {
+            "path" => {}
+            "volpath" => self.warn(
+                at,
+                "Integrator \"volpath\": raydiant has no media, so it is the path tracer",
+            )?,
+            "bdpt" | "sppm" | "lighttracer" | "mlt" => self.warn(
+                at,
+                format!("Integrator {kind:?}: raydiant has no such integrator yet; the path tracer renders the same image, with its own noise"),
+            )?,
+            _ => {
+                return Err(at.error(format!(
+                    "Integrator {kind:?}: not supported (path, volpath, bdpt, sppm, lighttracer, mlt are read)"
+                )))
+            }
+        }
+        self.b.settings.integrator = IntegratorKind::Path;
+        // pbrt-v4's maxdepth counts bounces as raydiant's max_depth counts segments past the
+        // camera ray's: 1 is direct lighting in both
+        let d = p.int("maxdepth", 5)?;
+        if d < 1 || d > crate::render::MAX_DEPTH as i64 {
+            return Err(p.at("maxdepth").unwrap_or(at.clone()).error(format!(
+                "maxdepth {d}: raydiant renders depths 1 to {}",
+                crate::render::MAX_DEPTH
+            )));
+        }
+        self.b.settings.max_depth = d as u32;
+        if p.bool("regularize", false)? {
+            self.warn(at, "\"regularize\" is not supported: ignored")?;
+        }
+        for k in [
+            "lightsampler",
+            "visualizeweights",
+            "visualizestrategies",
+            "photonsperiteration",
+            "radius",
+            "seed",
+            "iterations",
+            "bootstrapsamples",
+            "chains",
+            "mutationsperpixel",
+            "largestepprobability",
+            "sigma",
+        ] {
+            if p.has(k) && !matches!(k, "lightsampler") {
+                self.warn(
+                    &p.at(k).unwrap_or(at.clone()),
+                    format!("\"{k}\" is for pbrt's {kind}: ignored"),
+                )?;
+            }
+            p.ignore(k);
+        }
+        Ok(())
+    }
+
+    /// The camera and film, at the end of the file (the film's resolution decides the screen
+    /// window).
+    fn setup_camera(&mut self) -> Result<(), Error> {
+        let (w, h) = match self.film.take() {
+            None => (1280, 720),
+            Some((p, at)) => {
+                let w = p.int("xresolution", 1280)?;
+                let h = p.int("yresolution", 720)?;
+                if w < 1 || h < 1 || (w as u64 * h as u64) > crate::render::MAX_PIXELS {
+                    return Err(at.error(format!(
+                        "Film: resolution {w}x{h} is out of range (at most {} pixels)",
+                        crate::render::MAX_PIXELS
+                    )));
+                }
+                if let Some(f) = p.string("filename")? {
+                    self.b.output.file = Some(PathBuf::from(f));
+                }
+                if p.has("cropwindow") || p.has("pixelbounds") {
+                    return Err(p
+                        .at("cropwindow")
+                        .or(p.at("pixelbounds"))
+                        .unwrap_or(at.clone())
+                        .error("Film: cropwindow and pixelbounds are not supported yet"));
+                }
+                for k in ["iso", "exposuretime", "whitebalance", "sensor"] {
+                    if p.has(k) {
+                        return Err(p.at(k).unwrap_or(at.clone()).error(format!(
+                            "Film: \"{k}\" (a camera sensor) is not supported yet"
+                        )));
+                    }
+                }
+                for k in ["diagonal", "savefp16", "maxcomponentvalue", "writefp16"] {
+                    p.ignore(k);
+                }
+                p.check_used("Film \"rgb\"")?;
+                (w as u32, h as u32)
+            }
+        };
+        self.b.settings.width = w;
+        self.b.settings.height = h;
+        let (p, ctm, at) = match self.camera.take() {
+            Some(c) => c,
+            None => (Params::default(), Ctm::IDENTITY, Location::file(&self.base)),
+        };
+        let frame = |m: DMat4| -> Result<(Vec3, Vec3, Vec3, Vec3), Error> {
+            let inv = m.inverse();
+            if !inv.is_finite() {
+                return Err(at.error("Camera: the camera transform cannot be inverted"));
+            }
+            let point = |v: DVec4| {
+                let q = inv * v;
+                Vec3::new(q.x as f32, q.y as f32, q.z as f32)
+            };
+            let pos = point(DVec4::new(0.0, 0.0, 0.0, 1.0));
+            let dir = |v: DVec4| point(v).normalize_or_zero();
+            Ok((pos, dir(DVec4::X), dir(DVec4::Y), dir(DVec4::Z)))
+        };
+        let (pos, right, up, forward) = frame(ctm.0[0])?;
+        if right == Vec3::ZERO || up == Vec3::ZERO || forward == Vec3::ZERO {
+            return Err(at.error("Camera: the camera transform flattens space"));
+        }
+        let fov = p.float("fov", 90.0)?;
+        let mut cam = Camera::look_at(pos, pos + forward, up, fov)
+            .map_err(|e| at.error(format!("Camera: {e}")))?;
+        // pbrt's camera frame may be left-handed (its x is `up x forward`, raydiant's is
+        // `forward x up`): such a frame shows the image mirrored, which a screen window running
+        // from right to left says exactly
+        let mirrored = cam.right.dot(right) < 0.0;
+        let aspect = p.float("frameaspectratio", w as f32 / h as f32)?;
+        let mut window = match p.floats("screenwindow")? {
+            Some(v) if v.len() == 4 => [v[0], v[1], v[2], v[3]],
+            Some(_) => {
+                return Err(p
+                    .at("screenwindow")
+                    .unwrap_or(at.clone())
+                    .error("screenwindow takes four numbers"))
+            }
+            // fov spans the shorter side
+            None if aspect > 1.0 => [-aspect, aspect, -1.0, 1.0],
+            None => [-1.0, 1.0, -1.0 / aspect, 1.0 / aspect],
+        };
+        if mirrored {
+            window = [-window[0], -window[1], window[2], window[3]];
+        }
+        cam.screen_window = Some(window);
+        cam.lens_radius = p.float("lensradius", 0.0)?;
+        cam.focus_distance = p.float("focaldistance", 1e6)?;
+        let (open, close) = (p.float("shutteropen", 0.0)?, p.float("shutterclose", 1.0)?);
+        if close < open {
+            return Err(at.error("Camera: the shutter closes before it opens"));
+        }
+        cam.shutter = [open, close];
+        if ctm.moves() {
+            let (p1, _, u1, f1) = frame(ctm.0[1])?;
+            cam = cam
+                .moving_to(p1, p1 + f1, u1)
+                .map_err(|e| at.error(format!("Camera at the shutter's close: {e}")))?;
+        }
+        p.ignore("lensradius");
+        p.check_used("Camera \"perspective\"")?;
+        self.b.camera = Some(cam);
+        Ok(())
+    }
+
+    fn finish(mut self) -> Result<Scene, Error> {
+        if let Some(s) = self.saved.last() {
+            return Err(s.at.error("AttributeBegin without AttributeEnd"));
+        }
+        if let Some((name, _, at)) = &self.instance {
+            return Err(at.error(format!("ObjectBegin {name:?} without ObjectEnd")));
+        }
+        if !self.saw_world {
+            return Err(Location::file(&self.base).error("the file has no WorldBegin"));
+        }
+        self.setup_camera()?;
+        self.b.build()
+    }
+
+    /// A light's colour parameter: an RGB as it is; a spectrum or black body at luminance 1
+    /// (pbrt-v4's normalisation of light spectra).
+    fn light_color(
+        &mut self,
+        p: &Params,
+        name: &str,
+        at: &Location,
+    ) -> Result<Option<Color>, Error> {
+        let Some(s) = p.spectral(name, false)? else {
+            return Ok(None);
+        };
+        let here = p.at(name).unwrap_or(at.clone());
+        let rgb = match s {
+            Spectral::Rgb(c) => c,
+            Spectral::Blackbody(t) => {
+                if !(t > 0.0) {
+                    return Err(here.error(format!("blackbody: temperature {t} must be above 0 K")));
+                }
+                spectrum::emission_rgb(|l| spectrum::blackbody(l, t))
+                    .ok_or_else(|| here.error("blackbody: no visible light"))?
+            }
+            Spectral::Samples(v) => {
+                check_pairs(&v, &here)?;
+                spectrum::emission_rgb(spectrum::piecewise(&v))
+                    .ok_or_else(|| here.error("spectrum: no visible light"))?
+            }
+            Spectral::Named(n) => {
+                return Err(here.error(format!(
+                    "spectrum {n:?}: named spectra are not supported yet"
+                )))
+            }
+            Spectral::Constant(c) => [c; 3],
+            Spectral::Texture(_) => return Err(here.error("a light's colour cannot be a texture")),
+        };
+        let c = Color::from(rgb);
+        if !c.is_finite() || c.min_element() < 0.0 {
+            return Err(here.error(format!("{name}: {rgb:?} must be finite and not negative")));
+        }
+        Ok(Some(c))
+    }
+
+    /// A material parameter that is a colour (reflectance), value or texture.
+    fn color_input(
+        &mut self,
+        p: &Params,
+        name: &str,
+        at: &Location,
+    ) -> Result<Option<Input>, Error> {
+        let Some(s) = p.spectral(name, true)? else {
+            return Ok(None);
+        };
+        let here = p.at(name).unwrap_or(at.clone());
+        Ok(Some(match s {
+            Spectral::Rgb(c) => Input::Value(Color::from(c)),
+            Spectral::Constant(c) => Input::scalar(c),
+            Spectral::Samples(v) => {
+                check_pairs(&v, &here)?;
+                Input::Value(Color::from(spectrum::mean_rgb(spectrum::piecewise(&v))))
+            }
+            Spectral::Named(n) => {
+                return Err(here.error(format!(
+                    "spectrum {n:?}: named spectra are not supported yet"
+                )))
+            }
+            Spectral::Blackbody(_) => {
+                return Err(here.error("a black body is a light's colour, not a surface's"))
+            }
+            Spectral::Texture(t) => self.texture_input(&t, false, &here)?,
+        }))
+    }
+
+    /// A scalar material parameter, value or texture.
+    fn float_input(&mut self, p: &Params, name: &str) -> Result<Option<Input>, Error> {
+        let Some(q) = p.get(name, &["float", "texture"])? else {
+            return Ok(None);
+        };
+        let at = q.at.clone();
+        match (&q.values, q.ty.as_str()) {
+            (Values::Strs(s), "texture") if s.len() == 1 => {
+                let t = s[0].clone();
+                Ok(Some(self.texture_input(&t, true, &at)?))
+            }
+            (Values::Nums(v), "float") if v.len() == 1 => Ok(Some(Input::scalar(v[0] as f32))),
+            _ => Err(q.error("expects one value")),
+        }
+    }
+
+    fn texture_input(&mut self, name: &str, float: bool, at: &Location) -> Result<Input, Error> {
+        // pbrt keeps float and spectrum textures apart; a spectrum texture may stand for a float
+        let t = self
+            .textures
+            .get(&(name.to_string(), float))
+            .or_else(|| self.textures.get(&(name.to_string(), !float)))
+            .cloned();
+        match t {
+            Some(Tex::Value(c)) => Ok(Input::Value(c)),
+            Some(Tex::Made(id)) => Ok(Input::Texture(TextureRef::Id(id))),
+            None => Err(at.error(format!("no texture named {name:?}"))),
+        }
+    }
+
+    fn texture(
+        &mut self,
+        class: &str,
+        float: bool,
+        p: &Params,
+        at: &Location,
+    ) -> Result<Tex, Error> {
+        let value = |s: &mut Self, name: &str, default: f32| -> Result<Color, Error> {
+            let i = if float {
+                s.float_input(p, name)?
+            } else {
+                s.color_input(p, name, at)?
+            };
+            match i {
+                None => Ok(Color::splat(default)),
+                Some(Input::Value(c)) => Ok(c),
+                Some(Input::Texture(_)) => Err(p
+                    .at(name)
+                    .unwrap_or(at.clone())
+                    .error("a texture of textures is not supported yet: give a value")),
+            }
+        };
+        if let Some(m) = p.string("mapping")? {
+            if m != "uv" {
+                return Err(p.at("mapping").unwrap_or(at.clone()).error(format!(
+                    "texture mapping {m:?}: only \"uv\" is supported yet"
+                )));
+            }
+        }
+        let (su, sv) = (p.float("uscale", 1.0)?, p.float("vscale", 1.0)?);
+        if p.float("udelta", 0.0)? != 0.0 || p.float("vdelta", 0.0)? != 0.0 {
+            return Err(at.error("texture: udelta and vdelta are not supported yet"));
+        }
+        match class {
+            "constant" => Ok(Tex::Value(value(self, "value", 1.0)?)),
+            "scale" => {
+                let a = value(self, "tex", 1.0)?;
+                let s = value(self, "scale", 1.0)?;
+                Ok(Tex::Value(a * s))
+            }
+            "mix" => {
+                let a = value(self, "tex1", 0.0)?;
+                let b2 = value(self, "tex2", 1.0)?;
+                let t = match self.float_input(p, "amount")? {
+                    None => 0.5,
+                    Some(Input::Value(c)) => c.x,
+                    Some(_) => {
+                        return Err(
+                            at.error("texture \"mix\": a textured amount is not supported yet")
+                        )
+                    }
+                };
+                Ok(Tex::Value(a * (1.0 - t) + b2 * t))
+            }
+            "checkerboard" => {
+                if p.int("dimension", 2)? != 2 {
+                    return Err(at.error("checkerboard: only 2D checkerboards are supported yet"));
+                }
+                if su != sv {
+                    return Err(at.error(format!(
+                        "checkerboard: uscale {su} and vscale {sv} differ; raydiant's checker has one scale"
+                    )));
+                }
+                let even = value(self, "tex1", 1.0)?;
+                let odd = value(self, "tex2", 0.0)?;
+                let id = self.b.texture(
+                    None,
+                    TextureSpec::Checker {
+                        even,
+                        odd,
+                        scale: su,
+                    },
+                    at,
+                )?;
+                Ok(Tex::Made(id))
+            }
+            "imagemap" => {
+                let Some(f) = p.string("filename")? else {
+                    return Err(at.error("imagemap: needs \"string filename\""));
+                };
+                let file = self.path(&f);
+                let ext = crate::image_io::extension(&file);
+                if !matches!(ext.as_deref(), Some("png" | "jpg" | "jpeg" | "exr" | "hdr")) {
+                    return Err(p.at("filename").unwrap_or(at.clone()).error(format!(
+                        "imagemap {f:?}: raydiant reads PNG, JPEG, EXR and HDR images (not TGA or PFM yet)"
+                    )));
+                }
+                if p.float("scale", 1.0)? != 1.0 || p.bool("invert", false)? {
+                    return Err(at.error("imagemap: scale and invert are not supported yet"));
+                }
+                if let Some(e) = p.string("encoding")? {
+                    let expected = if float { "linear" } else { "sRGB" };
+                    let eight_bit = matches!(ext.as_deref(), Some("png" | "jpg" | "jpeg"));
+                    if eight_bit && e != expected {
+                        return Err(p.at("encoding").unwrap_or(at.clone()).error(format!(
+                            "imagemap: encoding {e:?}: raydiant reads an 8-bit {} texture as {expected}",
+                            if float { "float" } else { "colour" }
+                        )));
+                    }
+                }
+                for k in ["filter", "maxanisotropy", "wrap"] {
+                    p.ignore(k);
+                }
+                let id = self.b.texture(
+                    None,
+                    TextureSpec::Image {
+                        file,
+                        scale: Vec2::new(su, sv),
+                    },
+                    &p.at("filename").unwrap_or(at.clone()),
+                )?;
+                Ok(Tex::Made(id))
+            }
+            _ => Err(at.error(format!("texture {class:?} is not supported yet"))),
+        }
+    }
+
+    /// The builder's roughness for pbrt's `roughness` (or `uroughness`/`vroughness`): pbrt's
+    /// GGX alpha is `sqrt(r)` with `remaproughness` (the default), `r` without; raydiant's is
+    /// the square of its roughness.
+    fn roughness(&mut self, p: &Params, at: &Location) -> Result<Input, Error> {
+        let remap = p.bool("remaproughness", true)?;
+        let u = self.float_input(p, "uroughness")?;
+        let v = self.float_input(p, "vroughness")?;
+        let r = self.float_input(p, "roughness")?;
+        let value = |i: &Option<Input>| match i {
+            Some(Input::Value(c)) => Ok(Some(c.x)),
+            Some(Input::Texture(_)) => Err(at.error("a textured roughness is not supported yet")),
+            None => Ok(None),
+        };
+        let (u, v, r) = (value(&u)?, value(&v)?, value(&r)?);
+        let (au, av) = match (u, v, r) {
+            (Some(u), Some(v), _) => (u, v),
+            (Some(u), None, _) => (u, r.unwrap_or(0.0)),
+            (None, Some(v), _) => (r.unwrap_or(0.0), v),
+            (None, None, r) => (r.unwrap_or(0.0), r.unwrap_or(0.0)),
+        };
+        let alpha = |x: f32| if remap { x.max(0.0).sqrt() } else { x.max(0.0) };
+        let (au, av) = (alpha(au), alpha(av));
+        if (au - av).abs() > 1e-6 * au.max(av) {
+            self.warn(
+                at,
+                format!("anisotropic roughness (alpha {au} and {av}): raydiant's microfacets are isotropic, alpha {}", (au * av).sqrt()),
+            )?;
+        }
+        Ok(Input::scalar((au * av).sqrt().sqrt().min(1.0)))
+    }
+
+    /// A spectrum or RGB per channel (eta, k): the mean under each channel's matching function.
+    fn channels(&mut self, p: &Params, name: &str, at: &Location) -> Result<Option<Color>, Error> {
+        let Some(s) = p.spectral(name, true)? else {
+            return Ok(None);
+        };
+        let here = p.at(name).unwrap_or(at.clone());
+        Ok(Some(match s {
+            Spectral::Rgb(c) => Color::from(c),
+            Spectral::Constant(c) => Color::splat(c),
+            Spectral::Samples(v) => {
+                check_pairs(&v, &here)?;
+                Color::from(spectrum::mean_rgb(spectrum::piecewise(&v)))
+            }
+            Spectral::Named(n) => {
+                return Err(here.error(format!(
+                    "spectrum {n:?}: named spectra are not supported yet"
+                )))
+            }
+            _ => return Err(here.error(format!("\"{name}\" must be a value or a spectrum"))),
+        }))
+    }
+
+    /// A pbrt material as the builder's (`None`: an interface, no surface).
+    fn material(
+        &mut self,
+        kind: &str,
+        p: &Params,
+        at: &Location,
+    ) -> Result<Option<MaterialSpec>, Error> {
+        p.ignore("type");
+        if let Some(d) = p.at("displacement") {
+            p.ignore("displacement");
+            self.warn(&d, "displacement is not supported: ignored")?;
+        }
+        let normal_map = match p.string("normalmap")? {
+            None => None,
+            Some(f) => {
+                let here = p.at("normalmap").unwrap_or(at.clone());
+                let id = self.b.texture(
+                    None,
+                    TextureSpec::Image {
+                        file: self.path(&f),
+                        scale: Vec2::ONE,
+                    },
+                    &here,
+                )?;
+                Some(TextureRef::Id(id))
+            }
+        };
+        let mut spec = match kind {
+            "interface" | "" | "none" => return Ok(None),
+            "diffuse" => MaterialSpec {
+                color: Some(
+                    self.color_input(p, "reflectance", at)?
+                        .unwrap_or(Input::scalar(0.5)),
+                ),
+                ..MaterialSpec::new(ModelSpec::Diffuse)
+            },
+            "coateddiffuse" => {
+                let mut s = MaterialSpec {
+                    color: Some(
+                        self.color_input(p, "reflectance", at)?
+                            .unwrap_or(Input::scalar(0.5)),
+                    ),
+                    roughness: self.roughness(p, at)?,
+                    ..MaterialSpec::new(ModelSpec::Plastic)
+                };
+                s.classic.ior = self.eta(p, at)?;
+                if let Some(Input::Value(a)) = self.color_input(p, "albedo", at)? {
+                    if a != Color::ZERO {
+                        return Err(p.at("albedo").unwrap_or(at.clone()).error(
+                            "coateddiffuse: an absorbing coat (albedo) is not supported yet",
+                        ));
+                    }
+                }
+                for k in ["thickness", "g", "maxdepth", "nsamples"] {
+                    p.ignore(k);
+                }
+                s
+            }
+            "conductor" => {
+                let metal = match self.color_input(p, "reflectance", at)? {
+                    // pbrt's artist's conductor: eta 1 and k from the reflectance, so that
+                    // normal incidence reflects it
+                    Some(Input::Value(r)) => {
+                        let r = r.clamp(Color::ZERO, Color::splat(0.9999));
+                        Metal {
+                            eta: Color::ONE,
+                            k: (r * 4.0 / (Color::ONE - r)).powf(0.5),
+                        }
+                    }
+                    Some(Input::Texture(_)) => {
+                        return Err(
+                            at.error("conductor: a textured reflectance is not supported yet")
+                        )
+                    }
+                    None => {
+                        let eta = self.channels(p, "eta", at)?;
+                        let k = self.channels(p, "k", at)?;
+                        match (eta, k) {
+                            (Some(eta), Some(k)) => Metal { eta, k },
+                            (None, None) => {
+                                // pbrt-v4's default, copper ("metal-Cu-eta", "metal-Cu-k"),
+                                // as raydiant's RGB copper
+                                self.warn(at, "conductor: pbrt's default copper is read as raydiant's RGB copper")?;
+                                Metal::preset("copper").expect("a preset")
+                            }
+                            _ => return Err(at.error("conductor: give both eta and k")),
+                        }
+                    }
+                };
+                MaterialSpec {
+                    roughness: self.roughness(p, at)?,
+                    ..MaterialSpec::new(ModelSpec::Conductor(metal))
+                }
+            }
+            "dielectric" => {
+                let mut s = MaterialSpec {
+                    roughness: self.roughness(p, at)?,
+                    ..MaterialSpec::new(ModelSpec::Dielectric)
+                };
+                s.classic.ior = self.eta(p, at)?;
+                s.classic.tir = TotalInternalReflection::Reflect;
+                s
+            }
+            "mix" => {
+                let Some(names) = p.strings_of("materials", &["string"])? else {
+                    return Err(at.error("mix: needs \"string materials\" [ a b ]"));
+                };
+                let here = p.at("materials").unwrap_or(at.clone());
+                if names.len() != 2 {
+                    return Err(
+                        here.error(format!("mix: needs two materials, found {}", names.len()))
+                    );
+                }
+                let r = |n: &str| MaterialRef::Name(n.to_string(), here.clone());
+                let weight = self.float_input(p, "amount")?.unwrap_or(Input::scalar(0.5));
+                MaterialSpec::new(ModelSpec::Blend {
+                    a: r(&names[0]),
+                    b: r(&names[1]),
+                    weight,
+                })
+            }
+            "matte" | "plastic" | "uber" | "substrate" | "translucent" | "metal" | "mirror"
+            | "glass" | "fourier" | "kdsubsurface" | "disney" => {
+                return Err(Self::v3(at, &format!("Material {kind:?}")))
+            }
+            "thindielectric"
+            | "coatedconductor"
+            | "diffusetransmission"
+            | "hair"
+            | "measured"
+            | "subsurface" => {
+                return Err(at.error(format!("material {kind:?} is not supported yet")))
+            }
+            _ => return Err(at.error(format!("unknown material {kind:?}"))),
+        };
+        spec.normal_map = normal_map;
+        Ok(Some(spec))
+    }
+
+    /// A dielectric's `eta` (a number, or a spectrum reduced to its mean under green).
+    fn eta(&mut self, p: &Params, at: &Location) -> Result<f32, Error> {
+        let eta = match self.channels(p, "eta", at)? {
+            None => 1.5,
+            Some(c) => {
+                if (c.x - c.z).abs() > 1e-4 {
+                    self.warn(
+                        at,
+                        format!("eta varies with wavelength ({c:?}): raydiant has no dispersion, eta {}", c.y),
+                    )?;
+                }
+                c.y
+            }
+        };
+        if !(eta > 0.0 && eta.is_finite()) {
+            return Err(p
+                .at("eta")
+                .unwrap_or(at.clone())
+                .error(format!("eta {eta} must be positive")));
+        }
+        Ok(eta)
+    }
+
+    fn light(&mut self, kind: &str, p: &Params, at: &Location) -> Result<(), Error> {
+        let scale = p.float("scale", 1.0)?;
+        if p.has("power") || p.has("illuminance") {
+            return Err(at.error(format!(
+                "LightSource {kind:?}: \"power\" and \"illuminance\" are not supported yet (give the light's colour and scale)"
+            )));
+        }
+        let ctm = self.state.ctm;
+        if ctm.moves() {
+            self.warn(
+                at,
+                "a moving light is placed where it is at the shutter's open",
+            )?;
+        }
+        let m = ctm.0[0];
+        let point = |v: [f32; 3]| {
+            let q = m * DVec4::new(v[0] as f64, v[1] as f64, v[2] as f64, 1.0);
+            Vec3::new((q.x / q.w) as f32, (q.y / q.w) as f32, (q.z / q.w) as f32)
+        };
+        let vector = |v: Vec3| {
+            let q = m * DVec4::new(v.x as f64, v.y as f64, v.z as f64, 0.0);
+            Vec3::new(q.x as f32, q.y as f32, q.z as f32)
+        };
+        let spec = match kind {
+            "point" => {
+                let i = self.light_color(p, "I", at)?.unwrap_or(Color::ONE);
+                LightSpec::Point {
+                    position: point(p.point("from", [0.0; 3])?),
+                    intensity: i * scale,
+                    falloff: crate::light::Falloff::InverseSquare,
+                    body: None,
+                }
+            }
+            "spot" => {
+                let i = self.light_color(p, "I", at)?.unwrap_or(Color::ONE);
+                let from = p.point("from", [0.0; 3])?;
+                let to = p.point("to", [0.0, 0.0, 1.0])?;
+                let angle = p.float("coneangle", 30.0)?;
+                let delta = p.float("conedelta", 5.0)?;
+                LightSpec::Spot {
+                    position: point(from),
+                    look_at: point(to),
+                    intensity: i * scale,
+                    falloff: crate::light::Falloff::InverseSquare,
+                    angle,
+                    soft_edge: delta.min(angle),
+                }
+            }
+            "distant" => {
+                let l = self.light_color(p, "L", at)?.unwrap_or(Color::ONE);
+                let from = Vec3::from(p.point("from", [0.0; 3])?);
+                let to = Vec3::from(p.point("to", [0.0, 0.0, 1.0])?);
+                LightSpec::Directional {
+                    direction: vector(to - from),
+                    radiance: l * scale,
+                }
+            }
+            "infinite" => {
+                if p.has("filename") {
+                    return Err(p.at("filename").unwrap_or(at.clone()).error(
+                        "LightSource \"infinite\": image environment maps are not supported yet",
+                    ));
+                }
+                if p.has("portal") {
+                    return Err(at.error("LightSource \"infinite\": portals are not supported yet"));
+                }
+                let l = self.light_color(p, "L", at)?.unwrap_or(Color::ONE) * scale;
+                // a constant sky, sampled as a light: an environment of one colour
+                let img = crate::image_io::Image {
+                    width: 2,
+                    height: 1,
+                    pixels: vec![l.to_array(); 2],
+                };
+                self.b.background = Background::Environment(Arc::new(
+                    crate::light::Environment::new(img, 1.0, 0.0),
+                ));
+                return Ok(());
+            }
+            "goniometric" | "projection" => {
+                return Err(at.error(format!("LightSource {kind:?} is not supported yet")))
+            }
+            _ => return Err(at.error(format!("unknown light {kind:?}"))),
+        };
+        self.b.light(spec, at)
+    }
+
+    /// A shape, placed now (or kept for its instance).
+    fn shape(&mut self, kind: &str, p: &Params, at: &Location) -> Result<(), Error> {
+        if let Some(a) = p.get("alpha", &["float", "texture"])? {
+            let one = matches!(&a.values, Values::Nums(v) if v == &[1.0]);
+            if !one {
+                return Err(a.error("alpha cut-outs are not supported yet"));
+            }
+        }
+        let reverse = self.state.reverse_orientation;
+        let emitting = self.state.area_light.is_some() && self.instance.is_none();
+        let geometry = match kind {
+            "sphere" => {
+                let r = positive(p, "radius", 1.0, at)?;
+                let (zmin, zmax, phimax) = (
+                    p.float("zmin", -r)?,
+                    p.float("zmax", r)?,
+                    p.float("phimax", 360.0)?,
+                );
+                if zmin > -r || zmax < r || phimax < 360.0 {
+                    return Err(at.error(
+                        "sphere: partial spheres (zmin, zmax, phimax) are not supported yet",
+                    ));
+                }
+                self.analytic_orientation(reverse, emitting, at)?;
+                Geometry::Shape(Shape::Sphere(Sphere::new(Vec3::ZERO, r)))
+            }
+            "disk" => {
+                let r = positive(p, "radius", 1.0, at)?;
+                let h = p.float("height", 0.0)?;
+                let ri = p.float("innerradius", 0.0)?;
+                if p.float("phimax", 360.0)? < 360.0 {
+                    return Err(at.error("disk: partial disks (phimax) are not supported yet"));
+                }
+                self.analytic_orientation(reverse, emitting, at)?;
+                Geometry::Shape(Shape::Disk(Disk::new(
+                    Vec3::new(0.0, 0.0, h),
+                    Vec3::Z,
+                    r,
+                    ri.max(0.0),
+                )))
+            }
+            "cylinder" => {
+                let r = positive(p, "radius", 1.0, at)?;
+                let (z0, z1) = (p.float("zmin", -1.0)?, p.float("zmax", 1.0)?);
+                if p.float("phimax", 360.0)? < 360.0 {
+                    return Err(
+                        at.error("cylinder: partial cylinders (phimax) are not supported yet")
+                    );
+                }
+                self.analytic_orientation(reverse, emitting, at)?;
+                Geometry::Shape(Shape::Cylinder(Cylinder::new(
+                    Vec3::new(0.0, 0.0, z0.min(z1)),
+                    Vec3::new(0.0, 0.0, z0.max(z1)),
+                    r,
+                    false,
+                )))
+            }
+            "trianglemesh" => {
+                let data = self.triangle_mesh(p, at)?;
+                Geometry::Mesh(self.mesh(data, reverse, at)?)
+            }
+            "bilinearmesh" => {
+                let data = self.bilinear_mesh(p, at)?;
+                Geometry::Mesh(self.mesh(data, reverse, at)?)
+            }
+            "loopsubdiv" => {
+                let levels = p.int("levels", 3)?;
+                if !(0..=8).contains(&levels) {
+                    return Err(p
+                        .at("levels")
+                        .unwrap_or(at.clone())
+                        .error(format!("loopsubdiv: levels {levels} must be 0 to 8")));
+                }
+                let (positions, indices) = self.positions_and_indices(p, at)?;
+                let faces = indices.len() as u64 * 4u64.pow(levels as u32);
+                if faces > MAX_SUBDIVIDED {
+                    return Err(at.error(format!(
+                        "loopsubdiv: {} triangles at {levels} levels make {faces}: at most {MAX_SUBDIVIDED}",
+                        indices.len()
+                    )));
+                }
+                let data = subdiv::loop_subdivide(&positions, &indices, levels as u32);
+                Geometry::Mesh(self.mesh(data, reverse, at)?)
+            }
+            "plymesh" => {
+                let Some(f) = p.string("filename")? else {
+                    return Err(at.error("plymesh: needs \"string filename\""));
+                };
+                if p.has("displacement") {
+                    p.ignore("displacement");
+                    self.warn(at, "plymesh: displacement is not supported: ignored")?;
+                }
+                p.ignore("edgelength");
+                let path = self.path(&f);
+                let key = std::fs::canonicalize(&path).unwrap_or(path.clone());
+                match self.plys.get(&(key.clone())).copied().filter(|_| !reverse) {
+                    Some(id) => Geometry::Mesh(id),
+                    None => {
+                        let fat = p.at("filename").unwrap_or(at.clone());
+                        self.b.input(&path);
+                        let data = crate::scene::import::load_ply(&path)
+                            .map_err(|e| fat.error(format!("plymesh: {e}")))?;
+                        let id = self.mesh(data, reverse, &fat)?;
+                        if !reverse {
+                            self.plys.insert(key, id);
+                        }
+                        Geometry::Mesh(id)
+                    }
+                }
+            }
+            "curve" | "cone" | "paraboloid" | "hyperboloid" => {
+                return Err(at.error(format!("shape {kind:?} is not supported yet")))
+            }
+            _ => return Err(at.error(format!("unknown shape {kind:?}"))),
+        };
+        let material = match &self.state.material {
+            Mat::Interface => {
+                if self.state.area_light.is_some() {
+                    return Err(at.error("an area light on an interface (no surface)"));
+                }
+                return Ok(()); // only bounds a medium: not part of what raydiant draws
+            }
+            Mat::Named(n, nat) => {
+                if !self.named_materials.contains_key(n) {
+                    return Err(nat.error(format!("NamedMaterial: no material named {n:?}")));
+                }
+                MaterialRef::Name(n.clone(), nat.clone())
+            }
+            Mat::Anonymous(id, _) => MaterialRef::Id(*id),
+        };
+        let ctm = self.state.ctm;
+        if let Some(name) = self.instance.as_ref().map(|i| i.0.clone()) {
+            if self.state.area_light.is_some() {
+                self.warn(at, format!("an area light in an object instance ({name:?}) is not supported: the shape does not glow"))?;
+            }
+            if let Some((_, shapes, _)) = &mut self.instance {
+                shapes.push(Placed {
+                    geometry,
+                    material: Some(material),
+                    ctm,
+                });
+            }
+            return Ok(());
+        }
+        match self.state.area_light.clone() {
+            None => self.place(geometry, Some(material), ctm, at).map(|_| ()),
+            Some((radiance, two_sided, lat)) => {
+                if two_sided {
+                    return Err(lat.error("a two-sided area light is not supported yet"));
+                }
+                // the shape's own material, glowing
+                let mut spec = match &self.state.material {
+                    Mat::Named(n, _) => self.named_materials[n].0.clone(),
+                    Mat::Anonymous(_, s) => (**s).clone(),
+                    Mat::Interface => unreachable!("returned above"),
+                };
+                spec.emission = radiance;
+                let glow = self.b.material(None, spec, &lat)?;
+                let id = self.place(geometry, Some(MaterialRef::Id(glow)), ctm, at)?;
+                self.b.light(
+                    LightSpec::Area {
+                        object: ObjectRef::Id(id),
+                        samples: 4,
+                    },
+                    &lat,
+                )
+            }
+        }
+    }
+
+    /// pbrt's sphere, disk and cylinder face out, or in under ReverseOrientation; raydiant's
+    /// face out, which matters only for the side an area light emits from.
+    fn analytic_orientation(
+        &mut self,
+        reverse: bool,
+        emitting: bool,
+        at: &Location,
+    ) -> Result<(), Error> {
+        if reverse && emitting {
+            return Err(at.error(
+                "ReverseOrientation on a sphere, disk or cylinder area light is not supported yet",
+            ));
+        }
+        Ok(())
+    }
+
+    fn place(
+        &mut self,
+        geometry: Geometry,
+        material: Option<MaterialRef>,
+        ctm: Ctm,
+        at: &Location,
+    ) -> Result<crate::scene::ObjectId, Error> {
+        let mut spec = match geometry {
+            Geometry::Shape(s) => ObjectSpec::new(s),
+            Geometry::Mesh(m) => ObjectSpec::mesh(m),
+        };
+        spec.material = material;
+        let t0 = affine(ctm.0[0], at)?;
+        spec.transform = (t0.m != glam::Affine3A::IDENTITY).then_some(t0);
+        if ctm.moves() {
+            spec.transform_end = Some(affine(ctm.0[1], at)?);
+            if spec.transform.is_none() {
+                spec.transform = Some(t0);
+            }
+        }
+        self.b.object(spec, at)
+    }
+
+    fn positions_and_indices(&self, p: &Params, at: &Location) -> Result<Triangles, Error> {
+        let Some(positions) = p.triples("P", &["point3", "point"])? else {
+            return Err(at.error("needs \"point3 P\""));
+        };
+        let n = positions.len();
+        let indices = match p.ints("indices")? {
+            Some(v) => {
+                let pat = p.at("indices").unwrap_or(at.clone());
+                if v.len() % 3 != 0 {
+                    return Err(pat.error(format!("indices: {} is not a multiple of 3", v.len())));
+                }
+                if let Some(bad) = v.iter().find(|&&i| i < 0 || i as usize >= n) {
+                    return Err(
+                        pat.error(format!("indices: {bad} is out of range for {n} vertices"))
+                    );
+                }
+                v.chunks(3)
+                    .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32])
+                    .collect()
+            }
+            None if n == 3 => vec![[0, 1, 2]],
+            None => return Err(at.error("needs \"integer indices\" (more than 3 vertices)")),
+        };
+        Ok((positions, indices))
+    }
+
+    fn triangle_mesh(&self, p: &Params, at: &Location) -> Result<MeshData, Error> {
+        let (positions, indices) = self.positions_and_indices(p, at)?;
+        let n = positions.len();
+        let per_vertex = |name: &str, len: usize| -> Result<(), Error> {
+            if len != n {
+                return Err(p
+                    .at(name)
+                    .unwrap_or(at.clone())
+                    .error(format!("{name}: {len} values for {n} vertices")));
+            }
+            Ok(())
+        };
+        let normals = match p.triples("N", &["normal", "normal3"])? {
+            Some(v) => {
+                per_vertex("N", v.len())?;
+                v
+            }
+            None => Vec::new(),
+        };
+        let uvs = match p.pairs("uv")? {
+            Some(v) => {
+                per_vertex("uv", v.len())?;
+                v
+            }
+            None => Vec::new(),
+        };
+        for k in ["S", "faceIndices"] {
+            p.ignore(k);
+        }
+        Ok(MeshData {
+            positions,
+            indices,
+            normals,
+            uvs,
+            materials: Vec::new(),
+        })
+    }
+
+    /// Bilinear patches, each cut into a grid of triangles fine enough that the flat pieces
+    /// stay within a small fraction of the patch's size of the curved surface (a flat patch is
+    /// two triangles).
+    fn bilinear_mesh(&mut self, p: &Params, at: &Location) -> Result<MeshData, Error> {
+        let Some(positions) = p.triples("P", &["point3", "point"])? else {
+            return Err(at.error("bilinearmesh: needs \"point3 P\""));
+        };
+        let n = positions.len();
+        let quads: Vec<[usize; 4]> = match p.ints("indices")? {
+            Some(v) => {
+                let pat = p.at("indices").unwrap_or(at.clone());
+                if v.len() % 4 != 0 {
+                    return Err(pat.error(format!("indices: {} is not a multiple of 4", v.len())));
+                }
+                if let Some(bad) = v.iter().find(|&&i| i < 0 || i as usize >= n) {
+                    return Err(
+                        pat.error(format!("indices: {bad} is out of range for {n} vertices"))
+                    );
+                }
+                v.chunks(4)
+                    .map(|c| [c[0] as usize, c[1] as usize, c[2] as usize, c[3] as usize])
+                    .collect()
+            }
+            None if n == 4 => vec![[0, 1, 2, 3]],
+            None => return Err(at.error("bilinearmesh: needs \"integer indices\"")),
+        };
+        let uv_in = p.pairs("uv")?;
+        if let Some(u) = &uv_in {
+            if u.len() != n {
+                return Err(p
+                    .at("uv")
+                    .unwrap_or(at.clone())
+                    .error(format!("uv: {} values for {n} vertices", u.len())));
+            }
+        }
+        if p.has("N") {
+            p.ignore("N");
+            self.warn(at, "bilinearmesh: vertex normals are not supported: the patches are shaded by their own")?;
+        }
+        p.ignore("faceIndices");
+        let mut out = MeshData::default();
+        for q in quads {
+            let [p00, p10, p01, p11] = q.map(|i| Vec3::from(positions[i]));
+            // flat when the fourth corner is where the parallelogram puts it
+            let off = (p11 - (p10 + p01 - p00)).length();
+            let size = (p10 - p00).length().max((p01 - p00).length());
+            let k = if off <= 1e-6 * size { 1 } else { 16 };
+            let base = out.positions.len() as u32;
+            for j in 0..=k {
+                for i in 0..=k {
+                    let (u, v) = (i as f32 / k as f32, j as f32 / k as f32);
+                    let pt = p00.lerp(p10, u).lerp(p01.lerp(p11, u), v);
+                    out.positions.push(pt.to_array());
+                    if let Some(uv) = &uv_in {
+                        let c = q.map(|i| Vec2::from(uv[i]));
+                        out.uvs
+                            .push(c[0].lerp(c[1], u).lerp(c[2].lerp(c[3], u), v).to_array());
+                    } else {
+                        out.uvs.push([u, v]);
+                    }
+                }
+            }
+            let idx = |i: u32, j: u32| base + j * (k + 1) + i;
+            for j in 0..k {
+                for i in 0..k {
+                    out.indices
+                        .push([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1)]);
+                    out.indices
+                        .push([idx(i, j), idx(i + 1, j + 1), idx(i, j + 1)]);
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// A mesh to the builder, its triangles wound so that raydiant's geometric normal is
+    /// pbrt-v4's: toward the vertex normals where the mesh has them, else by the winding,
+    /// turned over by ReverseOrientation (a mirroring transform does not turn it: pbrt
+    /// corrects for that).
+    fn mesh(&mut self, mut data: MeshData, reverse: bool, at: &Location) -> Result<MeshId, Error> {
+        let p = &data.positions;
+        let n = &data.normals;
+        for t in data.indices.iter_mut() {
+            let [a, b, c] = t.map(|i| Vec3::from(p[i as usize]));
+            let ng = (b - a).cross(c - a);
+            let flip = if !n.is_empty() {
+                let ns = t
+                    .iter()
+                    .fold(Vec3::ZERO, |s, &i| s + Vec3::from(n[i as usize]));
+                ng.dot(ns) < 0.0
+            } else {
+                reverse
+            };
+            if flip {
+                t.swap(1, 2);
+            }
+        }
+        self.b.mesh(data, Vec::new(), at)
+    }
+}
+
+/// Vertex positions and the triangles' indices.
+type Triangles = (Vec<[f32; 3]>, Vec<[u32; 3]>);
+
+/// A positive `float`, or `default`.
+fn positive(p: &Params, name: &str, default: f32, at: &Location) -> Result<f32, Error> {
+    let v = p.float(name, default)?;
+    if !(v > 0.0) {
+        return Err(p
+            .at(name)
+            .unwrap_or(at.clone())
+            .error(format!("{name} {v} must be positive")));
+    }
+    Ok(v)
+}
+
+/// A sample count from the file, in raydiant's range.
+fn count(n: i64, at: &Location, what: &str) -> Result<u32, Error> {
+    if n < 1 || n > crate::render::MAX_SPP as i64 {
+        return Err(at.error(format!(
+            "{what} {n}: raydiant renders 1 to {} samples per pixel",
+            crate::render::MAX_SPP
+        )));
+    }
+    Ok(n as u32)
+}
+
+/// A spectrum's pairs must go up in wavelength.
+fn check_pairs(v: &[(f32, f32)], at: &Location) -> Result<(), Error> {
+    if v.windows(2).any(|w| !(w[0].0 < w[1].0)) {
+        return Err(at.error("spectrum: the wavelengths must increase"));
+    }
+    Ok(())
+}
+
+/// pbrt's 4x4 as raydiant's affine transform (a projective one is refused).
+fn affine(m: DMat4, at: &Location) -> Result<Transform, Error> {
+    let r = m.row(3);
+    if (r - DVec4::new(0.0, 0.0, 0.0, 1.0)).abs().max_element() > 1e-9 {
+        return Err(at.error(format!(
+            "the transform is projective (its last row is {:?}): not supported for shapes",
+            r.to_array()
+        )));
+    }
+    let a = glam::Affine3A::from_mat4(m.as_mat4());
+    Transform::new(a)
+        .ok_or_else(|| at.error("the transform cannot be inverted (it flattens the shape)"))
+}

@@ -1,0 +1,387 @@
+//! The pbrt-v4 importer: Bitterli's Cornell box and Veach's MIS scene against Tungsten's
+//! reference renders, and the format itself on small files of known meaning (transforms, the
+//! camera, materials, lights, instancing, includes, gzip) and on bad ones (each error names the
+//! file, line and column).
+
+mod common;
+
+use raydiant::math::{Ray, Vec3};
+use raydiant::scene::pbrt::{load_pbrt, parse_pbrt, PbrtOptions};
+use raydiant::shape::Shape;
+use raydiant::{RenderOptions, Scene};
+use std::path::{Path, PathBuf};
+
+fn data(name: &str) -> PathBuf {
+    common::root().join("crates/raydiant/tests/data").join(name)
+}
+
+/// A scene from pbrt text, with a camera and world around `world`.
+fn world(world: &str) -> Result<Scene, raydiant::Error> {
+    let src = format!(
+        "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [ 40 ]\nFilm \"rgb\" \"integer xresolution\" [ 40 ] \"integer yresolution\" [ 20 ]\nWorldBegin\n{world}"
+    );
+    parse_pbrt(&src, Path::new("t.pbrt"), PbrtOptions::default())
+}
+
+fn err(src: &str) -> String {
+    world(src).expect_err("an error").to_string()
+}
+
+#[test]
+fn cornell_box_matches_tungsten() {
+    // Bitterli's pbrt-v4 Cornell box at 32x32 against Tungsten's reference box-filtered to
+    // 32x32: each channel's mean within 1% (the TOML version of the scene meets 2% in path.rs)
+    let mut s = load_pbrt(&data("pbrt/cornell-box.pbrt"), PbrtOptions::default()).unwrap();
+    let set = s.settings_mut();
+    (set.width, set.height, set.spp) = (32, 32, 256);
+    set.filter = raydiant::film::Filter::Box { radius: 0.5 };
+    let img = raydiant::render(&s, &RenderOptions::default(), None)
+        .unwrap()
+        .image;
+    let reference = raydiant::image_io::read_exr(&data("cornell-32.exr")).unwrap();
+    let (a, b) = (img.mean(), reference.mean());
+    for k in 0..3 {
+        assert!(
+            (a[k] / b[k] - 1.0).abs() < 0.01,
+            "channel {k}: mean {} vs {}",
+            a[k],
+            b[k]
+        );
+    }
+}
+
+#[test]
+fn veach_mis_walls_match_tungsten_with_direct_lighting() {
+    // Tungsten's reference of Veach's scene is direct lighting only, and its plates reflect
+    // about 0.3 of copper's Fresnel (an albedo the pbrt-v4 file does not carry: docs/pbrt.md).
+    // The diffuse floor and wall, lit by the three spheres, are compared: at maxdepth 1 within
+    // 2% of the reference (at 160x90, 64 spp). The lights and the plates are left out by where
+    // each pixel's centre ray lands.
+    let path = data("pbrt/veach-mis.pbrt");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let direct = text.replace("\"integer maxdepth\" [ 3 ]", "\"integer maxdepth\" [ 1 ]");
+    assert_ne!(text, direct);
+    let mut s = parse_pbrt(&direct, &path, PbrtOptions::default()).unwrap();
+    let set = s.settings_mut();
+    (set.width, set.height, set.spp) = (160, 90, 64);
+    set.filter = raydiant::film::Filter::Box { radius: 0.5 };
+    let img = raydiant::render(&s, &RenderOptions::default(), None)
+        .unwrap()
+        .image;
+    let reference = raydiant::image_io::read_exr(&data("pbrt/veach-mis-160x90.exr")).unwrap();
+    let diffuse = |x: u32, y: u32| {
+        // every corner of the pixel sees a diffuse surface
+        [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+            .iter()
+            .all(|(dx, dy)| {
+                let r = s.camera().ray(160, 90, x as f32 + dx, y as f32 + dy);
+                s.intersect(&r, f32::INFINITY).is_some_and(|h| {
+                    matches!(
+                        s.materials()[h.material as usize].model,
+                        raydiant::material::Model::Diffuse
+                    ) && s.materials()[h.material as usize].emission == raydiant::math::Color::ZERO
+                })
+            })
+    };
+    let (mut a, mut b, mut n) = ([0.0f64; 3], [0.0f64; 3], 0);
+    for y in 0..90 {
+        for x in 0..160 {
+            if diffuse(x, y) {
+                let (p, q) = (img.get(x, y), reference.get(x, y));
+                for k in 0..3 {
+                    a[k] += p[k] as f64;
+                    b[k] += q[k] as f64;
+                }
+                n += 1;
+            }
+        }
+    }
+    assert!(n > 8000, "most of the image is wall and floor: {n}");
+    for k in 0..3 {
+        assert!(
+            (a[k] / b[k] - 1.0).abs() < 0.02,
+            "channel {k}: {} vs {}",
+            a[k] / n as f64,
+            b[k] / n as f64
+        );
+    }
+}
+
+#[test]
+fn transforms_compose_as_pbrt_composes_them() {
+    // Translate then Scale: the sphere of radius 1 is scaled first, then moved (CTM = T S)
+    let s =
+        world("Translate 1 2 3\nScale 2 2 2\nShape \"sphere\" \"float radius\" [ 1 ]\n").unwrap();
+    let b = s.objects()[0].bounds();
+    assert!((b.min - Vec3::new(-1.0, 0.0, 1.0)).length() < 1e-4, "{b:?}");
+    assert!((b.max - Vec3::new(3.0, 4.0, 5.0)).length() < 1e-4, "{b:?}");
+    // Transform's sixteen numbers go column by column; AttributeEnd restores the CTM;
+    // Rotate turns counter-clockwise about its axis (x to y about z)
+    let s = world(
+        "AttributeBegin\nTransform [ 1 0 0 0  0 1 0 0  0 0 1 0  5 0 0 1 ]\nShape \"sphere\"\nAttributeEnd\nRotate 90 0 0 1\nTranslate 3 0 0\nShape \"sphere\" \"float radius\" [ 0.5 ]\n",
+    )
+    .unwrap();
+    let c = |i: usize| {
+        let b = s.objects()[i].bounds();
+        (b.min + b.max) * 0.5
+    };
+    assert!((c(0) - Vec3::new(5.0, 0.0, 0.0)).length() < 1e-4);
+    assert!(
+        (c(1) - Vec3::new(0.0, 3.0, 0.0)).length() < 1e-4,
+        "{:?}",
+        c(1)
+    );
+    // CoordinateSystem and CoordSysTransform
+    let s = world("Translate 0 7 0\nCoordinateSystem \"up\"\nIdentity\nCoordSysTransform \"up\"\nShape \"sphere\"\n").unwrap();
+    assert!((c_of(&s, 0) - Vec3::new(0.0, 7.0, 0.0)).length() < 1e-4);
+}
+
+fn c_of(s: &Scene, i: usize) -> Vec3 {
+    let b = s.objects()[i].bounds();
+    (b.min + b.max) * 0.5
+}
+
+#[test]
+fn the_camera_is_pbrts() {
+    // LookAt from -5 on z toward the origin, up y; fov 40 spans the shorter side (the 20-pixel
+    // height): the ray through the top edge's middle leaves 20 degrees above the axis, and the
+    // image's left is pbrt's (its camera frame is left-handed: +x of the image is up x dir)
+    let s = world("Shape \"sphere\"\n").unwrap();
+    let cam = s.camera();
+    let top = cam.ray(40, 20, 20.0, 0.0);
+    let angle = top.d.dot(Vec3::Z).acos().to_degrees();
+    assert!((angle - 20.0).abs() < 1e-3, "{angle}");
+    assert!(top.d.y > 0.0);
+    let left = cam.ray(40, 20, 0.0, 10.0);
+    // pbrt: right = normalize(cross(up, dir)) = cross(y, z) = +x, so the image's left is -x
+    assert!(left.d.x < 0.0, "{:?}", left.d);
+    let right = cam.ray(40, 20, 40.0, 10.0);
+    assert!((right.d.x.atan2(right.d.z).to_degrees() - 36.0).abs() < 1.0);
+}
+
+#[test]
+fn materials_lights_and_named_things_map_onto_raydiants() {
+    let s = world(
+        r#"MakeNamedMaterial "gold" "string type" [ "conductor" ] "rgb eta" [ 0.2 0.4 1.4 ] "rgb k" [ 4 2.4 1.6 ] "float roughness" [ 0.01 ]
+MakeNamedMaterial "glass" "string type" [ "dielectric" ] "float eta" [ 1.33 ]
+MakeNamedMaterial "half" "string type" [ "mix" ] "string materials" [ "gold" "glass" ] "float amount" [ 0.25 ]
+Texture "checks" "spectrum" "checkerboard" "rgb tex1" [ 1 0 0 ] "rgb tex2" [ 0 0 1 ] "float uscale" [ 4 ] "float vscale" [ 4 ]
+Material "coateddiffuse" "texture reflectance" "checks" "float roughness" [ 0 ]
+Shape "sphere"
+NamedMaterial "half"
+Shape "disk"
+AttributeBegin
+  AreaLightSource "diffuse" "blackbody L" [ 6504 ] "float scale" [ 3 ]
+  Translate 0 4 0
+  Shape "sphere" "float radius" [ 0.5 ]
+AttributeEnd
+LightSource "point" "rgb I" [ 2 2 2 ] "point3 from" [ 1 1 1 ]
+LightSource "infinite" "rgb L" [ 0.1 0.2 0.3 ]
+"#,
+    )
+    .unwrap();
+    use raydiant::material::Model;
+    let m = |i: usize| &s.materials()[s.objects()[i].material as usize];
+    assert!(matches!(m(0).model, Model::Plastic { .. }));
+    assert!(matches!(
+        m(0).color,
+        raydiant::texture::Texture::Checker { scale: 4.0, .. }
+    ));
+    let Model::Blend { a, b, .. } = &m(1).model else {
+        panic!("mix is a blend: {:?}", m(1).model)
+    };
+    // pbrt's roughness 0.01, remapped: alpha = sqrt(0.01) = 0.1, raydiant's sqrt(alpha)
+    let gold = &s.materials()[*a as usize];
+    assert!(matches!(gold.model, Model::Conductor(_)));
+    let r = gold.roughness.eval(raydiant::math::Vec2::ZERO).x;
+    assert!((r * r - 0.1).abs() < 1e-6, "{r}");
+    assert_eq!(s.materials()[*b as usize].ior, 1.33);
+    // the black body at 6504 K, luminance 1, times the scale: near white, luminance 3
+    let glow = m(2).emission;
+    let y = raydiant::math::luminance(glow);
+    assert!((y - 3.0).abs() < 0.06, "{glow:?}");
+    assert_eq!(s.lights().len(), 2, "the area light and the point light");
+    assert!(matches!(
+        s.background(),
+        raydiant::scene::Background::Environment(_)
+    ));
+    let sky = s.background().eval(Vec3::Y);
+    assert!((sky - Vec3::new(0.1, 0.2, 0.3)).length() < 1e-5, "{sky:?}");
+}
+
+#[test]
+fn an_object_instance_shares_its_mesh() {
+    let s = world(
+        r#"ObjectBegin "tri"
+Shape "trianglemesh" "point3 P" [ 0 0 0 1 0 0 0 1 0 ] "integer indices" [ 0 1 2 ]
+ObjectEnd
+Translate 2 0 0
+ObjectInstance "tri"
+Translate 2 0 0
+ObjectInstance "tri"
+"#,
+    )
+    .unwrap();
+    assert_eq!(s.objects().len(), 2);
+    let mesh = |i: usize| match &s.objects()[i].shape {
+        Shape::Mesh(m) => m.clone(),
+        other => panic!("{other:?}"),
+    };
+    assert!(std::sync::Arc::ptr_eq(&mesh(0), &mesh(1)));
+    assert!((s.objects()[1].bounds().min.x - 4.0).abs() < 1e-5);
+    // a ray at the second instance hits it
+    let h = s
+        .intersect(&Ray::new(Vec3::new(4.2, 0.2, -1.0), Vec3::Z), f32::INFINITY)
+        .unwrap();
+    assert_eq!(h.object, 1);
+}
+
+#[test]
+fn an_area_light_mesh_emits_on_the_side_its_normals_give() {
+    // the same quad wound both ways, with normals toward -z: it glows toward the camera at -5
+    for indices in ["0 1 2 0 2 3", "0 2 1 0 3 2"] {
+        let s = world(&format!(
+            r#"AreaLightSource "diffuse" "rgb L" [ 1 1 1 ]
+Shape "trianglemesh" "point3 P" [ -1 -1 0  1 -1 0  1 1 0  -1 1 0 ] "normal N" [ 0 0 -1 0 0 -1 0 0 -1 0 0 -1 ] "integer indices" [ {indices} ]
+"#
+        ))
+        .unwrap();
+        let h = s
+            .intersect(&Ray::new(Vec3::new(0.1, 0.2, -5.0), Vec3::Z), f32::INFINITY)
+            .unwrap();
+        assert!(h.front_face, "{indices}: the camera sees the emitting side");
+    }
+}
+
+#[test]
+fn includes_gzip_and_the_main_files_folder() {
+    let d = std::env::temp_dir().join(format!("raydiant-pbrt-{}", std::process::id()));
+    std::fs::create_dir_all(d.join("sub")).unwrap();
+    // paths in an included file are taken from the main file's folder, as pbrt-v4 does
+    std::fs::write(d.join("sub/ball.pbrt"), "Include \"sub/more.pbrt\"\n").unwrap();
+    std::fs::write(d.join("sub/more.pbrt"), "Shape \"sphere\"\n").unwrap();
+    let main = "Camera \"perspective\"\nWorldBegin\nInclude \"sub/ball.pbrt\"\n";
+    let gz = d.join("scene.pbrt.gz");
+    {
+        use std::io::Write;
+        let f = std::fs::File::create(&gz).unwrap();
+        let mut e = flate2::write::GzEncoder::new(f, flate2::Compression::default());
+        e.write_all(main.as_bytes()).unwrap();
+        e.finish().unwrap();
+    }
+    let s = raydiant::load_scene(&gz).unwrap();
+    assert_eq!(s.objects().len(), 1);
+    assert_eq!(s.inputs().len(), 3, "{:?}", s.inputs());
+    // an include of itself, through another file, is an error at the Include
+    std::fs::write(d.join("sub/more.pbrt"), "Include \"sub/ball.pbrt\"\n").unwrap();
+    let e = raydiant::load_scene(&gz).unwrap_err().to_string();
+    assert!(
+        e.contains("more.pbrt:1:9") && e.contains("ball.pbrt includes itself"),
+        "{e}"
+    );
+    // a missing include, a broken gzip
+    std::fs::write(d.join("sub/more.pbrt"), "Include \"nothere.pbrt\"\n").unwrap();
+    let e = raydiant::load_scene(&gz).unwrap_err().to_string();
+    assert!(
+        e.contains("more.pbrt:1:9") && e.contains("nothere.pbrt"),
+        "{e}"
+    );
+    std::fs::write(&gz, b"\x1f\x8b\x08\x00garbage").unwrap();
+    let e = raydiant::load_scene(&gz).unwrap_err().to_string();
+    assert!(e.contains("scene.pbrt.gz") && e.contains("gzip"), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn bad_files_are_errors_at_their_place() {
+    let cases: &[(&str, &str)] = &[
+        ("Shpe \"sphere\"\n", "t.pbrt:5:1: unknown directive \"Shpe\""),
+        (
+            "Shape \"sphere\" \"float radius\" [ 1 ] \"float radios\" [ 2 ]\n",
+            "t.pbrt:5:37: Shape \"sphere\": parameter \"float radios\" is not read",
+        ),
+        (
+            "Shape \"sphere\" \"rgb radius\" [ 1 2 3 ]\n",
+            "t.pbrt:5:16: \"rgb radius\": \"radius\" must be of type float",
+        ),
+        (
+            "Shape \"sphere\" \"float radius\" [ 1 2 ]\n",
+            "t.pbrt:5:16: \"float radius\": expects one value, found 2",
+        ),
+        (
+            "Shape \"trianglemesh\" \"point3 P\" [ 0 0 0 1 0 0 0 1 0 ] \"integer indices\" [ 0 1 3 ]\n",
+            "t.pbrt:5:55: indices: 3 is out of range for 3 vertices",
+        ),
+        ("Shape \"sphere\" \"float radius\" [ 1\n", "t.pbrt:5:16: parameter \"radius\": the file ends before its ]"),
+        ("Shape \"sphere\" \"float radius\" [ one ]\n", "t.pbrt:5:33: parameter \"float radius\": expected a finite number, found \"one\""),
+        ("Translate 1 2\n", "t.pbrt:6:1: Translate: the file ends after 2 of its 3 numbers"),
+        ("AttributeEnd\n", "t.pbrt:5:1: AttributeEnd without a matching begin"),
+        ("AttributeBegin\n", "t.pbrt:5:1: AttributeBegin without AttributeEnd"),
+        ("NamedMaterial \"x\"\nShape \"sphere\"\n", "t.pbrt:5:15: NamedMaterial: no material named \"x\""),
+        ("Material \"matte\"\n", "t.pbrt:5:10: Material \"matte\": this is pbrt-v3's syntax"),
+        ("Shape \"curve\"\n", "t.pbrt:5:7: shape \"curve\" is not supported yet"),
+        ("MakeNamedMedium \"fog\" \"string type\" [ \"homogeneous\" ]\n", "t.pbrt:5:1: MakeNamedMedium: participating media are not supported yet"),
+        ("Shape \"sphere\" \"float radius\" [ -1 ]\n", "t.pbrt:5:16: radius -1 must be positive"),
+        ("Shape \"sphere\" \"float zmax\" [ 0.5 ]\n", "t.pbrt:5:7: sphere: partial spheres"),
+    ];
+    for (src, want) in cases {
+        let e = err(src);
+        assert!(e.starts_with(want), "{src:?}:\n  got  {e}\n  want {want}");
+    }
+    // options after WorldBegin, shapes before it
+    let e = parse_pbrt(
+        "Shape \"sphere\"\n",
+        Path::new("o.pbrt"),
+        PbrtOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("o.pbrt:1:1: Shape is only allowed after WorldBegin"),
+        "{e}"
+    );
+    // the pbrt-v3 file of the shared data says what it is
+    let v3 =
+        "LookAt 0 0 0 0 0 1 0 1 0\nCamera \"perspective\"\nFilm \"image\"\nWorldBegin\nWorldEnd\n";
+    let e = parse_pbrt(v3, Path::new("v3.pbrt"), PbrtOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("v3.pbrt:3:6") && e.contains("pbrt-v3"), "{e}");
+}
+
+#[test]
+fn strict_makes_a_warning_an_error() {
+    let src = "Integrator \"bdpt\"\nCamera \"perspective\"\nWorldBegin\nShape \"sphere\"\n";
+    let s = parse_pbrt(src, Path::new("w.pbrt"), PbrtOptions::default()).unwrap();
+    assert_eq!(s.warnings().len(), 1);
+    assert!(
+        s.warnings()[0].starts_with("w.pbrt:1:12: Integrator \"bdpt\""),
+        "{:?}",
+        s.warnings()
+    );
+    let e = parse_pbrt(src, Path::new("w.pbrt"), PbrtOptions { strict: true })
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("w.pbrt:1:12") && e.contains("--strict"), "{e}");
+}
+
+#[test]
+fn loop_subdivision_and_bilinear_patches_become_meshes() {
+    // a tetrahedron subdivided twice: 4 x 16 triangles, smooth, inside the control hull
+    let s = world(
+        "Shape \"loopsubdiv\" \"integer levels\" [ 2 ] \"point3 P\" [ 1 1 1  -1 -1 1  -1 1 -1  1 -1 -1 ] \"integer indices\" [ 0 1 2  0 3 1  0 2 3  1 3 2 ]\nShape \"bilinearmesh\" \"point3 P\" [ 0 0 5  1 0 5  0 1 5  1 1 6 ]\n",
+    )
+    .unwrap();
+    let Shape::Mesh(m) = &s.objects()[0].shape else {
+        panic!()
+    };
+    assert_eq!(m.triangle_count(), 64);
+    assert!(m.has_normals());
+    let b = s.objects()[0].bounds();
+    assert!(b.max.max_element() < 1.0 && b.min.min_element() > -1.0);
+    // the twisted patch is cut into a grid; the midpoint of p(u, v) is at z = 5.25
+    let h = s
+        .intersect(&Ray::new(Vec3::new(0.5, 0.5, 0.0), Vec3::Z), f32::INFINITY)
+        .unwrap();
+    assert!((h.p.z - 5.25).abs() < 1e-3, "{:?}", h.p);
+}
