@@ -73,6 +73,18 @@ enum Command {
         #[arg(long)]
         exclude_above: Option<f32>,
     },
+    /// Write a pbrt-v4 scene as raydiant's own TOML (meshes as PLY files beside it), which
+    /// renders the same image; stops, writing nothing, where the format cannot say what was read.
+    Convert {
+        /// The pbrt-v4 file (`.pbrt` or `.pbrt.gz`).
+        scene: PathBuf,
+        /// The TOML file to write.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// The pbrt file's warnings (what is read approximately or ignored) are errors.
+        #[arg(long)]
+        strict: bool,
+    },
     /// Check a scene file without rendering it.
     Check {
         /// The scene file: raydiant's TOML, or pbrt-v4's `.pbrt` / `.pbrt.gz`.
@@ -202,6 +214,11 @@ fn run(cli: Cli) -> Result<()> {
             reference,
             exclude_above,
         } => compare(&image, &reference, exclude_above),
+        Command::Convert {
+            scene,
+            output,
+            strict,
+        } => convert(&scene, &output, strict),
         Command::Bench(BenchCommand::Mesh {
             path,
             rays,
@@ -226,10 +243,44 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// `raydiant convert`: the pbrt scene read into a builder, checked by building a copy, written.
+fn convert(scene: &Path, output: &Path, strict: bool) -> Result<()> {
+    if !raydiant::scene::is_pbrt(scene) {
+        return Err(input(anyhow!(
+            "{}: convert reads pbrt-v4 files (.pbrt, .pbrt.gz)",
+            scene.display()
+        )));
+    }
+    if output.extension().is_none_or(|e| e != "toml") {
+        return Err(input(anyhow!(
+            "{}: the converted scene is a .toml file",
+            output.display()
+        )));
+    }
+    let options = raydiant::scene::pbrt::PbrtOptions {
+        strict,
+        keep_mesh_data: true,
+    };
+    let b = raydiant::scene::pbrt::import_pbrt(scene, options).map_err(lib_err)?;
+    let built = b.clone().build().map_err(lib_err)?;
+    warn(built.warnings());
+    let written = b.write_toml(output).map_err(lib_err)?;
+    for f in &written {
+        println!("{}", f.display());
+    }
+    Ok(())
+}
+
 /// A scene file, of either format.
 fn load(path: &Path, strict: bool) -> Result<raydiant::Scene> {
-    raydiant::scene::load_scene_with(path, raydiant::scene::pbrt::PbrtOptions { strict })
-        .map_err(lib_err)
+    raydiant::scene::load_scene_with(
+        path,
+        raydiant::scene::pbrt::PbrtOptions {
+            strict,
+            ..Default::default()
+        },
+    )
+    .map_err(lib_err)
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -483,3 +483,59 @@ fn renders_and_checks_pbrt_files() {
     assert!(!d.join("b.png").exists());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn convert_writes_a_toml_scene_that_renders_the_same_image() {
+    let d = tmp("convert");
+    let scene = root().join("crates/raydiant/tests/data/pbrt/cornell-box.pbrt");
+    let s = scene.to_str().unwrap();
+    let out = raydiant(&["convert", s, "-o", "cb.toml"], &d);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let listed = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        listed.lines().count(),
+        9,
+        "8 meshes and the scene: {listed}"
+    );
+    assert!(d.join("cb-mesh0.ply").exists() && d.join("cb.toml").exists());
+    let args = ["--resolution", "20x20", "--spp", "2", "-q"];
+    for (input, image) in [(s, "a.exr"), ("cb.toml", "b.exr")] {
+        let mut a = vec!["render", input, "-o", image];
+        a.extend(args);
+        let out = raydiant(&a, &d);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    assert_eq!(
+        std::fs::read(d.join("a.exr")).unwrap(),
+        std::fs::read(d.join("b.exr")).unwrap()
+    );
+    // bad input: a TOML scene to convert, an output that is not TOML, a bad pbrt file
+    for (args, needle) in [
+        (
+            vec!["convert", "cb.toml", "-o", "x.toml"],
+            "convert reads pbrt-v4 files",
+        ),
+        (vec!["convert", s, "-o", "x.png"], "is a .toml file"),
+    ] {
+        let out = raydiant(&args, &d);
+        assert_eq!(out.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&out.stderr).contains(needle));
+    }
+    std::fs::write(
+        d.join("bad.pbrt"),
+        "WorldBegin\nShape \"sphere\" \"float radius\" [ 1 2 ]\n",
+    )
+    .unwrap();
+    let out = raydiant(&["convert", "bad.pbrt", "-o", "bad.toml"], &d);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!d.join("bad.toml").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}

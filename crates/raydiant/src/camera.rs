@@ -113,6 +113,11 @@ impl Camera {
         })
     }
 
+    /// `(position, look_at, up)` as the camera was placed (what [`Camera::look_at`] was given).
+    pub fn placement(&self) -> (Vec3, Vec3, Vec3) {
+        self.start
+    }
+
     /// The same camera moved so that at the shutter's close it is at `position`, looking at
     /// `look_at`; positions in between are interpolated linearly.
     pub fn moving_to(

@@ -187,8 +187,9 @@ LightSource "infinite" "rgb L" [ 0.1 0.2 0.3 ]
         m(0).color,
         raydiant::texture::Texture::Checker { scale: 4.0, .. }
     ));
-    let Model::Blend { a, b, .. } = &m(1).model else {
-        panic!("mix is a blend: {:?}", m(1).model)
+    // (the objects come in the order of raydiant's own format: spheres, then the disk)
+    let Model::Blend { a, b, .. } = &m(2).model else {
+        panic!("mix is a blend: {:?}", m(2).model)
     };
     // pbrt's roughness 0.01, remapped: alpha = sqrt(0.01) = 0.1, raydiant's sqrt(alpha)
     let gold = &s.materials()[*a as usize];
@@ -197,7 +198,7 @@ LightSource "infinite" "rgb L" [ 0.1 0.2 0.3 ]
     assert!((r * r - 0.1).abs() < 1e-6, "{r}");
     assert_eq!(s.materials()[*b as usize].ior, 1.33);
     // the black body at 6504 K, luminance 1, times the scale: near white, luminance 3
-    let glow = m(2).emission;
+    let glow = m(1).emission;
     let y = raydiant::math::luminance(glow);
     assert!((y - 3.0).abs() < 0.06, "{glow:?}");
     assert_eq!(s.lights().len(), 2, "the area light and the point light");
@@ -359,9 +360,16 @@ fn strict_makes_a_warning_an_error() {
         "{:?}",
         s.warnings()
     );
-    let e = parse_pbrt(src, Path::new("w.pbrt"), PbrtOptions { strict: true })
-        .unwrap_err()
-        .to_string();
+    let e = parse_pbrt(
+        src,
+        Path::new("w.pbrt"),
+        PbrtOptions {
+            strict: true,
+            ..Default::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("w.pbrt:1:12") && e.contains("--strict"), "{e}");
 }
 
@@ -384,4 +392,113 @@ fn loop_subdivision_and_bilinear_patches_become_meshes() {
         .intersect(&Ray::new(Vec3::new(0.5, 0.5, 0.0), Vec3::Z), f32::INFINITY)
         .unwrap();
     assert!((h.p.z - 5.25).abs() < 1e-3, "{:?}", h.p);
+}
+
+/// Renders a scene small, to bytes.
+fn small(mut s: Scene) -> Vec<u8> {
+    let set = s.settings_mut();
+    (set.width, set.height, set.spp) = (24, 24, 2);
+    common::render_rgb8(&s, 2, 8)
+        .into_iter()
+        .chain(
+            raydiant::render(&s, &RenderOptions::default(), None)
+                .unwrap()
+                .image
+                .pixels
+                .iter()
+                .flat_map(|p| p.iter().flat_map(|v| v.to_le_bytes()))
+                .collect::<Vec<u8>>(),
+        )
+        .collect()
+}
+
+#[test]
+fn a_converted_scene_renders_the_same_bytes() {
+    let d = std::env::temp_dir().join(format!("raydiant-convert-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    // a file with a bit of everything convert must say: a left-handed camera, loop subdivision,
+    // instances, every light, textures, a blend, motion
+    let extra = d.join("extra.pbrt");
+    std::fs::write(
+        &extra,
+        r#"LookAt 0 1 -6  0 0.5 0  0 1 0
+Camera "perspective" "float fov" [ 45 ] "float lensradius" [ 0.05 ] "float focaldistance" [ 6 ]
+Sampler "stratified" "integer xsamples" [ 2 ] "integer ysamples" [ 2 ]
+PixelFilter "mitchell"
+Film "rgb" "integer xresolution" [ 64 ] "integer yresolution" [ 48 ]
+WorldBegin
+LightSource "infinite" "rgb L" [ 0.2 0.25 0.3 ]
+LightSource "spot" "point3 from" [ 0 4 -2 ] "point3 to" [ 0 0 0 ] "rgb I" [ 10 10 10 ]
+LightSource "distant" "point3 to" [ 0 -1 1 ] "blackbody L" [ 3000 ]
+Texture "c" "spectrum" "checkerboard" "float uscale" [ 8 ] "float vscale" [ 8 ]
+MakeNamedMaterial "floor" "string type" [ "diffuse" ] "texture reflectance" "c"
+MakeNamedMaterial "gold" "string type" [ "conductor" ] "rgb eta" [ 0.2 0.4 1.4 ] "rgb k" [ 4 2.4 1.6 ] "float roughness" [ 0.05 ]
+MakeNamedMaterial "glass" "string type" [ "dielectric" ] "float eta" [ 1.45 ]
+MakeNamedMaterial "half" "string type" [ "mix" ] "string materials" [ "gold" "glass" ] "float amount" [ 0.3 ]
+NamedMaterial "floor"
+Shape "bilinearmesh" "point3 P" [ -5 0 -5  5 0 -5  -5 0 5  5 0 5 ] "point2 uv" [ 0 0 1 0 0 1 1 1 ]
+ObjectBegin "blob"
+NamedMaterial "half"
+Shape "loopsubdiv" "integer levels" [ 2 ] "point3 P" [ 1 1 1  -1 -1 1  -1 1 -1  1 -1 -1 ] "integer indices" [ 0 1 2  0 3 1  0 2 3  1 3 2 ]
+ObjectEnd
+AttributeBegin
+Translate -1.2 0.6 0 Scale 0.5 0.5 0.5
+ObjectInstance "blob"
+AttributeEnd
+AttributeBegin
+Translate 1.2 0.6 0 Rotate 30 0 1 0 Scale 0.5 0.5 0.5
+ObjectInstance "blob"
+AttributeEnd
+AttributeBegin
+ActiveTransform EndTime
+Translate 0 0.3 0
+ActiveTransform All
+Translate 0 0.4 1
+NamedMaterial "glass"
+Shape "sphere" "float radius" [ 0.4 ]
+AttributeEnd
+AttributeBegin
+AreaLightSource "diffuse" "rgb L" [ 4 4 4 ]
+Translate 0 3 0
+Shape "disk" "float radius" [ 0.5 ]
+AttributeEnd
+"#,
+    )
+    .unwrap();
+    for scene in [
+        data("pbrt/cornell-box.pbrt"),
+        data("pbrt/veach-mis.pbrt"),
+        extra.clone(),
+    ] {
+        let options = PbrtOptions {
+            keep_mesh_data: true,
+            ..Default::default()
+        };
+        let b = raydiant::scene::pbrt::import_pbrt(&scene, options).unwrap();
+        let toml = d.join("converted.toml");
+        let written = b.write_toml(&toml).unwrap();
+        assert_eq!(written.last(), Some(&toml));
+        let original = b.build().unwrap();
+        let converted = raydiant::load_scene(&toml).unwrap();
+        assert_eq!(original.objects().len(), converted.objects().len());
+        assert!(
+            small(original) == small(converted),
+            "{}: the converted scene renders other bytes",
+            scene.display()
+        );
+    }
+    // what the format cannot say: nothing written
+    let mut b = raydiant::scene::SceneBuilder::new(raydiant::scene::Location::in_code());
+    b.camera = Some(raydiant::Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap());
+    let here = raydiant::scene::Location::in_code();
+    b.finished_material(raydiant::material::Material::default(), &here)
+        .unwrap();
+    let out = d.join("no.toml");
+    let e = b.write_toml(&out).unwrap_err().to_string();
+    assert!(
+        e.contains("cannot say") && e.contains("finished material"),
+        "{e}"
+    );
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&d).unwrap();
 }

@@ -67,6 +67,11 @@ impl Environment {
         }
     }
 
+    /// The image, as it is looked up (values no light has already taken as black).
+    pub fn image(&self) -> &Image {
+        &self.image
+    }
+
     fn to_uv(&self, d: Vec3) -> (f32, f32) {
         let phi = d.x.atan2(-d.z) - self.rotation;
         let u = (phi / (2.0 * PI)).rem_euclid(1.0);

@@ -46,6 +46,8 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+mod to_toml;
+
 /// A material added to a builder (index into [`Scene::materials`] of the built scene).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct MaterialId(u32);
@@ -446,7 +448,7 @@ pub enum LightSpec {
 }
 
 /// A scene under construction (see the module's documentation).
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct SceneBuilder {
     /// The camera (required).
     pub camera: Option<Camera>,
@@ -465,6 +467,9 @@ pub struct SceneBuilder {
     textures: Vec<(TextureSpec, Location)>,
     texture_names: HashMap<String, TextureId>,
     meshes: Vec<(Arc<Mesh>, Vec<MaterialId>)>,
+    /// Each mesh's data as it was given, where kept ([`SceneBuilder::keep_mesh_data`]).
+    mesh_data: Vec<Option<Arc<MeshData>>>,
+    keep_mesh_data: bool,
     /// Mesh files loaded, by (canonical path, smooth).
     mesh_files: HashMap<(PathBuf, bool), MeshId>,
     objects: Vec<(ObjectSpec, Location)>,
@@ -474,7 +479,7 @@ pub struct SceneBuilder {
     inputs: Vec<PathBuf>,
 }
 
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 enum MaterialEntry {
     Spec(MaterialSpec),
     Built(Material),
@@ -498,6 +503,8 @@ impl SceneBuilder {
             textures: Vec::new(),
             texture_names: HashMap::new(),
             meshes: Vec::new(),
+            mesh_data: Vec::new(),
+            keep_mesh_data: false,
             mesh_files: HashMap::new(),
             objects: Vec::new(),
             object_names: HashMap::new(),
@@ -505,6 +512,12 @@ impl SceneBuilder {
             warnings: Vec::new(),
             inputs: Vec::new(),
         }
+    }
+
+    /// Keeps each mesh's data as it was given, beside the mesh built from it, so that
+    /// [`SceneBuilder::write_toml`] can write it out (it costs the data's memory again).
+    pub fn keep_mesh_data(&mut self) {
+        self.keep_mesh_data = true;
     }
 
     /// Notes a file the scene was read from (an output must not replace it).
@@ -611,6 +624,7 @@ impl SceneBuilder {
         if !smooth {
             data.normals.clear();
         }
+        let kept = self.keep_mesh_data.then(|| Arc::new(data.clone()));
         let mesh = Mesh::new(data);
         if mesh.triangle_count() == 0 {
             return Err(at.error(format!("mesh {}: has no triangles", path.display())));
@@ -629,7 +643,7 @@ impl SceneBuilder {
         if !slots.is_empty() {
             slots.push(MaterialId::DEFAULT); // triangles with no material
         }
-        let id = self.add_mesh(Arc::new(mesh), slots);
+        let id = self.add_mesh(Arc::new(mesh), slots, kept);
         self.mesh_files.insert(key, id);
         Ok(id)
     }
@@ -642,6 +656,7 @@ impl SceneBuilder {
         slots: Vec<MaterialId>,
         at: &Location,
     ) -> Result<MeshId, Error> {
+        let kept = self.keep_mesh_data.then(|| Arc::new(data.clone()));
         let mesh = Mesh::new(data);
         if mesh.triangle_count() == 0 {
             return Err(at.error("mesh: has no triangles"));
@@ -649,11 +664,17 @@ impl SceneBuilder {
         if let Some(bad) = slots.iter().find(|m| m.0 as usize >= self.materials.len()) {
             return Err(at.error(format!("mesh: no material {}", bad.0)));
         }
-        Ok(self.add_mesh(Arc::new(mesh), slots))
+        Ok(self.add_mesh(Arc::new(mesh), slots, kept))
     }
 
-    fn add_mesh(&mut self, mesh: Arc<Mesh>, slots: Vec<MaterialId>) -> MeshId {
+    fn add_mesh(
+        &mut self,
+        mesh: Arc<Mesh>,
+        slots: Vec<MaterialId>,
+        data: Option<Arc<MeshData>>,
+    ) -> MeshId {
         self.meshes.push((mesh, slots));
+        self.mesh_data.push(data);
         MeshId(self.meshes.len() as u32 - 1)
     }
 

@@ -215,6 +215,11 @@ impl Shape {
         }
     }
 
+    /// The kinds of shape in the order of the enum (and of raydiant's scene format).
+    pub const ORDER: [&'static str; 9] = [
+        "sphere", "plane", "disk", "cylinder", "triangle", "polygon", "quad", "box", "mesh",
+    ];
+
     /// The name used in scene files and messages.
     pub fn kind(&self) -> &'static str {
         match self {

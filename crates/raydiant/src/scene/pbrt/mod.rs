@@ -44,10 +44,18 @@ const MAX_INCLUDE_DEPTH: usize = 64;
 pub struct PbrtOptions {
     /// Every warning (something read approximately, or ignored) is an error.
     pub strict: bool,
+    /// Keep each mesh's data in the builder, for [`SceneBuilder::write_toml`] (`convert`).
+    pub keep_mesh_data: bool,
 }
 
 /// Reads the pbrt-v4 scene at `path` (`.pbrt`, or gzip-compressed `.pbrt.gz`).
 pub fn load_pbrt(path: &Path, options: PbrtOptions) -> Result<Scene, Error> {
+    import_pbrt(path, options)?.build()
+}
+
+/// Reads the pbrt-v4 scene at `path` into a builder, not yet built (to write it out, or to add
+/// to it).
+pub fn import_pbrt(path: &Path, options: PbrtOptions) -> Result<SceneBuilder, Error> {
     let mut im = Importer::new(path, options);
     im.file(path, None)?;
     im.finish()
@@ -58,7 +66,7 @@ pub fn load_pbrt(path: &Path, options: PbrtOptions) -> Result<Scene, Error> {
 pub fn parse_pbrt(src: &str, path: &Path, options: PbrtOptions) -> Result<Scene, Error> {
     let mut im = Importer::new(path, options);
     im.text(src, path)?;
-    im.finish()
+    im.finish()?.build()
 }
 
 /// The text of a pbrt file: read up to the size limit, gunzipped when it ends in `.gz`, UTF-8.
@@ -197,6 +205,13 @@ struct Importer {
     /// `TransformTimes`.
     times: [f32; 2],
     saw_world: bool,
+    /// The objects, in the file's order, with the place of their area light if they are one;
+    /// given to the builder at the end, in the order raydiant's own format lists them (by kind:
+    /// spheres, planes, disks, cylinders, ..., meshes), so that the scene `convert` writes
+    /// builds the same BVH and renders the same bytes.
+    objects: Vec<(ObjectSpec, Location, Option<Location>)>,
+    /// The lights that are not area lights, likewise.
+    lights: Vec<(LightSpec, Location)>,
 }
 
 /// A number token.
@@ -214,6 +229,9 @@ fn number(l: &Lexer, t: Token) -> Result<f64, Error> {
 impl Importer {
     fn new(path: &Path, options: PbrtOptions) -> Importer {
         let mut b = SceneBuilder::new(Location::file(path));
+        if options.keep_mesh_data {
+            b.keep_mesh_data();
+        }
         // pbrt-v4's defaults where the file is silent: Film "rgb" 1280x720, the zsobol sampler
         // with 16 samples, a Gaussian filter of radius 1.5, volpath with maxdepth 5
         b.settings.width = 1280;
@@ -261,6 +279,8 @@ impl Importer {
             film: None,
             times: [0.0, 1.0],
             saw_world: false,
+            objects: Vec::new(),
+            lights: Vec::new(),
         }
     }
 
@@ -963,7 +983,7 @@ impl Importer {
                 let ctm = self.state.ctm;
                 for s in shapes {
                     let placed = Ctm([ctm.0[0] * s.ctm.0[0], ctm.0[1] * s.ctm.0[1]]);
-                    self.place(s.geometry, s.material, placed, &nat)?;
+                    self.place(s.geometry, s.material, placed, &nat, None)?;
                 }
             }
             _ => return Err(l.error(t.at, format!("unknown directive {word:?}"))),
@@ -1199,7 +1219,7 @@ impl Importer {
         Ok(())
     }
 
-    fn finish(mut self) -> Result<Scene, Error> {
+    fn finish(mut self) -> Result<SceneBuilder, Error> {
         if let Some(s) = self.saved.last() {
             return Err(s.at.error("AttributeBegin without AttributeEnd"));
         }
@@ -1210,7 +1230,47 @@ impl Importer {
             return Err(Location::file(&self.base).error("the file has no WorldBegin"));
         }
         self.setup_camera()?;
-        self.b.build()
+        self.flush()?;
+        Ok(self.b)
+    }
+
+    /// The objects and lights to the builder, in the order of raydiant's own format.
+    fn flush(&mut self) -> Result<(), Error> {
+        let kind = |o: &ObjectSpec| match &o.geometry {
+            crate::scene::Geometry::Mesh(_) => Shape::ORDER.len(),
+            crate::scene::Geometry::Shape(s) => Shape::ORDER
+                .iter()
+                .position(|k| *k == s.kind())
+                .unwrap_or(Shape::ORDER.len()),
+        };
+        let mut objects = std::mem::take(&mut self.objects);
+        objects.sort_by_key(|(o, _, _)| kind(o));
+        let mut areas = Vec::new();
+        for (spec, at, area) in objects {
+            let id = self.b.object(spec, &at)?;
+            if let Some(lat) = area {
+                areas.push((id, lat));
+            }
+        }
+        let light_kind = |l: &LightSpec| match l {
+            LightSpec::Point { .. } => 0,
+            LightSpec::Directional { .. } => 1,
+            LightSpec::Spot { .. } => 2,
+            LightSpec::Area { .. } => 3,
+        };
+        let mut lights = std::mem::take(&mut self.lights);
+        lights.sort_by_key(|(l, _)| light_kind(l));
+        for (l, at) in lights {
+            self.b.light(l, &at)?;
+        }
+        for (id, lat) in areas {
+            let light = LightSpec::Area {
+                object: ObjectRef::Id(id),
+                samples: 4,
+            };
+            self.b.light(light, &lat)?;
+        }
+        Ok(())
     }
 
     /// A light's colour parameter: an RGB as it is; a spectrum or black body at luminance 1
@@ -1729,7 +1789,8 @@ impl Importer {
             }
             _ => return Err(at.error(format!("unknown light {kind:?}"))),
         };
-        self.b.light(spec, at)
+        self.lights.push((spec, at.clone()));
+        Ok(())
     }
 
     /// A shape, placed now (or kept for its instance).
@@ -1877,7 +1938,7 @@ impl Importer {
             return Ok(());
         }
         match self.state.area_light.clone() {
-            None => self.place(geometry, Some(material), ctm, at).map(|_| ()),
+            None => self.place(geometry, Some(material), ctm, at, None),
             Some((radiance, two_sided, lat)) => {
                 if two_sided {
                     return Err(lat.error("a two-sided area light is not supported yet"));
@@ -1890,14 +1951,7 @@ impl Importer {
                 };
                 spec.emission = radiance;
                 let glow = self.b.material(None, spec, &lat)?;
-                let id = self.place(geometry, Some(MaterialRef::Id(glow)), ctm, at)?;
-                self.b.light(
-                    LightSpec::Area {
-                        object: ObjectRef::Id(id),
-                        samples: 4,
-                    },
-                    &lat,
-                )
+                self.place(geometry, Some(MaterialRef::Id(glow)), ctm, at, Some(lat))
             }
         }
     }
@@ -1918,13 +1972,15 @@ impl Importer {
         Ok(())
     }
 
+    /// An object, kept until the end of the file (`area`: it is an area light, given there).
     fn place(
         &mut self,
         geometry: Geometry,
         material: Option<MaterialRef>,
         ctm: Ctm,
         at: &Location,
-    ) -> Result<crate::scene::ObjectId, Error> {
+        area: Option<Location>,
+    ) -> Result<(), Error> {
         let mut spec = match geometry {
             Geometry::Shape(s) => ObjectSpec::new(s),
             Geometry::Mesh(m) => ObjectSpec::mesh(m),
@@ -1938,7 +1994,8 @@ impl Importer {
                 spec.transform = Some(t0);
             }
         }
-        self.b.object(spec, at)
+        self.objects.push((spec, at.clone(), area));
+        Ok(())
     }
 
     fn positions_and_indices(&self, p: &Params, at: &Location) -> Result<Triangles, Error> {
@@ -2149,7 +2206,9 @@ fn affine(m: DMat4, at: &Location) -> Result<Transform, Error> {
             r.to_array()
         )));
     }
-    let a = glam::Affine3A::from_mat4(m.as_mat4());
+    // composed onto the identity, as the scene file composes its steps (so that a converted
+    // scene's transforms are these, to the sign of every zero)
+    let a = glam::Affine3A::from_mat4(m.as_mat4()) * glam::Affine3A::IDENTITY;
     Transform::new(a)
         .ok_or_else(|| at.error("the transform cannot be inverted (it flattens the shape)"))
 }

@@ -45,7 +45,12 @@ fn topology(n: usize, faces: &[[u32; 3]]) -> Topology {
     }
     let mut neighbours = vec![Vec::new(); n];
     let mut boundary = vec![Vec::new(); n];
-    for (&(a, b), opp) in &edges {
+    // in a fixed order (not the hash map's, which differs from run to run): the sums over the
+    // neighbours must come out the same bits every time
+    let mut keys: Vec<(u32, u32)> = edges.keys().copied().collect();
+    keys.sort_unstable();
+    for (a, b) in keys {
+        let opp = &edges[&(a, b)];
         neighbours[a as usize].push(b);
         neighbours[b as usize].push(a);
         if opp.len() == 1 {
@@ -211,6 +216,18 @@ mod tests {
             for (v, n) in m.positions.iter().zip(&m.normals) {
                 assert!(Vec3::from(*v).dot(Vec3::from(*n)) > 0.0);
             }
+        }
+    }
+
+    #[test]
+    fn the_same_mesh_subdivides_to_the_same_bits() {
+        // (each hash map has its own random order: the result must not follow it)
+        let (p, f) = octahedron();
+        let a = loop_subdivide(&p, &f, 3);
+        for _ in 0..4 {
+            let b = loop_subdivide(&p, &f, 3);
+            assert_eq!(a.positions, b.positions);
+            assert_eq!(a.normals, b.normals);
         }
     }
 
