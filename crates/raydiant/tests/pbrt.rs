@@ -502,3 +502,98 @@ AttributeEnd
     assert!(!out.exists());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn a_crop_window_renders_its_pixels_of_the_full_film() {
+    let full = "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" [ 40 ]\nFilm \"rgb\" \"integer xresolution\" [ 40 ] \"integer yresolution\" [ 20 ]\n";
+    let crop = full.replace(
+        "\"integer yresolution\" [ 20 ]",
+        "\"integer yresolution\" [ 20 ] \"float cropwindow\" [ 0.25 0.5 0.5 1 ]",
+    );
+    let bounds = full.replace(
+        "\"integer yresolution\" [ 20 ]",
+        "\"integer yresolution\" [ 20 ] \"integer pixelbounds\" [ 10 20 10 20 ]",
+    );
+    let load = |s: &str| {
+        parse_pbrt(
+            &format!("{s}WorldBegin\nShape \"sphere\"\n"),
+            Path::new("c.pbrt"),
+            PbrtOptions::default(),
+        )
+        .unwrap()
+    };
+    let f = load(full);
+    for s in [load(&crop), load(&bounds)] {
+        // pixels [10, 20) x [10, 20) of the 40x20 film (pbrt: ceil(40 * 0.25) = 10 ...)
+        assert_eq!((s.settings().width, s.settings().height), (10, 10));
+        for (i, j) in [(0, 0), (9, 9), (3, 7)] {
+            let a = s.camera().ray(10, 10, i as f32 + 0.5, j as f32 + 0.5);
+            let b = f.camera().ray(40, 20, i as f32 + 10.5, j as f32 + 10.5);
+            assert!(
+                (a.d - b.d).length() < 1e-6,
+                "pixel ({i}, {j}): {:?} vs {:?}",
+                a.d,
+                b.d
+            );
+        }
+    }
+    let e = err_full(&full.replace(
+        "\"integer yresolution\" [ 20 ]",
+        "\"integer yresolution\" [ 20 ] \"float cropwindow\" [ 0.5 0.25 0 1 ]",
+    ));
+    assert!(
+        e.contains("cropwindow") && e.contains("not be empty"),
+        "{e}"
+    );
+}
+
+fn err_full(head: &str) -> String {
+    parse_pbrt(
+        &format!("{head}WorldBegin\n"),
+        Path::new("c.pbrt"),
+        PbrtOptions::default(),
+    )
+    .unwrap_err()
+    .to_string()
+}
+
+#[test]
+fn power_and_illuminance_set_a_lights_strength() {
+    let pi = std::f32::consts::PI;
+    let s = world(
+        r#"LightSource "point" "rgb I" [ 1 0.5 0.25 ] "float power" [ 100 ]
+LightSource "distant" "blackbody L" [ 5500 ] "float illuminance" [ 3 ]
+AttributeBegin
+  AreaLightSource "diffuse" "rgb L" [ 1 1 1 ] "float power" [ 60 ]
+  Scale 2 2 2
+  Shape "trianglemesh" "point3 P" [ 0 0 0  1 0 0  1 1 0  0 1 0 ] "integer indices" [ 0 1 2 0 2 3 ]
+AttributeEnd
+"#,
+    )
+    .unwrap();
+    let mut seen = 0;
+    for l in s.lights() {
+        match l {
+            // a point light's power spreads over 4 pi: I = P / (4 pi), times its colour
+            raydiant::light::Light::Point { intensity, .. } => {
+                let want = Vec3::new(1.0, 0.5, 0.25) * (100.0 / (4.0 * pi));
+                assert!((*intensity - want).length() < 1e-4, "{intensity:?}");
+                seen += 1;
+            }
+            // a distant light's colour has luminance 1: the illuminance is its luminance
+            raydiant::light::Light::Directional { radiance, .. } => {
+                let y = raydiant::math::luminance(*radiance);
+                assert!((y - 3.0).abs() < 0.03, "{radiance:?}");
+                seen += 1;
+            }
+            // an area light of 4 square units (scaled by 2): L = P / (pi A)
+            raydiant::light::Light::Area { radiance, .. } => {
+                let want = 60.0 / (pi * 4.0);
+                assert!((radiance.x - want).abs() < 1e-4, "{radiance:?}");
+                seen += 1;
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(seen, 3);
+}

@@ -142,10 +142,21 @@ struct State {
     active: [bool; 2],
     reverse_orientation: bool,
     material: Mat,
-    /// `AreaLightSource "diffuse"`'s radiance and whether it is two-sided.
-    area_light: Option<(Color, bool, Location)>,
+    /// `AreaLightSource "diffuse"`, for the shapes that follow.
+    area_light: Option<AreaLight>,
     /// `Attribute` defaults, by target.
     attributes: HashMap<String, std::rc::Rc<Vec<Param>>>,
+}
+
+/// An `AreaLightSource "diffuse"`.
+#[derive(Clone, Debug)]
+struct AreaLight {
+    /// `L` times `scale`.
+    radiance: Color,
+    two_sided: bool,
+    /// `power`, lm: the radiance is scaled so that each shape emits it.
+    power: Option<f32>,
+    at: Location,
 }
 
 /// What `TransformBegin` saves.
@@ -205,6 +216,8 @@ struct Importer {
     /// `TransformTimes`.
     times: [f32; 2],
     saw_world: bool,
+    /// The world-space area of the shape being read, where known (for an area light's power).
+    area: Option<f32>,
     /// The objects, in the file's order, with the place of their area light if they are one;
     /// given to the builder at the end, in the order raydiant's own format lists them (by kind:
     /// spheres, planes, disks, cylinders, ..., meshes), so that the scene `convert` writes
@@ -279,6 +292,7 @@ impl Importer {
             film: None,
             times: [0.0, 1.0],
             saw_world: false,
+            area: None,
             objects: Vec::new(),
             lights: Vec::new(),
         }
@@ -931,13 +945,14 @@ impl Importer {
                 let l_rgb = self.light_color(&p, "L", &kat)?.unwrap_or(Color::ONE);
                 let scale = p.float("scale", 1.0)?;
                 let two_sided = p.bool("twosided", false)?;
-                if let Some(at) = p.at("power") {
-                    return Err(at.error(
-                        "AreaLightSource: \"power\" is not supported yet (give L and scale)",
-                    ));
-                }
+                let power = p.float("power", -1.0)?;
                 p.check_used("AreaLightSource \"diffuse\"")?;
-                self.state.area_light = Some((l_rgb * scale, two_sided, kat));
+                self.state.area_light = Some(AreaLight {
+                    radiance: l_rgb * scale,
+                    two_sided,
+                    power: (power > 0.0).then_some(power),
+                    at: kat,
+                });
             }
             "Shape" => {
                 world_only(self, word)?;
@@ -1118,8 +1133,9 @@ impl Importer {
     /// The camera and film, at the end of the file (the film's resolution decides the screen
     /// window).
     fn setup_camera(&mut self) -> Result<(), Error> {
-        let (w, h) = match self.film.take() {
-            None => (1280, 720),
+        // the full film, and the pixels of it rendered: [x0, x1) x [y0, y1), y from the top
+        let (w, h, bounds) = match self.film.take() {
+            None => (1280, 720, None),
             Some((p, at)) => {
                 let w = p.int("xresolution", 1280)?;
                 let h = p.int("yresolution", 720)?;
@@ -1132,12 +1148,41 @@ impl Importer {
                 if let Some(f) = p.string("filename")? {
                     self.b.output.file = Some(PathBuf::from(f));
                 }
-                if p.has("cropwindow") || p.has("pixelbounds") {
-                    return Err(p
-                        .at("cropwindow")
-                        .or(p.at("pixelbounds"))
-                        .unwrap_or(at.clone())
-                        .error("Film: cropwindow and pixelbounds are not supported yet"));
+                let bounds = match (p.floats("cropwindow")?, p.ints("pixelbounds")?) {
+                    (Some(_), Some(_)) => {
+                        return Err(p
+                            .at("pixelbounds")
+                            .unwrap_or(at.clone())
+                            .error("Film: give cropwindow or pixelbounds, not both"))
+                    }
+                    (Some(c), None) => {
+                        let cat = p.at("cropwindow").unwrap_or(at.clone());
+                        let [x0, x1, y0, y1] = <[f32; 4]>::try_from(c)
+                            .map_err(|_| cat.error("cropwindow takes four numbers"))?;
+                        if !(0.0 <= x0 && x0 < x1 && x1 <= 1.0 && 0.0 <= y0 && y0 < y1 && y1 <= 1.0)
+                        {
+                            return Err(cat.error(format!(
+                                "cropwindow [{x0} {x1} {y0} {y1}] must lie within [0, 1] and not be empty"
+                            )));
+                        }
+                        // pbrt-v4's pixels of a crop window: from ceil(res * min) to ceil(res * max)
+                        let px = |v: f32, n: i64| (n as f64 * v as f64).ceil() as i64;
+                        Some(([px(x0, w), px(x1, w), px(y0, h), px(y1, h)], cat))
+                    }
+                    (None, Some(b)) => {
+                        let bat = p.at("pixelbounds").unwrap_or(at.clone());
+                        let [x0, x1, y0, y1] = <[i64; 4]>::try_from(b)
+                            .map_err(|_| bat.error("pixelbounds takes four integers"))?;
+                        Some(([x0, x1, y0, y1], bat))
+                    }
+                    (None, None) => None,
+                };
+                if let Some(([x0, x1, y0, y1], bat)) = &bounds {
+                    if !(0 <= *x0 && x0 < x1 && *x1 <= w && 0 <= *y0 && y0 < y1 && *y1 <= h) {
+                        return Err(bat.error(format!(
+                            "the pixels [{x0}, {x1}) x [{y0}, {y1}) must lie within the {w}x{h} film and not be empty"
+                        )));
+                    }
                 }
                 for k in ["iso", "exposuretime", "whitebalance", "sensor"] {
                     if p.has(k) {
@@ -1150,11 +1195,12 @@ impl Importer {
                     p.ignore(k);
                 }
                 p.check_used("Film \"rgb\"")?;
-                (w as u32, h as u32)
+                (w as u32, h as u32, bounds.map(|b| b.0))
             }
         };
-        self.b.settings.width = w;
-        self.b.settings.height = h;
+        // a crop renders only its pixels: the image is their size, the screen window their part
+        self.b.settings.width = bounds.map_or(w, |b| (b[1] - b[0]) as u32);
+        self.b.settings.height = bounds.map_or(h, |b| (b[3] - b[2]) as u32);
         let (p, ctm, at) = match self.camera.take() {
             Some(c) => c,
             None => (Params::default(), Ctm::IDENTITY, Location::file(&self.base)),
@@ -1196,6 +1242,12 @@ impl Importer {
             None if aspect > 1.0 => [-aspect, aspect, -1.0, 1.0],
             None => [-1.0, 1.0, -1.0 / aspect, 1.0 / aspect],
         };
+        if let Some([x0, x1, y0, y1]) = bounds {
+            let [wx0, wx1, wy0, wy1] = window;
+            let x = |px: i64| wx0 + (wx1 - wx0) * px as f32 / w as f32;
+            let y = |py: i64| wy1 - (wy1 - wy0) * py as f32 / h as f32;
+            window = [x(x0), x(x1), y(y1), y(y0)];
+        }
         if mirrored {
             window = [-window[0], -window[1], window[2], window[3]];
         }
@@ -1708,10 +1760,21 @@ impl Importer {
 
     fn light(&mut self, kind: &str, p: &Params, at: &Location) -> Result<(), Error> {
         let scale = p.float("scale", 1.0)?;
-        if p.has("power") || p.has("illuminance") {
-            return Err(at.error(format!(
-                "LightSource {kind:?}: \"power\" and \"illuminance\" are not supported yet (give the light's colour and scale)"
-            )));
+        // pbrt-v4's photometric normalisation: a light's colour has luminance 1 (an RGB keeps
+        // its own), so "power" (lm) or "illuminance" (lx) divided by the light's extent `k_e`
+        // scales it to that power or illuminance
+        let power = |name: &str| -> Result<Option<f32>, Error> {
+            let v = p.float(name, -1.0)?;
+            Ok((v > 0.0).then_some(v))
+        };
+        let (phi, e_v) = (power("power")?, power("illuminance")?);
+        let misplaced = match kind {
+            "point" | "spot" => p.at("illuminance"),
+            "distant" | "infinite" => p.at("power"),
+            _ => None,
+        };
+        if let Some(m) = misplaced {
+            return Err(m.error(format!("LightSource {kind:?} takes no such parameter")));
         }
         let ctm = self.state.ctm;
         if ctm.moves() {
@@ -1732,9 +1795,11 @@ impl Importer {
         let spec = match kind {
             "point" => {
                 let i = self.light_color(p, "I", at)?.unwrap_or(Color::ONE);
+                // a point light radiates over the sphere: k_e = 4 pi
+                let k = phi.map_or(1.0, |phi| phi / (4.0 * std::f32::consts::PI));
                 LightSpec::Point {
                     position: point(p.point("from", [0.0; 3])?),
-                    intensity: i * scale,
+                    intensity: i * scale * k,
                     falloff: crate::light::Falloff::InverseSquare,
                     body: None,
                 }
@@ -1745,10 +1810,18 @@ impl Importer {
                 let to = p.point("to", [0.0, 0.0, 1.0])?;
                 let angle = p.float("coneangle", 30.0)?;
                 let delta = p.float("conedelta", 5.0)?;
+                // the cone, with half its smooth edge: k_e = 2 pi ((1 - cos_start) + (cos_start - cos_end) / 2)
+                let (cos_end, cos_start) = (
+                    angle.to_radians().cos(),
+                    (angle - delta.min(angle)).to_radians().cos(),
+                );
+                let k_e =
+                    2.0 * std::f32::consts::PI * ((1.0 - cos_start) + (cos_start - cos_end) * 0.5);
+                let k = phi.map_or(1.0, |phi| phi / k_e);
                 LightSpec::Spot {
                     position: point(from),
                     look_at: point(to),
-                    intensity: i * scale,
+                    intensity: i * scale * k,
                     falloff: crate::light::Falloff::InverseSquare,
                     angle,
                     soft_edge: delta.min(angle),
@@ -1760,7 +1833,7 @@ impl Importer {
                 let to = Vec3::from(p.point("to", [0.0, 0.0, 1.0])?);
                 LightSpec::Directional {
                     direction: vector(to - from),
-                    radiance: l * scale,
+                    radiance: l * scale * e_v.unwrap_or(1.0),
                 }
             }
             "infinite" => {
@@ -1772,7 +1845,9 @@ impl Importer {
                 if p.has("portal") {
                     return Err(at.error("LightSource \"infinite\": portals are not supported yet"));
                 }
-                let l = self.light_color(p, "L", at)?.unwrap_or(Color::ONE) * scale;
+                // a uniform sky gives an upward surface pi L
+                let k = e_v.map_or(1.0, |e| e / std::f32::consts::PI);
+                let l = self.light_color(p, "L", at)?.unwrap_or(Color::ONE) * scale * k;
                 // a constant sky, sampled as a light: an environment of one colour
                 let img = crate::image_io::Image {
                     width: 2,
@@ -1803,6 +1878,14 @@ impl Importer {
         }
         let reverse = self.state.reverse_orientation;
         let emitting = self.state.area_light.is_some() && self.instance.is_none();
+        self.area = None;
+        // the world-space scale of an analytic shape's transform, when it scales all axes alike
+        let uniform = {
+            let m = self.state.ctm.0[0];
+            let c = [m.x_axis, m.y_axis, m.z_axis].map(|a| a.truncate().length());
+            ((c[0] - c[1]).abs() < 1e-6 * c[0] && (c[0] - c[2]).abs() < 1e-6 * c[0])
+                .then_some(c[0] as f32)
+        };
         let geometry = match kind {
             "sphere" => {
                 let r = positive(p, "radius", 1.0, at)?;
@@ -1817,6 +1900,7 @@ impl Importer {
                     ));
                 }
                 self.analytic_orientation(reverse, emitting, at)?;
+                self.area = uniform.map(|s| 4.0 * std::f32::consts::PI * (r * s).powi(2));
                 Geometry::Shape(Shape::Sphere(Sphere::new(Vec3::ZERO, r)))
             }
             "disk" => {
@@ -1827,6 +1911,8 @@ impl Importer {
                     return Err(at.error("disk: partial disks (phimax) are not supported yet"));
                 }
                 self.analytic_orientation(reverse, emitting, at)?;
+                self.area =
+                    uniform.map(|s| std::f32::consts::PI * (r * r - ri * ri).max(0.0) * s * s);
                 Geometry::Shape(Shape::Disk(Disk::new(
                     Vec3::new(0.0, 0.0, h),
                     Vec3::Z,
@@ -1843,6 +1929,8 @@ impl Importer {
                     );
                 }
                 self.analytic_orientation(reverse, emitting, at)?;
+                self.area =
+                    uniform.map(|s| 2.0 * std::f32::consts::PI * r * (z1 - z0).abs() * s * s);
                 Geometry::Shape(Shape::Cylinder(Cylinder::new(
                     Vec3::new(0.0, 0.0, z0.min(z1)),
                     Vec3::new(0.0, 0.0, z0.max(z1)),
@@ -1939,9 +2027,23 @@ impl Importer {
         }
         match self.state.area_light.clone() {
             None => self.place(geometry, Some(material), ctm, at, None),
-            Some((radiance, two_sided, lat)) => {
+            Some(AreaLight {
+                mut radiance,
+                two_sided,
+                power,
+                at: lat,
+            }) => {
                 if two_sided {
                     return Err(lat.error("a two-sided area light is not supported yet"));
+                }
+                if let Some(phi) = power {
+                    // radiance L over area A, one-sided: power pi A L
+                    let Some(area) = self.area.filter(|a| *a > 0.0) else {
+                        return Err(lat.error(
+                            "\"power\" needs the shape's area: a mesh placed again, or a scaled sphere, disk or cylinder, has none known yet",
+                        ));
+                    };
+                    radiance *= phi / (std::f32::consts::PI * area);
                 }
                 // the shape's own material, glowing
                 let mut spec = match &self.state.material {
@@ -2142,6 +2244,27 @@ impl Importer {
     /// turned over by ReverseOrientation (a mirroring transform does not turn it: pbrt
     /// corrects for that).
     fn mesh(&mut self, mut data: MeshData, reverse: bool, at: &Location) -> Result<MeshId, Error> {
+        if self
+            .state
+            .area_light
+            .as_ref()
+            .is_some_and(|a| a.power.is_some())
+        {
+            // the area in world space, for an area light's power
+            let m = self.state.ctm.0[0];
+            let w = |v: [f32; 3]| {
+                (m * DVec4::new(v[0] as f64, v[1] as f64, v[2] as f64, 1.0)).truncate()
+            };
+            let area: f64 = data
+                .indices
+                .iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|i| w(data.positions[i as usize]));
+                    (b - a).cross(c - a).length() * 0.5
+                })
+                .sum();
+            self.area = Some(area as f32);
+        }
         let p = &data.positions;
         let n = &data.normals;
         for t in data.indices.iter_mut() {
