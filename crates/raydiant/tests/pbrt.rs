@@ -597,3 +597,66 @@ AttributeEnd
     }
     assert_eq!(seen, 3);
 }
+
+#[test]
+fn an_equal_area_environment_map_is_seen_through_the_lights_transform() {
+    // a 32x32 equal-area octahedral map: white over the +z hemisphere (the inner diamond of the
+    // square), black over -z (the corners)
+    let d = std::env::temp_dir().join(format!("raydiant-env-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let n = 32;
+    let pixels = (0..n * n)
+        .map(|k| {
+            let (u, v) = ((k % n) as f32 + 0.5, (k / n) as f32 + 0.5);
+            let inner = (u / n as f32 - 0.5).abs() + (v / n as f32 - 0.5).abs() < 0.5;
+            if inner {
+                [1.0; 3]
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect();
+    let img = raydiant::Image {
+        width: n as u32,
+        height: n as u32,
+        pixels,
+    };
+    let out = raydiant::image_io::OutputSettings {
+        encoding: raydiant::image_io::Encoding::Gamma(1.0),
+        ..Default::default()
+    };
+    raydiant::write_image(&img, &d.join("sky.exr"), &out).unwrap();
+    let scene = |xf: &str| {
+        let src = format!(
+            "Camera \"perspective\"\nWorldBegin\nAttributeBegin\n{xf}\nLightSource \"infinite\" \"string filename\" [ \"sky.exr\" ] \"float scale\" [ 2 ]\nAttributeEnd\n"
+        );
+        parse_pbrt(&src, &d.join("s.pbrt"), PbrtOptions::default()).unwrap()
+    };
+    let s = scene("");
+    let sky = |s: &Scene, v: Vec3| s.background().eval(v.normalize()).x;
+    assert!(
+        (sky(&s, Vec3::Z) - 2.0).abs() < 1e-4,
+        "{}",
+        sky(&s, Vec3::Z)
+    );
+    assert!(sky(&s, -Vec3::Z) < 1e-4);
+    assert!(sky(&s, Vec3::new(0.3, -0.2, 1.0)) > 1.99);
+    assert!(sky(&s, Vec3::new(0.3, 0.2, -1.0)) < 1e-4);
+    // turned so that pbrt's +z is the world's +y (as y-up scenes write it)
+    let s = scene("Rotate -90 1 0 0");
+    assert!((sky(&s, Vec3::Y) - 2.0).abs() < 1e-4);
+    assert!(sky(&s, -Vec3::Y) < 1e-4);
+    // a latitude-longitude image is not pbrt-v4's layout
+    let wide = raydiant::Image {
+        width: 8,
+        height: 4,
+        pixels: vec![[1.0; 3]; 32],
+    };
+    raydiant::write_image(&wide, &d.join("sky.exr"), &out).unwrap();
+    let src = "Camera \"perspective\"\nWorldBegin\nLightSource \"infinite\" \"string filename\" [ \"sky.exr\" ]\n";
+    let e = parse_pbrt(src, &d.join("s.pbrt"), PbrtOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("s.pbrt:3:24") && e.contains("square"), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}

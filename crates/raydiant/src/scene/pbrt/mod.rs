@@ -1837,10 +1837,28 @@ impl Importer {
                 }
             }
             "infinite" => {
-                if p.has("filename") {
-                    return Err(p.at("filename").unwrap_or(at.clone()).error(
-                        "LightSource \"infinite\": image environment maps are not supported yet",
+                if let Some(f) = p.string("filename")? {
+                    let fat = p.at("filename").unwrap_or(at.clone());
+                    if p.has("L") {
+                        return Err(
+                            fat.error("LightSource \"infinite\": give L or filename, not both")
+                        );
+                    }
+                    if e_v.is_some() {
+                        return Err(fat.error(
+                            "LightSource \"infinite\": illuminance with an image is not supported yet",
+                        ));
+                    }
+                    if p.has("portal") {
+                        return Err(
+                            at.error("LightSource \"infinite\": portals are not supported yet")
+                        );
+                    }
+                    let img = self.environment_map(&self.path(&f), m, &fat)?;
+                    self.b.background = Background::Environment(Arc::new(
+                        crate::light::Environment::new(img, scale, 0.0),
                     ));
+                    return Ok(());
                 }
                 if p.has("portal") {
                     return Err(at.error("LightSource \"infinite\": portals are not supported yet"));
@@ -1866,6 +1884,64 @@ impl Importer {
         };
         self.lights.push((spec, at.clone()));
         Ok(())
+    }
+
+    /// pbrt-v4's environment map (a square image in Clarberg's equal-area octahedral layout, seen
+    /// through the light's transform `m`) resampled into raydiant's latitude-longitude layout,
+    /// the transform baked in: each of raydiant's pixels looks up pbrt's image (bilinearly) in
+    /// the direction it covers. An image of N x N pixels becomes 2N x N.
+    fn environment_map(
+        &mut self,
+        path: &Path,
+        m: DMat4,
+        at: &Location,
+    ) -> Result<crate::image_io::Image, Error> {
+        self.b.input(path);
+        let read = || -> Result<crate::image_io::Image, Error> {
+            match crate::image_io::extension(path).as_deref() {
+                Some("exr" | "hdr") => crate::image_io::read_linear_image(path),
+                _ => crate::files::read_limited(path, crate::files::MAX_IMAGE_BYTES, "image")
+                    .and_then(|b| crate::image_io::decode_8bit(&b, path, true)),
+            }
+        };
+        let mut src = read().map_err(|e| at.error(format!("LightSource \"infinite\": {e}")))?;
+        if let Some(w) = crate::image_io::clamp_radiance(&mut src, path)
+            .map_err(|e| at.error(format!("LightSource \"infinite\": {e}")))?
+        {
+            self.b.warn(w);
+        }
+        if src.width != src.height {
+            return Err(at.error(format!(
+                "LightSource \"infinite\": {} is {}x{}: pbrt-v4's environment maps are square (equal-area octahedral; pbrt's `imgtool makeequiarea` converts a latitude-longitude one)",
+                path.display(),
+                src.width,
+                src.height
+            )));
+        }
+        let n = src.width as usize;
+        let inv = m.inverse();
+        let (w, h) = (2 * n, n);
+        let mut pixels = Vec::with_capacity(w * h);
+        for y in 0..h {
+            let theta = (y as f64 + 0.5) / h as f64 * std::f64::consts::PI;
+            for x in 0..w {
+                let phi = (x as f64 + 0.5) / w as f64 * 2.0 * std::f64::consts::PI;
+                // raydiant's direction for this pixel (u around +y from -z toward +x, v from +y)
+                let d = DVec3::new(
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                    -theta.sin() * phi.cos(),
+                );
+                let l = (inv * d.extend(0.0)).truncate().normalize_or_zero();
+                let (u, v) = equal_area_sphere_to_square(l);
+                pixels.push(bilinear(&src, u * n as f64 - 0.5, v * n as f64 - 0.5));
+            }
+        }
+        Ok(crate::image_io::Image {
+            width: w as u32,
+            height: h as u32,
+            pixels,
+        })
     }
 
     /// A shape, placed now (or kept for its instance).
@@ -2288,6 +2364,46 @@ impl Importer {
 
 /// Vertex positions and the triangles' indices.
 type Triangles = (Vec<[f32; 3]>, Vec<[u32; 3]>);
+
+/// Clarberg's equal-area mapping of the unit sphere onto the square `[0, 1]^2` (pbrt-v4's
+/// `EqualAreaSphereToSquare`): the octahedron's faces unfolded, `+z` at the centre, `-z` at the
+/// corners, areas kept.
+fn equal_area_sphere_to_square(d: DVec3) -> (f64, f64) {
+    let (x, y, z) = (d.x.abs(), d.y.abs(), d.z.abs());
+    let r = (1.0 - z).max(0.0).sqrt();
+    let (a, b) = (x.max(y), x.min(y));
+    let b = if a == 0.0 { 0.0 } else { b / a };
+    let mut phi = b.atan() * 2.0 / std::f64::consts::PI;
+    if x < y {
+        phi = 1.0 - phi;
+    }
+    let mut v = phi * r;
+    let mut u = r - v;
+    if d.z < 0.0 {
+        (u, v) = (v, u);
+        u = 1.0 - u;
+        v = 1.0 - v;
+    }
+    u = u.copysign(d.x);
+    v = v.copysign(d.y);
+    (0.5 * (u + 1.0), 0.5 * (v + 1.0))
+}
+
+/// The image at the continuous pixel position `(x, y)` (pixel centres at integers, row 0 at the
+/// top), bilinearly, clamped at the edges.
+fn bilinear(img: &crate::image_io::Image, x: f64, y: f64) -> [f32; 3] {
+    let (w, h) = (img.width as i64, img.height as i64);
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
+    let at = |i: i64, j: i64| img.pixels[(j.clamp(0, h - 1) * w + i.clamp(0, w - 1)) as usize];
+    let (i, j) = (x0 as i64, y0 as i64);
+    let (p00, p10, p01, p11) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
+    [0, 1, 2].map(|k| {
+        let top = p00[k] * (1.0 - fx) + p10[k] * fx;
+        let bottom = p01[k] * (1.0 - fx) + p11[k] * fx;
+        top * (1.0 - fy) + bottom * fy
+    })
+}
 
 /// A positive `float`, or `default`.
 fn positive(p: &Params, name: &str, default: f32, at: &Location) -> Result<f32, Error> {
