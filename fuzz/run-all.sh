@@ -7,7 +7,7 @@ cd "$(dirname "$0")"
 secs=${1:-1200}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(scene pbrt ply obj hdr exr)
+[ ${#targets[@]} -eq 0 ] && targets=(scene pbrt ply obj hdr exr pfm)
 # seeds beyond corpus/TARGET (where a run writes what it finds): the project's own files
 seeds() {
     case $1 in
@@ -23,7 +23,7 @@ seeds() {
             ;;
         pbrt) echo ../crates/raydiant/tests/data/pbrt ;;
         ply | obj) echo ../crates/raydiant/tests/data/mesh ;;
-        exr) echo ../crates/raydiant/tests/data ;;
+        exr | pfm) echo ../crates/raydiant/tests/data ;;
         hdr) echo ../scenes ;;
     esac
 }

@@ -417,15 +417,24 @@ pub fn decode_8bit(bytes: &[u8], path: &Path, srgb: bool) -> Result<Image, Error
         path: path.to_path_buf(),
         message: format!("not a readable image: {e}"),
     };
-    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(|error| Error::Io {
-            path: path.to_path_buf(),
-            error,
-        })?;
-    let (w, h) = reader.into_dimensions().map_err(bad)?;
+    // the format from the bytes, else (TGA has no signature) from the extension
+    let reader = || -> Result<_, Error> {
+        let mut r = image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|error| Error::Io {
+                path: path.to_path_buf(),
+                error,
+            })?;
+        if r.format().is_none() {
+            if let Ok(f) = image::ImageFormat::from_path(path) {
+                r.set_format(f);
+            }
+        }
+        Ok(r)
+    };
+    let (w, h) = reader()?.into_dimensions().map_err(bad)?;
     check_size(w as u64, h as u64, path)?;
-    let img = image::load_from_memory(bytes).map_err(bad)?;
+    let img = reader()?.decode().map_err(bad)?;
     let rgb = img.to_rgb8();
     let lut: Vec<f32> = (0..256)
         .map(|c| {
@@ -444,16 +453,109 @@ pub fn decode_8bit(bytes: &[u8], path: &Path, srgb: bool) -> Result<Image, Error
     })
 }
 
-/// A linear image from an `.exr` or `.hdr` file, as a texture or an environment reads it.
+/// Decodes a portable float map (`.pfm`) held in memory: `PF` (colour) or `Pf` (grey), the width
+/// and height, a scale whose sign says the byte order (negative: little-endian), then the rows of
+/// 32-bit floats from the bottom one up.
+pub fn decode_pfm(bytes: &[u8], path: &Path) -> Result<Image, Error> {
+    let bad = |m: String| Error::Image {
+        path: path.to_path_buf(),
+        message: format!("not a readable PFM file: {m}"),
+    };
+    // four whitespace-separated header fields, then exactly one whitespace byte
+    let mut fields = Vec::with_capacity(4);
+    let mut i = 0;
+    while fields.len() < 4 {
+        while i < bytes.len() && bytes[i].is_ascii_whitespace() {
+            i += 1;
+        }
+        let start = i;
+        while i < bytes.len() && !bytes[i].is_ascii_whitespace() && i - start < 32 {
+            i += 1;
+        }
+        if start == i {
+            return Err(bad("the header ends early".into()));
+        }
+        fields.push(String::from_utf8_lossy(&bytes[start..i]).into_owned());
+    }
+    if i >= bytes.len() {
+        return Err(bad("no pixel data".into()));
+    }
+    i += 1; // the one whitespace byte before the data
+    let channels = match fields[0].as_str() {
+        "PF" => 3,
+        "Pf" => 1,
+        m => return Err(bad(format!("it starts {m:?}, not PF or Pf"))),
+    };
+    let dim = |s: &str| {
+        s.parse::<u32>()
+            .map_err(|_| bad(format!("size {s:?} is not a whole number")))
+    };
+    let (w, h) = (dim(&fields[1])?, dim(&fields[2])?);
+    check_size(w as u64, h as u64, path)?;
+    let scale: f32 = fields[3]
+        .parse()
+        .ok()
+        .filter(|s: &f32| s.is_finite() && *s != 0.0)
+        .ok_or_else(|| {
+            bad(format!(
+                "scale {:?} is not a finite non-zero number",
+                fields[3]
+            ))
+        })?;
+    let n = w as usize * h as usize * channels;
+    let data = &bytes[i..];
+    if data.len() < n * 4 {
+        return Err(bad(format!(
+            "{w}x{h} needs {} bytes of pixels, the file has {}",
+            n * 4,
+            data.len()
+        )));
+    }
+    let value = |k: usize| {
+        let b = [
+            data[4 * k],
+            data[4 * k + 1],
+            data[4 * k + 2],
+            data[4 * k + 3],
+        ];
+        if scale < 0.0 {
+            f32::from_le_bytes(b)
+        } else {
+            f32::from_be_bytes(b)
+        }
+    };
+    let (w, h) = (w as usize, h as usize);
+    let mut pixels = Vec::with_capacity(w * h);
+    for y in 0..h {
+        // raydiant's rows go from the top, the file's from the bottom
+        let row = h - 1 - y;
+        for x in 0..w {
+            let k = (row * w + x) * channels;
+            pixels.push(if channels == 3 {
+                [value(k), value(k + 1), value(k + 2)]
+            } else {
+                [value(k); 3]
+            });
+        }
+    }
+    Ok(Image {
+        width: w as u32,
+        height: h as u32,
+        pixels,
+    })
+}
+
+/// A linear image from an `.exr`, `.hdr` or `.pfm` file, as a texture or an environment reads it.
 pub fn read_linear_image(path: &Path) -> Result<Image, Error> {
     let ext = extension(path);
     let decode = match ext.as_deref() {
         Some("exr") => decode_exr,
         Some("hdr") => decode_hdr,
+        Some("pfm") => decode_pfm,
         _ => {
             return Err(Error::Image {
                 path: path.to_path_buf(),
-                message: "a linear image must be .exr or .hdr".into(),
+                message: "a linear image must be .exr, .hdr or .pfm".into(),
             })
         }
     };
@@ -558,6 +660,53 @@ pub fn read_rgb8(path: &Path) -> Result<(u32, u32, Vec<u8>), Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pfm_files_read_bottom_up_in_their_byte_order() {
+        // 2x2 colour, little-endian (negative scale): rows from the bottom
+        let mut f = b"PF\n2 2\n-1.0\n".to_vec();
+        for v in 0..12 {
+            f.extend_from_slice(&(v as f32).to_le_bytes());
+        }
+        let img = decode_pfm(&f, Path::new("a.pfm")).unwrap();
+        assert_eq!((img.width, img.height), (2, 2));
+        assert_eq!(
+            img.get(0, 1),
+            [0.0, 1.0, 2.0],
+            "the file's first row is the bottom"
+        );
+        assert_eq!(img.get(1, 0), [9.0, 10.0, 11.0]);
+        // grey, big-endian
+        let mut g = b"Pf 1 1 2.5 ".to_vec();
+        g.extend_from_slice(&0.75f32.to_be_bytes());
+        assert_eq!(
+            decode_pfm(&g, Path::new("g.pfm")).unwrap().pixels,
+            vec![[0.75; 3]]
+        );
+        // bad ones: truncated, a wrong magic, no size, a zero scale, too many pixels
+        let e = |b: &[u8]| decode_pfm(b, Path::new("b.pfm")).unwrap_err().to_string();
+        assert!(e(&f[..f.len() - 1]).contains("needs 48 bytes of pixels, the file has 47"));
+        assert!(e(b"P6\n1 1\n-1\n....").contains("not PF or Pf"));
+        assert!(e(b"PF\n0 1\n-1\n").contains("0x1"));
+        assert!(e(b"PF\n1 1\n0\n....").contains("scale"));
+        assert!(e(b"PF\n99999 99999\n-1\n").contains("99999x99999"));
+        assert!(e(b"PF\n1").contains("header ends early"));
+    }
+
+    #[test]
+    fn tga_images_are_read_by_their_extension() {
+        // TGA has no signature: the extension says what it is
+        let mut bytes = Vec::new();
+        image::RgbImage::from_raw(2, 1, vec![255, 0, 0, 0, 0, 255])
+            .unwrap()
+            .write_to(
+                &mut std::io::Cursor::new(&mut bytes),
+                image::ImageFormat::Tga,
+            )
+            .unwrap();
+        let img = decode_8bit(&bytes, Path::new("t.tga"), false).unwrap();
+        assert_eq!(img.pixels, vec![[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]);
+    }
 
     #[test]
     fn srgb_curve_endpoints_and_midpoint() {

@@ -1038,7 +1038,7 @@ impl SceneBuilder {
             TextureSpec::Checker { even, odd, scale } => Texture::Checker { even, odd, scale },
             TextureSpec::Image { file, scale } => {
                 let image = match crate::image_io::extension(&file).as_deref() {
-                    Some("exr") | Some("hdr") => self.linear_image(&file),
+                    Some("exr" | "hdr" | "pfm") => self.linear_image(&file),
                     _ => {
                         self.input(&file);
                         crate::files::read_limited(&file, crate::files::MAX_IMAGE_BYTES, "image")

@@ -1508,9 +1508,12 @@ impl Importer {
                 };
                 let file = self.path(&f);
                 let ext = crate::image_io::extension(&file);
-                if !matches!(ext.as_deref(), Some("png" | "jpg" | "jpeg" | "exr" | "hdr")) {
+                if !matches!(
+                    ext.as_deref(),
+                    Some("png" | "jpg" | "jpeg" | "tga" | "exr" | "hdr" | "pfm")
+                ) {
                     return Err(p.at("filename").unwrap_or(at.clone()).error(format!(
-                        "imagemap {f:?}: raydiant reads PNG, JPEG, EXR and HDR images (not TGA or PFM yet)"
+                        "imagemap {f:?}: raydiant reads PNG, JPEG, TGA, EXR, HDR and PFM images"
                     )));
                 }
                 if p.float("scale", 1.0)? != 1.0 || p.bool("invert", false)? {
@@ -1518,7 +1521,7 @@ impl Importer {
                 }
                 if let Some(e) = p.string("encoding")? {
                     let expected = if float { "linear" } else { "sRGB" };
-                    let eight_bit = matches!(ext.as_deref(), Some("png" | "jpg" | "jpeg"));
+                    let eight_bit = matches!(ext.as_deref(), Some("png" | "jpg" | "jpeg" | "tga"));
                     if eight_bit && e != expected {
                         return Err(p.at("encoding").unwrap_or(at.clone()).error(format!(
                             "imagemap: encoding {e:?}: raydiant reads an 8-bit {} texture as {expected}",
@@ -1899,7 +1902,7 @@ impl Importer {
         self.b.input(path);
         let read = || -> Result<crate::image_io::Image, Error> {
             match crate::image_io::extension(path).as_deref() {
-                Some("exr" | "hdr") => crate::image_io::read_linear_image(path),
+                Some("exr" | "hdr" | "pfm") => crate::image_io::read_linear_image(path),
                 _ => crate::files::read_limited(path, crate::files::MAX_IMAGE_BYTES, "image")
                     .and_then(|b| crate::image_io::decode_8bit(&b, path, true)),
             }
