@@ -324,6 +324,7 @@ fn bad_files_are_errors_at_their_place() {
         ("MakeNamedMedium \"fog\" \"string type\" [ \"homogeneous\" ]\n", "t.pbrt:5:1: MakeNamedMedium: participating media are not supported yet"),
         ("Shape \"sphere\" \"float radius\" [ -1 ]\n", "t.pbrt:5:16: radius -1 must be positive"),
         ("Shape \"sphere\" \"float zmax\" [ 0.5 ]\n", "t.pbrt:5:7: sphere: partial spheres"),
+        ("Shape \"sphere\" \"float alpha\" [ 0.5 ]\n", "t.pbrt:5:16: \"float alpha\": alpha cut-outs are not supported yet"),
     ];
     for (src, want) in cases {
         let e = err(src);
@@ -348,6 +349,13 @@ fn bad_files_are_errors_at_their_place() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("v3.pbrt:3:6") && e.contains("pbrt-v3"), "{e}");
+}
+
+#[test]
+fn a_shape_of_alpha_zero_is_not_there() {
+    let s = world("Shape \"sphere\" \"float alpha\" [ 0 ] \"float radius\" [ 2 ]\nShape \"disk\" \"float alpha\" [ 1 ]\n").unwrap();
+    assert_eq!(s.objects().len(), 1);
+    assert_eq!(s.objects()[0].shape.kind(), "disk");
 }
 
 #[test]

@@ -1950,9 +1950,14 @@ impl Importer {
     /// A shape, placed now (or kept for its instance).
     fn shape(&mut self, kind: &str, p: &Params, at: &Location) -> Result<(), Error> {
         if let Some(a) = p.get("alpha", &["float", "texture"])? {
-            let one = matches!(&a.values, Values::Nums(v) if v == &[1.0]);
-            if !one {
-                return Err(a.error("alpha cut-outs are not supported yet"));
+            match &a.values {
+                Values::Nums(v) if v == &[1.0] => {}
+                // fully cut out: the shape is not there, for camera and shadow rays alike
+                Values::Nums(v) if v == &[0.0] => {
+                    p.mark_all_read();
+                    return Ok(());
+                }
+                _ => return Err(a.error("alpha cut-outs are not supported yet (only 0 and 1)")),
             }
         }
         let reverse = self.state.reverse_orientation;

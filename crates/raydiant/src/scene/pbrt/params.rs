@@ -129,6 +129,11 @@ impl Params {
         }
     }
 
+    /// Marks every parameter read (for a directive that turns out to draw nothing).
+    pub fn mark_all_read(&self) {
+        self.list.iter().for_each(Param::mark_read);
+    }
+
     fn nums<'a>(&self, p: &'a Param) -> Result<&'a [f64], Error> {
         match &p.values {
             Values::Nums(v) => Ok(v),
