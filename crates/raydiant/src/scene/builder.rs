@@ -447,6 +447,19 @@ pub enum LightSpec {
     },
 }
 
+impl LightSpec {
+    /// Where raydiant's scene format lists a light of this kind: point, directional, spot, area
+    /// (the order its front end reads them in, and so the order a written scene keeps).
+    pub fn format_order(&self) -> usize {
+        match self {
+            LightSpec::Point { .. } => 0,
+            LightSpec::Directional { .. } => 1,
+            LightSpec::Spot { .. } => 2,
+            LightSpec::Area { .. } => 3,
+        }
+    }
+}
+
 /// A scene under construction (see the module's documentation).
 #[derive(Clone, Debug)]
 pub struct SceneBuilder {

@@ -168,6 +168,8 @@ impl SceneBuilder {
             at.error(format!("raydiant's scene format cannot say {what}"))
         };
         let mut side: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+        // (an environment is written, as an image, when everything has been said)
+        let mut environment: Option<(PathBuf, &crate::image_io::Image)> = None;
         let mut t = String::from("# written by raydiant convert\n");
 
         // the camera
@@ -297,19 +299,7 @@ impl SceneBuilder {
                     ));
                 }
                 let name = format!("{stem}-environment.exr");
-                let file = dir.join(&name);
-                let tmp = dir.join(format!(".{name}.{}.exr", std::process::id()));
-                let out = crate::image_io::OutputSettings {
-                    encoding: crate::image_io::Encoding::Gamma(1.0),
-                    ..Default::default()
-                };
-                crate::image_io::write_image(env.image(), &tmp, &out)?;
-                let bytes = std::fs::read(&tmp).map_err(|error| Error::Io {
-                    path: tmp.clone(),
-                    error,
-                });
-                let _ = std::fs::remove_file(&tmp);
-                side.push((file, bytes?));
+                environment = Some((dir.join(&name), env.image()));
                 let _ = writeln!(
                     t,
                     "environment = {}\nenvironment_scale = {}\nenvironment_rotation = {}",
@@ -613,68 +603,58 @@ impl SceneBuilder {
             }
         }
 
-        // lights, by kind in the format's order
-        for kind in 0..4 {
-            for (l, _) in &self.lights {
-                let text = match (kind, l) {
-                    (
-                        0,
-                        LightSpec::Point {
-                            position,
-                            intensity,
-                            falloff,
-                            body,
-                        },
-                    ) => {
-                        let mut s = format!(
-                            "\n[[point_light]]\nposition = {}\ncolor = {}\nfalloff = {}\n",
-                            v3(*position),
-                            rgb(*intensity),
-                            q(falloff.name())
-                        );
-                        if let Some(b) = body {
-                            let _ = writeln!(s, "body = {}", q(&obj_name(b)));
-                        }
-                        s
-                    }
-                    (
-                        1,
-                        LightSpec::Directional {
-                            direction,
-                            radiance,
-                        },
-                    ) => format!(
-                        "\n[[directional_light]]\ndirection = {}\ncolor = {}\n",
-                        v3(*direction),
-                        rgb(*radiance)
-                    ),
-                    (
-                        2,
-                        LightSpec::Spot {
-                            position,
-                            look_at,
-                            intensity,
-                            falloff,
-                            angle,
-                            soft_edge,
-                        },
-                    ) => format!(
-                        "\n[[spot_light]]\nposition = {}\nlook_at = {}\ncolor = {}\nfalloff = {}\nangle = {}\nsoft_edge = {}\n",
+        // lights, by kind in the format's order (each kind in the builder's order)
+        let mut lights: Vec<&LightSpec> = self.lights.iter().map(|(l, _)| l).collect();
+        lights.sort_by_key(|l| l.format_order());
+        for l in lights {
+            let text = match l {
+                LightSpec::Point {
+                    position,
+                    intensity,
+                    falloff,
+                    body,
+                } => {
+                    let mut s = format!(
+                        "\n[[point_light]]\nposition = {}\ncolor = {}\nfalloff = {}\n",
                         v3(*position),
-                        v3(*look_at),
                         rgb(*intensity),
-                        q(falloff.name()),
-                        f(*angle),
-                        f(*soft_edge)
-                    ),
-                    (3, LightSpec::Area { object, samples }) => format!(
-                        "\n[[area_light]]\nobject = {}\nsamples = {samples}\n",
-                        q(&obj_name(object))
-                    ),
-                    _ => continue,
-                };
-                t += &text;
-            }
+                        q(falloff.name())
+                    );
+                    if let Some(b) = body {
+                        let _ = writeln!(s, "body = {}", q(&obj_name(b)));
+                    }
+                    s
+                }
+                LightSpec::Directional {
+                    direction,
+                    radiance,
+                } => format!(
+                    "\n[[directional_light]]\ndirection = {}\ncolor = {}\n",
+                    v3(*direction),
+                    rgb(*radiance)
+                ),
+                LightSpec::Spot {
+                    position,
+                    look_at,
+                    intensity,
+                    falloff,
+                    angle,
+                    soft_edge,
+                } => format!(
+                    "\n[[spot_light]]\nposition = {}\nlook_at = {}\ncolor = {}\nfalloff = {}\nangle = {}\nsoft_edge = {}\n",
+                    v3(*position),
+                    v3(*look_at),
+                    rgb(*intensity),
+                    q(falloff.name()),
+                    f(*angle),
+                    f(*soft_edge)
+                ),
+                LightSpec::Area { object, samples } => format!(
+                    "\n[[area_light]]\nobject = {}\nsamples = {samples}\n",
+                    q(&obj_name(object))
+                ),
+            };
+            t += &text;
         }
 
         // everything said: write the side files, then the scene
@@ -682,6 +662,15 @@ impl SceneBuilder {
         for (p, bytes) in &side {
             write_atomic(p, bytes, &self.inputs)?;
             written.push(p.clone());
+        }
+        if let Some((p, image)) = environment {
+            crate::files::check_output_target(&p, &self.inputs)?;
+            let linear = crate::image_io::OutputSettings {
+                encoding: crate::image_io::Encoding::Gamma(1.0),
+                ..Default::default()
+            };
+            crate::image_io::write_image(image, &p, &linear)?;
+            written.push(p);
         }
         write_atomic(path, t.as_bytes(), &self.inputs)?;
         written.push(path.to_path_buf());

@@ -782,26 +782,16 @@ impl Importer {
                 }
                 self.film = Some((p, at.clone()));
             }
-            "Sampler" => {
+            "Sampler" | "PixelFilter" | "Integrator" => {
                 options_only(self, word)?;
                 let (kind, kat) = Self::string(l, word)?;
                 let p = Self::params(l)?;
-                self.sampler(&kind, &kat, &p)?;
-                p.check_used(&format!("Sampler {kind:?}"))?;
-            }
-            "PixelFilter" => {
-                options_only(self, word)?;
-                let (kind, kat) = Self::string(l, word)?;
-                let p = Self::params(l)?;
-                self.filter(&kind, &kat, &p)?;
-                p.check_used(&format!("PixelFilter {kind:?}"))?;
-            }
-            "Integrator" => {
-                options_only(self, word)?;
-                let (kind, kat) = Self::string(l, word)?;
-                let p = Self::params(l)?;
-                self.integrator(&kind, &kat, &p)?;
-                p.check_used(&format!("Integrator {kind:?}"))?;
+                match word {
+                    "Sampler" => self.sampler(&kind, &kat, &p)?,
+                    "PixelFilter" => self.filter(&kind, &kat, &p)?,
+                    _ => self.integrator(&kind, &kat, &p)?,
+                }
+                p.check_used(&format!("{word} {kind:?}"))?;
             }
             "Accelerator" => {
                 options_only(self, word)?;
@@ -1304,14 +1294,8 @@ impl Importer {
                 areas.push((id, lat));
             }
         }
-        let light_kind = |l: &LightSpec| match l {
-            LightSpec::Point { .. } => 0,
-            LightSpec::Directional { .. } => 1,
-            LightSpec::Spot { .. } => 2,
-            LightSpec::Area { .. } => 3,
-        };
         let mut lights = std::mem::take(&mut self.lights);
-        lights.sort_by_key(|(l, _)| light_kind(l));
+        lights.sort_by_key(|(l, _)| l.format_order());
         for (l, at) in lights {
             self.b.light(l, &at)?;
         }
