@@ -668,3 +668,82 @@ fn an_equal_area_environment_map_is_seen_through_the_lights_transform() {
     assert!(e.contains("s.pbrt:3:24") && e.contains("square"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn named_spectra_and_spectrum_files_are_read() {
+    use raydiant::material::Model;
+    let d = std::env::temp_dir().join(format!("raydiant-spectra-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    // a flat spectrum in a file: eta 1.6 everywhere (comments and commas as pbrt allows)
+    std::fs::write(
+        d.join("flat.spd"),
+        "# a constant index\n300 1.6, 500 1.6\n900 1.6\n",
+    )
+    .unwrap();
+    std::fs::write(d.join("odd.spd"), "300 1.6 500\n").unwrap();
+    let scene = |world: &str| {
+        let src = format!(
+            "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"perspective\"\nFilm \"rgb\" \"integer xresolution\" [ 8 ] \"integer yresolution\" [ 8 ]\nWorldBegin\n{world}"
+        );
+        let path = d.join("s.pbrt");
+        std::fs::write(&path, src).unwrap();
+        load_pbrt(&path, PbrtOptions::default())
+    };
+    let s = scene(
+        r#"Material "conductor" "spectrum eta" "metal-Au-eta" "spectrum k" "metal-Au-k"
+Shape "sphere"
+Material "conductor"
+Shape "sphere"
+Material "dielectric" "spectrum eta" "flat.spd"
+Shape "sphere"
+Material "dielectric" "spectrum eta" "glass-BK7"
+Shape "sphere"
+AttributeBegin
+  AreaLightSource "diffuse" "spectrum L" "stdillum-D65"
+  Shape "disk"
+AttributeEnd
+"#,
+    )
+    .unwrap();
+    let m = |i: usize| &s.materials()[s.objects()[i].material as usize];
+    let metal = |i: usize| match &m(i).model {
+        Model::Conductor(metal) => *metal,
+        other => panic!("{other:?}"),
+    };
+    // gold: absorbs most in the blue (k falls, eta rises toward short wavelengths)
+    let au = metal(0);
+    assert!(
+        au.eta.x < 0.2 && au.eta.z > 1.2 && au.k.x > au.k.z,
+        "{au:?}"
+    );
+    // the default conductor is pbrt-v4's, copper's tables: red more than blue
+    let cu = metal(1);
+    assert!(cu.eta.x < 0.3 && cu.eta.y > 0.8 && cu.k.x > 3.0, "{cu:?}");
+    assert!((m(2).ior - 1.6).abs() < 1e-5, "{}", m(2).ior);
+    // BK7 at green (raydiant has no dispersion)
+    assert!((m(3).ior - 1.5168).abs() < 3e-3, "{}", m(3).ior);
+    // D65 is sRGB's white, at luminance 1
+    let glow = m(4).emission;
+    assert!((glow - Vec3::ONE).abs().max_element() < 3e-3, "{glow:?}");
+
+    let e = |w: &str| scene(w).expect_err("an error").to_string();
+    let got = e("Material \"conductor\" \"spectrum eta\" \"metal-CuZn-eta\" \"spectrum k\" \"metal-Au-k\"\nShape \"sphere\"\n");
+    assert!(
+        got.contains("s.pbrt:5:22") && got.contains("\"metal-CuZn-eta\": raydiant does not have"),
+        "{got}"
+    );
+    let got = e("Material \"dielectric\" \"spectrum eta\" \"nofile.spd\"\nShape \"sphere\"\n");
+    assert!(
+        got.contains("s.pbrt:5:23")
+            && got.contains("not a named spectrum")
+            && got.contains("nofile.spd"),
+        "{got}"
+    );
+    let got = e("Material \"dielectric\" \"spectrum eta\" \"odd.spd\"\nShape \"sphere\"\n");
+    assert!(
+        got.contains("odd.spd") && got.contains("found 3 numbers"),
+        "{got}"
+    );
+    let got = e("Material \"diffuse\" \"spectrum reflectance\" \"stdillum-A\"\nShape \"sphere\"\n");
+    assert!(got.contains("an illuminant is a light's colour"), "{got}");
+}

@@ -7,6 +7,7 @@
 //! changes the picture little, an error otherwise; `strict` makes every warning an error).
 
 mod lexer;
+mod named_spectra;
 mod params;
 mod spectrum;
 mod subdiv;
@@ -1309,6 +1310,64 @@ impl Importer {
         Ok(())
     }
 
+    /// A spectrum given by name as what it stands for: one of pbrt-v4's named spectra
+    /// (`named_spectra.rs`), or else a file of wavelength and value pairs (`.spd`, `#`
+    /// comments), relative to the main file's folder as every path is.
+    fn resolve(&mut self, s: Spectral, at: &Location) -> Result<Spectral, Error> {
+        let Spectral::Named(n) = s else {
+            return Ok(s);
+        };
+        match named_spectra::named(&n) {
+            Some(named_spectra::Named::Table(t)) => return Ok(Spectral::Samples(t.to_vec())),
+            Some(named_spectra::Named::Blackbody(t)) => return Ok(Spectral::Blackbody(t)),
+            Some(named_spectra::Named::Chromaticity(x, y)) => return Ok(Spectral::Xy(x, y)),
+            None if named_spectra::known_elsewhere(&n) => {
+                return Err(at.error(format!(
+                    "spectrum {n:?}: raydiant does not have this named spectrum (it has \
+                     pbrt-v4's metal-Ag/Al/Au/Cu/MgO/TiO2-eta and -k, glass-BK7, -BAF10, \
+                     -FK51A, -LASF9, -F5, -F10, -F11, stdillum-A, -D50, -D65, -F1..-F12 and \
+                     illum-acesD60)"
+                )))
+            }
+            None => {}
+        }
+        let path = self.path(&n);
+        let text = crate::files::read_limited(&path, 1 << 24, "spectrum file")
+            .map_err(|e| at.error(format!("spectrum {n:?} is not a named spectrum, and {e}")))?;
+        let text = String::from_utf8_lossy(&text);
+        let file = Location::file(&path);
+        let mut values = Vec::new();
+        for (i, line) in text.lines().enumerate() {
+            let line = line.split('#').next().unwrap_or("");
+            for word in line.split(|c: char| c.is_whitespace() || c == ',') {
+                if word.is_empty() {
+                    continue;
+                }
+                let v: f32 = word
+                    .parse()
+                    .ok()
+                    .filter(|v: &f32| v.is_finite())
+                    .ok_or_else(|| {
+                        Location {
+                            line: i as u32 + 1,
+                            ..file.clone()
+                        }
+                        .error(format!("spectrum file: {word:?} is not a number"))
+                    })?;
+                values.push(v);
+            }
+        }
+        if values.len() < 2 || values.len() % 2 != 0 {
+            return Err(file.error(format!(
+                "spectrum file: needs wavelength and value pairs, found {} numbers",
+                values.len()
+            )));
+        }
+        let pairs: Vec<(f32, f32)> = values.chunks(2).map(|c| (c[0], c[1])).collect();
+        check_pairs(&pairs, &file)?;
+        Ok(Spectral::Samples(pairs))
+    }
+
     /// A light's colour parameter: an RGB as it is; a spectrum or black body at luminance 1
     /// (pbrt-v4's normalisation of light spectra).
     fn light_color(
@@ -1321,8 +1380,12 @@ impl Importer {
             return Ok(None);
         };
         let here = p.at(name).unwrap_or(at.clone());
-        let rgb = match s {
+        let rgb = match self.resolve(s, &here)? {
             Spectral::Rgb(c) => c,
+            Spectral::Xy(x, y) => {
+                // the chromaticity at luminance Y = 1: X = x / y, Z = (1 - x - y) / y
+                spectrum::xyz_to_srgb([x / y, 1.0, (1.0 - x - y) / y]).map(|c| c.max(0.0))
+            }
             Spectral::Blackbody(t) => {
                 if !(t > 0.0) {
                     return Err(here.error(format!("blackbody: temperature {t} must be above 0 K")));
@@ -1335,11 +1398,7 @@ impl Importer {
                 spectrum::emission_rgb(spectrum::piecewise(&v))
                     .ok_or_else(|| here.error("spectrum: no visible light"))?
             }
-            Spectral::Named(n) => {
-                return Err(here.error(format!(
-                    "spectrum {n:?}: named spectra are not supported yet"
-                )))
-            }
+            Spectral::Named(n) => return Err(here.error(format!("spectrum {n:?}: not resolved"))),
             Spectral::Constant(c) => [c; 3],
             Spectral::Texture(_) => return Err(here.error("a light's colour cannot be a texture")),
         };
@@ -1361,20 +1420,16 @@ impl Importer {
             return Ok(None);
         };
         let here = p.at(name).unwrap_or(at.clone());
-        Ok(Some(match s {
+        Ok(Some(match self.resolve(s, &here)? {
             Spectral::Rgb(c) => Input::Value(Color::from(c)),
             Spectral::Constant(c) => Input::scalar(c),
             Spectral::Samples(v) => {
                 check_pairs(&v, &here)?;
                 Input::Value(Color::from(spectrum::mean_rgb(spectrum::piecewise(&v))))
             }
-            Spectral::Named(n) => {
-                return Err(here.error(format!(
-                    "spectrum {n:?}: named spectra are not supported yet"
-                )))
-            }
-            Spectral::Blackbody(_) => {
-                return Err(here.error("a black body is a light's colour, not a surface's"))
+            Spectral::Named(n) => return Err(here.error(format!("spectrum {n:?}: not resolved"))),
+            Spectral::Blackbody(_) | Spectral::Xy(..) => {
+                return Err(here.error("an illuminant is a light's colour, not a surface's"))
             }
             Spectral::Texture(t) => self.texture_input(&t, false, &here)?,
         }))
@@ -1567,18 +1622,14 @@ impl Importer {
             return Ok(None);
         };
         let here = p.at(name).unwrap_or(at.clone());
-        Ok(Some(match s {
+        Ok(Some(match self.resolve(s, &here)? {
             Spectral::Rgb(c) => Color::from(c),
             Spectral::Constant(c) => Color::splat(c),
             Spectral::Samples(v) => {
                 check_pairs(&v, &here)?;
                 Color::from(spectrum::mean_rgb(spectrum::piecewise(&v)))
             }
-            Spectral::Named(n) => {
-                return Err(here.error(format!(
-                    "spectrum {n:?}: named spectra are not supported yet"
-                )))
-            }
+            Spectral::Named(n) => return Err(here.error(format!("spectrum {n:?}: not resolved"))),
             _ => return Err(here.error(format!("\"{name}\" must be a value or a spectrum"))),
         }))
     }
@@ -1663,10 +1714,17 @@ impl Importer {
                         match (eta, k) {
                             (Some(eta), Some(k)) => Metal { eta, k },
                             (None, None) => {
-                                // pbrt-v4's default, copper ("metal-Cu-eta", "metal-Cu-k"),
-                                // as raydiant's RGB copper
-                                self.warn(at, "conductor: pbrt's default copper is read as raydiant's RGB copper")?;
-                                Metal::preset("copper").expect("a preset")
+                                // pbrt-v4's default: copper, "metal-Cu-eta" and "metal-Cu-k"
+                                let mean = |n: &str| match named_spectra::named(n) {
+                                    Some(named_spectra::Named::Table(t)) => {
+                                        Color::from(spectrum::mean_rgb(spectrum::piecewise(t)))
+                                    }
+                                    _ => Color::ONE,
+                                };
+                                Metal {
+                                    eta: mean("metal-Cu-eta"),
+                                    k: mean("metal-Cu-k"),
+                                }
                             }
                             _ => return Err(at.error("conductor: give both eta and k")),
                         }

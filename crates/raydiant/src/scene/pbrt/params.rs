@@ -63,6 +63,8 @@ pub enum Spectral {
     Blackbody(f32),
     /// `spectrum` by name (`"metal-Cu-eta"`).
     Named(String),
+    /// A light's colour by its CIE 1931 chromaticity `(x, y)` (a named illuminant).
+    Xy(f32, f32),
     /// `spectrum` as wavelength (nm) and value pairs.
     Samples(Vec<(f32, f32)>),
     /// `float` given where a spectrum may be: the same value at every wavelength.
