@@ -10,6 +10,10 @@
 //! is by definition a black body at 2856 K; the D series, ACES's D60 and the fluorescent
 //! F1..F12 by their CIE 1931 chromaticities `(x, y)` (CIE 15:2004, table T.8; SMPTE ST 2065-1).
 
+// the tables keep the digits pbrt-v4 publishes, more than an f32 holds
+// (and a measured 6.28 is not 2 pi)
+#![allow(clippy::excessive_precision, clippy::approx_constant)]
+
 /// What a named spectrum is.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Named {
