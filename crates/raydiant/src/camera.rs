@@ -4,6 +4,21 @@
 
 use crate::math::{Ray, Vec3};
 
+/// How a camera maps the image plane to rays.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// The lecture's camera: rays from the eye through the image plane at distance 1, whose
+    /// half-width is `tan(fov / 2)`.
+    Perspective,
+    /// Parallel rays along the view direction, from the plane through the eye perpendicular to
+    /// it (an architect's elevation): no perspective, objects keep their size with distance.
+    Orthographic {
+        /// Half the image's width in scene units: the unit of the screen window (for the
+        /// perspective camera, `tan(fov / 2)`).
+        half_width: f32,
+    },
+}
+
 /// A pinhole camera placed by position, look-at point and up vector.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Camera {
@@ -15,8 +30,10 @@ pub struct Camera {
     pub right: Vec3,
     /// The image plane's up, a unit vector.
     pub up: Vec3,
-    /// Horizontal field of view, in degrees.
+    /// Horizontal field of view, in degrees (of a perspective camera).
     pub fov_degrees: f32,
+    /// Perspective or orthographic.
+    pub projection: Projection,
     /// The part of the image plane the image covers, `[x_min, x_max, y_min, y_max]`, in units of
     /// `f = tan(fov / 2)` (pbrt's `screenwindow`). `None`: `[-1, 1]` horizontally and
     /// `[-h/w, h/w]` vertically, the lecture's camera.
@@ -104,6 +121,7 @@ impl Camera {
             right,
             up: right.cross(forward),
             fov_degrees,
+            projection: Projection::Perspective,
             screen_window: None,
             lens_radius: 0.0,
             focus_distance: 1.0,
@@ -167,6 +185,7 @@ impl Camera {
                 )
                 .map(|mut c| {
                     c.screen_window = self.screen_window;
+                    c.projection = self.projection;
                     c
                 })
                 .unwrap_or_else(|_| self.clone());
@@ -192,16 +211,25 @@ impl Camera {
     /// and the ray `P = O + t (d_x, d_y, 1)` in camera coordinates. Here `y` counts down from the top,
     /// so `d_y` changes sign, and the camera frame maps `(d_x, d_y, 1)` to `d_x right + d_y up + forward`.
     /// A screen window generalises the `[-1, 1]` range of `2x / res_x - 1` to `[x_min, x_max]`.
+    ///
+    /// An orthographic camera takes the same `(d_x, d_y)`, with `f` its half-width, as a point
+    /// of the plane through the eye: the ray `P = O + d_x right + d_y up + t forward`.
     #[inline]
     pub fn ray(&self, width: u32, height: u32, x: f32, y: f32) -> Ray {
-        let f = (self.fov_degrees.to_radians() * 0.5).tan();
+        let f = match self.projection {
+            Projection::Perspective => (self.fov_degrees.to_radians() * 0.5).tan(),
+            Projection::Orthographic { half_width } => half_width,
+        };
         let (w, h) = (width as f32, height as f32);
         let (dx, dy) = match self.screen_window {
             None => ((2.0 * x - w) * f / w, (h - 2.0 * y) * f / w),
             Some([x0, x1, y0, y1]) => ((x0 + (x1 - x0) * x / w) * f, (y1 - (y1 - y0) * y / h) * f),
         };
-        let d = (self.right * dx + self.up * dy + self.forward).normalize();
-        Ray::new(self.position, d)
+        let across = self.right * dx + self.up * dy;
+        match self.projection {
+            Projection::Perspective => Ray::new(self.position, (across + self.forward).normalize()),
+            Projection::Orthographic { .. } => Ray::new(self.position + across, self.forward),
+        }
     }
 }
 
@@ -257,6 +285,35 @@ mod tests {
         let shifted = c.ray(100, 50, 50.5, 25.0);
         let plain = cam().ray(100, 50, 50.0, 25.0);
         assert!((shifted.d - plain.d).length() < 1e-6);
+    }
+
+    #[test]
+    fn orthographic_rays_are_parallel_and_span_the_width() {
+        let mut c = cam();
+        c.projection = Projection::Orthographic { half_width: 3.0 };
+        let (w, h) = (100, 50);
+        for (x, y) in [(0.0, 0.0), (50.0, 25.0), (100.0, 50.0), (12.5, 40.0)] {
+            let r = c.ray(w, h, x, y);
+            assert_eq!(r.d, c.forward);
+            // the origin on the plane through the eye: x from -3 to 3, y from 1.5 to -1.5
+            let want = Vec3::new(-3.0 + 6.0 * x / 100.0, 1.5 - 3.0 * y / 50.0, 0.0);
+            assert!((r.o - want).length() < 1e-5, "{:?} vs {want:?}", r.o);
+        }
+        // a screen window is in units of the half-width
+        c.screen_window = Some([0.0, 1.0, 0.0, 1.0]);
+        let r = c.ray(w, h, 100.0, 0.0);
+        assert!(
+            (r.o - Vec3::new(3.0, 3.0, 0.0)).length() < 1e-5,
+            "{:?}",
+            r.o
+        );
+        // the thin lens focuses parallel rays on the focus plane too
+        c.lens_radius = 0.5;
+        c.focus_distance = 4.0;
+        let a = c.generate_ray(w, h, 30.0, 20.0, (0.1, 0.9), 0.0);
+        let b = c.generate_ray(w, h, 30.0, 20.0, (0.8, 0.3), 0.0);
+        let at = |r: &Ray| r.at(4.0 / r.d.dot(c.forward));
+        assert!((at(&a) - at(&b)).length() < 1e-4 && (a.o - b.o).length() > 0.1);
     }
 
     #[test]

@@ -403,6 +403,36 @@ fn loop_subdivision_and_bilinear_patches_become_meshes() {
 }
 
 /// Renders a scene small, to bytes.
+#[test]
+fn an_orthographic_camera_sends_parallel_rays_across_its_screen_window() {
+    let src = "LookAt 0 0 -5  0 0 0  0 1 0\nCamera \"orthographic\" \"float screenwindow\" [ -2 2 -1 1 ]\nFilm \"rgb\" \"integer xresolution\" [ 40 ] \"integer yresolution\" [ 20 ]\nWorldBegin\nShape \"sphere\"\n";
+    let s = parse_pbrt(src, Path::new("t.pbrt"), PbrtOptions::default()).unwrap();
+    let cam = s.camera();
+    for (x, y) in [(0.0, 0.0), (20.0, 10.0), (40.0, 20.0)] {
+        let r = cam.ray(40, 20, x, y);
+        assert!((r.d - Vec3::Z).length() < 1e-6, "{:?}", r.d);
+        // pbrt's image x is up x dir = +x here; the window is in scene units
+        let want = Vec3::new(-2.0 + x / 10.0, 1.0 - y / 10.0, -5.0);
+        assert!((r.o - want).length() < 1e-5, "{:?} vs {want:?}", r.o);
+    }
+    // the sphere of radius 1 covers a quarter of the 4 x 2 window's width: a pixel's ray hits
+    // it exactly when its origin is within 1 of the axis
+    let hit = |x: f32| {
+        s.intersect(&cam.ray(40, 20, x, 10.0), f32::INFINITY)
+            .is_some()
+    };
+    assert!(hit(20.0) && hit(11.0) && hit(29.0) && !hit(9.0) && !hit(31.0));
+    // an orthographic camera has no fov
+    let e = parse_pbrt(
+        &src.replace("[ -2 2 -1 1 ]", "[ -2 2 -1 1 ] \"float fov\" [ 30 ]"),
+        Path::new("t.pbrt"),
+        PbrtOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("\"float fov\" is not read"), "{e}");
+}
+
 fn small(mut s: Scene) -> Vec<u8> {
     let set = s.settings_mut();
     (set.width, set.height, set.spp) = (24, 24, 2);
@@ -473,10 +503,39 @@ AttributeEnd
 "#,
     )
     .unwrap();
+    // and the rest of what pbrt-v4 has and raydiant reads: an orthographic camera, named
+    // spectra
+    let more = d.join("more.pbrt");
+    std::fs::write(
+        &more,
+        r#"LookAt 0 2 -6  0 0.5 0  0 1 0
+Camera "orthographic" "float screenwindow" [ -2.5 2.5 -2 2 ]
+Film "rgb" "integer xresolution" [ 50 ] "integer yresolution" [ 40 ]
+WorldBegin
+LightSource "infinite" "spectrum L" "stdillum-D50" "float scale" [ 0.5 ]
+Material "conductor" "spectrum eta" "metal-Ag-eta" "spectrum k" "metal-Ag-k" "float roughness" [ 0.1 ]
+Shape "sphere" "float radius" [ 0.7 ]
+Material "dielectric" "spectrum eta" "glass-F11"
+AttributeBegin
+Translate 1.3 0 0
+Shape "sphere" "float radius" [ 0.5 ]
+AttributeEnd
+Material "diffuse"
+Shape "trianglemesh" "point3 P" [ -5 -0.7 -5  5 -0.7 -5  -5 -0.7 5  5 -0.7 5 ] "integer indices" [ 0 1 2  2 1 3 ]
+AttributeBegin
+AreaLightSource "diffuse" "spectrum L" "stdillum-F4" "float scale" [ 6 ]
+Translate 0 3 0
+Rotate 90 1 0 0
+Shape "disk" "float radius" [ 0.8 ]
+AttributeEnd
+"#,
+    )
+    .unwrap();
     for scene in [
         data("pbrt/cornell-box.pbrt"),
         data("pbrt/veach-mis.pbrt"),
         extra.clone(),
+        more.clone(),
     ] {
         let options = PbrtOptions {
             keep_mesh_data: true,

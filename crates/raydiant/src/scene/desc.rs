@@ -343,9 +343,15 @@ pub struct CameraDesc {
     /// The image's up (need not be perpendicular to the view).
     #[serde(default = "y_up_spanned")]
     pub up: Spanned<Direction>,
-    /// Horizontal field of view in degrees.
-    pub fov: Spanned<Positive>,
-    /// `[x_min, x_max, y_min, y_max]` of the image plane, in units of `tan(fov / 2)`.
+    /// Perspective (the default) or orthographic.
+    #[serde(default = "perspective_spanned")]
+    pub projection: Spanned<ProjectionKind>,
+    /// Horizontal field of view in degrees (a perspective camera's; required for it).
+    pub fov: Option<Spanned<Positive>>,
+    /// The width of an orthographic camera's view in scene units.
+    pub view_width: Option<Spanned<Positive>>,
+    /// `[x_min, x_max, y_min, y_max]` of the image plane, in units of `tan(fov / 2)` (of half
+    /// the view's width for an orthographic camera).
     pub screen_window: Option<Spanned<[Real; 4]>>,
     /// Lens aperture radius (depth of field); 0 is a pinhole.
     pub aperture: Option<Spanned<NonNegative>>,
@@ -364,12 +370,27 @@ pub struct CameraDesc {
     pub look_at_end: Option<Spanned<Vec3D>>,
 }
 
+fn perspective_spanned() -> Spanned<ProjectionKind> {
+    Spanned::new(0..0, ProjectionKind::Perspective)
+}
+
 fn y_up_spanned() -> Spanned<Direction> {
     Spanned::new(0..0, y_up())
 }
 
 fn default_sensor() -> Positive {
     Positive(0.036)
+}
+
+/// `projection` of `[camera]`.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ProjectionKind {
+    /// The lecture's camera.
+    #[default]
+    Perspective,
+    /// Parallel rays.
+    Orthographic,
 }
 
 /// A pixel filter's shape.

@@ -9,7 +9,7 @@ use super::{
     Background, Classic, Input, Location, MaterialRef, MaterialSpec, ModelSpec, ObjectSpec,
     RenderSettings, Scene, SceneBuilder, TextureRef, TextureSpec,
 };
-use crate::camera::{Camera, CameraError};
+use crate::camera::{Camera, CameraError, Projection};
 use crate::error::Error;
 use crate::film::Filter;
 use crate::image_io::{Encoding, OutputSettings};
@@ -165,18 +165,50 @@ impl<'a> Cx<'a> {
             v3(*c.look_at.get_ref()),
             Vec3::from(c.up.get_ref().0),
         );
-        let fov = c.fov.get_ref().0;
+        let ortho = *c.projection.get_ref() == ProjectionKind::Orthographic;
+        let fov = match (&c.fov, &c.view_width, ortho) {
+            (Some(f), None, false) => f.get_ref().0,
+            (None, Some(_), true) => 90.0,
+            (None, None, false) => {
+                return Err(self.err(d.camera.span(), "camera: fov is missing".into()))
+            }
+            (None, None, true) => {
+                return Err(self.err(
+                    at(c.projection.span()),
+                    "camera: an orthographic camera needs view_width".into(),
+                ))
+            }
+            (Some(f), _, true) => {
+                return Err(self.err(
+                    f.span(),
+                    "camera: fov is a perspective camera's (an orthographic one has view_width)"
+                        .into(),
+                ))
+            }
+            (_, Some(w), false) => {
+                return Err(self.err(
+                    w.span(),
+                    "camera: view_width is an orthographic camera's (set projection = \"orthographic\")"
+                        .into(),
+                ))
+            }
+        };
         let camera_err = |e: CameraError| {
             let span = match e {
                 CameraError::LookAtIsPosition | CameraError::TooFarApart => c.look_at.span(),
                 // (the default up is to blame only through the view direction)
                 CameraError::UpParallelToView if c.up.span() == (0..0) => c.look_at.span(),
                 CameraError::UpParallelToView => c.up.span(),
-                CameraError::BadFov => c.fov.span(),
+                CameraError::BadFov => c.fov.as_ref().map_or(0..0, |f| f.span()),
             };
             self.err(at(span), format!("camera: {e}"))
         };
         let mut camera = Camera::look_at(position, look_at, up, fov).map_err(camera_err)?;
+        if let Some(w) = &c.view_width {
+            camera.projection = Projection::Orthographic {
+                half_width: w.get_ref().0 * 0.5,
+            };
+        }
         if let Some(w) = &c.screen_window {
             let r = w.get_ref().map(|r| r.0);
             // (a window from right to left, or top to bottom, mirrors the image)
@@ -193,18 +225,24 @@ impl<'a> Cx<'a> {
             Some(f) => f.0,
             None => (look_at - position).length(),
         };
-        camera.lens_radius = match (&c.aperture, &c.f_number) {
-            (Some(_), Some(n)) => {
-                return Err(self.err(
+        camera.lens_radius =
+            match (&c.aperture, &c.f_number) {
+                (Some(_), Some(n)) => {
+                    return Err(self.err(
+                        n.span(),
+                        "camera: give aperture or f_number, not both".into(),
+                    ))
+                }
+                (Some(a), None) => a.get_ref().0,
+                // focal length from the field of view: f = (sensor width / 2) / tan(fov / 2)
+                (None, Some(n)) if ortho => return Err(self.err(
                     n.span(),
-                    "camera: give aperture or f_number, not both".into(),
-                ))
-            }
-            (Some(a), None) => a.get_ref().0,
-            // focal length from the field of view: f = (sensor width / 2) / tan(fov / 2)
-            (None, Some(n)) => c.sensor_width.0 * 0.5 / fov_tan / (2.0 * n.get_ref().0),
-            (None, None) => 0.0,
-        };
+                    "camera: f_number needs a perspective camera's focal length (give aperture)"
+                        .into(),
+                )),
+                (None, Some(n)) => c.sensor_width.0 * 0.5 / fov_tan / (2.0 * n.get_ref().0),
+                (None, None) => 0.0,
+            };
         if let Some(s) = &c.shutter {
             let [open, close] = *s.get_ref();
             if close.0 < open.0 {
@@ -591,5 +629,51 @@ impl<'a> Cx<'a> {
                 format!("transform: the matrix cannot be inverted: {why}"),
             )
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn camera(keys: &str) -> Result<Scene, Error> {
+        let src = format!(
+            "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n{keys}\n[render]\nresolution = [20, 10]\n"
+        );
+        parse_scene(&src, Path::new("c.toml"))
+    }
+
+    #[test]
+    fn an_orthographic_camera_has_a_view_width_and_no_fov() {
+        let s = camera("projection = \"orthographic\"\nview_width = 4").unwrap();
+        assert_eq!(
+            s.camera().projection,
+            Projection::Orthographic { half_width: 2.0 }
+        );
+        // the image's right edge is 2 to the right of the axis, its rays parallel
+        let r = s.camera().ray(20, 10, 20.0, 5.0);
+        assert!((r.o - Vec3::new(2.0, 0.0, 5.0)).length() < 1e-6 && r.d == -Vec3::Z);
+        for (keys, want) in [
+            (
+                "projection = \"orthographic\"",
+                "c.toml:4:14: camera: an orthographic camera needs view_width",
+            ),
+            (
+                "projection = \"orthographic\"\nview_width = 2\nfov = 40",
+                "c.toml:6:7: camera: fov is a perspective camera's",
+            ),
+            (
+                "fov = 40\nview_width = 2",
+                "c.toml:5:14: camera: view_width is an orthographic camera's",
+            ),
+            (
+                "projection = \"orthographic\"\nview_width = 2\nf_number = 2",
+                "c.toml:6:12: camera: f_number needs a perspective camera's",
+            ),
+            ("", "c.toml:1:1: camera: fov is missing"),
+        ] {
+            let e = camera(keys).unwrap_err().to_string();
+            assert!(e.starts_with(want), "{keys:?}:\n  got  {e}\n  want {want}");
+        }
     }
 }

@@ -177,13 +177,20 @@ impl SceneBuilder {
             return Err(self.source.error("the scene has no camera"));
         };
         let (pos, look, up) = cam.placement();
+        let projection = match cam.projection {
+            crate::camera::Projection::Perspective => format!("fov = {}", f(cam.fov_degrees)),
+            // (twice the half-width, and half of that read back, are the same bits)
+            crate::camera::Projection::Orthographic { half_width } => format!(
+                "projection = \"orthographic\"\nview_width = {}",
+                f(half_width * 2.0)
+            ),
+        };
         let _ = write!(
             t,
-            "\n[camera]\nposition = {}\nlook_at = {}\nup = {}\nfov = {}\nfocus_distance = {}\naperture = {}\n",
+            "\n[camera]\nposition = {}\nlook_at = {}\nup = {}\n{projection}\nfocus_distance = {}\naperture = {}\n",
             v3(pos),
             v3(look),
             v3(up),
-            f(cam.fov_degrees),
             f(cam.focus_distance),
             f(cam.lens_radius)
         );

@@ -212,7 +212,8 @@ struct Importer {
     /// PLY files read, by path: placed again, the same mesh.
     plys: HashMap<PathBuf, MeshId>,
     /// The camera's parameters and the camera-from-world transform, until `WorldBegin`.
-    camera: Option<(Params, Ctm, Location)>,
+    /// The camera's parameters, transform, place, and whether it is orthographic.
+    camera: Option<(Params, Ctm, Location, bool)>,
     film: Option<(Params, Location)>,
     /// `TransformTimes`.
     times: [f32; 2],
@@ -758,16 +759,16 @@ impl Importer {
                 options_only(self, word)?;
                 let (kind, kat) = Self::string(l, word)?;
                 let p = Self::params(l)?;
-                if kind != "perspective" {
+                if kind != "perspective" && kind != "orthographic" {
                     return Err(kat.error(format!(
-                        "Camera {kind:?}: raydiant has the perspective camera only"
+                        "Camera {kind:?}: raydiant has the perspective and orthographic cameras only"
                     )));
                 }
                 // the current transform is camera-from-world; "camera" names its inverse
                 let c = self.state.ctm;
                 let inv = Ctm([c.0[0].inverse(), c.0[1].inverse()]);
                 self.named_coords.insert("camera".into(), inv);
-                self.camera = Some((p, c, at.clone()));
+                self.camera = Some((p, c, at.clone(), kind == "orthographic"));
             }
             "Film" => {
                 options_only(self, word)?;
@@ -1192,9 +1193,14 @@ impl Importer {
         // a crop renders only its pixels: the image is their size, the screen window their part
         self.b.settings.width = bounds.map_or(w, |b| (b[1] - b[0]) as u32);
         self.b.settings.height = bounds.map_or(h, |b| (b[3] - b[2]) as u32);
-        let (p, ctm, at) = match self.camera.take() {
+        let (p, ctm, at, ortho) = match self.camera.take() {
             Some(c) => c,
-            None => (Params::default(), Ctm::IDENTITY, Location::file(&self.base)),
+            None => (
+                Params::default(),
+                Ctm::IDENTITY,
+                Location::file(&self.base),
+                false,
+            ),
         };
         let frame = |m: DMat4| -> Result<(Vec3, Vec3, Vec3, Vec3), Error> {
             let inv = m.inverse();
@@ -1213,9 +1219,13 @@ impl Importer {
         if right == Vec3::ZERO || up == Vec3::ZERO || forward == Vec3::ZERO {
             return Err(at.error("Camera: the camera transform flattens space"));
         }
-        let fov = p.float("fov", 90.0)?;
+        let fov = if ortho { 90.0 } else { p.float("fov", 90.0)? };
         let mut cam = Camera::look_at(pos, pos + forward, up, fov)
             .map_err(|e| at.error(format!("Camera: {e}")))?;
+        if ortho {
+            // pbrt's orthographic screen window is in camera-space units
+            cam.projection = crate::camera::Projection::Orthographic { half_width: 1.0 };
+        }
         // pbrt's camera frame may be left-handed (its x is `up x forward`, raydiant's is
         // `forward x up`): such a frame shows the image mirrored, which a screen window running
         // from right to left says exactly
@@ -1257,7 +1267,11 @@ impl Importer {
                 .map_err(|e| at.error(format!("Camera at the shutter's close: {e}")))?;
         }
         p.ignore("lensradius");
-        p.check_used("Camera \"perspective\"")?;
+        p.check_used(if ortho {
+            "Camera \"orthographic\""
+        } else {
+            "Camera \"perspective\""
+        })?;
         self.b.camera = Some(cam);
         Ok(())
     }
