@@ -20,6 +20,12 @@ fn segment_fraction(r: f32, c: f32) -> f32 {
 }
 
 fn penumbra_scene(occluder: bool) -> Scene {
+    disk_light_scene(occluder, false, false)
+}
+
+/// The floor and the disk light at height 10, facing down (or up, away from the floor), one- or
+/// two-sided, with an occluder over x < 0 or none.
+fn disk_light_scene(occluder: bool, facing_up: bool, two_sided: bool) -> Scene {
     let cam = Camera::look_at(Vec3::new(0.0, 1.0, -1.0), Vec3::ZERO, Vec3::Y, 40.0).unwrap();
     let mut b = common::builder(cam);
     let white = common::material(
@@ -40,7 +46,8 @@ fn penumbra_scene(occluder: bool) -> Scene {
     common::add(&mut b, Shape::Plane(Plane::new(Vec3::ZERO, Vec3::Y)), white);
     // the light: a disk of radius 0.5 at height 10, facing down
     let (r, h) = (0.5, 10.0);
-    let disk = Shape::Disk(Disk::new(Vec3::new(0.0, h, 0.0), -Vec3::Y, r, 0.0));
+    let normal = if facing_up { Vec3::Y } else { -Vec3::Y };
+    let disk = Shape::Disk(Disk::new(Vec3::new(0.0, h, 0.0), normal, r, 0.0));
     let disk = common::add(&mut b, disk, lamp);
     if occluder {
         // an opaque half-plane at height 5 over x < 0
@@ -54,6 +61,7 @@ fn penumbra_scene(occluder: bool) -> Scene {
     let light = LightSpec::Area {
         object: ObjectRef::Id(disk),
         samples: 64,
+        two_sided,
     };
     b.light(light, &Location::in_code()).unwrap();
     let s = b.build().unwrap();
@@ -64,12 +72,13 @@ fn penumbra_scene(occluder: bool) -> Scene {
             object: 1,
             emitter: Emitter::Disk {
                 center: Vec3::new(0.0, h, 0.0),
-                normal: -Vec3::Y,
+                normal,
                 radius: r,
                 inner_radius: 0.0,
             },
             radiance: Color::splat(100.0),
             samples: 64,
+            two_sided,
         }
     );
     s
@@ -103,6 +112,44 @@ fn unoccluded_disk_light_gives_the_analytic_irradiance() {
     let want = l * r * r / (h * h + r * r);
     let got = floor_radiance(&open, 0.0);
     assert!((got - want).abs() < 0.005 * want, "{got} vs {want}");
+}
+
+#[test]
+fn a_two_sided_area_light_lights_what_its_back_faces() {
+    // the disk turned to face away from the floor: one-sided it leaves the floor dark, two-sided
+    // it gives the floor what it gave facing it, for the Whitted and the path tracer alike
+    let (r, h, l) = (0.5f32, 10.0f32, 100.0f32);
+    let want = l * r * r / (h * h + r * r);
+    let away = disk_light_scene(false, true, false);
+    let both = disk_light_scene(false, true, true);
+    assert_eq!(floor_radiance(&away, 0.0), 0.0);
+    let got = floor_radiance(&both, 0.0);
+    assert!((got - want).abs() < 0.005 * want, "{got} vs {want}");
+    let path = |s: &Scene| {
+        let p = raydiant::integrator::PathTracer { max_depth: 1 };
+        let ray = Ray::new(Vec3::new(0.0, 1.0, 0.0), -Vec3::Y);
+        let n = 4096;
+        (0..n)
+            .map(|i| {
+                let sample = SampleRef::new(SamplerKind::Sobol, 7, 0, 0, i, n);
+                p.li(s, &ray, &sample, &mut Stats::default()).x
+            })
+            .sum::<f32>()
+            / n as f32
+    };
+    assert_eq!(path(&away), 0.0);
+    let got = path(&both);
+    assert!((got - want).abs() < 0.02 * want, "path: {got} vs {want}");
+    // and the disk seen from above, from its glowing front, looks the same from below
+    let seen = |s: &Scene, from: f32| {
+        let p = raydiant::integrator::PathTracer { max_depth: 1 };
+        let dir = if from > 10.0 { -Vec3::Y } else { Vec3::Y };
+        let ray = Ray::new(Vec3::new(0.0, from, 0.0), dir);
+        let sample = SampleRef::new(SamplerKind::Sobol, 7, 0, 0, 0, 1);
+        p.li(s, &ray, &sample, &mut Stats::default()).x
+    };
+    assert_eq!((seen(&away, 12.0), seen(&away, 8.0)), (l, 0.0));
+    assert_eq!((seen(&both, 12.0), seen(&both, 8.0)), (l, l));
 }
 
 #[test]

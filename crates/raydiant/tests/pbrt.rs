@@ -523,7 +523,7 @@ AttributeEnd
 Material "diffuse"
 Shape "trianglemesh" "point3 P" [ -5 -0.7 -5  5 -0.7 -5  -5 -0.7 5  5 -0.7 5 ] "integer indices" [ 0 1 2  2 1 3 ]
 AttributeBegin
-AreaLightSource "diffuse" "spectrum L" "stdillum-F4" "float scale" [ 6 ]
+AreaLightSource "diffuse" "spectrum L" "stdillum-F4" "float scale" [ 6 ] "bool twosided" true
 Translate 0 3 0
 Rotate 90 1 0 0
 Shape "disk" "float radius" [ 0.8 ]
@@ -635,6 +635,12 @@ AttributeBegin
   Scale 2 2 2
   Shape "trianglemesh" "point3 P" [ 0 0 0  1 0 0  1 1 0  0 1 0 ] "integer indices" [ 0 1 2 0 2 3 ]
 AttributeEnd
+AttributeBegin
+  AreaLightSource "diffuse" "rgb L" [ 1 1 1 ] "float power" [ 60 ] "bool twosided" true
+  Translate 5 0 0
+  Scale 2 2 2
+  Shape "trianglemesh" "point3 P" [ 0 0 0  1 0 0  1 1 0  0 1 0 ] "integer indices" [ 0 1 2 0 2 3 ]
+AttributeEnd
 "#,
     )
     .unwrap();
@@ -653,16 +659,22 @@ AttributeEnd
                 assert!((y - 3.0).abs() < 0.03, "{radiance:?}");
                 seen += 1;
             }
-            // an area light of 4 square units (scaled by 2): L = P / (pi A)
-            raydiant::light::Light::Area { radiance, .. } => {
-                let want = 60.0 / (pi * 4.0);
+            // an area light of 4 square units (scaled by 2): L = P / (pi A), half of it from
+            // each side of a two-sided one
+            raydiant::light::Light::Area {
+                radiance,
+                two_sided,
+                ..
+            } => {
+                let sides = if *two_sided { 2.0 } else { 1.0 };
+                let want = 60.0 / (pi * 4.0 * sides);
                 assert!((radiance.x - want).abs() < 1e-4, "{radiance:?}");
                 seen += 1;
             }
             _ => {}
         }
     }
-    assert_eq!(seen, 3);
+    assert_eq!(seen, 4);
 }
 
 #[test]

@@ -76,10 +76,11 @@ impl Integrator for PathTracer {
             };
             let m = &scene.materials[hit.material as usize];
             // light emitted by the surface hit, toward the ray. An area light emits on its front
-            // side only (the side its sampling counts); other glowing surfaces on both sides.
+            // side only unless it is two-sided (the sides its sampling counts); other glowing
+            // surfaces on both sides.
             if m.emission != Color::ZERO {
                 let w = match (lights.index_of(hit.object), last_pdf) {
-                    (Some(_), _) if !hit.front_face => 0.0,
+                    (Some(k), _) if !hit.front_face && !lights.two_sided(k) => 0.0,
                     (Some(li), Some(pdf_bsdf)) => {
                         let (light_pdf, _) = lights.pdf(scene, li, ray.o, &hit);
                         power_heuristic(pdf_bsdf, light_pdf)
@@ -144,7 +145,10 @@ impl Integrator for PathTracer {
                 }
                 if let Some(LightChoice::Area(li, p_choose)) = choice {
                     if let Light::Area {
-                        emitter, radiance, ..
+                        emitter,
+                        radiance,
+                        two_sided,
+                        ..
                     } = &scene.lights[li]
                     {
                         let (u, v) = u_light;
@@ -153,7 +157,11 @@ impl Integrator for PathTracer {
                         let d2 = to.length_squared();
                         let dist = d2.sqrt();
                         let wi = to / dist;
-                        let cos_l = -nq.dot(wi);
+                        let cos_l = if *two_sided {
+                            nq.dot(wi).abs()
+                        } else {
+                            -nq.dot(wi)
+                        };
                         let cos_s = n.dot(wi);
                         if cos_l > 0.0 && cos_s > 0.0 {
                             // area to solid angle: pdf_w = d^2 / (cos_light A), times the choice

@@ -134,6 +134,7 @@ impl Whitted {
                 emitter,
                 radiance,
                 samples,
+                two_sided,
                 ..
             } = light
             {
@@ -160,7 +161,11 @@ impl Whitted {
                         let dist = d2.sqrt();
                         let wi = to / dist;
                         let n_dot_l = n.dot(wi);
-                        let cos_light = -nq.dot(wi);
+                        let cos_light = if *two_sided {
+                            nq.dot(wi).abs()
+                        } else {
+                            -nq.dot(wi)
+                        };
                         if n_dot_l <= 0.0 || cos_light <= 0.0 {
                             continue;
                         }

@@ -221,6 +221,8 @@ pub enum Light {
         radiance: Color,
         /// Shadow feelers per side: `samples^2` per shaded point (Whitted).
         samples: u32,
+        /// Glows on both sides; else on the emitter's front (its normal's side) only.
+        two_sided: bool,
     },
 }
 

@@ -444,6 +444,8 @@ pub enum LightSpec {
         /// Shadow feelers per side from each shaded point (Whitted), 1 to
         /// [`crate::light::MAX_AREA_SAMPLES`].
         samples: u32,
+        /// Whether it glows on both sides (else on the side its geometric normal points to).
+        two_sided: bool,
     },
 }
 
@@ -884,7 +886,11 @@ impl SceneBuilder {
                     cos_outer: angle.to_radians().cos(),
                     cos_inner: (angle - soft_edge).to_radians().cos(),
                 },
-                LightSpec::Area { object, samples } => {
+                LightSpec::Area {
+                    object,
+                    samples,
+                    two_sided,
+                } => {
                     let id = self.object_of(&object, "area light: object")?;
                     let at = match &object {
                         ObjectRef::Name(_, a) => a.clone(),
@@ -905,6 +911,7 @@ impl SceneBuilder {
                         emitter,
                         radiance,
                         samples,
+                        two_sided,
                     }
                 }
             };
@@ -1397,6 +1404,7 @@ mod tests {
         let lamp = LightSpec::Area {
             object: ObjectRef::Name("ghost".into(), at(4)),
             samples: 2,
+            two_sided: false,
         };
         b.light(lamp, &at(3)).unwrap();
         let e = err(b.build());
@@ -1602,6 +1610,7 @@ mod tests {
             LightSpec::Area {
                 object: ObjectRef::Id(dull),
                 samples: 2,
+                two_sided: false,
             },
             &at(2),
         )
@@ -1618,6 +1627,7 @@ mod tests {
             LightSpec::Area {
                 object: ObjectRef::Id(ObjectId(3)),
                 samples: 2,
+                two_sided: false,
             },
             &at(2),
         ));
@@ -1626,6 +1636,7 @@ mod tests {
             LightSpec::Area {
                 object: ObjectRef::Id(ObjectId(0)),
                 samples: 0,
+                two_sided: false,
             },
             &at(3),
         ));

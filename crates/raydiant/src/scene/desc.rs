@@ -326,6 +326,9 @@ pub struct AreaLightDesc {
     /// `samples x samples` shadow feelers per shaded point.
     #[serde(default = "default_area_samples")]
     pub samples: Count<MAX_AREA_SAMPLES>,
+    /// Glows on both sides (by default on the side of the shape's normal only).
+    #[serde(default)]
+    pub two_sided: bool,
 }
 
 fn default_area_samples() -> Count<MAX_AREA_SAMPLES> {
@@ -1044,6 +1047,7 @@ impl LightDesc for AreaLightDesc {
         crate::scene::LightSpec::Area {
             object: object_ref(&self.object, at),
             samples: self.samples.0,
+            two_sided: self.two_sided,
         }
     }
 }

@@ -422,6 +422,8 @@ pub struct LightPower {
     /// For each object, the position in `light` of its area light, if it is one.
     /// (indexed by object: an emitter hit looks it up, so no hashing)
     by_object: Vec<Option<u32>>,
+    /// Whether each light (by position in `light`) glows on both sides.
+    two_sided: Vec<bool>,
     /// Probability of sampling the environment instead of an area light.
     pub env_prob: f32,
 }
@@ -443,6 +445,7 @@ impl LightPower {
                 object,
                 emitter,
                 radiance,
+                two_sided,
                 ..
             } = l
             {
@@ -452,7 +455,9 @@ impl LightPower {
                 }
                 out.by_object[o] = Some(out.light.len() as u32);
                 out.light.push(i);
-                power.push(crate::math::luminance(*radiance).max(1e-6) * emitter.area());
+                out.two_sided.push(*two_sided);
+                let sides = if *two_sided { 2.0 } else { 1.0 };
+                power.push(crate::math::luminance(*radiance).max(1e-6) * emitter.area() * sides);
             }
         }
         out.env_prob = match (has_env, power.is_empty()) {
@@ -500,6 +505,12 @@ impl LightPower {
         }
         let (k, _) = self.cdf.sample(u);
         Some((self.light[k], self.prob[k]))
+    }
+
+    /// True when area light `k` (a position from [`LightPower::index_of`]) glows on both
+    /// sides.
+    pub fn two_sided(&self, k: usize) -> bool {
+        self.two_sided[k]
     }
 
     /// Which area light (as a position for `pdf`) an object is.

@@ -656,8 +656,12 @@ impl SceneBuilder {
                     f(*angle),
                     f(*soft_edge)
                 ),
-                LightSpec::Area { object, samples } => format!(
-                    "\n[[area_light]]\nobject = {}\nsamples = {samples}\n",
+                LightSpec::Area {
+                    object,
+                    samples,
+                    two_sided,
+                } => format!(
+                    "\n[[area_light]]\nobject = {}\nsamples = {samples}\ntwo_sided = {two_sided}\n",
                     q(&obj_name(object))
                 ),
             };

@@ -224,7 +224,8 @@ struct Importer {
     /// given to the builder at the end, in the order raydiant's own format lists them (by kind:
     /// spheres, planes, disks, cylinders, ..., meshes), so that the scene `convert` writes
     /// builds the same BVH and renders the same bytes.
-    objects: Vec<(ObjectSpec, Location, Option<Location>)>,
+    /// Objects, with the place and two-sidedness of the area light each is.
+    objects: Vec<(ObjectSpec, Location, Option<(Location, bool)>)>,
     /// The lights that are not area lights, likewise.
     lights: Vec<(LightSpec, Location)>,
 }
@@ -1314,10 +1315,11 @@ impl Importer {
         for (l, at) in lights {
             self.b.light(l, &at)?;
         }
-        for (id, lat) in areas {
+        for (id, (lat, two_sided)) in areas {
             let light = LightSpec::Area {
                 object: ObjectRef::Id(id),
                 samples: 4,
+                two_sided,
             };
             self.b.light(light, &lat)?;
         }
@@ -2173,17 +2175,15 @@ impl Importer {
                 power,
                 at: lat,
             }) => {
-                if two_sided {
-                    return Err(lat.error("a two-sided area light is not supported yet"));
-                }
                 if let Some(phi) = power {
-                    // radiance L over area A, one-sided: power pi A L
+                    // radiance L over area A: power pi A L, from each side a two-sided light has
                     let Some(area) = self.area.filter(|a| *a > 0.0) else {
                         return Err(lat.error(
                             "\"power\" needs the shape's area: a mesh placed again, or a scaled sphere, disk or cylinder, has none known yet",
                         ));
                     };
-                    radiance *= phi / (std::f32::consts::PI * area);
+                    let sides = if two_sided { 2.0 } else { 1.0 };
+                    radiance *= phi / (std::f32::consts::PI * area * sides);
                 }
                 // the shape's own material, glowing
                 let mut spec = match &self.state.material {
@@ -2193,7 +2193,13 @@ impl Importer {
                 };
                 spec.emission = radiance;
                 let glow = self.b.material(None, spec, &lat)?;
-                self.place(geometry, Some(MaterialRef::Id(glow)), ctm, at, Some(lat))
+                self.place(
+                    geometry,
+                    Some(MaterialRef::Id(glow)),
+                    ctm,
+                    at,
+                    Some((lat, two_sided)),
+                )
             }
         }
     }
@@ -2221,7 +2227,7 @@ impl Importer {
         material: Option<MaterialRef>,
         ctm: Ctm,
         at: &Location,
-        area: Option<Location>,
+        area: Option<(Location, bool)>,
     ) -> Result<(), Error> {
         let mut spec = match geometry {
             Geometry::Shape(s) => ObjectSpec::new(s),
