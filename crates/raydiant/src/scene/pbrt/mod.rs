@@ -112,6 +112,9 @@ fn read_text(path: &Path, at: Option<&Location>) -> Result<String, Error> {
     })
 }
 
+/// Where an object's area light was said, and whether it is two-sided.
+type Glow = (Location, bool);
+
 /// A transform and, for motion blur, the one at the shutter's close.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Ctm([DMat4; 2]);
@@ -225,7 +228,7 @@ struct Importer {
     /// spheres, planes, disks, cylinders, ..., meshes), so that the scene `convert` writes
     /// builds the same BVH and renders the same bytes.
     /// Objects, with the place and two-sidedness of the area light each is.
-    objects: Vec<(ObjectSpec, Location, Option<(Location, bool)>)>,
+    objects: Vec<(ObjectSpec, Location, Option<Glow>)>,
     /// The lights that are not area lights, likewise.
     lights: Vec<(LightSpec, Location)>,
 }
@@ -2227,7 +2230,7 @@ impl Importer {
         material: Option<MaterialRef>,
         ctm: Ctm,
         at: &Location,
-        area: Option<(Location, bool)>,
+        area: Option<Glow>,
     ) -> Result<(), Error> {
         let mut spec = match geometry {
             Geometry::Shape(s) => ObjectSpec::new(s),
