@@ -125,7 +125,7 @@ impl Integrator for PathTracer {
                 {
                     let (wi, pdf) = env.sample(u_light);
                     let pdf_l = pdf * p_env;
-                    let cos_s = n.dot(wi);
+                    let cos_s = n.dot(wi).abs();
                     if pdf_l > 0.0 && cos_s > 0.0 {
                         let f = bsdf.eval(wo, wi);
                         if f != Color::ZERO {
@@ -162,7 +162,7 @@ impl Integrator for PathTracer {
                         } else {
                             -nq.dot(wi)
                         };
-                        let cos_s = n.dot(wi);
+                        let cos_s = n.dot(wi).abs();
                         if cos_l > 0.0 && cos_s > 0.0 {
                             // area to solid angle: pdf_w = d^2 / (cos_light A), times the choice
                             let pdf_l = p_choose * d2 / (cos_l * emitter.area());
@@ -193,7 +193,7 @@ impl Integrator for PathTracer {
                 let Some(ls) = light.sample(hit.p) else {
                     continue;
                 };
-                let cos_s = n.dot(ls.wi);
+                let cos_s = n.dot(ls.wi).abs();
                 if cos_s <= 0.0 {
                     continue;
                 }
