@@ -153,6 +153,60 @@ fn a_two_sided_area_light_lights_what_its_back_faces() {
 }
 
 #[test]
+fn light_through_a_diffuse_transmitter_is_t_times_the_irradiance_over_pi() {
+    // a translucent floor (reflectance 0.2, transmittance 0.6) under the disk light, seen from
+    // below: L = T E / pi with E = pi L r^2 / (h^2 + r^2). Light sampling must reach the light
+    // on the far side of the surface (and MIS count the BSDF's hits of it accordingly).
+    let cam = Camera::look_at(Vec3::new(0.0, -1.0, -1.0), Vec3::ZERO, Vec3::Y, 40.0).unwrap();
+    let mut b = common::builder(cam);
+    let sheet = common::material(
+        &mut b,
+        Material {
+            model: raydiant::material::Model::DiffuseTransmission {
+                transmittance: Texture::Constant(Color::splat(0.6)),
+            },
+            color: Texture::Constant(Color::splat(0.2)),
+            ..Material::default()
+        },
+    );
+    let lamp = common::material(
+        &mut b,
+        Material {
+            emission: Color::splat(100.0),
+            ..Material::default()
+        },
+    );
+    common::add(&mut b, Shape::Plane(Plane::new(Vec3::ZERO, Vec3::Y)), sheet);
+    let (r, h, l) = (0.5f32, 10.0f32, 100.0f32);
+    let disk = Shape::Disk(Disk::new(Vec3::new(0.0, h, 0.0), -Vec3::Y, r, 0.0));
+    let disk = common::add(&mut b, disk, lamp);
+    let light = LightSpec::Area {
+        object: ObjectRef::Id(disk),
+        samples: 4,
+        two_sided: false,
+    };
+    b.light(light, &Location::in_code()).unwrap();
+    let s = b.build().unwrap();
+    let want = 0.6 * l * r * r / (h * h + r * r);
+    for depth in [1, 3] {
+        let p = raydiant::integrator::PathTracer { max_depth: depth };
+        let ray = Ray::new(Vec3::new(0.0, -1.0, 0.0), Vec3::Y);
+        let n = 4096;
+        let got = (0..n)
+            .map(|i| {
+                let sample = SampleRef::new(SamplerKind::Sobol, 3, 0, 0, i, n);
+                p.li(&s, &ray, &sample, &mut Stats::default()).x
+            })
+            .sum::<f32>()
+            / n as f32;
+        assert!(
+            (got - want).abs() < 0.02 * want,
+            "depth {depth}: {got} vs {want}"
+        );
+    }
+}
+
+#[test]
 fn moving_sphere_smear_follows_its_path() {
     let cam = Camera::look_at(Vec3::new(0.0, 0.0, -5.0), Vec3::ZERO, Vec3::Y, 40.0).unwrap();
     let mut b = common::builder(cam);

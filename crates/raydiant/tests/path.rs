@@ -211,6 +211,23 @@ fn lobes() -> Vec<Case> {
         roughness: rough(r),
         ..base.clone()
     };
+    let coated = |coat: f32, base_r: f32| Material {
+        model: Model::CoatedConductor {
+            metal: Metal::preset("gold").unwrap(),
+            base_roughness: rough(base_r),
+        },
+        color: Texture::Constant(Color::ONE),
+        ior: 1.5,
+        roughness: rough(coat),
+        ..base.clone()
+    };
+    let translucent = Material {
+        model: Model::DiffuseTransmission {
+            transmittance: Texture::Constant(Color::new(0.4, 0.3, 0.1)),
+        },
+        color: Texture::Constant(Color::new(0.3, 0.5, 0.2)),
+        ..base.clone()
+    };
     let one = |name, m: Material| Case {
         name,
         materials: vec![m],
@@ -252,6 +269,23 @@ fn lobes() -> Vec<Case> {
             materials: vec![glass(0.7)],
             front_face: false,
         },
+        one("diffuse transmission", translucent.clone()),
+        Case {
+            name: "diffuse transmission, from the back",
+            materials: vec![translucent],
+            front_face: false,
+        },
+        one("smooth coat over rough gold", coated(0.0, 0.4)),
+        one("rough coat over rough gold", coated(0.3, 0.5)),
+        one("rough coat over a gold mirror", coated(0.4, 0.0)),
+        one(
+            "thin glass",
+            Material {
+                model: Model::ThinDielectric { eta: 1.5 },
+                color: Texture::Constant(Color::ONE),
+                ..base.clone()
+            },
+        ),
         one("smooth plastic", plastic(0.0)),
         one("rough plastic", plastic(0.4)),
         Case {

@@ -211,6 +211,55 @@ LightSource "infinite" "rgb L" [ 0.1 0.2 0.3 ]
 }
 
 #[test]
+fn layered_thin_and_translucent_materials_map_onto_raydiants() {
+    use raydiant::material::Model;
+    let s = world(
+        r#"Material "coatedconductor" "float interface.roughness" [ 0.01 ] "float interface.eta" [ 1.6 ] "rgb conductor.eta" [ 0.2 0.4 1.4 ] "rgb conductor.k" [ 4 2.4 1.6 ] "float conductor.roughness" [ 0.09 ] "float thickness" [ 0.02 ]
+Shape "sphere"
+Material "thindielectric"
+Shape "sphere" "float radius" [ 2 ]
+Material "diffusetransmission" "rgb transmittance" [ 0.5 0.4 0.3 ] "float scale" [ 0.5 ]
+Shape "sphere" "float radius" [ 3 ]
+Material "coatedconductor" "float interface.roughness" [ 0 ]
+Shape "sphere" "float radius" [ 4 ]
+"#,
+    )
+    .unwrap();
+    let m = |i: usize| &s.materials()[s.objects()[i].material as usize];
+    let at0 = |t: &raydiant::texture::Texture| t.eval(raydiant::math::Vec2::ZERO);
+    let Model::CoatedConductor {
+        metal,
+        base_roughness,
+    } = &m(0).model
+    else {
+        panic!("{:?}", m(0).model)
+    };
+    assert_eq!(metal.eta, Vec3::new(0.2, 0.4, 1.4));
+    // pbrt's roughness r is GGX alpha sqrt(r); raydiant's roughness is sqrt(alpha)
+    assert!((at0(base_roughness).x - 0.09f32.sqrt().sqrt()).abs() < 1e-6);
+    assert!((at0(&m(0).roughness).x - 0.01f32.sqrt().sqrt()).abs() < 1e-6);
+    assert_eq!(m(0).ior, 1.6);
+    // pbrt-v4's thin dielectric: eta 1.5, no bend (the Whitted integrator's ior is 1)
+    assert_eq!(m(1).model, Model::ThinDielectric { eta: 1.5 });
+    assert_eq!(m(1).ior, 1.0);
+    // pbrt's defaults: reflectance 0.25; scale multiplies both
+    let Model::DiffuseTransmission { transmittance } = &m(2).model else {
+        panic!("{:?}", m(2).model)
+    };
+    assert_eq!(at0(transmittance), Vec3::new(0.25, 0.2, 0.15));
+    assert_eq!(at0(&m(2).color), Vec3::splat(0.125));
+    // the default metal under a coat is pbrt-v4's copper
+    let Model::CoatedConductor { metal, .. } = &m(3).model else {
+        panic!()
+    };
+    assert!(metal.eta.x < 0.3 && metal.k.x > 3.0, "{metal:?}");
+    assert!(
+        err("Material \"coatedconductor\" \"rgb albedo\" [ 0.5 0.5 0.5 ]\nShape \"sphere\"\n")
+            .contains("an absorbing coat")
+    );
+}
+
+#[test]
 fn an_object_instance_shares_its_mesh() {
     let s = world(
         r#"ObjectBegin "tri"
@@ -504,7 +553,8 @@ AttributeEnd
     )
     .unwrap();
     // and the rest of what pbrt-v4 has and raydiant reads: an orthographic camera, named
-    // spectra
+    // spectra, a two-sided light, the coated conductor, thin and diffusely transmitting
+    // materials
     let more = d.join("more.pbrt");
     std::fs::write(
         &more,
@@ -520,7 +570,14 @@ AttributeBegin
 Translate 1.3 0 0
 Shape "sphere" "float radius" [ 0.5 ]
 AttributeEnd
-Material "diffuse"
+Material "coatedconductor" "float interface.roughness" [ 0.05 ] "spectrum conductor.eta" "metal-Au-eta" "spectrum conductor.k" "metal-Au-k" "float conductor.roughness" [ 0.2 ]
+AttributeBegin
+Translate -1.3 0 0
+Shape "sphere" "float radius" [ 0.5 ]
+AttributeEnd
+Material "thindielectric" "float eta" [ 1.33 ]
+Shape "trianglemesh" "point3 P" [ -2 -0.7 1  2 -0.7 1  -2 1.5 1  2 1.5 1 ] "integer indices" [ 0 1 2  2 1 3 ]
+Material "diffusetransmission" "rgb reflectance" [ 0.3 0.2 0.1 ] "rgb transmittance" [ 0.2 0.4 0.6 ]
 Shape "trianglemesh" "point3 P" [ -5 -0.7 -5  5 -0.7 -5  -5 -0.7 5  5 -0.7 5 ] "integer indices" [ 0 1 2  2 1 3 ]
 AttributeBegin
 AreaLightSource "diffuse" "spectrum L" "stdillum-F4" "float scale" [ 6 ] "bool twosided" true

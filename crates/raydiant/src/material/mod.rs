@@ -3,21 +3,27 @@
 
 pub mod blend;
 pub mod classic;
+pub mod coated;
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
 pub mod microfacet;
 pub mod plastic;
+pub mod thin;
+pub mod translucent;
 pub mod twosided;
 
 use crate::math::{Color, Vec2, Vec3};
 use crate::texture::Texture;
 pub use blend::BlendBsdf;
 pub use classic::ClassicBsdf;
+pub use coated::CoatedConductorBsdf;
 pub use conductor::{ConductorBsdf, Metal};
 pub use dielectric::DielectricBsdf;
 pub use diffuse::DiffuseBsdf;
 pub use plastic::PlasticBsdf;
+pub use thin::ThinDielectricBsdf;
+pub use translucent::DiffuseTransmissionBsdf;
 use twosided::two_sided_pick;
 
 /// Which scattering model a material follows under the path tracer. The classic coefficients
@@ -36,6 +42,26 @@ pub enum Model {
     Plastic {
         /// The coating's internal diffuse reflectance, computed once from `ior`.
         fdr_inside: f32,
+    },
+    /// A thin sheet of index `eta` ([`ThinDielectricBsdf`]): light passes straight through;
+    /// `color` tints it. (The classic `ior` is 1: the Whitted ray goes straight on too.)
+    ThinDielectric {
+        /// The sheet's index.
+        eta: f32,
+    },
+    /// Diffuse reflection of `color` and diffuse transmission of `transmittance`
+    /// ([`DiffuseTransmissionBsdf`]).
+    DiffuseTransmission {
+        /// What passes to the other side, diffusely.
+        transmittance: Texture,
+    },
+    /// A metal under a clear coat of index `ior` and roughness `roughness`
+    /// ([`CoatedConductorBsdf`]); `color` tints the metal.
+    CoatedConductor {
+        /// The metal.
+        metal: Metal,
+        /// The metal's own GGX roughness (first channel).
+        base_roughness: Texture,
     },
     /// Material `front` on the side the geometric normal points to, `back` on the other.
     TwoSided {
@@ -84,6 +110,12 @@ pub enum MaterialKind {
     Dielectric,
     /// A diffuse base under a clear coating.
     Plastic,
+    /// A thin sheet of glass: no refraction's bend.
+    ThinDielectric,
+    /// Diffuse reflection and diffuse transmission.
+    DiffuseTransmission,
+    /// A metal under a clear coat.
+    CoatedConductor,
     /// A material per side.
     TwoSided,
     /// A blend of two materials.
@@ -96,6 +128,9 @@ crate::names::named!(MaterialKind, "material type" {
     Conductor = "conductor",
     Dielectric = "dielectric",
     Plastic = "plastic",
+    ThinDielectric = "thin_dielectric",
+    DiffuseTransmission = "diffuse_transmission",
+    CoatedConductor = "coated_conductor",
     TwoSided = "two_sided",
     Blend = "blend",
 });
@@ -125,6 +160,9 @@ impl MaterialKind {
             MaterialKind::Conductor => &["color", "roughness"],
             MaterialKind::Dielectric => &["ior", "color", "roughness", "total_internal_reflection"],
             MaterialKind::Plastic => &["color", "ior", "roughness"],
+            MaterialKind::ThinDielectric => &["ior", "color"],
+            MaterialKind::DiffuseTransmission => &["color"],
+            MaterialKind::CoatedConductor => &["color", "ior", "roughness"],
         }
     }
 }
@@ -317,6 +355,12 @@ pub enum Bsdf {
     Dielectric(DielectricBsdf),
     /// A diffuse base under a clear coating.
     Plastic(PlasticBsdf),
+    /// A thin sheet of glass.
+    ThinDielectric(ThinDielectricBsdf),
+    /// Diffuse reflection and transmission.
+    DiffuseTransmission(DiffuseTransmissionBsdf),
+    /// A metal under a clear coat.
+    CoatedConductor(CoatedConductorBsdf),
     /// A blend of two.
     Blend(Box<BlendBsdf>),
 }
@@ -363,6 +407,20 @@ impl Bsdf {
             Model::Plastic { fdr_inside } => {
                 Bsdf::Plastic(PlasticBsdf::new(color, m.ior, alpha(), *fdr_inside, n))
             }
+            Model::ThinDielectric { eta } => {
+                Bsdf::ThinDielectric(ThinDielectricBsdf::new(*eta, color, n))
+            }
+            Model::DiffuseTransmission { transmittance } => Bsdf::DiffuseTransmission(
+                DiffuseTransmissionBsdf::new(color, transmittance.eval(sp.uv), n),
+            ),
+            Model::CoatedConductor {
+                metal,
+                base_roughness,
+            } => {
+                let r = base_roughness.eval(sp.uv).x.clamp(0.0, 1.0);
+                let base = ConductorBsdf::new(*metal, r * r, color, n);
+                Bsdf::CoatedConductor(CoatedConductorBsdf::new(m.ior, alpha(), base, n))
+            }
             Model::TwoSided { front, back } => {
                 let side = two_sided_pick(*front, *back, sp.front_face);
                 Bsdf::nested(materials, side, sp, depth + 1)
@@ -384,6 +442,9 @@ impl Bsdf {
             Bsdf::Conductor(b) => !b.is_smooth(),
             Bsdf::Dielectric(b) => !b.is_smooth(),
             Bsdf::Plastic(_) => true,
+            Bsdf::ThinDielectric(_) => false,
+            Bsdf::DiffuseTransmission(_) => true,
+            Bsdf::CoatedConductor(b) => b.has_smooth_part(),
             Bsdf::Blend(b) => b.a.has_smooth_part() || b.b.has_smooth_part(),
         }
     }
@@ -401,6 +462,9 @@ impl Bsdf {
             Bsdf::Conductor(b) => b.eval(wo, wi),
             Bsdf::Dielectric(b) => b.eval(wo, wi),
             Bsdf::Plastic(b) => b.eval(wo, wi),
+            Bsdf::ThinDielectric(_) => Color::ZERO,
+            Bsdf::DiffuseTransmission(b) => b.eval(wo, wi),
+            Bsdf::CoatedConductor(b) => b.eval(wo, wi),
             Bsdf::Blend(b) => b.eval(wo, wi),
         }
     }
@@ -413,6 +477,9 @@ impl Bsdf {
             Bsdf::Conductor(b) => b.pdf(wo, wi),
             Bsdf::Dielectric(b) => b.pdf(wo, wi),
             Bsdf::Plastic(b) => b.pdf(wo, wi),
+            Bsdf::ThinDielectric(_) => 0.0,
+            Bsdf::DiffuseTransmission(b) => b.pdf(wo, wi),
+            Bsdf::CoatedConductor(b) => b.pdf(wo, wi),
             Bsdf::Blend(b) => b.pdf(wo, wi),
         }
     }
@@ -425,6 +492,9 @@ impl Bsdf {
             Bsdf::Conductor(b) => b.sample(wo, u),
             Bsdf::Dielectric(b) => b.sample(wo, u_lobe, u),
             Bsdf::Plastic(b) => b.sample(wo, u_lobe, u),
+            Bsdf::ThinDielectric(b) => b.sample(wo, u_lobe),
+            Bsdf::DiffuseTransmission(b) => b.sample(wo, u_lobe, u),
+            Bsdf::CoatedConductor(b) => b.sample(wo, u_lobe, u),
             Bsdf::Blend(b) => b.sample(wo, u_lobe, u),
         }
     }

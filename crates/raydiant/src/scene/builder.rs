@@ -210,6 +210,21 @@ pub enum ModelSpec {
     Dielectric,
     /// A diffuse base of albedo `color` under a coating of index `classic.ior`.
     Plastic,
+    /// A thin sheet of index `classic.ior`; `color` tints what passes straight through.
+    ThinDielectric,
+    /// Diffuse reflection of `color` and diffuse transmission of `transmittance`.
+    DiffuseTransmission {
+        /// What passes to the other side (a colour or a texture).
+        transmittance: Input,
+    },
+    /// A metal under a clear coat of index `classic.ior` and roughness `roughness`; `color`
+    /// tints the metal.
+    CoatedConductor {
+        /// The metal's complex index.
+        metal: Metal,
+        /// The metal's own roughness (a value or a texture's first channel).
+        base_roughness: Input,
+    },
     /// `front` on the side the geometric normal points to, `back` on the other.
     TwoSided {
         /// The front side's material.
@@ -237,7 +252,12 @@ impl ModelSpec {
             MaterialKind::Diffuse => Some(ModelSpec::Diffuse),
             MaterialKind::Dielectric => Some(ModelSpec::Dielectric),
             MaterialKind::Plastic => Some(ModelSpec::Plastic),
-            MaterialKind::Conductor | MaterialKind::TwoSided | MaterialKind::Blend => None,
+            MaterialKind::ThinDielectric => Some(ModelSpec::ThinDielectric),
+            MaterialKind::Conductor
+            | MaterialKind::TwoSided
+            | MaterialKind::Blend
+            | MaterialKind::DiffuseTransmission
+            | MaterialKind::CoatedConductor => None,
         }
     }
 
@@ -249,6 +269,9 @@ impl ModelSpec {
             ModelSpec::Conductor(_) => MaterialKind::Conductor,
             ModelSpec::Dielectric => MaterialKind::Dielectric,
             ModelSpec::Plastic => MaterialKind::Plastic,
+            ModelSpec::ThinDielectric => MaterialKind::ThinDielectric,
+            ModelSpec::DiffuseTransmission { .. } => MaterialKind::DiffuseTransmission,
+            ModelSpec::CoatedConductor { .. } => MaterialKind::CoatedConductor,
             ModelSpec::TwoSided { .. } => MaterialKind::TwoSided,
             ModelSpec::Blend { .. } => MaterialKind::Blend,
         }
@@ -1119,6 +1142,17 @@ impl SceneBuilder {
             ModelSpec::Plastic => Model::Plastic {
                 fdr_inside: crate::material::plastic::diffuse_fresnel(c.ior),
             },
+            ModelSpec::ThinDielectric => Model::ThinDielectric { eta: c.ior },
+            ModelSpec::DiffuseTransmission { transmittance } => Model::DiffuseTransmission {
+                transmittance: self.input_of(transmittance, false, cx)?,
+            },
+            ModelSpec::CoatedConductor {
+                metal,
+                base_roughness,
+            } => Model::CoatedConductor {
+                metal: *metal,
+                base_roughness: self.input_of(base_roughness, true, cx)?,
+            },
             ModelSpec::TwoSided { .. } => Model::TwoSided {
                 front: refs[0],
                 back: refs[1],
@@ -1148,7 +1182,25 @@ impl SceneBuilder {
                 color_tint(&color) * (1.0 - f0),
             ),
             Model::Plastic { .. } => (Color::splat(f0), roughness, 1.0 - f0, Color::ZERO),
-            Model::Diffuse => (Color::ZERO, 0.0, 1.0, Color::ZERO),
+            Model::Diffuse | Model::DiffuseTransmission { .. } => {
+                (Color::ZERO, 0.0, 1.0, Color::ZERO)
+            }
+            // a pane: both faces' reflection at normal incidence, 2 F0 / (1 + F0), the rest
+            // straight through (the classic ior is 1)
+            Model::ThinDielectric { .. } => {
+                let r = 2.0 * f0 / (1.0 + f0);
+                (Color::splat(r), 0.0, 0.0, color_tint(&color) * (1.0 - r))
+            }
+            // the coat's reflection, and the metal's through the coat twice
+            Model::CoatedConductor { metal, .. } => (
+                Color::splat(f0)
+                    + crate::material::conductor::fresnel_conductor(1.0, metal)
+                        * given_color.as_ref().map_or(Color::ONE, color_tint)
+                        * ((1.0 - f0) * (1.0 - f0)),
+                roughness,
+                0.0,
+                Color::ZERO,
+            ),
             _ => (
                 c.reflect,
                 c.reflect_roughness.min(1.0),
@@ -1158,8 +1210,21 @@ impl SceneBuilder {
         };
         // a metal's and a dielectric's colour is a tint: white unless given
         let color = match (&model, given_color) {
-            (Model::Conductor(_) | Model::Dielectric, None) => Texture::Constant(Color::ONE),
+            (
+                Model::Conductor(_)
+                | Model::Dielectric
+                | Model::ThinDielectric { .. }
+                | Model::CoatedConductor { .. },
+                None,
+            ) => Texture::Constant(Color::ONE),
+            (Model::DiffuseTransmission { .. }, None) => Texture::Constant(Color::splat(0.5)),
             _ => color,
+        };
+        // (a thin sheet does not bend the Whitted integrator's refracted ray)
+        let ior = if matches!(model, Model::ThinDielectric { .. }) {
+            1.0
+        } else {
+            c.ior
         };
         Ok(Material {
             model,
@@ -1174,7 +1239,7 @@ impl SceneBuilder {
             reflect_roughness,
             transmit,
             transmit_roughness: c.transmit_roughness.min(1.0),
-            ior: c.ior,
+            ior,
             emission: spec.emission,
             tir: c.tir,
             transmit_shadows: spec.transmit_shadows,

@@ -575,7 +575,8 @@ fn black() -> Rgb {
 #[serde(deny_unknown_fields)]
 pub struct MaterialDesc {
     /// The path tracer's model: classic (default; a metal if `metal` is given), diffuse,
-    /// conductor, dielectric, plastic, two_sided, blend.
+    /// conductor, dielectric, plastic, thin_dielectric, diffuse_transmission,
+    /// coated_conductor, two_sided, blend.
     #[serde(rename = "type", default)]
     pub kind: Option<Spanned<crate::material::MaterialKind>>,
     /// Surface colour (albedo).
@@ -644,6 +645,15 @@ pub struct MaterialDesc {
     pub weight: Option<Spanned<NonNegative>>,
     /// blend: the weight from a texture's first channel.
     pub weight_texture: Option<Spanned<String>>,
+    /// diffuse_transmission: what passes to the other side, diffusely ...
+    pub transmittance: Option<Rgb>,
+    /// ... or a texture's name.
+    pub transmittance_texture: Option<Spanned<String>>,
+    /// coated_conductor: the metal's own roughness under the coat (`roughness` is the coat's) ...
+    #[serde(default = "zero_nn")]
+    pub base_roughness: NonNegative,
+    /// ... or a texture's first channel.
+    pub base_roughness_texture: Option<Spanned<String>>,
 }
 
 fn default_shininess() -> Positive {

@@ -96,6 +96,14 @@ fn material_keys(kind: Option<MaterialKind>, metal: bool) -> Vec<&'static str> {
     };
     let own: &[&str] = match kind {
         MaterialKind::Conductor => &["metal", "metal_eta", "metal_k"],
+        MaterialKind::CoatedConductor => &[
+            "metal",
+            "metal_eta",
+            "metal_k",
+            "base_roughness",
+            "base_roughness_texture",
+        ],
+        MaterialKind::DiffuseTransmission => &["transmittance", "transmittance_texture"],
         MaterialKind::TwoSided => &["front", "back"],
         MaterialKind::Blend => &["a", "b", "weight", "weight_texture"],
         _ => &[],
@@ -477,6 +485,27 @@ impl<'a> Cx<'a> {
                 ))
             }
             (None | Some(MaterialKind::Conductor), Some(mt)) => ModelSpec::Conductor(mt),
+            (Some(MaterialKind::CoatedConductor), None) => {
+                return Err(self.err(
+                    m.span(),
+                    format!(
+                        "material {name:?}: a coated conductor needs metal, or metal_eta and metal_k"
+                    ),
+                ))
+            }
+            (Some(MaterialKind::CoatedConductor), Some(mt)) => ModelSpec::CoatedConductor {
+                metal: mt,
+                base_roughness: match &md.base_roughness_texture {
+                    Some(t) if md.base_roughness.0 != 0.0 => {
+                        return Err(self.err(
+                            t.span(),
+                            format!("material {name:?}: give base_roughness or base_roughness_texture, not both"),
+                        ))
+                    }
+                    Some(t) => Input::Texture(self.texture(t)),
+                    None => Input::scalar(md.base_roughness.0),
+                },
+            },
             (Some(k), Some(_)) => {
                 return Err(self.err(
                     m.span(),
@@ -484,6 +513,19 @@ impl<'a> Cx<'a> {
                 ))
             }
             (None, None) => ModelSpec::Classic,
+            (Some(MaterialKind::DiffuseTransmission), None) => ModelSpec::DiffuseTransmission {
+                transmittance: match (&md.transmittance, &md.transmittance_texture) {
+                    (Some(_), Some(t)) => {
+                        return Err(self.err(
+                            t.span(),
+                            format!("material {name:?}: give transmittance or transmittance_texture, not both"),
+                        ))
+                    }
+                    (Some(c), None) => Input::Value(rgb(*c)),
+                    (None, Some(t)) => Input::Texture(self.texture(t)),
+                    (None, None) => Input::scalar(0.5),
+                },
+            },
             (Some(MaterialKind::TwoSided), None) => ModelSpec::TwoSided {
                 front: reference("front", &md.front)?,
                 back: reference("back", &md.back)?,
@@ -674,6 +716,66 @@ mod tests {
         ] {
             let e = camera(keys).unwrap_err().to_string();
             assert!(e.starts_with(want), "{keys:?}:\n  got  {e}\n  want {want}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod material_tests {
+    use super::*;
+    use crate::material::Model;
+
+    fn scene(materials: &str) -> Result<Scene, Error> {
+        let src = format!(
+            "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nfov = 40\n{materials}\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
+        );
+        parse_scene(&src, Path::new("m.toml"))
+    }
+
+    #[test]
+    fn thin_translucent_and_coated_materials_read_their_keys() {
+        let m = |t: &str| scene(t).map(|s| s.materials()[s.objects()[0].material as usize].clone());
+        let thin = m("[material.m]\ntype = \"thin_dielectric\"\nior = 1.33").unwrap();
+        assert_eq!(
+            (thin.model, thin.ior),
+            (Model::ThinDielectric { eta: 1.33 }, 1.0)
+        );
+        let leaf = m("[material.m]\ntype = \"diffuse_transmission\"\ncolor = [0.2, 0.3, 0.1]\ntransmittance = [0.3, 0.5, 0.1]").unwrap();
+        let Model::DiffuseTransmission { transmittance } = &leaf.model else {
+            panic!("{:?}", leaf.model)
+        };
+        assert_eq!(transmittance.eval(Vec2::ZERO), Vec3::new(0.3, 0.5, 0.1));
+        let lacquer = m("[material.m]\ntype = \"coated_conductor\"\nmetal = \"gold\"\nroughness = 0.1\nbase_roughness = 0.3\nior = 1.6").unwrap();
+        let Model::CoatedConductor {
+            metal,
+            base_roughness,
+        } = &lacquer.model
+        else {
+            panic!("{:?}", lacquer.model)
+        };
+        assert_eq!(*metal, Metal::preset("gold").unwrap());
+        assert_eq!(base_roughness.eval(Vec2::ZERO).x, 0.3);
+        assert_eq!(lacquer.ior, 1.6);
+        for (t, want) in [
+            (
+                "type = \"coated_conductor\"",
+                "a coated conductor needs metal",
+            ),
+            (
+                "type = \"thin_dielectric\"\nroughness = 0.2",
+                "\"roughness\"",
+            ),
+            (
+                "type = \"diffuse\"\ntransmittance = [0.5, 0.5, 0.5]",
+                "\"transmittance\"",
+            ),
+            (
+                "type = \"conductor\"\nmetal = \"gold\"\nbase_roughness = 0.2",
+                "\"base_roughness\"",
+            ),
+        ] {
+            let e = m(&format!("[material.m]\n{t}")).unwrap_err().to_string();
+            assert!(e.contains(want), "{t:?}: {e}");
         }
     }
 }

@@ -398,6 +398,31 @@ impl SceneBuilder {
                         v3(metal.k)
                     );
                 }
+                ModelSpec::CoatedConductor {
+                    metal,
+                    base_roughness,
+                } => {
+                    let _ = write!(
+                        m,
+                        "metal_eta = {}\nmetal_k = {}\n",
+                        v3(metal.eta),
+                        v3(metal.k)
+                    );
+                    m += &input(
+                        "base_roughness",
+                        "base_roughness_texture",
+                        base_roughness,
+                        true,
+                    )?;
+                }
+                ModelSpec::DiffuseTransmission { transmittance } => {
+                    m += &input(
+                        "transmittance",
+                        "transmittance_texture",
+                        transmittance,
+                        false,
+                    )?;
+                }
                 ModelSpec::TwoSided { front, back } => {
                     let _ = write!(
                         m,

@@ -1608,10 +1608,16 @@ impl Importer {
     /// GGX alpha is `sqrt(r)` with `remaproughness` (the default), `r` without; raydiant's is
     /// the square of its roughness.
     fn roughness(&mut self, p: &Params, at: &Location) -> Result<Input, Error> {
+        self.roughness_of(p, "", at)
+    }
+
+    /// The roughness of one layer (`prefix` "interface." or "conductor." for a coated
+    /// conductor's), as raydiant's roughness.
+    fn roughness_of(&mut self, p: &Params, prefix: &str, at: &Location) -> Result<Input, Error> {
         let remap = p.bool("remaproughness", true)?;
-        let u = self.float_input(p, "uroughness")?;
-        let v = self.float_input(p, "vroughness")?;
-        let r = self.float_input(p, "roughness")?;
+        let u = self.float_input(p, &format!("{prefix}uroughness"))?;
+        let v = self.float_input(p, &format!("{prefix}vroughness"))?;
+        let r = self.float_input(p, &format!("{prefix}roughness"))?;
         let value = |i: &Option<Input>| match i {
             Some(Input::Value(c)) => Ok(Some(c.x)),
             Some(Input::Texture(_)) => Err(at.error("a textured roughness is not supported yet")),
@@ -1699,59 +1705,54 @@ impl Importer {
                     ..MaterialSpec::new(ModelSpec::Plastic)
                 };
                 s.classic.ior = self.eta(p, at)?;
-                if let Some(Input::Value(a)) = self.color_input(p, "albedo", at)? {
-                    if a != Color::ZERO {
-                        return Err(p.at("albedo").unwrap_or(at.clone()).error(
-                            "coateddiffuse: an absorbing coat (albedo) is not supported yet",
-                        ));
-                    }
-                }
-                for k in ["thickness", "g", "maxdepth", "nsamples"] {
-                    p.ignore(k);
-                }
+                self.clear_coat(p, at)?;
                 s
             }
-            "conductor" => {
-                let metal = match self.color_input(p, "reflectance", at)? {
-                    // pbrt's artist's conductor: eta 1 and k from the reflectance, so that
-                    // normal incidence reflects it
-                    Some(Input::Value(r)) => {
-                        let r = r.clamp(Color::ZERO, Color::splat(0.9999));
-                        Metal {
-                            eta: Color::ONE,
-                            k: (r * 4.0 / (Color::ONE - r)).powf(0.5),
-                        }
-                    }
-                    Some(Input::Texture(_)) => {
-                        return Err(
-                            at.error("conductor: a textured reflectance is not supported yet")
-                        )
-                    }
-                    None => {
-                        let eta = self.channels(p, "eta", at)?;
-                        let k = self.channels(p, "k", at)?;
-                        match (eta, k) {
-                            (Some(eta), Some(k)) => Metal { eta, k },
-                            (None, None) => {
-                                // pbrt-v4's default: copper, "metal-Cu-eta" and "metal-Cu-k"
-                                let mean = |n: &str| match named_spectra::named(n) {
-                                    Some(named_spectra::Named::Table(t)) => {
-                                        Color::from(spectrum::mean_rgb(spectrum::piecewise(t)))
-                                    }
-                                    _ => Color::ONE,
-                                };
-                                Metal {
-                                    eta: mean("metal-Cu-eta"),
-                                    k: mean("metal-Cu-k"),
-                                }
-                            }
-                            _ => return Err(at.error("conductor: give both eta and k")),
-                        }
-                    }
+            "conductor" => MaterialSpec {
+                roughness: self.roughness(p, at)?,
+                ..MaterialSpec::new(ModelSpec::Conductor(self.metal(p, "", at)?))
+            },
+            "coatedconductor" => {
+                let metal = self.metal(p, "conductor.", at)?;
+                let base_roughness = self.roughness_of(p, "conductor.", at)?;
+                let mut s = MaterialSpec {
+                    roughness: self.roughness_of(p, "interface.", at)?,
+                    ..MaterialSpec::new(ModelSpec::CoatedConductor {
+                        metal,
+                        base_roughness,
+                    })
                 };
+                s.classic.ior = self.eta_of(p, "interface.eta", at)?;
+                self.clear_coat(p, at)?;
+                s
+            }
+            "thindielectric" => {
+                let mut s = MaterialSpec::new(ModelSpec::ThinDielectric);
+                s.classic.ior = self.eta(p, at)?;
+                s
+            }
+            "diffusetransmission" => {
+                let scale = p.float("scale", 1.0)?;
+                let scaled = |i: Input| {
+                    match i {
+                    Input::Value(c) => Ok(Input::Value(c * scale)),
+                    t if scale == 1.0 => Ok(t),
+                    _ => Err(at.error(
+                        "diffusetransmission: a scale of a textured reflectance or transmittance is not supported yet",
+                    )),
+                }
+                };
+                let r = self
+                    .color_input(p, "reflectance", at)?
+                    .unwrap_or(Input::scalar(0.25));
+                let t = self
+                    .color_input(p, "transmittance", at)?
+                    .unwrap_or(Input::scalar(0.25));
                 MaterialSpec {
-                    roughness: self.roughness(p, at)?,
-                    ..MaterialSpec::new(ModelSpec::Conductor(metal))
+                    color: Some(scaled(r)?),
+                    ..MaterialSpec::new(ModelSpec::DiffuseTransmission {
+                        transmittance: scaled(t)?,
+                    })
                 }
             }
             "dielectric" => {
@@ -1785,12 +1786,7 @@ impl Importer {
             | "glass" | "fourier" | "kdsubsurface" | "disney" => {
                 return Err(Self::v3(at, &format!("Material {kind:?}")))
             }
-            "thindielectric"
-            | "coatedconductor"
-            | "diffusetransmission"
-            | "hair"
-            | "measured"
-            | "subsurface" => {
+            "hair" | "measured" | "subsurface" => {
                 return Err(at.error(format!("material {kind:?} is not supported yet")))
             }
             _ => return Err(at.error(format!("unknown material {kind:?}"))),
@@ -1799,9 +1795,71 @@ impl Importer {
         Ok(Some(spec))
     }
 
+    /// A layered material's coat is clear: an absorbing one (`albedo`) is an error; its
+    /// thickness and the random walk's settings do not apply to raydiant's closed form.
+    fn clear_coat(&mut self, p: &Params, at: &Location) -> Result<(), Error> {
+        if let Some(Input::Value(a)) = self.color_input(p, "albedo", at)? {
+            if a != Color::ZERO {
+                return Err(p
+                    .at("albedo")
+                    .unwrap_or(at.clone())
+                    .error("an absorbing coat (albedo) is not supported yet"));
+            }
+        }
+        for k in ["thickness", "g", "maxdepth", "nsamples"] {
+            p.ignore(k);
+        }
+        Ok(())
+    }
+
+    /// A conductor's complex index: `{prefix}eta` and `{prefix}k` (spectra or RGB), or the
+    /// artist's `reflectance`; pbrt-v4's copper where neither is given.
+    fn metal(&mut self, p: &Params, prefix: &str, at: &Location) -> Result<Metal, Error> {
+        Ok(match self.color_input(p, "reflectance", at)? {
+            // pbrt's artist's conductor: eta 1 and k from the reflectance, so that normal
+            // incidence reflects it
+            Some(Input::Value(r)) => {
+                let r = r.clamp(Color::ZERO, Color::splat(0.9999));
+                Metal {
+                    eta: Color::ONE,
+                    k: (r * 4.0 / (Color::ONE - r)).powf(0.5),
+                }
+            }
+            Some(Input::Texture(_)) => {
+                return Err(at.error("conductor: a textured reflectance is not supported yet"))
+            }
+            None => {
+                let eta = self.channels(p, &format!("{prefix}eta"), at)?;
+                let k = self.channels(p, &format!("{prefix}k"), at)?;
+                match (eta, k) {
+                    (Some(eta), Some(k)) => Metal { eta, k },
+                    (None, None) => {
+                        // pbrt-v4's default: copper, "metal-Cu-eta" and "metal-Cu-k"
+                        let mean = |n: &str| match named_spectra::named(n) {
+                            Some(named_spectra::Named::Table(t)) => {
+                                Color::from(spectrum::mean_rgb(spectrum::piecewise(t)))
+                            }
+                            _ => Color::ONE,
+                        };
+                        Metal {
+                            eta: mean("metal-Cu-eta"),
+                            k: mean("metal-Cu-k"),
+                        }
+                    }
+                    _ => return Err(at.error(format!("give both {prefix}eta and {prefix}k"))),
+                }
+            }
+        })
+    }
+
     /// A dielectric's `eta` (a number, or a spectrum reduced to its mean under green).
     fn eta(&mut self, p: &Params, at: &Location) -> Result<f32, Error> {
-        let eta = match self.channels(p, "eta", at)? {
+        self.eta_of(p, "eta", at)
+    }
+
+    /// The index `name` (a number, or a spectrum reduced to its mean under green).
+    fn eta_of(&mut self, p: &Params, name: &str, at: &Location) -> Result<f32, Error> {
+        let eta = match self.channels(p, name, at)? {
             None => 1.5,
             Some(c) => {
                 if (c.x - c.z).abs() > 1e-4 {
@@ -1815,7 +1873,7 @@ impl Importer {
         };
         if !(eta > 0.0 && eta.is_finite()) {
             return Err(p
-                .at("eta")
+                .at(name)
                 .unwrap_or(at.clone())
                 .error(format!("eta {eta} must be positive")));
         }
