@@ -14,6 +14,16 @@ const fn mix(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// A uniform number in `[0, 1)` that is a function of a ray (its origin's and direction's
+/// bits) and `k`: for decisions that must be random across rays yet the same each time a ray
+/// is traced (stochastic cut-outs).
+#[inline]
+pub fn ray_hash(o: [f32; 3], d: [f32; 3], k: u32) -> f32 {
+    let word = |a: f32, b: f32| (a.to_bits() as u64) << 32 | b.to_bits() as u64;
+    let h = mix(word(o[0], o[1]) ^ mix(word(o[2], d[0]) ^ mix(word(d[1], d[2]) ^ k as u64)));
+    (h >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+}
+
 #[inline]
 fn hash(seed: u64, x: u32, y: u32, index: u32, dim: u32) -> u64 {
     mix(seed ^ mix(((x as u64) << 32 | y as u64) ^ mix((index as u64) << 32 | dim as u64)))

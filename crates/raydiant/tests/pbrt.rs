@@ -373,7 +373,7 @@ fn bad_files_are_errors_at_their_place() {
         ("MakeNamedMedium \"fog\" \"string type\" [ \"homogeneous\" ]\n", "t.pbrt:5:1: MakeNamedMedium: participating media are not supported yet"),
         ("Shape \"sphere\" \"float radius\" [ -1 ]\n", "t.pbrt:5:16: radius -1 must be positive"),
         ("Shape \"sphere\" \"float zmax\" [ 0.5 ]\n", "t.pbrt:5:7: sphere: partial spheres"),
-        ("Shape \"sphere\" \"float alpha\" [ 0.5 ]\n", "t.pbrt:5:16: \"float alpha\": alpha cut-outs are not supported yet"),
+        ("AttributeBegin\nAreaLightSource \"diffuse\"\nShape \"sphere\" \"float alpha\" [ 0.5 ]\nAttributeEnd\n", "t.pbrt:6:17: area light: \"#0\" has a cut-out"),
     ];
     for (src, want) in cases {
         let e = err(src);
@@ -398,6 +398,62 @@ fn bad_files_are_errors_at_their_place() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("v3.pbrt:3:6") && e.contains("pbrt-v3"), "{e}");
+}
+
+#[test]
+fn alpha_cuts_holes_for_every_ray_and_half_alpha_lets_half_through() {
+    // a checkerboard alpha over a unit quad in front of a wall: camera rays and shadow feelers
+    // pass the holes and stop at the solid squares
+    let s = world(
+        r#"Texture "holes" "float" "checkerboard" "float tex1" [ 1 ] "float tex2" [ 0 ] "float uscale" [ 2 ] "float vscale" [ 2 ]
+AttributeBegin
+  Shape "trianglemesh" "point3 P" [ -1 -1 0  1 -1 0  1 1 0  -1 1 0 ] "integer indices" [ 0 1 2 0 2 3 ] "point2 uv" [ 0 0 1 0 1 1 0 1 ] "texture alpha" "holes"
+AttributeEnd
+AttributeBegin
+  Translate 0 0 3
+  Shape "trianglemesh" "point3 P" [ -9 -9 0  9 -9 0  9 9 0  -9 9 0 ] "integer indices" [ 0 1 2 0 2 3 ] "float alpha" [ 0.5 ]
+AttributeEnd
+Shape "sphere" "float radius" [ 0.1 ] "float alpha" [ 1 ]
+"#,
+    )
+    .unwrap();
+    assert!(s.objects().iter().filter(|o| o.alpha.is_some()).count() == 2);
+    let down = |x: f32, y: f32| Ray::new(Vec3::new(x, y, -5.0), Vec3::Z);
+    // uv (0.25, 0.25): floor(0.5) + floor(0.5) = 0, even: tex1, solid; (0.75, 0.25): a hole
+    let at = |x: f32, y: f32| s.intersect(&down(x, y), f32::INFINITY).map(|h| h.object);
+    let quad = s
+        .objects()
+        .iter()
+        .position(|o| {
+            o.alpha
+                .as_ref()
+                .is_some_and(|a| !matches!(a, raydiant::texture::Texture::Constant(_)))
+        })
+        .unwrap() as u32;
+    assert_eq!(at(-0.5, -0.5), Some(quad));
+    assert_ne!(at(0.5, -0.5), Some(quad));
+    assert_eq!(at(0.5, 0.5), Some(quad));
+    assert!(s.occluded(&down(-0.5, -0.5), 6.0, None));
+    assert!(!s.occluded(&down(0.5, -0.5), 6.0, None));
+    // the wall of alpha 0.5 stops about half of the rays (a hash of each ray decides, the same
+    // each time it is traced), and the hit distance is the wall's
+    let (mut stopped, n) = (0, 4000);
+    for k in 0..n {
+        let x = 2.0 + (k % 100) as f32 * 0.05;
+        let y = 2.0 + (k / 100) as f32 * 0.05;
+        let r = down(x, y);
+        let h = s.intersect(&r, f32::INFINITY);
+        assert_eq!(
+            h.as_ref().map(|h| h.object),
+            s.intersect(&r, f32::INFINITY).map(|h| h.object)
+        );
+        if let Some(h) = h {
+            assert!((h.t - 8.0).abs() < 1e-4, "{}", h.t);
+            stopped += 1;
+        }
+    }
+    let share = stopped as f32 / n as f32;
+    assert!((share - 0.5).abs() < 0.03, "{share}");
 }
 
 #[test]
@@ -576,7 +632,12 @@ Translate -1.3 0 0
 Shape "sphere" "float radius" [ 0.5 ]
 AttributeEnd
 Material "thindielectric" "float eta" [ 1.33 ]
-Shape "trianglemesh" "point3 P" [ -2 -0.7 1  2 -0.7 1  -2 1.5 1  2 1.5 1 ] "integer indices" [ 0 1 2  2 1 3 ]
+Texture "holes" "float" "checkerboard" "float tex1" [ 1 ] "float tex2" [ 0 ] "float uscale" [ 4 ] "float vscale" [ 4 ]
+Shape "trianglemesh" "point3 P" [ -2 -0.7 1  2 -0.7 1  -2 1.5 1  2 1.5 1 ] "integer indices" [ 0 1 2  2 1 3 ] "point2 uv" [ 0 0 1 0 0 1 1 1 ] "texture alpha" "holes"
+AttributeBegin
+Translate 0 1.5 -0.5
+Shape "sphere" "float radius" [ 0.3 ] "float alpha" [ 0.4 ]
+AttributeEnd
 Material "diffusetransmission" "rgb reflectance" [ 0.3 0.2 0.1 ] "rgb transmittance" [ 0.2 0.4 0.6 ]
 Shape "trianglemesh" "point3 P" [ -5 -0.7 -5  5 -0.7 -5  -5 -0.7 5  5 -0.7 5 ] "integer indices" [ 0 1 2  2 1 3 ]
 AttributeBegin

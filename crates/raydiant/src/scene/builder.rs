@@ -385,6 +385,9 @@ pub struct ObjectSpec {
     pub transform_end: Option<Transform>,
     /// A name that lights (`body`, area lights) refer to, and where it was written.
     pub name: Option<(String, Location)>,
+    /// A cut-out: 1 (or `None`) solid, 0 a hole, between a share of rays (a value or a
+    /// texture's first channel).
+    pub alpha: Option<Input>,
 }
 
 impl ObjectSpec {
@@ -396,6 +399,7 @@ impl ObjectSpec {
             transform: None,
             transform_end: None,
             name: None,
+            alpha: None,
         }
     }
 
@@ -407,6 +411,7 @@ impl ObjectSpec {
             transform: None,
             transform_end: None,
             name: None,
+            alpha: None,
         }
     }
 
@@ -862,6 +867,11 @@ impl SceneBuilder {
                     (Shape::Mesh(mesh.clone()), slots)
                 }
             };
+            let alpha = match &spec.alpha {
+                None => None,
+                Some(Input::Value(a)) if a.x >= 1.0 => None,
+                Some(i) => Some(self.input_of(i, true, &mut cx)?),
+            };
             scene.objects.push(Object {
                 shape,
                 transform: spec.transform,
@@ -869,6 +879,7 @@ impl SceneBuilder {
                 material: material.0,
                 slot_materials: slots,
                 name: spec.name.map(|(n, _)| n),
+                alpha,
             });
         }
         for (spec, at) in std::mem::take(&mut self.lights) {
@@ -1283,6 +1294,9 @@ struct Textures {
 /// The world-space surface of an object that is an area light. Quads, triangles, polygons and
 /// meshes take any affine transform; disks and spheres a transform that scales all axes alike.
 fn emitter_of(obj: &Object) -> Result<Emitter, String> {
+    if obj.alpha.is_some() {
+        return Err("has a cut-out (alpha): an area light with holes is not supported".into());
+    }
     if obj.transform_end.is_some() {
         return Err("moves: a moving area light is not supported".into());
     }

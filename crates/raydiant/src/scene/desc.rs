@@ -727,6 +727,10 @@ pub struct Placement<'a> {
     pub transform: &'a Option<Spanned<Vec<TransformOp>>>,
     /// The transform when the shutter closes.
     pub transform_end: &'a Option<Spanned<Vec<TransformOp>>>,
+    /// A cut-out's constant alpha.
+    pub alpha: &'a Option<Spanned<NonNegative>>,
+    /// A cut-out's alpha texture.
+    pub alpha_texture: &'a Option<Spanned<String>>,
 }
 
 /// An object's table.
@@ -756,6 +760,10 @@ macro_rules! object_desc {
             pub transform: Option<Spanned<Vec<TransformOp>>>,
             /// The transform when the shutter closes, for an object that moves.
             pub transform_end: Option<Spanned<Vec<TransformOp>>>,
+            /// A cut-out: 1 solid, 0 not there, between there for that share of rays.
+            pub alpha: Option<Spanned<NonNegative>>,
+            /// A cut-out from a texture's first channel (read as data).
+            pub alpha_texture: Option<Spanned<String>>,
             $($(#[$fm])* pub $f: $t),*
         }
 
@@ -766,6 +774,8 @@ macro_rules! object_desc {
                     material: &self.material,
                     transform: &self.transform,
                     transform_end: &self.transform_end,
+                    alpha: &self.alpha,
+                    alpha_texture: &self.alpha_texture,
                 }
             }
         }

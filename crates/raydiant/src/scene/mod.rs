@@ -65,9 +65,35 @@ pub struct Object {
     pub slot_materials: Vec<u32>,
     /// Its name in the scene file, if any (for lights' `body` and messages).
     pub name: Option<String>,
+    /// A cut-out: the surface is there where the texture's first channel at the hit is 1, not
+    /// there where it is 0, and there for that share of rays in between (stochastic
+    /// transparency, decided by a hash of the ray so that a render stays a function of its
+    /// inputs). `None`: everywhere.
+    pub alpha: Option<crate::texture::Texture>,
 }
 
+/// How many cut-out surfaces one ray passes through at most before it is taken to hit nothing
+/// (a bound for degenerate stacks; a forest seen edge-on crosses a few dozen leaves).
+pub const MAX_CUT_OUTS: u32 = 256;
+
 impl Object {
+    /// Whether the surface is there at `hit` for `ray` (the ray as first traced; `layer` counts
+    /// the cut-outs it has passed): alpha 1 is solid, 0 a hole, `a` in between there for a
+    /// share `a` of rays (pbrt-v4's rule, with a hash of the ray for the chance).
+    pub fn is_there(&self, hit: &Hit, ray: &Ray, layer: u32) -> bool {
+        let Some(alpha) = &self.alpha else {
+            return true;
+        };
+        let a = alpha.eval(hit.uv).x;
+        if a >= 1.0 {
+            return true;
+        }
+        if !(a > 0.0) {
+            return false;
+        }
+        crate::sampler::ray_hash(ray.o.to_array(), ray.d.to_array(), layer) < a
+    }
+
     /// An object of `shape` and material index `material`, in world coordinates (the builder
     /// makes them from [`ObjectSpec`]s; the tests here place shapes directly).
     #[cfg(test)]
@@ -79,6 +105,7 @@ impl Object {
             material,
             slot_materials: Vec::new(),
             name: None,
+            alpha: None,
         }
     }
 
@@ -350,6 +377,8 @@ struct SceneAccel {
     lights: LightPower,
     /// Whether any material lets shadow feelers through (else any hit blocks them).
     transmit_shadows: bool,
+    /// Whether any object has a cut-out (else the nearest hit is the answer).
+    has_alpha: bool,
     /// For each object in BVH order that is a single triangle in world coordinates (not moving):
     /// its corner and edges, tested in the leaf without going through the object.
     triangles: Vec<Option<[Vec3; 3]>>,
@@ -687,6 +716,7 @@ impl Scene {
                 matches!(self.background, Background::Environment(_)),
             ),
             transmit_shadows: self.materials.iter().any(|m| m.transmit_shadows),
+            has_alpha: self.objects.iter().any(|o| o.alpha.is_some()),
         };
     }
 
@@ -696,8 +726,36 @@ impl Scene {
     }
 
     /// The lecture's `intersect(ray)`: for each object, find the minimum `t > 0` where the ray
-    /// hits it; the nearest over all objects wins.
+    /// hits it; the nearest over all objects wins. A hit where an object's alpha cuts it out is
+    /// passed through, and the search goes on beyond it.
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
+        let h = self.first_surface(ray, t_max)?;
+        if !self.accel.has_alpha {
+            return Some(h);
+        }
+        let mut h = h;
+        let mut r = *ray;
+        let mut t_left = t_max;
+        // each cut-out moves the ray past one surface; a bound keeps a degenerate case finite
+        for layer in 0..MAX_CUT_OUTS {
+            if self.objects[h.object as usize].is_there(&h, ray, layer) {
+                // the distance along the ray given
+                h.t = (h.p - ray.o).dot(ray.d) / ray.d.length_squared();
+                return Some(h);
+            }
+            let o = crate::math::offset_ray_origin(h.p, h.ng, r.d);
+            t_left -= (o - r.o).length() / r.d.length();
+            if t_left <= 0.0 {
+                return None;
+            }
+            r = Ray::new(o, r.d).at_time(ray.time);
+            h = self.first_surface(&r, t_left)?;
+        }
+        None
+    }
+
+    /// The nearest surface along `ray` before `t_max`, cut out or not.
+    fn first_surface(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
         let mut best: Option<(u32, Candidate)> = None;
         let mut t_best = t_max;
         for &i in &self.accel.unbounded {
@@ -768,6 +826,8 @@ impl Scene {
     /// whose first hit is that body reaches the light (Heckbert's `intersect(P, U) == l`).
     pub fn occluded(&self, ray: &Ray, t_max: f32, body: Option<u32>) -> bool {
         match body {
+            // (a cut-out needs the hit's surface coordinates: the nearest hit that is there)
+            None if self.accel.has_alpha => self.intersect(ray, t_max).is_some(),
             None => {
                 self.accel
                     .unbounded

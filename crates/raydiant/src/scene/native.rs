@@ -415,6 +415,20 @@ impl<'a> Cx<'a> {
             spec.transform_end = Some(self.transform(t)?);
         }
         spec.name = p.name.as_ref().map(|n| self.name(n));
+        spec.alpha = match (p.alpha, p.alpha_texture) {
+            (Some(_), Some(t)) => {
+                return Err(self.err(t.span(), "give alpha or alpha_texture, not both".into()))
+            }
+            (Some(a), None) if a.get_ref().0 > 1.0 => {
+                return Err(self.err(
+                    a.span(),
+                    format!("alpha {} must be between 0 and 1", a.get_ref().0),
+                ))
+            }
+            (Some(a), None) => Some(Input::scalar(a.get_ref().0)),
+            (None, Some(t)) => Some(Input::Texture(self.texture(t))),
+            (None, None) => None,
+        };
         b.object(spec, &self.at(span))?;
         Ok(())
     }
@@ -776,6 +790,46 @@ mod material_tests {
         ] {
             let e = m(&format!("[material.m]\n{t}")).unwrap_err().to_string();
             assert!(e.contains(want), "{t:?}: {e}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod alpha_tests {
+    use super::*;
+
+    #[test]
+    fn an_object_reads_alpha_or_an_alpha_texture() {
+        let scene = |keys: &str| {
+            let src = format!(
+                "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nfov = 40\n[checker.c]\neven = [1, 1, 1]\nodd = [0, 0, 0]\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n{keys}\n"
+            );
+            parse_scene(&src, Path::new("a.toml"))
+        };
+        let s = scene("alpha = 0.25").unwrap();
+        assert_eq!(
+            s.objects()[0].alpha,
+            Some(crate::texture::Texture::Constant(Color::splat(0.25)))
+        );
+        let s = scene("alpha_texture = \"c\"").unwrap();
+        assert!(matches!(
+            s.objects()[0].alpha,
+            Some(crate::texture::Texture::Checker { .. })
+        ));
+        assert_eq!(scene("alpha = 1").unwrap().objects()[0].alpha, None);
+        for (keys, want) in [
+            (
+                "alpha = 1.5",
+                "a.toml:11:9: alpha 1.5 must be between 0 and 1",
+            ),
+            (
+                "alpha = 0.5\nalpha_texture = \"c\"",
+                "a.toml:12:17: give alpha or alpha_texture",
+            ),
+            ("alpha_texture = \"nope\"", "a.toml:11:17: "),
+        ] {
+            let e = scene(keys).unwrap_err().to_string();
+            assert!(e.starts_with(want), "{keys:?}:\n  got  {e}\n  want {want}");
         }
     }
 }

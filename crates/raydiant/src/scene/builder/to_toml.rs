@@ -632,6 +632,9 @@ impl SceneBuilder {
                 if let Some(tr) = &o.transform_end {
                     let _ = writeln!(t, "transform_end = {}", matrix(tr));
                 }
+                if let Some(a) = &o.alpha {
+                    t += &input("alpha", "alpha_texture", a, true)?;
+                }
             }
         }
 

@@ -177,6 +177,7 @@ struct Placed {
     geometry: Geometry,
     material: Option<MaterialRef>,
     ctm: Ctm,
+    alpha: Option<Input>,
 }
 
 #[derive(Clone, Debug)]
@@ -994,7 +995,7 @@ impl Importer {
                 let ctm = self.state.ctm;
                 for s in shapes {
                     let placed = Ctm([ctm.0[0] * s.ctm.0[0], ctm.0[1] * s.ctm.0[1]]);
-                    self.place(s.geometry, s.material, placed, &nat, None)?;
+                    self.place(s.geometry, s.material, placed, &nat, None, s.alpha)?;
                 }
             }
             _ => return Err(l.error(t.at, format!("unknown directive {word:?}"))),
@@ -2068,17 +2069,16 @@ impl Importer {
 
     /// A shape, placed now (or kept for its instance).
     fn shape(&mut self, kind: &str, p: &Params, at: &Location) -> Result<(), Error> {
-        if let Some(a) = p.get("alpha", &["float", "texture"])? {
-            match &a.values {
-                Values::Nums(v) if v == &[1.0] => {}
-                // fully cut out: the shape is not there, for camera and shadow rays alike
-                Values::Nums(v) if v == &[0.0] => {
-                    p.mark_all_read();
-                    return Ok(());
-                }
-                _ => return Err(a.error("alpha cut-outs are not supported yet (only 0 and 1)")),
+        let alpha = match self.float_input(p, "alpha")? {
+            None => None,
+            Some(Input::Value(a)) if a.x >= 1.0 => None,
+            // fully cut out: the shape is not there, for camera and shadow rays alike
+            Some(Input::Value(a)) if a.x <= 0.0 => {
+                p.mark_all_read();
+                return Ok(());
             }
-        }
+            Some(a) => Some(a),
+        };
         let reverse = self.state.reverse_orientation;
         let emitting = self.state.area_light.is_some() && self.instance.is_none();
         self.area = None;
@@ -2224,12 +2224,13 @@ impl Importer {
                     geometry,
                     material: Some(material),
                     ctm,
+                    alpha,
                 });
             }
             return Ok(());
         }
         match self.state.area_light.clone() {
-            None => self.place(geometry, Some(material), ctm, at, None),
+            None => self.place(geometry, Some(material), ctm, at, None, alpha),
             Some(AreaLight {
                 mut radiance,
                 two_sided,
@@ -2260,6 +2261,7 @@ impl Importer {
                     ctm,
                     at,
                     Some((lat, two_sided)),
+                    alpha,
                 )
             }
         }
@@ -2289,12 +2291,14 @@ impl Importer {
         ctm: Ctm,
         at: &Location,
         area: Option<Glow>,
+        alpha: Option<Input>,
     ) -> Result<(), Error> {
         let mut spec = match geometry {
             Geometry::Shape(s) => ObjectSpec::new(s),
             Geometry::Mesh(m) => ObjectSpec::mesh(m),
         };
         spec.material = material;
+        spec.alpha = alpha;
         let t0 = affine(ctm.0[0], at)?;
         spec.transform = (t0.m != glam::Affine3A::IDENTITY).then_some(t0);
         if ctm.moves() {
