@@ -843,13 +843,40 @@ fn an_equal_area_environment_map_is_seen_through_the_lights_transform() {
     let s = scene("Rotate -90 1 0 0");
     assert!((sky(&s, Vec3::Y) - 2.0).abs() < 1e-4);
     assert!(sky(&s, -Vec3::Y) < 1e-4);
-    // a latitude-longitude image is not pbrt-v4's layout
+    // a latitude-longitude image (twice as wide as high), pbrt-v3's layout: u = phi / 2 pi
+    // around +z from +x, v = theta / pi from +z. Here the +z hemisphere is white and of the
+    // other, the quarter of phi in [0, pi/2) (toward +x and +y) is grey
+    let (w, h) = (64usize, 32usize);
+    let pixels = (0..w * h)
+        .map(|k| {
+            let (x, y) = (k % w, k / w);
+            if y < h / 2 {
+                [1.0; 3]
+            } else if x < w / 4 {
+                [0.5; 3]
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect();
     let wide = raydiant::Image {
-        width: 8,
-        height: 4,
-        pixels: vec![[1.0; 3]; 32],
+        width: w as u32,
+        height: h as u32,
+        pixels,
     };
     raydiant::write_image(&wide, &d.join("sky.exr"), &out).unwrap();
+    let s = scene("");
+    assert!((sky(&s, Vec3::new(0.2, -0.5, 1.0)) - 2.0).abs() < 1e-4);
+    assert!((sky(&s, Vec3::new(0.6, 0.7, -1.0)) - 1.0).abs() < 1e-4);
+    assert!(sky(&s, Vec3::new(-0.6, 0.7, -1.0)) < 1e-4);
+    assert!(sky(&s, Vec3::new(0.6, -0.7, -1.0)) < 1e-4);
+    // any other shape is neither layout
+    let odd = raydiant::Image {
+        width: 8,
+        height: 5,
+        pixels: vec![[1.0; 3]; 40],
+    };
+    raydiant::write_image(&odd, &d.join("sky.exr"), &out).unwrap();
     let src = "Camera \"perspective\"\nWorldBegin\nLightSource \"infinite\" \"string filename\" [ \"sky.exr\" ]\n";
     let e = parse_pbrt(src, &d.join("s.pbrt"), PbrtOptions::default())
         .unwrap_err()

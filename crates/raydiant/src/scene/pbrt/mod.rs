@@ -2033,15 +2033,19 @@ impl Importer {
         {
             self.b.warn(w);
         }
-        if src.width != src.height {
+        // pbrt-v4's square equal-area octahedral map, or a latitude-longitude one of twice the
+        // height's width (pbrt-v3's layout: u = phi / 2 pi around +z from +x, v = theta / pi
+        // from +z)
+        let equirect = src.width == 2 * src.height;
+        if src.width != src.height && !equirect {
             return Err(at.error(format!(
-                "LightSource \"infinite\": {} is {}x{}: pbrt-v4's environment maps are square (equal-area octahedral; pbrt's `imgtool makeequiarea` converts a latitude-longitude one)",
+                "LightSource \"infinite\": {} is {}x{}: an environment map is square (pbrt-v4's equal-area octahedral layout) or twice as wide as high (latitude-longitude)",
                 path.display(),
                 src.width,
                 src.height
             )));
         }
-        let n = src.width as usize;
+        let n = src.height as usize;
         let inv = m.inverse();
         let (w, h) = (2 * n, n);
         let mut pixels = Vec::with_capacity(w * h);
@@ -2056,8 +2060,18 @@ impl Importer {
                     -theta.sin() * phi.cos(),
                 );
                 let l = (inv * d.extend(0.0)).truncate().normalize_or_zero();
-                let (u, v) = equal_area_sphere_to_square(l);
-                pixels.push(bilinear(&src, u * n as f64 - 0.5, v * n as f64 - 0.5));
+                let (u, v) = if equirect {
+                    let phi = l.y.atan2(l.x).rem_euclid(2.0 * std::f64::consts::PI);
+                    let theta = l.z.clamp(-1.0, 1.0).acos();
+                    (
+                        phi / (2.0 * std::f64::consts::PI),
+                        theta / std::f64::consts::PI,
+                    )
+                } else {
+                    equal_area_sphere_to_square(l)
+                };
+                let (sw, sh) = (src.width as f64, src.height as f64);
+                pixels.push(bilinear(&src, u * sw - 0.5, v * sh - 0.5, equirect));
             }
         }
         Ok(crate::image_io::Image {
@@ -2526,11 +2540,21 @@ fn equal_area_sphere_to_square(d: DVec3) -> (f64, f64) {
 
 /// The image at the continuous pixel position `(x, y)` (pixel centres at integers, row 0 at the
 /// top), bilinearly, clamped at the edges.
-fn bilinear(img: &crate::image_io::Image, x: f64, y: f64) -> [f32; 3] {
+/// The image at pixel coordinates `(x, y)` (pixel centres at `i + 0.5`), linear between the
+/// four nearest; past the edges the nearest pixel, or around in `x` with `wrap_x` (a
+/// latitude-longitude map's seam).
+fn bilinear(img: &crate::image_io::Image, x: f64, y: f64, wrap_x: bool) -> [f32; 3] {
     let (w, h) = (img.width as i64, img.height as i64);
     let (x0, y0) = (x.floor(), y.floor());
     let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
-    let at = |i: i64, j: i64| img.pixels[(j.clamp(0, h - 1) * w + i.clamp(0, w - 1)) as usize];
+    let col = |i: i64| {
+        if wrap_x {
+            i.rem_euclid(w)
+        } else {
+            i.clamp(0, w - 1)
+        }
+    };
+    let at = |i: i64, j: i64| img.pixels[(j.clamp(0, h - 1) * w + col(i)) as usize];
     let (i, j) = (x0 as i64, y0 as i64);
     let (p00, p10, p01, p11) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
     [0, 1, 2].map(|k| {
