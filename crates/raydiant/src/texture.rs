@@ -26,6 +26,17 @@ pub enum Texture {
         /// Repeats across the uv square, `(u, v)`.
         scale: Vec2,
     },
+    /// The product of two textures, channel by channel (a tinted image).
+    Scale(Box<Texture>, Box<Texture>),
+    /// `(1 - t) a + t b`, `t` the first channel of `amount`.
+    Mix {
+        /// The texture at amount 0.
+        a: Box<Texture>,
+        /// The texture at amount 1.
+        b: Box<Texture>,
+        /// The amount.
+        amount: Box<Texture>,
+    },
 }
 
 impl Texture {
@@ -43,6 +54,11 @@ impl Texture {
                 }
             }
             Texture::Image { image, scale } => bilinear(image, uv * *scale),
+            Texture::Scale(a, b) => a.eval(uv) * b.eval(uv),
+            Texture::Mix { a, b, amount } => {
+                let t = amount.eval(uv).x;
+                a.eval(uv) * (1.0 - t) + b.eval(uv) * t
+            }
         }
     }
 }

@@ -260,6 +260,33 @@ Shape "sphere" "float radius" [ 4 ]
 }
 
 #[test]
+fn scale_and_mix_of_textures_are_raydiants_scale_and_mix_textures() {
+    let s = world(
+        r#"Texture "c" "spectrum" "checkerboard" "rgb tex1" [ 1 0.5 0 ] "rgb tex2" [ 0 0 1 ] "float uscale" [ 2 ] "float vscale" [ 2 ]
+Texture "half" "spectrum" "scale" "texture tex" "c" "float scale" [ 0.5 ]
+Texture "f" "float" "checkerboard" "float tex1" [ 0 ] "float tex2" [ 1 ] "float uscale" [ 2 ] "float vscale" [ 2 ]
+Texture "m" "spectrum" "mix" "texture tex1" "half" "rgb tex2" [ 0.2 0.4 0.6 ] "texture amount" "f"
+Texture "folded" "spectrum" "scale" "rgb tex" [ 0.5 0.5 0.5 ] "float scale" [ 0.5 ]
+Material "diffuse" "texture reflectance" "m"
+Shape "sphere"
+Material "diffuse" "texture reflectance" "folded"
+Shape "sphere" "float radius" [ 2 ]
+"#,
+    )
+    .unwrap();
+    let m = |i: usize| &s.materials()[s.objects()[i].material as usize];
+    let at = |i: usize, u: f32, v: f32| m(i).color.eval(raydiant::math::Vec2::new(u, v));
+    // (0.25, 0.25): the checkers' even square: amount 0, the scaled checker's tex1 times 0.5
+    assert_eq!(at(0, 0.25, 0.25), Vec3::new(0.5, 0.25, 0.0));
+    // (0.75, 0.25): odd: amount 1, tex2
+    assert_eq!(at(0, 0.75, 0.25), Vec3::new(0.2, 0.4, 0.6));
+    // of values only, one value
+    assert!(
+        matches!(m(1).color, raydiant::texture::Texture::Constant(c) if c == Vec3::splat(0.25))
+    );
+}
+
+#[test]
 fn an_object_instance_shares_its_mesh() {
     let s = world(
         r#"ObjectBegin "tri"
@@ -638,7 +665,11 @@ AttributeBegin
 Translate 0 1.5 -0.5
 Shape "sphere" "float radius" [ 0.3 ] "float alpha" [ 0.4 ]
 AttributeEnd
-Material "diffusetransmission" "rgb reflectance" [ 0.3 0.2 0.1 ] "rgb transmittance" [ 0.2 0.4 0.6 ]
+Texture "c1" "spectrum" "checkerboard" "float uscale" [ 8 ] "float vscale" [ 8 ] "rgb tex1" [ 0.8 0.7 0.2 ] "rgb tex2" [ 0.1 0.2 0.3 ]
+Texture "c2" "float" "checkerboard" "float uscale" [ 3 ] "float vscale" [ 3 ]
+Texture "tint" "spectrum" "scale" "texture tex" "c1" "float scale" [ 0.7 ]
+Texture "blend" "spectrum" "mix" "texture tex1" "tint" "rgb tex2" [ 0.2 0.2 0.6 ] "texture amount" "c2"
+Material "diffusetransmission" "texture reflectance" "blend" "rgb transmittance" [ 0.2 0.3 0.3 ]
 Shape "trianglemesh" "point3 P" [ -5 -0.7 -5  5 -0.7 -5  -5 -0.7 5  5 -0.7 5 ] "integer indices" [ 0 1 2  2 1 3 ]
 AttributeBegin
 AreaLightSource "diffuse" "spectrum L" "stdillum-F4" "float scale" [ 6 ] "bool twosided" true

@@ -152,6 +152,22 @@ pub enum TextureSpec {
         /// Repeats across the uv square, `(u, v)`.
         scale: Vec2,
     },
+    /// The product `a b` of two textures or colours ([`Texture::Scale`]).
+    Scale {
+        /// One factor.
+        a: Input,
+        /// The other.
+        b: Input,
+    },
+    /// `(1 - t) a + t b` with `t` from `amount` ([`Texture::Mix`]).
+    Mix {
+        /// At amount 0.
+        a: Input,
+        /// At amount 1.
+        b: Input,
+        /// The amount (a value, or a texture's first channel read as data).
+        amount: Input,
+    },
 }
 
 /// The classic coefficients of the lecture's shading model: what the Whitted integrator reads of
@@ -1088,7 +1104,42 @@ impl SceneBuilder {
         let Some((spec, at)) = self.textures.get(id.0 as usize).cloned() else {
             return Err(self.source.error(format!("no texture {}", id.0)));
         };
-        let made = match spec {
+        // a texture made of textures: none may be made of itself, and they nest as materials do
+        if cx.making.contains(&id) {
+            return Err(at.error("the texture is made of itself (a cycle of textures)"));
+        }
+        if cx.making.len() as u32 > crate::material::MAX_NESTING {
+            return Err(at.error(format!(
+                "textures nest more than {} deep",
+                crate::material::MAX_NESTING
+            )));
+        }
+        cx.making.push(id);
+        let made = self.make_texture(spec, &at, data, cx);
+        cx.making.pop();
+        let made = made?;
+        cx.made.insert((id, data), made.clone());
+        Ok(made)
+    }
+
+    /// The texture `spec` says, its inputs read as `data` or colour.
+    fn make_texture(
+        &mut self,
+        spec: TextureSpec,
+        at: &Location,
+        data: bool,
+        cx: &mut Textures,
+    ) -> Result<Texture, Error> {
+        Ok(match spec {
+            TextureSpec::Scale { a, b } => Texture::Scale(
+                Box::new(self.input_of(&a, data, cx)?),
+                Box::new(self.input_of(&b, data, cx)?),
+            ),
+            TextureSpec::Mix { a, b, amount } => Texture::Mix {
+                a: Box::new(self.input_of(&a, data, cx)?),
+                b: Box::new(self.input_of(&b, data, cx)?),
+                amount: Box::new(self.input_of(&amount, true, cx)?),
+            },
             TextureSpec::Checker { even, odd, scale } => Texture::Checker { even, odd, scale },
             TextureSpec::Image { file, scale } => {
                 let image = match crate::image_io::extension(&file).as_deref() {
@@ -1105,9 +1156,7 @@ impl SceneBuilder {
                     scale,
                 }
             }
-        };
-        cx.made.insert((id, data), made.clone());
-        Ok(made)
+        })
     }
 
     fn input_of(&mut self, i: &Input, data: bool, cx: &mut Textures) -> Result<Texture, Error> {
@@ -1289,6 +1338,8 @@ pub(crate) fn check_blend_weight(w: f32) -> Result<(), String> {
 #[derive(Default)]
 struct Textures {
     made: HashMap<(TextureId, bool), Texture>,
+    /// The textures being made, outermost first (to find cycles).
+    making: Vec<TextureId>,
 }
 
 /// The world-space surface of an object that is an area light. Quads, triangles, polygons and

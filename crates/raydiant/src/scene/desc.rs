@@ -276,6 +276,12 @@ pub struct SceneDesc {
     /// `[image_texture.NAME]`, by name.
     #[serde(default)]
     pub image_texture: BTreeMap<String, Spanned<ImageTextureDesc>>,
+    /// `[scale_texture.NAME]`, by name.
+    #[serde(default)]
+    pub scale_texture: BTreeMap<String, Spanned<ScaleTextureDesc>>,
+    /// `[mix_texture.NAME]`, by name.
+    #[serde(default)]
+    pub mix_texture: BTreeMap<String, Spanned<MixTextureDesc>>,
     /// `[[sphere]]`.
     #[serde(default)]
     pub sphere: Vec<Spanned<SphereDesc>>,
@@ -685,6 +691,36 @@ pub struct ImageTextureDesc {
     pub file: Spanned<String>,
     /// Repeats across the uv square, `[u, v]`.
     pub scale: Option<[Positive; 2]>,
+}
+
+/// `[scale_texture.NAME]`: a texture times a colour or another texture.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScaleTextureDesc {
+    /// The texture scaled.
+    pub texture: Spanned<String>,
+    /// The factor, a colour ...
+    pub scale: Option<Rgb>,
+    /// ... or a texture.
+    pub scale_texture: Option<Spanned<String>>,
+}
+
+/// `[mix_texture.NAME]`: `(1 - amount) a + amount b`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MixTextureDesc {
+    /// The texture at amount 0 ...
+    pub a: Option<Spanned<String>>,
+    /// ... or a colour (black by default).
+    pub a_color: Option<Rgb>,
+    /// The texture at amount 1 ...
+    pub b: Option<Spanned<String>>,
+    /// ... or a colour (white by default).
+    pub b_color: Option<Rgb>,
+    /// The amount, 0 to 1 (0.5 by default) ...
+    pub amount: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub amount_texture: Option<Spanned<String>>,
 }
 
 fn one_pos() -> Positive {

@@ -372,6 +372,66 @@ impl<'a> Cx<'a> {
             };
             b.texture(Some(name), spec, &self.at(td.file.span()))?;
         }
+        // a colour or a texture's name; both is an error at the texture's key
+        let either = |name: &str,
+                      key: &str,
+                      tex: &Option<Spanned<String>>,
+                      color: Option<Rgb>,
+                      default: Color|
+         -> Result<Input, Error> {
+            match (tex, color) {
+                (Some(t), Some(_)) => Err(self.err(
+                    t.span(),
+                    format!("texture {name:?}: give {key} or its colour, not both"),
+                )),
+                (Some(t), None) => Ok(Input::Texture(self.texture(t))),
+                (None, Some(c)) => Ok(Input::Value(rgb(c))),
+                (None, None) => Ok(Input::Value(default)),
+            }
+        };
+        for (name, t) in &d.scale_texture {
+            let td = t.get_ref();
+            let spec = TextureSpec::Scale {
+                a: Input::Texture(self.texture(&td.texture)),
+                b: either(
+                    name,
+                    "scale_texture",
+                    &td.scale_texture,
+                    td.scale,
+                    Color::ONE,
+                )?,
+            };
+            b.texture(Some(name), spec, &self.at(t.span()))?;
+        }
+        for (name, t) in &d.mix_texture {
+            let td = t.get_ref();
+            let amount = match (&td.amount, &td.amount_texture) {
+                (Some(_), Some(a)) => {
+                    return Err(self.err(
+                        a.span(),
+                        format!("texture {name:?}: give amount or amount_texture, not both"),
+                    ))
+                }
+                (Some(a), None) if a.get_ref().0 > 1.0 => {
+                    return Err(self.err(
+                        a.span(),
+                        format!(
+                            "texture {name:?}: amount {} must be between 0 and 1",
+                            a.get_ref().0
+                        ),
+                    ))
+                }
+                (Some(a), None) => Input::scalar(a.get_ref().0),
+                (None, Some(a)) => Input::Texture(self.texture(a)),
+                (None, None) => Input::scalar(0.5),
+            };
+            let spec = TextureSpec::Mix {
+                a: either(name, "a", &td.a, td.a_color, Color::ZERO)?,
+                b: either(name, "b", &td.b, td.b_color, Color::ONE)?,
+                amount,
+            };
+            b.texture(Some(name), spec, &self.at(t.span()))?;
+        }
         for (name, m) in &d.material {
             b.material(Some(name), self.material(name, m)?, &self.at(m.span()))?;
         }
@@ -830,6 +890,60 @@ mod alpha_tests {
         ] {
             let e = scene(keys).unwrap_err().to_string();
             assert!(e.starts_with(want), "{keys:?}:\n  got  {e}\n  want {want}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod texture_tests {
+    use super::*;
+
+    fn scene(textures: &str) -> Result<Scene, Error> {
+        let src = format!(
+            "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nfov = 40\n[checker.c]\neven = [1, 1, 1]\nodd = [0, 0, 0]\nscale = 2\n{textures}\n[material.m]\ntype = \"diffuse\"\ntexture = \"t\"\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
+        );
+        parse_scene(&src, Path::new("t.toml"))
+    }
+
+    #[test]
+    fn scale_and_mix_textures_combine_others() {
+        let at = |s: &Scene, u: f32| {
+            s.materials()[s.objects()[0].material as usize]
+                .color
+                .eval(Vec2::new(u, 0.25))
+        };
+        let s = scene("[scale_texture.t]\ntexture = \"c\"\nscale = [0.5, 0.25, 1]").unwrap();
+        assert_eq!(
+            (at(&s, 0.25), at(&s, 0.75)),
+            (Vec3::new(0.5, 0.25, 1.0), Vec3::ZERO)
+        );
+        let s = scene("[mix_texture.t]\na_color = [1, 0, 0]\nb = \"c\"\namount_texture = \"c\"")
+            .unwrap();
+        // amount 1 on the even squares (b there: white), 0 on the odd (a: red)
+        assert_eq!(
+            (at(&s, 0.25), at(&s, 0.75)),
+            (Vec3::ONE, Vec3::new(1.0, 0.0, 0.0))
+        );
+        for (t, want) in [
+            (
+                "[scale_texture.t]\ntexture = \"u\"\n[scale_texture.u]\ntexture = \"t\"",
+                "a cycle of textures",
+            ),
+            (
+                "[mix_texture.t]\namount = 2",
+                "amount 2 must be between 0 and 1",
+            ),
+            (
+                "[mix_texture.t]\na = \"c\"\na_color = [1, 1, 1]",
+                "give a or its colour",
+            ),
+            (
+                "[scale_texture.t]\ntexture = \"nope\"",
+                "unknown texture \"nope\"",
+            ),
+        ] {
+            let e = scene(t).unwrap_err().to_string();
+            assert!(e.contains(want), "{t:?}: {e}");
         }
     }
 }

@@ -338,8 +338,46 @@ impl SceneBuilder {
             MaterialRef::Id(id) => mat_names[id.0 as usize].clone(),
             MaterialRef::Name(n, _) => n.clone(),
         };
+        // a texture's input: a colour under `color_key`, or a texture's name under `key`
+        let part = |key: &str, color_key: &str, i: &Input| match i {
+            Input::Value(c) => format!("{color_key} = {}\n", rgb(*c)),
+            Input::Texture(r) => format!("{key} = {}\n", q(&tex_name(r))),
+        };
         for (k, (spec, at)) in self.textures.iter().enumerate() {
             match spec {
+                TextureSpec::Scale { a, b } => {
+                    // (the product is the same either way round)
+                    let (a, b) = match (a, b) {
+                        (Input::Texture(a), b) => (a, b),
+                        (c, Input::Texture(b)) => (b, c),
+                        _ => return Err(cannot(at, "a scale texture of two colours".into())),
+                    };
+                    let _ = write!(
+                        t,
+                        "\n[scale_texture.{}]\ntexture = {}\n{}",
+                        q(&tex_names[k]),
+                        q(&tex_name(a)),
+                        part("scale_texture", "scale", b)
+                    );
+                }
+                TextureSpec::Mix { a, b, amount } => {
+                    let amount = match amount {
+                        Input::Value(c) if c.x == c.y && c.x == c.z => {
+                            format!("amount = {}\n", f(c.x))
+                        }
+                        Input::Value(c) => {
+                            return Err(cannot(at, format!("a mix amount of colour {c:?}")))
+                        }
+                        Input::Texture(r) => format!("amount_texture = {}\n", q(&tex_name(r))),
+                    };
+                    let _ = write!(
+                        t,
+                        "\n[mix_texture.{}]\n{}{}{amount}",
+                        q(&tex_names[k]),
+                        part("a", "a_color", a),
+                        part("b", "b_color", b)
+                    );
+                }
                 TextureSpec::Checker { even, odd, scale } => {
                     let _ = write!(
                         t,

@@ -1520,24 +1520,40 @@ impl Importer {
         }
         match class {
             "constant" => Ok(Tex::Value(value(self, "value", 1.0)?)),
-            "scale" => {
-                let a = value(self, "tex", 1.0)?;
-                let s = value(self, "scale", 1.0)?;
-                Ok(Tex::Value(a * s))
-            }
-            "mix" => {
-                let a = value(self, "tex1", 0.0)?;
-                let b2 = value(self, "tex2", 1.0)?;
-                let t = match self.float_input(p, "amount")? {
-                    None => 0.5,
-                    Some(Input::Value(c)) => c.x,
-                    Some(_) => {
-                        return Err(
-                            at.error("texture \"mix\": a textured amount is not supported yet")
-                        )
+            // of values, one value; of textures, raydiant's scale and mix textures
+            "scale" | "mix" => {
+                let input = |s: &mut Self, name: &str, float: bool, default: f32| {
+                    let i = if float {
+                        s.float_input(p, name)?
+                    } else {
+                        s.color_input(p, name, at)?
+                    };
+                    Ok::<_, Error>(i.unwrap_or(Input::scalar(default)))
+                };
+                let spec = if class == "scale" {
+                    TextureSpec::Scale {
+                        a: input(self, "tex", float, 1.0)?,
+                        b: input(self, "scale", true, 1.0)?,
+                    }
+                } else {
+                    TextureSpec::Mix {
+                        a: input(self, "tex1", float, 0.0)?,
+                        b: input(self, "tex2", float, 1.0)?,
+                        amount: input(self, "amount", true, 0.5)?,
                     }
                 };
-                Ok(Tex::Value(a * (1.0 - t) + b2 * t))
+                match &spec {
+                    TextureSpec::Scale {
+                        a: Input::Value(a),
+                        b: Input::Value(b),
+                    } => Ok(Tex::Value(*a * *b)),
+                    TextureSpec::Mix {
+                        a: Input::Value(a),
+                        b: Input::Value(b),
+                        amount: Input::Value(t),
+                    } => Ok(Tex::Value(*a * (1.0 - t.x) + *b * t.x)),
+                    _ => Ok(Tex::Made(self.b.texture(None, spec, at)?)),
+                }
             }
             "checkerboard" => {
                 if p.int("dimension", 2)? != 2 {
