@@ -181,13 +181,16 @@ LightSource "infinite" "rgb L" [ 0.1 0.2 0.3 ]
     )
     .unwrap();
     use raydiant::material::Model;
-    let m = |i: usize| &s.materials()[s.objects()[i].material as usize];
+    // (the objects come in the order of raydiant's own format: the glowing sphere, the disk,
+    // then the textured sphere, a mesh with pbrt's uv)
+    let kinds: Vec<&str> = s.objects().iter().map(|o| o.shape.kind()).collect();
+    assert_eq!(kinds, ["sphere", "disk", "mesh"]);
+    let m = |i: usize| &s.materials()[s.objects()[[2, 0, 1][i]].material as usize];
     assert!(matches!(m(0).model, Model::Plastic { .. }));
     assert!(matches!(
         m(0).color,
         raydiant::texture::Texture::Checker { scale: 4.0, .. }
     ));
-    // (the objects come in the order of raydiant's own format: spheres, then the disk)
     let Model::Blend { a, b, .. } = &m(2).model else {
         panic!("mix is a blend: {:?}", m(2).model)
     };
@@ -274,7 +277,8 @@ Shape "sphere" "float radius" [ 2 ]
 "#,
     )
     .unwrap();
-    let m = |i: usize| &s.materials()[s.objects()[i].material as usize];
+    // (the textured sphere is a mesh, after the other sphere)
+    let m = |i: usize| &s.materials()[s.objects()[1 - i].material as usize];
     let at = |i: usize, u: f32, v: f32| m(i).color.eval(raydiant::math::Vec2::new(u, v));
     // (0.25, 0.25): the checkers' even square: amount 0, the scaled checker's tex1 times 0.5
     assert_eq!(at(0, 0.25, 0.25), Vec3::new(0.5, 0.25, 0.0));
@@ -284,6 +288,91 @@ Shape "sphere" "float radius" [ 2 ]
     assert!(
         matches!(m(1).color, raydiant::texture::Texture::Constant(c) if c == Vec3::splat(0.25))
     );
+}
+
+#[test]
+fn partial_spheres_disks_and_cylinders_keep_only_their_parts() {
+    // the camera looks along +z from z = -5 (world() puts it there); a hemisphere z >= 0 seen
+    // from -z shows its inside: rays at the centre go through to its far half
+    let s = world(
+        r#"Shape "sphere" "float zmin" [ 0 ]
+AttributeBegin
+  Translate 5 0 0
+  Shape "sphere" "float phimax" [ 90 ]
+AttributeEnd
+AttributeBegin
+  Translate -5 0 0
+  Shape "disk" "float phimax" [ 180 ] "float innerradius" [ 0.5 ]
+AttributeEnd
+AttributeBegin
+  Translate 0 5 0
+  Shape "cylinder" "float phimax" [ 180 ] "float zmin" [ -1 ] "float zmax" [ 1 ]
+AttributeEnd
+AttributeBegin
+  AreaLightSource "diffuse" "rgb L" [ 1 1 1 ] "float power" [ 10 ]
+  Translate 0 -5 0
+  Shape "sphere" "float radius" [ 0.5 ] "float zmax" [ 0 ]
+AttributeEnd
+"#,
+    )
+    .unwrap();
+    let hit = |o: Vec3, d: Vec3| s.intersect(&Ray::new(o, d), f32::INFINITY).map(|h| h.p);
+    // the hemisphere: the ray along z through the centre meets it at z = 1 only (its -z half is
+    // not there)
+    let p = hit(Vec3::new(0.0, 0.0, -5.0), Vec3::Z).unwrap();
+    assert!((p - Vec3::Z).length() < 1e-3, "{p:?}");
+    // the quarter sphere at x = 5 spans phi in [0, 90]: +x and +y, not -x or -y
+    let at5 = |d: Vec3| hit(Vec3::new(5.0, 0.0, 0.0) + d * 3.0, -d);
+    assert!(at5(Vec3::new(1.0, 1.0, 0.0).normalize()).is_some());
+    assert!(
+        at5(Vec3::new(-1.0, -1.0, 0.3).normalize()).map_or(true, |p| (p - Vec3::new(
+            5.0, 0.0, 0.0
+        ))
+        .dot(Vec3::new(-1.0, -1.0, 0.3))
+            < 0.0)
+    );
+    // the half annulus at x = -5: y >= 0 between radii 0.5 and 1
+    let down = |x: f32, y: f32| hit(Vec3::new(x, y, -1.0), Vec3::Z);
+    assert!(down(-5.0, 0.75).is_some() && down(-5.0, -0.75).is_none() && down(-5.0, 0.2).is_none());
+    // the half cylinder at y = 5: x = r cos phi with phi in [0, 180] is the +y half
+    assert!(hit(Vec3::new(0.0, 8.0, 0.0), -Vec3::Y).is_some_and(|p| (p.y - 6.0).abs() < 1e-3));
+    assert!(
+        hit(Vec3::new(0.0, 2.0, 0.0), Vec3::Y).is_some_and(|p| (p.y - 6.0).abs() < 1e-3),
+        "only the far half is there"
+    );
+    // the glowing lower hemisphere of radius 0.5: area 2 pi r^2, so L = P / (pi A)
+    let l = s.lights().iter().find_map(|l| match l {
+        raydiant::light::Light::Area { radiance, .. } => Some(radiance.x),
+        _ => None,
+    });
+    let want = 10.0 / (std::f32::consts::PI * 2.0 * std::f32::consts::PI * 0.25);
+    assert!((l.unwrap() - want).abs() < 2e-3 * want, "{l:?} vs {want}");
+}
+
+#[test]
+fn a_textured_sphere_has_pbrts_uv() {
+    // pbrt's sphere: u = phi / phimax around +z from +x, v from the -z pole (0) to +z (1)
+    let s = world(
+        r#"Texture "c" "spectrum" "checkerboard" "rgb tex1" [ 1 0 0 ] "rgb tex2" [ 0 0 1 ] "float uscale" [ 2 ] "float vscale" [ 2 ]
+Material "diffuse" "texture reflectance" "c"
+Shape "sphere"
+"#,
+    )
+    .unwrap();
+    assert_eq!(s.objects()[0].shape.kind(), "mesh");
+    let uv = |d: Vec3| {
+        let h = s.intersect(&Ray::new(d * 3.0, -d), f32::INFINITY).unwrap();
+        h.uv
+    };
+    // +x at the equator: u 0 (or 1), v 1/2; +y: u 1/4; -z pole: v 0
+    let e = uv(Vec3::new(1.0, 0.01, 0.0));
+    assert!(e.x < 0.01 && (e.y - 0.5).abs() < 0.01, "{e:?}");
+    let y = uv(Vec3::Y);
+    assert!(
+        (y.x - 0.25).abs() < 0.01 && (y.y - 0.5).abs() < 0.01,
+        "{y:?}"
+    );
+    assert!(uv(Vec3::new(0.01, 0.0, -1.0)).y < 0.01);
 }
 
 #[test]
@@ -399,7 +488,7 @@ fn bad_files_are_errors_at_their_place() {
         ("Shape \"curve\"\n", "t.pbrt:5:7: shape \"curve\" is not supported yet"),
         ("MakeNamedMedium \"fog\" \"string type\" [ \"homogeneous\" ]\n", "t.pbrt:5:1: MakeNamedMedium: participating media are not supported yet"),
         ("Shape \"sphere\" \"float radius\" [ -1 ]\n", "t.pbrt:5:16: radius -1 must be positive"),
-        ("Shape \"sphere\" \"float zmax\" [ 0.5 ]\n", "t.pbrt:5:7: sphere: partial spheres"),
+        ("Shape \"disk\" \"float phimax\" [ -10 ]\n", "t.pbrt:5:14: phimax -10 must be above 0 (and is at most 360)"),
         ("AttributeBegin\nAreaLightSource \"diffuse\"\nShape \"sphere\" \"float alpha\" [ 0.5 ]\nAttributeEnd\n", "t.pbrt:6:17: area light: \"#0\" has a cut-out"),
     ];
     for (src, want) in cases {
@@ -664,6 +753,10 @@ Shape "trianglemesh" "point3 P" [ -2 -0.7 1  2 -0.7 1  -2 1.5 1  2 1.5 1 ] "inte
 AttributeBegin
 Translate 0 1.5 -0.5
 Shape "sphere" "float radius" [ 0.3 ] "float alpha" [ 0.4 ]
+AttributeEnd
+AttributeBegin
+Translate 0 -0.2 -1
+Shape "sphere" "float radius" [ 0.4 ] "float zmin" [ -0.1 ] "float phimax" [ 270 ]
 AttributeEnd
 Texture "c1" "spectrum" "checkerboard" "float uscale" [ 8 ] "float vscale" [ 8 ] "rgb tex1" [ 0.8 0.7 0.2 ] "rgb tex2" [ 0.1 0.2 0.3 ]
 Texture "c2" "float" "checkerboard" "float uscale" [ 3 ] "float vscale" [ 3 ]

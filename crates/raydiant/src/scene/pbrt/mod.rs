@@ -9,6 +9,7 @@
 mod lexer;
 mod named_spectra;
 mod params;
+mod partial;
 mod spectrum;
 mod subdiv;
 
@@ -2111,6 +2112,16 @@ impl Importer {
         };
         let reverse = self.state.reverse_orientation;
         let emitting = self.state.area_light.is_some() && self.instance.is_none();
+        // a textured sphere, disk or cylinder becomes a mesh with pbrt's (u, v): raydiant's
+        // own shapes lay their surfaces out their own way
+        let textured = matches!(alpha, Some(Input::Texture(_))) || {
+            let spec = match &self.state.material {
+                Mat::Named(n, _) => self.named_materials.get(n).map(|m| &m.0),
+                Mat::Anonymous(_, s) => Some(&**s),
+                Mat::Interface => None,
+            };
+            spec.is_some_and(|s| self.reads_uv(s, 0))
+        };
         self.area = None;
         // the world-space scale of an analytic shape's transform, when it scales all axes alike
         let uniform = {
@@ -2127,49 +2138,63 @@ impl Importer {
                     p.float("zmax", r)?,
                     p.float("phimax", 360.0)?,
                 );
-                if zmin > -r || zmax < r || phimax < 360.0 {
-                    return Err(at.error(
-                        "sphere: partial spheres (zmin, zmax, phimax) are not supported yet",
-                    ));
+                if zmin > -r || zmax < r || phimax < 360.0 || textured {
+                    let data = partial::sphere(
+                        r as f64,
+                        zmin as f64,
+                        zmax as f64,
+                        phi_max(phimax.min(360.0), p, at)?,
+                    );
+                    let data = self.outward(data, reverse);
+                    Geometry::Mesh(self.mesh(data, false, at)?)
+                } else {
+                    self.analytic_orientation(reverse, emitting, at)?;
+                    self.area = uniform.map(|s| 4.0 * std::f32::consts::PI * (r * s).powi(2));
+                    Geometry::Shape(Shape::Sphere(Sphere::new(Vec3::ZERO, r)))
                 }
-                self.analytic_orientation(reverse, emitting, at)?;
-                self.area = uniform.map(|s| 4.0 * std::f32::consts::PI * (r * s).powi(2));
-                Geometry::Shape(Shape::Sphere(Sphere::new(Vec3::ZERO, r)))
             }
             "disk" => {
                 let r = positive(p, "radius", 1.0, at)?;
                 let h = p.float("height", 0.0)?;
                 let ri = p.float("innerradius", 0.0)?;
-                if p.float("phimax", 360.0)? < 360.0 {
-                    return Err(at.error("disk: partial disks (phimax) are not supported yet"));
+                let phimax = p.float("phimax", 360.0)?;
+                if phimax < 360.0 || textured {
+                    let a = phi_max(phimax.min(360.0), p, at)?;
+                    let data = partial::disk(r as f64, ri.max(0.0) as f64, h as f64, a);
+                    let data = self.outward(data, reverse);
+                    Geometry::Mesh(self.mesh(data, false, at)?)
+                } else {
+                    self.analytic_orientation(reverse, emitting, at)?;
+                    self.area =
+                        uniform.map(|s| std::f32::consts::PI * (r * r - ri * ri).max(0.0) * s * s);
+                    Geometry::Shape(Shape::Disk(Disk::new(
+                        Vec3::new(0.0, 0.0, h),
+                        Vec3::Z,
+                        r,
+                        ri.max(0.0),
+                    )))
                 }
-                self.analytic_orientation(reverse, emitting, at)?;
-                self.area =
-                    uniform.map(|s| std::f32::consts::PI * (r * r - ri * ri).max(0.0) * s * s);
-                Geometry::Shape(Shape::Disk(Disk::new(
-                    Vec3::new(0.0, 0.0, h),
-                    Vec3::Z,
-                    r,
-                    ri.max(0.0),
-                )))
             }
             "cylinder" => {
                 let r = positive(p, "radius", 1.0, at)?;
                 let (z0, z1) = (p.float("zmin", -1.0)?, p.float("zmax", 1.0)?);
-                if p.float("phimax", 360.0)? < 360.0 {
-                    return Err(
-                        at.error("cylinder: partial cylinders (phimax) are not supported yet")
-                    );
+                let phimax = p.float("phimax", 360.0)?;
+                if phimax < 360.0 || textured {
+                    let a = phi_max(phimax.min(360.0), p, at)?;
+                    let data = partial::cylinder(r as f64, z0.min(z1) as f64, z0.max(z1) as f64, a);
+                    let data = self.outward(data, reverse);
+                    Geometry::Mesh(self.mesh(data, false, at)?)
+                } else {
+                    self.analytic_orientation(reverse, emitting, at)?;
+                    self.area =
+                        uniform.map(|s| 2.0 * std::f32::consts::PI * r * (z1 - z0).abs() * s * s);
+                    Geometry::Shape(Shape::Cylinder(Cylinder::new(
+                        Vec3::new(0.0, 0.0, z0.min(z1)),
+                        Vec3::new(0.0, 0.0, z0.max(z1)),
+                        r,
+                        false,
+                    )))
                 }
-                self.analytic_orientation(reverse, emitting, at)?;
-                self.area =
-                    uniform.map(|s| 2.0 * std::f32::consts::PI * r * (z1 - z0).abs() * s * s);
-                Geometry::Shape(Shape::Cylinder(Cylinder::new(
-                    Vec3::new(0.0, 0.0, z0.min(z1)),
-                    Vec3::new(0.0, 0.0, z0.max(z1)),
-                    r,
-                    false,
-                )))
             }
             "trianglemesh" => {
                 let data = self.triangle_mesh(p, at)?;
@@ -2311,6 +2336,43 @@ impl Importer {
             ));
         }
         Ok(())
+    }
+
+    /// Whether a material reads a texture (so that where on the surface a point is matters),
+    /// itself or through the materials it is made of.
+    fn reads_uv(&self, spec: &MaterialSpec, depth: u32) -> bool {
+        let tex = |i: &Input| matches!(i, Input::Texture(_));
+        if spec.color.as_ref().is_some_and(tex) || tex(&spec.roughness) || spec.normal_map.is_some()
+        {
+            return true;
+        }
+        let named = |r: &MaterialRef| match r {
+            MaterialRef::Name(n, _) if depth < crate::material::MAX_NESTING => self
+                .named_materials
+                .get(n)
+                .is_some_and(|m| self.reads_uv(&m.0, depth + 1)),
+            _ => false,
+        };
+        match &spec.model {
+            ModelSpec::DiffuseTransmission { transmittance } => tex(transmittance),
+            ModelSpec::CoatedConductor { base_roughness, .. } => tex(base_roughness),
+            ModelSpec::Blend { a, b, weight } => tex(weight) || named(a) || named(b),
+            ModelSpec::TwoSided { front, back } => named(front) || named(back),
+            _ => false,
+        }
+    }
+
+    /// A partial quadric's mesh with its normals as pbrt's analytic shape has them: outward,
+    /// turned by `ReverseOrientation` and by a transform that swaps handedness.
+    fn outward(&self, mut data: MeshData, reverse: bool) -> MeshData {
+        let m = self.state.ctm.0[0];
+        let swaps = glam::DMat3::from_mat4(m).determinant() < 0.0;
+        if reverse ^ swaps {
+            for n in &mut data.normals {
+                *n = n.map(|c| -c);
+            }
+        }
+        data
     }
 
     /// An object, kept until the end of the file (`area`: it is an area light, given there).
@@ -2578,6 +2640,17 @@ fn bilinear(img: &crate::image_io::Image, x: f64, y: f64, wrap_x: bool) -> [f32;
         let bottom = p01[k] * (1.0 - fx) + p11[k] * fx;
         top * (1.0 - fy) + bottom * fy
     })
+}
+
+/// pbrt's `phimax` in degrees as radians: above 0 (pbrt clamps larger ones to a turn, and its
+/// callers read a turn as the whole shape).
+fn phi_max(degrees: f32, p: &Params, at: &Location) -> Result<f64, Error> {
+    if !(degrees > 0.0) {
+        return Err(p.at("phimax").unwrap_or(at.clone()).error(format!(
+            "phimax {degrees} must be above 0 (and is at most 360)"
+        )));
+    }
+    Ok((degrees as f64).to_radians())
 }
 
 /// A positive `float`, or `default`.
