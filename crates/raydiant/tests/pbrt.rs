@@ -324,13 +324,10 @@ AttributeEnd
     // the quarter sphere at x = 5 spans phi in [0, 90]: +x and +y, not -x or -y
     let at5 = |d: Vec3| hit(Vec3::new(5.0, 0.0, 0.0) + d * 3.0, -d);
     assert!(at5(Vec3::new(1.0, 1.0, 0.0).normalize()).is_some());
-    assert!(
-        at5(Vec3::new(-1.0, -1.0, 0.3).normalize()).map_or(true, |p| (p - Vec3::new(
-            5.0, 0.0, 0.0
-        ))
-        .dot(Vec3::new(-1.0, -1.0, 0.3))
-            < 0.0)
-    );
+    // from the -x -y side the ray passes the missing part and meets the far, +x +y side
+    let back = Vec3::new(-1.0, -1.0, 0.3).normalize();
+    let far = at5(back).unwrap();
+    assert!((far - Vec3::new(5.0, 0.0, 0.0)).dot(back) < 0.0, "{far:?}");
     // the half annulus at x = -5: y >= 0 between radii 0.5 and 1
     let down = |x: f32, y: f32| hit(Vec3::new(x, y, -1.0), Vec3::Z);
     assert!(down(-5.0, 0.75).is_some() && down(-5.0, -0.75).is_none() && down(-5.0, 0.2).is_none());
