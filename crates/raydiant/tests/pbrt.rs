@@ -373,6 +373,33 @@ Shape "sphere"
 }
 
 #[test]
+fn a_curve_is_a_tube_of_its_width_along_its_bezier_segments() {
+    // a cubic Bézier from (-2, 0, 0) to (2, 0, 0) with its middle points raised: the curve's
+    // midpoint is at height 3/4 of theirs (B(1/2) = (P0 + 3 P1 + 3 P2 + P3) / 8)
+    let s = world(
+        r#"Shape "curve" "point3 P" [ -2 0 0  -1 1 0  1 1 0  2 0 0 ] "float width0" [ 0.4 ] "float width1" [ 0.2 ] "string type" [ "cylinder" ]
+"#,
+    )
+    .unwrap();
+    let hit = |x: f32, y: f32| {
+        s.intersect(&Ray::new(Vec3::new(x, y, -5.0), Vec3::Z), f32::INFINITY)
+            .map(|h| h.p)
+    };
+    // at the middle the width is 0.3: the tube (an octagon in section, between radii 0.15 cos
+    // 22.5 degrees and 0.15) spans y in 0.75 +- 0.15
+    let z = hit(0.0, 0.75).unwrap().z;
+    assert!((-0.15..=-0.138).contains(&z), "{z}");
+    assert!(hit(0.0, 0.87).is_some() && hit(0.0, 0.92).is_none() && hit(0.0, 0.58).is_none());
+    // flat curves are drawn round, with a warning
+    let flat = world(r#"Shape "curve" "point3 P" [ -2 0 0  -1 1 0  1 1 0  2 0 0 ]"#).unwrap();
+    assert!(
+        flat.warnings().iter().any(|w| w.contains("round tube")),
+        "{:?}",
+        flat.warnings()
+    );
+}
+
+#[test]
 fn an_object_instance_shares_its_mesh() {
     let s = world(
         r#"ObjectBegin "tri"
@@ -482,7 +509,9 @@ fn bad_files_are_errors_at_their_place() {
         ("AttributeBegin\n", "t.pbrt:5:1: AttributeBegin without AttributeEnd"),
         ("NamedMaterial \"x\"\nShape \"sphere\"\n", "t.pbrt:5:15: NamedMaterial: no material named \"x\""),
         ("Material \"matte\"\n", "t.pbrt:5:10: Material \"matte\": this is pbrt-v3's syntax"),
-        ("Shape \"curve\"\n", "t.pbrt:5:7: shape \"curve\" is not supported yet"),
+        ("Shape \"cone\"\n", "t.pbrt:5:7: shape \"cone\" is not supported yet"),
+        ("Shape \"curve\" \"point3 P\" [ 0 0 0 1 0 0 2 0 0 ]\n", "t.pbrt:5:15: curve: a degree-3 Bézier curve takes 3 k + 1 control points, found 3"),
+        ("Shape \"curve\" \"point3 P\" [ 0 0 0 1 0 0 2 0 0 3 0 0 ] \"string type\" [ \"hair\" ]\n", "t.pbrt:5:54: curve: unknown type \"hair\""),
         ("MakeNamedMedium \"fog\" \"string type\" [ \"homogeneous\" ]\n", "t.pbrt:5:1: MakeNamedMedium: participating media are not supported yet"),
         ("Shape \"sphere\" \"float radius\" [ -1 ]\n", "t.pbrt:5:16: radius -1 must be positive"),
         ("Shape \"disk\" \"float phimax\" [ -10 ]\n", "t.pbrt:5:14: phimax -10 must be above 0 (and is at most 360)"),
@@ -755,6 +784,8 @@ AttributeBegin
 Translate 0 -0.2 -1
 Shape "sphere" "float radius" [ 0.4 ] "float zmin" [ -0.1 ] "float phimax" [ 270 ]
 AttributeEnd
+Shape "curve" "point3 P" [ -2 1.5 0  -1 2.5 0  0 0.5 0  1 1.5 0  2 2 0  2.5 2.5 0  3 1 0 ] "float width0" [ 0.1 ] "float width1" [ 0.02 ] "string type" [ "cylinder" ]
+Shape "curve" "string basis" [ "bspline" ] "point3 P" [ -2 0 0  -1 1 0  0 0 0  1 1 0  2 0 0 ] "float width" [ 0.05 ] "string type" [ "cylinder" ]
 Texture "c1" "spectrum" "checkerboard" "float uscale" [ 8 ] "float vscale" [ 8 ] "rgb tex1" [ 0.8 0.7 0.2 ] "rgb tex2" [ 0.1 0.2 0.3 ]
 Texture "c2" "float" "checkerboard" "float uscale" [ 3 ] "float vscale" [ 3 ]
 Texture "tint" "spectrum" "scale" "texture tex" "c1" "float scale" [ 0.7 ]

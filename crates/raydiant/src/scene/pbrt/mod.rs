@@ -6,6 +6,7 @@
 //! pbrt-v4's models map onto raydiant's, and what is not read yet (a warning where ignoring it
 //! changes the picture little, an error otherwise; `strict` makes every warning an error).
 
+mod curves;
 mod lexer;
 mod named_spectra;
 mod params;
@@ -2249,7 +2250,11 @@ impl Importer {
                     }
                 }
             }
-            "curve" | "cone" | "paraboloid" | "hyperboloid" => {
+            "curve" => {
+                let data = self.curve(p, at)?;
+                Geometry::Mesh(self.mesh(data, false, at)?)
+            }
+            "cone" | "paraboloid" | "hyperboloid" => {
                 return Err(at.error(format!("shape {kind:?} is not supported yet")))
             }
             _ => return Err(at.error(format!("unknown shape {kind:?}"))),
@@ -2336,6 +2341,77 @@ impl Importer {
             ));
         }
         Ok(())
+    }
+
+    /// A `curve` as a tube mesh (`curves.rs`): its control points, basis, degree, widths and
+    /// split depth; a flat or ribbon curve (which pbrt turns to face the ray, or orients by
+    /// `N`) is rendered round, a warning.
+    fn curve(&mut self, p: &Params, at: &Location) -> Result<MeshData, Error> {
+        let Some(points) = p.triples("P", &["point3", "point"])? else {
+            return Err(at.error("curve: needs \"point3 P\""));
+        };
+        let basis = p.string("basis")?.unwrap_or_else(|| "bezier".into());
+        let bspline = match basis.as_str() {
+            "bezier" => false,
+            "bspline" => true,
+            b => {
+                return Err(p
+                    .at("basis")
+                    .unwrap_or(at.clone())
+                    .error(format!("curve: unknown basis {b:?} (bezier or bspline)")))
+            }
+        };
+        let degree = p.int("degree", 3)?;
+        if degree != 2 && degree != 3 {
+            return Err(p
+                .at("degree")
+                .unwrap_or(at.clone())
+                .error(format!("curve: degree {degree} must be 2 or 3")));
+        }
+        let kind = p.string("type")?.unwrap_or_else(|| "flat".into());
+        match kind.as_str() {
+            "cylinder" => {}
+            "flat" | "ribbon" => {
+                p.ignore("N");
+                self.warn(
+                    at,
+                    format!("curve type {kind:?} is rendered as a round tube of the curve's width"),
+                )?;
+            }
+            k => {
+                return Err(p.at("type").unwrap_or(at.clone()).error(format!(
+                    "curve: unknown type {k:?} (flat, ribbon or cylinder)"
+                )))
+            }
+        }
+        let width = p.float("width", 1.0)?;
+        let (w0, w1) = (p.float("width0", width)?, p.float("width1", width)?);
+        if !(w0 >= 0.0 && w1 >= 0.0 && (w0 > 0.0 || w1 > 0.0)) {
+            return Err(at.error(format!(
+                "curve: widths {w0} and {w1} must not be negative, nor both 0"
+            )));
+        }
+        let split = p.int("splitdepth", 3)?;
+        if !(0..=10).contains(&split) {
+            return Err(p
+                .at("splitdepth")
+                .unwrap_or(at.clone())
+                .error(format!("curve: splitdepth {split} must be 0 to 10")));
+        }
+        let pts: Vec<DVec3> = points
+            .iter()
+            .map(|v| DVec3::from(v.map(f64::from)))
+            .collect();
+        let segs = curves::segments(&pts, degree as usize, bspline)
+            .map_err(|e| p.at("P").unwrap_or(at.clone()).error(format!("curve: {e}")))?;
+        let steps = 1usize << split;
+        let triangles = segs.len() as u64 * steps as u64 * 2 * curves::SIDES as u64;
+        if triangles > MAX_SUBDIVIDED {
+            return Err(at.error(format!(
+                "curve: {triangles} triangles for its tube: at most {MAX_SUBDIVIDED}"
+            )));
+        }
+        Ok(curves::tube(&segs, steps, w0 as f64, w1 as f64))
     }
 
     /// Whether a material reads a texture (so that where on the surface a point is matters),
