@@ -27,7 +27,7 @@ pub fn segments(p: &[DVec3], degree: usize, bspline: bool) -> Result<Vec<[DVec3;
         ]
     };
     if !bspline {
-        if n < degree + 1 || (n - 1) % degree != 0 {
+        if n < degree + 1 || !(n - 1).is_multiple_of(degree) {
             return Err(format!(
                 "a degree-{degree} Bézier curve takes {degree} k + 1 control points, found {n}"
             ));
