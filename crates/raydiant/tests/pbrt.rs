@@ -752,55 +752,8 @@ AttributeEnd
     .unwrap();
     // and the rest of what pbrt-v4 has and raydiant reads: an orthographic camera, named
     // spectra, a two-sided light, the coated conductor, thin and diffusely transmitting
-    // materials
-    let more = d.join("more.pbrt");
-    std::fs::write(
-        &more,
-        r#"LookAt 0 2 -6  0 0.5 0  0 1 0
-Camera "orthographic" "float screenwindow" [ -2.5 2.5 -2 2 ]
-Film "rgb" "integer xresolution" [ 50 ] "integer yresolution" [ 40 ]
-WorldBegin
-LightSource "infinite" "spectrum L" "stdillum-D50" "float scale" [ 0.5 ]
-Material "conductor" "spectrum eta" "metal-Ag-eta" "spectrum k" "metal-Ag-k" "float roughness" [ 0.1 ]
-Shape "sphere" "float radius" [ 0.7 ]
-Material "dielectric" "spectrum eta" "glass-F11"
-AttributeBegin
-Translate 1.3 0 0
-Shape "sphere" "float radius" [ 0.5 ]
-AttributeEnd
-Material "coatedconductor" "float interface.roughness" [ 0.05 ] "spectrum conductor.eta" "metal-Au-eta" "spectrum conductor.k" "metal-Au-k" "float conductor.roughness" [ 0.2 ]
-AttributeBegin
-Translate -1.3 0 0
-Shape "sphere" "float radius" [ 0.5 ]
-AttributeEnd
-Material "thindielectric" "float eta" [ 1.33 ]
-Texture "holes" "float" "checkerboard" "float tex1" [ 1 ] "float tex2" [ 0 ] "float uscale" [ 4 ] "float vscale" [ 4 ]
-Shape "trianglemesh" "point3 P" [ -2 -0.7 1  2 -0.7 1  -2 1.5 1  2 1.5 1 ] "integer indices" [ 0 1 2  2 1 3 ] "point2 uv" [ 0 0 1 0 0 1 1 1 ] "texture alpha" "holes"
-AttributeBegin
-Translate 0 1.5 -0.5
-Shape "sphere" "float radius" [ 0.3 ] "float alpha" [ 0.4 ]
-AttributeEnd
-AttributeBegin
-Translate 0 -0.2 -1
-Shape "sphere" "float radius" [ 0.4 ] "float zmin" [ -0.1 ] "float phimax" [ 270 ]
-AttributeEnd
-Shape "curve" "point3 P" [ -2 1.5 0  -1 2.5 0  0 0.5 0  1 1.5 0  2 2 0  2.5 2.5 0  3 1 0 ] "float width0" [ 0.1 ] "float width1" [ 0.02 ] "string type" [ "cylinder" ]
-Shape "curve" "string basis" [ "bspline" ] "point3 P" [ -2 0 0  -1 1 0  0 0 0  1 1 0  2 0 0 ] "float width" [ 0.05 ] "string type" [ "cylinder" ]
-Texture "c1" "spectrum" "checkerboard" "float uscale" [ 8 ] "float vscale" [ 8 ] "rgb tex1" [ 0.8 0.7 0.2 ] "rgb tex2" [ 0.1 0.2 0.3 ]
-Texture "c2" "float" "checkerboard" "float uscale" [ 3 ] "float vscale" [ 3 ]
-Texture "tint" "spectrum" "scale" "texture tex" "c1" "float scale" [ 0.7 ]
-Texture "blend" "spectrum" "mix" "texture tex1" "tint" "rgb tex2" [ 0.2 0.2 0.6 ] "texture amount" "c2"
-Material "diffusetransmission" "texture reflectance" "blend" "rgb transmittance" [ 0.2 0.3 0.3 ]
-Shape "trianglemesh" "point3 P" [ -5 -0.7 -5  5 -0.7 -5  -5 -0.7 5  5 -0.7 5 ] "integer indices" [ 0 1 2  2 1 3 ]
-AttributeBegin
-AreaLightSource "diffuse" "spectrum L" "stdillum-F4" "float scale" [ 6 ] "bool twosided" true
-Translate 0 3 0
-Rotate 90 1 0 0
-Shape "disk" "float radius" [ 0.8 ]
-AttributeEnd
-"#,
-    )
-    .unwrap();
+    // materials, cut-outs, textures of textures, partial quadrics, curves
+    let more = data("pbrt/features.pbrt");
     for scene in [
         data("pbrt/cornell-box.pbrt"),
         data("pbrt/veach-mis.pbrt"),
