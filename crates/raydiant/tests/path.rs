@@ -174,6 +174,7 @@ impl Case {
         let sp = ShadingPoint {
             n,
             uv: raydiant::math::Vec2::ZERO,
+            dpdu: raydiant::math::orthonormal_basis(n).0,
             front_face: self.front_face,
         };
         Bsdf::new(&self.materials, self.materials.len() as u32 - 1, &sp)
@@ -255,6 +256,14 @@ fn lobes() -> Vec<Case> {
         ),
         one("diffuse", diffuse.clone()),
         one("rough gold (GGX)", gold.clone()),
+        one(
+            "brushed gold (anisotropic GGX)",
+            Material {
+                roughness_v: Some(rough(0.7)),
+                roughness: rough(0.2),
+                ..gold.clone()
+            },
+        ),
         one(
             "very rough aluminium (GGX)",
             Material {

@@ -242,6 +242,7 @@ Shape "sphere" "float radius" [ 4 ]
     assert!((at0(base_roughness).x - 0.09f32.sqrt().sqrt()).abs() < 1e-6);
     assert!((at0(&m(0).roughness).x - 0.01f32.sqrt().sqrt()).abs() < 1e-6);
     assert_eq!(m(0).ior, 1.6);
+    assert!(m(0).roughness_v.is_none());
     // pbrt-v4's thin dielectric: eta 1.5, no bend (the Whitted integrator's ior is 1)
     assert_eq!(m(1).model, Model::ThinDielectric { eta: 1.5 });
     assert_eq!(m(1).ior, 1.0);
@@ -397,6 +398,29 @@ fn a_curve_is_a_tube_of_its_width_along_its_bezier_segments() {
         "{:?}",
         flat.warnings()
     );
+}
+
+#[test]
+fn an_anisotropic_conductor_keeps_both_roughnesses() {
+    let s = world(
+        r#"Material "conductor" "float uroughness" [ 0.25 ] "float vroughness" [ 0.01 ]
+Shape "sphere"
+Material "dielectric" "float uroughness" [ 0.25 ] "float vroughness" [ 0.01 ]
+Shape "sphere" "float radius" [ 2 ]
+"#,
+    )
+    .unwrap();
+    let m = |i: usize| &s.materials()[s.objects()[i].material as usize];
+    let at0 = |t: &raydiant::texture::Texture| t.eval(raydiant::math::Vec2::ZERO).x;
+    // pbrt's alpha sqrt(r) along u and v: raydiant's roughnesses sqrt(alpha)
+    assert!((at0(&m(0).roughness) - 0.25f32.sqrt().sqrt()).abs() < 1e-6);
+    assert!((at0(m(0).roughness_v.as_ref().unwrap()) - 0.01f32.sqrt().sqrt()).abs() < 1e-6);
+    // a rough dielectric is isotropic, a warning: the geometric mean of the alphas
+    assert!(m(1).roughness_v.is_none());
+    assert!(s
+        .warnings()
+        .iter()
+        .any(|w| w.contains("anisotropic roughness")));
 }
 
 #[test]

@@ -101,6 +101,7 @@ impl Integrator for PathTracer {
             let sp = ShadingPoint {
                 n,
                 uv: hit.uv,
+                dpdu: hit.dpdu,
                 front_face: hit.front_face,
             };
             let bsdf = Bsdf::new(&scene.materials, hit.material, &sp);

@@ -32,7 +32,7 @@ impl CoatedConductorBsdf {
     pub fn new(eta: f32, alpha: f32, base: ConductorBsdf, n: Vec3) -> CoatedConductorBsdf {
         CoatedConductorBsdf {
             eta,
-            coat: Ggx { alpha },
+            coat: Ggx::new(alpha),
             base,
             frame: Frame::new(n),
         }

@@ -72,9 +72,20 @@ impl ConductorBsdf {
     pub fn new(metal: Metal, alpha: f32, tint: Color, n: Vec3) -> ConductorBsdf {
         ConductorBsdf {
             metal,
-            ggx: Ggx { alpha },
+            ggx: Ggx::new(alpha),
             tint,
             frame: Frame::new(n),
+        }
+    }
+
+    /// An anisotropic conductor: GGX `ggx` in the frame of normal `n` and the surface's
+    /// tangent `dpdu` (its `alpha_x` along the tangent).
+    pub fn anisotropic(metal: Metal, ggx: Ggx, tint: Color, n: Vec3, dpdu: Vec3) -> ConductorBsdf {
+        ConductorBsdf {
+            metal,
+            ggx,
+            tint,
+            frame: Frame::with_tangent(n, dpdu),
         }
     }
 
@@ -148,5 +159,37 @@ mod tests {
                 .max_element()
                 < 1e-3
         );
+    }
+
+    #[test]
+    fn an_anisotropic_highlight_stretches_across_the_tangent() {
+        // rough along the tangent (x), smooth across it: the lobe spreads in the x-z plane and
+        // stays narrow in y-z
+        let gold = Metal::preset("gold").unwrap();
+        let b = ConductorBsdf::anisotropic(
+            gold,
+            Ggx::anisotropic(0.5, 0.05),
+            Color::ONE,
+            Vec3::Z,
+            Vec3::new(1.0, 0.0, 0.3),
+        );
+        let wo = Vec3::Z;
+        let tilt = |x: f32, y: f32| b.eval(wo, Vec3::new(x, y, 1.0).normalize()).y;
+        assert!(
+            tilt(0.3, 0.0) > 20.0 * tilt(0.0, 0.3),
+            "{} {}",
+            tilt(0.3, 0.0),
+            tilt(0.0, 0.3)
+        );
+        // and the same distribution turned a quarter turn with its tangent turns with it
+        let turned = ConductorBsdf::anisotropic(
+            gold,
+            Ggx::anisotropic(0.5, 0.05),
+            Color::ONE,
+            Vec3::Z,
+            Vec3::Y,
+        );
+        let t2 = |x: f32, y: f32| turned.eval(wo, Vec3::new(x, y, 1.0).normalize()).y;
+        assert!((t2(0.0, 0.3) - tilt(0.3, 0.0)).abs() < 1e-3 * tilt(0.3, 0.0));
     }
 }

@@ -42,7 +42,7 @@ impl DielectricBsdf {
     pub fn new(eta: f32, alpha: f32, tint: Color, n: Vec3) -> DielectricBsdf {
         DielectricBsdf {
             eta,
-            ggx: Ggx { alpha },
+            ggx: Ggx::new(alpha),
             tint,
             frame: Frame::new(n),
         }

@@ -23,6 +23,21 @@ impl Frame {
         Frame { t, b, n }
     }
 
+    /// A frame around `n` whose tangent is `t` made perpendicular to `n` (Gram-Schmidt): an
+    /// anisotropic BSDF's axes follow the surface's `dp/du`. A `t` along `n`, or zero, gives
+    /// [`Frame::new`]'s.
+    pub fn with_tangent(n: Vec3, t: Vec3) -> Frame {
+        let t = (t - n * n.dot(t)).normalize_or_zero();
+        if t == Vec3::ZERO || !t.is_finite() {
+            return Frame::new(n);
+        }
+        Frame {
+            t,
+            b: n.cross(t),
+            n,
+        }
+    }
+
     /// `w` in the frame's coordinates (`z` along the normal).
     #[inline]
     pub fn local(&self, w: Vec3) -> Vec3 {
@@ -39,40 +54,63 @@ impl Frame {
 /// Below this `alpha` a surface is treated as perfectly smooth (a delta lobe).
 pub const SMOOTH_ALPHA: f32 = 1e-3;
 
-/// Trowbridge-Reitz (GGX) with roughness `alpha` (the slope scale; `alpha = roughness^2`).
+/// Trowbridge-Reitz (GGX) with roughness `alpha` (the slope scale; `alpha = roughness^2`),
+/// the same in every direction or, anisotropic, `alpha_x` along the frame's tangent and
+/// `alpha_y` along its bitangent (brushed metal: the highlight stretched across the brushing).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ggx {
-    /// GGX `alpha` (roughness squared).
-    pub alpha: f32,
+    /// GGX `alpha` along the tangent (roughness squared).
+    pub alpha_x: f32,
+    /// GGX `alpha` along the bitangent.
+    pub alpha_y: f32,
 }
 
 impl Ggx {
-    /// True when `alpha` is so small the surface is treated as smooth (a delta lobe).
-    pub fn is_smooth(&self) -> bool {
-        self.alpha < SMOOTH_ALPHA
+    /// The isotropic distribution of `alpha`.
+    pub fn new(alpha: f32) -> Ggx {
+        Ggx {
+            alpha_x: alpha,
+            alpha_y: alpha,
+        }
     }
 
-    /// `D(h) = 1 / (pi a^2 cos^4 (1 + tan^2 / a^2)^2)` for a local half vector (`z > 0`).
+    /// The anisotropic distribution of `alpha_x` along the tangent, `alpha_y` across it.
+    pub fn anisotropic(alpha_x: f32, alpha_y: f32) -> Ggx {
+        Ggx { alpha_x, alpha_y }
+    }
+
+    /// True when both alphas are so small the surface is treated as smooth (a delta lobe).
+    pub fn is_smooth(&self) -> bool {
+        self.alpha_x.max(self.alpha_y) < SMOOTH_ALPHA
+    }
+
+    /// `D(h) = 1 / (pi a_x a_y cos^4 (1 + tan^2 (cos^2 phi / a_x^2 + sin^2 phi / a_y^2))^2)`
+    /// for a local half vector (`z > 0`); with `a_x = a_y = a` the isotropic
+    /// `1 / (pi a^2 cos^4 (1 + tan^2 / a^2)^2)`.
     pub fn d(&self, h: Vec3) -> f32 {
-        let a2 = self.alpha * self.alpha;
         let c2 = h.z * h.z;
         if c2 <= 0.0 {
             return 0.0;
         }
-        let tan2 = (1.0 - c2).max(0.0) / c2;
-        let e = 1.0 + tan2 / a2;
-        1.0 / (PI * a2 * c2 * c2 * e * e)
+        let (ax, ay) = (self.alpha_x, self.alpha_y);
+        // tan^2 (cos^2 phi / a_x^2 + sin^2 phi / a_y^2) = (x^2 / a_x^2 + y^2 / a_y^2) / z^2
+        let e = 1.0 + (h.x * h.x / (ax * ax) + h.y * h.y / (ay * ay)) / c2;
+        1.0 / (PI * ax * ay * c2 * c2 * e * e)
     }
 
     /// Smith's masking of one direction, either side: `G1 = 1 / (1 + Lambda)` with
-    /// `Lambda = (sqrt(1 + a^2 tan^2) - 1) / 2`.
+    /// `Lambda = (sqrt(1 + a^2 tan^2) - 1) / 2`, `a^2 = cos^2 phi a_x^2 + sin^2 phi a_y^2` the
+    /// roughness in the direction's azimuth.
     pub fn g1(&self, w: Vec3) -> f32 {
         let c2 = w.z * w.z;
         if c2 <= 0.0 {
             return 0.0;
         }
-        let tan2 = (1.0 - c2).max(0.0) / c2;
-        let lambda = ((1.0 + self.alpha * self.alpha * tan2).sqrt() - 1.0) * 0.5;
+        // a^2 tan^2 = (a_x^2 x^2 + a_y^2 y^2) / z^2
+        let a2t2 = (self.alpha_x * self.alpha_x * w.x * w.x
+            + self.alpha_y * self.alpha_y * w.y * w.y)
+            / c2;
+        let lambda = ((1.0 + a2t2).sqrt() - 1.0) * 0.5;
         1.0 / (1.0 + lambda)
     }
 
@@ -94,7 +132,7 @@ impl Ggx {
     /// Heitz's visible-normal sampling: stretch the view direction to the unit-roughness
     /// configuration, sample a point on the projected hemisphere, unstretch the normal.
     pub fn sample_visible(&self, o: Vec3, (u1, u2): (f32, f32)) -> Vec3 {
-        let vh = Vec3::new(self.alpha * o.x, self.alpha * o.y, o.z).normalize();
+        let vh = Vec3::new(self.alpha_x * o.x, self.alpha_y * o.y, o.z).normalize();
         let len2 = vh.x * vh.x + vh.y * vh.y;
         let t1 = if len2 > 0.0 {
             Vec3::new(-vh.y, vh.x, 0.0) / len2.sqrt()
@@ -108,7 +146,7 @@ impl Ggx {
         let s = 0.5 * (1.0 + vh.z);
         let p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * r * phi.sin();
         let nh = t1 * p1 + t2 * p2 + vh * (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt();
-        Vec3::new(self.alpha * nh.x, self.alpha * nh.y, nh.z.max(1e-6)).normalize()
+        Vec3::new(self.alpha_x * nh.x, self.alpha_y * nh.y, nh.z.max(1e-6)).normalize()
     }
 }
 
@@ -146,7 +184,7 @@ mod tests {
     fn ggx_distribution_is_normalised() {
         // the projected distribution integrates to 1: int D(h) cos(theta_h) dw = 1
         for alpha in [0.05f32, 0.2, 0.6, 1.0] {
-            let g = Ggx { alpha };
+            let g = Ggx::new(alpha);
             let nt = 4000;
             let mut sum = 0.0f64;
             for i in 0..nt {
@@ -157,13 +195,37 @@ mod tests {
             }
             assert!((sum - 1.0).abs() < 0.01, "alpha {alpha}: {sum}");
         }
+        // anisotropic: over theta and phi
+        for (ax, ay) in [(0.1f32, 0.4f32), (0.5, 0.05)] {
+            let g = Ggx::anisotropic(ax, ay);
+            let (nt, np) = (1000, 400);
+            let mut sum = 0.0f64;
+            for a in 0..nt {
+                let theta = (a as f32 + 0.5) / nt as f32 * PI / 2.0;
+                for b in 0..np {
+                    let phi = (b as f32 + 0.5) / np as f32 * 2.0 * PI;
+                    let h = Vec3::new(
+                        theta.sin() * phi.cos(),
+                        theta.sin() * phi.sin(),
+                        theta.cos(),
+                    );
+                    let dw = theta.sin() * (PI / 2.0 / nt as f32) * (2.0 * PI / np as f32);
+                    sum += (g.d(h) * h.z * dw) as f64;
+                }
+            }
+            assert!((sum - 1.0).abs() < 0.01, "alpha {ax} {ay}: {sum}");
+        }
     }
 
     #[test]
     fn visible_normals_integrate_to_one() {
         // int D_o(h) dw_h = 1 for any o: the projected area of the visible microfacets is o.z
-        for alpha in [0.1f32, 0.5] {
-            let g = Ggx { alpha };
+        for g in [
+            Ggx::new(0.1),
+            Ggx::new(0.5),
+            Ggx::anisotropic(0.1, 0.5),
+            Ggx::anisotropic(0.6, 0.2),
+        ] {
             let o = Vec3::new(0.6, 0.0, 0.8);
             let (nt, np) = (400, 200);
             let mut sum = 0.0f64;
@@ -180,7 +242,7 @@ mod tests {
                     sum += (g.pdf_visible(o, h) * dw) as f64;
                 }
             }
-            assert!((sum - 1.0).abs() < 0.01, "alpha {alpha}: {sum}");
+            assert!((sum - 1.0).abs() < 0.01, "{g:?}: {sum}");
         }
     }
 }

@@ -157,7 +157,7 @@ impl MaterialKind {
         match self {
             MaterialKind::Classic | MaterialKind::TwoSided | MaterialKind::Blend => CLASSIC,
             MaterialKind::Diffuse => &["color"],
-            MaterialKind::Conductor => &["color", "roughness"],
+            MaterialKind::Conductor => &["color", "roughness", "roughness_v"],
             MaterialKind::Dielectric => &["ior", "color", "roughness", "total_internal_reflection"],
             MaterialKind::Plastic => &["color", "ior", "roughness"],
             MaterialKind::ThinDielectric => &["ior", "color"],
@@ -202,6 +202,9 @@ pub struct Material {
     pub model: Model,
     /// Microfacet roughness in `[0, 1]` (first channel of the texture); GGX `alpha = r^2`.
     pub roughness: Texture,
+    /// For an anisotropic conductor: the roughness across the surface's `u` direction (along
+    /// `dp/dv`), `roughness` being the one along `u`. `None`: isotropic.
+    pub roughness_v: Option<Texture>,
     /// A tangent-space normal map (`2 rgb - 1`, +z along the normal, +x along increasing u).
     pub normal_map: Option<Texture>,
 }
@@ -225,6 +228,7 @@ impl Default for Material {
             transmit_shadows: false,
             model: Model::Classic,
             roughness: Texture::Constant(Color::ZERO),
+            roughness_v: None,
             normal_map: None,
         }
     }
@@ -333,6 +337,8 @@ pub struct ShadingPoint {
     pub n: Vec3,
     /// Surface coordinates of the hit, for textures.
     pub uv: Vec2,
+    /// The surface's `dp/du` at the hit: the direction an anisotropic BSDF's tangent follows.
+    pub dpdu: Vec3,
     /// True when the ray arrives on the side the geometric normal points to (outside a solid).
     pub front_face: bool,
 }
@@ -397,9 +403,14 @@ impl Bsdf {
                 Bsdf::Classic(ClassicBsdf::new(m, color, n, eta))
             }
             Model::Diffuse => Bsdf::Diffuse(DiffuseBsdf::new(color, n)),
-            Model::Conductor(metal) => {
-                Bsdf::Conductor(ConductorBsdf::new(*metal, alpha(), color, n))
-            }
+            Model::Conductor(metal) => match &m.roughness_v {
+                None => Bsdf::Conductor(ConductorBsdf::new(*metal, alpha(), color, n)),
+                Some(rv) => {
+                    let r = rv.eval(sp.uv).x.clamp(0.0, 1.0);
+                    let ggx = microfacet::Ggx::anisotropic(alpha(), r * r);
+                    Bsdf::Conductor(ConductorBsdf::anisotropic(*metal, ggx, color, n, sp.dpdu))
+                }
+            },
             Model::Dielectric => {
                 let eta = if sp.front_face { m.ior } else { 1.0 / m.ior };
                 Bsdf::Dielectric(DielectricBsdf::new(eta, alpha(), color, n))
@@ -552,6 +563,7 @@ mod tests {
             let sp = ShadingPoint {
                 n: Vec3::Z,
                 uv: Vec2::new(u, 0.5),
+                dpdu: Vec3::X,
                 front_face: true,
             };
             Bsdf::new(std::slice::from_ref(&m), 0, &sp)

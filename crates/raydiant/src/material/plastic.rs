@@ -48,7 +48,7 @@ impl PlasticBsdf {
         PlasticBsdf {
             albedo: albedo.clamp(Color::ZERO, Color::ONE),
             eta,
-            ggx: Ggx { alpha },
+            ggx: Ggx::new(alpha),
             fdr_inside,
             frame: Frame::new(n),
         }

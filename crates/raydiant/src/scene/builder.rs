@@ -313,6 +313,9 @@ pub struct MaterialSpec {
     pub color: Option<Input>,
     /// Microfacet roughness, 0 (smooth) to 1 (GGX `alpha = r^2`); a texture's first channel.
     pub roughness: Input,
+    /// A conductor's roughness across `u` (along `dp/dv`), `roughness` then being the one
+    /// along `u`: an anisotropic metal. `None`: isotropic.
+    pub roughness_v: Option<Input>,
     /// A tangent-space normal map.
     pub normal_map: Option<TextureRef>,
     /// Emitted radiance.
@@ -333,6 +336,7 @@ impl MaterialSpec {
             model,
             color: None,
             roughness: Input::scalar(0.0),
+            roughness_v: None,
             normal_map: None,
             emission: m.emission,
             ambient: m.ambient,
@@ -348,6 +352,7 @@ impl MaterialSpec {
         [
             ("color", self.color.is_some()),
             ("roughness", self.roughness != Input::scalar(0.0)),
+            ("roughness_v", self.roughness_v.is_some()),
             ("diffuse", c.diffuse != d.diffuse),
             ("specular", c.specular != d.specular),
             ("shininess", c.shininess != d.shininess),
@@ -1286,9 +1291,14 @@ impl SceneBuilder {
         } else {
             c.ior
         };
+        let roughness_v = match &spec.roughness_v {
+            Some(i) => Some(self.input_of(i, true, cx)?),
+            None => None,
+        };
         Ok(Material {
             model,
             roughness: roughness_texture,
+            roughness_v,
             normal_map,
             color,
             ambient: spec.ambient,

@@ -637,6 +637,11 @@ pub struct MaterialDesc {
     pub roughness: NonNegative,
     /// ... or an image texture's first channel (read as data, not sRGB).
     pub roughness_texture: Option<Spanned<String>>,
+    /// A conductor's roughness across the surface's `u` direction: given, `roughness` is the
+    /// one along `u` and the metal is anisotropic ...
+    pub roughness_v: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub roughness_v_texture: Option<Spanned<String>>,
     /// An image texture holding a tangent-space normal map (read as data).
     pub normal_map: Option<Spanned<String>>,
     /// two_sided: the materials of the front and back sides.

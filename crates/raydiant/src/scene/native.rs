@@ -114,6 +114,7 @@ fn material_keys(kind: Option<MaterialKind>, metal: bool) -> Vec<&'static str> {
         match p {
             "color" => keys.push("texture"),
             "roughness" => keys.push("roughness_texture"),
+            "roughness_v" => keys.push("roughness_v_texture"),
             _ => {}
         }
     }
@@ -641,10 +642,22 @@ impl<'a> Cx<'a> {
             Some(t) => Input::Texture(self.texture(t)),
             None => Input::scalar(md.roughness.0),
         };
+        let roughness_v = match (&md.roughness_v, &md.roughness_v_texture) {
+            (Some(_), Some(t)) => {
+                return Err(self.err(
+                    t.span(),
+                    format!("material {name:?}: give roughness_v or roughness_v_texture, not both"),
+                ))
+            }
+            (Some(r), None) => Some(Input::scalar(r.get_ref().0)),
+            (None, Some(t)) => Some(Input::Texture(self.texture(t))),
+            (None, None) => None,
+        };
         Ok(MaterialSpec {
             model,
             color,
             roughness,
+            roughness_v,
             normal_map: md.normal_map.as_ref().map(|t| self.texture(t)),
             emission: rgb(md.emission),
             ambient: md.ambient.0,
@@ -830,7 +843,16 @@ mod material_tests {
         assert_eq!(*metal, Metal::preset("gold").unwrap());
         assert_eq!(base_roughness.eval(Vec2::ZERO).x, 0.3);
         assert_eq!(lacquer.ior, 1.6);
+        let brushed = m("[material.m]\ntype = \"conductor\"\nmetal = \"aluminium\"\nroughness = 0.5\nroughness_v = 0.1").unwrap();
+        assert_eq!(
+            brushed.roughness_v,
+            Some(crate::texture::Texture::Constant(Color::splat(0.1)))
+        );
         for (t, want) in [
+            (
+                "type = \"dielectric\"\nroughness_v = 0.2",
+                "\"roughness_v\"",
+            ),
             (
                 "type = \"coated_conductor\"",
                 "a coated conductor needs metal",

@@ -486,6 +486,9 @@ impl SceneBuilder {
             if reads.contains(&"roughness") {
                 m += &input("roughness", "roughness_texture", &spec.roughness, true)?;
             }
+            if let Some(rv) = &spec.roughness_v {
+                m += &input("roughness_v", "roughness_v_texture", rv, true)?;
+            }
             let c = &spec.classic;
             let d = Classic::default();
             for (key, given, value) in [

@@ -1631,8 +1631,28 @@ impl Importer {
     }
 
     /// The roughness of one layer (`prefix` "interface." or "conductor." for a coated
-    /// conductor's), as raydiant's roughness.
+    /// conductor's), as raydiant's isotropic roughness (anisotropic roughness is a warning).
     fn roughness_of(&mut self, p: &Params, prefix: &str, at: &Location) -> Result<Input, Error> {
+        let (u, v) = self.roughness_uv(p, prefix, at)?;
+        if v != u {
+            let (au, av) = (u * u, v * v);
+            self.warn(
+                at,
+                format!("anisotropic roughness (alpha {au} and {av}): raydiant's microfacets here are isotropic, alpha {}", (au * av).sqrt()),
+            )?;
+        }
+        Ok(Input::scalar(if u == v { u } else { (u * v).sqrt() }))
+    }
+
+    /// pbrt's roughness along u and along v (`uroughness`, `vroughness`, either given by
+    /// `roughness`) as raydiant's roughnesses: pbrt's GGX alpha is `sqrt(r)` with
+    /// `remaproughness` (the default), `r` without; raydiant's roughness is `sqrt(alpha)`.
+    fn roughness_uv(
+        &mut self,
+        p: &Params,
+        prefix: &str,
+        at: &Location,
+    ) -> Result<(f32, f32), Error> {
         let remap = p.bool("remaproughness", true)?;
         let u = self.float_input(p, &format!("{prefix}uroughness"))?;
         let v = self.float_input(p, &format!("{prefix}vroughness"))?;
@@ -1650,14 +1670,7 @@ impl Importer {
             (None, None, r) => (r.unwrap_or(0.0), r.unwrap_or(0.0)),
         };
         let alpha = |x: f32| if remap { x.max(0.0).sqrt() } else { x.max(0.0) };
-        let (au, av) = (alpha(au), alpha(av));
-        if (au - av).abs() > 1e-6 * au.max(av) {
-            self.warn(
-                at,
-                format!("anisotropic roughness (alpha {au} and {av}): raydiant's microfacets are isotropic, alpha {}", (au * av).sqrt()),
-            )?;
-        }
-        Ok(Input::scalar((au * av).sqrt().sqrt().min(1.0)))
+        Ok((alpha(au).sqrt().min(1.0), alpha(av).sqrt().min(1.0)))
     }
 
     /// A spectrum or RGB per channel (eta, k): the mean under each channel's matching function.
@@ -1727,10 +1740,15 @@ impl Importer {
                 self.clear_coat(p, at)?;
                 s
             }
-            "conductor" => MaterialSpec {
-                roughness: self.roughness(p, at)?,
-                ..MaterialSpec::new(ModelSpec::Conductor(self.metal(p, "", at)?))
-            },
+            // (anisotropic: raydiant's conductor has both roughnesses)
+            "conductor" => {
+                let (u, v) = self.roughness_uv(p, "", at)?;
+                MaterialSpec {
+                    roughness: Input::scalar(u),
+                    roughness_v: (u != v).then_some(Input::scalar(v)),
+                    ..MaterialSpec::new(ModelSpec::Conductor(self.metal(p, "", at)?))
+                }
+            }
             "coatedconductor" => {
                 let metal = self.metal(p, "conductor.", at)?;
                 let base_roughness = self.roughness_of(p, "conductor.", at)?;
