@@ -424,6 +424,44 @@ Shape "sphere" "float radius" [ 2 ]
 }
 
 #[test]
+fn rgb_values_are_read_in_the_colour_space_of_their_attributes() {
+    let s = world(
+        r#"AttributeBegin
+  ColorSpace "rec2020"
+  Material "diffuse" "rgb reflectance" [ 1 1 1 ]
+  Shape "sphere"
+  Material "diffuse" "rgb reflectance" [ 0.4 0.2 0.1 ]
+  Shape "sphere" "float radius" [ 2 ]
+  LightSource "point" "rgb I" [ 1 0 0 ]
+AttributeEnd
+Material "diffuse" "rgb reflectance" [ 0.4 0.2 0.1 ]
+Shape "sphere" "float radius" [ 3 ]
+"#,
+    )
+    .unwrap();
+    let c = |i: usize| {
+        s.materials()[s.objects()[i].material as usize]
+            .color
+            .eval(raydiant::math::Vec2::ZERO)
+    };
+    // white stays white; an orange in Rec. 2020 is a more saturated orange in sRGB; outside the
+    // attribute block, sRGB again
+    assert!((c(0) - Vec3::ONE).abs().max_element() < 1e-4, "{:?}", c(0));
+    assert!(c(1).x > 0.4 && c(1).z < 0.1, "{:?}", c(1));
+    assert_eq!(c(2), Vec3::new(0.4, 0.2, 0.1));
+    // Rec. 2020's red is beyond sRGB's: clamped, a warning
+    assert!(s
+        .warnings()
+        .iter()
+        .any(|w| w.contains("outside sRGB's gamut")));
+    let e = err("ColorSpace \"prophoto\"\n");
+    assert!(
+        e.contains("t.pbrt:5:12: unknown ColorSpace \"prophoto\""),
+        "{e}"
+    );
+}
+
+#[test]
 fn an_object_instance_shares_its_mesh() {
     let s = world(
         r#"ObjectBegin "tri"

@@ -144,6 +144,8 @@ enum Mat {
 #[derive(Clone, Debug)]
 struct State {
     ctm: Ctm,
+    /// The colour space `rgb` values are in (`ColorSpace`, an attribute).
+    color_space: spectrum::ColorSpace,
     /// Which of the two transforms the transform directives change (`ActiveTransform`).
     active: [bool; 2],
     reverse_orientation: bool,
@@ -282,6 +284,7 @@ impl Importer {
             open: Vec::new(),
             state: State {
                 ctm: Ctm::IDENTITY,
+                color_space: spectrum::SRGB,
                 active: [true, true],
                 reverse_orientation: false,
                 material: Mat::Anonymous(id, Box::new(default_material)),
@@ -756,11 +759,11 @@ impl Importer {
             }
             "ColorSpace" => {
                 let (name, nat) = Self::string(l, word)?;
-                if name != "srgb" {
-                    return Err(nat.error(format!(
-                        "ColorSpace {name:?}: raydiant renders in sRGB's primaries only"
-                    )));
-                }
+                self.state.color_space = spectrum::ColorSpace::named(&name).ok_or_else(|| {
+                    nat.error(format!(
+                        "unknown ColorSpace {name:?} (srgb, rec2020, dci-p3 or aces2065-1)"
+                    ))
+                })?;
             }
             "Camera" => {
                 options_only(self, word)?;
@@ -1190,6 +1193,13 @@ impl Importer {
                         )));
                     }
                 }
+                if let Some(cs) = p.string("colorspace")? {
+                    if cs != "srgb" {
+                        return Err(p.at("colorspace").unwrap_or(at.clone()).error(format!(
+                            "Film: colorspace {cs:?}: raydiant writes linear sRGB images only"
+                        )));
+                    }
+                }
                 for k in ["diagonal", "savefp16", "maxcomponentvalue", "writefp16"] {
                     p.ignore(k);
                 }
@@ -1390,6 +1400,19 @@ impl Importer {
         Ok(Spectral::Samples(pairs))
     }
 
+    /// An RGB from another colour space as sRGB: a colour outside sRGB's gamut (a negative
+    /// channel) is clamped into it, a warning.
+    fn gamut(&mut self, c: [f32; 3], name: &str, at: &Location) -> Result<[f32; 3], Error> {
+        if c.iter().any(|v| *v < 0.0) && self.state.color_space != spectrum::SRGB {
+            self.warn(
+                at,
+                format!("\"{name}\" {c:?} lies outside sRGB's gamut, which raydiant renders in: clamped"),
+            )?;
+            return Ok(c.map(|v| v.max(0.0)));
+        }
+        Ok(c)
+    }
+
     /// A light's colour parameter: an RGB as it is; a spectrum or black body at luminance 1
     /// (pbrt-v4's normalisation of light spectra).
     fn light_color(
@@ -1403,7 +1426,10 @@ impl Importer {
         };
         let here = p.at(name).unwrap_or(at.clone());
         let rgb = match self.resolve(s, &here)? {
-            Spectral::Rgb(c) => c,
+            Spectral::Rgb(c) => {
+                let c = self.state.color_space.illuminant_to_srgb(c);
+                self.gamut(c, name, &here)?
+            }
             Spectral::Xy(x, y) => {
                 // the chromaticity at luminance Y = 1: X = x / y, Z = (1 - x - y) / y
                 spectrum::xyz_to_srgb([x / y, 1.0, (1.0 - x - y) / y]).map(|c| c.max(0.0))
@@ -1443,7 +1469,10 @@ impl Importer {
         };
         let here = p.at(name).unwrap_or(at.clone());
         Ok(Some(match self.resolve(s, &here)? {
-            Spectral::Rgb(c) => Input::Value(Color::from(c)),
+            Spectral::Rgb(c) => {
+                let c = self.state.color_space.reflectance_to_srgb(c);
+                Input::Value(Color::from(self.gamut(c, name, &here)?))
+            }
             Spectral::Constant(c) => Input::scalar(c),
             Spectral::Samples(v) => {
                 check_pairs(&v, &here)?;
@@ -1680,7 +1709,10 @@ impl Importer {
         };
         let here = p.at(name).unwrap_or(at.clone());
         Ok(Some(match self.resolve(s, &here)? {
-            Spectral::Rgb(c) => Color::from(c),
+            Spectral::Rgb(c) => {
+                let c = self.state.color_space.reflectance_to_srgb(c);
+                Color::from(self.gamut(c, name, &here)?)
+            }
             Spectral::Constant(c) => Color::splat(c),
             Spectral::Samples(v) => {
                 check_pairs(&v, &here)?;

@@ -42,6 +42,91 @@ pub fn xyz_to_srgb([x, y, z]: [f32; 3]) -> [f32; 3] {
     ]
 }
 
+/// One of pbrt-v4's RGB colour spaces (`ColorSpace`): by its primaries' and white's CIE 1931
+/// chromaticities.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ColorSpace {
+    /// `(x, y)` of red, green and blue.
+    pub primaries: [[f64; 2]; 3],
+    /// `(x, y)` of its white.
+    pub white: [f64; 2],
+}
+
+/// sRGB's primaries and D65.
+pub const SRGB: ColorSpace = ColorSpace {
+    primaries: [[0.64, 0.33], [0.30, 0.60], [0.15, 0.06]],
+    white: [0.3127, 0.3290],
+};
+
+impl ColorSpace {
+    /// pbrt-v4's colour space of this name: `srgb`, `rec2020` (ITU-R BT.2020), `dci-p3` (P3
+    /// primaries, D65 white, as pbrt-v4 defines it) or `aces2065-1` (ACES AP0, its D60 white).
+    pub fn named(name: &str) -> Option<ColorSpace> {
+        Some(match name {
+            "srgb" => SRGB,
+            "rec2020" => ColorSpace {
+                primaries: [[0.708, 0.292], [0.170, 0.797], [0.131, 0.046]],
+                white: SRGB.white,
+            },
+            "dci-p3" => ColorSpace {
+                primaries: [[0.680, 0.320], [0.265, 0.690], [0.150, 0.060]],
+                white: SRGB.white,
+            },
+            "aces2065-1" => ColorSpace {
+                primaries: [[0.7347, 0.2653], [0.0, 1.0], [0.0001, -0.077]],
+                white: [0.32168, 0.33767],
+            },
+            _ => return None,
+        })
+    }
+
+    /// The matrix taking its RGB to CIE XYZ: the primaries' XYZ as columns, each scaled so
+    /// that RGB `(1, 1, 1)` is the white at luminance 1.
+    fn xyz_matrix(&self) -> glam::DMat3 {
+        let xyz = |[x, y]: [f64; 2]| glam::DVec3::new(x / y, 1.0, (1.0 - x - y) / y);
+        let m = glam::DMat3::from_cols(
+            xyz(self.primaries[0]),
+            xyz(self.primaries[1]),
+            xyz(self.primaries[2]),
+        );
+        let s = m.inverse() * xyz(self.white);
+        glam::DMat3::from_cols(m.x_axis * s.x, m.y_axis * s.y, m.z_axis * s.z)
+    }
+
+    /// A light's RGB in this space as linear sRGB: the same colour (XYZ), so that a light
+    /// white in a space of another white, ACES's D60, is that white's colour in sRGB (pbrt-v4
+    /// lights an RGB illuminant with the space's own white).
+    pub fn illuminant_to_srgb(&self, rgb: [f32; 3]) -> [f32; 3] {
+        if *self == SRGB {
+            return rgb;
+        }
+        let m = SRGB.xyz_matrix().inverse() * self.xyz_matrix();
+        (m * glam::DVec3::from(rgb.map(f64::from)))
+            .to_array()
+            .map(|c| c as f32)
+    }
+
+    /// A reflectance's (or index's) RGB in this space as linear sRGB: through XYZ, with the
+    /// space's white adapted to D65 (Bradford), so that `(1, 1, 1)`, a surface reflecting
+    /// everything, stays `(1, 1, 1)` as pbrt-v4's spectral reflectance of it does.
+    pub fn reflectance_to_srgb(&self, rgb: [f32; 3]) -> [f32; 3] {
+        if *self == SRGB {
+            return rgb;
+        }
+        let bradford = glam::DMat3::from_cols_array(&[
+            0.8951, -0.7502, 0.0389, 0.2664, 1.7135, -0.0685, -0.1614, 0.0367, 1.0296,
+        ]);
+        let xyz = |[x, y]: [f64; 2]| glam::DVec3::new(x / y, 1.0, (1.0 - x - y) / y);
+        let (from, to) = (bradford * xyz(self.white), bradford * xyz(SRGB.white));
+        let scale = glam::DMat3::from_diagonal(to / from);
+        let adapt = bradford.inverse() * scale * bradford;
+        let m = SRGB.xyz_matrix().inverse() * adapt * self.xyz_matrix();
+        (m * glam::DVec3::from(rgb.map(f64::from)))
+            .to_array()
+            .map(|c| c as f32)
+    }
+}
+
 /// Planck's law: the spectral radiance of a black body at `t` kelvin, wavelength `l` nm (its
 /// scale does not matter here: lights are normalised to luminance 1).
 pub fn blackbody(l: f32, t: f32) -> f32 {
@@ -134,6 +219,43 @@ mod tests {
         assert!(warm[0] > warm[1] && warm[1] > warm[2], "{warm:?}");
         assert!(cold[2] > cold[1] && cold[1] > cold[0], "{cold:?}");
         assert!(emission_rgb(|_| 0.0).is_none());
+    }
+
+    #[test]
+    fn colour_spaces_keep_white_and_map_primaries_through_xyz() {
+        // sRGB to itself is the identity
+        let c = SRGB.reflectance_to_srgb([0.2, 0.5, 0.9]);
+        assert!(
+            c.iter()
+                .zip([0.2, 0.5, 0.9])
+                .all(|(a, b)| (a - b).abs() < 1e-5),
+            "{c:?}"
+        );
+        // the to-XYZ matrix of sRGB is the standard one (IEC 61966-2-1): Y of red 0.2126
+        let m = SRGB.xyz_matrix();
+        assert!((m.x_axis.y - 0.2126).abs() < 1e-3 && (m.y_axis.y - 0.7152).abs() < 1e-3);
+        for name in ["rec2020", "dci-p3", "aces2065-1"] {
+            let cs = ColorSpace::named(name).unwrap();
+            // a white surface stays white
+            let w = cs.reflectance_to_srgb([1.0; 3]);
+            assert!(w.iter().all(|v| (v - 1.0).abs() < 1e-4), "{name}: {w:?}");
+            // a wide gamut's green is beyond sRGB's: negative red and blue
+            let g = cs.illuminant_to_srgb([0.0, 1.0, 0.0]);
+            assert!(g[1] > 1.0 && g[0] < 0.0, "{name}: {g:?}");
+        }
+        // ACES's white light is D60: warmer than sRGB's D65 white
+        let d60 = ColorSpace::named("aces2065-1")
+            .unwrap()
+            .illuminant_to_srgb([1.0; 3]);
+        assert!(d60[0] > d60[2], "{d60:?}");
+        // Rec. 2020's red in sRGB (the published BT.2020-to-BT.709 matrix's first column)
+        let r = ColorSpace::named("rec2020")
+            .unwrap()
+            .illuminant_to_srgb([1.0, 0.0, 0.0]);
+        assert!(
+            (r[0] - 1.6605).abs() < 2e-3 && (r[1] + 0.1246).abs() < 2e-3,
+            "{r:?}"
+        );
     }
 
     #[test]
