@@ -75,6 +75,8 @@ pub enum Emitter {
 pub struct TriangleSet {
     tris: Vec<[Vec3; 3]>,
     cdf: Cdf,
+    /// The summed area, computed once (light sampling asks for it at every shaded point).
+    area: f32,
 }
 
 impl TriangleSet {
@@ -91,9 +93,12 @@ impl Emitter {
             .iter()
             .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
             .collect();
+        // (summed as the area was before it was kept, in the same order: the same bits)
+        let area = areas.iter().sum::<f32>();
         Emitter::Triangles(TriangleSet {
             tris,
             cdf: Cdf::new(&areas),
+            area,
         })
     }
 
@@ -107,11 +112,7 @@ impl Emitter {
                 ..
             } => std::f32::consts::PI * (radius * radius - inner_radius * inner_radius),
             Emitter::Sphere { radius, .. } => 4.0 * std::f32::consts::PI * radius * radius,
-            Emitter::Triangles(set) => set
-                .tris
-                .iter()
-                .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
-                .sum(),
+            Emitter::Triangles(set) => set.area,
         }
     }
 
@@ -155,7 +156,7 @@ impl Emitter {
                 let n = Vec3::new(s * phi.cos(), s * phi.sin(), z);
                 (*center + n * *radius, n)
             }
-            Emitter::Triangles(TriangleSet { tris, cdf }) => {
+            Emitter::Triangles(TriangleSet { tris, cdf, .. }) => {
                 let (i, uu) = cdf.sample(u);
                 // uniform barycentrics: fold the unit square onto the triangle
                 let (mut b1, mut b2) = (uu, v);

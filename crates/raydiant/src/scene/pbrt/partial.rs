@@ -3,13 +3,13 @@
 //! `u = phi / phimax`, and `v` along the sphere's `theta`, the disk's radius, the cylinder's
 //! height. raydiant's own sphere, disk and cylinder are whole (and param their surfaces their
 //! own way); a mesh of this resolution departs from the true surface by less than
-//! `r (1 - cos(pi / 256))`, about `8e-5 r`, and its normals are the surface's own.
+//! `r (1 - cos(pi / 128))`, about `3e-4 r` (a sphere is 128 x 64 quads), and its normals are the surface's own.
 
 use crate::shape::MeshData;
 use std::f64::consts::PI;
 
 /// Segments around a whole turn (fewer for a part of one).
-const AROUND: f64 = 256.0;
+const AROUND: f64 = 128.0;
 
 /// A grid of `(nu + 1) x (nv + 1)` vertices from `f(u, v)` (position, normal), in two
 /// triangles per cell.
