@@ -1,10 +1,12 @@
 //! Light sources: the classic ray tracer's point, directional and spot lights, and area lights
 //! (an emissive quad, disk, sphere, triangle, polygon or mesh) for soft shadows.
 
+pub mod emit;
 pub mod environment;
 
 use crate::math::{concentric_disk, orthonormal_basis, Color, Vec3};
 use crate::sampler::Cdf;
+pub use emit::EmissionSample;
 pub use environment::Environment;
 
 /// Most `samples` per side of an area light (256: 65,536 shadow feelers per shaded point).
