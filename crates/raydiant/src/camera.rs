@@ -233,9 +233,223 @@ impl Camera {
     }
 }
 
+/// What the camera sees of light arriving from a point: for light paths (a light tracer,
+/// bidirectional path tracing) that add their light to the pixel they reach.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImportanceSample {
+    /// The unit direction from the point to the lens point.
+    pub wi: Vec3,
+    /// The distance from the point to the lens point.
+    pub dist: f32,
+    /// The lens point.
+    pub lens_point: Vec3,
+    /// The camera's importance `W_e` for the ray from the lens point toward the point.
+    pub we: f32,
+    /// The density of the lens point, over solid angle seen from the point.
+    pub pdf: f32,
+    /// The raster position `(x, y)` the ray reaches, in `[0, w] x [0, h]`.
+    pub raster: (f32, f32),
+}
+
+impl Camera {
+    /// The half-width `f` that the screen window is measured in: `tan(fov / 2)`, or an
+    /// orthographic camera's half-width.
+    fn unit(&self) -> f32 {
+        match self.projection {
+            Projection::Perspective => (self.fov_degrees.to_radians() * 0.5).tan(),
+            Projection::Orthographic { half_width } => half_width,
+        }
+    }
+
+    /// The screen window for a `w x h` image, in units of [`Camera::unit`].
+    fn window(&self, w: f32, h: f32) -> [f32; 4] {
+        self.screen_window.unwrap_or([-1.0, 1.0, -h / w, h / w])
+    }
+
+    /// The raster position `(x, y)` where the pinhole ray toward direction `d` (world, any
+    /// length) crosses the image plane, inverting [`Camera::ray`]: `d_x = (d . right) /
+    /// (d . forward)` and `d_y` likewise are the plane's coordinates at distance 1. `None`
+    /// behind the camera or outside the image.
+    pub fn raster_of_direction(&self, width: u32, height: u32, d: Vec3) -> Option<(f32, f32)> {
+        let z = d.dot(self.forward);
+        if !(z > 0.0) || self.projection != Projection::Perspective {
+            return None;
+        }
+        let f = self.unit();
+        let (dx, dy) = (d.dot(self.right) / z / f, d.dot(self.up) / z / f);
+        let (w, h) = (width as f32, height as f32);
+        let [x0, x1, y0, y1] = self.window(w, h);
+        let x = (dx - x0) / (x1 - x0) * w;
+        let y = (y1 - dy) / (y1 - y0) * h;
+        ((0.0..=w).contains(&x) && (0.0..=h).contains(&y)).then_some((x, y))
+    }
+
+    /// The importance `W_e` of the perspective camera for a ray leaving it in direction `d`
+    /// (unit) through the image: `1 / (A cos^4 theta)` for a pinhole, over the lens's area
+    /// `pi r^2` for a thin lens, with `A` the image's area on the plane at distance 1 and
+    /// `theta` the angle to the view direction. It is normalised so that over the image,
+    /// `int W_e cos theta dw = 1` (on the plane `dw = cos^3 theta dA`), as a pixel's filter
+    /// weights are: a light path's contribution is what a camera path's would be.
+    pub fn importance(&self, width: u32, height: u32, d: Vec3) -> f32 {
+        if self.raster_of_direction(width, height, d).is_none() {
+            return 0.0;
+        }
+        let cos = d.dot(self.forward);
+        let lens = if self.lens_radius > 0.0 {
+            std::f32::consts::PI * self.lens_radius * self.lens_radius
+        } else {
+            1.0
+        };
+        1.0 / (self.plane_area(width, height) * lens * cos * cos * cos * cos)
+    }
+
+    /// The image's area on the plane at distance 1.
+    fn plane_area(&self, width: u32, height: u32) -> f32 {
+        let f = self.unit();
+        let [x0, x1, y0, y1] = self.window(width as f32, height as f32);
+        ((x1 - x0) * f * (y1 - y0) * f).abs()
+    }
+
+    /// The densities with which [`Camera::generate_ray`] draws a ray leaving in direction `d`:
+    /// `(pdf_pos, pdf_dir)`, the lens point's over the lens's area (1 for a pinhole) and the
+    /// direction's over solid angle, `1 / (A cos^3 theta)`. 0 outside the image.
+    pub fn pdf_we(&self, width: u32, height: u32, d: Vec3) -> (f32, f32) {
+        if self.raster_of_direction(width, height, d).is_none() {
+            return (0.0, 0.0);
+        }
+        let cos = d.dot(self.forward);
+        let pdf_pos = if self.lens_radius > 0.0 {
+            1.0 / (std::f32::consts::PI * self.lens_radius * self.lens_radius)
+        } else {
+            1.0
+        };
+        (
+            pdf_pos,
+            1.0 / (self.plane_area(width, height) * cos * cos * cos),
+        )
+    }
+
+    /// The camera seen from the point `p`: a lens point (`u` on the aperture), the importance
+    /// of the ray from it to `p`, its density over solid angle from `p`, and the pixel it
+    /// reaches (through the thin lens, the pixel whose pinhole ray crosses the focus plane where
+    /// the ray from the lens point to `p` does). `None` outside the image or for an
+    /// orthographic camera (whose rays no point's light can be aimed into), at the shutter's
+    /// open.
+    pub fn sample_importance(
+        &self,
+        width: u32,
+        height: u32,
+        p: Vec3,
+        u: (f32, f32),
+    ) -> Option<ImportanceSample> {
+        let (lx, ly) = crate::math::concentric_disk(u.0, u.1);
+        let lens_point = self.position + (self.right * lx + self.up * ly) * self.lens_radius;
+        let to = p - lens_point;
+        let dist = to.length();
+        if !(dist > 0.0) {
+            return None;
+        }
+        let d = to / dist;
+        // the pinhole ray through the same point of the focus plane
+        let pinhole = if self.lens_radius > 0.0 {
+            let focus = lens_point + d * (self.focus_distance / d.dot(self.forward));
+            focus - self.position
+        } else {
+            d
+        };
+        let raster = self.raster_of_direction(width, height, pinhole)?;
+        let we = self.importance(width, height, pinhole.normalize());
+        let cos = d.dot(self.forward);
+        let lens_area = if self.lens_radius > 0.0 {
+            std::f32::consts::PI * self.lens_radius * self.lens_radius
+        } else {
+            1.0
+        };
+        // the lens point's area density seen from p as a solid angle density: d^2 / (cos A)
+        let pdf = dist * dist / (cos * lens_area);
+        Some(ImportanceSample {
+            wi: -d,
+            dist,
+            lens_point,
+            we,
+            pdf,
+            raster,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn importance_integrates_to_one_over_the_image_and_rasters_invert_rays() {
+        for window in [None, Some([-0.5, 1.5, -0.3, 0.9])] {
+            let mut c = cam();
+            c.screen_window = window;
+            let (w, h) = (80, 50);
+            // over the image: int W_e cos dw, by the raster grid (each pixel's solid angle from
+            // its pinhole ray: cos^3 dA with dA the pixel's area on the plane at distance 1)
+            let pixel_area = c.plane_area(w, h) / (w * h) as f32;
+            let mut sum = 0.0f64;
+            let n = 4;
+            for y in 0..h * n {
+                for x in 0..w * n {
+                    let (px, py) = ((x as f32 + 0.5) / n as f32, (y as f32 + 0.5) / n as f32);
+                    let r = c.ray(w, h, px, py);
+                    let cos = r.d.dot(c.forward);
+                    let dw = cos * cos * cos * pixel_area / (n * n) as f32;
+                    sum += (c.importance(w, h, r.d) * cos * dw) as f64;
+                    // and the raster position of the ray is where it was made
+                    let (rx, ry) = c.raster_of_direction(w, h, r.d).unwrap();
+                    assert!(
+                        (rx - px).abs() < 1e-3 && (ry - py).abs() < 1e-3,
+                        "{px} {py}: {rx} {ry}"
+                    );
+                }
+            }
+            assert!((sum - 1.0).abs() < 1e-3, "{window:?}: {sum}");
+            // pdf_we is importance's density over directions for a pinhole
+            let d = c.ray(w, h, 10.0, 7.0).d;
+            let (pp, pd) = c.pdf_we(w, h, d);
+            let cos = d.dot(c.forward);
+            assert!(pp == 1.0 && (pd - c.importance(w, h, d) * cos).abs() < 1e-4 * pd);
+        }
+        // behind the camera or outside the image: nothing
+        let c = cam();
+        assert_eq!(c.raster_of_direction(80, 50, Vec3::Z), None);
+        assert_eq!(
+            c.importance(80, 50, Vec3::new(5.0, 0.0, -1.0).normalize()),
+            0.0
+        );
+    }
+
+    #[test]
+    fn a_point_sees_the_lens_and_reaches_its_pixel() {
+        let mut c = cam();
+        let (w, h) = (80, 50);
+        // a point on the ray through pixel (20.5, 30.5) reaches that pixel
+        let r = c.ray(w, h, 20.5, 30.5);
+        let p = r.at(3.0);
+        let s = c.sample_importance(w, h, p, (0.3, 0.7)).unwrap();
+        assert!((s.raster.0 - 20.5).abs() < 1e-3 && (s.raster.1 - 30.5).abs() < 1e-3);
+        assert!((s.dist - 3.0).abs() < 1e-4 && (s.wi + r.d).length() < 1e-5);
+        // a thin lens: a point on the focus plane reaches the same pixel from every lens point
+        c.lens_radius = 0.2;
+        c.focus_distance = 4.0;
+        let p = r.at(4.0 / r.d.dot(c.forward));
+        for u in [(0.1, 0.2), (0.9, 0.5), (0.5, 0.99)] {
+            let s = c.sample_importance(w, h, p, u).unwrap();
+            assert!(
+                (s.raster.0 - 20.5).abs() < 1e-2 && (s.raster.1 - 30.5).abs() < 1e-2,
+                "{s:?}"
+            );
+            assert!((s.lens_point - c.position).length() <= 0.2 + 1e-6);
+        }
+        // an orthographic camera takes no light paths
+        c.projection = Projection::Orthographic { half_width: 1.0 };
+        assert!(c.sample_importance(w, h, p, (0.5, 0.5)).is_none());
+    }
 
     fn cam() -> Camera {
         Camera::look_at(Vec3::ZERO, Vec3::new(0.0, 0.0, -1.0), Vec3::Y, 90.0).unwrap()
