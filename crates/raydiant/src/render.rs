@@ -113,6 +113,23 @@ pub fn render(
     let integrator: &dyn Integrator = match s.integrator {
         IntegratorKind::Whitted => &whitted,
         IntegratorKind::Path => &path,
+        // the light tracer has its own loop: paths splat anywhere on the image
+        IntegratorKind::Light => {
+            let start = Instant::now();
+            let tracer = crate::integrator::LightTracer {
+                max_depth: s.max_depth,
+            };
+            let (pixels, stats) = tracer.render(scene, options.threads, progress)?;
+            return Ok(Rendered {
+                image: Image {
+                    width: w,
+                    height: h,
+                    pixels,
+                },
+                stats,
+                seconds: start.elapsed().as_secs_f64(),
+            });
+        }
     };
     // (the filter's sampling table only when samples are drawn from it)
     let filter = (s.filter_mode == FilterMode::Importance).then(|| s.filter.sampler());

@@ -1,8 +1,10 @@
 //! Integrators: given a camera ray, the light that comes back along it.
 
+pub mod light;
 mod path;
 pub mod whitted;
 
+pub use light::LightTracer;
 pub use path::{power_heuristic, PathTracer};
 pub use whitted::Whitted;
 

@@ -460,6 +460,16 @@ impl Bsdf {
         }
     }
 
+    /// The index ratio a transmission through this BSDF crosses (`n_t / n_i` for the side the
+    /// BSDF was made for), 1 where nothing refracts: what a light path takes back out of
+    /// radiance's `1 / eta^2`.
+    pub fn refraction_eta(&self) -> f32 {
+        match self {
+            Bsdf::Dielectric(b) => b.eta,
+            _ => 1.0,
+        }
+    }
+
     /// False when `sample` ignores its `u_lobe` (a single lobe).
     pub fn has_lobes(&self) -> bool {
         !matches!(self, Bsdf::Diffuse(_) | Bsdf::Conductor(_))

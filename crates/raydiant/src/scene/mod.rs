@@ -321,11 +321,14 @@ pub enum IntegratorKind {
     Whitted,
     /// Physically based path tracing with next-event estimation and MIS.
     Path,
+    /// Paths from the lights, each vertex joined to the camera ([`crate::integrator::LightTracer`]).
+    Light,
 }
 
 crate::names::named!(IntegratorKind, "integrator" {
     Whitted = "whitted",
     Path = "path",
+    Light = "light",
 });
 
 impl Default for RenderSettings {

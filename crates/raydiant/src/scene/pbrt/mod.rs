@@ -1083,7 +1083,8 @@ impl Importer {
                 at,
                 "Integrator \"volpath\": raydiant has no media, so it is the path tracer",
             )?,
-            "bdpt" | "sppm" | "lighttracer" | "mlt" => self.warn(
+            "lighttracer" => {}
+            "bdpt" | "sppm" | "mlt" => self.warn(
                 at,
                 format!("Integrator {kind:?}: raydiant has no such integrator yet; the path tracer renders the same image, with its own noise"),
             )?,
@@ -1093,7 +1094,11 @@ impl Importer {
                 )))
             }
         }
-        self.b.settings.integrator = IntegratorKind::Path;
+        self.b.settings.integrator = if kind == "lighttracer" {
+            IntegratorKind::Light
+        } else {
+            IntegratorKind::Path
+        };
         // pbrt-v4's maxdepth counts bounces as raydiant's max_depth counts segments past the
         // camera ray's: 1 is direct lighting in both
         let d = p.int("maxdepth", 5)?;

@@ -1,0 +1,429 @@
+//! The light tracer (Mitsuba's `ptracer`, pbrt-v4's `lighttracer`): paths start at the lights
+//! and every vertex is joined to the camera, its light splatted onto the pixel it reaches. It
+//! finds what a camera path finds only by luck: a caustic seen on a diffuse surface (light
+//! focused by glass onto a floor is one connection from the floor to the camera).
+//!
+//! A light path starts with a light chosen in proportion to its power, `p_light`, and a ray
+//! from it ([`Light::sample_le`]): its throughput is `beta = L_e |cos| / (p_light pdf_pos
+//! pdf_dir)`, the power it stands for. At a vertex `x` with the BSDF `f`, the camera seen from
+//! `x` ([`Camera::sample_importance`]) adds `beta f(x -> camera) |cos| W_e / pdf` to its pixel,
+//! when nothing is in between; then the path goes on in a direction drawn from the BSDF,
+//! `beta *= f |cos| / pdf`. Light paths carry importance's adjoint of radiance: a refraction
+//! does not compress them by `1 / eta^2` (radiance's solid-angle compression; the BSDF sample's
+//! weight has it, so it is taken back out), and a shading normal that differs from the surface's
+//! scales each step by Veach's correction `|wo.n_s| |wi.n_g| / (|wo.n_g| |wi.n_s|)`.
+//!
+//! The film contract (see `docs/architecture.md`): light path `k` is sample `k mod spp` of the
+//! pixel `k div spp` (its numbers come from that pixel's sample pattern); paths are traced in
+//! batches of whole image rows, each batch's splats kept in the order they were made, and the
+//! batches applied to the image in row order. So the image is the same bytes on any number of
+//! threads. A pixel is its splats' filter-weighted sum over `spp` (the filter normalised to
+//! integrate to one): each of the `w h spp` paths estimates the light over the whole image, so
+//! a pixel gathers `spp` paths' worth.
+
+use super::Stats;
+use crate::camera::Camera;
+use crate::light::{EmissionSample, Light};
+use crate::material::{Bsdf, ShadingPoint};
+use crate::math::{offset_ray_origin, Color, Ray, Vec3};
+use crate::sampler::{Cdf, SampleRef};
+use crate::scene::{Background, Scene};
+use rayon::prelude::*;
+
+/// One splat: a pixel's index in the image and the filter-weighted light it receives.
+type Splat = (u32, [f32; 3]);
+
+/// Rows traced between two applications of their splats to the image (bounds the memory
+/// the splat lists take).
+const ROWS_PER_ROUND: u32 = 16;
+
+/// The light tracer: paths of at most `max_depth` bounces, as the path tracer counts them (1:
+/// direct lighting; the lights seen directly always).
+pub struct LightTracer {
+    /// Longest path, in segments.
+    pub max_depth: u32,
+}
+
+/// What every path of one render shares: which light to start from and the scene's bounds.
+struct Setup {
+    /// The lights that emit (point and spot lights that do not dim with distance do not), the
+    /// environment last, by power.
+    choice: Option<Cdf>,
+    /// Index into the scene's lights of each entry of `choice` (`None`: the environment).
+    emitters: Vec<Option<usize>>,
+    /// Each entry's probability.
+    prob: Vec<f32>,
+    /// The scene's bounding sphere (centre, radius), which light from afar enters through.
+    bounds: (Vec3, f32),
+    /// `1 / (int f)^2`: the pixel filter normalised over the plane.
+    filter_norm: f32,
+}
+
+impl Setup {
+    fn new(scene: &Scene) -> Setup {
+        let b = scene
+            .objects()
+            .iter()
+            .map(|o| o.bounds())
+            .filter(|b| b.is_finite())
+            .fold(crate::math::Aabb::EMPTY, |a, b| a.union(b));
+        let bounds = if b.is_finite() && b.max.cmpge(b.min).all() {
+            let c = (b.min + b.max) * 0.5;
+            (c, ((b.max - b.min).length() * 0.5).max(1e-3))
+        } else {
+            (Vec3::ZERO, 1.0)
+        };
+        let pi = std::f32::consts::PI;
+        let mut power = Vec::new();
+        let mut emitters = Vec::new();
+        for (i, l) in scene.lights().iter().enumerate() {
+            let lum = |c: Color| crate::math::luminance(c).max(0.0);
+            let p = match l {
+                Light::Point {
+                    intensity,
+                    falloff: crate::light::Falloff::InverseSquare,
+                    ..
+                } => 4.0 * pi * lum(*intensity),
+                Light::Spot {
+                    intensity,
+                    falloff: crate::light::Falloff::InverseSquare,
+                    cos_outer,
+                    cos_inner,
+                    ..
+                } => 2.0 * pi * lum(*intensity) * (1.0 - 0.5 * (cos_outer + cos_inner)),
+                Light::Point { .. } | Light::Spot { .. } => 0.0,
+                Light::Directional { radiance, .. } => lum(*radiance) * pi * bounds.1 * bounds.1,
+                Light::Area {
+                    emitter,
+                    radiance,
+                    two_sided,
+                    ..
+                } => {
+                    let sides = if *two_sided { 2.0 } else { 1.0 };
+                    lum(*radiance) * pi * emitter.area() * sides
+                }
+            };
+            if p > 0.0 && p.is_finite() {
+                power.push(p);
+                emitters.push(Some(i));
+            }
+        }
+        if let Background::Environment(env) = scene.background() {
+            let p = env.power() * 4.0 * pi * pi * bounds.1 * bounds.1;
+            if p > 0.0 && p.is_finite() {
+                power.push(p);
+                emitters.push(None);
+            }
+        }
+        let total: f32 = power.iter().sum();
+        let filter = &scene.settings().filter;
+        let r = filter.radius();
+        let n = 4096;
+        let integral: f64 = (0..n)
+            .map(|k| {
+                let x = -r + 2.0 * r * (k as f32 + 0.5) / n as f32;
+                filter.eval(x) as f64 * (2.0 * r / n as f32) as f64
+            })
+            .sum();
+        Setup {
+            choice: (total > 0.0).then(|| Cdf::new(&power)),
+            prob: power.iter().map(|p| p / total).collect(),
+            emitters,
+            bounds,
+            filter_norm: (1.0 / (integral * integral)) as f32,
+        }
+    }
+}
+
+/// Numbers of a light path's sample: the light, its ray's start and direction, the time, then
+/// per vertex the lens point, the BSDF's lobe and direction, and roulette.
+mod dims {
+    pub const LIGHT: u32 = 0;
+    pub const POS: u32 = 1;
+    pub const DIR: u32 = 2;
+    pub const TIME: u32 = 3;
+    pub const LENS0: u32 = 4;
+    /// The first dimension of vertex `k`'s block.
+    pub fn vertex(k: u32) -> u32 {
+        8 + 4 * k
+    }
+}
+
+impl LightTracer {
+    /// Renders the image: the sums of every pixel's splats over `spp` (filter-weighted), and
+    /// the rays traced.
+    pub fn render(
+        &self,
+        scene: &Scene,
+        threads: Option<usize>,
+        progress: Option<crate::render::Progress>,
+    ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
+        let s = scene.settings();
+        let (w, h) = (s.width, s.height);
+        let setup = Setup::new(scene);
+        let mut image = vec![[0.0f32; 3]; w as usize * h as usize];
+        let mut stats = Stats::default();
+        let rounds = h.div_ceil(ROWS_PER_ROUND);
+        let run = |image: &mut Vec<[f32; 3]>, stats: &mut Stats| {
+            for round in 0..rounds {
+                let rows: Vec<u32> =
+                    (round * ROWS_PER_ROUND..((round + 1) * ROWS_PER_ROUND).min(h)).collect();
+                let batches: Vec<(Vec<Splat>, Stats)> = rows
+                    .par_iter()
+                    .map(|&y| {
+                        let mut splats = Vec::new();
+                        let mut st = Stats::default();
+                        for x in 0..w {
+                            let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
+                            for i in 0..s.spp {
+                                sample.set_index(i);
+                                self.path(scene, &setup, &sample, &mut splats, &mut st);
+                            }
+                        }
+                        (splats, st)
+                    })
+                    .collect();
+                // applied in row order, each row's splats in the order they were made
+                for (splats, st) in batches {
+                    stats.add(&st);
+                    for (k, c) in splats {
+                        let p = &mut image[k as usize];
+                        for j in 0..3 {
+                            p[j] += c[j];
+                        }
+                    }
+                }
+                if let Some(p) = progress {
+                    p(round as usize + 1, rounds as usize);
+                }
+            }
+        };
+        match threads {
+            None => run(&mut image, &mut stats),
+            Some(n) => rayon::ThreadPoolBuilder::new()
+                .num_threads(n.max(1))
+                .build()
+                .map_err(|e| crate::Error::Internal(format!("cannot start {n} threads: {e}")))?
+                .install(|| run(&mut image, &mut stats)),
+        }
+        let inv = 1.0 / s.spp as f32;
+        for p in &mut image {
+            *p = p.map(|v| {
+                let v = v * inv;
+                if v > 0.0 && v.is_finite() {
+                    v
+                } else {
+                    0.0
+                }
+            });
+        }
+        Ok((image, stats))
+    }
+
+    /// Adds `c`, arriving at raster position `raster`, to the pixels the filter reaches.
+    fn splat(
+        scene: &Scene,
+        setup: &Setup,
+        raster: (f32, f32),
+        c: Color,
+        out: &mut Vec<Splat>,
+        stats: &mut Stats,
+    ) {
+        if !c.is_finite() {
+            stats.bad_samples += 1;
+            return;
+        }
+        if c.max_element() <= 0.0 {
+            return;
+        }
+        let s = scene.settings();
+        let f = &s.filter;
+        let r = f.radius();
+        let (x0, x1) = (
+            (raster.0 - r - 0.5).ceil().max(0.0) as i64,
+            (raster.0 + r - 0.5).floor() as i64,
+        );
+        let (y0, y1) = (
+            (raster.1 - r - 0.5).ceil().max(0.0) as i64,
+            (raster.1 + r - 0.5).floor() as i64,
+        );
+        for py in y0..=y1.min(s.height as i64 - 1) {
+            let fy = f.eval(py as f32 + 0.5 - raster.1);
+            if fy == 0.0 {
+                continue;
+            }
+            for px in x0..=x1.min(s.width as i64 - 1) {
+                let wgt = fx_weight(f, px, raster.0) * fy * setup.filter_norm;
+                if wgt != 0.0 {
+                    let v = c * wgt;
+                    out.push(((py as u32) * s.width + px as u32, v.to_array()));
+                }
+            }
+        }
+    }
+
+    /// One light path: sample `sample`'s numbers.
+    fn path(
+        &self,
+        scene: &Scene,
+        setup: &Setup,
+        sample: &SampleRef,
+        out: &mut Vec<Splat>,
+        stats: &mut Stats,
+    ) {
+        let Some(choice) = &setup.choice else {
+            return;
+        };
+        let s = scene.settings();
+        let (w, h) = (s.width, s.height);
+        let cam: &Camera = scene.camera();
+        let (k, _) = choice.sample(sample.get1(dims::LIGHT));
+        let p_light = setup.prob[k];
+        let time = if cam.shutter[1] > cam.shutter[0] {
+            sample.get1(dims::TIME)
+        } else {
+            0.0
+        };
+        let (u_pos, u_dir) = (sample.get2(dims::POS), sample.get2(dims::DIR));
+        let es: Option<EmissionSample> = match setup.emitters[k] {
+            Some(li) => scene.lights()[li].sample_le(u_pos, u_dir, setup.bounds),
+            None => match scene.background() {
+                Background::Environment(env) => env.sample_le(u_pos, u_dir, setup.bounds),
+                _ => None,
+            },
+        };
+        let Some(es) = es else {
+            return;
+        };
+        if !(es.pdf_pos > 0.0 && es.pdf_dir > 0.0) {
+            return;
+        }
+        // the light seen directly: an area light's point joined to the camera
+        if let Some(n) = es.normal {
+            if let Some(cs) = cam.sample_importance(w, h, es.ray.o, sample.get2(dims::LENS0)) {
+                let two_sided = matches!(
+                    setup.emitters[k].map(|i| &scene.lights()[i]),
+                    Some(Light::Area {
+                        two_sided: true,
+                        ..
+                    })
+                );
+                let cos = if two_sided {
+                    cs.wi.dot(n).abs()
+                } else {
+                    cs.wi.dot(n)
+                };
+                if cos > 0.0 && self.visible(scene, es.ray.o, n, cs.lens_point, time, stats) {
+                    let c = es.le * (cos * cs.we / (p_light * es.pdf_pos * cs.pdf));
+                    Self::splat(scene, setup, cs.raster, c, out, stats);
+                }
+            }
+        }
+        let cos0 = es.normal.map_or(1.0, |n| n.dot(es.ray.d).abs());
+        let mut beta = es.le * (cos0 / (p_light * es.pdf_pos * es.pdf_dir));
+        let beta0 = beta.max_element();
+        let mut ray = es.ray.at_time(time);
+        if let Some(n) = es.normal {
+            ray = Ray::new(offset_ray_origin(ray.o, n, ray.d), ray.d).at_time(time);
+        }
+        // vertex `depth` (from 1) joined to the camera is a path with `depth` bounces, which
+        // the path tracer's max_depth allows up to max_depth of (1: direct lighting)
+        for depth in 1..=self.max_depth {
+            stats.secondary_rays += 1;
+            let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
+                break;
+            };
+            let m = &scene.materials()[hit.material as usize];
+            let ns = m.shading_normal(hit.ns, hit.dpdu, hit.uv);
+            let (n, ng) = if hit.front_face {
+                (ns, hit.ng)
+            } else {
+                (-ns, -hit.ng)
+            };
+            let sp = ShadingPoint {
+                n,
+                uv: hit.uv,
+                dpdu: hit.dpdu,
+                front_face: hit.front_face,
+            };
+            let bsdf = Bsdf::new(scene.materials(), hit.material, &sp);
+            // wo points back along the light's way, to where it came from
+            let wo = -ray.d;
+            let block = dims::vertex(depth);
+            if bsdf.has_smooth_part() {
+                if let Some(cs) = cam.sample_importance(w, h, hit.p, sample.get2(block)) {
+                    // (the BSDF evaluated from the light's side is the adjoint the light needs;
+                    // a transmission without radiance's 1 / eta^2)
+                    let mut f = bsdf.eval(wo, cs.wi);
+                    if cs.wi.dot(ng) * wo.dot(ng) < 0.0 {
+                        let eta = bsdf.refraction_eta();
+                        f *= eta * eta;
+                    }
+                    let corr = shading_correction(wo, cs.wi, n, ng);
+                    if f != Color::ZERO
+                        && corr > 0.0
+                        && self.visible(scene, hit.p, ng, cs.lens_point, time, stats)
+                    {
+                        let c = beta * f * (cs.wi.dot(n).abs() * corr * cs.we / cs.pdf);
+                        Self::splat(scene, setup, cs.raster, c, out, stats);
+                    }
+                }
+            }
+            let u_lobe = sample.get1(block + 1);
+            let Some(bs) = bsdf.sample(wo, u_lobe, sample.get2(block + 2)) else {
+                break;
+            };
+            beta *= bs.weight * (bs.eta * bs.eta * shading_correction(wo, bs.wi, n, ng));
+            if beta.max_element() <= 0.0 || !beta.is_finite() {
+                break;
+            }
+            // Russian roulette from the second vertex on, on the throughput against the start's
+            if depth >= 2 {
+                let q = (beta.max_element() / beta0).clamp(0.05, 1.0);
+                if sample.get1(block + 3) >= q {
+                    break;
+                }
+                beta /= q;
+            }
+            ray = Ray::new(offset_ray_origin(hit.p, ng, bs.wi), bs.wi).at_time(time);
+        }
+    }
+
+    /// Whether the segment from `p` (on a surface of geometric normal `ng`) to the lens point
+    /// is clear.
+    fn visible(
+        &self,
+        scene: &Scene,
+        p: Vec3,
+        ng: Vec3,
+        lens: Vec3,
+        time: f32,
+        stats: &mut Stats,
+    ) -> bool {
+        stats.shadow_rays += 1;
+        let to = lens - p;
+        let o = offset_ray_origin(p, ng, to);
+        let d = lens - o;
+        let dist = d.length();
+        if !(dist > 0.0) {
+            return false;
+        }
+        let ray = Ray::new(o, d / dist).at_time(time);
+        scene.shadow_transmittance(&ray, dist * (1.0 - 1e-4), None) != Color::ZERO
+    }
+}
+
+/// The filter's weight along x for pixel column `px` and a splat at `x`.
+fn fx_weight(f: &crate::film::Filter, px: i64, x: f32) -> f32 {
+    f.eval(px as f32 + 0.5 - x)
+}
+
+/// Veach's correction for light paths where the shading normal `ns` is not the surface's `ng`:
+/// `|wo.ns| |wi.ng| / (|wo.ng| |wi.ns|)` (1 where they agree).
+fn shading_correction(wo: Vec3, wi: Vec3, ns: Vec3, ng: Vec3) -> f32 {
+    let den = wo.dot(ng).abs() * wi.dot(ns).abs();
+    if den == 0.0 {
+        return 0.0;
+    }
+    wo.dot(ns).abs() * wi.dot(ng).abs() / den
+}

@@ -1,0 +1,106 @@
+//! The light tracer: paths from the lights joined to the camera. Against Tungsten's Cornell box
+//! (the reference the path tracer is checked against), against an analytic floor under a
+//! point light, and the same bytes on any number of threads.
+
+mod common;
+
+use raydiant::material::{Material, Model};
+use raydiant::math::{Color, Vec3};
+use raydiant::scene::{IntegratorKind, LightSpec, Location};
+use raydiant::shape::{Plane, Shape};
+use raydiant::texture::Texture;
+use raydiant::{Camera, RenderOptions};
+
+#[test]
+fn the_cornell_box_matches_the_reference_and_the_path_tracer() {
+    // Bitterli's Cornell box at 32x32 against Tungsten's 1024x1024 render box-filtered to 32x32
+    // (tests/data/cornell-32.exr): the means within 1.5% at 256 light paths a pixel
+    let mut s = common::scene_at("cornell-box.toml", 32, 32, 256);
+    s.settings_mut().filter = raydiant::film::Filter::Box { radius: 0.5 };
+    s.settings_mut().integrator = IntegratorKind::Light;
+    let img = raydiant::render(&s, &RenderOptions::default(), None)
+        .unwrap()
+        .image;
+    let reference = raydiant::image_io::read_exr(
+        &common::root().join("crates/raydiant/tests/data/cornell-32.exr"),
+    )
+    .unwrap();
+    let (a, b) = (img.mean(), reference.mean());
+    for k in 0..3 {
+        assert!(
+            (a[k] / b[k] - 1.0).abs() < 0.015,
+            "channel {k}: mean {} vs {}",
+            a[k],
+            b[k]
+        );
+    }
+    assert!(img
+        .pixels
+        .iter()
+        .all(|p| p.iter().all(|v| v.is_finite() && *v >= 0.0)));
+}
+
+#[test]
+fn a_floor_under_a_point_light_is_rho_over_pi_times_the_irradiance() {
+    // a Lambertian floor (albedo 0.5) seen from height 1 looking straight down (fov 60), a point
+    // light of intensity I at height h: at the floor point q a pixel sees, the radiance is
+    // (rho / pi) I cos / r^2 with r the distance to the light and cos = h / r. The image's mean
+    // against those values at the pixels' centres.
+    let (h, i, rho) = (2.0f32, 8.0f32, 0.5f32);
+    let cam = Camera::look_at(Vec3::new(0.0, 1.0, 0.0), Vec3::ZERO, Vec3::Z, 60.0).unwrap();
+    let mut b = common::builder(cam.clone());
+    let floor = common::material(
+        &mut b,
+        Material {
+            model: Model::Diffuse,
+            color: Texture::Constant(Color::splat(rho)),
+            ..Material::default()
+        },
+    );
+    common::add(&mut b, Shape::Plane(Plane::new(Vec3::ZERO, Vec3::Y)), floor);
+    let light = Vec3::new(0.0, h, 0.0);
+    b.light(
+        LightSpec::Point {
+            position: light,
+            intensity: Color::splat(i),
+            falloff: raydiant::light::Falloff::InverseSquare,
+            body: None,
+        },
+        &Location::in_code(),
+    )
+    .unwrap();
+    let mut s = b.build().unwrap();
+    let (w, hh) = (16u32, 16u32);
+    let set = s.settings_mut();
+    (set.width, set.height, set.spp, set.max_depth) = (w, hh, 2048, 2);
+    set.integrator = IntegratorKind::Light;
+    set.filter = raydiant::film::Filter::Box { radius: 0.5 };
+    let img = raydiant::render(&s, &RenderOptions::default(), None)
+        .unwrap()
+        .image;
+    let mut want = 0.0f64;
+    for y in 0..hh {
+        for x in 0..w {
+            let r = cam.ray(w, hh, x as f32 + 0.5, y as f32 + 0.5);
+            let q = r.at(-r.o.y / r.d.y);
+            let d = (light - q).length();
+            want += (rho / std::f32::consts::PI * i * (h / d) / (d * d)) as f64 / (w * hh) as f64;
+        }
+    }
+    let got = img.mean()[1];
+    assert!((got - want).abs() < 0.03 * want, "{got} vs {want}");
+}
+
+#[test]
+fn light_paths_give_the_same_bytes_on_one_and_two_threads() {
+    let mut s = common::scene_at("cornell-box.toml", 24, 24, 8);
+    s.settings_mut().integrator = IntegratorKind::Light;
+    s.settings_mut().filter = raydiant::film::Filter::Gaussian {
+        radius: 1.5,
+        sigma: 0.5,
+    };
+    assert_eq!(
+        common::render_rgb8(&s, 1, 16),
+        common::render_rgb8(&s, 2, 8)
+    );
+}
