@@ -94,6 +94,34 @@ pub fn render(
     if options.tile_size == 0 {
         return Err(Error::Options("tile size must be at least 1".into()));
     }
+    let start = Instant::now();
+    let (pixels, stats) = match s.integrator {
+        IntegratorKind::Light => crate::integrator::LightTracer {
+            max_depth: s.max_depth,
+        }
+        .render(scene, options.threads, progress)?,
+        _ => camera_paths(scene, options, progress)?,
+    };
+    Ok(Rendered {
+        image: Image {
+            width: w,
+            height: h,
+            pixels,
+        },
+        stats,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The image of camera samples (the Whitted and path integrators): tiles in parallel, each
+/// sample splatted or importance-filtered, the tiles gathered in their fixed order.
+fn camera_paths(
+    scene: &Scene,
+    options: &RenderOptions,
+    progress: Option<Progress>,
+) -> Result<(Vec<[f32; 3]>, Stats), Error> {
+    let s = &scene.settings;
+    let (w, h) = (s.width, s.height);
     // filter-weighted sums of radiance and of the weights, `[r, g, b, w]` per pixel
     let mut acc: Vec<[f32; 4]> = Vec::new();
     acc.try_reserve_exact(w as usize * h as usize)
@@ -113,22 +141,11 @@ pub fn render(
     let integrator: &dyn Integrator = match s.integrator {
         IntegratorKind::Whitted => &whitted,
         IntegratorKind::Path => &path,
-        // the light tracer has its own loop: paths splat anywhere on the image
+        // (the light tracer has its own loop: paths splat anywhere on the image)
         IntegratorKind::Light => {
-            let start = Instant::now();
-            let tracer = crate::integrator::LightTracer {
-                max_depth: s.max_depth,
-            };
-            let (pixels, stats) = tracer.render(scene, options.threads, progress)?;
-            return Ok(Rendered {
-                image: Image {
-                    width: w,
-                    height: h,
-                    pixels,
-                },
-                stats,
-                seconds: start.elapsed().as_secs_f64(),
-            });
+            return Err(Error::Internal(
+                "the light tracer renders by its own loop, not by camera paths".into(),
+            ))
         }
     };
     // (the filter's sampling table only when samples are drawn from it)
@@ -140,7 +157,6 @@ pub fn render(
         .collect();
     let total = tiles.len();
     let done = AtomicUsize::new(0);
-    let start = Instant::now();
 
     let work = || {
         tiles
@@ -209,15 +225,7 @@ pub fn render(
             }
         })
         .collect();
-    Ok(Rendered {
-        image: Image {
-            width: w,
-            height: h,
-            pixels,
-        },
-        stats,
-        seconds: start.elapsed().as_secs_f64(),
-    })
+    Ok((pixels, stats))
 }
 
 /// A rendered tile: filter-weighted sums of radiance and the sums of the weights (`[r, g, b, w]`)

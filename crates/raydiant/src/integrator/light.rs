@@ -24,7 +24,7 @@
 use super::Stats;
 use crate::camera::Camera;
 use crate::light::{EmissionSample, Light};
-use crate::material::{Bsdf, ShadingPoint};
+use crate::material::Bsdf;
 use crate::math::{offset_ray_origin, Color, Ray, Vec3};
 use crate::sampler::{Cdf, SampleRef};
 use crate::scene::{Background, Scene};
@@ -334,18 +334,8 @@ impl LightTracer {
                 break;
             };
             let m = &scene.materials()[hit.material as usize];
-            let ns = m.shading_normal(hit.ns, hit.dpdu, hit.uv);
-            let (n, ng) = if hit.front_face {
-                (ns, hit.ng)
-            } else {
-                (-ns, -hit.ng)
-            };
-            let sp = ShadingPoint {
-                n,
-                uv: hit.uv,
-                dpdu: hit.dpdu,
-                front_face: hit.front_face,
-            };
+            let (sp, ng) = super::shading_point(m, &hit);
+            let n = sp.n;
             let bsdf = Bsdf::new(scene.materials(), hit.material, &sp);
             // wo points back along the light's way, to where it came from
             let wo = -ray.d;

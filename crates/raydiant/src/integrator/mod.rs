@@ -12,6 +12,28 @@ use crate::math::{Color, Ray};
 use crate::sampler::SampleRef;
 use crate::scene::Scene;
 
+/// Where a path meets a surface, as its BSDF sees it: the shading normal (bent by the material's
+/// normal map) and the geometric normal, both turned to the side the ray arrives from, with the
+/// hit's surface coordinates and tangent.
+pub(crate) fn shading_point(
+    m: &crate::material::Material,
+    hit: &crate::scene::Hit,
+) -> (crate::material::ShadingPoint, crate::math::Vec3) {
+    let ns = m.shading_normal(hit.ns, hit.dpdu, hit.uv);
+    let (n, ng) = if hit.front_face {
+        (ns, hit.ng)
+    } else {
+        (-ns, -hit.ng)
+    };
+    let sp = crate::material::ShadingPoint {
+        n,
+        uv: hit.uv,
+        dpdu: hit.dpdu,
+        front_face: hit.front_face,
+    };
+    (sp, ng)
+}
+
 /// Rays traced, by kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {

@@ -6,7 +6,7 @@
 
 use super::{Integrator, Stats};
 use crate::light::Light;
-use crate::material::{Bsdf, ShadingPoint};
+use crate::material::Bsdf;
 use crate::math::{offset_ray_origin, Color, Ray};
 use crate::sampler::SampleRef;
 use crate::scene::{Background, LightChoice, Scene};
@@ -92,18 +92,8 @@ impl Integrator for PathTracer {
             if depth == self.max_depth {
                 break; // the ray past the last vertex: its light only
             }
-            let ns = m.shading_normal(hit.ns, hit.dpdu, hit.uv);
-            let (n, ng) = if hit.front_face {
-                (ns, hit.ng)
-            } else {
-                (-ns, -hit.ng)
-            };
-            let sp = ShadingPoint {
-                n,
-                uv: hit.uv,
-                dpdu: hit.dpdu,
-                front_face: hit.front_face,
-            };
+            let (sp, ng) = super::shading_point(m, &hit);
+            let n = sp.n;
             let bsdf = Bsdf::new(&scene.materials, hit.material, &sp);
             let wo = -ray.d;
 

@@ -192,7 +192,7 @@ impl Light {
 
     /// A point or spot light's intensity toward the unit direction `d` (the spot's smooth edge
     /// included).
-    fn intensity_toward(&self, d: Vec3) -> Color {
+    pub(super) fn intensity_toward(&self, d: Vec3) -> Color {
         match self {
             Light::Spot {
                 axis,

@@ -275,27 +275,19 @@ impl Light {
             Light::Spot {
                 position,
                 axis,
-                intensity,
                 falloff,
                 cos_outer,
-                cos_inner,
+                ..
             } => {
                 let (wi, dist, d2) = toward(*position, p);
-                let cos = -wi.dot(*axis);
-                if cos <= *cos_outer {
+                if -wi.dot(*axis) <= *cos_outer {
                     return None;
                 }
-                // smooth edge between the outer and inner cone
-                let s = if cos >= *cos_inner {
-                    1.0
-                } else {
-                    let x = (cos - cos_outer) / (cos_inner - cos_outer);
-                    x * x * (3.0 - 2.0 * x)
-                };
+                // (with the smooth edge between the outer and inner cone)
                 Some(LightSample {
                     wi,
                     dist,
-                    li: falloff.apply(*intensity * s, d2),
+                    li: falloff.apply(self.intensity_toward(-wi), d2),
                 })
             }
             // sampled point by point by the integrator
