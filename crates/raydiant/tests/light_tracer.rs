@@ -104,3 +104,14 @@ fn light_paths_give_the_same_bytes_on_one_and_two_threads() {
         common::render_rgb8(&s, 2, 8)
     );
 }
+
+#[test]
+fn what_light_paths_cannot_render_is_an_error() {
+    // the classic scene's lights do not dim with distance: no physical emission
+    let mut s = common::scene_at("whitted.toml", 8, 8, 1);
+    s.settings_mut().integrator = IntegratorKind::Light;
+    let e = raydiant::render(&s, &RenderOptions::default(), None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("falloff = \"none\""), "{e}");
+}

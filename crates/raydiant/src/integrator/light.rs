@@ -160,6 +160,34 @@ impl LightTracer {
     ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
         let s = scene.settings();
         let (w, h) = (s.width, s.height);
+        // what light paths cannot render yet is an error, not a picture missing it
+        let cam = scene.camera();
+        if cam.motion_end.is_some() && cam.shutter[1] > cam.shutter[0] {
+            return Err(crate::Error::Options(
+                "the light tracer does not take a moving camera yet".into(),
+            ));
+        }
+        if cam.projection != crate::camera::Projection::Perspective {
+            return Err(crate::Error::Options(
+                "the light tracer needs a perspective camera (no light path can aim into an orthographic one)".into(),
+            ));
+        }
+        if let Some(k) = scene.lights().iter().position(|l| {
+            matches!(
+                l,
+                Light::Point {
+                    falloff: crate::light::Falloff::None,
+                    ..
+                } | Light::Spot {
+                    falloff: crate::light::Falloff::None,
+                    ..
+                }
+            )
+        }) {
+            return Err(crate::Error::Options(format!(
+                "the light tracer needs lights that dim with distance: light {k} has falloff = \"none\", which emits no physical light"
+            )));
+        }
         let setup = Setup::new(scene);
         let mut image = vec![[0.0f32; 3]; w as usize * h as usize];
         let mut stats = Stats::default();
