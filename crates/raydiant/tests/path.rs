@@ -94,71 +94,20 @@ fn whitted_sees_the_emitter_as_ambient_free_black_without_lights() {
     assert_eq!(got, 0.0);
 }
 
-/// Chi-square goodness of fit of a BSDF's sampled directions against its pdf, over a grid of
-/// theta x phi cells on the sphere (Mitsuba's approach): the expected count of each cell is the
-/// pdf integrated over it (by a fine quadrature); cells expecting fewer than 5 are pooled.
+/// Chi-square goodness of fit of a BSDF's sampled directions against its pdf
+/// ([`common::chi_square_directions`]); the delta lobes' directions are left out.
 fn chi_square(bsdf: &Bsdf, n: Vec3, wo: Vec3) -> (f64, usize) {
-    let (nt, np) = (16usize, 32usize);
-    let samples = 200_000u32;
-    let (t, b) = raydiant::math::orthonormal_basis(n);
-    let cell = |w: Vec3| {
-        let (x, y, z) = (w.dot(t), w.dot(b), w.dot(n));
-        let theta = z.clamp(-1.0, 1.0).acos();
-        let phi = y.atan2(x) + std::f32::consts::PI;
-        let i = ((theta / std::f32::consts::PI) * nt as f32) as usize;
-        let j = ((phi / (2.0 * std::f32::consts::PI)) * np as f32) as usize;
-        i.min(nt - 1) * np + j.min(np - 1)
-    };
-    let mut observed = vec![0f64; nt * np];
-    for k in 0..samples {
-        let u = |d| raydiant::sampler::uniform(3, k, 0, 0, d);
-        if let Some(s) = bsdf.sample(wo, u(0), (u(1), u(2))) {
-            if !s.delta {
-                observed[cell(s.wi)] += 1.0;
-            }
-        }
-    }
-    let mut expected = vec![0f64; nt * np];
-    let q = 8; // quadrature points per cell side
-    for i in 0..nt {
-        for j in 0..np {
-            let mut e = 0.0f64;
-            for a in 0..q {
-                for c in 0..q {
-                    let theta =
-                        (i as f32 + (a as f32 + 0.5) / q as f32) / nt as f32 * std::f32::consts::PI;
-                    let phi = (j as f32 + (c as f32 + 0.5) / q as f32) / np as f32
-                        * 2.0
-                        * std::f32::consts::PI
-                        - std::f32::consts::PI;
-                    let w = t * (theta.sin() * phi.cos())
-                        + b * (theta.sin() * phi.sin())
-                        + n * theta.cos();
-                    let area = theta.sin()
-                        * (std::f32::consts::PI / nt as f32)
-                        * (2.0 * std::f32::consts::PI / np as f32)
-                        / (q * q) as f32;
-                    e += (bsdf.pdf(wo, w) * area) as f64;
-                }
-            }
-            expected[i * np + j] = e * samples as f64;
-        }
-    }
-    let (mut chi2, mut dof, mut pool_o, mut pool_e) = (0.0, 0usize, 0.0, 0.0);
-    for (o, e) in observed.iter().zip(&expected) {
-        if *e < 5.0 {
-            pool_o += o;
-            pool_e += e;
-        } else {
-            chi2 += (o - e).powi(2) / e;
-            dof += 1;
-        }
-    }
-    if pool_e >= 5.0 {
-        chi2 += (pool_o - pool_e).powi(2) / pool_e;
-        dof += 1;
-    }
-    (chi2, dof.saturating_sub(1))
+    common::chi_square_directions(
+        n,
+        200_000,
+        |k| {
+            let u = |d| raydiant::sampler::uniform(3, k, 0, 0, d);
+            bsdf.sample(wo, u(0), (u(1), u(2)))
+                .filter(|s| !s.delta)
+                .map(|s| s.wi)
+        },
+        |w| bsdf.pdf(wo, w),
+    )
 }
 
 /// A BSDF under test: a list of materials (a blend or two-sided one refers to the others), the
