@@ -257,12 +257,12 @@ fn camera_ray(scene: &Scene, sample: &SampleRef, px: f32, py: f32) -> crate::mat
     // lens and time samples only when the camera has a lens and an open shutter
     let cam = &scene.camera;
     let lens = if cam.lens_radius > 0.0 {
-        sample.get2(1)
+        sample.get2(crate::sampler::dims::LENS)
     } else {
         (0.5, 0.5)
     };
     let time = if cam.shutter[1] > cam.shutter[0] {
-        sample.get1(2)
+        sample.get1(crate::sampler::dims::TIME)
     } else {
         0.0
     };
@@ -297,7 +297,7 @@ fn splat_tile(scene: &Scene, integrator: &dyn Integrator, x0: u32, y0: u32, ts: 
                 let (u, v) = if s.spp == 1 {
                     (0.5, 0.5)
                 } else {
-                    sample.get2(0)
+                    sample.get2(crate::sampler::dims::PIXEL)
                 };
                 let (px, py) = (x as f32 + u, y as f32 + v);
                 let ray = camera_ray(scene, &sample, px, py);
@@ -367,7 +367,7 @@ fn render_tile(
                 let (dx, dy, w) = if s.spp == 1 {
                     (0.0, 0.0, 1.0)
                 } else {
-                    let (u, v) = sample.get2(0);
+                    let (u, v) = sample.get2(crate::sampler::dims::PIXEL);
                     filter.sample(u, v)
                 };
                 let ray = camera_ray(scene, &sample, x as f32 + 0.5 + dx, y as f32 + 0.5 + dy);

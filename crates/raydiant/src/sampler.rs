@@ -243,6 +243,56 @@ static DIM_KEYS: [u64; STRATIFIED_DIMS as usize] = {
     k
 };
 
+/// Which sample dimension (a pair: [`SampleRef::get2`] takes both numbers of it,
+/// [`SampleRef::get1`] the first) each use of random numbers draws from, for every integrator
+/// in one place, so that two uses never share one by accident and the stratified dimensions
+/// (below [`STRATIFIED_DIMS`]) go to what matters most: the camera's, then each path vertex's
+/// in a block of its own, vertex by vertex.
+pub mod dims {
+    /// The position in the pixel (camera samples).
+    pub const PIXEL: u32 = 0;
+    /// The lens point (camera samples).
+    pub const LENS: u32 = 1;
+    /// The moment in the shutter (camera samples).
+    pub const TIME: u32 = 2;
+
+    /// Blocks of `size` dimensions, one per path vertex, from `first` on.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub struct Blocks {
+        /// The first block's first dimension.
+        pub first: u32,
+        /// Dimensions a block.
+        pub size: u32,
+    }
+
+    impl Blocks {
+        /// Dimension `k` (below `size`) of vertex `depth`'s block.
+        #[inline]
+        pub const fn at(self, depth: u32, k: u32) -> u32 {
+            self.first + self.size * depth + k
+        }
+    }
+
+    /// The path tracer's vertex: light choice, light point, BSDF lobe, BSDF direction, Russian
+    /// roulette (and three spare).
+    pub const PATH: Blocks = Blocks { first: 8, size: 8 };
+    /// The Whitted integrator's ray-tree level: glossy reflection, glossy refraction, area-light
+    /// feelers (each area light `li` at `+ 64 li` of its slot).
+    pub const WHITTED: Blocks = Blocks { first: 4, size: 4 };
+    /// A light path's start: which light, where on it, which way, when.
+    pub const LIGHT_CHOICE: u32 = 0;
+    /// The light path's start on the light.
+    pub const LIGHT_POS: u32 = 1;
+    /// The light path's first direction.
+    pub const LIGHT_DIR: u32 = 2;
+    /// The light path's moment in the shutter.
+    pub const LIGHT_TIME: u32 = 3;
+    /// The lens point that sees the light itself.
+    pub const LIGHT_LENS: u32 = 4;
+    /// A light path's vertex: the lens point, the BSDF's lobe and direction, Russian roulette.
+    pub const LIGHT_PATH: Blocks = Blocks { first: 8, size: 4 };
+}
+
 /// Dimension pairs below this are stratified (or Sobol); the rest are independent.
 pub const STRATIFIED_DIMS: u32 = 24;
 

@@ -26,7 +26,7 @@ use crate::camera::Camera;
 use crate::light::{EmissionSample, Light};
 use crate::material::Bsdf;
 use crate::math::{offset_ray_origin, Color, Ray, Vec3};
-use crate::sampler::{Cdf, SampleRef};
+use crate::sampler::{dims, Cdf, SampleRef};
 use crate::scene::{Background, Scene};
 use rayon::prelude::*;
 
@@ -132,20 +132,6 @@ impl Setup {
             bounds,
             filter_norm: (1.0 / (integral * integral)) as f32,
         }
-    }
-}
-
-/// Numbers of a light path's sample: the light, its ray's start and direction, the time, then
-/// per vertex the lens point, the BSDF's lobe and direction, and roulette.
-mod dims {
-    pub const LIGHT: u32 = 0;
-    pub const POS: u32 = 1;
-    pub const DIR: u32 = 2;
-    pub const TIME: u32 = 3;
-    pub const LENS0: u32 = 4;
-    /// The first dimension of vertex `k`'s block.
-    pub fn vertex(k: u32) -> u32 {
-        8 + 4 * k
     }
 }
 
@@ -305,14 +291,14 @@ impl LightTracer {
         let s = scene.settings();
         let (w, h) = (s.width, s.height);
         let cam: &Camera = scene.camera();
-        let (k, _) = choice.sample(sample.get1(dims::LIGHT));
+        let (k, _) = choice.sample(sample.get1(dims::LIGHT_CHOICE));
         let p_light = setup.prob[k];
         let time = if cam.shutter[1] > cam.shutter[0] {
-            sample.get1(dims::TIME)
+            sample.get1(dims::LIGHT_TIME)
         } else {
             0.0
         };
-        let (u_pos, u_dir) = (sample.get2(dims::POS), sample.get2(dims::DIR));
+        let (u_pos, u_dir) = (sample.get2(dims::LIGHT_POS), sample.get2(dims::LIGHT_DIR));
         let es: Option<EmissionSample> = match setup.emitters[k] {
             Some(li) => scene.lights()[li].sample_le(u_pos, u_dir, setup.bounds),
             None => match scene.background() {
@@ -328,7 +314,7 @@ impl LightTracer {
         }
         // the light seen directly: an area light's point joined to the camera
         if let Some(n) = es.normal {
-            if let Some(cs) = cam.sample_importance(w, h, es.ray.o, sample.get2(dims::LENS0)) {
+            if let Some(cs) = cam.sample_importance(w, h, es.ray.o, sample.get2(dims::LIGHT_LENS)) {
                 let two_sided = matches!(
                     setup.emitters[k].map(|i| &scene.lights()[i]),
                     Some(Light::Area {
@@ -367,7 +353,7 @@ impl LightTracer {
             let bsdf = Bsdf::new(scene.materials(), hit.material, &sp);
             // wo points back along the light's way, to where it came from
             let wo = -ray.d;
-            let block = dims::vertex(depth);
+            let block = dims::LIGHT_PATH.at(depth, 0);
             if bsdf.has_smooth_part() {
                 if let Some(cs) = cam.sample_importance(w, h, hit.p, sample.get2(block)) {
                     // (the BSDF evaluated from the light's side is the adjoint the light needs;

@@ -35,7 +35,7 @@ pub fn power_heuristic(pa: f32, pb: f32) -> f32 {
 /// Sample dimensions of a path vertex at `depth`: light choice, light point, BSDF lobe and
 /// direction, Russian roulette.
 fn dim(depth: u32, k: u32) -> u32 {
-    8 + 8 * depth + k
+    crate::sampler::dims::PATH.at(depth, k)
 }
 
 impl Integrator for PathTracer {

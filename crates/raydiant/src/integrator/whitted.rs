@@ -88,7 +88,7 @@ impl Integrator for Whitted {
 /// Sample dimensions: the camera uses 0 (pixel), 1 (lens) and 2 (time); each depth then has a
 /// block for its glossy rays and its area-light feelers.
 fn dim(depth: u32, k: u32) -> u32 {
-    4 + 4 * depth + k
+    crate::sampler::dims::WHITTED.at(depth, k)
 }
 
 impl Whitted {
