@@ -216,10 +216,7 @@ impl Camera {
     /// of the plane through the eye: the ray `P = O + d_x right + d_y up + t forward`.
     #[inline]
     pub fn ray(&self, width: u32, height: u32, x: f32, y: f32) -> Ray {
-        let f = match self.projection {
-            Projection::Perspective => (self.fov_degrees.to_radians() * 0.5).tan(),
-            Projection::Orthographic { half_width } => half_width,
-        };
+        let f = self.unit();
         let (w, h) = (width as f32, height as f32);
         let (dx, dy) = match self.screen_window {
             None => ((2.0 * x - w) * f / w, (h - 2.0 * y) * f / w),
@@ -254,6 +251,7 @@ pub struct ImportanceSample {
 impl Camera {
     /// The half-width `f` that the screen window is measured in: `tan(fov / 2)`, or an
     /// orthographic camera's half-width.
+    #[inline]
     fn unit(&self) -> f32 {
         match self.projection {
             Projection::Perspective => (self.fov_degrees.to_radians() * 0.5).tan(),

@@ -267,7 +267,7 @@ impl LightTracer {
                 continue;
             }
             for px in x0..=x1.min(s.width as i64 - 1) {
-                let wgt = fx_weight(f, px, raster.0) * fy * setup.filter_norm;
+                let wgt = f.eval(px as f32 + 0.5 - raster.0) * fy * setup.filter_norm;
                 if wgt != 0.0 {
                     let v = c * wgt;
                     out.push(((py as u32) * s.width + px as u32, v.to_array()));
@@ -415,11 +415,6 @@ impl LightTracer {
         let ray = Ray::new(o, d / dist).at_time(time);
         scene.shadow_transmittance(&ray, dist * (1.0 - 1e-4), None) != Color::ZERO
     }
-}
-
-/// The filter's weight along x for pixel column `px` and a splat at `x`.
-fn fx_weight(f: &crate::film::Filter, px: i64, x: f32) -> f32 {
-    f.eval(px as f32 + 0.5 - x)
 }
 
 /// Veach's correction for light paths where the shading normal `ns` is not the surface's `ng`:

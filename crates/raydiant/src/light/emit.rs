@@ -7,7 +7,7 @@
 //! (`pdf_dir` over solid angle, or 1 for a directional light's one direction). The ray then
 //! carries `le cos / (pdf_pos pdf_dir)` of power, the estimator a light path starts from.
 
-use super::{concentric_disk, orthonormal_basis, Emitter, Environment, Falloff, Light};
+use super::{concentric_disk, orthonormal_basis, Environment, Falloff, Light};
 use crate::math::{Color, Ray, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -219,13 +219,6 @@ impl Light {
     }
 }
 
-impl Emitter {
-    /// The density over area with which [`Emitter::sample`] draws its points: `1 / A`.
-    pub fn pdf_area(&self) -> f32 {
-        1.0 / self.area()
-    }
-}
-
 impl Environment {
     /// A ray of the sky's light entering the scene's bounding sphere `bounds`: its direction
     /// drawn as light sampling draws it (by luminance), its start on the disk perpendicular to
@@ -259,6 +252,7 @@ impl Environment {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::light::Emitter;
     use crate::sampler::uniform;
 
     const BOUNDS: (Vec3, f32) = (Vec3::new(1.0, 2.0, 3.0), 4.0);

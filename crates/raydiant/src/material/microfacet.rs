@@ -180,6 +180,26 @@ pub fn reflect_local(o: Vec3, h: Vec3) -> Vec3 {
 mod tests {
     use super::*;
 
+    /// `int f(h) dw` over the upper hemisphere by the midpoint rule on an `nt x np` grid of
+    /// theta and phi.
+    fn over_hemisphere(nt: u32, np: u32, f: impl Fn(Vec3) -> f32) -> f64 {
+        let mut sum = 0.0f64;
+        for a in 0..nt {
+            let theta = (a as f32 + 0.5) / nt as f32 * PI / 2.0;
+            for b in 0..np {
+                let phi = (b as f32 + 0.5) / np as f32 * 2.0 * PI;
+                let h = Vec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                );
+                let dw = theta.sin() * (PI / 2.0 / nt as f32) * (2.0 * PI / np as f32);
+                sum += (f(h) * dw) as f64;
+            }
+        }
+        sum
+    }
+
     #[test]
     fn ggx_distribution_is_normalised() {
         // the projected distribution integrates to 1: int D(h) cos(theta_h) dw = 1
@@ -198,21 +218,7 @@ mod tests {
         // anisotropic: over theta and phi
         for (ax, ay) in [(0.1f32, 0.4f32), (0.5, 0.05)] {
             let g = Ggx::anisotropic(ax, ay);
-            let (nt, np) = (1000, 400);
-            let mut sum = 0.0f64;
-            for a in 0..nt {
-                let theta = (a as f32 + 0.5) / nt as f32 * PI / 2.0;
-                for b in 0..np {
-                    let phi = (b as f32 + 0.5) / np as f32 * 2.0 * PI;
-                    let h = Vec3::new(
-                        theta.sin() * phi.cos(),
-                        theta.sin() * phi.sin(),
-                        theta.cos(),
-                    );
-                    let dw = theta.sin() * (PI / 2.0 / nt as f32) * (2.0 * PI / np as f32);
-                    sum += (g.d(h) * h.z * dw) as f64;
-                }
-            }
+            let sum = over_hemisphere(1000, 400, |h| g.d(h) * h.z);
             assert!((sum - 1.0).abs() < 0.01, "alpha {ax} {ay}: {sum}");
         }
     }
@@ -227,21 +233,7 @@ mod tests {
             Ggx::anisotropic(0.6, 0.2),
         ] {
             let o = Vec3::new(0.6, 0.0, 0.8);
-            let (nt, np) = (400, 200);
-            let mut sum = 0.0f64;
-            for a in 0..nt {
-                let theta = (a as f32 + 0.5) / nt as f32 * PI / 2.0;
-                for b in 0..np {
-                    let phi = (b as f32 + 0.5) / np as f32 * 2.0 * PI;
-                    let h = Vec3::new(
-                        theta.sin() * phi.cos(),
-                        theta.sin() * phi.sin(),
-                        theta.cos(),
-                    );
-                    let dw = theta.sin() * (PI / 2.0 / nt as f32) * (2.0 * PI / np as f32);
-                    sum += (g.pdf_visible(o, h) * dw) as f64;
-                }
-            }
+            let sum = over_hemisphere(400, 200, |h| g.pdf_visible(o, h));
             assert!((sum - 1.0).abs() < 0.01, "{g:?}: {sum}");
         }
     }

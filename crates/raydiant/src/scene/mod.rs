@@ -742,8 +742,10 @@ impl Scene {
         // each cut-out moves the ray past one surface; a bound keeps a degenerate case finite
         for layer in 0..MAX_CUT_OUTS {
             if self.objects[h.object as usize].is_there(&h, ray, layer) {
-                // the distance along the ray given
-                h.t = (h.p - ray.o).dot(ray.d) / ray.d.length_squared();
+                // past a cut-out, the distance along the ray given
+                if layer > 0 {
+                    h.t = (h.p - ray.o).dot(ray.d) / ray.d.length_squared();
+                }
                 return Some(h);
             }
             let o = crate::math::offset_ray_origin(h.p, h.ng, r.d);

@@ -2539,21 +2539,8 @@ impl Importer {
             return Err(at.error("needs \"point3 P\""));
         };
         let n = positions.len();
-        let indices = match p.ints("indices")? {
-            Some(v) => {
-                let pat = p.at("indices").unwrap_or(at.clone());
-                if v.len() % 3 != 0 {
-                    return Err(pat.error(format!("indices: {} is not a multiple of 3", v.len())));
-                }
-                if let Some(bad) = v.iter().find(|&&i| i < 0 || i as usize >= n) {
-                    return Err(
-                        pat.error(format!("indices: {bad} is out of range for {n} vertices"))
-                    );
-                }
-                v.chunks(3)
-                    .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32])
-                    .collect()
-            }
+        let indices = match index_groups::<3>(p, at, n)? {
+            Some(v) => v.iter().map(|c| c.map(|i| i as u32)).collect(),
             None if n == 3 => vec![[0, 1, 2]],
             None => return Err(at.error("needs \"integer indices\" (more than 3 vertices)")),
         };
@@ -2606,21 +2593,8 @@ impl Importer {
             return Err(at.error("bilinearmesh: needs \"point3 P\""));
         };
         let n = positions.len();
-        let quads: Vec<[usize; 4]> = match p.ints("indices")? {
-            Some(v) => {
-                let pat = p.at("indices").unwrap_or(at.clone());
-                if v.len() % 4 != 0 {
-                    return Err(pat.error(format!("indices: {} is not a multiple of 4", v.len())));
-                }
-                if let Some(bad) = v.iter().find(|&&i| i < 0 || i as usize >= n) {
-                    return Err(
-                        pat.error(format!("indices: {bad} is out of range for {n} vertices"))
-                    );
-                }
-                v.chunks(4)
-                    .map(|c| [c[0] as usize, c[1] as usize, c[2] as usize, c[3] as usize])
-                    .collect()
-            }
+        let quads: Vec<[usize; 4]> = match index_groups::<4>(p, at, n)? {
+            Some(v) => v,
             None if n == 4 => vec![[0, 1, 2, 3]],
             None => return Err(at.error("bilinearmesh: needs \"integer indices\"")),
         };
@@ -2771,6 +2745,30 @@ fn bilinear(img: &crate::image_io::Image, x: f64, y: f64, wrap_x: bool) -> [f32;
         let bottom = p01[k] * (1.0 - fx) + p11[k] * fx;
         top * (1.0 - fy) + bottom * fy
     })
+}
+
+/// `"integer indices"` in groups of `K` (triangles, bilinear patches), each below `n`, the
+/// vertex count; `None` when the shape gives none.
+fn index_groups<const K: usize>(
+    p: &Params,
+    at: &Location,
+    n: usize,
+) -> Result<Option<Vec<[usize; K]>>, Error> {
+    let Some(v) = p.ints("indices")? else {
+        return Ok(None);
+    };
+    let pat = p.at("indices").unwrap_or(at.clone());
+    if v.len() % K != 0 {
+        return Err(pat.error(format!("indices: {} is not a multiple of {K}", v.len())));
+    }
+    if let Some(bad) = v.iter().find(|&&i| i < 0 || i as usize >= n) {
+        return Err(pat.error(format!("indices: {bad} is out of range for {n} vertices")));
+    }
+    Ok(Some(
+        v.chunks(K)
+            .map(|c| std::array::from_fn(|k| c[k] as usize))
+            .collect(),
+    ))
 }
 
 /// pbrt's `phimax` in degrees as radians: above 0 (pbrt clamps larger ones to a turn, and its
