@@ -141,3 +141,113 @@ fn the_cameras_ray_directions_follow_its_importance_density() {
         |d| cam.pdf_we(w, h, d).1,
     );
 }
+
+#[test]
+fn next_event_estimation_draws_directions_by_the_density_it_reports() {
+    // From the origin: a one-sided quad above facing down, an annulus below facing up, a sphere
+    // to one side, a two-sided quad facing away on the other, a one-sided triangle seen from
+    // behind (drawn, but giving nothing), and the sky. Light sampling chooses one by power and
+    // draws a direction toward it: the directions against the mixture density, each direction's
+    // density the sky's plus that of the light it meets (the lights do not overlap as seen from
+    // the origin); and each sample's pdf against pdf_li / pdf_env for the point it drew.
+    let text = r#"
+        [camera]
+        position = [0, 0, -8]
+        look_at = [0, 0, 0]
+        fov = 40
+        [render]
+        integrator = "path"
+        [world]
+        environment = "sky.hdr"
+        [material.glow]
+        emission = 2
+        [material.blue]
+        emission = [0.5, 1, 3]
+        [[quad]]
+        name = "above"
+        corner = [-1, 2, -1]
+        edge_u = [2, 0, 0]
+        edge_v = [0, 0, 2]
+        material = "glow"
+        [[disk]]
+        name = "below"
+        center = [0, -2, 0]
+        normal = [0, 1, 0]
+        radius = 1.2
+        inner_radius = 0.4
+        material = "blue"
+        [[sphere]]
+        name = "ball"
+        center = [3, 0, 0]
+        radius = 0.8
+        material = "glow"
+        [[quad]]
+        name = "away"
+        corner = [-3, -1, -1]
+        edge_u = [0, 0, 2]
+        edge_v = [0, 2, 0]
+        material = "blue"
+        [[polygon]]
+        name = "behind"
+        vertices = [[-1, -1, 3], [1, -1, 3], [0, 1, 3]]
+        material = "glow"
+        [[area_light]]
+        object = "above"
+        [[area_light]]
+        object = "below"
+        [[area_light]]
+        object = "ball"
+        [[area_light]]
+        object = "away"
+        two_sided = true
+        [[area_light]]
+        object = "behind"
+    "#;
+    let scene = raydiant::parse_scene(text, &common::root().join("scenes/nee-test.toml")).unwrap();
+    let lights = scene.light_power();
+    let raydiant::scene::Background::Environment(env) = scene.background() else {
+        panic!("the sky is the environment");
+    };
+    let from = Vec3::ZERO;
+    let draw = |k: u32| {
+        let u = |d| uniform(14, k, 0, 0, d);
+        lights.sample_li(&scene, from, || u(0), (u(1), u(2)))
+    };
+    // the density of each strategy toward w: the light that w meets, and the sky
+    let area_pdf = |w: Vec3| {
+        let hit = scene.intersect(&raydiant::math::Ray::new(from, w), f32::INFINITY)?;
+        let k = lights.index_of(hit.object)?;
+        Some(lights.pdf_li(&scene, k, from, &hit))
+    };
+    check(
+        "light sampling",
+        Vec3::Y,
+        |k| draw(k).map(|s| s.wi),
+        |w| area_pdf(w).unwrap_or(0.0) + lights.pdf_env(env, w),
+    );
+    let (mut area, mut sky) = (0, 0);
+    for k in 0..20_000 {
+        let Some(s) = draw(k) else { continue };
+        let want = if s.dist.is_finite() {
+            area += 1;
+            area_pdf(s.wi).expect("the drawn point is on a light")
+        } else {
+            sky += 1;
+            lights.pdf_env(env, s.wi)
+        };
+        // (not at a grazing angle on the ball, where a ray's hit is found by a quadratic whose
+        // discriminant is nearly 0, and its point and normal are then off by ~1e-4)
+        if s.cos_light < 0.02 {
+            continue;
+        }
+        assert!(
+            (s.pdf / want - 1.0).abs() < 2e-3,
+            "sample {k}: pdf {} vs {want} ({s:?})",
+            s.pdf
+        );
+        assert!(!s.delta && s.li.max_element() > 0.0);
+    }
+    // both kinds drawn: half the sky; of the other half, all but the far side of the ball and
+    // the triangle seen from behind (their share of the power, 0.2 + 0.1)
+    assert!(area > 6_000 && sky > 9_000, "{area} {sky}");
+}

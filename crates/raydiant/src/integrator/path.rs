@@ -9,7 +9,7 @@ use crate::light::Light;
 use crate::material::Bsdf;
 use crate::math::{offset_ray_origin, Color, Ray};
 use crate::sampler::SampleRef;
-use crate::scene::{Background, LightChoice, Scene};
+use crate::scene::{Background, Scene};
 
 /// The path tracer: Kajiya's estimator with next-event estimation, MIS and Russian roulette.
 pub struct PathTracer {
@@ -67,7 +67,7 @@ impl Integrator for PathTracer {
                 // the sky: weighted against the chance that light sampling found the same direction
                 let w = match (&scene.background, last_pdf) {
                     (Background::Environment(env), Some(pdf_bsdf)) => {
-                        power_heuristic(pdf_bsdf, lights.env_prob * env.pdf(ray.d))
+                        power_heuristic(pdf_bsdf, lights.pdf_env(env, ray.d))
                     }
                     _ => 1.0,
                 };
@@ -81,9 +81,8 @@ impl Integrator for PathTracer {
             if m.emission != Color::ZERO {
                 let w = match (lights.index_of(hit.object), last_pdf) {
                     (Some(k), _) if !hit.front_face && !lights.two_sided(k) => 0.0,
-                    (Some(li), Some(pdf_bsdf)) => {
-                        let (light_pdf, _) = lights.pdf(scene, li, ray.o, &hit);
-                        power_heuristic(pdf_bsdf, light_pdf)
+                    (Some(k), Some(pdf_bsdf)) => {
+                        power_heuristic(pdf_bsdf, lights.pdf_li(scene, k, ray.o, &hit))
                     }
                     _ => 1.0,
                 };
@@ -110,68 +109,31 @@ impl Integrator for PathTracer {
 
             // next-event estimation: one light, chosen in proportion to its power
             if bsdf.has_smooth_part() {
-                let choice = lights.choose_any_with(|| sample.get1(dim(depth, 0)));
-                if let (Some(LightChoice::Environment(p_env)), Background::Environment(env)) =
-                    (&choice, &scene.background)
-                {
-                    let (wi, pdf) = env.sample(u_light);
-                    let pdf_l = pdf * p_env;
-                    let cos_s = n.dot(wi).abs();
-                    if pdf_l > 0.0 && cos_s > 0.0 {
-                        let f = bsdf.eval(wo, wi);
-                        if f != Color::ZERO {
-                            stats.shadow_rays += 1;
-                            let o = offset_ray_origin(hit.p, ng, wi);
-                            let through = scene.shadow_transmittance(
-                                &Ray::new(o, wi).at_time(ray.time),
-                                f32::INFINITY,
-                                None,
-                            );
-                            if through != Color::ZERO {
-                                let w = power_heuristic(pdf_l, bsdf.pdf(wo, wi));
-                                l += beta * f * env.eval(wi) * through * (cos_s * w / pdf_l);
-                            }
-                        }
-                    }
-                }
-                if let Some(LightChoice::Area(li, p_choose)) = choice {
-                    if let Light::Area {
-                        emitter,
-                        radiance,
-                        two_sided,
-                        ..
-                    } = &scene.lights[li]
-                    {
-                        let (u, v) = u_light;
-                        let (q, nq) = emitter.sample(u, v);
-                        let to = q - hit.p;
-                        let d2 = to.length_squared();
-                        let dist = d2.sqrt();
-                        let wi = to / dist;
-                        let cos_l = if *two_sided {
-                            nq.dot(wi).abs()
+                let ls = lights.sample_li(scene, hit.p, || sample.get1(dim(depth, 0)), u_light);
+                if let Some(ls) = ls {
+                    let cos_s = n.dot(ls.wi).abs();
+                    let f = if cos_s > 0.0 {
+                        bsdf.eval(wo, ls.wi)
+                    } else {
+                        Color::ZERO
+                    };
+                    if f != Color::ZERO {
+                        stats.shadow_rays += 1;
+                        let o = offset_ray_origin(hit.p, ng, ls.wi);
+                        // (stopping short of the light's own surface)
+                        let t_max = if ls.dist.is_finite() {
+                            (ls.point - o).length() * (1.0 - 1e-3)
                         } else {
-                            -nq.dot(wi)
+                            f32::INFINITY
                         };
-                        let cos_s = n.dot(wi).abs();
-                        if cos_l > 0.0 && cos_s > 0.0 {
-                            // area to solid angle: pdf_w = d^2 / (cos_light A), times the choice
-                            let pdf_l = p_choose * d2 / (cos_l * emitter.area());
-                            let f = bsdf.eval(wo, wi);
-                            if f != Color::ZERO {
-                                stats.shadow_rays += 1;
-                                let o = offset_ray_origin(hit.p, ng, wi);
-                                let t_max = (q - o).length() * (1.0 - 1e-3);
-                                let through = scene.shadow_transmittance(
-                                    &Ray::new(o, wi).at_time(ray.time),
-                                    t_max,
-                                    None,
-                                );
-                                if through != Color::ZERO {
-                                    let w = power_heuristic(pdf_l, bsdf.pdf(wo, wi));
-                                    l += beta * f * *radiance * through * (cos_s * w / pdf_l);
-                                }
-                            }
+                        let through = scene.shadow_transmittance(
+                            &Ray::new(o, ls.wi).at_time(ray.time),
+                            t_max,
+                            None,
+                        );
+                        if through != Color::ZERO {
+                            let w = power_heuristic(ls.pdf, bsdf.pdf(wo, ls.wi));
+                            l += beta * f * ls.li * through * (cos_s * w / ls.pdf);
                         }
                     }
                 }
@@ -181,7 +143,7 @@ impl Integrator for PathTracer {
                 if matches!(light, Light::Area { .. }) {
                     continue;
                 }
-                let Some(ls) = light.sample(hit.p) else {
+                let Some(ls) = light.sample_li(hit.p, (0.5, 0.5), 1.0) else {
                     continue;
                 };
                 let cos_s = n.dot(ls.wi).abs();

@@ -130,68 +130,58 @@ impl Whitted {
             diffuse + specular
         };
         for (li, light) in scene.lights.iter().enumerate() {
-            if let Light::Area {
-                emitter,
-                radiance,
-                samples,
-                two_sided,
-                ..
-            } = light
-            {
-                // The lecture's area light as n x n point lights at stratified points of it. Each
-                // stands for area A / n^2 and gives irradiance L cos(theta_light) (A / n^2) / d^2;
-                // a Lambertian surface reflects E / pi of it.
-                let ns = (*samples).max(1);
-                let per = emitter.area() / (ns * ns) as f32;
-                for i in 0..ns {
-                    for j in 0..ns {
-                        let (ju, jv) = if ns == 1 {
-                            sample.get2(dim(depth, 2) + 64 * li as u32)
-                        } else {
-                            let k = (1 << 30)
-                                ^ (depth << 24)
-                                ^ ((li as u32) << 16)
-                                ^ (2 * (i * ns + j));
-                            (sample.independent(k), sample.independent(k + 1))
-                        };
-                        let (q, nq) = emitter
-                            .sample((i as f32 + ju) / ns as f32, (j as f32 + jv) / ns as f32);
-                        let to = q - hit.p;
-                        let d2 = to.length_squared();
-                        let dist = d2.sqrt();
-                        let wi = to / dist;
-                        let n_dot_l = n.dot(wi);
-                        let cos_light = if *two_sided {
-                            nq.dot(wi).abs()
-                        } else {
-                            -nq.dot(wi)
-                        };
-                        if n_dot_l <= 0.0 || cos_light <= 0.0 {
-                            continue;
-                        }
-                        let through =
-                            self.shadow_ray(scene, hit, ng, wi, dist * (1.0 - 1e-3), None, stats);
-                        if through == Color::ZERO {
-                            continue;
-                        }
-                        let e = *radiance * (cos_light * per / d2 * FRAC_1_PI);
-                        c_local += brdf(wi, n_dot_l) * e * through;
-                    }
+            // The lecture's area light as n x n point lights at stratified points of it. Each
+            // stands for area A / n^2 and gives irradiance L cos(theta_light) (A / n^2) / d^2;
+            // a Lambertian surface reflects E / pi of it. A point, spot or directional light is
+            // one feeler.
+            let (ns, per) = match light {
+                Light::Area {
+                    emitter, samples, ..
+                } => {
+                    let ns = (*samples).max(1);
+                    (ns, Some(emitter.area() / (ns * ns) as f32))
                 }
-                continue;
-            }
-            let Some(ls) = light.sample(hit.p) else {
-                continue;
+                _ => (1, None),
             };
-            let n_dot_l = n.dot(ls.wi);
-            if n_dot_l <= 0.0 || ls.li == Color::ZERO {
-                continue;
+            for i in 0..ns {
+                for j in 0..ns {
+                    let u = match per {
+                        None => (0.5, 0.5),
+                        Some(_) => {
+                            let (ju, jv) = if ns == 1 {
+                                sample.get2(dim(depth, 2) + 64 * li as u32)
+                            } else {
+                                let k = (1 << 30)
+                                    ^ (depth << 24)
+                                    ^ ((li as u32) << 16)
+                                    ^ (2 * (i * ns + j));
+                                (sample.independent(k), sample.independent(k + 1))
+                            };
+                            ((i as f32 + ju) / ns as f32, (j as f32 + jv) / ns as f32)
+                        }
+                    };
+                    let Some(ls) = light.sample_li(hit.p, u, 1.0) else {
+                        continue;
+                    };
+                    let n_dot_l = n.dot(ls.wi);
+                    if n_dot_l <= 0.0 || (per.is_none() && ls.li == Color::ZERO) {
+                        continue;
+                    }
+                    let (i_light, dist, body) = match per {
+                        Some(per) => (
+                            ls.li * (ls.cos_light * per / ls.dist2 * FRAC_1_PI),
+                            ls.dist * (1.0 - 1e-3),
+                            None,
+                        ),
+                        None => (ls.li, ls.dist, light.body()),
+                    };
+                    let through = self.shadow_ray(scene, hit, ng, ls.wi, dist, body, stats);
+                    if through == Color::ZERO {
+                        continue;
+                    }
+                    c_local += brdf(ls.wi, n_dot_l) * i_light * through;
+                }
             }
-            let through = self.shadow_ray(scene, hit, ng, ls.wi, ls.dist, light.body(), stats);
-            if through == Color::ZERO {
-                continue;
-            }
-            c_local += brdf(ls.wi, n_dot_l) * ls.li * through;
         }
 
         let mut k_reflect = m.reflect;

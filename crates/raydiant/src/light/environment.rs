@@ -128,6 +128,27 @@ impl Environment {
         (d, self.pdf(d))
     }
 
+    /// The sky as next-event estimation sees it from any point: a direction drawn as `sample`
+    /// draws it, its radiance, and its pdf times `p_choose` (the probability with which the
+    /// caller chose the sky among the lights); `None` where the density is 0.
+    pub fn sample_li(&self, u: (f32, f32), p_choose: f32) -> Option<super::LightSample> {
+        let (wi, pdf) = self.sample(u);
+        let pdf = pdf * p_choose;
+        if !(pdf > 0.0) {
+            return None;
+        }
+        Some(super::LightSample {
+            wi,
+            dist: f32::INFINITY,
+            dist2: f32::INFINITY,
+            li: self.eval(wi),
+            pdf,
+            delta: false,
+            point: Vec3::ZERO,
+            cos_light: 1.0,
+        })
+    }
+
     /// Mean radiance over the sphere (for choosing it against other lights).
     pub fn power(&self) -> f32 {
         let m = self.image.mean();

@@ -229,15 +229,31 @@ pub enum Light {
     },
 }
 
-/// Light arriving at a point from one light.
+/// Light arriving at a point from one light, drawn by [`Light::sample_li`] (or, for the sky,
+/// [`Environment::sample_li`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightSample {
     /// Unit direction from the point toward the light, `L`.
     pub wi: Vec3,
-    /// Distance to the light (infinite for a directional light).
+    /// Distance to the light (infinite for a directional light or the sky).
     pub dist: f32,
-    /// Incident light `I_light` at the point, before the cosine and shadowing.
+    /// `dist^2`, as computed before its square root (the lecture's `1 / d^2`).
+    pub dist2: f32,
+    /// Incident light `I_light` at the point, before the cosine and shadowing: the radiance of
+    /// an area light or the sky, the intensity over `r^2` of a point light.
     pub li: Color,
+    /// The density of `wi` in solid angle, times the probability with which the caller chose
+    /// this light (`p_choose`); for a point, spot or directional light (a delta in direction),
+    /// `p_choose` alone.
+    pub pdf: f32,
+    /// True for a light that only this direction reaches the point from (point, spot,
+    /// directional): no other strategy can find it, so no multiple importance sampling.
+    pub delta: bool,
+    /// The point of the light (`p + wi dist` where `dist` is finite).
+    pub point: Vec3,
+    /// `cos theta_light`, between the light's surface normal and `-wi` (1 for lights without a
+    /// surface).
+    pub cos_light: f32,
 }
 
 /// From `p` toward a light at `position`: the unit direction, the distance and its square.
@@ -250,9 +266,23 @@ fn toward(position: Vec3, p: Vec3) -> (Vec3, f32, f32) {
 }
 
 impl Light {
-    /// The light arriving at `p`, or `None` where it gives none (outside a spot's cone).
+    /// The light arriving at `p`, or `None` where it gives none (outside a spot's cone, the back
+    /// of a one-sided area light). For an area light, `u` picks the point (uniform by area, so
+    /// strata of `u` are strata of the light); point, spot and directional lights ignore it.
+    /// `p_choose` is the probability with which the caller chose this light among others
+    /// (1 where it did not choose): the sample's pdf includes it.
     #[inline]
-    pub fn sample(&self, p: Vec3) -> Option<LightSample> {
+    pub fn sample_li(&self, p: Vec3, u: (f32, f32), p_choose: f32) -> Option<LightSample> {
+        let delta = |wi: Vec3, dist: f32, d2: f32, li: Color, point: Vec3| LightSample {
+            wi,
+            dist,
+            dist2: d2,
+            li,
+            pdf: p_choose,
+            delta: true,
+            point,
+            cos_light: 1.0,
+        };
         match self {
             Light::Point {
                 position,
@@ -261,17 +291,17 @@ impl Light {
                 ..
             } => {
                 let (wi, dist, d2) = toward(*position, p);
-                Some(LightSample {
+                Some(delta(
                     wi,
                     dist,
-                    li: falloff.apply(*intensity, d2),
-                })
+                    d2,
+                    falloff.apply(*intensity, d2),
+                    *position,
+                ))
             }
-            Light::Directional { to_light, radiance } => Some(LightSample {
-                wi: *to_light,
-                dist: f32::INFINITY,
-                li: *radiance,
-            }),
+            Light::Directional { to_light, radiance } => {
+                Some(delta(*to_light, f32::INFINITY, f32::INFINITY, *radiance, p))
+            }
             Light::Spot {
                 position,
                 axis,
@@ -284,15 +314,63 @@ impl Light {
                     return None;
                 }
                 // (with the smooth edge between the outer and inner cone)
+                let li = falloff.apply(self.intensity_toward(-wi), d2);
+                Some(delta(wi, dist, d2, li, *position))
+            }
+            Light::Area {
+                emitter,
+                radiance,
+                two_sided,
+                ..
+            } => {
+                let (q, nq) = emitter.sample(u.0, u.1);
+                let (wi, dist, d2) = toward(q, p);
+                let cos_l = if *two_sided {
+                    nq.dot(wi).abs()
+                } else {
+                    -nq.dot(wi)
+                };
+                if !(cos_l > 0.0) {
+                    return None;
+                }
                 Some(LightSample {
                     wi,
                     dist,
-                    li: falloff.apply(self.intensity_toward(-wi), d2),
+                    dist2: d2,
+                    li: *radiance,
+                    // area to solid angle: a patch dA at distance d, tilted by theta_light,
+                    // subtends dw = cos(theta_light) dA / d^2, so pdf_w = d^2 / (cos A)
+                    pdf: p_choose * d2 / (cos_l * emitter.area()),
+                    delta: false,
+                    point: q,
+                    cos_light: cos_l,
                 })
             }
-            // sampled point by point by the integrator
-            Light::Area { .. } => None,
         }
+    }
+
+    /// The density (solid angle, times `p_choose`) with which [`Light::sample_li`] from `from`
+    /// draws the direction toward the point `q` of this light, whose surface there has the
+    /// normal `ng` (either way out): 0 from behind a one-sided light, and for lights that are
+    /// deltas in direction (no other strategy finds them).
+    pub fn pdf_li(&self, from: Vec3, q: Vec3, ng: Vec3, p_choose: f32) -> f32 {
+        let Light::Area {
+            emitter, two_sided, ..
+        } = self
+        else {
+            return 0.0;
+        };
+        let to = q - from;
+        let d2 = to.length_squared();
+        let c = ng.dot(to);
+        if !*two_sided && c >= 0.0 {
+            return 0.0;
+        }
+        let cos_l = c.abs() / d2.sqrt();
+        if !(cos_l > 0.0) {
+            return 0.0;
+        }
+        p_choose * d2 / (cos_l * emitter.area())
     }
 
     /// The object whose hit by a shadow feeler counts as reaching the light.
@@ -316,10 +394,18 @@ mod tests {
             falloff,
             body: None,
         };
-        let s = l(Falloff::InverseSquare).sample(Vec3::ZERO).unwrap();
+        let s = l(Falloff::InverseSquare)
+            .sample_li(Vec3::ZERO, (0.5, 0.5), 1.0)
+            .unwrap();
         assert!((s.li.x - 0.25).abs() < 1e-6 && (s.dist - 2.0).abs() < 1e-6);
         assert_eq!(s.wi, Vec3::Y);
-        assert_eq!(l(Falloff::None).sample(Vec3::ZERO).unwrap().li, Color::ONE);
+        assert_eq!(
+            l(Falloff::None)
+                .sample_li(Vec3::ZERO, (0.5, 0.5), 1.0)
+                .unwrap()
+                .li,
+            Color::ONE
+        );
     }
 
     #[test]
@@ -397,11 +483,10 @@ mod tests {
             cos_outer: 30f32.to_radians().cos(),
             cos_inner: 20f32.to_radians().cos(),
         };
-        assert_eq!(l.sample(Vec3::ZERO).unwrap().li, Color::ONE);
-        let edge = l
-            .sample(Vec3::new(25f32.to_radians().tan(), 0.0, 0.0))
-            .unwrap();
+        let at = |p: Vec3| l.sample_li(p, (0.5, 0.5), 1.0);
+        assert_eq!(at(Vec3::ZERO).unwrap().li, Color::ONE);
+        let edge = at(Vec3::new(25f32.to_radians().tan(), 0.0, 0.0)).unwrap();
         assert!(edge.li.x > 0.0 && edge.li.x < 1.0);
-        assert!(l.sample(Vec3::new(1.0, 0.0, 0.0)).is_none());
+        assert!(at(Vec3::new(1.0, 0.0, 0.0)).is_none());
     }
 }

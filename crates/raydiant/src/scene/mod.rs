@@ -545,7 +545,7 @@ impl LightPower {
         self.two_sided[k]
     }
 
-    /// Which area light (as a position for `pdf`) an object is.
+    /// Which area light (as a position for [`LightPower::pdf_li`]) an object is.
     pub fn index_of(&self, object: u32) -> Option<usize> {
         self.by_object
             .get(object as usize)
@@ -554,20 +554,38 @@ impl LightPower {
             .map(|k| k as usize)
     }
 
-    /// The pdf (solid angle, choice included) with which light sampling from `from` would have
-    /// chosen the point `hit` of area light `k`; and the light's index in `Scene::lights`.
-    pub fn pdf(&self, scene: &Scene, k: usize, from: Vec3, hit: &Hit) -> (f32, usize) {
-        let li = self.light[k];
-        let Light::Area { emitter, .. } = &scene.lights[li] else {
-            return (0.0, li);
-        };
-        let to = hit.p - from;
-        let d2 = to.length_squared();
-        let cos_l = hit.ng.dot(to).abs() / d2.sqrt();
-        if cos_l <= 0.0 {
-            return (0.0, li);
+    /// The pdf (solid angle, choice included) with which [`LightPower::sample_li`] from `from`
+    /// would have drawn the point `hit` of area light `k` (a position from
+    /// [`LightPower::index_of`]).
+    pub fn pdf_li(&self, scene: &Scene, k: usize, from: Vec3, hit: &Hit) -> f32 {
+        scene.lights[self.light[k]].pdf_li(from, hit.p, hit.ng, self.prob[k])
+    }
+
+    /// The pdf (solid angle, choice included) with which [`LightPower::sample_li`] draws the
+    /// sky's direction `d`.
+    pub fn pdf_env(&self, env: &crate::light::Environment, d: Vec3) -> f32 {
+        self.env_prob * env.pdf(d)
+    }
+
+    /// Next-event estimation's light at `p`: the sky or an area light, chosen in proportion to
+    /// power (`u_choose` is drawn only where there is a choice), and a direction toward it for
+    /// `u`, its pdf including the choice. Point, spot and directional lights are not chosen
+    /// here: no other strategy finds them, so every one is sampled at every point.
+    #[inline]
+    pub fn sample_li(
+        &self,
+        scene: &Scene,
+        p: Vec3,
+        u_choose: impl FnOnce() -> f32,
+        u: (f32, f32),
+    ) -> Option<crate::light::LightSample> {
+        match self.choose_any_with(u_choose)? {
+            LightChoice::Environment(p_env) => match &scene.background {
+                Background::Environment(env) => env.sample_li(u, p_env),
+                _ => None,
+            },
+            LightChoice::Area(li, p_choose) => scene.lights[li].sample_li(p, u, p_choose),
         }
-        (self.prob[k] * d2 / (cos_l * emitter.area()), li)
     }
 }
 
