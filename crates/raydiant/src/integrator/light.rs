@@ -8,9 +8,9 @@
 //! pdf_dir)`, the power it stands for. At a vertex `x` with the BSDF `f`, the camera seen from
 //! `x` ([`Camera::sample_importance`]) adds `beta f(x -> camera) |cos| W_e / pdf` to its pixel,
 //! when nothing is in between; then the path goes on in a direction drawn from the BSDF,
-//! `beta *= f |cos| / pdf`. Light paths carry importance's adjoint of radiance: a refraction
-//! does not compress them by `1 / eta^2` (radiance's solid-angle compression; the BSDF sample's
-//! weight has it, so it is taken back out), and a shading normal that differs from the surface's
+//! `beta *= f |cos| / pdf`. Light paths carry importance, so the BSDF is evaluated and sampled
+//! in [`TransportMode::Importance`]: a refraction does not compress them by `1 / eta^2`
+//! (radiance's solid-angle compression), and a shading normal that differs from the surface's
 //! scales each step by Veach's correction `|wo.n_s| |wi.n_g| / (|wo.n_g| |wi.n_s|)`.
 //!
 //! The film contract (see `docs/architecture.md`): light path `k` is sample `k mod spp` of the
@@ -24,7 +24,7 @@
 use super::Stats;
 use crate::camera::Camera;
 use crate::light::{EmissionSample, Light};
-use crate::material::Bsdf;
+use crate::material::{Bsdf, TransportMode};
 use crate::math::{offset_ray_origin, Color, Ray, Vec3};
 use crate::sampler::{dims, Cdf, SampleRef};
 use crate::scene::{Background, Scene};
@@ -351,33 +351,27 @@ impl LightTracer {
             let (sp, ng) = super::shading_point(m, &hit);
             let n = sp.n;
             let bsdf = Bsdf::new(scene.materials(), hit.material, &sp);
-            // wo points back along the light's way, to where it came from
+            // wo points back along the light's way, to where it came from; the path carries
+            // importance's adjoint of radiance (no 1 / eta^2, the shading-normal correction)
             let wo = -ray.d;
+            let mode = TransportMode::Importance { ng };
             let block = dims::LIGHT_PATH.at(depth, 0);
             if bsdf.has_smooth_part() {
                 if let Some(cs) = cam.sample_importance(w, h, hit.p, sample.get2(block)) {
-                    // (the BSDF evaluated from the light's side is the adjoint the light needs;
-                    // a transmission without radiance's 1 / eta^2)
-                    let mut f = bsdf.eval(wo, cs.wi);
-                    if cs.wi.dot(ng) * wo.dot(ng) < 0.0 {
-                        let eta = bsdf.refraction_eta();
-                        f *= eta * eta;
-                    }
-                    let corr = shading_correction(wo, cs.wi, n, ng);
+                    let f = bsdf.eval_mode(wo, cs.wi, mode);
                     if f != Color::ZERO
-                        && corr > 0.0
                         && self.visible(scene, hit.p, ng, cs.lens_point, time, stats)
                     {
-                        let c = beta * f * (cs.wi.dot(n).abs() * corr * cs.we / cs.pdf);
+                        let c = beta * f * (cs.wi.dot(n).abs() * cs.we / cs.pdf);
                         Self::splat(scene, setup, cs.raster, c, out, stats);
                     }
                 }
             }
             let u_lobe = sample.get1(block + 1);
-            let Some(bs) = bsdf.sample(wo, u_lobe, sample.get2(block + 2)) else {
+            let Some(bs) = bsdf.sample_mode(wo, u_lobe, sample.get2(block + 2), mode) else {
                 break;
             };
-            beta *= bs.weight * (bs.eta * bs.eta * shading_correction(wo, bs.wi, n, ng));
+            beta *= bs.weight;
             if beta.max_element() <= 0.0 || !beta.is_finite() {
                 break;
             }
@@ -415,14 +409,4 @@ impl LightTracer {
         let ray = Ray::new(o, d / dist).at_time(time);
         scene.shadow_transmittance(&ray, dist * (1.0 - 1e-4), None) != Color::ZERO
     }
-}
-
-/// Veach's correction for light paths where the shading normal `ns` is not the surface's `ng`:
-/// `|wo.ns| |wi.ng| / (|wo.ng| |wi.ns|)` (1 where they agree).
-fn shading_correction(wo: Vec3, wi: Vec3, ns: Vec3, ng: Vec3) -> f32 {
-    let den = wo.dot(ng).abs() * wi.dot(ns).abs();
-    if den == 0.0 {
-        return 0.0;
-    }
-    wo.dot(ns).abs() * wi.dot(ng).abs() / den
 }

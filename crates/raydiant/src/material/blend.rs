@@ -2,7 +2,7 @@
 //! by picking one with probability `1 - w` or `w`, and evaluated, for multiple importance
 //! sampling, as the same mixture of both pdfs.
 
-use super::{Bsdf, BsdfSample};
+use super::{Bsdf, BsdfSample, TransportMode};
 use crate::math::{Color, Vec3};
 
 /// `(1 - w) f_a + w f_b`: sampled by choosing one of the two with those probabilities.
@@ -18,6 +18,11 @@ pub struct BlendBsdf {
 }
 
 impl BlendBsdf {
+    /// The shading normal it was made around.
+    pub(super) fn normal(&self) -> Vec3 {
+        self.n
+    }
+
     /// The blend of `a` and `b` with weight `w` (clamped to `[0, 1]`) around normal `n`.
     pub fn new(a: Bsdf, b: Bsdf, w: f32, n: Vec3) -> BlendBsdf {
         BlendBsdf {
@@ -32,9 +37,9 @@ impl BlendBsdf {
         }
     }
 
-    /// `f(wo, wi)`: the blend of the two BSDFs.
-    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Color {
-        self.a.eval(wo, wi) * (1.0 - self.w) + self.b.eval(wo, wi) * self.w
+    /// `f(wo, wi)` for a path carrying `mode`: the blend of the two BSDFs.
+    pub fn eval(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Color {
+        self.a.eval_mode(wo, wi, mode) * (1.0 - self.w) + self.b.eval_mode(wo, wi, mode) * self.w
     }
 
     /// The solid-angle pdf of sampling `wi`: the blend of the two pdfs.
@@ -43,7 +48,13 @@ impl BlendBsdf {
     }
 
     /// `u_lobe` below `w` picks `b`, and is stretched back to `[0, 1)` for that BSDF's own choice.
-    pub fn sample(&self, wo: Vec3, u_lobe: f32, u: (f32, f32)) -> Option<BsdfSample> {
+    pub fn sample(
+        &self,
+        wo: Vec3,
+        u_lobe: f32,
+        u: (f32, f32),
+        mode: TransportMode,
+    ) -> Option<BsdfSample> {
         let w = self.w;
         let (pick_b, u_lobe) = if u_lobe < w {
             (true, u_lobe / w)
@@ -56,7 +67,7 @@ impl BlendBsdf {
         } else {
             (&self.a, 1.0 - w)
         };
-        let s = chosen.sample(wo, u_lobe, u)?;
+        let s = chosen.sample_mode(wo, u_lobe, u, mode)?;
         if s.delta {
             // a delta lobe only the chosen BSDF has: f w_c / (pdf w_c) is its own weight
             return Some(BsdfSample {
@@ -72,7 +83,7 @@ impl BlendBsdf {
         let cos = self.n.dot(s.wi).abs();
         Some(BsdfSample {
             wi: s.wi,
-            weight: self.eval(wo, s.wi) * (cos / pdf),
+            weight: self.eval(wo, s.wi, mode) * (cos / pdf),
             pdf,
             delta: false,
             eta: s.eta,

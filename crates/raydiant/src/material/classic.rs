@@ -24,6 +24,11 @@ pub struct ClassicBsdf {
 }
 
 impl ClassicBsdf {
+    /// The shading normal it was made around.
+    pub(super) fn normal(&self) -> Vec3 {
+        self.n
+    }
+
     /// `n` is the shading normal on the side the ray arrives from; `eta` the ratio of indices
     /// (outside over inside, as `refract` takes it) for that side.
     pub fn new(m: &Material, color: Color, n: Vec3, eta: f32) -> ClassicBsdf {

@@ -28,6 +28,11 @@ pub struct CoatedConductorBsdf {
 }
 
 impl CoatedConductorBsdf {
+    /// The shading normal it was made around.
+    pub(super) fn normal(&self) -> Vec3 {
+        self.frame.n
+    }
+
     /// A coat of index `eta` and GGX `alpha` over `base`, around the shading normal `n`.
     pub fn new(eta: f32, alpha: f32, base: ConductorBsdf, n: Vec3) -> CoatedConductorBsdf {
         CoatedConductorBsdf {

@@ -68,6 +68,11 @@ pub struct ConductorBsdf {
 }
 
 impl ConductorBsdf {
+    /// The shading normal it was made around.
+    pub(super) fn normal(&self) -> Vec3 {
+        self.frame.n
+    }
+
     /// A conductor of `metal`, GGX roughness `alpha`, tinted by `tint`, around normal `n`.
     pub fn new(metal: Metal, alpha: f32, tint: Color, n: Vec3) -> ConductorBsdf {
         ConductorBsdf {

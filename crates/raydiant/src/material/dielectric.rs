@@ -38,6 +38,11 @@ pub fn refract_local(o: Vec3, h: Vec3, eta: f32) -> Option<Vec3> {
 }
 
 impl DielectricBsdf {
+    /// The shading normal it was made around.
+    pub(super) fn normal(&self) -> Vec3 {
+        self.frame.n
+    }
+
     /// `n` is the shading normal on `wo`'s side, `eta = n_t / n_i` for that side.
     pub fn new(eta: f32, alpha: f32, tint: Color, n: Vec3) -> DielectricBsdf {
         DielectricBsdf {

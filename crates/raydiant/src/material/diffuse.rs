@@ -24,6 +24,11 @@ pub struct DiffuseBsdf {
 }
 
 impl DiffuseBsdf {
+    /// The shading normal it was made around.
+    pub(super) fn normal(&self) -> Vec3 {
+        self.frame.n
+    }
+
     /// A Lambertian surface of `albedo` around normal `n`.
     pub fn new(albedo: Color, n: Vec3) -> DiffuseBsdf {
         DiffuseBsdf {

@@ -265,6 +265,34 @@ pub fn roughness_to_exponent(r: f32) -> f32 {
     (2.0 / (r * r) - 2.0).max(0.0)
 }
 
+/// What a path carries through a BSDF (Veach 1997, chapter 5): radiance, on paths from the
+/// camera, or importance, on paths from the lights. A BSDF is not symmetric for both: a
+/// refraction compresses radiance into a smaller solid angle (`1 / eta^2`, which importance does
+/// not have), and a shading normal that differs from the surface's breaks reciprocity, which
+/// light paths correct for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TransportMode {
+    /// Camera paths: the BSDF as it is.
+    Radiance,
+    /// Light paths: the adjoint BSDF, at a surface of geometric normal `ng` (either side).
+    Importance {
+        /// The surface's geometric normal.
+        ng: Vec3,
+    },
+}
+
+/// Veach's correction for light paths where the shading normal `ns` is not the surface's `ng`:
+/// `|wo.ns| |wi.ng| / (|wo.ng| |wi.ns|)` (1 where they agree). An adjoint BSDF's
+/// `f* |wi.ns|` must be `f |wo.ns|` as seen by the camera path that would have gone the other
+/// way; the true projected area is `|wi.ng|`, which this factor puts back.
+pub fn shading_correction(wo: Vec3, wi: Vec3, ns: Vec3, ng: Vec3) -> f32 {
+    let den = wo.dot(ng).abs() * wi.dot(ns).abs();
+    if den == 0.0 {
+        return 0.0;
+    }
+    wo.dot(ns).abs() * wi.dot(ng).abs() / den
+}
+
 /// A direction drawn from a BSDF: the direction, `f cos / pdf` (the throughput weight), the pdf
 /// (solid angle), and whether it came from a delta lobe (a perfect mirror or refraction).
 #[derive(Clone, Copy, Debug)]
@@ -460,16 +488,6 @@ impl Bsdf {
         }
     }
 
-    /// The index ratio a transmission through this BSDF crosses (`n_t / n_i` for the side the
-    /// BSDF was made for), 1 where nothing refracts: what a light path takes back out of
-    /// radiance's `1 / eta^2`.
-    pub fn refraction_eta(&self) -> f32 {
-        match self {
-            Bsdf::Dielectric(b) => b.eta,
-            _ => 1.0,
-        }
-    }
-
     /// False when `sample` ignores its `u_lobe` (a single lobe).
     pub fn has_lobes(&self) -> bool {
         !matches!(self, Bsdf::Diffuse(_) | Bsdf::Conductor(_))
@@ -486,7 +504,7 @@ impl Bsdf {
             Bsdf::ThinDielectric(_) => Color::ZERO,
             Bsdf::DiffuseTransmission(b) => b.eval(wo, wi),
             Bsdf::CoatedConductor(b) => b.eval(wo, wi),
-            Bsdf::Blend(b) => b.eval(wo, wi),
+            Bsdf::Blend(b) => b.eval(wo, wi, TransportMode::Radiance),
         }
     }
 
@@ -516,8 +534,68 @@ impl Bsdf {
             Bsdf::ThinDielectric(b) => b.sample(wo, u_lobe),
             Bsdf::DiffuseTransmission(b) => b.sample(wo, u_lobe, u),
             Bsdf::CoatedConductor(b) => b.sample(wo, u_lobe, u),
-            Bsdf::Blend(b) => b.sample(wo, u_lobe, u),
+            Bsdf::Blend(b) => b.sample(wo, u_lobe, u, TransportMode::Radiance),
         }
+    }
+
+    /// The shading normal the BSDF was made around (its `cos theta` is taken against it).
+    pub fn normal(&self) -> Vec3 {
+        match self {
+            Bsdf::Classic(b) => b.normal(),
+            Bsdf::Diffuse(b) => b.normal(),
+            Bsdf::Conductor(b) => b.normal(),
+            Bsdf::Dielectric(b) => b.normal(),
+            Bsdf::Plastic(b) => b.normal(),
+            Bsdf::ThinDielectric(b) => b.normal(),
+            Bsdf::DiffuseTransmission(b) => b.normal(),
+            Bsdf::CoatedConductor(b) => b.normal(),
+            Bsdf::Blend(b) => b.normal(),
+        }
+    }
+
+    /// `f(wo, wi)` for a path carrying `mode` ([`TransportMode`]): [`Bsdf::eval`] for
+    /// radiance; for importance, its adjoint `f*(wo, wi) = f(wi, wo)`, which for a refraction
+    /// lacks radiance's `1 / eta^2` and, where the shading normal is not the surface's, carries
+    /// Veach's correction ([`shading_correction`]).
+    pub fn eval_mode(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Color {
+        let TransportMode::Importance { ng } = mode else {
+            return self.eval(wo, wi);
+        };
+        match self {
+            Bsdf::Blend(b) => b.eval(wo, wi, mode),
+            _ => {
+                let f = self.eval(wo, wi);
+                let n = self.normal();
+                // a pair on the two sides of the shading normal is a refraction: only glass
+                // bends it, and its BTDF has the 1 / eta^2 that importance does not
+                let eta2 = match self {
+                    Bsdf::Dielectric(b) if wo.dot(n) * wi.dot(n) < 0.0 => b.eta * b.eta,
+                    _ => 1.0,
+                };
+                f * (eta2 * shading_correction(wo, wi, n, ng))
+            }
+        }
+    }
+
+    /// [`Bsdf::sample`] for a path carrying `mode`: the same direction and pdf; for importance,
+    /// the weight of the adjoint ([`Bsdf::eval_mode`]).
+    pub fn sample_mode(
+        &self,
+        wo: Vec3,
+        u_lobe: f32,
+        u: (f32, f32),
+        mode: TransportMode,
+    ) -> Option<BsdfSample> {
+        let TransportMode::Importance { ng } = mode else {
+            return self.sample(wo, u_lobe, u);
+        };
+        if let Bsdf::Blend(b) = self {
+            return b.sample(wo, u_lobe, u, mode);
+        }
+        let mut s = self.sample(wo, u_lobe, u)?;
+        // (the sample's eta is what its weight was divided by twice: 1 for a reflection)
+        s.weight *= s.eta * s.eta * shading_correction(wo, s.wi, self.normal(), ng);
+        Some(s)
     }
 }
 
@@ -580,5 +658,128 @@ mod tests {
         };
         assert!(!at(0.5).has_smooth_part());
         assert!(at(1.5).has_smooth_part());
+    }
+
+    /// A direction on the sphere for `(u, v)` in `[0, 1)^2` (a few fixed ones for the tests).
+    fn sphere_dir(u: f32, v: f32) -> Vec3 {
+        let z = 1.0 - 2.0 * u;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        let phi = 2.0 * std::f32::consts::PI * v;
+        Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    }
+
+    fn close(a: Color, b: Color, tol: f32) -> bool {
+        (a - b).abs().max_element() <= tol * a.abs().max_element().max(b.abs().max_element())
+    }
+
+    #[test]
+    fn importance_through_glass_is_radiance_the_other_way() {
+        // the adjoint of glass seen from outside, f*(o, i), is the radiance BSDF the other way,
+        // f(i, o), as the glass seen from inside gives it: for a refraction, f(o, i) eta^2 (the
+        // 1 / eta^2 that radiance has and importance does not); a reflection is symmetric
+        let mode = TransportMode::Importance { ng: Vec3::Z };
+        let glass =
+            |eta: f32, n: Vec3| Bsdf::Dielectric(DielectricBsdf::new(eta, 0.09, Color::ONE, n));
+        let (outside, inside) = (glass(1.5, Vec3::Z), glass(1.0 / 1.5, -Vec3::Z));
+        let mut checked = 0;
+        for k in 0..64 {
+            let o = sphere_dir(0.5 * (k % 8) as f32 / 8.0 + 0.01, (k / 8) as f32 / 8.0);
+            for j in 0..32 {
+                let i = sphere_dir((j % 8) as f32 / 8.0 + 0.03, (j / 8) as f32 / 4.0 + 0.1);
+                let (a, b) = if i.z > 0.0 {
+                    (outside.eval_mode(o, i, mode), outside.eval(i, o))
+                } else {
+                    (outside.eval_mode(o, i, mode), inside.eval(i, o))
+                };
+                if a.max_element() > 1e-3 {
+                    checked += 1;
+                }
+                assert!(close(a, b, 1e-3), "{o:?} {i:?}: {a:?} vs {b:?}");
+            }
+        }
+        assert!(checked > 200, "{checked}");
+        // radiance is the BSDF itself
+        let (o, i) = (
+            Vec3::new(0.3, 0.1, 0.9).normalize(),
+            Vec3::new(-0.2, 0.0, -1.0).normalize(),
+        );
+        assert_eq!(
+            outside.eval_mode(o, i, TransportMode::Radiance),
+            outside.eval(o, i)
+        );
+        assert!(outside.eval(o, i).x > 0.0);
+    }
+
+    #[test]
+    fn a_bent_shading_normal_gives_camera_and_light_paths_the_same_measurement() {
+        // per unit of the surface's own projected area, what a camera path gathers at a vertex,
+        // f(a, b) |b.ns| / |b.ng|, is what the light path going the other way carries,
+        // f*(b, a) |a.ns| / |a.ng| (Veach's correction makes the two agree)
+        let ng = Vec3::Z;
+        let ns = Vec3::new(0.4, 0.0, 1.0).normalize();
+        let mode = TransportMode::Importance { ng };
+        for bsdf in [
+            Bsdf::Diffuse(DiffuseBsdf::new(Color::splat(0.7), ns)),
+            Bsdf::Blend(Box::new(BlendBsdf::new(
+                Bsdf::Diffuse(DiffuseBsdf::new(Color::splat(0.7), ns)),
+                Bsdf::Dielectric(DielectricBsdf::new(1.5, 0.2, Color::ONE, ns)),
+                0.4,
+                ns,
+            ))),
+        ] {
+            for k in 0..16 {
+                for j in 0..16 {
+                    let a = sphere_dir(0.45 * k as f32 / 16.0 + 0.02, j as f32 / 16.0);
+                    let b = sphere_dir(0.45 * j as f32 / 16.0 + 0.04, k as f32 / 16.0 + 0.3);
+                    let camera = bsdf.eval(a, b) * (b.dot(ns).abs() / b.dot(ng).abs());
+                    let light = bsdf.eval_mode(b, a, mode) * (a.dot(ns).abs() / a.dot(ng).abs());
+                    assert!(
+                        close(camera, light, 1e-3),
+                        "{a:?} {b:?}: {camera:?} vs {light:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn sampling_for_importance_weighs_by_the_adjoint() {
+        // every smooth sample's weight is f* |cos| / pdf, for glass, a blend holding glass, and
+        // a diffuse transmitter, with a bent shading normal
+        let ng = Vec3::Z;
+        let ns = Vec3::new(0.2, -0.1, 1.0).normalize();
+        let mode = TransportMode::Importance { ng };
+        let bsdfs = [
+            Bsdf::Dielectric(DielectricBsdf::new(1.5, 0.2, Color::ONE, ns)),
+            Bsdf::Blend(Box::new(BlendBsdf::new(
+                Bsdf::DiffuseTransmission(DiffuseTransmissionBsdf::new(
+                    Color::splat(0.3),
+                    Color::splat(0.5),
+                    ns,
+                )),
+                Bsdf::Dielectric(DielectricBsdf::new(1.33, 0.3, Color::ONE, ns)),
+                0.5,
+                ns,
+            ))),
+        ];
+        let wo = Vec3::new(0.3, 0.2, 0.9).normalize();
+        for bsdf in &bsdfs {
+            let mut refracted = 0;
+            for k in 0..256 {
+                let u = ((k % 16) as f32 / 16.0 + 0.01, (k / 16) as f32 / 16.0 + 0.02);
+                let Some(s) = bsdf.sample_mode(wo, (k as f32 * 0.618).fract(), u, mode) else {
+                    continue;
+                };
+                assert!(!s.delta);
+                refracted += (s.wi.dot(ns) < 0.0) as u32;
+                let want = bsdf.eval_mode(wo, s.wi, mode) * (s.wi.dot(ns).abs() / s.pdf);
+                assert!(
+                    close(s.weight, want, 2e-3),
+                    "{k}: {:?} vs {want:?}",
+                    s.weight
+                );
+            }
+            assert!(refracted > 50, "{refracted}");
+        }
     }
 }

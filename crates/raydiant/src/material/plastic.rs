@@ -43,6 +43,11 @@ pub struct PlasticBsdf {
 }
 
 impl PlasticBsdf {
+    /// The shading normal it was made around.
+    pub(super) fn normal(&self) -> Vec3 {
+        self.frame.n
+    }
+
     /// A plastic of base `albedo`, coating index `eta` and GGX `alpha`, around normal `n`.
     pub fn new(albedo: Color, eta: f32, alpha: f32, fdr_inside: f32, n: Vec3) -> PlasticBsdf {
         PlasticBsdf {

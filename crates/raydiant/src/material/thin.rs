@@ -19,6 +19,11 @@ pub struct ThinDielectricBsdf {
 }
 
 impl ThinDielectricBsdf {
+    /// The shading normal it was made around.
+    pub(super) fn normal(&self) -> Vec3 {
+        self.frame.n
+    }
+
     /// A sheet of index `eta` around the shading normal `n` (on `wo`'s side).
     pub fn new(eta: f32, tint: Color, n: Vec3) -> ThinDielectricBsdf {
         ThinDielectricBsdf {

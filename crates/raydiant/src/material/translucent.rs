@@ -21,6 +21,11 @@ pub struct DiffuseTransmissionBsdf {
 }
 
 impl DiffuseTransmissionBsdf {
+    /// The shading normal it was made around.
+    pub(super) fn normal(&self) -> Vec3 {
+        self.frame.n
+    }
+
     /// `R` and `T` around the shading normal `n` (on `wo`'s side); where `R + T` exceeds 1 in a
     /// channel, both are scaled down so that the surface makes no light.
     pub fn new(reflectance: Color, transmittance: Color, n: Vec3) -> DiffuseTransmissionBsdf {
