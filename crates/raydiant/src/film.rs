@@ -3,8 +3,90 @@
 //! `f / pdf` (1 for a positive filter; the sign for Mitchell's negative lobes). A pixel is the
 //! weighted mean of its samples. Samples stray up to the filter's radius beyond the pixel, across
 //! tile borders too, and every pixel stays a pure function of its own samples.
+//!
+//! Light that arrives anywhere on the image (a light path joined to the camera) goes to a
+//! [`SplatFilm`], which sums in fixed point so that the order of the additions cannot change a
+//! bit.
 
 use crate::sampler::Cdf;
+
+/// A [`SplatFilm`]'s unit: a splat is kept as the nearest integer multiple of `2^-32`.
+pub const SPLAT_SCALE: f64 = 4_294_967_296.0;
+
+/// Light splatted onto an image from anywhere (light paths), each pixel's sum kept in fixed
+/// point (`i64` multiples of `1 / SPLAT_SCALE`, saturating). Integer addition is associative,
+/// so the sums do not depend on the order of the splats: not on the threads' timing, nor on the
+/// batches the paths were traced in, nor on how the work was split into parts, which merge
+/// exactly ([`SplatFilm::merge`]) wherever they were rendered. (Floating-point sums would
+/// differ in the last bits with the order; the resolution here, `2.3e-10`, is far below any
+/// light a pixel can show, and the range, `2^31`, above any it can hold.)
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SplatFilm {
+    width: u32,
+    height: u32,
+    sums: Vec<[i64; 3]>,
+}
+
+impl SplatFilm {
+    /// An empty film of `width x height` pixels; an error where the memory cannot be had.
+    pub fn new(width: u32, height: u32) -> Result<SplatFilm, crate::Error> {
+        let n = width as usize * height as usize;
+        let mut sums = Vec::new();
+        sums.try_reserve_exact(n).map_err(|_| {
+            crate::Error::Options(format!(
+                "resolution {width}x{height}: not enough memory for the image"
+            ))
+        })?;
+        sums.resize(n, [0; 3]);
+        Ok(SplatFilm {
+            width,
+            height,
+            sums,
+        })
+    }
+
+    /// The film's size in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Adds `c` to pixel `index` (row-major). A value beyond the fixed-point range saturates.
+    #[inline]
+    pub fn add(&mut self, index: usize, c: [f32; 3]) {
+        let p = &mut self.sums[index];
+        for k in 0..3 {
+            // (`as` saturates, and takes NaN to 0)
+            let v = (c[k] as f64 * SPLAT_SCALE).round() as i64;
+            p[k] = p[k].saturating_add(v);
+        }
+    }
+
+    /// Adds another part's splats (the same size): the result is the same bits as if one film
+    /// had received both parts' splats, in any order.
+    pub fn merge(&mut self, other: &SplatFilm) -> Result<(), crate::Error> {
+        if other.size() != self.size() {
+            return Err(crate::Error::Options(format!(
+                "cannot merge a {}x{} film into a {}x{} one",
+                other.width, other.height, self.width, self.height
+            )));
+        }
+        for (a, b) in self.sums.iter_mut().zip(&other.sums) {
+            for k in 0..3 {
+                a[k] = a[k].saturating_add(b[k]);
+            }
+        }
+        Ok(())
+    }
+
+    /// The image: each pixel's sum over `spp`, negative sums (a filter's negative lobes) as 0.
+    pub fn image(&self, spp: u32) -> Vec<[f32; 3]> {
+        let inv = 1.0 / (SPLAT_SCALE * spp.max(1) as f64);
+        self.sums
+            .iter()
+            .map(|p| p.map(|v| (v.max(0) as f64 * inv) as f32))
+            .collect()
+    }
+}
 
 /// The filter kinds, each separable `f(x, y) = f(x) f(y)`, `x, y` in pixels from the centre.
 #[derive(Clone, Debug, PartialEq)]
@@ -221,5 +303,35 @@ mod tests {
         assert!(f.eval(1.5) < 0.0);
         assert!(f.eval(0.0) > f.eval(0.5));
         assert_eq!(f.eval(2.1), 0.0);
+    }
+}
+
+#[cfg(test)]
+mod splat_tests {
+    use super::SplatFilm;
+
+    #[test]
+    fn splats_sum_to_the_same_bits_in_any_order() {
+        // values whose floating-point sum depends on the order (1e8 + 1 - 1e8)
+        let vals = [1e8f32, 1.0, -1e8, 0.3, 7e-6, 2.5e3];
+        let mut a = SplatFilm::new(2, 1).unwrap();
+        let mut b = SplatFilm::new(2, 1).unwrap();
+        for v in vals {
+            a.add(1, [v, 0.5 * v, 0.0]);
+        }
+        for v in vals.iter().rev() {
+            b.add(1, [*v, 0.5 * v, 0.0]);
+        }
+        assert_eq!(a, b);
+        let img = a.image(2);
+        assert_eq!(img[0], [0.0; 3]);
+        let want = (2.5e3 + 0.3 + 1.0 + 7e-6) / 2.0;
+        assert!((img[1][0] - want).abs() < 1e-6 * want, "{:?}", img[1]);
+        // NaN adds nothing; a huge value saturates instead of wrapping
+        a.add(0, [f32::NAN, 3e38, 1.0]);
+        a.add(0, [0.0, 3e38, 0.0]);
+        let img = a.image(1);
+        assert_eq!(img[0][0], 0.0);
+        assert!(img[0][1] > 2e9 && img[0][1].is_finite());
     }
 }

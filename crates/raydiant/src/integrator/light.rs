@@ -15,14 +15,15 @@
 //!
 //! The film contract (see `docs/architecture.md`): light path `k` is sample `k mod spp` of the
 //! pixel `k div spp` (its numbers come from that pixel's sample pattern); paths are traced in
-//! batches of whole image rows, each batch's splats kept in the order they were made, and the
-//! batches applied to the image in row order. So the image is the same bytes on any number of
-//! threads. A pixel is its splats' filter-weighted sum over `spp` (the filter normalised to
+//! batches of whole image rows, and their splats summed on a [`SplatFilm`] in fixed point, so
+//! that neither the threads nor the batches nor a split of the rows and samples into parts
+//! ([`LightTracer::render_part`]) changes a bit. A pixel is its splats' filter-weighted sum over `spp` (the filter normalised to
 //! integrate to one): each of the `w h spp` paths estimates the light over the whole image, so
 //! a pixel gathers `spp` paths' worth.
 
 use super::Stats;
 use crate::camera::Camera;
+use crate::film::SplatFilm;
 use crate::light::{EmissionSample, Light};
 use crate::material::{Bsdf, TransportMode};
 use crate::math::{offset_ray_origin, Color, Ray, Vec3};
@@ -145,7 +146,35 @@ impl LightTracer {
         progress: Option<crate::render::Progress>,
     ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
         let s = scene.settings();
+        let (film, stats) = self.render_part(scene, 0..s.height, 0..s.spp, threads, progress)?;
+        Ok((film.image(s.spp), stats))
+    }
+
+    /// One part of the render: the light paths of the pixels in `rows` (light path `k` belongs
+    /// to pixel `k div spp`) and, of each, the sample indices `samples`; their splats, which
+    /// land anywhere on the image, on a film of the whole image. Parts that cover every row and
+    /// sample once, merged ([`SplatFilm::merge`]) in any order, are the same bits as
+    /// [`LightTracer::render`]'s film: the unit a farm or a pass splits the work into.
+    pub fn render_part(
+        &self,
+        scene: &Scene,
+        rows: std::ops::Range<u32>,
+        samples: std::ops::Range<u32>,
+        threads: Option<usize>,
+        progress: Option<crate::render::Progress>,
+    ) -> Result<(SplatFilm, Stats), crate::Error> {
+        let s = scene.settings();
         let (w, h) = (s.width, s.height);
+        if rows.start > rows.end
+            || rows.end > h
+            || samples.start > samples.end
+            || samples.end > s.spp
+        {
+            return Err(crate::Error::Options(format!(
+                "a part of rows {rows:?} and samples {samples:?} lies outside the image's {h} rows and {} samples",
+                s.spp
+            )));
+        }
         // what light paths cannot render yet is an error, not a picture missing it
         let cam = scene.camera();
         if cam.motion_end.is_some() && cam.shutter[1] > cam.shutter[0] {
@@ -175,21 +204,21 @@ impl LightTracer {
             )));
         }
         let setup = Setup::new(scene);
-        let mut image = vec![[0.0f32; 3]; w as usize * h as usize];
+        let mut film = SplatFilm::new(w, h)?;
         let mut stats = Stats::default();
-        let rounds = h.div_ceil(ROWS_PER_ROUND);
-        let run = |image: &mut Vec<[f32; 3]>, stats: &mut Stats| {
+        let rounds = (rows.end - rows.start).div_ceil(ROWS_PER_ROUND);
+        let run = |film: &mut SplatFilm, stats: &mut Stats| {
             for round in 0..rounds {
-                let rows: Vec<u32> =
-                    (round * ROWS_PER_ROUND..((round + 1) * ROWS_PER_ROUND).min(h)).collect();
-                let batches: Vec<(Vec<Splat>, Stats)> = rows
+                let first = rows.start + round * ROWS_PER_ROUND;
+                let batch: Vec<u32> = (first..(first + ROWS_PER_ROUND).min(rows.end)).collect();
+                let batches: Vec<(Vec<Splat>, Stats)> = batch
                     .par_iter()
                     .map(|&y| {
                         let mut splats = Vec::new();
                         let mut st = Stats::default();
                         for x in 0..w {
                             let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
-                            for i in 0..s.spp {
+                            for i in samples.clone() {
                                 sample.set_index(i);
                                 self.path(scene, &setup, &sample, &mut splats, &mut st);
                             }
@@ -197,14 +226,11 @@ impl LightTracer {
                         (splats, st)
                     })
                     .collect();
-                // applied in row order, each row's splats in the order they were made
+                // (fixed-point sums: the order they are added in changes no bit)
                 for (splats, st) in batches {
                     stats.add(&st);
                     for (k, c) in splats {
-                        let p = &mut image[k as usize];
-                        for j in 0..3 {
-                            p[j] += c[j];
-                        }
+                        film.add(k as usize, c);
                     }
                 }
                 if let Some(p) = progress {
@@ -213,25 +239,14 @@ impl LightTracer {
             }
         };
         match threads {
-            None => run(&mut image, &mut stats),
+            None => run(&mut film, &mut stats),
             Some(n) => rayon::ThreadPoolBuilder::new()
                 .num_threads(n.max(1))
                 .build()
                 .map_err(|e| crate::Error::Internal(format!("cannot start {n} threads: {e}")))?
-                .install(|| run(&mut image, &mut stats)),
+                .install(|| run(&mut film, &mut stats)),
         }
-        let inv = 1.0 / s.spp as f32;
-        for p in &mut image {
-            *p = p.map(|v| {
-                let v = v * inv;
-                if v > 0.0 && v.is_finite() {
-                    v
-                } else {
-                    0.0
-                }
-            });
-        }
-        Ok((image, stats))
+        Ok((film, stats))
     }
 
     /// Adds `c`, arriving at raster position `raster`, to the pixels the filter reaches.
