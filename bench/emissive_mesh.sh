@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The Stanford bunny as an area light against a quad light of the same area, radiance and so
-# power, over the same floor and the same diffuse box, path traced: the seconds of each render,
-# alternated over ROUNDS rounds (default 5), and the bunny's time over the quad's per round.
+# power, over the same floor and the same diffuse box, path traced: the seconds of each render
+# (as raydiant reports them: the render, not the loading of the scene and the building of the
+# bunny's BVH), alternated over ROUNDS rounds (default 5), and the bunny's time over the quad's
+# per round.
 # An emissive mesh's light sampling should cost about what a quad's does (issue 13's target:
 # within 1.5x). BASELINE=path/to/another/raydiant times that binary too, in the same rounds.
 # About a minute on 2 cores.
@@ -13,7 +15,7 @@ cargo build --release -q --manifest-path "$root/Cargo.toml"
 common='
 [render]
 resolution = [256, 256]
-spp = 16
+spp = 64
 integrator = "path"
 max_depth = 4
 
@@ -49,11 +51,7 @@ printf '%s%s[[mesh]]\nfile = "%s"\nmaterial = "glow"\nname = "lamp"\ntransform =
 printf '%s%s[[quad]]\ncorner = [-0.1195, 0.5, -0.1195]\nedge_u = [0.239, 0, 0]\nedge_v = [0, 0, 0.239]\nmaterial = "glow"\nname = "lamp"\n\n[[area_light]]\nobject = "lamp"\n' \
   "$camera" "$common" > "$out/quad.toml"
 time_of() {
-  local t0 t1
-  t0=$(date +%s.%N)
-  "$1" render "$out/$2.toml" --quiet -o "$out/$2.exr"
-  t1=$(date +%s.%N)
-  echo "$t1 - $t0" | bc
+  "$1" render "$out/$2.toml" -o "$out/$2.exr" 2>&1 | sed -n 's/.* spp, \([0-9.]*\) s,.*/\1/p'
 }
 for r in $(seq "${ROUNDS:-5}"); do
   for bin in "$root/target/release/raydiant" ${BASELINE:+"$BASELINE"}; do

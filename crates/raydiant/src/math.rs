@@ -46,6 +46,23 @@ pub const OFFSET_SCALE: f32 = 1.0 / 8192.0;
 /// the hit point may hit the surface it starts on, because the point computed in floating point lies a
 /// little above or below it. The cure is to move the start point a little, along the normal, to the
 /// side the new ray goes. How far: floating-point error grows with the magnitude of the coordinates,
+/// Asks the processor to bring `r`'s cache line in, without waiting for it: for memory read at
+/// random a little later (an emissive mesh's triangle), so that the miss overlaps other work.
+/// A hint only: no effect on any value, and none at all off x86-64.
+#[inline(always)]
+pub fn prefetch<T>(r: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch reads nothing into the program and cannot fault; the pointer comes
+    // from a reference, so it is valid anyway.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+            (r as *const T).cast::<i8>(),
+        );
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = r;
+}
+
 /// so the offset is scaled by the largest coordinate of the point (as pbrt does), not one fixed epsilon.
 #[inline]
 pub fn offset_ray_origin(p: Vec3, n: Vec3, dir: Vec3) -> Vec3 {

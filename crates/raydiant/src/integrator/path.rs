@@ -32,6 +32,9 @@ pub fn power_heuristic(pa: f32, pb: f32) -> f32 {
     1.0 / (1.0 + r * r)
 }
 
+/// The vertices whose light points are asked for from memory before the path starts.
+const EARLY_VERTICES: usize = 4;
+
 /// Sample dimensions of a path vertex at `depth`: light choice, light point, BSDF lobe and
 /// direction, Russian roulette.
 fn dim(depth: u32, k: u32) -> u32 {
@@ -56,13 +59,28 @@ impl Integrator for PathTracer {
         // strategies still sum to one there. (Without it the cut loses the BSDF's share of the
         // direct light at every last vertex: a diffuse quad under a uniform sky came out at
         // 0.089 of 0.5 with `max_depth = 1`.)
+        // the points that next-event estimation will draw on the lights do not depend on the
+        // hits: for an emissive mesh (a random triangle each, a cache miss) the first vertices'
+        // are asked for now, and arrive while the rays are traced
+        let mut early = [None; EARLY_VERTICES];
+        if lights.has_triangles() {
+            for (depth, u) in early.iter_mut().enumerate().take(self.max_depth as usize) {
+                let d = depth as u32;
+                let u_light = sample.get2(dim(d, 1));
+                lights.prefetch(scene, || sample.get1(dim(d, 0)), u_light);
+                *u = Some(u_light);
+            }
+        }
         for depth in 0..=self.max_depth {
             // this vertex's numbers for the light point and the BSDF direction, drawn before the
             // ray is traced: they do not depend on the hit, and the processor computes them
             // while it waits on the traversal (dimensions are numbered, so the order of the
             // calls changes no value)
-            let u_light = sample.get2(dim(depth, 1));
             let u_bsdf = sample.get2(dim(depth, 3));
+            let u_light = match early.get(depth as usize) {
+                Some(Some(u)) => *u,
+                _ => sample.get2(dim(depth, 1)),
+            };
             let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
                 // the sky: weighted against the chance that light sampling found the same direction
                 let w = match (&scene.background, last_pdf) {
@@ -91,6 +109,9 @@ impl Integrator for PathTracer {
             if depth == self.max_depth {
                 break; // the ray past the last vertex: its light only
             }
+            // the light for next-event estimation, drawn first (it does not depend on the
+            // BSDF, and the work on the BSDF below overlaps its reads)
+            let drawn = lights.draw(scene, || sample.get1(dim(depth, 0)), u_light);
             let (sp, ng) = super::shading_point(m, &hit);
             let n = sp.n;
             let bsdf = Bsdf::new(&scene.materials, hit.material, &sp);
@@ -109,8 +130,7 @@ impl Integrator for PathTracer {
 
             // next-event estimation: one light, chosen in proportion to its power
             if bsdf.has_smooth_part() {
-                let ls = lights.sample_li(scene, hit.p, || sample.get1(dim(depth, 0)), u_light);
-                if let Some(ls) = ls {
+                if let Some(ls) = drawn.and_then(|d| d.toward(scene, hit.p)) {
                     let cos_s = n.dot(ls.wi).abs();
                     let f = if cos_s > 0.0 {
                         bsdf.eval(wo, ls.wi)

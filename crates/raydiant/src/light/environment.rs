@@ -133,7 +133,12 @@ impl Environment {
     /// caller chose the sky among the lights); `None` where the density is 0.
     pub fn sample_li(&self, u: (f32, f32), p_choose: f32) -> Option<super::LightSample> {
         let (wi, pdf) = self.sample(u);
-        let pdf = pdf * p_choose;
+        self.li_from(wi, pdf * p_choose)
+    }
+
+    /// The sky's light from the direction `wi` drawn with density `pdf` (solid angle, any
+    /// choice included): the second half of [`Environment::sample_li`].
+    pub fn li_from(&self, wi: Vec3, pdf: f32) -> Option<super::LightSample> {
         if !(pdf > 0.0) {
             return None;
         }

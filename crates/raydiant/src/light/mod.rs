@@ -5,7 +5,6 @@ pub mod emit;
 pub mod environment;
 
 use crate::math::{concentric_disk, orthonormal_basis, Color, Vec3};
-use crate::sampler::Cdf;
 pub use emit::EmissionSample;
 pub use environment::Environment;
 
@@ -71,25 +70,87 @@ pub enum Emitter {
     Triangles(TriangleSet),
 }
 
-/// Triangles `(a, b, c)` with the cumulative share of the total area at each, for picking one in
-/// proportion to its area. The two are made together and stay in step (hence private).
+/// Triangles `(a, b, c)` laid out for picking one in proportion to its area in one read of
+/// memory: Walker's alias table (Vose's construction), each entry holding its triangle, the
+/// chance of keeping it and the entry to go to otherwise, in one 64-byte cache line. A number
+/// `u` picks entry `floor(u n)`; its fraction decides between the entry's own triangle and its
+/// alias, and is stretched back to `[0, 1)` for the point in the triangle. Picking by a search of
+/// the cumulative areas read 17 scattered sums and then the triangle (a cache miss each: most
+/// of an emissive bunny's light sampling); this reads one line, and a second where the alias
+/// is taken (rarely, for triangles of about the same area).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TriangleSet {
-    tris: Vec<[Vec3; 3]>,
-    cdf: Cdf,
+    entries: Vec<AliasTriangle>,
     /// The summed area, computed once (light sampling asks for it at every shaded point).
     area: f32,
 }
 
+/// One entry of a [`TriangleSet`]'s alias table.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+struct AliasTriangle {
+    tri: [Vec3; 3],
+    /// The chance of keeping this entry's triangle, in `[0, 1]`.
+    keep: f32,
+    /// The entry whose triangle is taken otherwise.
+    alias: u32,
+}
+
 impl TriangleSet {
-    /// The triangles.
-    pub fn triangles(&self) -> &[[Vec3; 3]] {
-        &self.tris
+    /// The triangles, in the order they were given.
+    pub fn triangles(&self) -> impl ExactSizeIterator<Item = [Vec3; 3]> + '_ {
+        self.entries.iter().map(|e| e.tri)
+    }
+
+    /// The triangle for `u` in `[0, 1)`, picked in proportion to its area, and `u`'s fraction
+    /// within the pick, in `[0, 1)`.
+    #[inline]
+    fn pick(&self, u: f32) -> (&[Vec3; 3], f32) {
+        let n = self.entries.len();
+        let x = u * n as f32;
+        let i = (x as usize).min(n - 1);
+        let f = (x - i as f32).clamp(0.0, 1.0);
+        let e = &self.entries[i];
+        let below_one = 1.0 - f32::EPSILON / 2.0;
+        if f < e.keep {
+            (&e.tri, (f / e.keep).min(below_one))
+        } else {
+            let rest = 1.0 - e.keep;
+            let g = if rest > 0.0 { (f - e.keep) / rest } else { 0.5 };
+            (&self.entries[e.alias as usize].tri, g.clamp(0.0, below_one))
+        }
     }
 }
 
+/// Vose's alias table for the weights `w` (non-negative, a positive sum): for each entry the
+/// chance of keeping it and the entry to go to otherwise, so that entry `i` is the outcome of a
+/// uniform pick with probability `w_i / sum(w)`.
+fn alias_table(w: &[f32]) -> Vec<(f32, u32)> {
+    let n = w.len();
+    let total: f64 = w.iter().map(|&x| x as f64).sum();
+    // each entry's share times n: 1 is an entry that keeps itself exactly
+    let mut scaled: Vec<f64> = w.iter().map(|&x| x as f64 * n as f64 / total).collect();
+    let mut out = vec![(1.0f32, 0u32); n];
+    for (i, o) in out.iter_mut().enumerate() {
+        o.1 = i as u32;
+    }
+    let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| scaled[i] < 1.0);
+    while let (Some(&s), Some(&l)) = (small.last(), large.last()) {
+        small.pop();
+        // s keeps its share and gives the rest of its slot to l
+        out[s] = (scaled[s] as f32, l as u32);
+        scaled[l] -= 1.0 - scaled[s];
+        if scaled[l] < 1.0 {
+            large.pop();
+            small.push(l);
+        }
+    }
+    // what is left keeps itself (1, up to rounding)
+    out
+}
+
 impl Emitter {
-    /// Triangles with their area CDF.
+    /// Triangles with their alias table.
     pub fn triangles(tris: Vec<[Vec3; 3]>) -> Emitter {
         let areas: Vec<f32> = tris
             .iter()
@@ -97,11 +158,17 @@ impl Emitter {
             .collect();
         // (summed as the area was before it was kept, in the same order: the same bits)
         let area = areas.iter().sum::<f32>();
-        Emitter::Triangles(TriangleSet {
-            tris,
-            cdf: Cdf::new(&areas),
-            area,
-        })
+        let table = if area > 0.0 {
+            alias_table(&areas)
+        } else {
+            (0..tris.len() as u32).map(|i| (1.0, i)).collect()
+        };
+        let entries = tris
+            .into_iter()
+            .zip(table)
+            .map(|(tri, (keep, alias))| AliasTriangle { tri, keep, alias })
+            .collect();
+        Emitter::Triangles(TriangleSet { entries, area })
     }
 
     /// The surface area (the sum over triangles for a triangle set).
@@ -115,6 +182,17 @@ impl Emitter {
             } => std::f32::consts::PI * (radius * radius - inner_radius * inner_radius),
             Emitter::Sphere { radius, .. } => 4.0 * std::f32::consts::PI * radius * radius,
             Emitter::Triangles(set) => set.area,
+        }
+    }
+
+    /// Starts reading what [`Emitter::sample`] will read for `u` (a triangle set's entry, a
+    /// random one of many: a cache miss), so that a caller that knows its numbers early has the
+    /// memory arrive while it does other work. Changes nothing.
+    #[inline]
+    pub fn prefetch(&self, u: f32) {
+        if let Emitter::Triangles(set) = self {
+            let n = set.entries.len();
+            crate::math::prefetch(&set.entries[((u * n as f32) as usize).min(n - 1)]);
         }
     }
 
@@ -158,15 +236,14 @@ impl Emitter {
                 let n = Vec3::new(s * phi.cos(), s * phi.sin(), z);
                 (*center + n * *radius, n)
             }
-            Emitter::Triangles(TriangleSet { tris, cdf, .. }) => {
-                let (i, uu) = cdf.sample(u);
+            Emitter::Triangles(set) => {
+                let (&[a, b, c], uu) = set.pick(u);
                 // uniform barycentrics: fold the unit square onto the triangle
                 let (mut b1, mut b2) = (uu, v);
                 if b1 + b2 > 1.0 {
                     b1 = 1.0 - b1;
                     b2 = 1.0 - b2;
                 }
-                let [a, b, c] = tris[i];
                 (
                     a + (b - a) * b1 + (c - a) * b2,
                     (b - a).cross(c - a).normalize(),
@@ -317,36 +394,49 @@ impl Light {
                 let li = falloff.apply(self.intensity_toward(-wi), d2);
                 Some(delta(wi, dist, d2, li, *position))
             }
-            Light::Area {
-                emitter,
-                radiance,
-                two_sided,
-                ..
-            } => {
+            Light::Area { emitter, .. } => {
                 let (q, nq) = emitter.sample(u.0, u.1);
-                let (wi, dist, d2) = toward(q, p);
-                let cos_l = if *two_sided {
-                    nq.dot(wi).abs()
-                } else {
-                    -nq.dot(wi)
-                };
-                if !(cos_l > 0.0) {
-                    return None;
-                }
-                Some(LightSample {
-                    wi,
-                    dist,
-                    dist2: d2,
-                    li: *radiance,
-                    // area to solid angle: a patch dA at distance d, tilted by theta_light,
-                    // subtends dw = cos(theta_light) dA / d^2, so pdf_w = d^2 / (cos A)
-                    pdf: p_choose * d2 / (cos_l * emitter.area()),
-                    delta: false,
-                    point: q,
-                    cos_light: cos_l,
-                })
+                self.li_from_point(p, q, nq, p_choose)
             }
         }
+    }
+
+    /// The light arriving at `p` from the point `q` of this area light, whose normal there is
+    /// `nq` (a point from [`Emitter::sample`]: the second half of [`Light::sample_li`], for a
+    /// caller that drew the point before it knew `p`). `None` for other lights, and from
+    /// behind a one-sided light.
+    #[inline]
+    pub fn li_from_point(&self, p: Vec3, q: Vec3, nq: Vec3, p_choose: f32) -> Option<LightSample> {
+        let Light::Area {
+            emitter,
+            radiance,
+            two_sided,
+            ..
+        } = self
+        else {
+            return None;
+        };
+        let (wi, dist, d2) = toward(q, p);
+        let cos_l = if *two_sided {
+            nq.dot(wi).abs()
+        } else {
+            -nq.dot(wi)
+        };
+        if !(cos_l > 0.0) {
+            return None;
+        }
+        Some(LightSample {
+            wi,
+            dist,
+            dist2: d2,
+            li: *radiance,
+            // area to solid angle: a patch dA at distance d, tilted by theta_light, subtends
+            // dw = cos(theta_light) dA / d^2, so pdf_w = d^2 / (cos A)
+            pdf: p_choose * d2 / (cos_l * emitter.area()),
+            delta: false,
+            point: q,
+            cos_light: cos_l,
+        })
     }
 
     /// The density (solid angle, times `p_choose`) with which [`Light::sample_li`] from `from`
@@ -471,6 +561,42 @@ mod tests {
                 "{e:?}: {mean:?} vs {want_mean:?}"
             );
         }
+    }
+
+    #[test]
+    fn the_alias_table_gives_each_entry_its_share() {
+        // the chance of each outcome, summed over the slots that keep it and those that alias to
+        // it, is its weight's share: for even, uneven, zero and one-dominant weights
+        for w in [
+            vec![1.0f32; 7],
+            (1..=50).map(|k| k as f32).collect(),
+            vec![0.0, 3.0, 0.0, 1.0, 0.5],
+            (0..300).map(|k| if k == 17 { 1e5 } else { 0.01 }).collect(),
+        ] {
+            let table = alias_table(&w);
+            let n = w.len() as f64;
+            let mut p = vec![0.0f64; w.len()];
+            for (i, &(keep, alias)) in table.iter().enumerate() {
+                assert!((0.0..=1.0 + 1e-6).contains(&keep), "{keep}");
+                p[i] += keep.min(1.0) as f64 / n;
+                p[alias as usize] += (1.0 - keep.min(1.0) as f64) / n;
+            }
+            let total: f64 = w.iter().map(|&x| x as f64).sum();
+            for (k, (pk, wk)) in p.iter().zip(&w).enumerate() {
+                let want = *wk as f64 / total;
+                assert!((pk - want).abs() < 1e-6, "{k}: {pk} vs {want} for {w:?}");
+            }
+        }
+        // and the emitter's picks follow the areas: a triangle of area 3 beside one of area 1
+        let e = Emitter::triangles(vec![
+            [Vec3::ZERO, Vec3::X * 2.0, Vec3::Y * 3.0],
+            [Vec3::ZERO, Vec3::X, Vec3::Z * 2.0],
+        ]);
+        let n = 10_000;
+        let big = (0..n)
+            .filter(|k| e.sample((*k as f32 + 0.5) / n as f32, 0.3).0.z == 0.0)
+            .count();
+        assert!((big as f32 / n as f32 - 0.75).abs() < 1e-3, "{big}");
     }
 
     #[test]

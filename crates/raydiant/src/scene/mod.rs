@@ -458,6 +458,8 @@ pub struct LightPower {
     two_sided: Vec<bool>,
     /// Probability of sampling the environment instead of an area light.
     pub env_prob: f32,
+    /// Whether some area light is a set of triangles (whose sampling reads memory at random).
+    triangles: bool,
 }
 
 /// What light sampling chose.
@@ -488,6 +490,7 @@ impl LightPower {
                 out.by_object[o] = Some(out.light.len() as u32);
                 out.light.push(i);
                 out.two_sided.push(*two_sided);
+                out.triangles |= matches!(emitter, crate::light::Emitter::Triangles(_));
                 let sides = if *two_sided { 2.0 } else { 1.0 };
                 power.push(crate::math::luminance(*radiance).max(1e-6) * emitter.area() * sides);
             }
@@ -510,6 +513,12 @@ impl LightPower {
     /// light in proportion to its power.
     pub fn choose_any(&self, u: f32) -> Option<LightChoice> {
         self.choose_any_with(|| u)
+    }
+
+    /// True when some area light is a set of triangles (a mesh, a polygon): light sampling
+    /// then reads a triangle at random, which [`LightPower::prefetch`] can ask for early.
+    pub fn has_triangles(&self) -> bool {
+        self.triangles
     }
 
     /// True when there is nothing to choose: one area light and no environment, or only the
@@ -579,12 +588,98 @@ impl LightPower {
         u_choose: impl FnOnce() -> f32,
         u: (f32, f32),
     ) -> Option<crate::light::LightSample> {
+        self.draw(scene, u_choose, u)?.toward(scene, p)
+    }
+
+    /// Starts reading the memory that [`LightPower::draw`] with the same numbers will read
+    /// ([`Emitter::prefetch`](crate::light::Emitter::prefetch)); changes nothing.
+    #[inline]
+    pub fn prefetch(&self, scene: &Scene, u_choose: impl FnOnce() -> f32, u: (f32, f32)) {
+        if let Some(LightChoice::Area(light, _)) = self.choose_any_with(u_choose) {
+            if let Light::Area { emitter, .. } = &scene.lights[light] {
+                emitter.prefetch(u.0);
+            }
+        }
+    }
+
+    /// The first half of [`LightPower::sample_li`], which does not depend on the point lit: the
+    /// light chosen and its point (or the sky's direction).
+    #[inline]
+    pub fn draw(
+        &self,
+        scene: &Scene,
+        u_choose: impl FnOnce() -> f32,
+        u: (f32, f32),
+    ) -> Option<LightDraw> {
         match self.choose_any_with(u_choose)? {
             LightChoice::Environment(p_env) => match &scene.background {
-                Background::Environment(env) => env.sample_li(u, p_env),
+                Background::Environment(env) => {
+                    let (wi, pdf) = env.sample(u);
+                    Some(LightDraw::Sky {
+                        wi,
+                        pdf: pdf * p_env,
+                    })
+                }
                 _ => None,
             },
-            LightChoice::Area(li, p_choose) => scene.lights[li].sample_li(p, u, p_choose),
+            LightChoice::Area(light, p_choose) => match &scene.lights[light] {
+                Light::Area { emitter, .. } => {
+                    let (point, normal) = emitter.sample(u.0, u.1);
+                    Some(LightDraw::Area {
+                        light,
+                        p_choose,
+                        point,
+                        normal,
+                    })
+                }
+                _ => None,
+            },
+        }
+    }
+}
+
+/// A light drawn for next-event estimation before the point it lights is known
+/// ([`LightPower::draw`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightDraw {
+    /// A point of an area light.
+    Area {
+        /// The light's index in `Scene::lights`.
+        light: usize,
+        /// The probability with which it was chosen.
+        p_choose: f32,
+        /// The point drawn on it (uniform by area).
+        point: Vec3,
+        /// The surface normal there, toward its front.
+        normal: Vec3,
+    },
+    /// A direction of the sky.
+    Sky {
+        /// The direction.
+        wi: Vec3,
+        /// Its pdf (solid angle), times the probability with which the sky was chosen.
+        pdf: f32,
+    },
+}
+
+impl LightDraw {
+    /// The light arriving at `p` from what was drawn: `None` from behind a one-sided light,
+    /// or where the sky's density is 0.
+    #[inline]
+    pub fn toward(&self, scene: &Scene, p: Vec3) -> Option<crate::light::LightSample> {
+        match *self {
+            LightDraw::Area {
+                light,
+                p_choose,
+                point,
+                normal,
+            } => scene.lights[light].li_from_point(p, point, normal, p_choose),
+            LightDraw::Sky { wi, pdf } => {
+                let Background::Environment(env) = &scene.background else {
+                    return None;
+                };
+                env.li_from(wi, pdf)
+            }
         }
     }
 }
