@@ -107,7 +107,7 @@ mod tests {
         round_trip::<Tonemap>();
         round_trip::<Falloff>();
         round_trip::<TotalInternalReflection>();
-        assert_eq!(IntegratorKind::NAMES, ["whitted", "path", "light"]);
+        assert_eq!(IntegratorKind::NAMES, ["whitted", "path", "light", "sppm"]);
         assert_eq!(Falloff::InverseSquare.to_string(), "inverse_square");
     }
 }

@@ -91,6 +91,19 @@ pub fn render(
             "filter radius {r} is out of range: above 0 and at most {MAX_FILTER_RADIUS} pixels"
         )));
     }
+    if !(s.photon_radius >= 0.0 && s.photon_radius.is_finite()) {
+        return Err(Error::Options(format!(
+            "photon radius {} is out of range: above 0 (or 0 for one from the scene's size)",
+            s.photon_radius
+        )));
+    }
+    if s.photons > crate::integrator::sppm::MAX_PHOTONS {
+        return Err(Error::Options(format!(
+            "photons {} is out of range: at most {} a pass",
+            s.photons,
+            crate::integrator::sppm::MAX_PHOTONS
+        )));
+    }
     if options.tile_size == 0 {
         return Err(Error::Options("tile size must be at least 1".into()));
     }
@@ -100,6 +113,15 @@ pub fn render(
             max_depth: s.max_depth,
         }
         .render(scene, options.threads, progress)?,
+        IntegratorKind::Sppm => {
+            let bound = crate::integrator::light::Setup::new(scene).bounds.1;
+            crate::integrator::Sppm {
+                max_depth: s.max_depth,
+                photons: s.photons_per_pass(),
+                initial_radius: s.photon_radius_for(bound),
+            }
+            .render(scene, options.threads, progress)?
+        }
         _ => camera_paths(scene, options, progress)?,
     };
     Ok(Rendered {
@@ -141,10 +163,10 @@ fn camera_paths(
     let integrator: &dyn Integrator = match s.integrator {
         IntegratorKind::Whitted => &whitted,
         IntegratorKind::Path => &path,
-        // (the light tracer has its own loop: paths splat anywhere on the image)
-        IntegratorKind::Light => {
+        // (the light tracer and photon mapping have their own loops)
+        IntegratorKind::Light | IntegratorKind::Sppm => {
             return Err(Error::Internal(
-                "the light tracer renders by its own loop, not by camera paths".into(),
+                "this integrator renders by its own loop, not by camera paths".into(),
             ))
         }
     };
@@ -252,7 +274,7 @@ fn film_sample(c: Color, stats: &mut Stats) -> Option<Color> {
 }
 
 /// The camera ray of one sample, at `(px, py)` in the image's continuous pixel coordinates.
-fn camera_ray(scene: &Scene, sample: &SampleRef, px: f32, py: f32) -> crate::math::Ray {
+pub(crate) fn camera_ray(scene: &Scene, sample: &SampleRef, px: f32, py: f32) -> crate::math::Ray {
     let s = &scene.settings;
     // lens and time samples only when the camera has a lens and an open shutter
     let cam = &scene.camera;

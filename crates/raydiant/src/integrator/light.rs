@@ -45,8 +45,9 @@ pub struct LightTracer {
     pub max_depth: u32,
 }
 
-/// What every path of one render shares: which light to start from and the scene's bounds.
-struct Setup {
+/// What every light path of one render shares: which light to start from and the scene's
+/// bounds (the light tracer's and the photon tracers').
+pub(crate) struct Setup {
     /// The lights that emit (point and spot lights that do not dim with distance do not), the
     /// environment last, by power.
     choice: Option<Cdf>,
@@ -55,13 +56,29 @@ struct Setup {
     /// Each entry's probability.
     prob: Vec<f32>,
     /// The scene's bounding sphere (centre, radius), which light from afar enters through.
-    bounds: (Vec3, f32),
+    pub(crate) bounds: (Vec3, f32),
     /// `1 / (int f)^2`: the pixel filter normalised over the plane.
     filter_norm: f32,
+    /// The summed power of the lights (luminance), what the choice is in proportion to.
+    pub(crate) total_power: f32,
+}
+
+/// The start of a light path: the light's emission sample and the throughput leaving it.
+pub(crate) struct PathStart {
+    /// Which entry of the setup's choice it came from.
+    pub(crate) k: usize,
+    /// The probability of that choice.
+    pub(crate) p_light: f32,
+    /// The light's emission sample.
+    pub(crate) es: EmissionSample,
+    /// `L_e |cos| / (p_light pdf_pos pdf_dir)`: the power the path stands for.
+    pub(crate) beta: Color,
+    /// The first ray, off the light's surface, at `time`.
+    pub(crate) ray: Ray,
 }
 
 impl Setup {
-    fn new(scene: &Scene) -> Setup {
+    pub(crate) fn new(scene: &Scene) -> Setup {
         let b = scene
             .objects()
             .iter()
@@ -132,7 +149,45 @@ impl Setup {
             emitters,
             bounds,
             filter_norm: (1.0 / (integral * integral)) as f32,
+            total_power: total,
         }
+    }
+
+    /// A light chosen by `u_choice` in proportion to power and a ray leaving it for `u_pos`
+    /// and `u_dir`, at `time`; `None` where there is no light or the sample carries nothing.
+    pub(crate) fn start(
+        &self,
+        scene: &Scene,
+        u_choice: f32,
+        u_pos: (f32, f32),
+        u_dir: (f32, f32),
+        time: f32,
+    ) -> Option<PathStart> {
+        let (k, _) = self.choice.as_ref()?.sample(u_choice);
+        let p_light = self.prob[k];
+        let es: EmissionSample = match self.emitters[k] {
+            Some(li) => scene.lights()[li].sample_le(u_pos, u_dir, self.bounds),
+            None => match scene.background() {
+                Background::Environment(env) => env.sample_le(u_pos, u_dir, self.bounds),
+                _ => None,
+            },
+        }?;
+        if !(es.pdf_pos > 0.0 && es.pdf_dir > 0.0) {
+            return None;
+        }
+        let cos0 = es.normal.map_or(1.0, |n| n.dot(es.ray.d).abs());
+        let beta = es.le * (cos0 / (p_light * es.pdf_pos * es.pdf_dir));
+        let mut ray = es.ray.at_time(time);
+        if let Some(n) = es.normal {
+            ray = Ray::new(offset_ray_origin(ray.o, n, ray.d), ray.d).at_time(time);
+        }
+        Some(PathStart {
+            k,
+            p_light,
+            es,
+            beta,
+            ray,
+        })
     }
 }
 
@@ -300,33 +355,30 @@ impl LightTracer {
         out: &mut Vec<Splat>,
         stats: &mut Stats,
     ) {
-        let Some(choice) = &setup.choice else {
-            return;
-        };
         let s = scene.settings();
         let (w, h) = (s.width, s.height);
         let cam: &Camera = scene.camera();
-        let (k, _) = choice.sample(sample.get1(dims::LIGHT_CHOICE));
-        let p_light = setup.prob[k];
         let time = if cam.shutter[1] > cam.shutter[0] {
             sample.get1(dims::LIGHT_TIME)
         } else {
             0.0
         };
-        let (u_pos, u_dir) = (sample.get2(dims::LIGHT_POS), sample.get2(dims::LIGHT_DIR));
-        let es: Option<EmissionSample> = match setup.emitters[k] {
-            Some(li) => scene.lights()[li].sample_le(u_pos, u_dir, setup.bounds),
-            None => match scene.background() {
-                Background::Environment(env) => env.sample_le(u_pos, u_dir, setup.bounds),
-                _ => None,
-            },
-        };
-        let Some(es) = es else {
+        let Some(PathStart {
+            k,
+            p_light,
+            es,
+            beta,
+            ray,
+        }) = setup.start(
+            scene,
+            sample.get1(dims::LIGHT_CHOICE),
+            sample.get2(dims::LIGHT_POS),
+            sample.get2(dims::LIGHT_DIR),
+            time,
+        )
+        else {
             return;
         };
-        if !(es.pdf_pos > 0.0 && es.pdf_dir > 0.0) {
-            return;
-        }
         // the light seen directly: an area light's point joined to the camera
         if let Some(n) = es.normal {
             if let Some(cs) = cam.sample_importance(w, h, es.ray.o, sample.get2(dims::LIGHT_LENS)) {
@@ -348,13 +400,8 @@ impl LightTracer {
                 }
             }
         }
-        let cos0 = es.normal.map_or(1.0, |n| n.dot(es.ray.d).abs());
-        let mut beta = es.le * (cos0 / (p_light * es.pdf_pos * es.pdf_dir));
+        let (mut beta, mut ray) = (beta, ray);
         let beta0 = beta.max_element();
-        let mut ray = es.ray.at_time(time);
-        if let Some(n) = es.normal {
-            ray = Ray::new(offset_ray_origin(ray.o, n, ray.d), ray.d).at_time(time);
-        }
         // vertex `depth` (from 1) joined to the camera is a path with `depth` bounces, which
         // the path tracer's max_depth allows up to max_depth of (1: direct lighting)
         for depth in 1..=self.max_depth {

@@ -2,13 +2,15 @@
 
 pub mod light;
 mod path;
+pub mod sppm;
 pub mod whitted;
 
 pub use light::LightTracer;
 pub use path::{power_heuristic, PathTracer};
+pub use sppm::Sppm;
 pub use whitted::Whitted;
 
-use crate::math::{Color, Ray};
+use crate::math::{offset_ray_origin, Color, Ray, Vec3};
 use crate::sampler::SampleRef;
 use crate::scene::Scene;
 
@@ -32,6 +34,103 @@ pub(crate) fn shading_point(
         front_face: hit.front_face,
     };
     (sp, ng)
+}
+
+/// A surface point of a camera path, for next-event estimation: where it is, its shading and
+/// geometric normals (on the side the path arrives from), the direction back along the path,
+/// the BSDF there and the moment.
+pub(crate) struct Vertex<'a> {
+    pub(crate) p: Vec3,
+    pub(crate) n: Vec3,
+    pub(crate) ng: Vec3,
+    pub(crate) wo: Vec3,
+    pub(crate) bsdf: &'a crate::material::Bsdf,
+    pub(crate) time: f32,
+}
+
+impl Vertex<'_> {
+    /// The light sample `ls` (an area light's or the sky's), shadowed, through the BSDF: adds
+    /// `beta f L_i T |cos| w / pdf` to `l`, with `w` Veach's power heuristic against the BSDF's
+    /// chance of drawing the same direction if `mis` (the path goes on and may find the light
+    /// itself), else 1.
+    #[inline]
+    pub(crate) fn add_light(
+        &self,
+        scene: &Scene,
+        ls: &crate::light::LightSample,
+        mis: bool,
+        beta: Color,
+        l: &mut Color,
+        stats: &mut Stats,
+    ) {
+        let cos_s = self.n.dot(ls.wi).abs();
+        let f = if cos_s > 0.0 {
+            self.bsdf.eval(self.wo, ls.wi)
+        } else {
+            Color::ZERO
+        };
+        if f == Color::ZERO {
+            return;
+        }
+        stats.shadow_rays += 1;
+        let o = offset_ray_origin(self.p, self.ng, ls.wi);
+        // (stopping short of the light's own surface)
+        let t_max = if ls.dist.is_finite() {
+            (ls.point - o).length() * (1.0 - 1e-3)
+        } else {
+            f32::INFINITY
+        };
+        let through =
+            scene.shadow_transmittance(&Ray::new(o, ls.wi).at_time(self.time), t_max, None);
+        if through != Color::ZERO {
+            let w = if mis {
+                power_heuristic(ls.pdf, self.bsdf.pdf(self.wo, ls.wi))
+            } else {
+                1.0
+            };
+            *l += beta * f * ls.li * through * (cos_s * w / ls.pdf);
+        }
+    }
+
+    /// Every point, spot and directional light, shadowed, through the BSDF: adds
+    /// `beta f I_light T |cos|` to `l` for each (no other strategy finds them).
+    pub(crate) fn add_delta_lights(
+        &self,
+        scene: &Scene,
+        beta: Color,
+        l: &mut Color,
+        stats: &mut Stats,
+    ) {
+        for light in scene.lights() {
+            if matches!(light, crate::light::Light::Area { .. }) {
+                continue;
+            }
+            let Some(ls) = light.sample_li(self.p, (0.5, 0.5), 1.0) else {
+                continue;
+            };
+            let cos_s = self.n.dot(ls.wi).abs();
+            if cos_s <= 0.0 {
+                continue;
+            }
+            let f = self.bsdf.eval(self.wo, ls.wi);
+            if f == Color::ZERO {
+                continue;
+            }
+            stats.shadow_rays += 1;
+            let o = offset_ray_origin(self.p, self.ng, ls.wi);
+            let t_max = if ls.dist.is_finite() {
+                (ls.dist - (o - self.p).length()) * (1.0 - 1e-4)
+            } else {
+                f32::INFINITY
+            };
+            let through = scene.shadow_transmittance(
+                &Ray::new(o, ls.wi).at_time(self.time),
+                t_max,
+                light.body(),
+            );
+            *l += beta * f * ls.li * through * cos_s;
+        }
+    }
 }
 
 /// Rays traced, by kind.

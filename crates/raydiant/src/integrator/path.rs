@@ -5,7 +5,6 @@
 //! has become small, without bias.
 
 use super::{Integrator, Stats};
-use crate::light::Light;
 use crate::material::Bsdf;
 use crate::math::{offset_ray_origin, Color, Ray};
 use crate::sampler::SampleRef;
@@ -128,66 +127,22 @@ impl Integrator for PathTracer {
             };
             let next = bsdf.sample(wo, u_lobe, u_bsdf);
 
-            // next-event estimation: one light, chosen in proportion to its power
+            // next-event estimation: one light, chosen in proportion to its power, weighted
+            // against the BSDF's chance of finding it; the delta lights, which nothing else finds
+            let v = super::Vertex {
+                p: hit.p,
+                n,
+                ng,
+                wo,
+                bsdf: &bsdf,
+                time: ray.time,
+            };
             if bsdf.has_smooth_part() {
                 if let Some(ls) = drawn.and_then(|d| d.toward(scene, hit.p)) {
-                    let cos_s = n.dot(ls.wi).abs();
-                    let f = if cos_s > 0.0 {
-                        bsdf.eval(wo, ls.wi)
-                    } else {
-                        Color::ZERO
-                    };
-                    if f != Color::ZERO {
-                        stats.shadow_rays += 1;
-                        let o = offset_ray_origin(hit.p, ng, ls.wi);
-                        // (stopping short of the light's own surface)
-                        let t_max = if ls.dist.is_finite() {
-                            (ls.point - o).length() * (1.0 - 1e-3)
-                        } else {
-                            f32::INFINITY
-                        };
-                        let through = scene.shadow_transmittance(
-                            &Ray::new(o, ls.wi).at_time(ray.time),
-                            t_max,
-                            None,
-                        );
-                        if through != Color::ZERO {
-                            let w = power_heuristic(ls.pdf, bsdf.pdf(wo, ls.wi));
-                            l += beta * f * ls.li * through * (cos_s * w / ls.pdf);
-                        }
-                    }
+                    v.add_light(scene, &ls, true, beta, &mut l, stats);
                 }
             }
-            // delta lights (point, spot, directional): no other way to find them
-            for light in &scene.lights {
-                if matches!(light, Light::Area { .. }) {
-                    continue;
-                }
-                let Some(ls) = light.sample_li(hit.p, (0.5, 0.5), 1.0) else {
-                    continue;
-                };
-                let cos_s = n.dot(ls.wi).abs();
-                if cos_s <= 0.0 {
-                    continue;
-                }
-                let f = bsdf.eval(wo, ls.wi);
-                if f == Color::ZERO {
-                    continue;
-                }
-                stats.shadow_rays += 1;
-                let o = offset_ray_origin(hit.p, ng, ls.wi);
-                let t_max = if ls.dist.is_finite() {
-                    (ls.dist - (o - hit.p).length()) * (1.0 - 1e-4)
-                } else {
-                    f32::INFINITY
-                };
-                let through = scene.shadow_transmittance(
-                    &Ray::new(o, ls.wi).at_time(ray.time),
-                    t_max,
-                    light.body(),
-                );
-                l += beta * f * ls.li * through * cos_s;
-            }
+            v.add_delta_lights(scene, beta, &mut l, stats);
 
             // continue the path in the direction drawn above
             let Some(bs) = next else {

@@ -462,6 +462,10 @@ pub struct RenderDesc {
     /// The pixel filter.
     #[serde(default)]
     pub filter: FilterDesc,
+    /// Photons a pass (photon mapping); default: the image's pixels.
+    pub photons: Option<Count<{ crate::integrator::sppm::MAX_PHOTONS }>>,
+    /// The photon-gathering radius before the first pass; default from the scene's size.
+    pub photon_radius: Option<Positive>,
 }
 
 fn default_resolution() -> Resolution {
@@ -484,6 +488,8 @@ impl Default for RenderDesc {
             integrator: IntegratorKind::default(),
             sampler: SamplerKind::default(),
             filter: FilterDesc::default(),
+            photons: None,
+            photon_radius: None,
         }
     }
 }

@@ -311,6 +311,35 @@ pub struct RenderSettings {
     pub filter_mode: crate::film::FilterMode,
     /// The light transport algorithm.
     pub integrator: IntegratorKind,
+    /// Photons a pass (photon mapping); 0: as many as the image has pixels.
+    pub photons: u32,
+    /// Each pixel's photon-gathering radius before the first pass, in scene units; 0: from the
+    /// scene's size and the photons a pass ([`RenderSettings::photon_radius_for`]).
+    pub photon_radius: f32,
+}
+
+impl RenderSettings {
+    /// The photons a pass: `photons`, or the image's pixels where it is 0.
+    pub fn photons_per_pass(&self) -> u32 {
+        if self.photons > 0 {
+            self.photons
+        } else {
+            (self.width as u64 * self.height as u64)
+                .min(crate::integrator::sppm::MAX_PHOTONS as u64) as u32
+        }
+    }
+
+    /// The initial photon radius for a scene whose bounding sphere has radius `bound`:
+    /// `photon_radius`, or where it is 0, `bound sqrt(128 / (pi N))` for `N` photons a pass
+    /// (about the radius within which a pass's photons, spread over surfaces the size of the
+    /// scene, put a dozen).
+    pub fn photon_radius_for(&self, bound: f32) -> f32 {
+        if self.photon_radius > 0.0 {
+            self.photon_radius
+        } else {
+            bound * (128.0 / (std::f32::consts::PI * self.photons_per_pass() as f32)).sqrt()
+        }
+    }
 }
 
 /// Which integrator renders the image.
@@ -323,12 +352,15 @@ pub enum IntegratorKind {
     Path,
     /// Paths from the lights, each vertex joined to the camera ([`crate::integrator::LightTracer`]).
     Light,
+    /// Stochastic progressive photon mapping ([`crate::integrator::Sppm`]).
+    Sppm,
 }
 
 crate::names::named!(IntegratorKind, "integrator" {
     Whitted = "whitted",
     Path = "path",
     Light = "light",
+    Sppm = "sppm",
 });
 
 impl Default for RenderSettings {
@@ -343,6 +375,8 @@ impl Default for RenderSettings {
             filter: Default::default(),
             filter_mode: Default::default(),
             integrator: Default::default(),
+            photons: 0,
+            photon_radius: 0.0,
         }
     }
 }

@@ -253,6 +253,12 @@ impl SceneBuilder {
             q(s.sampler.name()),
             q(s.filter_mode.name())
         );
+        if s.photons > 0 {
+            let _ = writeln!(t, "photons = {}", s.photons);
+        }
+        if s.photon_radius > 0.0 {
+            let _ = writeln!(t, "photon_radius = {}", f(s.photon_radius));
+        }
         let o = &self.output;
         let _ = write!(t, "\n[output]\n");
         if let Some(file) = &o.file {

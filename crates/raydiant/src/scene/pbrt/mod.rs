@@ -225,6 +225,9 @@ struct Importer {
     film: Option<(Params, Location)>,
     /// `TransformTimes`.
     times: [f32; 2],
+    /// `Integrator "sppm"`'s `iterations`: the passes, raydiant's `spp` for photon mapping
+    /// (applied at the end, over the `Sampler`'s).
+    passes: Option<u32>,
     saw_world: bool,
     /// The world-space area of the shape being read, where known (for an area light's power).
     area: Option<f32>,
@@ -304,6 +307,7 @@ impl Importer {
             film: None,
             times: [0.0, 1.0],
             saw_world: false,
+            passes: None,
             area: None,
             objects: Vec::new(),
             lights: Vec::new(),
@@ -1084,7 +1088,33 @@ impl Importer {
                 "Integrator \"volpath\": raydiant has no media, so it is the path tracer",
             )?,
             "lighttracer" => {}
-            "bdpt" | "sppm" | "mlt" => self.warn(
+            "sppm" => {
+                let n = p.int("iterations", 64)?;
+                self.passes = Some(count(n, &p.at("iterations").unwrap_or(at.clone()), "iterations")?);
+                let photons = p.int("photonsperiteration", -1)?;
+                self.b.settings.photons = if photons <= 0 {
+                    0
+                } else if photons > crate::integrator::sppm::MAX_PHOTONS as i64 {
+                    return Err(p.at("photonsperiteration").unwrap_or(at.clone()).error(format!(
+                        "photonsperiteration {photons}: at most {}",
+                        crate::integrator::sppm::MAX_PHOTONS
+                    )));
+                } else {
+                    photons as u32
+                };
+                let r = p.float("radius", 1.0)?;
+                if !(r > 0.0 && r.is_finite()) {
+                    return Err(p
+                        .at("radius")
+                        .unwrap_or(at.clone())
+                        .error(format!("radius {r}: must be above 0")));
+                }
+                self.b.settings.photon_radius = r;
+                if p.has("seed") {
+                    self.b.settings.seed = p.int("seed", 0)?.max(0) as u64;
+                }
+            }
+            "bdpt" | "mlt" => self.warn(
                 at,
                 format!("Integrator {kind:?}: raydiant has no such integrator yet; the path tracer renders the same image, with its own noise"),
             )?,
@@ -1094,10 +1124,10 @@ impl Importer {
                 )))
             }
         }
-        self.b.settings.integrator = if kind == "lighttracer" {
-            IntegratorKind::Light
-        } else {
-            IntegratorKind::Path
+        self.b.settings.integrator = match kind {
+            "lighttracer" => IntegratorKind::Light,
+            "sppm" => IntegratorKind::Sppm,
+            _ => IntegratorKind::Path,
         };
         // pbrt-v4's maxdepth counts bounces as raydiant's max_depth counts segments past the
         // camera ray's: 1 is direct lighting in both
@@ -1126,7 +1156,9 @@ impl Importer {
             "largestepprobability",
             "sigma",
         ] {
-            if p.has(k) && !matches!(k, "lightsampler") {
+            let read = kind == "sppm"
+                && matches!(k, "photonsperiteration" | "radius" | "seed" | "iterations");
+            if p.has(k) && !matches!(k, "lightsampler") && !read {
                 self.warn(
                     &p.at(k).unwrap_or(at.clone()),
                     format!("\"{k}\" is for pbrt's {kind}: ignored"),
@@ -1309,6 +1341,9 @@ impl Importer {
             return Err(Location::file(&self.base).error("the file has no WorldBegin"));
         }
         self.setup_camera()?;
+        if let Some(n) = self.passes {
+            self.b.settings.spp = n;
+        }
         self.flush()?;
         Ok(self.b)
     }
