@@ -62,7 +62,8 @@ enum Command {
     /// Measure the renderer's speed.
     #[command(subcommand)]
     Bench(BenchCommand),
-    /// Compare an OpenEXR render with a reference: mean RGB of each and RMSE.
+    /// Compare an OpenEXR render with a reference: mean RGB of each, RMSE, and the pixels far
+    /// brighter than the reference's (fireflies).
     Compare {
         /// The render (.exr).
         image: PathBuf,
@@ -72,6 +73,10 @@ enum Command {
         /// means and the RMSE).
         #[arg(long)]
         exclude_above: Option<f32>,
+        /// Count the pixels whose luminance is more than this many times the reference's
+        /// (and above 0.001).
+        #[arg(long, default_value_t = 10.0)]
+        outlier_factor: f32,
     },
     /// Write a pbrt-v4 scene as raydiant's own TOML (meshes as PLY files beside it), which
     /// renders the same image; stops, writing nothing, where the format cannot say what was read.
@@ -213,7 +218,8 @@ fn run(cli: Cli) -> Result<()> {
             image,
             reference,
             exclude_above,
-        } => compare(&image, &reference, exclude_above),
+            outlier_factor,
+        } => compare(&image, &reference, exclude_above, outlier_factor),
         Command::Convert {
             scene,
             output,
@@ -573,7 +579,12 @@ fn rayon_pool(threads: Option<u32>) -> Result<rayon::ThreadPool> {
     b.build().context("cannot start the worker threads")
 }
 
-fn compare(image: &Path, reference: &Path, exclude_above: Option<f32>) -> Result<()> {
+fn compare(
+    image: &Path,
+    reference: &Path,
+    exclude_above: Option<f32>,
+    outlier_factor: f32,
+) -> Result<()> {
     let a = raydiant::image_io::read_exr(image).map_err(lib_err)?;
     let mut b = raydiant::image_io::read_exr(reference).map_err(lib_err)?;
     if b.width != a.width || b.height != a.height {
@@ -611,12 +622,15 @@ fn compare(image: &Path, reference: &Path, exclude_above: Option<f32>) -> Result
         }
     }
     // the means and the RMSE over the pixels kept (all of them unless some are excluded)
-    let (mut se, mut n) = (0.0f64, 0usize);
+    let (mut se, mut n, mut outliers) = (0.0f64, 0usize, 0usize);
     let (mut sa, mut sb) = ([0.0f64; 3], [0.0f64; 3]);
+    let lum = |p: &[f32; 3]| raydiant::math::luminance(raydiant::math::Color::from(*p));
     for (p, q) in a.pixels.iter().zip(&b.pixels) {
         if excluded(q) {
             continue;
         }
+        let l = lum(p);
+        outliers += (l > 1e-3 && l > outlier_factor * lum(q)) as usize;
         for k in 0..3 {
             sa[k] += p[k] as f64;
             sb[k] += q[k] as f64;
@@ -638,6 +652,11 @@ fn compare(image: &Path, reference: &Path, exclude_above: Option<f32>) -> Result
         "rmse {:.5} over {} pixels",
         (se / n.max(1) as f64).sqrt(),
         n / 3
+    );
+    println!(
+        "above {outlier_factor}x the reference {} pixels ({:.4}%)",
+        outliers,
+        100.0 * outliers as f64 / px
     );
     Ok(())
 }

@@ -107,7 +107,10 @@ mod tests {
         round_trip::<Tonemap>();
         round_trip::<Falloff>();
         round_trip::<TotalInternalReflection>();
-        assert_eq!(IntegratorKind::NAMES, ["whitted", "path", "light", "sppm"]);
+        assert_eq!(
+            IntegratorKind::NAMES,
+            ["whitted", "path", "light", "sppm", "photon"]
+        );
         assert_eq!(Falloff::InverseSquare.to_string(), "inverse_square");
     }
 }

@@ -122,7 +122,27 @@ pub fn render(
             }
             .render(scene, options.threads, progress)?
         }
-        _ => camera_paths(scene, options, progress)?,
+        IntegratorKind::Photon => {
+            let bound = crate::integrator::light::Setup::new(scene).bounds.1;
+            let maps = crate::integrator::photon::PhotonMaps::build(scene, options.threads, bound)?;
+            camera_paths(scene, options, progress, &maps)?
+        }
+        IntegratorKind::Whitted => camera_paths(
+            scene,
+            options,
+            progress,
+            &Whitted {
+                max_depth: s.max_depth,
+            },
+        )?,
+        IntegratorKind::Path => camera_paths(
+            scene,
+            options,
+            progress,
+            &PathTracer {
+                max_depth: s.max_depth,
+            },
+        )?,
     };
     Ok(Rendered {
         image: Image {
@@ -141,6 +161,7 @@ fn camera_paths(
     scene: &Scene,
     options: &RenderOptions,
     progress: Option<Progress>,
+    integrator: &dyn Integrator,
 ) -> Result<(Vec<[f32; 3]>, Stats), Error> {
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
@@ -154,22 +175,6 @@ fn camera_paths(
         })?;
     acc.resize(w as usize * h as usize, [0.0; 4]);
 
-    let whitted = Whitted {
-        max_depth: s.max_depth,
-    };
-    let path = PathTracer {
-        max_depth: s.max_depth,
-    };
-    let integrator: &dyn Integrator = match s.integrator {
-        IntegratorKind::Whitted => &whitted,
-        IntegratorKind::Path => &path,
-        // (the light tracer and photon mapping have their own loops)
-        IntegratorKind::Light | IntegratorKind::Sppm => {
-            return Err(Error::Internal(
-                "this integrator renders by its own loop, not by camera paths".into(),
-            ))
-        }
-    };
     // (the filter's sampling table only when samples are drawn from it)
     let filter = (s.filter_mode == FilterMode::Importance).then(|| s.filter.sampler());
     let ts = options.tile_size;

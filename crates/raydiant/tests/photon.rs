@@ -157,3 +157,71 @@ fn what_photon_mapping_cannot_render_is_an_error() {
     let e = raydiant::render(&s, &RenderOptions::default(), None).unwrap_err();
     assert!(e.to_string().contains("photon radius -1"), "{e}");
 }
+
+#[test]
+fn photon_mapping_matches_the_cornell_box_reference_within_its_bias() {
+    // Jensen's photon mapping is biased (the density estimate blurs the light over its disk and
+    // loses some at corners): its means within 3% of Tungsten's
+    let mut s = common::scene_at("cornell-box.toml", 32, 32, 32);
+    let set = s.settings_mut();
+    set.integrator = IntegratorKind::Photon;
+    set.photons = 100_000;
+    let img = raydiant::render(&s, &RenderOptions::default(), None)
+        .unwrap()
+        .image;
+    let reference = raydiant::image_io::read_exr(
+        &common::root().join("crates/raydiant/tests/data/cornell-32.exr"),
+    )
+    .unwrap();
+    let (a, b) = (img.mean(), reference.mean());
+    for k in 0..3 {
+        assert!(
+            (a[k] / b[k] - 1.0).abs() < 0.03,
+            "channel {k}: mean {} vs {}",
+            a[k],
+            b[k]
+        );
+    }
+}
+
+#[test]
+fn the_caustic_map_finds_a_point_light_in_a_mirror() {
+    // the mirror room: the light by way of the mirror is in the caustic map (L S D)
+    let (rho, i, h, top) = (0.5f32, 8.0f32, 2.0f32, 3.0f32);
+    let (mut s, cam) = mirror_room(rho, i, h, top);
+    let (w, hh) = (16u32, 16u32);
+    let set = s.settings_mut();
+    (set.width, set.height, set.spp, set.max_depth) = (w, hh, 16, 2);
+    set.integrator = IntegratorKind::Photon;
+    set.photons = 1_000;
+    set.caustic_photons = 400_000;
+    set.photon_radius = 0.1;
+    let img = raydiant::render(&s, &RenderOptions::default(), None)
+        .unwrap()
+        .image;
+    let mut want = 0.0f64;
+    for y in 0..hh {
+        for x in 0..w {
+            let r = cam.ray(w, hh, x as f32 + 0.5, y as f32 + 0.5);
+            let q = r.at(-r.o.y / r.d.y);
+            for height in [h, 2.0 * top - h] {
+                let d = (Vec3::new(0.0, height, 0.0) - q).length();
+                want += (rho / std::f32::consts::PI * i * (height / d) / (d * d)) as f64
+                    / (w * hh) as f64;
+            }
+        }
+    }
+    let got = img.mean()[1];
+    assert!((got - want).abs() < 0.03 * want, "{got} vs {want}");
+}
+
+#[test]
+fn photon_mapping_gives_the_same_bytes_on_one_and_two_threads() {
+    let mut s = common::scene_at("caustic.toml", 24, 18, 2);
+    s.settings_mut().integrator = IntegratorKind::Photon;
+    s.settings_mut().photons = 5_000;
+    assert_eq!(
+        common::render_rgb8(&s, 1, 16),
+        common::render_rgb8(&s, 2, 8)
+    );
+}

@@ -2,6 +2,7 @@
 
 pub mod light;
 mod path;
+pub mod photon;
 pub mod sppm;
 pub mod whitted;
 

@@ -197,6 +197,28 @@ impl Grid {
     }
 }
 
+/// An error where a light emits no physical light (a point or spot light that does not dim with
+/// distance): light paths cannot start from it. `what` names the integrator.
+pub(crate) fn check_lights(scene: &Scene, what: &str) -> Result<(), crate::Error> {
+    if let Some(k) = scene.lights().iter().position(|l| {
+        matches!(
+            l,
+            crate::light::Light::Point {
+                falloff: crate::light::Falloff::None,
+                ..
+            } | crate::light::Light::Spot {
+                falloff: crate::light::Falloff::None,
+                ..
+            }
+        )
+    }) {
+        return Err(crate::Error::Options(format!(
+            "{what} needs lights that dim with distance: light {k} has falloff = \"none\", which emits no physical light"
+        )));
+    }
+    Ok(())
+}
+
 impl Sppm {
     /// Renders the image: `spp` passes, and the rays traced (photons among the secondary rays).
     pub fn render(
@@ -211,22 +233,7 @@ impl Sppm {
                 "photon mapping does not take a moving camera yet".into(),
             ));
         }
-        if let Some(k) = scene.lights().iter().position(|l| {
-            matches!(
-                l,
-                crate::light::Light::Point {
-                    falloff: crate::light::Falloff::None,
-                    ..
-                } | crate::light::Light::Spot {
-                    falloff: crate::light::Falloff::None,
-                    ..
-                }
-            )
-        }) {
-            return Err(crate::Error::Options(format!(
-                "photon mapping needs lights that dim with distance: light {k} has falloff = \"none\", which emits no physical light"
-            )));
-        }
+        check_lights(scene, "photon mapping")?;
         if self.photons == 0 || self.photons > MAX_PHOTONS {
             return Err(crate::Error::Options(format!(
                 "photons {} is out of range: from 1 to {MAX_PHOTONS} a pass",

@@ -466,6 +466,10 @@ pub struct RenderDesc {
     pub photons: Option<Count<{ crate::integrator::sppm::MAX_PHOTONS }>>,
     /// The photon-gathering radius before the first pass; default from the scene's size.
     pub photon_radius: Option<Positive>,
+    /// Photon mapping: photons emitted for the caustic map; default: `photons`.
+    pub caustic_photons: Option<Count<{ crate::integrator::photon::MAX_EMITTED }>>,
+    /// Photon mapping: the nearest photons a density estimate takes; default 64.
+    pub photon_k: Option<Count<{ crate::integrator::photon::MAX_K }>>,
 }
 
 fn default_resolution() -> Resolution {
@@ -490,6 +494,8 @@ impl Default for RenderDesc {
             filter: FilterDesc::default(),
             photons: None,
             photon_radius: None,
+            caustic_photons: None,
+            photon_k: None,
         }
     }
 }

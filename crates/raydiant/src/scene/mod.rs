@@ -314,8 +314,13 @@ pub struct RenderSettings {
     /// Photons a pass (photon mapping); 0: as many as the image has pixels.
     pub photons: u32,
     /// Each pixel's photon-gathering radius before the first pass, in scene units; 0: from the
-    /// scene's size and the photons a pass ([`RenderSettings::photon_radius_for`]).
+    /// scene's size and the photons a pass ([`RenderSettings::photon_radius_for`]). For
+    /// photon mapping, the largest radius a density estimate reaches.
     pub photon_radius: f32,
+    /// Photon mapping: photons emitted for the caustic map; 0: as many as `photons`.
+    pub caustic_photons: u32,
+    /// Photon mapping: the nearest photons a density estimate takes; 0: 64.
+    pub photon_k: u32,
 }
 
 impl RenderSettings {
@@ -354,6 +359,9 @@ pub enum IntegratorKind {
     Light,
     /// Stochastic progressive photon mapping ([`crate::integrator::Sppm`]).
     Sppm,
+    /// Jensen's photon mapping: a global and a caustic photon map, final gathering
+    /// ([`crate::integrator::photon`]).
+    Photon,
 }
 
 crate::names::named!(IntegratorKind, "integrator" {
@@ -361,6 +369,7 @@ crate::names::named!(IntegratorKind, "integrator" {
     Path = "path",
     Light = "light",
     Sppm = "sppm",
+    Photon = "photon",
 });
 
 impl Default for RenderSettings {
@@ -377,6 +386,8 @@ impl Default for RenderSettings {
             integrator: Default::default(),
             photons: 0,
             photon_radius: 0.0,
+            caustic_photons: 0,
+            photon_k: 0,
         }
     }
 }

@@ -314,6 +314,8 @@ impl<'a> Cx<'a> {
             filter_mode: d.render.filter.mode,
             photons: d.render.photons.map_or(0, |c| c.0),
             photon_radius: d.render.photon_radius.map_or(0.0, |r| r.0),
+            caustic_photons: d.render.caustic_photons.map_or(0, |c| c.0),
+            photon_k: d.render.photon_k.map_or(0, |c| c.0),
         };
         b.output = OutputSettings {
             file: d.output.file.as_ref().map(PathBuf::from),

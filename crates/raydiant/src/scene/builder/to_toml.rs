@@ -259,6 +259,12 @@ impl SceneBuilder {
         if s.photon_radius > 0.0 {
             let _ = writeln!(t, "photon_radius = {}", f(s.photon_radius));
         }
+        if s.caustic_photons > 0 {
+            let _ = writeln!(t, "caustic_photons = {}", s.caustic_photons);
+        }
+        if s.photon_k > 0 {
+            let _ = writeln!(t, "photon_k = {}", s.photon_k);
+        }
         let o = &self.output;
         let _ = write!(t, "\n[output]\n");
         if let Some(file) = &o.file {
