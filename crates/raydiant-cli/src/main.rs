@@ -123,6 +123,14 @@ enum BenchCommand {
         #[command(flatten)]
         run: BenchRun,
     },
+    /// Photon mapping's two costs: tracing `count` photons for each of the two maps (and
+    /// building them), and `count` density estimates of the `photon_k` nearest in the global map.
+    Photons {
+        /// The scene file (TOML, or pbrt-v4).
+        scene: PathBuf,
+        #[command(flatten)]
+        run: BenchRun,
+    },
 }
 
 /// How a benchmark runs and reports.
@@ -232,6 +240,7 @@ fn run(cli: Cli) -> Result<()> {
             run,
         }) => bench_mesh(&path, rays.as_deref(), triangles, &run),
         Command::Bench(BenchCommand::Scene { scene, run }) => bench_scene(&scene, &run),
+        Command::Bench(BenchCommand::Photons { scene, run }) => bench_photons(&scene, &run),
         Command::Render {
             scene,
             strict,
@@ -553,6 +562,61 @@ fn bench_scene(path: &Path, run: &BenchRun) -> Result<()> {
         );
         println!(
             "  shadow feelers   {feeler_ns:.1} ns per ray and thread ({blocked} of {traced} blocked short of the hit)"
+        );
+    }
+    Ok(())
+}
+
+/// `raydiant bench photons`: photons traced (with the maps built) and density estimates made,
+/// per second, the median of `repeat` runs.
+fn bench_photons(path: &Path, run: &BenchRun) -> Result<()> {
+    let mut scene = raydiant::load_scene(path).map_err(lib_err)?;
+    let n = run.count.min(raydiant::integrator::photon::MAX_EMITTED);
+    scene.settings_mut().photons = n;
+    scene.settings_mut().caustic_photons = n;
+    let pool = rayon_pool(run.threads)?;
+    let bound = raydiant::integrator::light::scene_bound(&scene);
+    let (mut build, mut look) = (Vec::new(), Vec::new());
+    let mut counts = Default::default();
+    let mut found = 0;
+    for _ in 0..run.repeat {
+        let t = std::time::Instant::now();
+        let maps = pool
+            .install(|| raydiant::integrator::photon::PhotonMaps::build(&scene, None, bound))
+            .map_err(lib_err)?;
+        build.push(t.elapsed().as_secs_f64());
+        counts = maps.counts;
+        let t = std::time::Instant::now();
+        found = pool.install(|| maps.lookups(n as usize));
+        look.push(t.elapsed().as_secs_f64());
+    }
+    let (build_s, look_s) = (median(build), median(look));
+    let threads_used = pool.current_num_threads();
+    let photons_per_s = 2.0 * n as f64 / build_s;
+    let lookups_per_s = n as f64 / look_s;
+    if run.json {
+        println!(
+            "{{\"scene\": {:?}, \"threads\": {threads_used}, \"photons\": {n}, \"global_stored\": {}, \"caustic_stored\": {}, \"photons_per_s\": {photons_per_s:.0}, \"lookups_per_s\": {lookups_per_s:.0}, \"photons_found_per_lookup\": {:.2}}}",
+            path.display().to_string(),
+            counts.global_stored,
+            counts.caustic_stored,
+            found as f64 / n.max(1) as f64
+        );
+    } else {
+        println!(
+            "{}: {n} photons for each map, {threads_used} threads",
+            path.display()
+        );
+        println!(
+            "  tracing and building {:.2} M photons/s ({} stored in the global map, {} in the caustic map)",
+            photons_per_s / 1e6,
+            counts.global_stored,
+            counts.caustic_stored
+        );
+        println!(
+            "  density estimates   {:.2} M lookups/s ({:.1} photons each)",
+            lookups_per_s / 1e6,
+            found as f64 / n.max(1) as f64
         );
     }
     Ok(())

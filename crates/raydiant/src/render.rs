@@ -114,7 +114,7 @@ pub fn render(
         }
         .render(scene, options.threads, progress)?,
         IntegratorKind::Sppm => {
-            let bound = crate::integrator::light::Setup::new(scene).bounds.1;
+            let bound = crate::integrator::light::scene_bound(scene);
             crate::integrator::Sppm {
                 max_depth: s.max_depth,
                 photons: s.photons_per_pass(),
@@ -123,7 +123,7 @@ pub fn render(
             .render(scene, options.threads, progress)?
         }
         IntegratorKind::Photon => {
-            let bound = crate::integrator::light::Setup::new(scene).bounds.1;
+            let bound = crate::integrator::light::scene_bound(scene);
             let maps = crate::integrator::photon::PhotonMaps::build(scene, options.threads, bound)?;
             camera_paths(scene, options, progress, &maps)?
         }

@@ -63,6 +63,12 @@ pub(crate) struct Setup {
     pub(crate) total_power: f32,
 }
 
+/// The radius of the scene's bounding sphere (of its bounded objects; 1 for none): the scale
+/// that photon mapping's default radii are taken from.
+pub fn scene_bound(scene: &Scene) -> f32 {
+    Setup::new(scene).bounds.1
+}
+
 /// The start of a light path: the light's emission sample and the throughput leaving it.
 pub(crate) struct PathStart {
     /// Which entry of the setup's choice it came from.

@@ -311,6 +311,27 @@ impl PhotonMaps {
     }
 }
 
+impl PhotonMaps {
+    /// `n` density estimates (the `k` nearest photons) in the global map at its own photons'
+    /// places (every `len / n`-th), in parallel: the photons they found, all told. What
+    /// `raydiant bench photons` times.
+    pub fn lookups(&self, n: usize) -> usize {
+        let len = self.global.photons.len();
+        if len == 0 || n == 0 {
+            return 0;
+        }
+        (0..n)
+            .into_par_iter()
+            .map_init(Vec::new, |out, i| {
+                let p = &self.global.photons[(i * len / n).min(len - 1)];
+                self.global
+                    .nearest(Vec3::from(p.p), self.k, self.r2_max, out);
+                out.len()
+            })
+            .sum()
+    }
+}
+
 /// `n` photons from the lights, where they land on surfaces that are not pure deltas: every
 /// landing (`caustic` false), or only the first landing of photons that came by way of mirrors
 /// and glass alone (`caustic` true). Each carries the lights' power over `n`.
