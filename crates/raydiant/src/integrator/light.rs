@@ -66,7 +66,8 @@ pub(crate) struct Setup {
 /// The radius of the scene's bounding sphere (of its bounded objects; 1 for none): the scale
 /// that photon mapping's default radii are taken from.
 pub fn scene_bound(scene: &Scene) -> f32 {
-    Setup::new(scene).bounds.1
+    // (a scene of huge extent: clamped, so that a radius from it and its square stay finite)
+    Setup::new(scene).bounds.1.min(1e18)
 }
 
 /// The start of a light path: the light's emission sample and the throughput leaving it.
