@@ -758,3 +758,27 @@ fn item12_one_obj_material_for_every_face_is_used() {
         &["mtl-link.png", "is an input of the render (", "red.mtl)"],
     );
 }
+
+#[test]
+fn photon_counts_and_radii_out_of_range_are_errors_at_the_value() {
+    let d = tmp("photons");
+    for (key, value, want) in [
+        ("photons", "0", "1 to 67108864"),
+        ("caustic_photons", "0", "1 to 16777216"),
+        ("photon_k", "0", "1 to 4096"),
+        ("photon_k", "5000", "1 to 4096"),
+        ("photon_radius", "-1", "positive"),
+        ("photon_radius", "0", "positive"),
+    ] {
+        let s = format!("{CAMERA}[render]\nintegrator = \"photon\"\n{key} = {value}\n");
+        std::fs::write(d.join("s.toml"), s).unwrap();
+        let out = run(&d, &["render", "s.toml", "-o", "o.exr"]);
+        assert_bad(&out, &["s.toml:7:", want, value]);
+        assert!(!d.join("o.exr").exists());
+    }
+    // past what one map may be emitted for: an error before any photon is traced
+    let s = format!("{CAMERA}[render]\nintegrator = \"photon\"\nphotons = 20000000\n[[point_light]]\nposition = [0, 1, 0]\n");
+    std::fs::write(d.join("s.toml"), s).unwrap();
+    let out = run(&d, &["render", "s.toml", "-o", "o.exr"]);
+    assert_bad(&out, &["photons 20000000", "16777216"]);
+}
