@@ -25,9 +25,9 @@
 //! counts area no photon can reach), and consistent as the photons grow in number and `r`
 //! shrinks; the bias is where the light changes within `r`: caustic edges, corners.
 //!
-//! The maps are balanced kd-trees, each built from the photons in the order they were emitted
-//! (traced in parallel, collected in order), so the maps and the image are the same bytes on any
-//! number of threads.
+//! The maps are balanced kd-trees, each built (in parallel, its halves apart) from the photons in
+//! the order they were emitted (traced in parallel, collected in order), so the maps and the
+//! image are the same bytes on any number of threads.
 
 use super::light::{PathStart, Setup};
 use super::{Integrator, Stats, Vertex};
@@ -61,6 +61,11 @@ struct Photon {
     power: [f32; 3],
 }
 
+/// Whether a kd-tree range of `n` photons is worth handing to another thread.
+fn ph_len_worth_splitting(n: usize) -> bool {
+    n >= 1 << 14
+}
+
 /// A balanced kd-tree of photons in one array: the median of each range is its node, split on
 /// the axis of the range's widest extent; the ranges before and after it its subtrees.
 #[derive(Debug, Default)]
@@ -91,8 +96,14 @@ impl KdTree {
             axis[mid] = a as u8;
             let (l, r) = ph.split_at_mut(mid);
             let (al, ar) = axis.split_at_mut(mid);
-            build(l, al);
-            build(&mut r[1..], &mut ar[1..]);
+            // the two halves are apart: built in parallel where they are big enough to pay for
+            // it (each the same whichever thread builds it)
+            if ph_len_worth_splitting(l.len()) {
+                rayon::join(|| build(l, al), || build(&mut r[1..], &mut ar[1..]));
+            } else {
+                build(l, al);
+                build(&mut r[1..], &mut ar[1..]);
+            }
         }
         build(&mut photons, &mut axis);
         KdTree { photons, axis }
@@ -605,5 +616,61 @@ mod tests {
                 assert_eq!(got, want, "query {q}, k {k}, r {r}");
             }
         }
+    }
+
+    #[test]
+    fn the_global_map_gives_the_irradiance_under_a_point_light() {
+        // a Lambertian plane (albedo 0.5) under a point light of intensity 8 at height 2: the
+        // global map's estimate at points of the plane against (rho / pi) I cos / d^2, within
+        // what k photons allow (a relative error about 1 / sqrt(k) each)
+        let src = r#"
+            [camera]
+            position = [0, 1, -3]
+            look_at = [0, 0, 0]
+            fov = 40
+            [render]
+            photons = 400000
+            photon_k = 64
+            photon_radius = 0.3
+            [material.floor]
+            type = "diffuse"
+            color = 0.5
+            [[plane]]
+            point = [0, 0, 0]
+            normal = [0, 1, 0]
+            material = "floor"
+            [[point_light]]
+            position = [0, 2, 0]
+            intensity = 8
+        "#;
+        let scene = crate::scene::parse_scene(src, std::path::Path::new("plane.toml")).unwrap();
+        let maps = PhotonMaps::build(&scene, Some(2), 10.0).unwrap();
+        assert_eq!(maps.counts.caustic_stored, 0);
+        let bsdf = Bsdf::Diffuse(crate::material::DiffuseBsdf::new(
+            Color::splat(0.5),
+            Vec3::Y,
+        ));
+        let mut scratch = Vec::new();
+        let (mut sum, mut sq, mut n) = (0.0f64, 0.0f64, 0.0f64);
+        for i in 0..15 {
+            for j in 0..15 {
+                let q = Vec3::new(-0.7 + 0.1 * i as f32, 0.0, -0.7 + 0.1 * j as f32);
+                let got =
+                    maps.global
+                        .radiance(q, Vec3::Y, &bsdf, maps.k, maps.r2_max, &mut scratch);
+                let d = (Vec3::new(0.0, 2.0, 0.0) - q).length();
+                let want = 0.5 / std::f32::consts::PI * 8.0 * (2.0 / d) / (d * d);
+                let r = (got.y / want) as f64;
+                sum += r;
+                sq += (r - 1.0) * (r - 1.0);
+                n += 1.0;
+            }
+        }
+        let (mean, rms) = (sum / n, (sq / n).sqrt());
+        assert!((mean - 1.0).abs() < 0.03, "mean ratio {mean}");
+        assert!(
+            rms < 2.0 / (maps.k as f64).sqrt(),
+            "rms relative error {rms}"
+        );
     }
 }
