@@ -185,7 +185,7 @@ fn bad_flag_values_are_usage_errors() {
         ["--spp", "0"],
         ["--threads", "0"],
         ["--seed", "-1"],
-        ["--integrator", "bdpt"],
+        ["--integrator", "mlt"],
         ["--sampler", "halton"],
     ] {
         let mut a = vec!["render", "s.toml", "-o", "o.png"];
@@ -474,7 +474,7 @@ fn renders_and_checks_pbrt_files() {
     );
     std::fs::write(
         d.join("warn.pbrt"),
-        "Integrator \"bdpt\"\nWorldBegin\nShape \"sphere\"\n",
+        "Integrator \"mlt\"\nWorldBegin\nShape \"sphere\"\n",
     )
     .unwrap();
     assert!(raydiant(&["check", "warn.pbrt"], &d).status.success());

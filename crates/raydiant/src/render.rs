@@ -122,6 +122,10 @@ pub fn render(
             }
             .render(scene, options.threads, progress)?
         }
+        IntegratorKind::Bdpt => crate::integrator::bdpt::Bdpt {
+            max_depth: s.max_depth,
+        }
+        .render(scene, options.threads, progress)?,
         IntegratorKind::Photon => {
             let bound = crate::integrator::light::scene_bound(scene);
             let maps = crate::integrator::photon::PhotonMaps::build(scene, options.threads, bound)?;

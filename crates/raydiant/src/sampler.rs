@@ -291,6 +291,17 @@ pub mod dims {
     pub const LIGHT_LENS: u32 = 4;
     /// A light path's vertex: the lens point, the BSDF's lobe and direction, Russian roulette.
     pub const LIGHT_PATH: Blocks = Blocks { first: 8, size: 4 };
+    /// Bidirectional path tracing's light subpath start (which light, where, which way), in the
+    /// camera sample's dimensions the camera leaves free; its vertices take [`PATH`]'s blocks
+    /// for the camera subpath (BSDF lobe, direction, Russian roulette; the light sampled for
+    /// `s = 1` in the block's fifth and sixth).
+    pub const BDPT_LIGHT: Blocks = Blocks { first: 4, size: 3 };
+    /// The light subpath's vertices (BSDF lobe, direction, the lens point joined to, Russian
+    /// roulette), far past any camera vertex's block: independent numbers.
+    pub const BDPT_LIGHT_PATH: Blocks = Blocks {
+        first: 1 << 20,
+        size: 4,
+    };
 }
 
 /// Dimension pairs below this are stratified (or Sobol); the rest are independent.

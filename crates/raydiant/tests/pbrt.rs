@@ -669,11 +669,11 @@ fn a_shape_of_alpha_zero_is_not_there() {
 
 #[test]
 fn strict_makes_a_warning_an_error() {
-    let src = "Integrator \"bdpt\"\nCamera \"perspective\"\nWorldBegin\nShape \"sphere\"\n";
+    let src = "Integrator \"mlt\"\nCamera \"perspective\"\nWorldBegin\nShape \"sphere\"\n";
     let s = parse_pbrt(src, Path::new("w.pbrt"), PbrtOptions::default()).unwrap();
     assert_eq!(s.warnings().len(), 1);
     assert!(
-        s.warnings()[0].starts_with("w.pbrt:1:12: Integrator \"bdpt\""),
+        s.warnings()[0].starts_with("w.pbrt:1:12: Integrator \"mlt\""),
         "{:?}",
         s.warnings()
     );

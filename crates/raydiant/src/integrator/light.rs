@@ -50,11 +50,11 @@ pub struct LightTracer {
 pub(crate) struct Setup {
     /// The lights that emit (point and spot lights that do not dim with distance do not), the
     /// environment last, by power.
-    choice: Option<Cdf>,
+    pub(crate) choice: Option<Cdf>,
     /// Index into the scene's lights of each entry of `choice` (`None`: the environment).
-    emitters: Vec<Option<usize>>,
+    pub(crate) emitters: Vec<Option<usize>>,
     /// Each entry's probability.
-    prob: Vec<f32>,
+    pub(crate) prob: Vec<f32>,
     /// The scene's bounding sphere (centre, radius), which light from afar enters through.
     pub(crate) bounds: (Vec3, f32),
     /// `1 / (int f)^2`: the pixel filter normalised over the plane.

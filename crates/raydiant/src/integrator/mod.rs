@@ -1,5 +1,6 @@
 //! Integrators: given a camera ray, the light that comes back along it.
 
+pub mod bdpt;
 pub mod light;
 mod path;
 pub mod photon;

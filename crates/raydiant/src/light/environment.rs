@@ -151,6 +151,7 @@ impl Environment {
             delta: false,
             point: Vec3::ZERO,
             cos_light: 1.0,
+            normal: Vec3::ZERO,
         })
     }
 

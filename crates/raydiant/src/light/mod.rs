@@ -331,6 +331,9 @@ pub struct LightSample {
     /// `cos theta_light`, between the light's surface normal and `-wi` (1 for lights without a
     /// surface).
     pub cos_light: f32,
+    /// The light's surface normal at `point`, toward its front (zero for lights without a
+    /// surface).
+    pub normal: Vec3,
 }
 
 /// From `p` toward a light at `position`: the unit direction, the distance and its square.
@@ -359,6 +362,7 @@ impl Light {
             delta: true,
             point,
             cos_light: 1.0,
+            normal: Vec3::ZERO,
         };
         match self {
             Light::Point {
@@ -436,6 +440,7 @@ impl Light {
             delta: false,
             point: q,
             cos_light: cos_l,
+            normal: nq,
         })
     }
 

@@ -362,6 +362,9 @@ pub enum IntegratorKind {
     /// Jensen's photon mapping: a global and a caustic photon map, final gathering
     /// ([`crate::integrator::photon`]).
     Photon,
+    /// Bidirectional path tracing with multiple importance sampling over all strategies
+    /// ([`crate::integrator::bdpt`]).
+    Bdpt,
 }
 
 crate::names::named!(IntegratorKind, "integrator" {
@@ -370,6 +373,7 @@ crate::names::named!(IntegratorKind, "integrator" {
     Light = "light",
     Sppm = "sppm",
     Photon = "photon",
+    Bdpt = "bdpt",
 });
 
 impl Default for RenderSettings {
@@ -597,6 +601,12 @@ impl LightPower {
     /// sides.
     pub fn two_sided(&self, k: usize) -> bool {
         self.two_sided[k]
+    }
+
+    /// The index in `Scene::lights` of area light `k` (a position from
+    /// [`LightPower::index_of`]).
+    pub fn light_index(&self, k: usize) -> usize {
+        self.light[k]
     }
 
     /// Which area light (as a position for [`LightPower::pdf_li`]) an object is.

@@ -1114,7 +1114,12 @@ impl Importer {
                     self.b.settings.seed = p.int("seed", 0)?.max(0) as u64;
                 }
             }
-            "bdpt" | "mlt" => self.warn(
+            "bdpt" => {
+                if p.bool("visualizestrategies", false)? || p.bool("visualizeweights", false)? {
+                    self.warn(at, "Integrator \"bdpt\": raydiant does not write each strategy's image yet: ignored")?;
+                }
+            }
+            "mlt" => self.warn(
                 at,
                 format!("Integrator {kind:?}: raydiant has no such integrator yet; the path tracer renders the same image, with its own noise"),
             )?,
@@ -1127,6 +1132,7 @@ impl Importer {
         self.b.settings.integrator = match kind {
             "lighttracer" => IntegratorKind::Light,
             "sppm" => IntegratorKind::Sppm,
+            "bdpt" => IntegratorKind::Bdpt,
             _ => IntegratorKind::Path,
         };
         // pbrt-v4's maxdepth counts bounces as raydiant's max_depth counts segments past the
@@ -1156,8 +1162,9 @@ impl Importer {
             "largestepprobability",
             "sigma",
         ] {
-            let read = kind == "sppm"
-                && matches!(k, "photonsperiteration" | "radius" | "seed" | "iterations");
+            let read = (kind == "sppm"
+                && matches!(k, "photonsperiteration" | "radius" | "seed" | "iterations"))
+                || (kind == "bdpt" && matches!(k, "visualizestrategies" | "visualizeweights"));
             if p.has(k) && !matches!(k, "lightsampler") && !read {
                 self.warn(
                     &p.at(k).unwrap_or(at.clone()),

@@ -1,0 +1,1011 @@
+//! Bidirectional path tracing (Veach and Guibas 1994; Veach's thesis, 1997, chapter 10; pbrt's
+//! `bdpt`): for each camera sample a **camera subpath** `z_0 z_1 ...` (the lens, then what the
+//! camera ray and its bounces meet) and a **light subpath** `y_0 y_1 ...` (a point on a light
+//! chosen by power, then what its ray meets), and every way of joining a prefix of one to a
+//! prefix of the other: the strategy `(s, t)` takes `s` light vertices and `t` camera vertices.
+//! `s = 0` is a camera path that hits a light, `s = 1` light sampling at a camera vertex, `t = 1`
+//! a light vertex joined to the camera (a splat, as the light tracer makes), and the rest join
+//! `y_{s-1}` to `z_{t-1}` through the geometry term `G = |cos| |cos| / d^2` and a shadow ray.
+//!
+//! Each strategy is weighted by multiple importance sampling over all the strategies that could
+//! have made the same path, with the power heuristic: `w_s = p_s^2 / sum_i p_i^2`. The densities
+//! `p_i` are products of each vertex's density of being sampled from its neighbour on either
+//! side (forward, along the subpath that made it, and reverse, as the other subpath would have),
+//! kept per vertex in area measure, so that the ratios `p_i / p_s` are running products of
+//! `pdf_rev / pdf_fwd` along the path (Veach's recursive formulation, as pbrt writes it).
+//!
+//! What it renders: area, point and spot lights (not the sky or directional lights yet), a
+//! pinhole or thin-lens perspective camera that does not move. A pixel is the mean of its samples
+//! (a box filter: a light vertex joined to the camera lands in the pixel its ray goes through),
+//! the splats summed in fixed point, so the image is the same bytes on any number of threads.
+
+use super::light::{PathStart, Setup};
+use super::Stats;
+use crate::camera::Camera;
+use crate::film::SplatFilm;
+use crate::light::Light;
+use crate::material::{Bsdf, TransportMode};
+use crate::math::{offset_ray_origin, Color, Ray, Vec3};
+use crate::sampler::{dims, SampleRef};
+use crate::scene::Scene;
+use rayon::prelude::*;
+
+/// Bidirectional path tracing with multiple importance sampling over all strategies.
+pub struct Bdpt {
+    /// The most bounces of a path, as the path tracer counts them.
+    pub max_depth: u32,
+}
+
+/// What a vertex is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    /// The lens point.
+    Camera,
+    /// A point on a light that starts a light subpath (or is sampled for `s = 1`): the light's
+    /// entry in the setup's choice.
+    Light(usize),
+    /// A surface point.
+    Surface,
+}
+
+/// One vertex of a subpath.
+struct Vertex {
+    kind: Kind,
+    p: Vec3,
+    /// The geometric normal (zero for a point light and the camera).
+    ng: Vec3,
+    /// The shading normal.
+    ns: Vec3,
+    /// The direction back toward the vertex before it on its subpath.
+    wo: Vec3,
+    /// The subpath's throughput up to this vertex.
+    beta: Color,
+    bsdf: Option<Bsdf>,
+    /// The object hit (surfaces), to find an area light, and its material.
+    object: u32,
+    material: u32,
+    /// A surface hit on its front (for a one-sided area light).
+    front: bool,
+    /// Sampled from a delta lobe (a mirror, glass): no connection can end here.
+    delta: bool,
+    /// Density of being sampled by its own subpath (area measure).
+    pdf_fwd: f32,
+    /// Density of being sampled by the other subpath (area measure).
+    pdf_rev: f32,
+}
+
+impl Vertex {
+    fn on_surface(&self) -> bool {
+        self.ng != Vec3::ZERO
+    }
+
+    /// Whether a connection can end here (a surface with a part that is not a delta, a light,
+    /// the lens).
+    fn connectible(&self) -> bool {
+        match self.kind {
+            Kind::Surface => self.bsdf.as_ref().is_some_and(|b| b.has_smooth_part()),
+            _ => true,
+        }
+    }
+
+    /// A solid-angle density of going from this vertex to `next`, as an area density at `next`.
+    fn convert_density(&self, pdf: f32, next: &Vertex) -> f32 {
+        let w = next.p - self.p;
+        let d2 = w.length_squared();
+        if !(d2 > 0.0) {
+            return 0.0;
+        }
+        let mut pdf = pdf / d2;
+        if next.on_surface() {
+            pdf *= next.ng.dot(w / d2.sqrt()).abs();
+        }
+        pdf
+    }
+
+    /// The BSDF at this surface vertex for the connection toward `next`, for a path carrying
+    /// `mode` (the vertex's `wo` is its own subpath's).
+    fn f(&self, next: &Vertex, mode: TransportMode) -> Color {
+        let Some(b) = &self.bsdf else {
+            return Color::ZERO;
+        };
+        let wi = (next.p - self.p).normalize_or_zero();
+        if wi == Vec3::ZERO {
+            return Color::ZERO;
+        }
+        b.eval_mode(self.wo, wi, mode)
+    }
+}
+
+/// The scene-dependent part shared by every path of a render.
+struct Ctx<'a> {
+    scene: &'a Scene,
+    setup: Setup,
+    /// For each of the scene's lights, its entry in the setup's choice.
+    entry_of_light: Vec<Option<usize>>,
+    cam: &'a Camera,
+    w: u32,
+    h: u32,
+}
+
+impl<'a> Ctx<'a> {
+    fn new(scene: &'a Scene) -> Ctx<'a> {
+        let settings = scene.settings();
+        let setup = Setup::new(scene);
+        let mut entry_of_light = vec![None; scene.lights().len()];
+        for (k, e) in setup.emitters.iter().enumerate() {
+            if let Some(i) = e {
+                entry_of_light[*i] = Some(k);
+            }
+        }
+        Ctx {
+            scene,
+            setup,
+            entry_of_light,
+            cam: scene.camera(),
+            w: settings.width,
+            h: settings.height,
+        }
+    }
+
+    /// The scene's light of a choice entry.
+    fn light(&self, k: usize) -> &Light {
+        &self.scene.lights()[self.setup.emitters[k].expect("no sky in bdpt")]
+    }
+
+    /// The choice entry of the area light that a surface vertex lies on, if any.
+    fn light_at(&self, v: &Vertex) -> Option<usize> {
+        if v.kind != Kind::Surface {
+            return None;
+        }
+        let lp = self.scene.light_power();
+        let k = lp.index_of(v.object)?;
+        self.entry_of_light[lp.light_index(k)]
+    }
+
+    /// The density with which the vertex `v` (a light vertex or a surface of an area light,
+    /// emitting) sends its light toward `to`, as an area density at `to`.
+    fn pdf_light(&self, k: usize, v: &Vertex, to: &Vertex) -> f32 {
+        let w = to.p - v.p;
+        let d2 = w.length_squared();
+        if !(d2 > 0.0) {
+            return 0.0;
+        }
+        let dir = w / d2.sqrt();
+        let (_, pdf_dir) =
+            self.light(k)
+                .pdf_le(&Ray::new(v.p, dir), emit_normal(v, dir), self.setup.bounds);
+        let mut pdf = pdf_dir / d2;
+        if to.on_surface() {
+            pdf *= to.ng.dot(dir).abs();
+        }
+        pdf
+    }
+
+    /// The density with which a light subpath starts at `v` (choosing its light, then the point).
+    fn pdf_light_origin(&self, k: usize, v: &Vertex, to: &Vertex) -> f32 {
+        let dir = (to.p - v.p).normalize_or_zero();
+        let (pdf_pos, _) =
+            self.light(k)
+                .pdf_le(&Ray::new(v.p, dir), emit_normal(v, dir), self.setup.bounds);
+        pdf_pos * self.setup.prob[k]
+    }
+
+    /// The density (area measure at `next`) with which the vertex `v`'s subpath would go on from
+    /// `v` to `next`, having come from `prev`.
+    fn pdf(&self, v: &Vertex, prev: Option<&Vertex>, next: &Vertex) -> f32 {
+        let pdf = match v.kind {
+            Kind::Light(k) => return self.pdf_light(k, v, next),
+            Kind::Camera => {
+                let d = (next.p - v.p).normalize_or_zero();
+                self.cam.pdf_we(self.w, self.h, d).1
+            }
+            Kind::Surface => {
+                let (Some(b), Some(prev)) = (&v.bsdf, prev) else {
+                    return 0.0;
+                };
+                let wp = (prev.p - v.p).normalize_or_zero();
+                let wn = (next.p - v.p).normalize_or_zero();
+                b.pdf(wp, wn)
+            }
+        };
+        v.convert_density(pdf, next)
+    }
+
+    /// The light an emitting surface vertex `v` sends back along its subpath: an area light on
+    /// its front only (both sides if two-sided), other glowing surfaces on both.
+    fn le(&self, v: &Vertex) -> Color {
+        if v.kind != Kind::Surface {
+            return Color::ZERO;
+        }
+        let m = &self.scene.materials()[v.material as usize];
+        if m.emission == Color::ZERO {
+            return Color::ZERO;
+        }
+        let lp = self.scene.light_power();
+        if let Some(k) = lp.index_of(v.object) {
+            if !v.front && !lp.two_sided(k) {
+                return Color::ZERO;
+            }
+        }
+        m.emission
+    }
+
+    /// Whether the segment between two vertices is clear.
+    fn visible(&self, a: &Vertex, b: &Vertex, time: f32, stats: &mut Stats) -> bool {
+        stats.shadow_rays += 1;
+        let to = b.p - a.p;
+        let o = if a.on_surface() {
+            offset_ray_origin(a.p, a.ng, to)
+        } else {
+            a.p
+        };
+        let target = if b.on_surface() {
+            offset_ray_origin(b.p, b.ng, -to)
+        } else {
+            b.p
+        };
+        let d = target - o;
+        let dist = d.length();
+        if !(dist > 0.0) {
+            return false;
+        }
+        let ray = Ray::new(o, d / dist).at_time(time);
+        self.scene
+            .shadow_transmittance(&ray, dist * (1.0 - 1e-4), None)
+            != Color::ZERO
+    }
+}
+
+/// The normal a light vertex emits about (zero for a point light), turned toward `dir` for a
+/// two-sided light's back.
+fn emit_normal(v: &Vertex, dir: Vec3) -> Vec3 {
+    if v.ng == Vec3::ZERO {
+        return Vec3::ZERO;
+    }
+    if v.ng.dot(dir) < 0.0 {
+        -v.ng
+    } else {
+        v.ng
+    }
+}
+
+impl Bdpt {
+    /// Renders the image: each pixel's samples' mean, plus the splats of light subpaths joined
+    /// to the camera; and the rays traced.
+    pub fn render(
+        &self,
+        scene: &Scene,
+        threads: Option<usize>,
+        progress: Option<crate::render::Progress>,
+    ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
+        let cam = scene.camera();
+        if cam.motion_end.is_some() && cam.shutter[1] > cam.shutter[0] {
+            return Err(crate::Error::Options(
+                "bdpt does not take a moving camera yet".into(),
+            ));
+        }
+        if cam.projection != crate::camera::Projection::Perspective {
+            return Err(crate::Error::Options(
+                "bdpt needs a perspective camera (no light subpath can reach an orthographic one)"
+                    .into(),
+            ));
+        }
+        super::sppm::check_lights(scene, "bdpt")?;
+        if matches!(scene.background(), crate::scene::Background::Environment(_))
+            || scene
+                .lights()
+                .iter()
+                .any(|l| matches!(l, Light::Directional { .. }))
+        {
+            return Err(crate::Error::Options(
+                "bdpt does not take an environment or a directional light yet: area, point and spot lights only".into(),
+            ));
+        }
+        let ctx = Ctx::new(scene);
+        let run = || self.rows(&ctx, progress);
+        match threads {
+            None => run(),
+            Some(n) => rayon::ThreadPoolBuilder::new()
+                .num_threads(n.max(1))
+                .build()
+                .map_err(|e| crate::Error::Internal(format!("cannot start {n} threads: {e}")))?
+                .install(run),
+        }
+    }
+
+    fn rows(
+        &self,
+        ctx: &Ctx,
+        progress: Option<crate::render::Progress>,
+    ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
+        let s = ctx.scene.settings();
+        let (w, h) = (s.width, s.height);
+        let splats = std::sync::Mutex::new(SplatFilm::new(w, h)?);
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let rows: Vec<(Vec<[f32; 3]>, Stats)> = (0..h)
+            .into_par_iter()
+            .map(|y| {
+                let mut st = Stats::default();
+                let mut row = vec![[0.0f32; 3]; w as usize];
+                let mut film = Vec::new();
+                for x in 0..w {
+                    let mut sum = [0.0f64; 3];
+                    let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
+                    for i in 0..s.spp {
+                        sample.set_index(i);
+                        let c = self.sample(ctx, x, y, &sample, &mut film, &mut st);
+                        if c.is_finite() {
+                            for (a, v) in sum.iter_mut().zip(c.to_array()) {
+                                *a += v.max(0.0) as f64;
+                            }
+                        } else {
+                            st.bad_samples += 1;
+                        }
+                    }
+                    row[x as usize] = sum.map(|v| (v / s.spp as f64) as f32);
+                }
+                {
+                    let mut f = splats.lock().expect("a splat film");
+                    for (k, c) in film {
+                        f.add(k as usize, c);
+                    }
+                }
+                if let Some(p) = progress {
+                    let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                    p(n, h as usize);
+                }
+                (row, st)
+            })
+            .collect();
+        let splat = splats.into_inner().expect("a splat film").image(s.spp);
+        let mut stats = Stats::default();
+        let mut image = Vec::with_capacity((w * h) as usize);
+        for (row, st) in rows {
+            stats.add(&st);
+            image.extend(row);
+        }
+        for (p, q) in image.iter_mut().zip(&splat) {
+            for k in 0..3 {
+                let v = p[k] + q[k];
+                p[k] = if v > 0.0 && v.is_finite() { v } else { 0.0 };
+            }
+        }
+        Ok((image, stats))
+    }
+
+    /// One camera sample of pixel `(x, y)`: its light for the pixel, and its splats.
+    fn sample(
+        &self,
+        ctx: &Ctx,
+        x: u32,
+        y: u32,
+        sample: &SampleRef,
+        film: &mut Vec<(u32, [f32; 3])>,
+        st: &mut Stats,
+    ) -> Color {
+        let s = ctx.scene.settings();
+        let (u, v) = if s.spp == 1 {
+            (0.5, 0.5)
+        } else {
+            sample.get2(dims::PIXEL)
+        };
+        let ray = crate::render::camera_ray(ctx.scene, sample, x as f32 + u, y as f32 + v);
+        let time = ray.time;
+        st.camera_rays += 1;
+        let camera = self.camera_subpath(ctx, &ray, sample, st);
+        let light = self.light_subpath(ctx, sample, time, st);
+        let mut l = Color::ZERO;
+        for t in 1..=camera.len() {
+            for s_ in 0..=light.len() {
+                let depth = t as i64 + s_ as i64 - 2;
+                if (s_ == 1 && t == 1) || depth < 0 || depth > self.max_depth as i64 {
+                    continue;
+                }
+                if t == 1 {
+                    if let Some((raster, c)) =
+                        self.connect_to_camera(ctx, &light, s_, &camera, sample, time, st)
+                    {
+                        let (px, py) = (raster.0 as u32, raster.1 as u32);
+                        if px < ctx.w && py < ctx.h && c.is_finite() && c.max_element() > 0.0 {
+                            film.push((py * ctx.w + px, c.to_array()));
+                        }
+                    }
+                } else {
+                    l += self.connect(ctx, &light, s_, &camera, t, sample, time, st);
+                }
+            }
+        }
+        l
+    }
+
+    fn camera_subpath(
+        &self,
+        ctx: &Ctx,
+        ray: &Ray,
+        sample: &SampleRef,
+        st: &mut Stats,
+    ) -> Vec<Vertex> {
+        let cam = Vertex {
+            kind: Kind::Camera,
+            p: ray.o,
+            ng: Vec3::ZERO,
+            ns: ctx.cam.forward,
+            wo: Vec3::ZERO,
+            beta: Color::ONE,
+            bsdf: None,
+            object: 0,
+            material: 0,
+            front: true,
+            delta: false,
+            pdf_fwd: 1.0,
+            pdf_rev: 0.0,
+        };
+        let mut path = vec![cam];
+        self.walk(
+            ctx,
+            *ray,
+            Color::ONE,
+            self.max_depth + 1,
+            TransportMode::Radiance,
+            dims::PATH,
+            sample,
+            &mut path,
+            st,
+        );
+        path
+    }
+
+    fn light_subpath(
+        &self,
+        ctx: &Ctx,
+        sample: &SampleRef,
+        time: f32,
+        st: &mut Stats,
+    ) -> Vec<Vertex> {
+        let Some(PathStart {
+            k,
+            p_light,
+            es,
+            beta,
+            ray,
+        }) = ctx.setup.start(
+            ctx.scene,
+            sample.get1(dims::BDPT_LIGHT.at(0, 0)),
+            sample.get2(dims::BDPT_LIGHT.at(0, 1)),
+            sample.get2(dims::BDPT_LIGHT.at(0, 2)),
+            time,
+        )
+        else {
+            return Vec::new();
+        };
+        let n = es.normal.unwrap_or(Vec3::ZERO);
+        let lv = Vertex {
+            kind: Kind::Light(k),
+            p: es.ray.o,
+            ng: n,
+            ns: n,
+            wo: Vec3::ZERO,
+            beta: es.le / (es.pdf_pos * p_light),
+            bsdf: None,
+            object: 0,
+            material: 0,
+            front: true,
+            delta: false,
+            pdf_fwd: es.pdf_pos * p_light,
+            pdf_rev: 0.0,
+        };
+        let mut path = vec![lv];
+        self.walk(
+            ctx,
+            ray,
+            beta,
+            self.max_depth,
+            TransportMode::Importance { ng: Vec3::Z },
+            dims::BDPT_LIGHT_PATH,
+            sample,
+            &mut path,
+            st,
+        );
+        path
+    }
+
+    /// Extends `path` (holding its first vertex) by a random walk from `ray` of throughput `beta`,
+    /// whose direction was drawn with solid-angle density `pdf_dir`, up to `max` more vertices.
+    #[allow(clippy::too_many_arguments)]
+    fn walk(
+        &self,
+        ctx: &Ctx,
+        mut ray: Ray,
+        mut beta: Color,
+        max: u32,
+        mode: TransportMode,
+        blocks: dims::Blocks,
+        sample: &SampleRef,
+        path: &mut Vec<Vertex>,
+        st: &mut Stats,
+    ) {
+        let importance = matches!(mode, TransportMode::Importance { .. });
+        let beta0 = beta.max_element();
+        // whether the vertex before the next was left by a delta lobe (then no other strategy
+        // can reach the next one the same way: its densities are 0)
+        let mut prev_delta = false;
+        for bounce in 0..max {
+            st.secondary_rays += (bounce > 0 || importance) as u64;
+            let Some(hit) = ctx.scene.intersect(&ray, f32::INFINITY) else {
+                break;
+            };
+            let m = &ctx.scene.materials()[hit.material as usize];
+            let (sp, ng) = super::shading_point(m, &hit);
+            let bsdf = Bsdf::new(ctx.scene.materials(), hit.material, &sp);
+            let wo = -ray.d;
+            path.push(Vertex {
+                kind: Kind::Surface,
+                p: hit.p,
+                ng,
+                ns: sp.n,
+                wo,
+                beta,
+                bsdf: Some(bsdf),
+                object: hit.object,
+                material: hit.material,
+                front: hit.front_face,
+                delta: false,
+                pdf_fwd: 0.0,
+                pdf_rev: 0.0,
+            });
+            // this vertex's density as its subpath sampled it, and the one before it's as the
+            // other subpath would, both from the vertices' places (the same arithmetic that the
+            // weights recompute at a connection, so that they agree to the bit)
+            let n = path.len() - 1;
+            path[n].pdf_fwd = if prev_delta {
+                0.0
+            } else {
+                ctx.pdf(&path[n - 1], n.checked_sub(2).map(|i| &path[i]), &path[n])
+            };
+            if n >= 2 {
+                path[n - 2].pdf_rev = if prev_delta {
+                    0.0
+                } else {
+                    ctx.pdf(&path[n - 1], Some(&path[n]), &path[n - 2])
+                };
+            }
+            if bounce + 1 >= max {
+                break;
+            }
+            let block = blocks.at(bounce, 0);
+            let m_mode = match mode {
+                TransportMode::Radiance => TransportMode::Radiance,
+                TransportMode::Importance { .. } => TransportMode::Importance { ng },
+            };
+            let bsdf = path[n].bsdf.as_ref().expect("a surface's BSDF");
+            let Some(bs) = bsdf.sample_mode(wo, sample.get1(block), sample.get2(block + 1), m_mode)
+            else {
+                break;
+            };
+            path[n].delta = bs.delta;
+            prev_delta = bs.delta;
+            beta *= bs.weight;
+            if beta.max_element() <= 0.0 || !beta.is_finite() {
+                break;
+            }
+            // Russian roulette from the third vertex on
+            if bounce >= 2 {
+                let q = if importance {
+                    (beta.max_element() / beta0).clamp(0.05, 1.0)
+                } else {
+                    beta.max_element().clamp(0.05, 1.0)
+                };
+                if sample.get1(block + 3) >= q {
+                    break;
+                }
+                beta /= q;
+            }
+            ray = Ray::new(offset_ray_origin(hit.p, ng, bs.wi), bs.wi).at_time(ray.time);
+        }
+    }
+
+    /// Strategy `(s, t)` for `t >= 2`: the light it adds to the pixel, weighted.
+    #[allow(clippy::too_many_arguments)]
+    fn connect(
+        &self,
+        ctx: &Ctx,
+        light: &[Vertex],
+        s: usize,
+        camera: &[Vertex],
+        t: usize,
+        sample: &SampleRef,
+        time: f32,
+        st: &mut Stats,
+    ) -> Color {
+        let pt = &camera[t - 1];
+        if s == 0 {
+            // the camera subpath hit a light
+            let le = ctx.le(pt);
+            if le == Color::ZERO {
+                return Color::ZERO;
+            }
+            let c = pt.beta * le;
+            let w = match ctx.light_at(pt) {
+                Some(k) => self.mis_weight(ctx, light, 0, camera, t, None, Some(k)),
+                // glowing, but not a light: only this strategy finds it
+                None => 1.0,
+            };
+            return c * w;
+        }
+        if !pt.connectible() {
+            return Color::ZERO;
+        }
+        if s == 1 {
+            // light sampling: a light chosen by power, a point on it
+            let Some(choice) = &ctx.setup.choice else {
+                return Color::ZERO;
+            };
+            let blk = dims::PATH.at(t as u32 - 2, 0);
+            let (k, _) = choice.sample(sample.get1(blk + 4));
+            let p_choose = ctx.setup.prob[k];
+            let light_obj = ctx.light(k);
+            let u = sample.get2(blk + 5);
+            let Some(ls) = light_obj.sample_li(pt.p, u, 1.0) else {
+                return Color::ZERO;
+            };
+            let n = ls.normal;
+            let mut lv = Vertex {
+                kind: Kind::Light(k),
+                p: ls.point,
+                ng: n,
+                ns: n,
+                wo: Vec3::ZERO,
+                beta: ls.li / (ls.pdf * p_choose),
+                bsdf: None,
+                object: 0,
+                material: 0,
+                front: true,
+                delta: false,
+                pdf_fwd: 0.0,
+                pdf_rev: 0.0,
+            };
+            lv.pdf_fwd = ctx.pdf_light_origin(k, &lv, pt);
+            let f = pt.f(&lv, TransportMode::Radiance);
+            if f == Color::ZERO {
+                return Color::ZERO;
+            }
+            let c = pt.beta * f * lv.beta * ls.wi.dot(pt.ns).abs();
+            if c == Color::ZERO || !ctx.visible(pt, &lv, time, st) {
+                return Color::ZERO;
+            }
+            let w = self.mis_weight(ctx, light, 1, camera, t, Some(&lv), None);
+            return c * w;
+        }
+        let qs = &light[s - 1];
+        if !qs.connectible() {
+            return Color::ZERO;
+        }
+        let f_q = if qs.kind == Kind::Surface {
+            qs.f(pt, TransportMode::Importance { ng: qs.ng })
+        } else {
+            Color::ONE
+        };
+        let c = qs.beta * f_q * pt.f(qs, TransportMode::Radiance) * pt.beta;
+        if c == Color::ZERO {
+            return Color::ZERO;
+        }
+        let g = geometry(qs, pt);
+        if !(g > 0.0) || !ctx.visible(qs, pt, time, st) {
+            return Color::ZERO;
+        }
+        c * g * self.mis_weight(ctx, light, s, camera, t, None, None)
+    }
+
+    /// Strategy `(s, 1)`: the light subpath's vertex `s - 1` joined to the camera: the raster
+    /// position it reaches and its light there, weighted.
+    #[allow(clippy::too_many_arguments)]
+    fn connect_to_camera(
+        &self,
+        ctx: &Ctx,
+        light: &[Vertex],
+        s: usize,
+        camera: &[Vertex],
+        sample: &SampleRef,
+        _time: f32,
+        st: &mut Stats,
+    ) -> Option<((f32, f32), Color)> {
+        let qs = &light[s - 1];
+        if !qs.connectible() {
+            return None;
+        }
+        let cs = ctx.cam.sample_importance(
+            ctx.w,
+            ctx.h,
+            qs.p,
+            sample.get2(dims::BDPT_LIGHT_PATH.at(s as u32 - 2, 2)),
+        )?;
+        if !(cs.pdf > 0.0 && cs.we > 0.0) {
+            return None;
+        }
+        let cv = Vertex {
+            kind: Kind::Camera,
+            p: cs.lens_point,
+            ng: Vec3::ZERO,
+            ns: ctx.cam.forward,
+            wo: Vec3::ZERO,
+            beta: Color::splat(cs.we / cs.pdf),
+            bsdf: None,
+            object: 0,
+            material: 0,
+            front: true,
+            delta: false,
+            pdf_fwd: 0.0,
+            pdf_rev: 0.0,
+        };
+        // (s >= 2: a surface vertex)
+        let f = qs.f(&cv, TransportMode::Importance { ng: qs.ng });
+        let cos = cs.wi.dot(qs.ns).abs();
+        let c = qs.beta * f * cv.beta * cos;
+        if c == Color::ZERO || !ctx.visible(qs, &cv, 0.0, st) {
+            return None;
+        }
+        let w = self.mis_weight(ctx, light, s, camera, 1, Some(&cv), None);
+        Some((cs.raster, c * w))
+    }
+
+    /// The power-heuristic weight of strategy `(s, t)` against every other that could make the
+    /// same path: `1 / (1 + sum_i (p_i / p_s)^2)`, the ratios as running products of
+    /// `pdf_rev / pdf_fwd` along each subpath (pbrt's `MISWeight`). `sampled` replaces the
+    /// subpath's first vertex for `s = 1` or `t = 1`; `hit_light` is the light a camera subpath
+    /// hit for `s = 0`.
+    #[allow(clippy::too_many_arguments)]
+    fn mis_weight(
+        &self,
+        ctx: &Ctx,
+        light: &[Vertex],
+        s: usize,
+        camera: &[Vertex],
+        t: usize,
+        sampled: Option<&Vertex>,
+        hit_light: Option<usize>,
+    ) -> f32 {
+        if s + t == 2 {
+            return 1.0;
+        }
+        // the vertices as this strategy has them (the sampled one in place of the first)
+        let lvert = |i: usize| -> &Vertex {
+            match sampled {
+                Some(v) if s == 1 && i == 0 => v,
+                _ => &light[i],
+            }
+        };
+        let cvert = |i: usize| -> &Vertex {
+            match sampled {
+                Some(v) if t == 1 && i == 0 => v,
+                _ => &camera[i],
+            }
+        };
+        // each vertex's (forward, reverse) densities and delta flag, as this strategy sees them
+        let mut lq: Vec<(f32, f32, bool)> = (0..s)
+            .map(|i| {
+                let v = lvert(i);
+                (v.pdf_fwd, v.pdf_rev, v.delta)
+            })
+            .collect();
+        let mut cq: Vec<(f32, f32, bool)> = (0..t)
+            .map(|i| {
+                let v = cvert(i);
+                (v.pdf_fwd, v.pdf_rev, v.delta)
+            })
+            .collect();
+        // the connection's ends are not deltas
+        cq[t - 1].2 = false;
+        if s > 0 {
+            lq[s - 1].2 = false;
+        }
+        let pt = cvert(t - 1);
+        let pt_minus = (t > 1).then(|| cvert(t - 2));
+        let qs = (s > 0).then(|| lvert(s - 1));
+        let qs_minus = (s > 1).then(|| lvert(s - 2));
+        // reverse densities of the vertices at and next to the connection
+        cq[t - 1].1 = match qs {
+            Some(qs) => ctx.pdf(qs, qs_minus, pt),
+            None => match (hit_light, pt_minus) {
+                (Some(k), Some(pm)) => ctx.pdf_light_origin(k, pt, pm),
+                _ => 0.0,
+            },
+        };
+        if let Some(pm) = pt_minus {
+            cq[t - 2].1 = match (qs, hit_light) {
+                (Some(qs), _) => ctx.pdf(pt, Some(qs), pm),
+                (None, Some(k)) => ctx.pdf_light(k, pt, pm),
+                (None, None) => 0.0,
+            };
+        }
+        if let Some(qs) = qs {
+            lq[s - 1].1 = ctx.pdf(pt, pt_minus, qs);
+        }
+        if let (Some(qs), Some(qm)) = (qs, qs_minus) {
+            lq[s - 2].1 = ctx.pdf(qs, Some(pt), qm);
+        }
+        let remap = |p: f32| if p != 0.0 { p as f64 } else { 1.0 };
+        let mut sum = 0.0f64;
+        // strategies with more light vertices: along the camera subpath
+        let mut ri = 1.0f64;
+        for i in (1..t).rev() {
+            ri *= remap(cq[i].1) / remap(cq[i].0);
+            if !cq[i].2 && !cq[i - 1].2 {
+                sum += ri * ri;
+            }
+        }
+        // strategies with more camera vertices: along the light subpath
+        let mut ri = 1.0f64;
+        for i in (0..s).rev() {
+            ri *= remap(lq[i].1) / remap(lq[i].0);
+            let delta_before = if i > 0 {
+                lq[i - 1].2
+            } else {
+                is_delta_light(ctx, lvert(0))
+            };
+            if !lq[i].2 && !delta_before {
+                sum += ri * ri;
+            }
+        }
+        (1.0 / (1.0 + sum)) as f32
+    }
+}
+
+/// Whether a light vertex is on a light that is a point (nothing can hit it).
+fn is_delta_light(ctx: &Ctx, v: &Vertex) -> bool {
+    match v.kind {
+        Kind::Light(k) => matches!(ctx.light(k), Light::Point { .. } | Light::Spot { .. }),
+        _ => false,
+    }
+}
+
+/// The geometry term between two vertices, `|cos_a| |cos_b| / d^2` (cosines against the shading
+/// normals of surfaces; 1 for a point).
+fn geometry(a: &Vertex, b: &Vertex) -> f32 {
+    let d = b.p - a.p;
+    let d2 = d.length_squared();
+    if !(d2 > 0.0) {
+        return 0.0;
+    }
+    let w = d / d2.sqrt();
+    let mut g = 1.0 / d2;
+    if a.on_surface() {
+        g *= w
+            .dot(if a.kind == Kind::Surface { a.ns } else { a.ng })
+            .abs();
+    }
+    if b.on_surface() {
+        g *= w
+            .dot(if b.kind == Kind::Surface { b.ns } else { b.ng })
+            .abs();
+    }
+    g
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_weights_of_every_strategy_for_a_path_sum_to_one() {
+        // camera subpaths in the Cornell box that end on the light are whole paths; split each
+        // every way into a light subpath (its vertices reversed, their densities swapped) and a
+        // camera subpath, and the power-heuristic weights of the strategies that can make it
+        // (the connection's ends not deltas) sum to one
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-box.toml");
+        let mut scene = crate::scene::load_scene(&path).unwrap();
+        (scene.settings_mut().width, scene.settings_mut().height) = (16, 16);
+        let ctx = Ctx::new(&scene);
+        let bdpt = Bdpt { max_depth: 6 };
+        let mut st = Stats::default();
+        let mut checked = [0usize; 8];
+        for i in 0..20_000u32 {
+            let sample = SampleRef::new(
+                crate::sampler::SamplerKind::Independent,
+                7,
+                i % 16,
+                i / 16 % 16,
+                i,
+                1 << 20,
+            );
+            let (u, v) = sample.get2(dims::PIXEL);
+            let ray = crate::render::camera_ray(
+                &scene,
+                &sample,
+                (i % 16) as f32 + u,
+                (i / 16 % 16) as f32 + v,
+            );
+            let camera = bdpt.camera_subpath(&ctx, &ray, &sample, &mut st);
+            let n = camera.len();
+            let last = &camera[n - 1];
+            let Some(k) = ctx.light_at(last) else {
+                continue;
+            };
+            if n < 3 || ctx.le(last) == Color::ZERO {
+                continue;
+            }
+            // the light subpath: the path's vertices from the light end
+            let mut light: Vec<Vertex> = Vec::new();
+            for j in 0..n - 1 {
+                let c = &camera[n - 1 - j];
+                let mut y = Vertex {
+                    kind: if j == 0 {
+                        Kind::Light(k)
+                    } else {
+                        Kind::Surface
+                    },
+                    p: c.p,
+                    ng: c.ng,
+                    ns: c.ns,
+                    wo: if j == 0 {
+                        Vec3::ZERO
+                    } else {
+                        (camera[n - j].p - c.p).normalize()
+                    },
+                    beta: Color::ONE,
+                    bsdf: if j == 0 {
+                        None
+                    } else {
+                        let m = &scene.materials()[c.material as usize];
+                        let sp = crate::material::ShadingPoint {
+                            n: c.ns,
+                            uv: crate::math::Vec2::ZERO,
+                            dpdu: Vec3::X,
+                            front_face: c.front,
+                        };
+                        let _ = m;
+                        Some(Bsdf::new(scene.materials(), c.material, &sp))
+                    },
+                    object: c.object,
+                    material: c.material,
+                    front: c.front,
+                    delta: c.delta,
+                    pdf_fwd: 0.0,
+                    pdf_rev: c.pdf_fwd,
+                };
+                y.pdf_fwd = if j == 0 {
+                    ctx.pdf_light_origin(k, &y, &camera[n - 2])
+                } else {
+                    let prev = &light[j - 1];
+                    let prev2 = (j >= 2).then(|| &light[j - 2]);
+                    ctx.pdf(prev, prev2, &y)
+                };
+                light.push(y);
+            }
+            let mut sum = 0.0f64;
+            for t in 1..=n {
+                let s = n - t;
+                if s == 1 && t == 1 {
+                    continue;
+                }
+                // the connection's ends: a delta end makes nothing
+                if t >= 2 && s >= 1 && (camera[t - 1].delta || (s >= 2 && light[s - 1].delta)) {
+                    continue;
+                }
+                if t == 1 && light[s - 1].delta {
+                    continue;
+                }
+                let sampled = if t == 1 {
+                    Some(&camera[0])
+                } else if s == 1 {
+                    Some(&light[0])
+                } else {
+                    None
+                };
+                let w =
+                    bdpt.mis_weight(&ctx, &light, s, &camera, t, sampled, (s == 0).then_some(k));
+                sum += w as f64;
+            }
+            assert!(
+                (sum - 1.0).abs() < 1e-4,
+                "a path of {n} vertices: the weights sum to {sum}"
+            );
+            checked[n.min(7)] += 1;
+        }
+        // paths of every length were checked
+        assert!(
+            checked[3] > 20 && checked[4] > 20 && checked[5] > 10,
+            "{checked:?}"
+        );
+    }
+}

@@ -1,0 +1,66 @@
+//! Bidirectional path tracing: against Tungsten's Cornell box (box-filtered, as BDPT's pixels
+//! are), and the same bytes on any number of threads.
+
+mod common;
+
+use raydiant::scene::IntegratorKind;
+use raydiant::RenderOptions;
+
+#[test]
+fn bdpt_matches_the_cornell_box_reference() {
+    // 32x32 against Tungsten's 1024x1024 render box-filtered to 32x32: means within 1%
+    let mut s = common::scene_at("cornell-box.toml", 32, 32, 128);
+    s.settings_mut().integrator = IntegratorKind::Bdpt;
+    let img = raydiant::render(&s, &RenderOptions::default(), None)
+        .unwrap()
+        .image;
+    let reference = raydiant::image_io::read_exr(
+        &common::root().join("crates/raydiant/tests/data/cornell-32.exr"),
+    )
+    .unwrap();
+    let (a, b) = (img.mean(), reference.mean());
+    for k in 0..3 {
+        assert!(
+            (a[k] / b[k] - 1.0).abs() < 0.01,
+            "channel {k}: mean {} vs {}",
+            a[k],
+            b[k]
+        );
+    }
+    // and pixel by pixel, away from the light, within the noise of 128 samples
+    let d: f64 = img
+        .pixels
+        .iter()
+        .zip(&reference.pixels)
+        .filter(|(_, q)| q[1] < 2.0)
+        .map(|(p, q)| ((p[1] - q[1]) as f64).powi(2))
+        .sum::<f64>()
+        / img.pixels.len() as f64;
+    assert!(d.sqrt() < 0.02, "rmse {}", d.sqrt());
+}
+
+#[test]
+fn bdpt_gives_the_same_bytes_on_one_and_two_threads() {
+    let mut s = common::scene_at("cornell-box.toml", 20, 16, 4);
+    s.settings_mut().integrator = IntegratorKind::Bdpt;
+    assert_eq!(
+        common::render_rgb8(&s, 1, 16),
+        common::render_rgb8(&s, 2, 8)
+    );
+}
+
+#[test]
+fn what_bdpt_cannot_render_is_an_error() {
+    // the sky is not a bdpt light yet; nor is a light that does not dim with distance
+    for (scene, want) in [
+        ("materials.toml", "environment"),
+        ("whitted.toml", "falloff = \"none\""),
+    ] {
+        let mut s = common::scene_at(scene, 8, 8, 1);
+        s.settings_mut().integrator = IntegratorKind::Bdpt;
+        let e = raydiant::render(&s, &RenderOptions::default(), None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(want), "{scene}: {e}");
+    }
+}
