@@ -341,6 +341,26 @@ fn render(
     raydiant::check_output_path(&out, scene.inputs())
         .map_err(lib_err)
         .context("cannot write the output image")?;
+    // BDPT's strategy images, beside the output: NAME-s{s}-t{t}.EXT
+    let strategy_path = |(s, t): (u32, u32)| {
+        let stem = out
+            .file_stem()
+            .map(|x| x.to_string_lossy())
+            .unwrap_or_default();
+        let ext = out
+            .extension()
+            .map(|x| x.to_string_lossy())
+            .unwrap_or_default();
+        out.with_file_name(format!("{stem}-s{s}-t{t}.{ext}"))
+    };
+    let settings = scene.settings();
+    if settings.strategy_images && settings.integrator == raydiant::scene::IntegratorKind::Bdpt {
+        for st in raydiant::integrator::bdpt::strategies(settings.max_depth) {
+            raydiant::check_output_path(&strategy_path(st), scene.inputs())
+                .map_err(lib_err)
+                .context("cannot write a strategy's image")?;
+        }
+    }
 
     let show = !quiet && std::io::stderr().is_terminal();
     let bar = ProgressBar::hidden();
@@ -367,6 +387,11 @@ fn render(
     raydiant::write_image(&done.image, &out, scene.output())
         .map_err(lib_err)
         .context("cannot write the output image")?;
+    for (st, img) in &done.strategies {
+        raydiant::write_image(img, &strategy_path(*st), scene.output())
+            .map_err(lib_err)
+            .context("cannot write a strategy's image")?;
+    }
     if !quiet {
         let st = &done.stats;
         eprintln!(

@@ -539,3 +539,33 @@ fn convert_writes_a_toml_scene_that_renders_the_same_image() {
     assert!(!d.join("bad.toml").exists());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn bdpt_writes_each_strategys_image_beside_the_output() {
+    let d = tmp("strategies");
+    let scene = format!(
+        "{CAMERA}[render]\nresolution = [8, 8]\nspp = 2\nmax_depth = 1\nintegrator = \"bdpt\"\nstrategy_images = true\n\
+         [material.lamp]\nemission = 5\n[[sphere]]\nname = \"lamp\"\ncenter = [0, 2, 0]\nradius = 0.5\nmaterial = \"lamp\"\n\
+         [[area_light]]\nobject = \"lamp\"\n[[plane]]\npoint = [0, 0, 0]\nnormal = [0, 1, 0]\n"
+    );
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let out = raydiant(&["render", "s.toml", "-o", "o.exr", "--quiet"], &d);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // depth 0: (0, 2); depth 1: (0, 3), (1, 2), (2, 1)
+    for name in [
+        "o.exr",
+        "o-s0-t2.exr",
+        "o-s0-t3.exr",
+        "o-s1-t2.exr",
+        "o-s2-t1.exr",
+    ] {
+        assert!(d.join(name).exists(), "{name}");
+    }
+    assert!(!d.join("o-s1-t1.exr").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}

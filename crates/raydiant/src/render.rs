@@ -58,6 +58,9 @@ pub struct Rendered {
     pub stats: Stats,
     /// Wall-clock seconds spent rendering.
     pub seconds: f64,
+    /// BDPT with `strategy_images`: each strategy `(s, t)`'s weighted contribution, as its own
+    /// image (they sum to `image`); empty otherwise.
+    pub strategies: Vec<((u32, u32), Image)>,
 }
 
 /// Renders `scene` with its own settings (resolution, samples, seed, depth).
@@ -108,6 +111,7 @@ pub fn render(
         return Err(Error::Options("tile size must be at least 1".into()));
     }
     let start = Instant::now();
+    let mut strategies = Vec::new();
     let (pixels, stats) = match s.integrator {
         IntegratorKind::Light => crate::integrator::LightTracer {
             max_depth: s.max_depth,
@@ -122,10 +126,14 @@ pub fn render(
             }
             .render(scene, options.threads, progress)?
         }
-        IntegratorKind::Bdpt => crate::integrator::bdpt::Bdpt {
-            max_depth: s.max_depth,
+        IntegratorKind::Bdpt => {
+            let (img, st, per) = crate::integrator::bdpt::Bdpt {
+                max_depth: s.max_depth,
+            }
+            .render_all(scene, options.threads, progress, s.strategy_images)?;
+            strategies = per;
+            (img, st)
         }
-        .render(scene, options.threads, progress)?,
         IntegratorKind::Photon => {
             let bound = crate::integrator::light::scene_bound(scene);
             let maps = crate::integrator::photon::PhotonMaps::build(scene, options.threads, bound)?;
@@ -156,6 +164,19 @@ pub fn render(
         },
         stats,
         seconds: start.elapsed().as_secs_f64(),
+        strategies: strategies
+            .into_iter()
+            .map(|(st, pixels)| {
+                (
+                    st,
+                    Image {
+                        width: w,
+                        height: h,
+                        pixels,
+                    },
+                )
+            })
+            .collect(),
     })
 }
 

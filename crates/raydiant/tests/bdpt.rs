@@ -64,3 +64,53 @@ fn what_bdpt_cannot_render_is_an_error() {
         assert!(e.contains(want), "{scene}: {e}");
     }
 }
+
+#[test]
+fn the_strategies_images_sum_to_the_image() {
+    // each strategy's weighted contribution as its own image: one for each (s, t) of every
+    // depth, summing to the render; light sampling (s = 1) carries most of the direct light,
+    // and light vertices joined to the camera (t = 1) are there too
+    let mut s = common::scene_at("cornell-box.toml", 12, 12, 16);
+    let set = s.settings_mut();
+    set.integrator = IntegratorKind::Bdpt;
+    set.max_depth = 3;
+    set.strategy_images = true;
+    let done = raydiant::render(&s, &RenderOptions::default(), None).unwrap();
+    let want = raydiant::integrator::bdpt::strategies(3);
+    assert_eq!(
+        done.strategies
+            .iter()
+            .map(|(st, _)| *st)
+            .collect::<Vec<_>>(),
+        want
+    );
+    for (i, p) in done.image.pixels.iter().enumerate() {
+        for (k, v) in p.iter().enumerate() {
+            let sum: f32 = done
+                .strategies
+                .iter()
+                .map(|(_, img)| img.pixels[i][k])
+                .sum();
+            assert!(
+                (sum - v).abs() <= 1e-4 * v.max(1.0),
+                "pixel {i}: {sum} vs {v}"
+            );
+        }
+    }
+    let mean = |st: (u32, u32)| {
+        done.strategies
+            .iter()
+            .find(|(x, _)| *x == st)
+            .unwrap()
+            .1
+            .mean()[1]
+    };
+    assert!(mean((1, 2)) > mean((0, 3)) && mean((1, 2)) > mean((2, 1)));
+    assert!(mean((2, 1)) > 0.0);
+    // past the depth for which they are written, an error
+    s.settings_mut().max_depth = 40;
+    let e = raydiant::render(&s, &RenderOptions::default(), None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("strategy_images"), "{e}");
+}

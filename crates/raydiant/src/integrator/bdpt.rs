@@ -269,6 +269,37 @@ fn emit_normal(v: &Vertex, dir: Vec3) -> Vec3 {
     }
 }
 
+/// The strategies `(s, t)` BDPT uses up to `max_depth` bounces, by depth and then `t`: every
+/// split of every path length but `(1, 1)` (a light vertex joined to the lens, which pbrt also
+/// leaves out: the camera seeing a light is `(0, 2)`).
+pub fn strategies(max_depth: u32) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    for d in 0..=max_depth {
+        for t in 1..=d + 2 {
+            let s = d + 2 - t;
+            if !(s == 1 && t == 1) {
+                out.push((s, t));
+            }
+        }
+    }
+    out
+}
+
+/// The position of strategy `(s, t)` in [`strategies`]: the strategies of the shorter depths
+/// (one at depth 0, `d + 2` at depth `d`), then `t`.
+fn strategy_index(s: usize, t: usize) -> usize {
+    let d = s + t - 2;
+    let before: usize = (0..d).map(|e| e + 2 - (e == 0) as usize).sum();
+    before + t - 1 - (d == 0 && t > 1) as usize
+}
+
+/// Most bounces with which each strategy's image can be written (151 images).
+pub const MAX_STRATEGY_DEPTH: u32 = 15;
+
+/// The image of each strategy's weighted contribution, named by its `(s, t)`; they sum to the
+/// image.
+pub type StrategyImages = Vec<((u32, u32), Vec<[f32; 3]>)>;
+
 impl Bdpt {
     /// Renders the image: each pixel's samples' mean, plus the splats of light subpaths joined
     /// to the camera; and the rays traced.
@@ -278,6 +309,25 @@ impl Bdpt {
         threads: Option<usize>,
         progress: Option<crate::render::Progress>,
     ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
+        self.render_all(scene, threads, progress, false)
+            .map(|(img, st, _)| (img, st))
+    }
+
+    /// [`Bdpt::render`], and with `strategies` also the image of each strategy's weighted
+    /// contribution (at most [`MAX_STRATEGY_DEPTH`] bounces).
+    pub fn render_all(
+        &self,
+        scene: &Scene,
+        threads: Option<usize>,
+        progress: Option<crate::render::Progress>,
+        strategies: bool,
+    ) -> Result<(Vec<[f32; 3]>, Stats, StrategyImages), crate::Error> {
+        if strategies && self.max_depth > MAX_STRATEGY_DEPTH {
+            return Err(crate::Error::Options(format!(
+                "strategy_images needs max_depth at most {MAX_STRATEGY_DEPTH} (an image for each of the strategies), not {}",
+                self.max_depth
+            )));
+        }
         let cam = scene.camera();
         if cam.motion_end.is_some() && cam.shutter[1] > cam.shutter[0] {
             return Err(crate::Error::Options(
@@ -302,7 +352,7 @@ impl Bdpt {
             ));
         }
         let ctx = Ctx::new(scene);
-        let run = || self.rows(&ctx, progress);
+        let run = || self.rows(&ctx, progress, strategies);
         match threads {
             None => run(),
             Some(n) => rayon::ThreadPoolBuilder::new()
@@ -317,23 +367,40 @@ impl Bdpt {
         &self,
         ctx: &Ctx,
         progress: Option<crate::render::Progress>,
-    ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
+        by_strategy: bool,
+    ) -> Result<(Vec<[f32; 3]>, Stats, StrategyImages), crate::Error> {
         let s = ctx.scene.settings();
         let (w, h) = (s.width, s.height);
+        let list = if by_strategy {
+            strategies(self.max_depth)
+        } else {
+            Vec::new()
+        };
+        let ns = list.len();
         let splats = std::sync::Mutex::new(SplatFilm::new(w, h)?);
+        // (each strategy's splats apart, when its image is asked for)
+        let strategy_splats = std::sync::Mutex::new(
+            (0..ns)
+                .map(|_| SplatFilm::new(w, h))
+                .collect::<Result<Vec<_>, _>>()?,
+        );
         let done = std::sync::atomic::AtomicUsize::new(0);
-        let rows: Vec<(Vec<[f32; 3]>, Stats)> = (0..h)
+        type Row = (Vec<[f32; 3]>, Vec<[f32; 3]>, Stats);
+        let rows: Vec<Row> = (0..h)
             .into_par_iter()
             .map(|y| {
                 let mut st = Stats::default();
                 let mut row = vec![[0.0f32; 3]; w as usize];
+                let mut row_strat = vec![[0.0f32; 3]; w as usize * ns];
                 let mut film = Vec::new();
+                let mut per = vec![[0.0f64; 3]; ns];
                 for x in 0..w {
                     let mut sum = [0.0f64; 3];
+                    per.iter_mut().for_each(|p| *p = [0.0; 3]);
                     let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
                     for i in 0..s.spp {
                         sample.set_index(i);
-                        let c = self.sample(ctx, x, y, &sample, &mut film, &mut st);
+                        let c = self.sample(ctx, x, y, &sample, &mut film, &mut per, &mut st);
                         if c.is_finite() {
                             for (a, v) in sum.iter_mut().zip(c.to_array()) {
                                 *a += v.max(0.0) as f64;
@@ -343,47 +410,78 @@ impl Bdpt {
                         }
                     }
                     row[x as usize] = sum.map(|v| (v / s.spp as f64) as f32);
+                    for (k, p) in per.iter().enumerate() {
+                        row_strat[x as usize * ns + k] = p.map(|v| (v / s.spp as f64) as f32);
+                    }
                 }
                 {
                     let mut f = splats.lock().expect("a splat film");
-                    for (k, c) in film {
-                        f.add(k as usize, c);
+                    for (k, _, c) in &film {
+                        f.add(*k as usize, *c);
+                    }
+                }
+                if ns > 0 {
+                    let mut f = strategy_splats.lock().expect("the strategies' films");
+                    for (k, j, c) in &film {
+                        f[*j as usize].add(*k as usize, *c);
                     }
                 }
                 if let Some(p) = progress {
                     let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     p(n, h as usize);
                 }
-                (row, st)
+                (row, row_strat, st)
             })
             .collect();
         let splat = splats.into_inner().expect("a splat film").image(s.spp);
         let mut stats = Stats::default();
         let mut image = Vec::with_capacity((w * h) as usize);
-        for (row, st) in rows {
+        let mut per_image: Vec<Vec<[f32; 3]>> = (0..ns)
+            .map(|_| Vec::with_capacity((w * h) as usize))
+            .collect();
+        for (row, row_strat, st) in rows {
             stats.add(&st);
             image.extend(row);
-        }
-        for (p, q) in image.iter_mut().zip(&splat) {
-            for k in 0..3 {
-                let v = p[k] + q[k];
-                p[k] = if v > 0.0 && v.is_finite() { v } else { 0.0 };
+            for x in 0..w as usize {
+                for (k, img) in per_image.iter_mut().enumerate() {
+                    img.push(row_strat[x * ns + k]);
+                }
             }
         }
-        Ok((image, stats))
+        let clean = |v: f32| if v > 0.0 && v.is_finite() { v } else { 0.0 };
+        for (p, q) in image.iter_mut().zip(&splat) {
+            for k in 0..3 {
+                p[k] = clean(p[k] + q[k]);
+            }
+        }
+        let films = strategy_splats.into_inner().expect("the strategies' films");
+        let mut out = Vec::with_capacity(ns);
+        for ((st_, mut img), film) in list.into_iter().zip(per_image).zip(films) {
+            for (p, q) in img.iter_mut().zip(film.image(s.spp)) {
+                for k in 0..3 {
+                    p[k] = clean(p[k] + q[k]);
+                }
+            }
+            out.push((st_, img));
+        }
+        Ok((image, stats, out))
     }
 
-    /// One camera sample of pixel `(x, y)`: its light for the pixel, and its splats.
+    /// One camera sample of pixel `(x, y)`: its light for the pixel, and its splats (pixel,
+    /// strategy, light); with `per` not empty, each strategy's part of the pixel's light too.
+    #[allow(clippy::too_many_arguments)]
     fn sample(
         &self,
         ctx: &Ctx,
         x: u32,
         y: u32,
         sample: &SampleRef,
-        film: &mut Vec<(u32, [f32; 3])>,
+        film: &mut Vec<(u32, u32, [f32; 3])>,
+        per: &mut [[f64; 3]],
         st: &mut Stats,
     ) -> Color {
         let s = ctx.scene.settings();
+        let index = strategy_index;
         let (u, v) = if s.spp == 1 {
             (0.5, 0.5)
         } else {
@@ -407,11 +505,23 @@ impl Bdpt {
                     {
                         let (px, py) = (raster.0 as u32, raster.1 as u32);
                         if px < ctx.w && py < ctx.h && c.is_finite() && c.max_element() > 0.0 {
-                            film.push((py * ctx.w + px, c.to_array()));
+                            let j = if per.is_empty() {
+                                0
+                            } else {
+                                index(s_, t) as u32
+                            };
+                            film.push((py * ctx.w + px, j, c.to_array()));
                         }
                     }
                 } else {
-                    l += self.connect(ctx, &light, s_, &camera, t, sample, time, st);
+                    let c = self.connect(ctx, &light, s_, &camera, t, sample, time, st);
+                    l += c;
+                    if !per.is_empty() && c.is_finite() {
+                        let p = &mut per[index(s_, t)];
+                        for (a, v) in p.iter_mut().zip(c.to_array()) {
+                            *a += v.max(0.0) as f64;
+                        }
+                    }
                 }
             }
         }
@@ -1007,5 +1117,16 @@ mod tests {
             checked[3] > 20 && checked[4] > 20 && checked[5] > 10,
             "{checked:?}"
         );
+    }
+
+    #[test]
+    fn each_strategy_has_its_place_in_the_list() {
+        for d in [0, 1, 4, MAX_STRATEGY_DEPTH] {
+            let list = strategies(d);
+            for (k, &(s, t)) in list.iter().enumerate() {
+                assert_eq!(strategy_index(s as usize, t as usize), k, "({s}, {t})");
+            }
+        }
+        assert_eq!(strategies(MAX_STRATEGY_DEPTH).len(), 151);
     }
 }

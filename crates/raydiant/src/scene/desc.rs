@@ -470,6 +470,9 @@ pub struct RenderDesc {
     pub caustic_photons: Option<Count<{ crate::integrator::photon::MAX_EMITTED }>>,
     /// Photon mapping: the nearest photons a density estimate takes; default 64.
     pub photon_k: Option<Count<{ crate::integrator::photon::MAX_K }>>,
+    /// BDPT: write each strategy's image beside the output.
+    #[serde(default)]
+    pub strategy_images: bool,
 }
 
 fn default_resolution() -> Resolution {
@@ -496,6 +499,7 @@ impl Default for RenderDesc {
             photon_radius: None,
             caustic_photons: None,
             photon_k: None,
+            strategy_images: false,
         }
     }
 }

@@ -321,6 +321,9 @@ pub struct RenderSettings {
     pub caustic_photons: u32,
     /// Photon mapping: the nearest photons a density estimate takes; 0: 64.
     pub photon_k: u32,
+    /// BDPT: also render the image of each strategy's weighted contribution
+    /// ([`crate::Rendered::strategies`]).
+    pub strategy_images: bool,
 }
 
 impl RenderSettings {
@@ -392,6 +395,7 @@ impl Default for RenderSettings {
             photon_radius: 0.0,
             caustic_photons: 0,
             photon_k: 0,
+            strategy_images: false,
         }
     }
 }

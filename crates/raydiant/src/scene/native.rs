@@ -316,6 +316,7 @@ impl<'a> Cx<'a> {
             photon_radius: d.render.photon_radius.map_or(0.0, |r| r.0),
             caustic_photons: d.render.caustic_photons.map_or(0, |c| c.0),
             photon_k: d.render.photon_k.map_or(0, |c| c.0),
+            strategy_images: d.render.strategy_images,
         };
         b.output = OutputSettings {
             file: d.output.file.as_ref().map(PathBuf::from),

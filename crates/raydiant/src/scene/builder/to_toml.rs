@@ -265,6 +265,9 @@ impl SceneBuilder {
         if s.photon_k > 0 {
             let _ = writeln!(t, "photon_k = {}", s.photon_k);
         }
+        if s.strategy_images {
+            let _ = writeln!(t, "strategy_images = true");
+        }
         let o = &self.output;
         let _ = write!(t, "\n[output]\n");
         if let Some(file) = &o.file {

@@ -1115,8 +1115,11 @@ impl Importer {
                 }
             }
             "bdpt" => {
-                if p.bool("visualizestrategies", false)? || p.bool("visualizeweights", false)? {
-                    self.warn(at, "Integrator \"bdpt\": raydiant does not write each strategy's image yet: ignored")?;
+                // (pbrt's strategy images are weighted, as raydiant's are; its unweighted ones
+                // are not written)
+                self.b.settings.strategy_images = p.bool("visualizeweights", false)?;
+                if p.bool("visualizestrategies", false)? {
+                    self.warn(at, "Integrator \"bdpt\": \"visualizestrategies\" (each strategy unweighted) is not written; raydiant writes the weighted ones, as \"visualizeweights\"")?;
                 }
             }
             "mlt" => self.warn(
