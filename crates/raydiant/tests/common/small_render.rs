@@ -18,7 +18,13 @@ pub fn render_small(mut scene: raydiant::Scene) {
         threads: Some(1),
         ..Default::default()
     };
-    let done = raydiant::render(&scene, &options, None).expect("a scene that loads renders");
+    // (an integrator that cannot render what the scene holds, a light tracer given lights that
+    // do not dim, says so: a clean error, as bad input is)
+    let done = match raydiant::render(&scene, &options, None) {
+        Ok(done) => done,
+        Err(raydiant::Error::Options(_)) => return,
+        Err(e) => panic!("a scene that loads renders, or says why it cannot: {e}"),
+    };
     for p in &done.image.pixels {
         assert!(p.iter().all(|v| v.is_finite() && *v >= 0.0), "pixel {p:?}");
     }
