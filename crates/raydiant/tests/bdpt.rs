@@ -1,5 +1,5 @@
-//! Bidirectional path tracing: against Tungsten's Cornell box (box-filtered, as BDPT's pixels
-//! are), and the same bytes on any number of threads.
+//! Bidirectional path tracing: against Tungsten's Cornell box, the weights of its strategies'
+//! images, and the same bytes on any number of threads.
 
 mod common;
 
@@ -11,6 +11,8 @@ fn bdpt_matches_the_cornell_box_reference() {
     // 32x32 against Tungsten's 1024x1024 render box-filtered to 32x32: means within 1%
     let mut s = common::scene_at("cornell-box.toml", 32, 32, 128);
     s.settings_mut().integrator = IntegratorKind::Bdpt;
+    // (the reference is box-filtered: so is this render)
+    s.settings_mut().filter = raydiant::film::Filter::Box { radius: 0.5 };
     let img = raydiant::render(&s, &RenderOptions::default(), None)
         .unwrap()
         .image;

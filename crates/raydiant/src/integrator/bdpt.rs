@@ -15,9 +15,10 @@
 //! `pdf_rev / pdf_fwd` along the path (Veach's recursive formulation, as pbrt writes it).
 //!
 //! What it renders: area, point and spot lights (not the sky or directional lights yet), a
-//! pinhole or thin-lens perspective camera that does not move. A pixel is the mean of its samples
-//! (a box filter: a light vertex joined to the camera lands in the pixel its ray goes through),
-//! the splats summed in fixed point, so the image is the same bytes on any number of threads.
+//! pinhole or thin-lens perspective camera that does not move. A pixel is the filter-weighted
+//! mean of its camera samples (their offsets drawn from the pixel filter), plus the light vertices
+//! joined to the camera, splatted through the same filter normalised (as the light tracer
+//! splats), summed in fixed point: the same bytes on any number of threads.
 
 use super::light::{PathStart, Setup};
 use super::Stats;
@@ -125,6 +126,8 @@ struct Ctx<'a> {
     cam: &'a Camera,
     w: u32,
     h: u32,
+    /// The pixel filter's sampling table (camera samples' offsets drawn from it).
+    filter: crate::film::FilterSampler,
 }
 
 impl<'a> Ctx<'a> {
@@ -144,6 +147,7 @@ impl<'a> Ctx<'a> {
             cam: scene.camera(),
             w: settings.width,
             h: settings.height,
+            filter: settings.filter.sampler(),
         }
     }
 
@@ -395,23 +399,27 @@ impl Bdpt {
                 let mut film = Vec::new();
                 let mut per = vec![[0.0f64; 3]; ns];
                 for x in 0..w {
-                    let mut sum = [0.0f64; 3];
+                    let (mut sum, mut wsum) = ([0.0f64; 3], 0.0f64);
                     per.iter_mut().for_each(|p| *p = [0.0; 3]);
                     let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
                     for i in 0..s.spp {
                         sample.set_index(i);
-                        let c = self.sample(ctx, x, y, &sample, &mut film, &mut per, &mut st);
+                        let (c, wt) = self.sample(ctx, x, y, &sample, &mut film, &mut per, &mut st);
+                        wsum += wt as f64;
                         if c.is_finite() {
                             for (a, v) in sum.iter_mut().zip(c.to_array()) {
-                                *a += v.max(0.0) as f64;
+                                *a += (wt * v.max(0.0)) as f64;
                             }
                         } else {
                             st.bad_samples += 1;
                         }
                     }
-                    row[x as usize] = sum.map(|v| (v / s.spp as f64) as f32);
+                    // (the filter-weighted mean of the samples, as the importance-sampled
+                    // filter makes it: weights of 1, or of the sign for Mitchell's lobes)
+                    let norm = if wsum > 0.0 { 1.0 / wsum } else { 0.0 };
+                    row[x as usize] = sum.map(|v| (v * norm) as f32);
                     for (k, p) in per.iter().enumerate() {
-                        row_strat[x as usize * ns + k] = p.map(|v| (v / s.spp as f64) as f32);
+                        row_strat[x as usize * ns + k] = p.map(|v| (v * norm) as f32);
                     }
                 }
                 {
@@ -479,20 +487,24 @@ impl Bdpt {
         film: &mut Vec<(u32, u32, [f32; 3])>,
         per: &mut [[f64; 3]],
         st: &mut Stats,
-    ) -> Color {
+    ) -> (Color, f32) {
         let s = ctx.scene.settings();
         let index = strategy_index;
-        let (u, v) = if s.spp == 1 {
-            (0.5, 0.5)
+        // the sample's place about the pixel's centre, drawn from the pixel filter
+        let (dx, dy, wt) = if s.spp == 1 {
+            (0.0, 0.0, 1.0)
         } else {
-            sample.get2(dims::PIXEL)
+            let (u, v) = sample.get2(dims::PIXEL);
+            ctx.filter.sample(u, v)
         };
-        let ray = crate::render::camera_ray(ctx.scene, sample, x as f32 + u, y as f32 + v);
+        let ray =
+            crate::render::camera_ray(ctx.scene, sample, x as f32 + 0.5 + dx, y as f32 + 0.5 + dy);
         let time = ray.time;
         st.camera_rays += 1;
         let camera = self.camera_subpath(ctx, &ray, sample, st);
         let light = self.light_subpath(ctx, sample, time, st);
         let mut l = Color::ZERO;
+        let mut splats = Vec::new();
         for t in 1..=camera.len() {
             for s_ in 0..=light.len() {
                 let depth = t as i64 + s_ as i64 - 2;
@@ -503,15 +515,22 @@ impl Bdpt {
                     if let Some((raster, c)) =
                         self.connect_to_camera(ctx, &light, s_, &camera, sample, time, st)
                     {
-                        let (px, py) = (raster.0 as u32, raster.1 as u32);
-                        if px < ctx.w && py < ctx.h && c.is_finite() && c.max_element() > 0.0 {
-                            let j = if per.is_empty() {
-                                0
-                            } else {
-                                index(s_, t) as u32
-                            };
-                            film.push((py * ctx.w + px, j, c.to_array()));
-                        }
+                        // through the pixel filter, normalised, onto the pixels it reaches
+                        let j = if per.is_empty() {
+                            0
+                        } else {
+                            index(s_, t) as u32
+                        };
+                        splats.clear();
+                        super::light::LightTracer::splat(
+                            ctx.scene,
+                            &ctx.setup,
+                            raster,
+                            c,
+                            &mut splats,
+                            st,
+                        );
+                        film.extend(splats.iter().map(|&(k, c)| (k, j, c)));
                     }
                 } else {
                     let c = self.connect(ctx, &light, s_, &camera, t, sample, time, st);
@@ -519,13 +538,13 @@ impl Bdpt {
                     if !per.is_empty() && c.is_finite() {
                         let p = &mut per[index(s_, t)];
                         for (a, v) in p.iter_mut().zip(c.to_array()) {
-                            *a += v.max(0.0) as f64;
+                            *a += (wt * v.max(0.0)) as f64;
                         }
                     }
                 }
             }
         }
-        l
+        (l, wt)
     }
 
     fn camera_subpath(

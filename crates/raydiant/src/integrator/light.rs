@@ -32,7 +32,7 @@ use crate::scene::{Background, Scene};
 use rayon::prelude::*;
 
 /// One splat: a pixel's index in the image and the filter-weighted light it receives.
-type Splat = (u32, [f32; 3]);
+pub(crate) type Splat = (u32, [f32; 3]);
 
 /// Rows traced between two applications of their splats to the image (bounds the memory
 /// the splat lists take).
@@ -311,8 +311,9 @@ impl LightTracer {
         Ok((film, stats))
     }
 
-    /// Adds `c`, arriving at raster position `raster`, to the pixels the filter reaches.
-    fn splat(
+    /// Adds `c`, arriving at raster position `raster`, to the pixels the filter reaches (the
+    /// filter normalised to integrate to one), as `(pixel, light)`.
+    pub(crate) fn splat(
         scene: &Scene,
         setup: &Setup,
         raster: (f32, f32),
