@@ -226,14 +226,7 @@ fn camera_paths(
             })
             .collect::<Vec<_>>()
     };
-    let results = match options.threads {
-        None => work(),
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build()
-            .map_err(|e| Error::Internal(format!("cannot start {n} threads: {e}")))?
-            .install(work),
-    };
+    let results = on_threads(options.threads, work)?;
 
     // Tiles are gathered in their fixed order, whichever thread rendered them and whenever, so
     // the sums (and so the bytes of the image) do not depend on the number of threads.
@@ -300,6 +293,22 @@ fn film_sample(c: Color, stats: &mut Stats) -> Option<Color> {
     } else {
         stats.bad_samples += 1;
         None
+    }
+}
+
+/// Runs `work` on `threads` worker threads (rayon's global pool, every core, for `None`):
+/// what every render loop's parallel work runs in.
+pub(crate) fn on_threads<T: Send>(
+    threads: Option<usize>,
+    work: impl FnOnce() -> T + Send,
+) -> Result<T, Error> {
+    match threads {
+        None => Ok(work()),
+        Some(n) => Ok(rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| Error::Internal(format!("cannot start {n} threads: {e}")))?
+            .install(work)),
     }
 }
 

@@ -16,19 +16,8 @@ fn bdpt_matches_the_cornell_box_reference() {
     let img = raydiant::render(&s, &RenderOptions::default(), None)
         .unwrap()
         .image;
-    let reference = raydiant::image_io::read_exr(
-        &common::root().join("crates/raydiant/tests/data/cornell-32.exr"),
-    )
-    .unwrap();
-    let (a, b) = (img.mean(), reference.mean());
-    for k in 0..3 {
-        assert!(
-            (a[k] / b[k] - 1.0).abs() < 0.01,
-            "channel {k}: mean {} vs {}",
-            a[k],
-            b[k]
-        );
-    }
+    let reference = common::cornell_reference();
+    common::assert_means_within(&img, &reference, 0.01);
     // and pixel by pixel, away from the light, within the noise of 128 samples
     let d: f64 = img
         .pixels
@@ -45,10 +34,7 @@ fn bdpt_matches_the_cornell_box_reference() {
 fn bdpt_gives_the_same_bytes_on_one_and_two_threads() {
     let mut s = common::scene_at("cornell-box.toml", 20, 16, 4);
     s.settings_mut().integrator = IntegratorKind::Bdpt;
-    assert_eq!(
-        common::render_rgb8(&s, 1, 16),
-        common::render_rgb8(&s, 2, 8)
-    );
+    common::assert_same_bytes_on_one_and_two_threads(&s);
 }
 
 #[test]

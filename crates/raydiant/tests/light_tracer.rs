@@ -21,19 +21,8 @@ fn the_cornell_box_matches_the_reference_and_the_path_tracer() {
     let img = raydiant::render(&s, &RenderOptions::default(), None)
         .unwrap()
         .image;
-    let reference = raydiant::image_io::read_exr(
-        &common::root().join("crates/raydiant/tests/data/cornell-32.exr"),
-    )
-    .unwrap();
-    let (a, b) = (img.mean(), reference.mean());
-    for k in 0..3 {
-        assert!(
-            (a[k] / b[k] - 1.0).abs() < 0.015,
-            "channel {k}: mean {} vs {}",
-            a[k],
-            b[k]
-        );
-    }
+    let reference = common::cornell_reference();
+    common::assert_means_within(&img, &reference, 0.015);
     assert!(img
         .pixels
         .iter()
@@ -99,10 +88,7 @@ fn light_paths_give_the_same_bytes_on_one_and_two_threads() {
         radius: 1.5,
         sigma: 0.5,
     };
-    assert_eq!(
-        common::render_rgb8(&s, 1, 16),
-        common::render_rgb8(&s, 2, 8)
-    );
+    common::assert_same_bytes_on_one_and_two_threads(&s);
 }
 
 #[test]

@@ -360,19 +360,8 @@ fn cornell_box_matches_the_reference() {
     let img = raydiant::render(&s, &RenderOptions::default(), None)
         .unwrap()
         .image;
-    let reference = raydiant::image_io::read_exr(
-        &common::root().join("crates/raydiant/tests/data/cornell-32.exr"),
-    )
-    .unwrap();
-    let (a, b) = (img.mean(), reference.mean());
-    for k in 0..3 {
-        assert!(
-            (a[k] / b[k] - 1.0).abs() < 0.02,
-            "channel {k}: mean {} vs {}",
-            a[k],
-            b[k]
-        );
-    }
+    let reference = common::cornell_reference();
+    common::assert_means_within(&img, &reference, 0.02);
     let mut se = 0.0f64;
     let mut n = 0;
     for (p, q) in img.pixels.iter().zip(&reference.pixels) {
@@ -471,10 +460,7 @@ fn splatting_the_filter_lowers_the_noise() {
     // about 1/1.5 as large. Measured on the Cornell box at 32x32, 16 spp, independent samples, leaving
     // out the light (where the reference exceeds 2).
     use raydiant::film::FilterMode;
-    let reference = raydiant::image_io::read_exr(
-        &common::root().join("crates/raydiant/tests/data/cornell-32.exr"),
-    )
-    .unwrap();
+    let reference = common::cornell_reference();
     let mut s = common::scene_at("cornell-box.toml", 32, 32, 16);
     s.settings_mut().sampler = raydiant::sampler::SamplerKind::Independent;
     let noise = |mode: FilterMode| {

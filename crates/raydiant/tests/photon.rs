@@ -22,19 +22,8 @@ fn sppm_matches_the_cornell_box_reference() {
     let img = raydiant::render(&s, &RenderOptions::default(), None)
         .unwrap()
         .image;
-    let reference = raydiant::image_io::read_exr(
-        &common::root().join("crates/raydiant/tests/data/cornell-32.exr"),
-    )
-    .unwrap();
-    let (a, b) = (img.mean(), reference.mean());
-    for k in 0..3 {
-        assert!(
-            (a[k] / b[k] - 1.0).abs() < 0.01,
-            "channel {k}: mean {} vs {}",
-            a[k],
-            b[k]
-        );
-    }
+    let reference = common::cornell_reference();
+    common::assert_means_within(&img, &reference, 0.01);
 }
 
 /// A Lambertian floor (albedo `rho`) seen from above, a point light of intensity `i` at height
@@ -135,10 +124,7 @@ fn sppm_gives_the_same_bytes_on_one_and_two_threads() {
     let mut s = common::scene_at("caustic.toml", 24, 18, 4);
     s.settings_mut().integrator = IntegratorKind::Sppm;
     s.settings_mut().photons = 3_000;
-    assert_eq!(
-        common::render_rgb8(&s, 1, 16),
-        common::render_rgb8(&s, 2, 8)
-    );
+    common::assert_same_bytes_on_one_and_two_threads(&s);
 }
 
 #[test]
@@ -169,19 +155,8 @@ fn photon_mapping_matches_the_cornell_box_reference_within_its_bias() {
     let img = raydiant::render(&s, &RenderOptions::default(), None)
         .unwrap()
         .image;
-    let reference = raydiant::image_io::read_exr(
-        &common::root().join("crates/raydiant/tests/data/cornell-32.exr"),
-    )
-    .unwrap();
-    let (a, b) = (img.mean(), reference.mean());
-    for k in 0..3 {
-        assert!(
-            (a[k] / b[k] - 1.0).abs() < 0.03,
-            "channel {k}: mean {} vs {}",
-            a[k],
-            b[k]
-        );
-    }
+    let reference = common::cornell_reference();
+    common::assert_means_within(&img, &reference, 0.03);
 }
 
 #[test]
@@ -220,8 +195,5 @@ fn photon_mapping_gives_the_same_bytes_on_one_and_two_threads() {
     let mut s = common::scene_at("caustic.toml", 24, 18, 2);
     s.settings_mut().integrator = IntegratorKind::Photon;
     s.settings_mut().photons = 5_000;
-    assert_eq!(
-        common::render_rgb8(&s, 1, 16),
-        common::render_rgb8(&s, 2, 8)
-    );
+    common::assert_same_bytes_on_one_and_two_threads(&s);
 }

@@ -76,6 +76,27 @@ struct Vertex {
 }
 
 impl Vertex {
+    /// A subpath's end that is not a surface: the lens point or a point on a light, of normal
+    /// `n` (zero for the camera and a point light), throughput `beta` and forward density
+    /// `pdf_fwd`.
+    fn endpoint(kind: Kind, p: Vec3, n: Vec3, beta: Color, pdf_fwd: f32) -> Vertex {
+        Vertex {
+            kind,
+            p,
+            ng: n,
+            ns: n,
+            wo: Vec3::ZERO,
+            beta,
+            bsdf: None,
+            object: 0,
+            material: 0,
+            front: true,
+            delta: false,
+            pdf_fwd,
+            pdf_rev: 0.0,
+        }
+    }
+
     fn on_surface(&self) -> bool {
         self.ng != Vec3::ZERO
     }
@@ -225,11 +246,8 @@ impl<'a> Ctx<'a> {
         if m.emission == Color::ZERO {
             return Color::ZERO;
         }
-        let lp = self.scene.light_power();
-        if let Some(k) = lp.index_of(v.object) {
-            if !v.front && !lp.two_sided(k) {
-                return Color::ZERO;
-            }
+        if !self.scene.light_power().emits_toward(v.object, v.front) {
+            return Color::ZERO;
         }
         m.emission
     }
@@ -332,19 +350,7 @@ impl Bdpt {
                 self.max_depth
             )));
         }
-        let cam = scene.camera();
-        if cam.motion_end.is_some() && cam.shutter[1] > cam.shutter[0] {
-            return Err(crate::Error::Options(
-                "bdpt does not take a moving camera yet".into(),
-            ));
-        }
-        if cam.projection != crate::camera::Projection::Perspective {
-            return Err(crate::Error::Options(
-                "bdpt needs a perspective camera (no light subpath can reach an orthographic one)"
-                    .into(),
-            ));
-        }
-        super::sppm::check_lights(scene, "bdpt")?;
+        super::light::check_light_paths(scene, "bdpt", true)?;
         if matches!(scene.background(), crate::scene::Background::Environment(_))
             || scene
                 .lights()
@@ -357,14 +363,7 @@ impl Bdpt {
         }
         let ctx = Ctx::new(scene);
         let run = || self.rows(&ctx, progress, strategies);
-        match threads {
-            None => run(),
-            Some(n) => rayon::ThreadPoolBuilder::new()
-                .num_threads(n.max(1))
-                .build()
-                .map_err(|e| crate::Error::Internal(format!("cannot start {n} threads: {e}")))?
-                .install(run),
-        }
+        crate::render::on_threads(threads, run)?
     }
 
     fn rows(
@@ -554,21 +553,7 @@ impl Bdpt {
         sample: &SampleRef,
         st: &mut Stats,
     ) -> Vec<Vertex> {
-        let cam = Vertex {
-            kind: Kind::Camera,
-            p: ray.o,
-            ng: Vec3::ZERO,
-            ns: ctx.cam.forward,
-            wo: Vec3::ZERO,
-            beta: Color::ONE,
-            bsdf: None,
-            object: 0,
-            material: 0,
-            front: true,
-            delta: false,
-            pdf_fwd: 1.0,
-            pdf_rev: 0.0,
-        };
+        let cam = Vertex::endpoint(Kind::Camera, ray.o, Vec3::ZERO, Color::ONE, 1.0);
         let mut path = vec![cam];
         self.walk(
             ctx,
@@ -608,21 +593,13 @@ impl Bdpt {
             return Vec::new();
         };
         let n = es.normal.unwrap_or(Vec3::ZERO);
-        let lv = Vertex {
-            kind: Kind::Light(k),
-            p: es.ray.o,
-            ng: n,
-            ns: n,
-            wo: Vec3::ZERO,
-            beta: es.le / (es.pdf_pos * p_light),
-            bsdf: None,
-            object: 0,
-            material: 0,
-            front: true,
-            delta: false,
-            pdf_fwd: es.pdf_pos * p_light,
-            pdf_rev: 0.0,
-        };
+        let lv = Vertex::endpoint(
+            Kind::Light(k),
+            es.ray.o,
+            n,
+            es.le / (es.pdf_pos * p_light),
+            es.pdf_pos * p_light,
+        );
         let mut path = vec![lv];
         self.walk(
             ctx,
@@ -778,21 +755,13 @@ impl Bdpt {
                 return Color::ZERO;
             };
             let n = ls.normal;
-            let mut lv = Vertex {
-                kind: Kind::Light(k),
-                p: ls.point,
-                ng: n,
-                ns: n,
-                wo: Vec3::ZERO,
-                beta: ls.li / (ls.pdf * p_choose),
-                bsdf: None,
-                object: 0,
-                material: 0,
-                front: true,
-                delta: false,
-                pdf_fwd: 0.0,
-                pdf_rev: 0.0,
-            };
+            let mut lv = Vertex::endpoint(
+                Kind::Light(k),
+                ls.point,
+                n,
+                ls.li / (ls.pdf * p_choose),
+                0.0,
+            );
             lv.pdf_fwd = ctx.pdf_light_origin(k, &lv, pt);
             let f = pt.f(&lv, TransportMode::Radiance);
             if f == Color::ZERO {
@@ -851,21 +820,13 @@ impl Bdpt {
         if !(cs.pdf > 0.0 && cs.we > 0.0) {
             return None;
         }
-        let cv = Vertex {
-            kind: Kind::Camera,
-            p: cs.lens_point,
-            ng: Vec3::ZERO,
-            ns: ctx.cam.forward,
-            wo: Vec3::ZERO,
-            beta: Color::splat(cs.we / cs.pdf),
-            bsdf: None,
-            object: 0,
-            material: 0,
-            front: true,
-            delta: false,
-            pdf_fwd: 0.0,
-            pdf_rev: 0.0,
-        };
+        let cv = Vertex::endpoint(
+            Kind::Camera,
+            cs.lens_point,
+            Vec3::ZERO,
+            Color::splat(cs.we / cs.pdf),
+            0.0,
+        );
         // (s >= 2: a surface vertex)
         let f = qs.f(&cv, TransportMode::Importance { ng: qs.ng });
         let cos = cs.wi.dot(qs.ns).abs();

@@ -63,11 +63,165 @@ pub(crate) struct Setup {
     pub(crate) total_power: f32,
 }
 
+/// What integrators that trace paths from the lights (`what` names one) cannot render yet is
+/// an error, not a picture missing it: a point or spot light that does not dim with distance
+/// (no physical emission to start from), a moving camera, and where `to_camera` (light paths
+/// joined to the camera) an orthographic one.
+pub(crate) fn check_light_paths(
+    scene: &Scene,
+    what: &str,
+    to_camera: bool,
+) -> Result<(), crate::Error> {
+    let cam = scene.camera();
+    if cam.motion_end.is_some() && cam.shutter[1] > cam.shutter[0] {
+        return Err(crate::Error::Options(format!(
+            "{what} does not take a moving camera yet"
+        )));
+    }
+    if to_camera && cam.projection != crate::camera::Projection::Perspective {
+        return Err(crate::Error::Options(format!(
+            "{what} needs a perspective camera (no light path can reach an orthographic one)"
+        )));
+    }
+    check_emitters(scene, what)
+}
+
+/// An error where a light emits no physical light (a point or spot light that does not dim with
+/// distance): no light path can start from it. `what` names the integrator.
+pub(crate) fn check_emitters(scene: &Scene, what: &str) -> Result<(), crate::Error> {
+    if let Some(k) = scene.lights().iter().position(|l| {
+        matches!(
+            l,
+            Light::Point {
+                falloff: crate::light::Falloff::None,
+                ..
+            } | Light::Spot {
+                falloff: crate::light::Falloff::None,
+                ..
+            }
+        )
+    }) {
+        return Err(crate::Error::Options(format!(
+            "{what} needs lights that dim with distance: light {k} has falloff = \"none\", which emits no physical light"
+        )));
+    }
+    Ok(())
+}
+
+/// Where a photon landed, as [`trace_photon`] shows it: on its `q`-th surface (0 the first),
+/// the hit and the BSDF there, the direction back toward where it came from, the power it
+/// carries, and whether every bounce before was off a delta lobe (a mirror, glass).
+pub(crate) struct Landing<'a> {
+    pub(crate) q: u32,
+    pub(crate) hit: &'a crate::scene::Hit,
+    pub(crate) bsdf: &'a Bsdf,
+    pub(crate) wi: Vec3,
+    pub(crate) beta: Color,
+    pub(crate) specular_only: bool,
+}
+
+/// Photon `j` of stream `(seed, y)` from the lights (chosen by power, its power scaled by
+/// `scale`): each surface it meets, up to `max_depth`, shown to `visit`, which says whether it
+/// goes on; it scatters as importance does (no `1 / eta^2` through glass), with Russian
+/// roulette on the throughput's change (pbrt's rule: the photons keep about equal powers). Its
+/// moment is drawn in the shutter where `moving`. The photon tracers' one walk (SPPM's, photon
+/// mapping's).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn trace_photon(
+    scene: &Scene,
+    setup: &Setup,
+    (seed, y, j): (u64, u32, u32),
+    max_depth: u32,
+    moving: bool,
+    scale: f32,
+    st: &mut Stats,
+    mut visit: impl FnMut(&Landing, &mut Stats) -> bool,
+) {
+    let u1 = |d: u32| crate::sampler::uniform(seed, j, y, 0, d);
+    let u2 = |d: u32| {
+        (
+            crate::sampler::uniform(seed, j, y, 1, 2 * d),
+            crate::sampler::uniform(seed, j, y, 1, 2 * d + 1),
+        )
+    };
+    // (a ray's time is its place in the shutter, 0 to 1)
+    let time = if moving { u1(dims::LIGHT_TIME) } else { 0.0 };
+    let Some(PathStart { beta, ray, .. }) = setup.start(
+        scene,
+        u1(dims::LIGHT_CHOICE),
+        u2(dims::LIGHT_POS),
+        u2(dims::LIGHT_DIR),
+        time,
+    ) else {
+        return;
+    };
+    let (mut beta, mut ray) = (beta * scale, ray);
+    let mut specular_only = true;
+    for q in 0..max_depth {
+        st.secondary_rays += 1;
+        let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
+            break;
+        };
+        let m = &scene.materials()[hit.material as usize];
+        let (sp, ng) = super::shading_point(m, &hit);
+        let bsdf = Bsdf::new(scene.materials(), hit.material, &sp);
+        let wi = -ray.d;
+        let landing = Landing {
+            q,
+            hit: &hit,
+            bsdf: &bsdf,
+            wi,
+            beta,
+            specular_only,
+        };
+        if !visit(&landing, st) || q + 1 == max_depth {
+            break;
+        }
+        let block = dims::LIGHT_PATH.at(q + 1, 0);
+        let Some(bs) = bsdf.sample_mode(
+            wi,
+            u1(block + 1),
+            u2(block + 2),
+            TransportMode::Importance { ng },
+        ) else {
+            break;
+        };
+        specular_only &= bs.delta;
+        let next = beta * bs.weight;
+        let keep = (next.max_element() / beta.max_element()).min(1.0);
+        if !(keep > 0.0) || u1(block + 3) >= keep {
+            break;
+        }
+        beta = next / keep;
+        if !beta.is_finite() {
+            break;
+        }
+        ray = Ray::new(offset_ray_origin(hit.p, ng, bs.wi), bs.wi).at_time(time);
+    }
+}
+
 /// The radius of the scene's bounding sphere (of its bounded objects; 1 for none): the scale
 /// that photon mapping's default radii are taken from.
 pub fn scene_bound(scene: &Scene) -> f32 {
     // (a scene of huge extent: clamped, so that a radius from it and its square stay finite)
-    Setup::new(scene).bounds.1.min(1e18)
+    bounding_sphere(scene).1.min(1e18)
+}
+
+/// The sphere (centre, radius) about the box of the scene's bounded objects; the unit sphere
+/// for a scene without any.
+fn bounding_sphere(scene: &Scene) -> (Vec3, f32) {
+    let b = scene
+        .objects()
+        .iter()
+        .map(|o| o.bounds())
+        .filter(|b| b.is_finite())
+        .fold(crate::math::Aabb::EMPTY, |a, b| a.union(b));
+    if b.is_finite() && b.max.cmpge(b.min).all() {
+        let c = (b.min + b.max) * 0.5;
+        (c, ((b.max - b.min).length() * 0.5).max(1e-3))
+    } else {
+        (Vec3::ZERO, 1.0)
+    }
 }
 
 /// The start of a light path: the light's emission sample and the throughput leaving it.
@@ -86,18 +240,7 @@ pub(crate) struct PathStart {
 
 impl Setup {
     pub(crate) fn new(scene: &Scene) -> Setup {
-        let b = scene
-            .objects()
-            .iter()
-            .map(|o| o.bounds())
-            .filter(|b| b.is_finite())
-            .fold(crate::math::Aabb::EMPTY, |a, b| a.union(b));
-        let bounds = if b.is_finite() && b.max.cmpge(b.min).all() {
-            let c = (b.min + b.max) * 0.5;
-            (c, ((b.max - b.min).length() * 0.5).max(1e-3))
-        } else {
-            (Vec3::ZERO, 1.0)
-        };
+        let bounds = bounding_sphere(scene);
         let pi = std::f32::consts::PI;
         let mut power = Vec::new();
         let mut emitters = Vec::new();
@@ -238,33 +381,7 @@ impl LightTracer {
             )));
         }
         // what light paths cannot render yet is an error, not a picture missing it
-        let cam = scene.camera();
-        if cam.motion_end.is_some() && cam.shutter[1] > cam.shutter[0] {
-            return Err(crate::Error::Options(
-                "the light tracer does not take a moving camera yet".into(),
-            ));
-        }
-        if cam.projection != crate::camera::Projection::Perspective {
-            return Err(crate::Error::Options(
-                "the light tracer needs a perspective camera (no light path can aim into an orthographic one)".into(),
-            ));
-        }
-        if let Some(k) = scene.lights().iter().position(|l| {
-            matches!(
-                l,
-                Light::Point {
-                    falloff: crate::light::Falloff::None,
-                    ..
-                } | Light::Spot {
-                    falloff: crate::light::Falloff::None,
-                    ..
-                }
-            )
-        }) {
-            return Err(crate::Error::Options(format!(
-                "the light tracer needs lights that dim with distance: light {k} has falloff = \"none\", which emits no physical light"
-            )));
-        }
+        check_light_paths(scene, "the light tracer", true)?;
         let setup = Setup::new(scene);
         let mut film = SplatFilm::new(w, h)?;
         let mut stats = Stats::default();
@@ -300,14 +417,7 @@ impl LightTracer {
                 }
             }
         };
-        match threads {
-            None => run(&mut film, &mut stats),
-            Some(n) => rayon::ThreadPoolBuilder::new()
-                .num_threads(n.max(1))
-                .build()
-                .map_err(|e| crate::Error::Internal(format!("cannot start {n} threads: {e}")))?
-                .install(|| run(&mut film, &mut stats)),
-        }
+        crate::render::on_threads(threads, || run(&mut film, &mut stats))?;
         Ok((film, stats))
     }
 

@@ -51,6 +51,26 @@ pub(crate) struct Vertex<'a> {
 }
 
 impl Vertex<'_> {
+    /// The direct light: the light `drawn` for next-event estimation (where the BSDF has a
+    /// part that is not a delta; weighted against the BSDF's sampling if `mis`) and every point,
+    /// spot and directional light, added to `l` times `beta`.
+    pub(crate) fn add_direct(
+        &self,
+        scene: &Scene,
+        drawn: Option<crate::scene::LightDraw>,
+        mis: bool,
+        beta: Color,
+        l: &mut Color,
+        stats: &mut Stats,
+    ) {
+        if self.bsdf.has_smooth_part() {
+            if let Some(ls) = drawn.and_then(|d| d.toward(scene, self.p)) {
+                self.add_light(scene, &ls, mis, beta, l, stats);
+            }
+        }
+        self.add_delta_lights(scene, beta, l, stats);
+    }
+
     /// The light sample `ls` (an area light's or the sky's), shadowed, through the BSDF: adds
     /// `beta f L_i T |cos| w / pdf` to `l`, with `w` Veach's power heuristic against the BSDF's
     /// chance of drawing the same direction if `mis` (the path goes on and may find the light

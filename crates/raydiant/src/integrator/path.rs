@@ -97,7 +97,7 @@ impl Integrator for PathTracer {
             // surfaces on both sides.
             if m.emission != Color::ZERO {
                 let w = match (lights.index_of(hit.object), last_pdf) {
-                    (Some(k), _) if !hit.front_face && !lights.two_sided(k) => 0.0,
+                    _ if !lights.emits_toward(hit.object, hit.front_face) => 0.0,
                     (Some(k), Some(pdf_bsdf)) => {
                         power_heuristic(pdf_bsdf, lights.pdf_li(scene, k, ray.o, &hit))
                     }
@@ -137,12 +137,7 @@ impl Integrator for PathTracer {
                 bsdf: &bsdf,
                 time: ray.time,
             };
-            if bsdf.has_smooth_part() {
-                if let Some(ls) = drawn.and_then(|d| d.toward(scene, hit.p)) {
-                    v.add_light(scene, &ls, true, beta, &mut l, stats);
-                }
-            }
-            v.add_delta_lights(scene, beta, &mut l, stats);
+            v.add_direct(scene, drawn, true, beta, &mut l, stats);
 
             // continue the path in the direction drawn above
             let Some(bs) = next else {

@@ -29,11 +29,11 @@
 //! the order they were emitted (traced in parallel, collected in order), so the maps and the
 //! image are the same bytes on any number of threads.
 
-use super::light::{PathStart, Setup};
+use super::light::{trace_photon, Landing, Setup};
 use super::{Integrator, Stats, Vertex};
-use crate::material::{Bsdf, TransportMode};
+use crate::material::Bsdf;
 use crate::math::{offset_ray_origin, Color, Ray, Vec3};
-use crate::sampler::{dims, uniform, SampleRef};
+use crate::sampler::{dims, SampleRef};
 use crate::scene::Scene;
 use rayon::prelude::*;
 
@@ -256,7 +256,8 @@ impl PhotonMaps {
         bound: f32,
     ) -> Result<PhotonMaps, crate::Error> {
         let s = scene.settings();
-        crate::integrator::sppm::check_lights(scene, "photon mapping")?;
+        // (the camera's side is the shared tile loop, which takes any camera)
+        super::light::check_emitters(scene, "photon mapping")?;
         let global_n = if s.photons > 0 {
             s.photons
         } else {
@@ -297,14 +298,7 @@ impl PhotonMaps {
             let c = trace(scene, &setup, caustic_n, CAUSTIC_STREAM, true)?;
             Ok((KdTree::new(g), KdTree::new(c)))
         };
-        let (global, caustic) = match threads {
-            None => run()?,
-            Some(n) => rayon::ThreadPoolBuilder::new()
-                .num_threads(n.max(1))
-                .build()
-                .map_err(|e| crate::Error::Internal(format!("cannot start {n} threads: {e}")))?
-                .install(run)?,
-        };
+        let (global, caustic) = crate::render::on_threads(threads, run)??;
         let counts = PhotonCounts {
             global_emitted: global_n,
             global_stored: global.photons.len(),
@@ -361,66 +355,33 @@ fn trace(
         .map(|c| {
             let mut out = Vec::new();
             for j in c * 4096..((c + 1) * 4096).min(n) {
-                let u1 = |d: u32| uniform(seed, j, 0, 0, d);
-                let u2 = |d: u32| {
-                    (
-                        uniform(seed, j, 0, 1, 2 * d),
-                        uniform(seed, j, 0, 1, 2 * d + 1),
-                    )
+                // (photon mapping counts the camera's rays only)
+                let mut untold = Stats::default();
+                let scale = 1.0 / n as f32;
+                let visit = |at: &Landing, _: &mut Stats| {
+                    if !at.bsdf.has_smooth_part() {
+                        return true;
+                    }
+                    if !caustic || (at.specular_only && at.q > 0) {
+                        out.push(Photon {
+                            p: at.hit.p.to_array(),
+                            wi: at.wi.to_array(),
+                            power: at.beta.to_array(),
+                        });
+                    }
+                    // a caustic photon ends at its first surface that is not a mirror
+                    !caustic
                 };
-                let Some(PathStart { beta, ray, .. }) = setup.start(
+                trace_photon(
                     scene,
-                    u1(dims::LIGHT_CHOICE),
-                    u2(dims::LIGHT_POS),
-                    u2(dims::LIGHT_DIR),
-                    0.0,
-                ) else {
-                    continue;
-                };
-                let (mut beta, mut ray) = (beta / n as f32, ray);
-                let mut specular_only = true;
-                for q in 0..max_depth {
-                    let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
-                        break;
-                    };
-                    let m = &scene.materials()[hit.material as usize];
-                    let (sp, ng) = super::shading_point(m, &hit);
-                    let bsdf = Bsdf::new(scene.materials(), hit.material, &sp);
-                    let wi = -ray.d;
-                    if bsdf.has_smooth_part() {
-                        if !caustic || (specular_only && q > 0) {
-                            out.push(Photon {
-                                p: hit.p.to_array(),
-                                wi: wi.to_array(),
-                                power: beta.to_array(),
-                            });
-                        }
-                        // a caustic photon ends at its first surface that is not a mirror
-                        if caustic {
-                            break;
-                        }
-                    }
-                    let block = dims::LIGHT_PATH.at(q + 1, 0);
-                    let Some(bs) = bsdf.sample_mode(
-                        wi,
-                        u1(block + 1),
-                        u2(block + 2),
-                        TransportMode::Importance { ng },
-                    ) else {
-                        break;
-                    };
-                    specular_only &= bs.delta;
-                    let next = beta * bs.weight;
-                    let keep = (next.max_element() / beta.max_element()).min(1.0);
-                    if !(keep > 0.0) || u1(block + 3) >= keep {
-                        break;
-                    }
-                    beta = next / keep;
-                    if !beta.is_finite() {
-                        break;
-                    }
-                    ray = Ray::new(offset_ray_origin(hit.p, ng, bs.wi), bs.wi);
-                }
+                    setup,
+                    (seed, 0, j),
+                    max_depth,
+                    false,
+                    scale,
+                    &mut untold,
+                    visit,
+                );
             }
             out
         })
@@ -460,14 +421,8 @@ impl Integrator for PhotonMaps {
                 };
                 let m = &scene.materials()[hit.material as usize];
                 // emission seen directly or through mirrors and glass
-                if m.emission != Color::ZERO {
-                    let back = match lights.index_of(hit.object) {
-                        Some(k) => !hit.front_face && !lights.two_sided(k),
-                        None => false,
-                    };
-                    if !back {
-                        l += beta * m.emission;
-                    }
+                if m.emission != Color::ZERO && lights.emits_toward(hit.object, hit.front_face) {
+                    l += beta * m.emission;
                 }
                 if depth == self.max_depth {
                     break;
@@ -492,10 +447,7 @@ impl Integrator for PhotonMaps {
                         || sample.get1(dim(depth, 0)),
                         sample.get2(dim(depth, 1)),
                     );
-                    if let Some(ls) = drawn.and_then(|d| d.toward(scene, hit.p)) {
-                        v.add_light(scene, &ls, false, beta, &mut l, stats);
-                    }
-                    v.add_delta_lights(scene, beta, &mut l, stats);
+                    v.add_direct(scene, drawn, false, beta, &mut l, stats);
                     // the caustics
                     l += beta
                         * self
@@ -580,6 +532,7 @@ impl PhotonMaps {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sampler::uniform;
 
     #[test]
     fn the_kd_tree_finds_the_nearest_photons() {

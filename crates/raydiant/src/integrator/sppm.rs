@@ -34,11 +34,11 @@
 //! units of the lights' power over 2^36): integer sums do not depend on the order in which the
 //! threads add them, so the image is the same bytes on any number of threads.
 
-use super::light::{PathStart, Setup};
+use super::light::{trace_photon, Setup};
 use super::{Stats, Vertex};
-use crate::material::{Bsdf, TransportMode};
+use crate::material::Bsdf;
 use crate::math::{offset_ray_origin, Color, Ray, Vec3};
-use crate::sampler::{dims, uniform, SampleRef};
+use crate::sampler::{dims, SampleRef};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicI64, AtomicU32, Ordering};
@@ -197,28 +197,6 @@ impl Grid {
     }
 }
 
-/// An error where a light emits no physical light (a point or spot light that does not dim with
-/// distance): light paths cannot start from it. `what` names the integrator.
-pub(crate) fn check_lights(scene: &Scene, what: &str) -> Result<(), crate::Error> {
-    if let Some(k) = scene.lights().iter().position(|l| {
-        matches!(
-            l,
-            crate::light::Light::Point {
-                falloff: crate::light::Falloff::None,
-                ..
-            } | crate::light::Light::Spot {
-                falloff: crate::light::Falloff::None,
-                ..
-            }
-        )
-    }) {
-        return Err(crate::Error::Options(format!(
-            "{what} needs lights that dim with distance: light {k} has falloff = \"none\", which emits no physical light"
-        )));
-    }
-    Ok(())
-}
-
 impl Sppm {
     /// Renders the image: `spp` passes, and the rays traced (photons among the secondary rays).
     pub fn render(
@@ -227,13 +205,7 @@ impl Sppm {
         threads: Option<usize>,
         progress: Option<crate::render::Progress>,
     ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
-        let cam = scene.camera();
-        if cam.motion_end.is_some() && cam.shutter[1] > cam.shutter[0] {
-            return Err(crate::Error::Options(
-                "photon mapping does not take a moving camera yet".into(),
-            ));
-        }
-        check_lights(scene, "photon mapping")?;
+        super::light::check_light_paths(scene, "photon mapping", false)?;
         if self.photons == 0 || self.photons > MAX_PHOTONS {
             return Err(crate::Error::Options(format!(
                 "photons {} is out of range: from 1 to {MAX_PHOTONS} a pass",
@@ -247,14 +219,7 @@ impl Sppm {
             )));
         }
         let run = || self.passes(scene, progress);
-        match threads {
-            None => run(),
-            Some(n) => rayon::ThreadPoolBuilder::new()
-                .num_threads(n.max(1))
-                .build()
-                .map_err(|e| crate::Error::Internal(format!("cannot start {n} threads: {e}")))?
-                .install(run),
-        }
+        crate::render::on_threads(threads, run)?
     }
 
     fn passes(
@@ -394,14 +359,8 @@ impl Sppm {
             let mt = &scene.materials()[hit.material as usize];
             // emission seen directly or through mirrors and glass: an area light on its
             // front (both sides if two-sided), other glowing surfaces on both
-            if mt.emission != Color::ZERO {
-                let back = match lights.index_of(hit.object) {
-                    Some(k) => !hit.front_face && !lights.two_sided(k),
-                    None => false,
-                };
-                if !back {
-                    l += beta * mt.emission;
-                }
+            if mt.emission != Color::ZERO && lights.emits_toward(hit.object, hit.front_face) {
+                l += beta * mt.emission;
             }
             if depth == self.max_depth {
                 break;
@@ -424,10 +383,7 @@ impl Sppm {
                     || sample.get1(dim(depth, 0)),
                     sample.get2(dim(depth, 1)),
                 );
-                if let Some(ls) = drawn.and_then(|d| d.toward(scene, hit.p)) {
-                    vx.add_light(scene, &ls, false, beta, &mut l, st);
-                }
-                vx.add_delta_lights(scene, beta, &mut l, st);
+                vx.add_direct(scene, drawn, false, beta, &mut l, st);
                 px.vp = Some(VisiblePoint {
                     p: hit.p,
                     wo,
@@ -475,47 +431,31 @@ impl Sppm {
         st: &mut Stats,
     ) {
         let s = scene.settings();
-        let seed = s.seed ^ PHOTON_STREAM;
-        let u1 = |d: u32| uniform(seed, j, pass, 0, d);
-        let u2 = |d: u32| {
-            (
-                uniform(seed, j, pass, 1, 2 * d),
-                uniform(seed, j, pass, 1, 2 * d + 1),
-            )
-        };
         let cam = scene.camera();
-        // (a ray's time is its place in the shutter, 0 to 1)
-        let time = if cam.shutter[1] > cam.shutter[0] {
-            u1(dims::LIGHT_TIME)
-        } else {
-            0.0
-        };
-        let Some(PathStart { beta, ray, .. }) = setup.start(
+        let moving = cam.shutter[1] > cam.shutter[0];
+        let stream = (s.seed ^ PHOTON_STREAM, pass, j);
+        trace_photon(
             scene,
-            u1(dims::LIGHT_CHOICE),
-            u2(dims::LIGHT_POS),
-            u2(dims::LIGHT_DIR),
-            time,
-        ) else {
-            return;
-        };
-        let (mut beta, mut ray) = (beta, ray);
-        for q in 0..self.max_depth {
-            st.secondary_rays += 1;
-            let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
-                break;
-            };
-            let wi = -ray.d;
-            if q >= 1 {
-                for &i in grid.near(hit.p) {
+            setup,
+            stream,
+            self.max_depth,
+            moving,
+            1.0,
+            st,
+            |at, st| {
+                if at.q == 0 {
+                    return true; // the direct light, which the visible points sampled
+                }
+                let p = at.hit.p;
+                for &i in grid.near(p) {
                     let px = &pixels[i as usize];
                     let Some(vp) = &px.vp else { continue };
-                    if vp.depth + 1 + q > self.max_depth
-                        || (vp.p - hit.p).length_squared() > px.radius * px.radius
+                    if vp.depth + 1 + at.q > self.max_depth
+                        || (vp.p - p).length_squared() > px.radius * px.radius
                     {
                         continue;
                     }
-                    let f = (beta * vp.bsdf.eval(vp.wo, wi)).to_array();
+                    let f = (at.beta * vp.bsdf.eval(vp.wo, at.wi)).to_array();
                     if !f.iter().all(|v| v.is_finite()) {
                         st.bad_samples += 1;
                         continue;
@@ -526,42 +466,16 @@ impl Sppm {
                     }
                     m[i as usize].fetch_add(1, Ordering::Relaxed);
                 }
-            }
-            if q + 1 == self.max_depth {
-                break;
-            }
-            // scatter as importance does (no 1 / eta^2 through glass)
-            let mt = &scene.materials()[hit.material as usize];
-            let (sp, ng) = super::shading_point(mt, &hit);
-            let bsdf = Bsdf::new(scene.materials(), hit.material, &sp);
-            let block = dims::LIGHT_PATH.at(q + 1, 0);
-            let Some(bs) = bsdf.sample_mode(
-                wi,
-                u1(block + 1),
-                u2(block + 2),
-                TransportMode::Importance { ng },
-            ) else {
-                break;
-            };
-            let next = beta * bs.weight;
-            // Russian roulette on the throughput's change (pbrt's rule): keep the photons'
-            // powers about equal
-            let keep = (next.max_element() / beta.max_element()).min(1.0);
-            if !(keep > 0.0) || u1(block + 3) >= keep {
-                break;
-            }
-            beta = next / keep;
-            if !beta.is_finite() {
-                break;
-            }
-            ray = Ray::new(offset_ray_origin(hit.p, ng, bs.wi), bs.wi).at_time(time);
-        }
+                true
+            },
+        );
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sampler::uniform;
 
     #[test]
     fn the_photons_carry_the_lights_power() {

@@ -613,6 +613,16 @@ impl LightPower {
         self.light[k]
     }
 
+    /// Whether a glowing surface, hit on its front (`front_face`) or back, sends its emission
+    /// back along the ray: an area light on its front only (both sides if two-sided), as its
+    /// light sampling counts it; other glowing surfaces on both sides.
+    pub fn emits_toward(&self, object: u32, front_face: bool) -> bool {
+        match self.index_of(object) {
+            Some(k) => front_face || self.two_sided[k],
+            None => true,
+        }
+    }
+
     /// Which area light (as a position for [`LightPower::pdf_li`]) an object is.
     pub fn index_of(&self, object: u32) -> Option<usize> {
         self.by_object

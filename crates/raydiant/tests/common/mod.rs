@@ -33,6 +33,31 @@ pub fn render_rgb8(scene: &Scene, threads: usize, tile_size: u32) -> Vec<u8> {
     done.image.to_rgb8(scene.output())
 }
 
+/// Tungsten's render of Bitterli's Cornell box, box-filtered from 1024x1024 down to 32x32
+/// (`tests/data/cornell-32.exr`): what the integrators are checked against.
+pub fn cornell_reference() -> raydiant::Image {
+    raydiant::image_io::read_exr(&root().join("crates/raydiant/tests/data/cornell-32.exr"))
+        .expect("the Cornell box reference")
+}
+
+/// Each channel's mean of `img` within `tol` (relative) of `reference`'s.
+pub fn assert_means_within(img: &raydiant::Image, reference: &raydiant::Image, tol: f64) {
+    let (a, b) = (img.mean(), reference.mean());
+    for k in 0..3 {
+        assert!(
+            (a[k] / b[k] - 1.0).abs() < tol,
+            "channel {k}: mean {} vs {}",
+            a[k],
+            b[k]
+        );
+    }
+}
+
+/// The scene renders the same 8-bit bytes on one thread (16-pixel tiles) and two (8-pixel).
+pub fn assert_same_bytes_on_one_and_two_threads(scene: &Scene) {
+    assert_eq!(render_rgb8(scene, 1, 16), render_rgb8(scene, 2, 8));
+}
+
 /// Error statistics of an 8-bit image against a reference of the same size.
 pub struct Diff {
     /// Root mean square difference over all channels, in 8-bit steps.
