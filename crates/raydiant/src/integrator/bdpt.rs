@@ -804,7 +804,7 @@ impl Bdpt {
         s: usize,
         camera: &[Vertex],
         sample: &SampleRef,
-        _time: f32,
+        time: f32,
         st: &mut Stats,
     ) -> Option<((f32, f32), Color)> {
         let qs = &light[s - 1];
@@ -831,7 +831,7 @@ impl Bdpt {
         let f = qs.f(&cv, TransportMode::Importance { ng: qs.ng });
         let cos = cs.wi.dot(qs.ns).abs();
         let c = qs.beta * f * cv.beta * cos;
-        if c == Color::ZERO || !ctx.visible(qs, &cv, 0.0, st) {
+        if c == Color::ZERO || !ctx.visible(qs, &cv, time, st) {
             return None;
         }
         let w = self.mis_weight(ctx, light, s, camera, 1, Some(&cv), None);
