@@ -73,6 +73,11 @@ enum Command {
         /// means and the RMSE).
         #[arg(long)]
         exclude_above: Option<f32>,
+        /// Also leave out the pixels within this many of one that --exclude-above leaves out
+        /// (a light smaller than a pixel, or its reflection, lands in a neighbour as often as
+        /// not: one sample of it outweighs the rest of the image).
+        #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=64))]
+        exclude_margin: u32,
         /// Count the pixels whose luminance is more than this many times the reference's
         /// (and above 0.001).
         #[arg(long, default_value_t = 10.0)]
@@ -226,8 +231,15 @@ fn run(cli: Cli) -> Result<()> {
             image,
             reference,
             exclude_above,
+            exclude_margin,
             outlier_factor,
-        } => compare(&image, &reference, exclude_above, outlier_factor),
+        } => compare(
+            &image,
+            &reference,
+            exclude_above,
+            exclude_margin,
+            outlier_factor,
+        ),
         Command::Convert {
             scene,
             output,
@@ -672,6 +684,7 @@ fn compare(
     image: &Path,
     reference: &Path,
     exclude_above: Option<f32>,
+    exclude_margin: u32,
     outlier_factor: f32,
 ) -> Result<()> {
     let a = raydiant::image_io::read_exr(image).map_err(lib_err)?;
@@ -692,13 +705,26 @@ fn compare(
         b = raydiant::image_io::downsample(&b, k);
     }
     // (a reference pixel left out by --exclude-above may be infinite: it is not compared)
-    let excluded = |q: &[f32; 3]| exclude_above.is_some_and(|x| q.iter().any(|&v| v > x));
+    let above = |q: &[f32; 3]| exclude_above.is_some_and(|x| q.iter().any(|&v| v > x));
+    let (w, h) = (b.width as i64, b.height as i64);
+    let m = exclude_margin as i64;
+    let mut left_out = vec![false; b.pixels.len()];
+    for (i, q) in b.pixels.iter().enumerate() {
+        if above(q) {
+            let (x, y) = (i as i64 % w, i as i64 / w);
+            for yy in (y - m).max(0)..=(y + m).min(h - 1) {
+                for xx in (x - m).max(0)..=(x + m).min(w - 1) {
+                    left_out[(yy * w + xx) as usize] = true;
+                }
+            }
+        }
+    }
     for (img, path) in [(&a, image), (&b, reference)] {
         if let Some(i) = img
             .pixels
             .iter()
-            .zip(&b.pixels)
-            .position(|(p, q)| !p.iter().all(|v| v.is_finite()) && !excluded(q))
+            .zip(&left_out)
+            .position(|(p, &out)| !p.iter().all(|v| v.is_finite()) && !out)
         {
             let w = img.width.max(1) as usize;
             return Err(input(anyhow!(
@@ -714,8 +740,8 @@ fn compare(
     let (mut se, mut n, mut outliers) = (0.0f64, 0usize, 0usize);
     let (mut sa, mut sb) = ([0.0f64; 3], [0.0f64; 3]);
     let lum = |p: &[f32; 3]| raydiant::math::luminance(raydiant::math::Color::from(*p));
-    for (p, q) in a.pixels.iter().zip(&b.pixels) {
-        if excluded(q) {
+    for ((p, q), &out) in a.pixels.iter().zip(&b.pixels).zip(&left_out) {
+        if out {
             continue;
         }
         let l = lum(p);

@@ -394,6 +394,46 @@ fn item9_compare_says_bad_input_for_bad_images_and_refuses_nan() {
 }
 
 #[test]
+fn compare_leaves_out_the_pixels_around_an_excluded_one() {
+    // a reference with a light in pixel (1, 1); a render whose light fell into (2, 1)
+    let d = tmp("compare-margin");
+    let linear = raydiant::image_io::OutputSettings::default();
+    let img = |bright: usize| raydiant::Image {
+        width: 4,
+        height: 4,
+        pixels: (0..16)
+            .map(|i| if i == bright { [100.0; 3] } else { [0.5; 3] })
+            .collect(),
+    };
+    raydiant::write_image(&img(5), &d.join("ref.exr"), &linear).unwrap();
+    raydiant::write_image(&img(6), &d.join("img.exr"), &linear).unwrap();
+    let stdout = |args: &[&str]| {
+        let out = run(&d, args);
+        assert_eq!(out.status.code(), Some(0), "{out:?}");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let near = stdout(&["compare", "img.exr", "ref.exr", "--exclude-above", "10"]);
+    assert!(
+        near.contains("over 15 pixels") && !near.contains("rmse 0.00000"),
+        "{near}"
+    );
+    let margin = [
+        "compare",
+        "img.exr",
+        "ref.exr",
+        "--exclude-above",
+        "10",
+        "--exclude-margin",
+        "1",
+    ];
+    let out = stdout(&margin);
+    assert!(
+        out.contains("over 7 pixels") && out.contains("rmse 0.00000"),
+        "{out}"
+    );
+}
+
+#[test]
 fn item9_messages_name_the_place() {
     let d = tmp("places");
     // invalid UTF-8 on line 5

@@ -109,7 +109,7 @@ mod tests {
         round_trip::<TotalInternalReflection>();
         assert_eq!(
             IntegratorKind::NAMES,
-            ["whitted", "path", "light", "sppm", "photon", "bdpt"]
+            ["whitted", "path", "light", "sppm", "photon", "bdpt", "vcm"]
         );
         assert_eq!(Falloff::InverseSquare.to_string(), "inverse_square");
     }

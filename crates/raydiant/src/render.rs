@@ -134,6 +134,17 @@ pub fn render(
             strategies = per;
             (img, st)
         }
+        IntegratorKind::Vcm => crate::integrator::vcm::Vcm {
+            max_depth: s.max_depth,
+            initial_radius: if s.photon_radius > 0.0 {
+                s.photon_radius
+            } else {
+                // (a light subpath a pixel)
+                let bound = crate::integrator::light::scene_bound(scene);
+                crate::integrator::vcm::Vcm::default_radius(bound, w as u64 * h as u64)
+            },
+        }
+        .render(scene, options.threads, progress)?,
         IntegratorKind::Photon => {
             let bound = crate::integrator::light::scene_bound(scene);
             let maps = crate::integrator::photon::PhotonMaps::build(scene, options.threads, bound)?;

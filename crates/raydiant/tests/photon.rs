@@ -4,11 +4,8 @@
 
 mod common;
 
-use raydiant::material::{Material, Model};
-use raydiant::math::{Color, Vec3};
-use raydiant::scene::{IntegratorKind, LightSpec, Location};
-use raydiant::shape::{Plane, Shape};
-use raydiant::texture::Texture;
+use raydiant::math::Vec3;
+use raydiant::scene::IntegratorKind;
 use raydiant::{Camera, RenderOptions};
 
 #[test]
@@ -26,49 +23,11 @@ fn sppm_matches_the_cornell_box_reference() {
     common::assert_means_within(&img, &reference, 0.01);
 }
 
-/// A Lambertian floor (albedo `rho`) seen from above, a point light of intensity `i` at height
-/// `h`, and a perfect mirror facing down at height `top`: the floor is lit by the light and by
-/// its image in the mirror, at height `2 top - h`, which only photons find (no camera path can
-/// reach a point light by way of a mirror).
+/// The floor and mirror of [`common::mirror_room`], seen from above (no camera path can reach
+/// the light by way of the mirror).
 fn mirror_room(rho: f32, i: f32, h: f32, top: f32) -> (raydiant::Scene, Camera) {
     let cam = Camera::look_at(Vec3::new(0.0, 1.0, 0.0), Vec3::ZERO, Vec3::Z, 60.0).unwrap();
-    let mut b = common::builder(cam.clone());
-    let floor = common::material(
-        &mut b,
-        Material {
-            model: Model::Diffuse,
-            color: Texture::Constant(Color::splat(rho)),
-            ..Material::default()
-        },
-    );
-    let mirror = common::material(
-        &mut b,
-        Material {
-            model: Model::Classic,
-            color: Texture::Constant(Color::ZERO),
-            diffuse: 0.0,
-            specular: Color::ZERO,
-            reflect: Color::ONE,
-            ..Material::default()
-        },
-    );
-    common::add(&mut b, Shape::Plane(Plane::new(Vec3::ZERO, Vec3::Y)), floor);
-    common::add(
-        &mut b,
-        Shape::Plane(Plane::new(Vec3::new(0.0, top, 0.0), -Vec3::Y)),
-        mirror,
-    );
-    b.light(
-        LightSpec::Point {
-            position: Vec3::new(0.0, h, 0.0),
-            intensity: Color::splat(i),
-            falloff: raydiant::light::Falloff::InverseSquare,
-            body: None,
-        },
-        &Location::in_code(),
-    )
-    .unwrap();
-    (b.build().unwrap(), cam)
+    (common::mirror_room(cam.clone(), rho, i, h, top), cam)
 }
 
 #[test]

@@ -14,6 +14,9 @@
 //! kept per vertex in area measure, so that the ratios `p_i / p_s` are running products of
 //! `pdf_rev / pdf_fwd` along the path (Veach's recursive formulation, as pbrt writes it).
 //!
+//! [`vcm`] adds one more technique to these, merging (photon mapping's density estimate), for
+//! the paths that no connection can make; both weigh through `technique_weight`.
+//!
 //! What it renders: area, point and spot lights (not the sky or directional lights yet), a
 //! pinhole or thin-lens perspective camera that does not move. A pixel is the filter-weighted
 //! mean of its camera samples (their offsets drawn from the pixel filter), plus the light vertices
@@ -30,6 +33,8 @@ use crate::math::{offset_ray_origin, Color, Ray, Vec3};
 use crate::sampler::{dims, SampleRef};
 use crate::scene::Scene;
 use rayon::prelude::*;
+
+pub mod vcm;
 
 /// Bidirectional path tracing with multiple importance sampling over all strategies.
 pub struct Bdpt {
@@ -252,6 +257,19 @@ impl<'a> Ctx<'a> {
         m.emission
     }
 
+    /// The camera ray of a sample of pixel `(x, y)`, its place about the pixel's centre drawn
+    /// from the pixel filter, and the sample's filter weight.
+    fn camera_ray(&self, x: u32, y: u32, sample: &SampleRef) -> (Ray, f32) {
+        let (dx, dy, wt) = if self.scene.settings().spp == 1 {
+            (0.0, 0.0, 1.0)
+        } else {
+            let (u, v) = sample.get2(dims::PIXEL);
+            self.filter.sample(u, v)
+        };
+        let (px, py) = (x as f32 + 0.5 + dx, y as f32 + 0.5 + dy);
+        (crate::render::camera_ray(self.scene, sample, px, py), wt)
+    }
+
     /// Whether the segment between two vertices is clear.
     fn visible(&self, a: &Vertex, b: &Vertex, time: f32, stats: &mut Stats) -> bool {
         stats.shadow_rays += 1;
@@ -350,22 +368,60 @@ impl Bdpt {
                 self.max_depth
             )));
         }
-        super::light::check_light_paths(scene, "bdpt", true)?;
-        if matches!(scene.background(), crate::scene::Background::Environment(_))
-            || scene
-                .lights()
-                .iter()
-                .any(|l| matches!(l, Light::Directional { .. }))
-        {
-            return Err(crate::Error::Options(
-                "bdpt does not take an environment or a directional light yet: area, point and spot lights only".into(),
-            ));
-        }
+        check(scene, "bdpt")?;
         let ctx = Ctx::new(scene);
-        let run = || self.rows(&ctx, progress, strategies);
+        let engine = Engine {
+            max_depth: self.max_depth,
+            eta: 0.0,
+        };
+        let run = || engine.rows(&ctx, progress, strategies);
         crate::render::on_threads(threads, run)?
     }
+}
 
+/// What the bidirectional integrators (`what`: BDPT, VCM) cannot render: a scene whose light
+/// paths cannot reach the camera, the sky, a directional light.
+fn check(scene: &Scene, what: &str) -> Result<(), crate::Error> {
+    super::light::check_light_paths(scene, what, true)?;
+    if matches!(scene.background(), crate::scene::Background::Environment(_))
+        || scene
+            .lights()
+            .iter()
+            .any(|l| matches!(l, Light::Directional { .. }))
+    {
+        return Err(crate::Error::Options(format!(
+            "{what} does not take an environment or a directional light yet: area, point and spot lights only"
+        )));
+    }
+    Ok(())
+}
+
+/// Splats: (pixel, strategy, light).
+type Splats = Vec<(u32, u32, [f32; 3])>;
+
+/// Where [`Engine::join`] puts what is not the pixel's own light: the splats, each strategy's
+/// part of the pixel (when its images are asked for), and the sample's filter weight.
+type Sink<'a> = (&'a mut Splats, &'a mut [[f64; 3]], f32);
+
+/// Which strategies [`Engine::join`] makes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Joins {
+    /// All of them.
+    All,
+    /// Those that join a light vertex to the camera (`t = 1`: splats).
+    Camera,
+    /// Those that add to the camera sample's own pixel (`t >= 2`).
+    Pixel,
+}
+
+/// The subpaths, connections and weights that BDPT and VCM share: `eta` is VCM's
+/// vertex-merging density factor, `pi r^2 N` (0: connections only, BDPT).
+struct Engine {
+    max_depth: u32,
+    eta: f64,
+}
+
+impl Engine {
     fn rows(
         &self,
         ctx: &Ctx,
@@ -487,24 +543,47 @@ impl Bdpt {
         per: &mut [[f64; 3]],
         st: &mut Stats,
     ) -> (Color, f32) {
-        let s = ctx.scene.settings();
-        let index = strategy_index;
-        // the sample's place about the pixel's centre, drawn from the pixel filter
-        let (dx, dy, wt) = if s.spp == 1 {
-            (0.0, 0.0, 1.0)
-        } else {
-            let (u, v) = sample.get2(dims::PIXEL);
-            ctx.filter.sample(u, v)
-        };
-        let ray =
-            crate::render::camera_ray(ctx.scene, sample, x as f32 + 0.5 + dx, y as f32 + 0.5 + dy);
+        let (ray, wt) = ctx.camera_ray(x, y, sample);
         let time = ray.time;
         st.camera_rays += 1;
         let camera = self.camera_subpath(ctx, &ray, sample, st);
         let light = self.light_subpath(ctx, sample, time, st);
+        let l = self.join(
+            ctx,
+            &light,
+            &camera,
+            Joins::All,
+            sample,
+            time,
+            (film, per, wt),
+            st,
+        );
+        (l, wt)
+    }
+
+    /// Every strategy `(s, t)` of `joins` that the subpaths make: the light they add to the
+    /// pixel, weighted, and (`t = 1`) their splats pushed onto `film` as (pixel, strategy, light)
+    /// (the strategy 0 unless `per` is not empty); with `per` not empty, each strategy's part of
+    /// the pixel's light added to it, times the sample's filter weight `wt`.
+    #[allow(clippy::too_many_arguments)]
+    fn join(
+        &self,
+        ctx: &Ctx,
+        light: &[Vertex],
+        camera: &[Vertex],
+        joins: Joins,
+        sample: &SampleRef,
+        time: f32,
+        (film, per, wt): Sink,
+        st: &mut Stats,
+    ) -> Color {
+        let index = strategy_index;
         let mut l = Color::ZERO;
         let mut splats = Vec::new();
         for t in 1..=camera.len() {
+            if (t == 1 && joins == Joins::Pixel) || (t > 1 && joins == Joins::Camera) {
+                continue;
+            }
             for s_ in 0..=light.len() {
                 let depth = t as i64 + s_ as i64 - 2;
                 if (s_ == 1 && t == 1) || depth < 0 || depth > self.max_depth as i64 {
@@ -512,7 +591,7 @@ impl Bdpt {
                 }
                 if t == 1 {
                     if let Some((raster, c)) =
-                        self.connect_to_camera(ctx, &light, s_, &camera, sample, time, st)
+                        self.connect_to_camera(ctx, light, s_, camera, sample, time, st)
                     {
                         // through the pixel filter, normalised, onto the pixels it reaches
                         let j = if per.is_empty() {
@@ -532,7 +611,7 @@ impl Bdpt {
                         film.extend(splats.iter().map(|&(k, c)| (k, j, c)));
                     }
                 } else {
-                    let c = self.connect(ctx, &light, s_, &camera, t, sample, time, st);
+                    let c = self.connect(ctx, light, s_, camera, t, sample, time, st);
                     l += c;
                     if !per.is_empty() && c.is_finite() {
                         let p = &mut per[index(s_, t)];
@@ -543,7 +622,7 @@ impl Bdpt {
                 }
             }
         }
-        (l, wt)
+        l
     }
 
     fn camera_subpath(
@@ -913,30 +992,97 @@ impl Bdpt {
         if let (Some(qs), Some(qm)) = (qs, qs_minus) {
             lq[s - 2].1 = ctx.pdf(qs, Some(pt), qm);
         }
-        let remap = |p: f32| if p != 0.0 { p as f64 } else { 1.0 };
-        let mut sum = 0.0f64;
-        // strategies with more light vertices: along the camera subpath
-        let mut ri = 1.0f64;
-        for i in (1..t).rev() {
-            ri *= remap(cq[i].1) / remap(cq[i].0);
-            if !cq[i].2 && !cq[i - 1].2 {
-                sum += ri * ri;
-            }
+        // the whole path from the light's end: each vertex's density as the light's side and
+        // as the camera's side would sample it
+        let x: Vec<(f32, f32, bool)> = lq
+            .iter()
+            .copied()
+            .chain(cq.iter().rev().map(|&(fwd, rev, d)| (rev, fwd, d)))
+            .collect();
+        let delta_light = s > 0 && is_delta_light(ctx, lvert(0));
+        technique_weight(&x, Technique::Connect(s), delta_light, self.eta)
+    }
+}
+
+/// A way of making a path `x_0 ... x_{n-1}` (`x_0` on a light, `x_{n-1}` the lens).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Technique {
+    /// The strategy with `s` light vertices (`x_0 .. x_{s-1}`) and the rest from the camera.
+    Connect(usize),
+    /// Vertex merging at `x_i`: the light subpath reached it and so did the camera subpath.
+    Merge(usize),
+}
+
+/// The power-heuristic weight of `tech` against every technique that could make the same path,
+/// from the densities `(p_light(x_i), p_camera(x_i), delta_i)` of each vertex being sampled by
+/// the light's subpath and by the camera's (area measure; a delta vertex's are 0), for a path
+/// whose light is a point (`delta_light`: no camera path can hit it) or not.
+///
+/// Connection strategy `s'` samples `x_0 .. x_{s'-1}` from the light and the rest from the
+/// camera, so `p_{s'} = prod_{i < s'} p_light(x_i) prod_{i >= s'} p_camera(x_i)` and neighbouring
+/// strategies differ by one factor: `p_{s'+1} / p_{s'} = p_light(x_{s'}) / p_camera(x_{s'})`,
+/// running products out from the technique's own (Veach's recursive form, as pbrt writes it; a
+/// delta vertex's zero densities cancel, so they count as 1 in the ratios). `s'` is possible
+/// where neither end of its connection is a delta. Merging at `x_i` (Georgiev et al. 2012,
+/// vertex connection and merging) samples `x_i` from both sides and accepts it within radius `r`
+/// of each other, with `N` light subpaths to merge with: `p_merge(i) = p_{i+1} p_camera(x_i)
+/// eta`, `eta = pi r^2 N`; possible at any vertex but the ends that is not a delta. With `eta =
+/// 0` (no merging) this is BDPT's weight.
+fn technique_weight(x: &[(f32, f32, bool)], tech: Technique, delta_light: bool, eta: f64) -> f32 {
+    let n = x.len();
+    let remap = |p: f32| if p != 0.0 { p as f64 } else { 1.0 };
+    let base = match tech {
+        Technique::Connect(s) => s,
+        Technique::Merge(i) => i + 1,
+    };
+    let possible = |s: usize| !x[s].2 && if s == 0 { !delta_light } else { !x[s - 1].2 };
+    // the camera's density of x_i as a merge sees it: a delta at x_{i+1} makes it a Dirac,
+    // which every technique that can make the path has there too (counted as 1, as above)
+    let camera_side = |i: usize| if x[i + 1].2 { 1.0 } else { x[i].1 as f64 };
+    // merging at x_i, against p_{i+1}'s ratio `r`
+    let merge = |i: usize, r: f64| {
+        if eta > 0.0 && i >= 1 && i + 1 < n && !x[i].2 {
+            let m = r * camera_side(i) * eta;
+            m * m
+        } else {
+            0.0
         }
-        // strategies with more camera vertices: along the light subpath
-        let mut ri = 1.0f64;
-        for i in (0..s).rev() {
-            ri *= remap(lq[i].1) / remap(lq[i].0);
-            let delta_before = if i > 0 {
-                lq[i - 1].2
+    };
+    // the sum of the squared ratios p / p_base of the possible strategies but the base, and of
+    // the merges
+    let mut sum = 0.0f64;
+    let mut merges = if base >= 1 { merge(base - 1, 1.0) } else { 0.0 };
+    // strategies with more light vertices
+    let mut ri = 1.0f64;
+    for s in base + 1..n {
+        ri *= remap(x[s - 1].0) / remap(x[s - 1].1);
+        if possible(s) {
+            sum += ri * ri;
+        }
+        merges += merge(s - 1, ri);
+    }
+    // strategies with more camera vertices
+    let mut ri = 1.0f64;
+    for s in (0..base).rev() {
+        ri *= remap(x[s].1) / remap(x[s].0);
+        if possible(s) {
+            sum += ri * ri;
+        }
+        if s > 0 {
+            merges += merge(s - 1, ri);
+        }
+    }
+    match tech {
+        Technique::Connect(_) => (1.0 / (1.0 + sum + merges)) as f32,
+        Technique::Merge(i) => {
+            let own = camera_side(i) * eta;
+            let all = sum + if possible(base) { 1.0 } else { 0.0 } + merges;
+            if all > 0.0 {
+                (own * own / all).min(1.0) as f32
             } else {
-                is_delta_light(ctx, lvert(0))
-            };
-            if !lq[i].2 && !delta_before {
-                sum += ri * ri;
+                0.0
             }
         }
-        (1.0 / (1.0 + sum)) as f32
     }
 }
 
@@ -986,7 +1132,10 @@ mod tests {
         let mut scene = crate::scene::load_scene(&path).unwrap();
         (scene.settings_mut().width, scene.settings_mut().height) = (16, 16);
         let ctx = Ctx::new(&scene);
-        let bdpt = Bdpt { max_depth: 6 };
+        let walker = Engine {
+            max_depth: 6,
+            eta: 0.0,
+        };
         let mut st = Stats::default();
         let mut checked = [0usize; 8];
         for i in 0..20_000u32 {
@@ -1005,7 +1154,7 @@ mod tests {
                 (i % 16) as f32 + u,
                 (i / 16 % 16) as f32 + v,
             );
-            let camera = bdpt.camera_subpath(&ctx, &ray, &sample, &mut st);
+            let camera = walker.camera_subpath(&ctx, &ray, &sample, &mut st);
             let n = camera.len();
             let last = &camera[n - 1];
             let Some(k) = ctx.light_at(last) else {
@@ -1062,34 +1211,53 @@ mod tests {
                 };
                 light.push(y);
             }
-            let mut sum = 0.0f64;
-            for t in 1..=n {
-                let s = n - t;
-                if s == 1 && t == 1 {
-                    continue;
+            for eta in [0.0, 0.3, 30.0] {
+                let bdpt = Engine { max_depth: 6, eta };
+                let mut sum = 0.0f64;
+                // merging at every vertex but the ends that is not a delta (VCM)
+                if eta > 0.0 {
+                    for i in 1..n - 1 {
+                        if !light[i].delta && !camera[n - 1 - i].delta {
+                            sum +=
+                                vcm::merge_weight(&ctx, &light, i + 1, &camera, n - i, eta) as f64;
+                        }
+                    }
                 }
-                // the connection's ends: a delta end makes nothing
-                if t >= 2 && s >= 1 && (camera[t - 1].delta || (s >= 2 && light[s - 1].delta)) {
-                    continue;
+                for t in 1..=n {
+                    let s = n - t;
+                    if s == 1 && t == 1 {
+                        continue;
+                    }
+                    // the connection's ends: a delta end makes nothing
+                    if t >= 2 && s >= 1 && (camera[t - 1].delta || (s >= 2 && light[s - 1].delta)) {
+                        continue;
+                    }
+                    if t == 1 && light[s - 1].delta {
+                        continue;
+                    }
+                    let sampled = if t == 1 {
+                        Some(&camera[0])
+                    } else if s == 1 {
+                        Some(&light[0])
+                    } else {
+                        None
+                    };
+                    let w = bdpt.mis_weight(
+                        &ctx,
+                        &light,
+                        s,
+                        &camera,
+                        t,
+                        sampled,
+                        (s == 0).then_some(k),
+                    );
+                    sum += w as f64;
                 }
-                if t == 1 && light[s - 1].delta {
-                    continue;
-                }
-                let sampled = if t == 1 {
-                    Some(&camera[0])
-                } else if s == 1 {
-                    Some(&light[0])
-                } else {
-                    None
-                };
-                let w =
-                    bdpt.mis_weight(&ctx, &light, s, &camera, t, sampled, (s == 0).then_some(k));
-                sum += w as f64;
+                assert!(
+                    (sum - 1.0).abs() < 1e-4,
+                    "a path of {n} vertices, eta {eta}: the weights sum to {sum}"
+                );
             }
-            assert!(
-                (sum - 1.0).abs() < 1e-4,
-                "a path of {n} vertices: the weights sum to {sum}"
-            );
             checked[n.min(7)] += 1;
         }
         // paths of every length were checked

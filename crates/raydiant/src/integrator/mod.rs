@@ -1,12 +1,14 @@
 //! Integrators: given a camera ray, the light that comes back along it.
 
 pub mod bdpt;
+mod grid;
 pub mod light;
 mod path;
 pub mod photon;
 pub mod sppm;
 pub mod whitted;
 
+pub use bdpt::vcm;
 pub use light::LightTracer;
 pub use path::{power_heuristic, PathTracer};
 pub use sppm::Sppm;

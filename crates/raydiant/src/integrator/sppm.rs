@@ -34,6 +34,7 @@
 //! units of the lights' power over 2^36): integer sums do not depend on the order in which the
 //! threads add them, so the image is the same bytes on any number of threads.
 
+use super::grid::Grid;
 use super::light::{trace_photon, Setup};
 use super::{Stats, Vertex};
 use crate::material::Bsdf;
@@ -85,116 +86,6 @@ struct Pixel {
     /// The flux gathered so far, scaled as the disk shrank.
     tau: [f64; 3],
     vp: Option<VisiblePoint>,
-}
-
-/// The visible points of a pass, hashed by the grid cells their disks overlap.
-struct Grid {
-    lo: Vec3,
-    inv_cell: f32,
-    res: [i64; 3],
-    /// For each bucket, its range in `items`.
-    starts: Vec<u32>,
-    /// Pixel indices, bucket after bucket.
-    items: Vec<u32>,
-}
-
-impl Grid {
-    fn bucket(&self, c: [i64; 3]) -> usize {
-        let h = (c[0].wrapping_mul(73_856_093))
-            ^ (c[1].wrapping_mul(19_349_663))
-            ^ (c[2].wrapping_mul(83_492_791));
-        (h as u64 % (self.starts.len() as u64 - 1)) as usize
-    }
-
-    fn cell(&self, p: Vec3) -> [i64; 3] {
-        let q = (p - self.lo) * self.inv_cell;
-        [q.x as i64, q.y as i64, q.z as i64]
-    }
-
-    /// The grid of the pixels' visible points: cells twice the largest radius wide, so that a
-    /// disk overlaps at most two a side; each point listed once in each bucket it reaches.
-    fn new(pixels: &[Pixel]) -> Option<Grid> {
-        let mut lo = Vec3::splat(f32::INFINITY);
-        let mut hi = Vec3::splat(f32::NEG_INFINITY);
-        let mut max_r = 0.0f32;
-        let mut count = 0usize;
-        for px in pixels {
-            if let Some(vp) = &px.vp {
-                lo = lo.min(vp.p - Vec3::splat(px.radius));
-                hi = hi.max(vp.p + Vec3::splat(px.radius));
-                max_r = max_r.max(px.radius);
-                count += 1;
-            }
-        }
-        if count == 0 || !(max_r > 0.0) || !lo.is_finite() || !hi.is_finite() {
-            return None;
-        }
-        let cell = 2.0 * max_r;
-        let ext = (hi - lo) / cell;
-        let res = [ext.x, ext.y, ext.z].map(|e| (e as i64 + 1).max(1));
-        let mut grid = Grid {
-            lo,
-            inv_cell: 1.0 / cell,
-            res,
-            starts: vec![0; count + 1],
-            items: Vec::new(),
-        };
-        let buckets_of = |grid: &Grid, vp: &VisiblePoint, r: f32, out: &mut Vec<usize>| {
-            out.clear();
-            let (a, b) = (
-                grid.cell(vp.p - Vec3::splat(r)),
-                grid.cell(vp.p + Vec3::splat(r)),
-            );
-            for z in a[2]..=b[2] {
-                for y in a[1]..=b[1] {
-                    for x in a[0]..=b[0] {
-                        out.push(grid.bucket([x, y, z]));
-                    }
-                }
-            }
-            out.sort_unstable();
-            out.dedup();
-        };
-        // counting sort by bucket, in pixel order
-        let mut counts = vec![0u32; count + 1];
-        let mut tmp = Vec::new();
-        for px in pixels {
-            if let Some(vp) = &px.vp {
-                buckets_of(&grid, vp, px.radius, &mut tmp);
-                for &b in &tmp {
-                    counts[b] += 1;
-                }
-            }
-        }
-        let mut acc = 0u32;
-        for (s, c) in grid.starts.iter_mut().zip(&counts) {
-            *s = acc;
-            acc += c;
-        }
-        grid.starts[count] = acc;
-        grid.items = vec![0; acc as usize];
-        let mut fill = grid.starts.clone();
-        for (i, px) in pixels.iter().enumerate() {
-            if let Some(vp) = &px.vp {
-                buckets_of(&grid, vp, px.radius, &mut tmp);
-                for &b in &tmp {
-                    grid.items[fill[b] as usize] = i as u32;
-                    fill[b] += 1;
-                }
-            }
-        }
-        Some(grid)
-    }
-
-    /// The pixels whose visible points may be within their radius of `p`.
-    fn near(&self, p: Vec3) -> &[u32] {
-        let c = self.cell(p);
-        if (0..3).any(|k| c[k] < 0 || c[k] >= self.res[k]) || !p.is_finite() {
-            return &[];
-        }
-        let b = self.bucket(c);
-        &self.items[self.starts[b] as usize..self.starts[b + 1] as usize]
-    }
 }
 
 impl Sppm {
@@ -265,7 +156,9 @@ impl Sppm {
                 });
             stats.add(&st);
             // the photon pass
-            if let Some(grid) = Grid::new(&pixels) {
+            if let Some(grid) = Grid::new(pixels.len(), |i| {
+                pixels[i].vp.as_ref().map(|vp| (vp.p, pixels[i].radius))
+            }) {
                 let st = (0..self.photons)
                     .into_par_iter()
                     .with_min_len(256)

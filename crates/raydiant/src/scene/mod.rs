@@ -368,6 +368,9 @@ pub enum IntegratorKind {
     /// Bidirectional path tracing with multiple importance sampling over all strategies
     /// ([`crate::integrator::bdpt`]).
     Bdpt,
+    /// Vertex connection and merging: BDPT's strategies and photon mapping's merges, weighted
+    /// together ([`crate::integrator::vcm`]).
+    Vcm,
 }
 
 crate::names::named!(IntegratorKind, "integrator" {
@@ -377,6 +380,7 @@ crate::names::named!(IntegratorKind, "integrator" {
     Sppm = "sppm",
     Photon = "photon",
     Bdpt = "bdpt",
+    Vcm = "vcm",
 });
 
 impl Default for RenderSettings {

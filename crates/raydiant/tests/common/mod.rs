@@ -194,3 +194,51 @@ pub fn chi_square_directions(
     }
     (chi2, dof.saturating_sub(1))
 }
+
+/// A Lambertian floor (albedo `rho`) at height 0, a point light of intensity `i` at height `h`,
+/// and a perfect mirror facing down at height `top`, seen by `cam`: the floor is lit by the
+/// light and by its image in the mirror, at height `2 top - h`.
+pub fn mirror_room(cam: raydiant::Camera, rho: f32, i: f32, h: f32, top: f32) -> Scene {
+    use raydiant::material::{Material, Model};
+    use raydiant::math::{Color, Vec3};
+    use raydiant::scene::{LightSpec, Location};
+    use raydiant::shape::{Plane, Shape};
+    use raydiant::texture::Texture;
+    let mut b = builder(cam);
+    let floor = material(
+        &mut b,
+        Material {
+            model: Model::Diffuse,
+            color: Texture::Constant(Color::splat(rho)),
+            ..Material::default()
+        },
+    );
+    let mirror = material(
+        &mut b,
+        Material {
+            model: Model::Classic,
+            color: Texture::Constant(Color::ZERO),
+            diffuse: 0.0,
+            specular: Color::ZERO,
+            reflect: Color::ONE,
+            ..Material::default()
+        },
+    );
+    add(&mut b, Shape::Plane(Plane::new(Vec3::ZERO, Vec3::Y)), floor);
+    add(
+        &mut b,
+        Shape::Plane(Plane::new(Vec3::new(0.0, top, 0.0), -Vec3::Y)),
+        mirror,
+    );
+    b.light(
+        LightSpec::Point {
+            position: Vec3::new(0.0, h, 0.0),
+            intensity: Color::splat(i),
+            falloff: raydiant::light::Falloff::InverseSquare,
+            body: None,
+        },
+        &Location::in_code(),
+    )
+    .unwrap();
+    b.build().unwrap()
+}
