@@ -59,7 +59,8 @@ pub struct Rendered {
     /// Wall-clock seconds spent rendering.
     pub seconds: f64,
     /// BDPT with `strategy_images`: each strategy `(s, t)`'s weighted contribution, as its own
-    /// image (they sum to `image`); empty otherwise.
+    /// image (they sum to `image`), or with `strategy_weights = false` its own unweighted
+    /// estimate; empty otherwise.
     pub strategies: Vec<((u32, u32), Image)>,
 }
 
@@ -130,7 +131,12 @@ pub fn render(
             let (img, st, per) = crate::integrator::bdpt::Bdpt {
                 max_depth: s.max_depth,
             }
-            .render_all(scene, options.threads, progress, s.strategy_images)?;
+            .render_all(
+                scene,
+                options.threads,
+                progress,
+                s.strategy_images.then_some(s.strategy_weights),
+            )?;
             strategies = per;
             (img, st)
         }

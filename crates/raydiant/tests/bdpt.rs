@@ -180,3 +180,36 @@ fn the_strategies_images_sum_to_the_image() {
         .to_string();
     assert!(e.contains("strategy_images"), "{e}");
 }
+
+#[test]
+fn each_strategys_own_estimate_sees_the_same_light() {
+    // without their weights (pbrt's visualizestrategies), the strategies of one depth each
+    // estimate all the light of the paths of that depth: in the Cornell box, where every
+    // surface is diffuse and the light has an area, every strategy can make every path, so the
+    // one-bounce images of a camera path hitting the light (0, 3), light sampling (1, 2) and a
+    // light vertex joined to the camera (2, 1) have the same mean (but not the same noise)
+    let mut s = common::scene_at("cornell-box.toml", 24, 24, 64);
+    let set = s.settings_mut();
+    set.integrator = IntegratorKind::Bdpt;
+    set.max_depth = 1;
+    set.strategy_images = true;
+    set.strategy_weights = false;
+    let done = raydiant::render(&s, &RenderOptions::default(), None).unwrap();
+    let mean = |st: (u32, u32)| {
+        done.strategies
+            .iter()
+            .find(|(x, _)| *x == st)
+            .unwrap()
+            .1
+            .mean()[1]
+    };
+    let (a, b, c) = (mean((0, 3)), mean((1, 2)), mean((2, 1)));
+    for (name, v) in [("(0, 3)", a), ("(2, 1)", c)] {
+        assert!((v - b).abs() < 0.05 * b, "{name} {v} against (1, 2) {b}");
+    }
+    // and the image is the weighted sum, as ever: the unweighted images sum to about three
+    // times the one-bounce light
+    let total: f64 = done.strategies.iter().map(|(_, img)| img.mean()[1]).sum();
+    let image = done.image.mean()[1];
+    assert!(total > 1.5 * image, "{total} vs {image}");
+}

@@ -691,6 +691,28 @@ fn strict_makes_a_warning_an_error() {
 }
 
 #[test]
+fn bdpts_strategy_images_are_read_weighted_or_not() {
+    // visualizeweights: the weighted images; visualizestrategies: each strategy's own estimate
+    for (params, images, weights) in [
+        ("", false, true),
+        ("\"bool visualizeweights\" true", true, true),
+        ("\"bool visualizestrategies\" true", true, false),
+    ] {
+        let src = format!(
+            "Integrator \"bdpt\" {params}\nCamera \"perspective\"\nWorldBegin\nShape \"sphere\"\n"
+        );
+        let s = parse_pbrt(&src, Path::new("b.pbrt"), PbrtOptions::default()).unwrap();
+        let set = s.settings();
+        assert_eq!(
+            (set.strategy_images, set.strategy_weights),
+            (images, weights),
+            "{params}"
+        );
+        assert!(s.warnings().is_empty(), "{:?}", s.warnings());
+    }
+}
+
+#[test]
 fn loop_subdivision_and_bilinear_patches_become_meshes() {
     // a tetrahedron subdivided twice: 4 x 16 triangles, smooth, inside the control hull
     let s = world(

@@ -349,20 +349,21 @@ impl Bdpt {
         threads: Option<usize>,
         progress: Option<crate::render::Progress>,
     ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
-        self.render_all(scene, threads, progress, false)
+        self.render_all(scene, threads, progress, None)
             .map(|(img, st, _)| (img, st))
     }
 
-    /// [`Bdpt::render`], and with `strategies` also the image of each strategy's weighted
-    /// contribution (at most [`MAX_STRATEGY_DEPTH`] bounces).
+    /// [`Bdpt::render`], and with `strategies` also the image of each strategy (at most
+    /// [`MAX_STRATEGY_DEPTH`] bounces): its weighted contribution (`Some(true)`; they sum to the
+    /// image) or its own estimate of the light it can carry, without its weight (`Some(false)`).
     pub fn render_all(
         &self,
         scene: &Scene,
         threads: Option<usize>,
         progress: Option<crate::render::Progress>,
-        strategies: bool,
+        strategies: Option<bool>,
     ) -> Result<(Vec<[f32; 3]>, Stats, StrategyImages), crate::Error> {
-        if strategies && self.max_depth > MAX_STRATEGY_DEPTH {
+        if strategies.is_some() && self.max_depth > MAX_STRATEGY_DEPTH {
             return Err(crate::Error::Options(format!(
                 "strategy_images needs max_depth at most {MAX_STRATEGY_DEPTH} (an image for each of the strategies), not {}",
                 self.max_depth
@@ -373,8 +374,9 @@ impl Bdpt {
         let engine = Engine {
             max_depth: self.max_depth,
             eta: 0.0,
+            strategy_weights: strategies.unwrap_or(true),
         };
-        let run = || engine.rows(&ctx, progress, strategies);
+        let run = || engine.rows(&ctx, progress, strategies.is_some());
         crate::render::on_threads(threads, run)?
     }
 }
@@ -396,8 +398,8 @@ fn check(scene: &Scene, what: &str) -> Result<(), crate::Error> {
     Ok(())
 }
 
-/// Splats: (pixel, strategy, light).
-type Splats = Vec<(u32, u32, [f32; 3])>;
+/// Splats: (pixel, strategy, light for the image, light for the strategy's image).
+type Splats = Vec<(u32, u32, [f32; 3], [f32; 3])>;
 
 /// Where [`Engine::join`] puts what is not the pixel's own light: the splats, each strategy's
 /// part of the pixel (when its images are asked for), and the sample's filter weight.
@@ -419,6 +421,8 @@ enum Joins {
 struct Engine {
     max_depth: u32,
     eta: f64,
+    /// Strategy images: weighted, or each strategy's own estimate.
+    strategy_weights: bool,
 }
 
 impl Engine {
@@ -479,13 +483,13 @@ impl Engine {
                 }
                 {
                     let mut f = splats.lock().expect("a splat film");
-                    for (k, _, c) in &film {
+                    for (k, _, c, _) in &film {
                         f.add(*k as usize, *c);
                     }
                 }
                 if ns > 0 {
                     let mut f = strategy_splats.lock().expect("the strategies' films");
-                    for (k, j, c) in &film {
+                    for (k, j, _, c) in &film {
                         f[*j as usize].add(*k as usize, *c);
                     }
                 }
@@ -539,7 +543,7 @@ impl Engine {
         x: u32,
         y: u32,
         sample: &SampleRef,
-        film: &mut Vec<(u32, u32, [f32; 3])>,
+        film: &mut Splats,
         per: &mut [[f64; 3]],
         st: &mut Stats,
     ) -> (Color, f32) {
@@ -589,8 +593,15 @@ impl Engine {
                 if (s_ == 1 && t == 1) || depth < 0 || depth > self.max_depth as i64 {
                     continue;
                 }
+                // what the strategy's own image takes: its weighted light, or without the
+                // weight its own estimate (nothing where the weight is 0: another strategy's)
+                let own = |c: Color, w: f32| match self.strategy_weights {
+                    _ if w == 0.0 => Color::ZERO,
+                    true => c * w,
+                    false => c,
+                };
                 if t == 1 {
-                    if let Some((raster, c)) =
+                    if let Some((raster, c, w)) =
                         self.connect_to_camera(ctx, light, s_, camera, sample, time, st)
                     {
                         // through the pixel filter, normalised, onto the pixels it reaches
@@ -599,23 +610,35 @@ impl Engine {
                         } else {
                             index(s_, t) as u32
                         };
+                        let (main, mine) = (c * w, own(c, w));
+                        if !main.is_finite() || !mine.is_finite() {
+                            st.bad_samples += 1;
+                            continue;
+                        }
+                        if main.max_element() <= 0.0 && mine.max_element() <= 0.0 {
+                            continue;
+                        }
                         splats.clear();
                         super::light::LightTracer::splat(
                             ctx.scene,
                             &ctx.setup,
                             raster,
-                            c,
+                            Color::ONE,
                             &mut splats,
                             st,
                         );
-                        film.extend(splats.iter().map(|&(k, c)| (k, j, c)));
+                        film.extend(splats.iter().map(|&(k, f)| {
+                            let f = Color::from(f);
+                            (k, j, (f * main).to_array(), (f * mine).to_array())
+                        }));
                     }
                 } else {
-                    let c = self.connect(ctx, light, s_, camera, t, sample, time, st);
-                    l += c;
-                    if !per.is_empty() && c.is_finite() {
+                    let (c, w) = self.connect(ctx, light, s_, camera, t, sample, time, st);
+                    l += c * w;
+                    let mine = own(c, w);
+                    if !per.is_empty() && mine.is_finite() {
                         let p = &mut per[index(s_, t)];
-                        for (a, v) in p.iter_mut().zip(c.to_array()) {
+                        for (a, v) in p.iter_mut().zip(mine.to_array()) {
                             *a += (wt * v.max(0.0)) as f64;
                         }
                     }
@@ -789,7 +812,7 @@ impl Engine {
         }
     }
 
-    /// Strategy `(s, t)` for `t >= 2`: the light it adds to the pixel, weighted.
+    /// Strategy `(s, t)` for `t >= 2`: the light it adds to the pixel, and its weight.
     #[allow(clippy::too_many_arguments)]
     fn connect(
         &self,
@@ -801,13 +824,13 @@ impl Engine {
         sample: &SampleRef,
         time: f32,
         st: &mut Stats,
-    ) -> Color {
+    ) -> (Color, f32) {
         let pt = &camera[t - 1];
         if s == 0 {
             // the camera subpath hit a light
             let le = ctx.le(pt);
             if le == Color::ZERO {
-                return Color::ZERO;
+                return (Color::ZERO, 0.0);
             }
             let c = pt.beta * le;
             let w = match ctx.light_at(pt) {
@@ -815,15 +838,15 @@ impl Engine {
                 // glowing, but not a light: only this strategy finds it
                 None => 1.0,
             };
-            return c * w;
+            return (c, w);
         }
         if !pt.connectible() {
-            return Color::ZERO;
+            return (Color::ZERO, 0.0);
         }
         if s == 1 {
             // light sampling: a light chosen by power, a point on it
             let Some(choice) = &ctx.setup.choice else {
-                return Color::ZERO;
+                return (Color::ZERO, 0.0);
             };
             let blk = dims::PATH.at(t as u32 - 2, 0);
             let (k, _) = choice.sample(sample.get1(blk + 4));
@@ -831,7 +854,7 @@ impl Engine {
             let light_obj = ctx.light(k);
             let u = sample.get2(blk + 5);
             let Some(ls) = light_obj.sample_li(pt.p, u, 1.0) else {
-                return Color::ZERO;
+                return (Color::ZERO, 0.0);
             };
             let n = ls.normal;
             let mut lv = Vertex::endpoint(
@@ -844,18 +867,18 @@ impl Engine {
             lv.pdf_fwd = ctx.pdf_light_origin(k, &lv, pt);
             let f = pt.f(&lv, TransportMode::Radiance);
             if f == Color::ZERO {
-                return Color::ZERO;
+                return (Color::ZERO, 0.0);
             }
             let c = pt.beta * f * lv.beta * ls.wi.dot(pt.ns).abs();
             if c == Color::ZERO || !ctx.visible(pt, &lv, time, st) {
-                return Color::ZERO;
+                return (Color::ZERO, 0.0);
             }
             let w = self.mis_weight(ctx, light, 1, camera, t, Some(&lv), None);
-            return c * w;
+            return (c, w);
         }
         let qs = &light[s - 1];
         if !qs.connectible() {
-            return Color::ZERO;
+            return (Color::ZERO, 0.0);
         }
         let f_q = if qs.kind == Kind::Surface {
             qs.f(pt, TransportMode::Importance { ng: qs.ng })
@@ -864,17 +887,17 @@ impl Engine {
         };
         let c = qs.beta * f_q * pt.f(qs, TransportMode::Radiance) * pt.beta;
         if c == Color::ZERO {
-            return Color::ZERO;
+            return (Color::ZERO, 0.0);
         }
         let g = geometry(qs, pt);
         if !(g > 0.0) || !ctx.visible(qs, pt, time, st) {
-            return Color::ZERO;
+            return (Color::ZERO, 0.0);
         }
-        c * g * self.mis_weight(ctx, light, s, camera, t, None, None)
+        (c * g, self.mis_weight(ctx, light, s, camera, t, None, None))
     }
 
     /// Strategy `(s, 1)`: the light subpath's vertex `s - 1` joined to the camera: the raster
-    /// position it reaches and its light there, weighted.
+    /// position it reaches, its light there and its weight.
     #[allow(clippy::too_many_arguments)]
     fn connect_to_camera(
         &self,
@@ -885,7 +908,7 @@ impl Engine {
         sample: &SampleRef,
         time: f32,
         st: &mut Stats,
-    ) -> Option<((f32, f32), Color)> {
+    ) -> Option<((f32, f32), Color, f32)> {
         let qs = &light[s - 1];
         if !qs.connectible() {
             return None;
@@ -914,7 +937,7 @@ impl Engine {
             return None;
         }
         let w = self.mis_weight(ctx, light, s, camera, 1, Some(&cv), None);
-        Some((cs.raster, c * w))
+        Some((cs.raster, c, w))
     }
 
     /// The power-heuristic weight of strategy `(s, t)` against every other that could make the
@@ -1135,6 +1158,7 @@ mod tests {
         let walker = Engine {
             max_depth: 6,
             eta: 0.0,
+            strategy_weights: true,
         };
         let mut st = Stats::default();
         let mut checked = [0usize; 8];
@@ -1212,7 +1236,11 @@ mod tests {
                 light.push(y);
             }
             for eta in [0.0, 0.3, 30.0] {
-                let bdpt = Engine { max_depth: 6, eta };
+                let bdpt = Engine {
+                    max_depth: 6,
+                    eta,
+                    strategy_weights: true,
+                };
                 let mut sum = 0.0f64;
                 // merging at every vertex but the ends that is not a delta (VCM)
                 if eta > 0.0 {

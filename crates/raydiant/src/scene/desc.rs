@@ -473,6 +473,13 @@ pub struct RenderDesc {
     /// BDPT: write each strategy's image beside the output.
     #[serde(default)]
     pub strategy_images: bool,
+    /// BDPT's strategy images: weighted (default) or each strategy's own estimate.
+    #[serde(default = "default_true")]
+    pub strategy_weights: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 fn default_resolution() -> Resolution {
@@ -500,6 +507,7 @@ impl Default for RenderDesc {
             caustic_photons: None,
             photon_k: None,
             strategy_images: false,
+            strategy_weights: true,
         }
     }
 }

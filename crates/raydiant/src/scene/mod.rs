@@ -324,6 +324,10 @@ pub struct RenderSettings {
     /// BDPT: also render the image of each strategy's weighted contribution
     /// ([`crate::Rendered::strategies`]).
     pub strategy_images: bool,
+    /// BDPT's strategy images: each strategy's weighted contribution (they sum to the image;
+    /// pbrt's `visualizeweights`), or where false its own estimate of the light it can carry,
+    /// without its weight (pbrt's `visualizestrategies`).
+    pub strategy_weights: bool,
 }
 
 impl RenderSettings {
@@ -400,6 +404,7 @@ impl Default for RenderSettings {
             caustic_photons: 0,
             photon_k: 0,
             strategy_images: false,
+            strategy_weights: true,
         }
     }
 }

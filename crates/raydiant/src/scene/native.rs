@@ -317,6 +317,7 @@ impl<'a> Cx<'a> {
             caustic_photons: d.render.caustic_photons.map_or(0, |c| c.0),
             photon_k: d.render.photon_k.map_or(0, |c| c.0),
             strategy_images: d.render.strategy_images,
+            strategy_weights: d.render.strategy_weights,
         };
         b.output = OutputSettings {
             file: d.output.file.as_ref().map(PathBuf::from),

@@ -111,6 +111,7 @@ impl Vcm {
             let engine = Engine {
                 max_depth: self.max_depth,
                 eta: std::f64::consts::PI * r * r * pixels as f64,
+                strategy_weights: true,
             };
             let sample_of = |x: u32, y: u32| {
                 let mut sample = SampleRef::new(set.sampler, set.seed, x, y, 0, set.spp);
@@ -118,7 +119,7 @@ impl Vcm {
                 sample
             };
             // the light subpaths, one a pixel, and their joins to the camera
-            type LightRow = (Vec<Vec<Vertex>>, Vec<(u32, u32, [f32; 3])>, Stats);
+            type LightRow = (Vec<Vec<Vertex>>, super::Splats, Stats);
             let rows: Vec<LightRow> = (0..h)
                 .into_par_iter()
                 .map(|y| {
@@ -156,7 +157,7 @@ impl Vcm {
             let mut paths: Vec<Vec<Vertex>> = Vec::with_capacity(pixels);
             for (row, film, st) in rows {
                 paths.extend(row);
-                for (k, _, c) in film {
+                for (k, _, c, _) in film {
                     splats.add(k as usize, c);
                 }
                 stats.add(&st);

@@ -268,6 +268,9 @@ impl SceneBuilder {
         if s.strategy_images {
             let _ = writeln!(t, "strategy_images = true");
         }
+        if !s.strategy_weights {
+            let _ = writeln!(t, "strategy_weights = false");
+        }
         let o = &self.output;
         let _ = write!(t, "\n[output]\n");
         if let Some(file) = &o.file {

@@ -1115,11 +1115,13 @@ impl Importer {
                 }
             }
             "bdpt" => {
-                // (pbrt's strategy images are weighted, as raydiant's are; its unweighted ones
-                // are not written)
-                self.b.settings.strategy_images = p.bool("visualizeweights", false)?;
-                if p.bool("visualizestrategies", false)? {
-                    self.warn(at, "Integrator \"bdpt\": \"visualizestrategies\" (each strategy unweighted) is not written; raydiant writes the weighted ones, as \"visualizeweights\"")?;
+                // (pbrt writes both kinds when both are asked for; raydiant one: the weighted)
+                let weighted = p.bool("visualizeweights", false)?;
+                let unweighted = p.bool("visualizestrategies", false)?;
+                self.b.settings.strategy_images = weighted || unweighted;
+                self.b.settings.strategy_weights = !unweighted || weighted;
+                if weighted && unweighted {
+                    self.warn(at, "Integrator \"bdpt\": \"visualizestrategies\" and \"visualizeweights\" both: raydiant writes the weighted images only")?;
                 }
             }
             "mlt" => self.warn(
