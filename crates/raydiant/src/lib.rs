@@ -27,6 +27,7 @@
 pub mod accel;
 pub mod camera;
 pub mod error;
+pub mod expr;
 pub mod files;
 pub mod film;
 pub mod image_io;

@@ -1,6 +1,8 @@
 //! Rays, boxes, transforms and the two laws of geometric optics the lecture uses
 //! (`reflect`, `refract`), on glam's SIMD vectors.
 
+pub mod poly;
+
 pub use glam::{Affine3A, Mat3A, Vec2};
 
 /// Points, directions and normals. glam's 16-byte aligned SIMD vector.

@@ -68,6 +68,8 @@ pub enum Emitter {
     },
     /// Triangles, each emitting on the side of `(b - a) x (c - a)` ([`Emitter::triangles`]).
     Triangles(TriangleSet),
+    /// Emits outward.
+    Torus(crate::shape::Torus),
 }
 
 /// Triangles `(a, b, c)` laid out for picking one in proportion to its area in one read of
@@ -182,6 +184,7 @@ impl Emitter {
             } => std::f32::consts::PI * (radius * radius - inner_radius * inner_radius),
             Emitter::Sphere { radius, .. } => 4.0 * std::f32::consts::PI * radius * radius,
             Emitter::Triangles(set) => set.area,
+            Emitter::Torus(t) => t.area(),
         }
     }
 
@@ -248,6 +251,18 @@ impl Emitter {
                     a + (b - a) * b1 + (c - a) * b2,
                     (b - a).cross(c - a).normalize(),
                 )
+            }
+            Emitter::Torus(t) => {
+                // the area element is (R + r cos theta) dtheta r dphi: phi uniform, and theta by
+                // inverting its distribution, (R theta + r sin theta) / (2 pi R) = v (Newton's
+                // method; the function rises steadily, its slope R + r cos theta >= R - r > 0)
+                let (rr, r) = (t.major_radius, t.minor_radius);
+                let target = 2.0 * std::f32::consts::PI * rr * v;
+                let mut theta = 2.0 * std::f32::consts::PI * v;
+                for _ in 0..8 {
+                    theta -= (rr * theta + r * theta.sin() - target) / (rr + r * theta.cos());
+                }
+                t.point(2.0 * std::f32::consts::PI * u, theta)
             }
         }
     }
@@ -527,25 +542,30 @@ mod tests {
                 [Vec3::ZERO, Vec3::X, Vec3::Y],
                 [Vec3::ZERO, Vec3::X * sq, Vec3::Z * sq],
             ]),
+            Emitter::Torus(crate::shape::Torus::new(Vec3::ONE, Vec3::Y, 2.0, 0.5)),
         ];
-        let areas = [
-            6.0,
-            3.0 * std::f32::consts::PI,
-            9.0 * std::f32::consts::PI,
-            1.5,
-        ];
+        let pi = std::f32::consts::PI;
+        let areas = [6.0, 3.0 * pi, 9.0 * pi, 1.5, 4.0 * pi * pi];
         for (e, want) in emitters.iter().zip(areas) {
             assert!((e.area() - want).abs() < 1e-4 * want, "{e:?}");
             // the mean of the samples' first coordinate against the surface's centroid
             let n = 64;
             let mut mean = Vec3::ZERO;
+            // (for the torus: the mean distance from its axis, R + r^2 / (2 R) when uniform in
+            // area, R if the angle about the tube were uniform)
+            let mut from_axis = 0.0;
             for i in 0..n {
                 for j in 0..n {
                     let (p, nrm) =
                         e.sample((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
                     assert!((nrm.length() - 1.0).abs() < 1e-4);
                     mean += p / (n * n) as f32;
+                    let q = p - Vec3::ONE;
+                    from_axis += (q.x * q.x + q.z * q.z).sqrt() / (n * n) as f32;
                 }
+            }
+            if let Emitter::Torus(_) = e {
+                assert!((from_axis - 2.0625).abs() < 1e-3, "{from_axis}");
             }
             let want_mean = match e {
                 Emitter::Quad { .. } => Vec3::new(1.0, 0.0, 1.5),
@@ -560,6 +580,7 @@ mod tests {
                 Emitter::Triangles(_) => {
                     (Vec3::new(1.0, 1.0, 0.0) / 3.0 * 0.5 + Vec3::new(sq, 0.0, sq) / 3.0) / 1.5
                 }
+                Emitter::Torus(t) => t.center,
             };
             assert!(
                 (mean - want_mean).length() < 0.01,

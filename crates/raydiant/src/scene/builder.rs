@@ -1353,7 +1353,7 @@ struct Textures {
 }
 
 /// The world-space surface of an object that is an area light. Quads, triangles, polygons and
-/// meshes take any affine transform; disks and spheres a transform that scales all axes alike.
+/// meshes take any affine transform; disks, spheres and tori a transform that scales all axes alike.
 fn emitter_of(obj: &Object) -> Result<Emitter, String> {
     if obj.alpha.is_some() {
         return Err("has a cut-out (alpha): an area light with holes is not supported".into());
@@ -1407,12 +1407,19 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
             )
         }
         Shape::Mesh(m) => Emitter::triangles(m.triangles().map(|t| t.map(p)).collect()),
-        other => {
-            return Err(format!(
-                "is a {}: area lights are quads, disks, spheres, triangles, polygons or meshes",
-                other.kind()
+        Shape::Torus(tr) => {
+            let s = uniform_scale().ok_or_else(not_uniform)?;
+            Emitter::Torus(crate::shape::Torus::new(
+                p(tr.center),
+                vtx(tr.axis),
+                tr.major_radius * s,
+                tr.minor_radius * s,
             ))
         }
+        other => return Err(format!(
+            "is a {}: area lights are quads, disks, spheres, tori, triangles, polygons or meshes",
+            other.kind()
+        )),
     })
 }
 

@@ -306,6 +306,12 @@ pub struct SceneDesc {
     /// `[[box]]`.
     #[serde(default, rename = "box")]
     pub cube: Vec<Spanned<BoxDesc>>,
+    /// `[[torus]]`.
+    #[serde(default)]
+    pub torus: Vec<Spanned<TorusDesc>>,
+    /// `[[implicit]]`.
+    #[serde(default)]
+    pub implicit: Vec<Spanned<ImplicitDesc>>,
     /// `[[mesh]]`.
     #[serde(default)]
     pub mesh: Vec<Spanned<MeshDesc>>,
@@ -809,6 +815,12 @@ pub trait ObjectDesc {
 pub trait ShapeDesc: ObjectDesc {
     /// The shape, in its own coordinates.
     fn shape(&self) -> Result<crate::shape::Shape, String>;
+
+    /// [`ShapeDesc::shape`], its error placed at a byte of the file when it knows one more
+    /// precisely than its table's start (an expression's column).
+    fn shape_at(&self) -> Result<crate::shape::Shape, (Option<usize>, String)> {
+        self.shape().map_err(|m| (None, m))
+    }
 }
 
 macro_rules! object_desc {
@@ -854,7 +866,7 @@ macro_rules! object_desc {
     };
 }
 
-use crate::shape::{Cuboid, Cylinder, Disk, Plane, Polygon, Quad, Shape, Sphere, Triangle};
+use crate::shape::{Cuboid, Cylinder, Disk, Plane, Polygon, Quad, Shape, Sphere, Torus, Triangle};
 
 /// A point or vector as the renderer's type.
 pub(crate) fn v3(v: Vec3D) -> crate::math::Vec3 {
@@ -950,6 +962,65 @@ object_desc!(
     } => |o| Ok(Shape::Quad(Quad::new(v3(o.corner), v3(o.edge_u), v3(o.edge_v))))
 );
 object_desc!(
+    /// `[[torus]]`: a tube of radius `minor_radius` around a circle of radius `major_radius`.
+    TorusDesc {
+        /// Centre.
+        center: Vec3D,
+        /// The axis the tube turns about.
+        #[serde(default = "y_up")]
+        axis: Direction,
+        /// From the centre to the middle of the tube.
+        major_radius: Positive,
+        /// The tube's radius (less than `major_radius`).
+        minor_radius: Positive,
+    } => |o| Ok(Shape::Torus(Torus::new(
+        v3(o.center),
+        o.axis.0.into(),
+        o.major_radius.0,
+        o.minor_radius.0,
+    )))
+);
+object_desc!(
+    /// `[[implicit]]`: the surface `f(x, y, z) = 0` inside the box `[min, max]`.
+    ImplicitDesc {
+        /// The expression of `x`, `y`, `z`.
+        f: Spanned<String>,
+        /// Named constants the expression uses.
+        #[serde(default)]
+        params: BTreeMap<String, Real>,
+        /// The box's lowest corner.
+        min: Vec3D,
+        /// Its highest corner.
+        max: Vec3D,
+    }
+);
+
+impl ShapeDesc for ImplicitDesc {
+    fn shape(&self) -> Result<Shape, String> {
+        self.shape_at().map_err(|(_, m)| m)
+    }
+
+    fn shape_at(&self) -> Result<Shape, (Option<usize>, String)> {
+        let src = self.f.get_ref();
+        let params = self
+            .params
+            .iter()
+            .map(|(k, v)| (k.clone(), v.0 as f64))
+            .collect();
+        crate::shape::Implicit::new(src, params, v3(self.min), v3(self.max))
+            .map(Shape::Implicit)
+            .map_err(|e| {
+                // the character's byte in the file: past the opening quote
+                let byte: usize = src.chars().take(e.column - 1).map(char::len_utf8).sum();
+                (
+                    Some(self.f.span().start + 1 + byte),
+                    format!("f: column {} of the expression: {}", e.column, e.message),
+                )
+            })
+    }
+}
+
+object_desc!(
     /// `[[box]]`: axis-aligned before its transform.
     BoxDesc {
         /// The lowest corner.
@@ -986,6 +1057,8 @@ impl SceneDesc {
             .chain(each(&self.polygon))
             .chain(each(&self.quad))
             .chain(each(&self.cube))
+            .chain(each(&self.torus))
+            .chain(each(&self.implicit))
             .collect()
     }
 }

@@ -445,7 +445,10 @@ impl<'a> Cx<'a> {
 
         // each shape, then each mesh: what it is, then its material, transforms and name
         for (span, item) in d.shapes() {
-            let shape = item.shape().map_err(|m| self.err(span.clone(), m))?;
+            let shape = item.shape_at().map_err(|(at, m)| match at {
+                Some(b) => self.err(b..b, m),
+                None => self.err(span.clone(), m),
+            })?;
             self.place(&mut b, ObjectSpec::new(shape), span, item.placement())?;
         }
         // a mesh file placed several times is loaded once and shared (instancing)

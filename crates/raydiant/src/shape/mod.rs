@@ -6,22 +6,26 @@
 mod cuboid;
 mod cylinder;
 mod disk;
+mod implicit;
 mod mesh;
 mod plane;
 mod polygon;
 mod quad;
 mod sphere;
+mod torus;
 mod triangle;
 
 pub use cuboid::Cuboid;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
+pub use implicit::{Implicit, MAX_EVALUATIONS};
 pub use mesh::{Mesh, MeshData};
 pub(crate) use mesh::{Ray4, Tri4};
 pub use plane::Plane;
 pub use polygon::Polygon;
 pub use quad::Quad;
 pub use sphere::Sphere;
+pub use torus::Torus;
 pub use triangle::{moller_trumbore_edges, Triangle};
 
 use crate::math::{Aabb, Ray, Vec2, Vec3};
@@ -116,6 +120,10 @@ pub enum Shape {
     Cuboid(Cuboid),
     /// A triangle mesh, shared by every object that places it.
     Mesh(Arc<Mesh>),
+    /// A torus.
+    Torus(Torus),
+    /// An implicit surface `F(x, y, z) = 0` in a box.
+    Implicit(Implicit),
 }
 
 impl Shape {
@@ -133,6 +141,8 @@ impl Shape {
             Shape::Quad(s) => s.hit(ray, t_max),
             Shape::Cuboid(s) => s.hit(ray, t_max),
             Shape::Mesh(s) => s.hit(ray, t_max),
+            Shape::Torus(s) => s.hit(ray, t_max),
+            Shape::Implicit(s) => s.hit(ray, t_max),
         }
     }
 
@@ -149,6 +159,8 @@ impl Shape {
             Shape::Quad(s) => s.surface(ray, c),
             Shape::Cuboid(s) => s.surface(ray, c),
             Shape::Mesh(s) => s.surface(ray, c),
+            Shape::Torus(s) => s.surface(ray, c),
+            Shape::Implicit(s) => s.surface(ray, c),
         }
     }
 
@@ -179,6 +191,8 @@ impl Shape {
             Shape::Quad(s) => s.bounds(),
             Shape::Cuboid(s) => s.bounds(),
             Shape::Mesh(s) => s.bounds(),
+            Shape::Torus(s) => s.bounds(),
+            Shape::Implicit(s) => s.bounds(),
         }
     }
 
@@ -211,13 +225,23 @@ impl Shape {
                 b.max.to_array()
             )),
             Shape::Mesh(m) if m.triangle_count() == 0 => Err("has no triangles".into()),
+            Shape::Implicit(i) if !(i.max - i.min).cmpgt(Vec3::ZERO).all() => Err(format!(
+                "min {:?} and max {:?} give a box with no volume",
+                i.min.to_array(),
+                i.max.to_array()
+            )),
+            Shape::Torus(t) if !(t.minor_radius < t.major_radius) => Err(format!(
+                "minor_radius {} must be less than major_radius {} (a torus whose tube crosses its axis)",
+                t.minor_radius, t.major_radius
+            )),
             _ => Ok(()),
         }
     }
 
     /// The kinds of shape in the order of the enum (and of raydiant's scene format).
-    pub const ORDER: [&'static str; 9] = [
-        "sphere", "plane", "disk", "cylinder", "triangle", "polygon", "quad", "box", "mesh",
+    pub const ORDER: [&'static str; 11] = [
+        "sphere", "plane", "disk", "cylinder", "triangle", "polygon", "quad", "box", "torus",
+        "implicit", "mesh",
     ];
 
     /// The name used in scene files and messages.
@@ -232,6 +256,8 @@ impl Shape {
             Shape::Quad(_) => "quad",
             Shape::Cuboid(_) => "box",
             Shape::Mesh(_) => "mesh",
+            Shape::Torus(_) => "torus",
+            Shape::Implicit(_) => "implicit",
         }
     }
 }

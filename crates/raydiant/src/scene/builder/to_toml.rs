@@ -644,6 +644,30 @@ impl SceneBuilder {
                     Geometry::Shape(Shape::Cuboid(b)) => {
                         format!("min = {}\nmax = {}\n", v3(b.min), v3(b.max))
                     }
+                    Geometry::Shape(Shape::Torus(t)) => format!(
+                        "center = {}\naxis = {}\nmajor_radius = {}\nminor_radius = {}\n",
+                        v3(t.center),
+                        v3(t.axis),
+                        f(t.major_radius),
+                        f(t.minor_radius)
+                    ),
+                    Geometry::Shape(Shape::Implicit(i)) => {
+                        let mut b = format!(
+                            "f = {:?}\nmin = {}\nmax = {}\n",
+                            i.source,
+                            v3(i.min),
+                            v3(i.max)
+                        );
+                        if !i.params.is_empty() {
+                            let p: Vec<String> = i
+                                .params
+                                .iter()
+                                .map(|(k, v)| format!("{k} = {v:?}"))
+                                .collect();
+                            let _ = writeln!(b, "params = {{ {} }}", p.join(", "));
+                        }
+                        b
+                    }
                     Geometry::Shape(Shape::Mesh(_)) => {
                         return Err(cannot(at, "a mesh made outside the builder".into()))
                     }

@@ -1,0 +1,298 @@
+//! Any implicit surface `F(x, y, z) = 0` typed as an expression, the lecture's general method:
+//! put the ray `S + c t` in for `(x, y, z)`, and "now it's just root finding": the first `t`
+//! where `F(S + c t)` crosses zero.
+//!
+//! The root finder must not miss a thin feature (a ray that crosses a shell a hair thick) nor
+//! report a farther root before a nearer one, whatever `F` is. Sampling `F` along the ray
+//! cannot promise either. Interval arithmetic can: evaluated over the box that a stretch
+//! `[a, b]` of the ray sweeps, the expression gives an interval holding every value `F` takes
+//! there ([`crate::expr::Interval`]); if it does not hold 0, no root is in `[a, b]`, guaranteed.
+//! So the finder bisects `t`, nearer half first, throwing away each half whose enclosure
+//! excludes 0, down to stretches shorter than a resolution (a millionth of the box's diagonal);
+//! the first such stretch whose ends' values differ in sign holds the first crossing, which
+//! bisection on the values then pins to `f64` precision. The normal is the gradient of `F`,
+//! by automatic differentiation ([`crate::expr::Dual`]), not finite differences.
+
+use super::{Candidate, LocalHit};
+use crate::expr::{Dual, Expr, Interval};
+use crate::math::{orthonormal_basis, Aabb, Ray, Vec2, Vec3};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// An implicit surface `F(x, y, z) = 0` inside a box.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Implicit {
+    /// The expression of `F`, as written.
+    pub source: String,
+    /// The named constants it uses.
+    pub params: BTreeMap<String, f64>,
+    /// The box the surface is looked for in.
+    pub min: Vec3,
+    /// Its other corner.
+    pub max: Vec3,
+    f: Arc<Expr>,
+}
+
+/// Most interval evaluations one ray may take: an expression that oscillates without end (a
+/// `sin` of a huge frequency) stops there, a miss, rather than stalling the render.
+pub const MAX_EVALUATIONS: u32 = 1 << 16;
+
+impl Implicit {
+    /// The surface of `source` (with `params`) in the box `[min, max]`; the expression's error,
+    /// with its column, if it does not parse.
+    pub fn new(
+        source: &str,
+        params: BTreeMap<String, f64>,
+        min: Vec3,
+        max: Vec3,
+    ) -> Result<Implicit, crate::expr::ExprError> {
+        let f = Expr::parse(source, &params)?;
+        Ok(Implicit {
+            source: source.to_string(),
+            params,
+            min,
+            max,
+            f: Arc::new(f),
+        })
+    }
+
+    /// `F` at a point.
+    pub fn value(&self, p: [f64; 3]) -> f64 {
+        self.f.eval(p[0], p[1], p[2])
+    }
+
+    /// The first `t` in `(0, t_max)` where `F(S + c t)` changes sign.
+    #[inline]
+    pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
+        let o = ray.o.to_array().map(|v| v as f64);
+        let d = ray.d.to_array().map(|v| v as f64);
+        let (lo, hi) = (self.min.to_array(), self.max.to_array());
+        // the stretch of the ray inside the box (slabs)
+        let (mut t0, mut t1) = (0.0f64, t_max as f64);
+        for k in 0..3 {
+            if d[k] == 0.0 {
+                if o[k] < lo[k] as f64 || o[k] > hi[k] as f64 {
+                    return None;
+                }
+                continue;
+            }
+            let (a, b) = ((lo[k] as f64 - o[k]) / d[k], (hi[k] as f64 - o[k]) / d[k]);
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
+        }
+        if !(t0 < t1) {
+            return None;
+        }
+        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let resolution = 1e-6 * (self.max - self.min).length() as f64 / len;
+        let at = |t: f64| {
+            self.f
+                .eval(o[0] + d[0] * t, o[1] + d[1] * t, o[2] + d[2] * t)
+        };
+        // the box a stretch [a, b] of the ray sweeps, one interval a coordinate
+        let swept = |a: f64, b: f64, k: usize| {
+            let (p, q) = (o[k] + d[k] * a, o[k] + d[k] * b);
+            Interval::new(p.min(q).next_down(), p.max(q).next_up())
+        };
+        let mut stack = [(0.0f64, 0.0f64); 96];
+        stack[0] = (t0, t1);
+        let mut n = 1;
+        let mut evaluations = 0u32;
+        while n > 0 {
+            n -= 1;
+            let (a, b) = stack[n];
+            evaluations += 1;
+            if evaluations > MAX_EVALUATIONS {
+                return None;
+            }
+            if !self
+                .f
+                .eval(swept(a, b, 0), swept(a, b, 1), swept(a, b, 2))
+                .contains_zero()
+            {
+                continue;
+            }
+            if b - a <= resolution || n + 2 > stack.len() {
+                // a crossing here (a touch without one, a double root, is not a hit)
+                let (fa, fb) = (at(a), at(b));
+                if (fa < 0.0) != (fb < 0.0) && fa.is_finite() && fb.is_finite() {
+                    let t = crossing(&at, a, b, fa) as f32;
+                    if t > 0.0 && t < t_max {
+                        return Some(Candidate::at(t));
+                    }
+                }
+                continue;
+            }
+            let m = 0.5 * (a + b);
+            // the nearer half on top
+            stack[n] = (m, b);
+            stack[n + 1] = (a, m);
+            n += 2;
+        }
+        None
+    }
+
+    /// The normal is `grad F / |grad F|` (toward growing `F`: out of the solid `F < 0`), by
+    /// automatic differentiation; uv are the hit's `x` and `z` across the box.
+    #[inline]
+    pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
+        let p = ray.at(c.t);
+        let q = p.to_array().map(|v| v as f64);
+        let g = self
+            .f
+            .eval(Dual::var(q[0], 0), Dual::var(q[1], 1), Dual::var(q[2], 2))
+            .d;
+        let n = Vec3::new(g[0] as f32, g[1] as f32, g[2] as f32);
+        let n = if n.length_squared() > 0.0 && n.is_finite() {
+            n.normalize()
+        } else {
+            -ray.d.normalize()
+        };
+        let e = (self.max - self.min).max(Vec3::splat(f32::MIN_POSITIVE));
+        let uv = Vec2::new((p.x - self.min.x) / e.x, (p.z - self.min.z) / e.z);
+        LocalHit::flat(c.t, p, n, uv).with_dpdu(orthonormal_basis(n).0)
+    }
+
+    /// The nearest hit with its surface details.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<LocalHit> {
+        self.hit(ray, t_max).map(|c| self.surface(ray, &c))
+    }
+
+    /// The box.
+    pub fn bounds(&self) -> Aabb {
+        Aabb {
+            min: self.min,
+            max: self.max,
+        }
+    }
+}
+
+/// The `t` in `[a, b]` where `at` changes sign (`at(a) = fa`), by bisection to the last bit.
+fn crossing(at: &impl Fn(f64) -> f64, mut a: f64, mut b: f64, fa: f64) -> f64 {
+    let neg = fa < 0.0;
+    for _ in 0..64 {
+        let m = 0.5 * (a + b);
+        if m <= a || m >= b {
+            break;
+        }
+        if (at(m) < 0.0) == neg {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::{Plane, Sphere};
+
+    fn implicit(src: &str, r: f32) -> Implicit {
+        Implicit::new(src, BTreeMap::new(), Vec3::splat(-r), Vec3::splat(r)).unwrap()
+    }
+
+    fn rng(s: &mut u64) -> f32 {
+        *s ^= *s << 13;
+        *s ^= *s >> 7;
+        *s ^= *s << 17;
+        (*s >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    fn random_ray(s: &mut u64) -> Ray {
+        let o = Vec3::new(rng(s), rng(s), rng(s)) * 6.0 - Vec3::splat(3.0);
+        let to = Vec3::new(rng(s), rng(s), rng(s)) * 2.0 - Vec3::splat(1.0);
+        Ray::new(o, (to - o).normalize())
+    }
+
+    #[test]
+    fn the_implicit_sphere_and_plane_are_the_analytic_ones() {
+        let cases: [(Implicit, crate::shape::Shape); 2] = [
+            (
+                implicit("x^2 + y^2 + z^2 - 1", 2.0),
+                crate::shape::Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0)),
+            ),
+            (
+                implicit("0.3*x + 0.5*y - 0.2*z - 0.1", 4.0),
+                crate::shape::Shape::Plane(Plane::new(
+                    Vec3::new(0.0, 0.2, 0.0),
+                    Vec3::new(0.3, 0.5, -0.2).normalize(),
+                )),
+            ),
+        ];
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        for (imp, shape) in &cases {
+            let mut hits = 0;
+            for _ in 0..2000 {
+                let r = random_ray(&mut s);
+                let a = shape.intersect(&r, f32::INFINITY);
+                let b = imp.intersect(&r, f32::INFINITY);
+                match (a, b) {
+                    (Some(a), Some(b)) => {
+                        assert!((a.t - b.t).abs() < 1e-4, "{r:?}: {} vs {}", b.t, a.t);
+                        // the plane's normal may face either way: the gradient's is +grad
+                        assert!(a.ng.dot(b.ng).abs() > 0.99999, "{:?} vs {:?}", b.ng, a.ng);
+                        hits += 1;
+                    }
+                    (None, None) => {}
+                    // the plane leaves the implicit one's box: hits outside it are not its
+                    (Some(a), None) if !(a.p.cmpge(imp.min).all() && a.p.cmple(imp.max).all()) => {}
+                    (a, b) => panic!("{r:?}: {b:?} vs {a:?}"),
+                }
+            }
+            assert!(hits > 300, "{hits}");
+        }
+    }
+
+    #[test]
+    fn a_thin_shell_is_never_missed() {
+        // the shell |x^2 + y^2 + z^2 - 1| < 1e-3 (about 5e-4 thick): every ray that crosses the
+        // unit sphere meets the shell's outer face first, within its thickness of the sphere
+        let shell = implicit("abs(x^2 + y^2 + z^2 - 1) - 1e-3", 2.0);
+        let sphere = Sphere::new(Vec3::ZERO, 1.0);
+        let mut s = 0x5151_5151_1234_5678u64;
+        let mut crossed = 0;
+        for _ in 0..3000 {
+            let r = random_ray(&mut s);
+            let Some(h) = sphere.intersect(&r, f32::INFINITY) else {
+                continue;
+            };
+            let got = shell
+                .intersect(&r, f32::INFINITY)
+                .unwrap_or_else(|| panic!("missed the shell: {r:?}"));
+            assert!(
+                got.t <= h.t + 1e-5 && got.t > h.t - 0.05,
+                "{r:?}: {} against the sphere's {}",
+                got.t,
+                h.t
+            );
+            crossed += 1;
+        }
+        assert!(crossed > 500, "{crossed}");
+    }
+
+    #[test]
+    fn the_first_root_of_several_and_none_outside_the_box() {
+        // two spheres along x: the nearer is found though the farther is larger
+        let two = implicit(
+            "min((x + 1)^2 + y^2 + z^2 - 0.25, (x - 1.5)^2 + y^2 + z^2 - 0.8)",
+            3.0,
+        );
+        let r = Ray::new(Vec3::new(-3.0, 0.0, 0.0), Vec3::X);
+        let h = two.intersect(&r, f32::INFINITY).unwrap();
+        assert!((h.t - 1.5).abs() < 1e-5, "{}", h.t);
+        assert!((h.ng - -Vec3::X).length() < 1e-5);
+        // t_max short of it: none; a box that leaves it out: none
+        assert!(two.intersect(&r, 1.4).is_none());
+        let clipped = Implicit::new(
+            "x^2 + y^2 + z^2 - 1",
+            BTreeMap::new(),
+            Vec3::splat(2.0),
+            Vec3::splat(3.0),
+        )
+        .unwrap();
+        assert!(clipped.intersect(&r, f32::INFINITY).is_none());
+    }
+}

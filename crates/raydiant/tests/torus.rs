@@ -1,0 +1,103 @@
+//! The torus in scenes: read from the scene file, rendered by every integrator, and as an area
+//! light sampled by area as its density says.
+
+mod common;
+
+use raydiant::scene::IntegratorKind;
+use raydiant::RenderOptions;
+use std::path::Path;
+
+/// A floor under a fat glowing torus, seen from above; `light` says whether the torus is an
+/// `[[area_light]]` (sampled) or only a glowing surface (found by the BSDF's rays).
+fn glowing_ring(light: bool, integrator: &str) -> raydiant::Scene {
+    let src = format!(
+        r#"
+[camera]
+position = [0, 6, -0.01]
+look_at = [0, 0, 0]
+fov = 50
+
+[render]
+resolution = [16, 16]
+spp = 1024
+max_depth = 1
+integrator = "{integrator}"
+sampler = "independent"
+
+[material.floor]
+type = "diffuse"
+color = 0.5
+
+[material.glow]
+type = "diffuse"
+color = 0
+emission = 2
+
+[[plane]]
+point = [0, 0, 0]
+normal = [0, 1, 0]
+material = "floor"
+
+[[torus]]
+name = "ring"
+center = [0, 1.2, 0]
+axis = [0.2, 1, 0.1]
+major_radius = 1.2
+minor_radius = 0.5
+material = "glow"
+{}
+"#,
+        if light {
+            "[[area_light]]\nobject = \"ring\"\n"
+        } else {
+            ""
+        }
+    );
+    raydiant::parse_scene(&src, Path::new("ring.toml")).unwrap()
+}
+
+#[test]
+fn a_torus_light_sampled_by_area_gives_what_its_rays_find() {
+    // next-event estimation toward the torus (a point uniform by area, density 1 / area) and
+    // MIS against the BSDF's rays, against the BSDF's rays alone finding a glowing surface:
+    // two estimates of the same image
+    let render = |s: &raydiant::Scene| {
+        raydiant::render(s, &RenderOptions::default(), None)
+            .unwrap()
+            .image
+    };
+    let sampled = render(&glowing_ring(true, "path"));
+    let mut s = glowing_ring(false, "path");
+    s.settings_mut().spp = 4096;
+    let found = render(&s);
+    common::assert_means_within(&sampled, &found, 0.02);
+    // and the light tracer, from the same light, sees the same floor
+    let light = render(&glowing_ring(true, "light"));
+    common::assert_means_within(&light, &found, 0.03);
+}
+
+#[test]
+fn the_torus_scene_renders_the_same_bytes_on_one_and_two_threads() {
+    let s = common::scene_at("torus.toml", 24, 16, 4);
+    common::assert_same_bytes_on_one_and_two_threads(&s);
+    for integrator in [IntegratorKind::Whitted, IntegratorKind::Bdpt] {
+        let mut s = common::scene_at("torus.toml", 24, 16, 2);
+        s.settings_mut().integrator = integrator;
+        let img = raydiant::render(&s, &RenderOptions::default(), None)
+            .unwrap()
+            .image;
+        assert!(img.mean()[1] > 0.0, "{integrator:?}");
+    }
+}
+
+#[test]
+fn a_tube_wider_than_its_ring_is_an_error() {
+    let src = "[camera]\nposition = [0, 0, -5]\nlook_at = [0, 0, 0]\nfov = 40\n\n[[torus]]\ncenter = [0, 0, 0]\nmajor_radius = 1\nminor_radius = 1\n";
+    let e = raydiant::parse_scene(src, Path::new("t.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("t.toml:6:1") && e.contains("minor_radius 1 must be less than major_radius 1"),
+        "{e}"
+    );
+}
