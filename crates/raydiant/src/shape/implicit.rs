@@ -9,8 +9,8 @@
 //! there ([`crate::expr::Interval`]); if it does not hold 0, no root is in `[a, b]`, guaranteed.
 //! So the finder bisects `t`, nearer half first, throwing away each half whose enclosure
 //! excludes 0, down to stretches shorter than a resolution (a millionth of the box's diagonal);
-//! the first such stretch whose ends' values differ in sign holds the first crossing, which
-//! bisection on the values then pins to `f64` precision. The normal is the gradient of `F`,
+//! the first such stretch whose ends' values differ in sign holds the first crossing, where
+//! the chord between them crosses zero. The normal is the gradient of `F`,
 //! by automatic differentiation ([`crate::expr::Dual`]), not finite differences.
 
 use super::{Candidate, LocalHit};
@@ -116,7 +116,9 @@ impl Implicit {
                 // a crossing here (a touch without one, a double root, is not a hit)
                 let (fa, fb) = (at(a), at(b));
                 if (fa < 0.0) != (fb < 0.0) && fa.is_finite() && fb.is_finite() {
-                    let t = crossing(&at, a, b, fa) as f32;
+                    // (the stretch is a millionth of the box: the chord's zero is as good as
+                    // the root, well inside the offset a ray leaving the surface starts at)
+                    let t = (a + (b - a) * (fa / (fa - fb)).clamp(0.0, 1.0)) as f32;
                     if t > 0.0 && t < t_max {
                         return Some(Candidate::at(t));
                     }
@@ -166,23 +168,6 @@ impl Implicit {
             max: self.max,
         }
     }
-}
-
-/// The `t` in `[a, b]` where `at` changes sign (`at(a) = fa`), by bisection to the last bit.
-fn crossing(at: &impl Fn(f64) -> f64, mut a: f64, mut b: f64, fa: f64) -> f64 {
-    let neg = fa < 0.0;
-    for _ in 0..64 {
-        let m = 0.5 * (a + b);
-        if m <= a || m >= b {
-            break;
-        }
-        if (at(m) < 0.0) == neg {
-            a = m;
-        } else {
-            b = m;
-        }
-    }
-    0.5 * (a + b)
 }
 
 #[cfg(test)]
