@@ -101,3 +101,28 @@ fn a_tube_wider_than_its_ring_is_an_error() {
         "{e}"
     );
 }
+
+#[test]
+fn the_povray_comparison_scenes_load_and_render() {
+    // scenes/povray/NAME.toml beside NAME.pov (bench/shapes_vs_povray.sh compares them)
+    let dir = common::root().join("scenes/povray");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().and_then(|x| x.to_str()) != Some("toml") {
+            continue;
+        }
+        assert!(
+            p.with_extension("pov").exists(),
+            "{p:?} has its POV-Ray scene"
+        );
+        let mut s = raydiant::load_scene(&p).unwrap();
+        (s.settings_mut().width, s.settings_mut().height) = (16, 16);
+        let img = raydiant::render(&s, &RenderOptions::default(), None)
+            .unwrap()
+            .image;
+        assert!(img.mean()[2] > 0.0, "{p:?}");
+        n += 1;
+    }
+    assert!(n >= 3, "{n}");
+}

@@ -1416,10 +1416,12 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
                 tr.minor_radius * s,
             ))
         }
-        other => return Err(format!(
+        other => {
+            return Err(format!(
             "is a {}: area lights are quads, disks, spheres, tori, triangles, polygons or meshes",
             other.kind()
-        )),
+        ))
+        }
     })
 }
 

@@ -312,6 +312,9 @@ pub struct SceneDesc {
     /// `[[implicit]]`.
     #[serde(default)]
     pub implicit: Vec<Spanned<ImplicitDesc>>,
+    /// `[[lathe]]`.
+    #[serde(default)]
+    pub lathe: Vec<Spanned<LatheDesc>>,
     /// `[[mesh]]`.
     #[serde(default)]
     pub mesh: Vec<Spanned<MeshDesc>>,
@@ -1021,6 +1024,17 @@ impl ShapeDesc for ImplicitDesc {
 }
 
 object_desc!(
+    /// `[[lathe]]`: a profile `(r, y)` turned about the y axis (POV-Ray's `sor`).
+    LatheDesc {
+        /// The profile's points `(r, y)`, `y` rising; the first and last set the end slopes.
+        points: Vec<[Real; 2]>,
+        /// No disks at the ends.
+        #[serde(default)]
+        open: bool,
+    } => |o| crate::shape::Lathe::new(o.points.iter().map(|p| [p[0].0, p[1].0]).collect(), o.open)
+        .map(Shape::Lathe)
+);
+object_desc!(
     /// `[[box]]`: axis-aligned before its transform.
     BoxDesc {
         /// The lowest corner.
@@ -1059,6 +1073,7 @@ impl SceneDesc {
             .chain(each(&self.cube))
             .chain(each(&self.torus))
             .chain(each(&self.implicit))
+            .chain(each(&self.lathe))
             .collect()
     }
 }

@@ -7,6 +7,7 @@ mod cuboid;
 mod cylinder;
 mod disk;
 mod implicit;
+mod lathe;
 mod mesh;
 mod plane;
 mod polygon;
@@ -19,6 +20,7 @@ pub use cuboid::Cuboid;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
 pub use implicit::{Implicit, MAX_EVALUATIONS};
+pub use lathe::Lathe;
 pub use mesh::{Mesh, MeshData};
 pub(crate) use mesh::{Ray4, Tri4};
 pub use plane::Plane;
@@ -124,6 +126,8 @@ pub enum Shape {
     Torus(Torus),
     /// An implicit surface `F(x, y, z) = 0` in a box.
     Implicit(Implicit),
+    /// A surface of revolution.
+    Lathe(Lathe),
 }
 
 impl Shape {
@@ -143,6 +147,7 @@ impl Shape {
             Shape::Mesh(s) => s.hit(ray, t_max),
             Shape::Torus(s) => s.hit(ray, t_max),
             Shape::Implicit(s) => s.hit(ray, t_max),
+            Shape::Lathe(s) => s.hit(ray, t_max),
         }
     }
 
@@ -161,6 +166,7 @@ impl Shape {
             Shape::Mesh(s) => s.surface(ray, c),
             Shape::Torus(s) => s.surface(ray, c),
             Shape::Implicit(s) => s.surface(ray, c),
+            Shape::Lathe(s) => s.surface(ray, c),
         }
     }
 
@@ -193,6 +199,7 @@ impl Shape {
             Shape::Mesh(s) => s.bounds(),
             Shape::Torus(s) => s.bounds(),
             Shape::Implicit(s) => s.bounds(),
+            Shape::Lathe(s) => s.bounds(),
         }
     }
 
@@ -239,9 +246,9 @@ impl Shape {
     }
 
     /// The kinds of shape in the order of the enum (and of raydiant's scene format).
-    pub const ORDER: [&'static str; 11] = [
+    pub const ORDER: [&'static str; 12] = [
         "sphere", "plane", "disk", "cylinder", "triangle", "polygon", "quad", "box", "torus",
-        "implicit", "mesh",
+        "implicit", "lathe", "mesh",
     ];
 
     /// The name used in scene files and messages.
@@ -258,6 +265,7 @@ impl Shape {
             Shape::Mesh(_) => "mesh",
             Shape::Torus(_) => "torus",
             Shape::Implicit(_) => "implicit",
+            Shape::Lathe(_) => "lathe",
         }
     }
 }

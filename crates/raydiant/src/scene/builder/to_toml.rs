@@ -668,6 +668,15 @@ impl SceneBuilder {
                         }
                         b
                     }
+                    Geometry::Shape(Shape::Lathe(l)) => format!(
+                        "points = [{}]\nopen = {}\n",
+                        l.points
+                            .iter()
+                            .map(|p| format!("[{}, {}]", f(p[0]), f(p[1])))
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        l.open
+                    ),
                     Geometry::Shape(Shape::Mesh(_)) => {
                         return Err(cannot(at, "a mesh made outside the builder".into()))
                     }
