@@ -59,6 +59,7 @@ enum F1 {
 }
 
 /// The syntax tree, before constant folding and emission.
+#[derive(Clone)]
 enum Node {
     Num(f64),
     Var(u8),
@@ -66,6 +67,7 @@ enum Node {
     Bin(char, Box<Node>, Box<Node>, usize),
 }
 
+#[derive(Clone)]
 enum F1Or {
     Neg,
     F(F1),
@@ -74,9 +76,9 @@ enum F1Or {
 impl Expr {
     /// Parses `src` with `params` as named constants.
     pub fn parse(src: &str, params: &BTreeMap<String, f64>) -> Result<Expr, ExprError> {
-        const TAKEN: [&str; 15] = [
+        const TAKEN: [&str; 19] = [
             "x", "y", "z", "pi", "e", "sqrt", "abs", "sin", "cos", "tan", "exp", "log", "min",
-            "max", "pow",
+            "max", "pow", "length", "clamp", "smin", "smax",
         ];
         if let Some(name) = params.keys().find(|k| TAKEN.contains(&k.as_str())) {
             return Err(ExprError {
@@ -338,6 +340,9 @@ impl Parser<'_> {
                     return Err(self.err("expected ',' or ')'".into()));
                 }
                 self.i += 1;
+                if let Some(made) = derived(&name, &args, start) {
+                    return made.map_err(|message| ExprError { message, ..at });
+                }
                 let want = match name.as_str() {
                     "min" | "max" | "pow" => 2,
                     _ => 1,
@@ -353,7 +358,7 @@ impl Parser<'_> {
                     "min" | "max" | "pow" => None,
                     _ => {
                         return Err(ExprError {
-                            message: format!("unknown function {name:?}: the functions are sqrt, abs, sin, cos, tan, exp, log, min, max, pow"),
+                            message: format!("unknown function {name:?}: the functions are sqrt, abs, sin, cos, tan, exp, log, min, max, pow, length, clamp, smin, smax"),
                             ..at
                         })
                     }
@@ -398,6 +403,61 @@ impl Parser<'_> {
         }
         Err(self.err(format!("unexpected {c:?}")))
     }
+}
+
+/// The functions made of the others, the vocabulary of distance functions (Quilez's):
+/// `length(a, b[, c]) = sqrt(a^2 + b^2 [+ c^2])`, `clamp(v, lo, hi) = min(max(v, lo), hi)`,
+/// `smin(a, b, k)`, the polynomial smooth minimum (a union whose seam is rounded over `k`:
+/// `h = clamp(1/2 + (b - a) / 2k, 0, 1)`, `b + (a - b) h - k h (1 - h)`), and `smax(a, b, k) =
+/// -smin(-a, -b, k)`. `None` for any other name; the error for a wrong count of arguments.
+fn derived(name: &str, args: &[Node], at: usize) -> Option<Result<Node, String>> {
+    let bin = |op: char, a: Node, b: Node| Node::Bin(op, Box::new(a), Box::new(b), at);
+    let num = Node::Num;
+    let neg = |a: Node| Node::Un(F1Or::Neg, Box::new(a));
+    let count = |want: &str, ok: bool| {
+        (!ok).then(|| format!("{name} takes {want} arguments, not {}", args.len()))
+    };
+    let smin = |a: Node, b: Node, k: Node| {
+        let ratio = bin(
+            '/',
+            bin('-', b.clone(), a.clone()),
+            bin('*', num(2.0), k.clone()),
+        );
+        let h = bin('m', bin('M', bin('+', num(0.5), ratio), num(0.0)), num(1.0));
+        let mix = bin('+', b.clone(), bin('*', bin('-', a, b), h.clone()));
+        bin(
+            '-',
+            mix,
+            bin('*', bin('*', k, h.clone()), bin('-', num(1.0), h)),
+        )
+    };
+    let a = |i: usize| args[i].clone();
+    Some(match name {
+        "length" => match count("2 or 3", args.len() == 2 || args.len() == 3) {
+            Some(e) => Err(e),
+            None => {
+                let sq = |n: Node| Node::Bin('^', Box::new(n), Box::new(num(2.0)), at);
+                let sum = args
+                    .iter()
+                    .skip(1)
+                    .fold(sq(a(0)), |s, n| bin('+', s, sq(n.clone())));
+                Ok(Node::Un(F1Or::F(F1::Sqrt), Box::new(sum)))
+            }
+        },
+        "clamp" => match count("3", args.len() == 3) {
+            Some(e) => Err(e),
+            None => Ok(bin('m', bin('M', a(0), a(1)), a(2))),
+        },
+        "smin" => match count("3", args.len() == 3) {
+            Some(e) => Err(e),
+            None => Ok(smin(a(0), a(1), a(2))),
+        },
+        "smax" => match count("3", args.len() == 3) {
+            Some(e) => Err(e),
+            None => Ok(neg(smin(neg(a(0)), neg(a(1)), a(2)))),
+        },
+        _ => return None,
+    })
 }
 
 /// Folds constant subtrees to numbers (so that the program evaluates each once, not per ray),
@@ -937,6 +997,12 @@ mod tests {
             ),
             ("1e-3 * 1000 + 2.5E1", 26.0),
             ("x^2 + y^2 + z^2 - 1", 0.25 + 0.0625 - 1.0),
+            (
+                "length(x, y) + length(3, 4, 0) + clamp(5, 0, 1)",
+                (0.3125f64).sqrt() + 5.0 + 1.0,
+            ),
+            // far apart, the smooth minimum is the minimum; where they meet, k/4 below it
+            ("smin(x, 3, 0.1) + smax(1, 1, 0.4)", 0.5 + 1.1),
         ];
         for (s, want) in cases {
             let e = parse(s).unwrap();

@@ -102,3 +102,40 @@ fn the_example_scene_of_implicit_surfaces_renders() {
         .image;
     assert!(img.mean()[1] > 0.0);
 }
+
+#[test]
+fn a_signed_distance_function_is_sphere_traced_and_its_bound_checked() {
+    // a rounded box (Quilez's distance) smoothly joined to a ball, sphere traced: the same
+    // picture as the same surface found by interval bisection
+    let f = "smin(length(max(abs(x) - 0.5, 0), max(abs(y) - 0.5, 0), max(abs(z) - 0.5, 0)) - 0.1, length(x - 0.7, y - 0.5, z) - 0.4, 0.2)";
+    let table = |kind: &str| {
+        format!("[render]\nresolution = [24, 24]\n\n[[{kind}]]\nf = \"{f}\"\nmin = [-1, -1, -1]\nmax = [1.2, 1.1, 1]\n\n[[point_light]]\nposition = [2, 3, -4]\nintensity = 30\n")
+    };
+    let img = |kind: &str| {
+        raydiant::render(
+            &scene(&table(kind)).unwrap(),
+            &RenderOptions::default(),
+            None,
+        )
+        .unwrap()
+        .image
+    };
+    let (a, b) = (img("sdf"), img("implicit"));
+    let differ = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .filter(|(p, q)| (0..3).any(|k| (p[k] - q[k]).abs() > 0.02))
+        .count();
+    assert!(differ <= 6, "{differ} of 576 pixels differ");
+    assert!(a.mean()[1] > 0.01, "{:?}", a.mean());
+    // a function that is not a distance bound of its lipschitz: an error at the table
+    let e =
+        scene("[[sdf]]\nf = \"3*(length(x, y, z) - 0.5)\"\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\n")
+            .unwrap_err()
+            .to_string();
+    assert!(
+        e.contains("i.toml:6:1") && e.contains("not a distance bound of lipschitz 1"),
+        "{e}"
+    );
+}

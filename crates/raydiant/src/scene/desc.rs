@@ -312,6 +312,9 @@ pub struct SceneDesc {
     /// `[[implicit]]`.
     #[serde(default)]
     pub implicit: Vec<Spanned<ImplicitDesc>>,
+    /// `[[sdf]]`.
+    #[serde(default)]
+    pub sdf: Vec<Spanned<SdfDesc>>,
     /// `[[lathe]]`.
     #[serde(default)]
     pub lathe: Vec<Spanned<LatheDesc>>,
@@ -1004,22 +1007,64 @@ impl ShapeDesc for ImplicitDesc {
     }
 
     fn shape_at(&self) -> Result<Shape, (Option<usize>, String)> {
-        let src = self.f.get_ref();
-        let params = self
-            .params
-            .iter()
-            .map(|(k, v)| (k.clone(), v.0 as f64))
-            .collect();
-        crate::shape::Implicit::new(src, params, v3(self.min), v3(self.max))
+        expression_shape(&self.f, &self.params, self.min, self.max).map(Shape::Implicit)
+    }
+}
+
+/// The implicit surface of the expression `f` (an error placed at its character).
+fn expression_shape(
+    f: &Spanned<String>,
+    params: &BTreeMap<String, Real>,
+    min: Vec3D,
+    max: Vec3D,
+) -> Result<crate::shape::Implicit, (Option<usize>, String)> {
+    let src = f.get_ref();
+    let params = params
+        .iter()
+        .map(|(k, v)| (k.clone(), v.0 as f64))
+        .collect();
+    crate::shape::Implicit::new(src, params, v3(min), v3(max)).map_err(|e| {
+        // the character's byte in the file: past the opening quote
+        let byte: usize = src.chars().take(e.column - 1).map(char::len_utf8).sum();
+        (
+            Some(f.span().start + 1 + byte),
+            format!("f: column {} of the expression: {}", e.column, e.message),
+        )
+    })
+}
+
+object_desc!(
+    /// `[[sdf]]`: a signed distance function `f`, its surface `f = 0` found by sphere tracing.
+    SdfDesc {
+        /// The expression of `x`, `y`, `z`: a distance, or a bound on one.
+        f: Spanned<String>,
+        /// Named constants the expression uses.
+        #[serde(default)]
+        params: BTreeMap<String, Real>,
+        /// The box's lowest corner.
+        min: Vec3D,
+        /// Its highest corner.
+        max: Vec3D,
+        /// The bound on `|grad f|` (1 for an exact distance).
+        #[serde(default = "one_positive")]
+        lipschitz: Positive,
+    }
+);
+
+fn one_positive() -> Positive {
+    Positive(1.0)
+}
+
+impl ShapeDesc for SdfDesc {
+    fn shape(&self) -> Result<Shape, String> {
+        self.shape_at().map_err(|(_, m)| m)
+    }
+
+    fn shape_at(&self) -> Result<Shape, (Option<usize>, String)> {
+        expression_shape(&self.f, &self.params, self.min, self.max)?
+            .sphere_traced(self.lipschitz.0 as f64)
             .map(Shape::Implicit)
-            .map_err(|e| {
-                // the character's byte in the file: past the opening quote
-                let byte: usize = src.chars().take(e.column - 1).map(char::len_utf8).sum();
-                (
-                    Some(self.f.span().start + 1 + byte),
-                    format!("f: column {} of the expression: {}", e.column, e.message),
-                )
-            })
+            .map_err(|m| (None, m))
     }
 }
 
@@ -1073,6 +1118,7 @@ impl SceneDesc {
             .chain(each(&self.cube))
             .chain(each(&self.torus))
             .chain(each(&self.implicit))
+            .chain(each(&self.sdf))
             .chain(each(&self.lathe))
             .collect()
     }

@@ -30,8 +30,14 @@ pub struct Implicit {
     pub min: Vec3,
     /// Its other corner.
     pub max: Vec3,
+    /// For a signed distance function: the bound `L` on `|grad f|`, so that no surface is
+    /// nearer than `f / L` and sphere tracing can step that far; `None`: interval bisection.
+    pub lipschitz: Option<f64>,
     f: Arc<Expr>,
 }
+
+/// Most steps of sphere tracing one ray may take (a ray grazing a surface creeps along it).
+pub const MAX_STEPS: u32 = 1024;
 
 /// Most interval evaluations one ray may take: an expression that oscillates without end (a
 /// `sin` of a huge frequency) stops there, a miss, rather than stalling the render.
@@ -52,8 +58,53 @@ impl Implicit {
             params,
             min,
             max,
+            lipschitz: None,
             f: Arc::new(f),
         })
+    }
+
+    /// The same surface read as a signed distance function with `|grad f| <= lipschitz`, found
+    /// by sphere tracing (Hart 1996): from the ray's entry to the box, step `t` forward by
+    /// `|f| / L`, which no surface is nearer than, until `|f|` is within a hundred-thousandth of
+    /// the box's diagonal. The bound is checked: `|grad f|` (by automatic differentiation) at
+    /// 4096 points spread over the box must not exceed it, or sphere tracing could step through
+    /// the surface; the error names the point and the gradient found.
+    pub fn sphere_traced(mut self, lipschitz: f64) -> Result<Implicit, String> {
+        if !(lipschitz > 0.0 && lipschitz.is_finite()) {
+            return Err(format!("lipschitz {lipschitz}: must be above 0"));
+        }
+        // a jittered 16^3 grid over the box (the same points every time)
+        let (lo, hi) = (self.min.to_array(), self.max.to_array());
+        let mut worst = (0.0f64, [0.0f64; 3]);
+        for i in 0..4096u32 {
+            let jitter = |k: u32| {
+                let v = (i.wrapping_mul(0x9e37_79b9) ^ k.wrapping_mul(0x85eb_ca6b))
+                    .rotate_left(k * 7 + 3);
+                ((v >> 8) as f64 + 0.5) / (1u32 << 24) as f64
+            };
+            let c = [0usize, 1, 2].map(|k| {
+                let u = ((i >> (4 * k)) & 15) as f64 + jitter(k as u32 + 1);
+                lo[k] as f64 + (hi[k] - lo[k]) as f64 * (u / 16.0).min(1.0)
+            });
+            let g = self
+                .f
+                .eval(Dual::var(c[0], 0), Dual::var(c[1], 1), Dual::var(c[2], 2))
+                .d;
+            let n = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+            if n.is_finite() && n > worst.0 {
+                worst = (n, c);
+            }
+        }
+        if worst.0 > lipschitz * (1.0 + 1e-6) {
+            return Err(format!(
+                "f is not a distance bound of lipschitz {lipschitz}: its gradient is {:.4} at {:?}, so sphere tracing could step through the surface (give lipschitz {:.4} or more, or use [[implicit]])",
+                worst.0,
+                worst.1.map(|v| (v * 1e4).round() / 1e4),
+                worst.0 * 1.001
+            ));
+        }
+        self.lipschitz = Some(lipschitz);
+        Ok(self)
     }
 
     /// `F` at a point.
@@ -84,11 +135,14 @@ impl Implicit {
             return None;
         }
         let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        let resolution = 1e-6 * (self.max - self.min).length() as f64 / len;
         let at = |t: f64| {
             self.f
                 .eval(o[0] + d[0] * t, o[1] + d[1] * t, o[2] + d[2] * t)
         };
+        if let Some(lip) = self.lipschitz {
+            return self.sphere_trace(&at, t0, t1, lip * len, t_max);
+        }
+        let resolution = 1e-6 * (self.max - self.min).length() as f64 / len;
         // the box a stretch [a, b] of the ray sweeps, one interval a coordinate
         let swept = |a: f64, b: f64, k: usize| {
             let (p, q) = (o[k] + d[k] * a, o[k] + d[k] * b);
@@ -130,6 +184,37 @@ impl Implicit {
             stack[n] = (m, b);
             stack[n + 1] = (a, m);
             n += 2;
+        }
+        None
+    }
+
+    /// Sphere tracing from `t0` to `t1`: `f` along the ray is `at`, and changes by at most
+    /// `speed` a unit of `t`. On the side the ray starts on, each step of `|f| / speed` cannot
+    /// reach the surface; within the tolerance of it, the ray has arrived.
+    fn sphere_trace(
+        &self,
+        at: &impl Fn(f64) -> f64,
+        t0: f64,
+        t1: f64,
+        speed: f64,
+        t_max: f32,
+    ) -> Option<Candidate> {
+        let eps = 1e-5 * (self.max - self.min).length() as f64;
+        let mut t = t0;
+        let side = if at(t) < 0.0 { -1.0 } else { 1.0 };
+        for _ in 0..MAX_STEPS {
+            let v = side * at(t);
+            if !v.is_finite() {
+                return None;
+            }
+            if v < eps {
+                let t = t as f32;
+                return (t > 0.0 && t < t_max).then(|| Candidate::at(t));
+            }
+            t += v / speed;
+            if t > t1 {
+                return None;
+            }
         }
         None
     }
@@ -256,6 +341,52 @@ mod tests {
             crossed += 1;
         }
         assert!(crossed > 500, "{crossed}");
+    }
+
+    #[test]
+    fn sphere_tracing_a_distance_finds_the_analytic_sphere_and_the_bound_is_checked() {
+        let sdf = |src: &str, l: f64| implicit(src, 2.0).sphere_traced(l);
+        let ball = sdf("length(x, y, z) - 1", 1.0).unwrap();
+        let sphere = Sphere::new(Vec3::ZERO, 1.0);
+        let mut s = 0x7777_1234_abcd_0001u64;
+        let mut hits = 0;
+        for _ in 0..2000 {
+            let r = random_ray(&mut s);
+            match (
+                sphere.intersect(&r, f32::INFINITY),
+                ball.intersect(&r, f32::INFINITY),
+            ) {
+                (Some(a), Some(b)) => {
+                    // it stops before the surface, within a hundred-thousandth of the box's
+                    // diagonal (7e-5) of it
+                    assert!(b.t <= a.t + 1e-5, "{r:?}: {} vs {}", b.t, a.t);
+                    assert!((b.p.length() - 1.0).abs() < 1e-4, "{r:?}: {b:?}");
+                    assert!(a.ng.dot(b.ng) > 0.999, "{:?} vs {:?}", b.ng, a.ng);
+                    hits += 1;
+                }
+                (None, None) => {}
+                // grazing rays: sphere tracing stops within its tolerance of a surface it
+                // passes
+                (None, Some(b)) => {
+                    assert!((b.p.length() - 1.0).abs() < 1e-3, "{r:?}: {b:?}");
+                }
+                (a, b) => panic!("{r:?}: {b:?} vs {a:?}"),
+            }
+        }
+        assert!(hits > 300, "{hits}");
+        // a smooth union of two balls: between them, the seam is filled in
+        let pair = sdf(
+            "smin(length(x - 0.6, y, z) - 0.5, length(x + 0.6, y, z) - 0.5, 0.5)",
+            1.0,
+        )
+        .unwrap();
+        let down = Ray::new(Vec3::new(0.0, 3.0, 0.0), -Vec3::Y);
+        let h = pair.intersect(&down, f32::INFINITY).unwrap();
+        assert!(h.p.y > 0.05 && h.p.y < 0.5, "{h:?}");
+        // twice a distance is not a distance bound of 1: an error naming the gradient found
+        let e = sdf("2*(length(x, y, z) - 1)", 1.0).unwrap_err();
+        assert!(e.contains("its gradient is 2.0000"), "{e}");
+        assert!(sdf("2*(length(x, y, z) - 1)", 2.0).is_ok());
     }
 
     #[test]

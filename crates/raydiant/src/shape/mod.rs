@@ -19,7 +19,7 @@ mod triangle;
 pub use cuboid::Cuboid;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
-pub use implicit::{Implicit, MAX_EVALUATIONS};
+pub use implicit::{Implicit, MAX_EVALUATIONS, MAX_STEPS};
 pub use lathe::Lathe;
 pub use mesh::{Mesh, MeshData};
 pub(crate) use mesh::{Ray4, Tri4};
@@ -246,9 +246,9 @@ impl Shape {
     }
 
     /// The kinds of shape in the order of the enum (and of raydiant's scene format).
-    pub const ORDER: [&'static str; 12] = [
+    pub const ORDER: [&'static str; 13] = [
         "sphere", "plane", "disk", "cylinder", "triangle", "polygon", "quad", "box", "torus",
-        "implicit", "lathe", "mesh",
+        "implicit", "sdf", "lathe", "mesh",
     ];
 
     /// The name used in scene files and messages.
@@ -264,6 +264,7 @@ impl Shape {
             Shape::Cuboid(_) => "box",
             Shape::Mesh(_) => "mesh",
             Shape::Torus(_) => "torus",
+            Shape::Implicit(i) if i.lipschitz.is_some() => "sdf",
             Shape::Implicit(_) => "implicit",
             Shape::Lathe(_) => "lathe",
         }

@@ -658,6 +658,9 @@ impl SceneBuilder {
                             v3(i.min),
                             v3(i.max)
                         );
+                        if let Some(l) = i.lipschitz {
+                            let _ = writeln!(b, "lipschitz = {l:?}");
+                        }
                         if !i.params.is_empty() {
                             let p: Vec<String> = i
                                 .params
