@@ -126,3 +126,31 @@ fn the_povray_comparison_scenes_load_and_render() {
     }
     assert!(n >= 3, "{n}");
 }
+
+#[test]
+fn the_new_shapes_move_over_the_shutter() {
+    // a torus, a lathe and an implicit surface each moving across the frame: their motion
+    // blur spreads them over more pixels than they cover standing still
+    let camera = "[camera]\nposition = [0, 0, -6]\nlook_at = [0, 0, 0]\nfov = 40\nshutter = [0, 1]\n\n[render]\nresolution = [32, 16]\nspp = 16\n\n[world]\nbackground = 0\n\n[material.w]\nemission = 1\ncolor = 0\ndiffuse = 0\nambient = 0\n\n";
+    for shape in [
+        "[[torus]]\ncenter = [0, 0, 0]\naxis = [0, 0, 1]\nmajor_radius = 0.6\nminor_radius = 0.2\n",
+        "[[lathe]]\npoints = [[0.3, -0.7], [0.4, -0.5], [0.5, 0], [0.4, 0.5], [0.3, 0.7]]\n",
+        "[[implicit]]\nf = \"x^2 + y^2 + z^2 - 0.25\"\nmin = [-0.6, -0.6, -0.6]\nmax = [0.6, 0.6, 0.6]\n",
+    ] {
+        let covered = |moving: bool| {
+            let end = if moving {
+                "transform_end = [{ translate = [1.5, 0, 0] }]\n"
+            } else {
+                ""
+            };
+            let src = format!("{camera}{shape}material = \"w\"\n{end}");
+            let s = raydiant::parse_scene(&src, Path::new("m.toml")).unwrap();
+            let img = raydiant::render(&s, &RenderOptions::default(), None)
+                .unwrap()
+                .image;
+            img.pixels.iter().filter(|p| p[1] > 0.01).count()
+        };
+        let (still, moving) = (covered(false), covered(true));
+        assert!(still > 10 && moving > still + still / 2, "{shape}: {still} still, {moving} moving");
+    }
+}
