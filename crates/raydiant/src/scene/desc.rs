@@ -318,6 +318,9 @@ pub struct SceneDesc {
     /// `[[lathe]]`.
     #[serde(default)]
     pub lathe: Vec<Spanned<LatheDesc>>,
+    /// `[[blob]]`.
+    #[serde(default)]
+    pub blob: Vec<Spanned<BlobDesc>>,
     /// `[[mesh]]`.
     #[serde(default)]
     pub mesh: Vec<Spanned<MeshDesc>>,
@@ -1079,6 +1082,37 @@ object_desc!(
     } => |o| crate::shape::Lathe::new(o.points.iter().map(|p| [p[0].0, p[1].0]).collect(), o.open)
         .map(Shape::Lathe)
 );
+/// A blob's component.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlobComponentDesc {
+    /// Centre.
+    pub center: Vec3D,
+    /// The radius of its field.
+    pub radius: Positive,
+    /// Its field at the centre (negative takes away).
+    pub strength: Real,
+}
+
+object_desc!(
+    /// `[[blob]]`: components whose fields add up; the surface where the field is `threshold`.
+    BlobDesc {
+        /// The surface is where the field equals this.
+        threshold: Positive,
+        /// The components.
+        components: Vec<BlobComponentDesc>,
+    } => |o| Ok(Shape::Blob(crate::shape::Blob::new(
+        o.components
+            .iter()
+            .map(|k| crate::shape::BlobComponent {
+                center: v3(k.center),
+                radius: k.radius.0,
+                strength: k.strength.0,
+            })
+            .collect(),
+        o.threshold.0,
+    )))
+);
 object_desc!(
     /// `[[box]]`: axis-aligned before its transform.
     BoxDesc {
@@ -1120,6 +1154,7 @@ impl SceneDesc {
             .chain(each(&self.implicit))
             .chain(each(&self.sdf))
             .chain(each(&self.lathe))
+            .chain(each(&self.blob))
             .collect()
     }
 }

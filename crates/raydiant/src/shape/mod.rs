@@ -3,6 +3,7 @@
 //! Every shape is intersected in its own coordinates ("object space"); an [`crate::scene::Object`]
 //! carries the transform that places it in the world.
 
+mod blob;
 mod cuboid;
 mod cylinder;
 mod disk;
@@ -16,6 +17,7 @@ mod sphere;
 mod torus;
 mod triangle;
 
+pub use blob::{Blob, BlobComponent};
 pub use cuboid::Cuboid;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
@@ -128,6 +130,8 @@ pub enum Shape {
     Implicit(Implicit),
     /// A surface of revolution.
     Lathe(Lathe),
+    /// A blob (metaballs).
+    Blob(Blob),
 }
 
 impl Shape {
@@ -148,6 +152,7 @@ impl Shape {
             Shape::Torus(s) => s.hit(ray, t_max),
             Shape::Implicit(s) => s.hit(ray, t_max),
             Shape::Lathe(s) => s.hit(ray, t_max),
+            Shape::Blob(s) => s.hit(ray, t_max),
         }
     }
 
@@ -167,6 +172,7 @@ impl Shape {
             Shape::Torus(s) => s.surface(ray, c),
             Shape::Implicit(s) => s.surface(ray, c),
             Shape::Lathe(s) => s.surface(ray, c),
+            Shape::Blob(s) => s.surface(ray, c),
         }
     }
 
@@ -200,6 +206,7 @@ impl Shape {
             Shape::Torus(s) => s.bounds(),
             Shape::Implicit(s) => s.bounds(),
             Shape::Lathe(s) => s.bounds(),
+            Shape::Blob(s) => s.bounds(),
         }
     }
 
@@ -237,6 +244,13 @@ impl Shape {
                 i.min.to_array(),
                 i.max.to_array()
             )),
+            Shape::Blob(b) if !b.components.iter().any(|k| k.strength > 0.0) => {
+                Err("has no component of positive strength: nothing reaches the threshold".into())
+            }
+            Shape::Blob(b) if !(b.threshold > 0.0) => Err(format!(
+                "threshold {}: must be above 0 (the field is 0 far from every component)",
+                b.threshold
+            )),
             Shape::Torus(t) if !(t.minor_radius < t.major_radius) => Err(format!(
                 "minor_radius {} must be less than major_radius {} (a torus whose tube crosses its axis)",
                 t.minor_radius, t.major_radius
@@ -246,9 +260,9 @@ impl Shape {
     }
 
     /// The kinds of shape in the order of the enum (and of raydiant's scene format).
-    pub const ORDER: [&'static str; 13] = [
+    pub const ORDER: [&'static str; 14] = [
         "sphere", "plane", "disk", "cylinder", "triangle", "polygon", "quad", "box", "torus",
-        "implicit", "sdf", "lathe", "mesh",
+        "implicit", "sdf", "lathe", "blob", "mesh",
     ];
 
     /// The name used in scene files and messages.
@@ -267,6 +281,7 @@ impl Shape {
             Shape::Implicit(i) if i.lipschitz.is_some() => "sdf",
             Shape::Implicit(_) => "implicit",
             Shape::Lathe(_) => "lathe",
+            Shape::Blob(_) => "blob",
         }
     }
 }

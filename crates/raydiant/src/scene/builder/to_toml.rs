@@ -680,6 +680,20 @@ impl SceneBuilder {
                             .join(", "),
                         l.open
                     ),
+                    Geometry::Shape(Shape::Blob(bl)) => format!(
+                        "threshold = {}\ncomponents = [{}]\n",
+                        f(bl.threshold),
+                        bl.components
+                            .iter()
+                            .map(|k| format!(
+                                "{{ center = {}, radius = {}, strength = {} }}",
+                                v3(k.center),
+                                f(k.radius),
+                                f(k.strength)
+                            ))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
                     Geometry::Shape(Shape::Mesh(_)) => {
                         return Err(cannot(at, "a mesh made outside the builder".into()))
                     }
