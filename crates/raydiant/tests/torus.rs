@@ -154,3 +154,100 @@ fn the_new_shapes_move_over_the_shutter() {
         assert!(still > 10 && moving > still + still / 2, "{shape}: {still} still, {moving} moving");
     }
 }
+
+#[test]
+fn the_new_shapes_are_written_as_toml_and_read_back_to_the_same_picture() {
+    use raydiant::math::Vec3;
+    use raydiant::shape::{Blob, BlobComponent, Implicit, Lathe, Shape, Torus};
+    let cam =
+        raydiant::Camera::look_at(Vec3::new(0.0, 1.0, -7.0), Vec3::ZERO, Vec3::Y, 50.0).unwrap();
+    let mut b = common::builder(cam);
+    let params = [("r".to_string(), 0.6)].into_iter().collect();
+    let implicit = Implicit::new(
+        "x^2 + y^2 + z^2 - r^2",
+        params,
+        Vec3::splat(-1.0),
+        Vec3::splat(1.0),
+    )
+    .unwrap();
+    let shapes = [
+        Shape::Torus(Torus::new(
+            Vec3::new(-2.0, 0.0, 0.0),
+            Vec3::new(0.3, 1.0, 0.0),
+            0.7,
+            0.2,
+        )),
+        Shape::Implicit(implicit.clone()),
+        Shape::Implicit(
+            Implicit::new(
+                "length(x, y, z) - 0.5",
+                Default::default(),
+                Vec3::splat(-1.0),
+                Vec3::splat(1.0),
+            )
+            .unwrap()
+            .sphere_traced(1.0)
+            .unwrap(),
+        ),
+        Shape::Lathe(
+            Lathe::new(
+                vec![[0.2, -1.0], [0.3, -0.8], [0.5, 0.0], [0.3, 0.8], [0.2, 1.0]],
+                false,
+            )
+            .unwrap(),
+        ),
+        Shape::Blob(Blob::new(
+            vec![
+                BlobComponent {
+                    center: Vec3::new(1.8, 0.0, 0.0),
+                    radius: 0.8,
+                    strength: 1.0,
+                },
+                BlobComponent {
+                    center: Vec3::new(2.3, 0.3, 0.0),
+                    radius: 0.7,
+                    strength: 1.0,
+                },
+            ],
+            0.4,
+        )),
+    ];
+    for (k, shape) in shapes.into_iter().enumerate() {
+        // (each moved apart, so that all are seen)
+        // (the default material: a finished one has no TOML)
+        let spec = raydiant::scene::ObjectSpec::new(shape);
+        let spec = if k == 1 || k == 2 || k == 3 {
+            let at = Vec3::new(k as f32 - 2.0, if k == 2 { 1.3 } else { -0.8 }, 0.0);
+            let m = raydiant::math::Affine3A::from_translation(at.into());
+            spec.with_transform(raydiant::math::Transform::new(m).unwrap())
+        } else {
+            spec
+        };
+        common::add_object(&mut b, spec);
+    }
+    b.light(
+        raydiant::scene::LightSpec::Point {
+            position: Vec3::new(2.0, 4.0, -5.0),
+            intensity: raydiant::math::Color::splat(40.0),
+            falloff: raydiant::light::Falloff::InverseSquare,
+            body: None,
+        },
+        &raydiant::scene::Location::in_code(),
+    )
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("raydiant-new-shapes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("shapes.toml");
+    b.write_toml(&path).unwrap();
+    let mut original = b.build().unwrap();
+    let mut read = raydiant::load_scene(&path).unwrap();
+    for s in [&mut original, &mut read] {
+        (s.settings_mut().width, s.settings_mut().height) = (48, 32);
+    }
+    assert_eq!(read.objects().len(), 5);
+    let a = common::render_rgb8(&original, 1, 16);
+    let b = common::render_rgb8(&read, 1, 16);
+    assert!(a.iter().any(|&v| v > 0));
+    assert_eq!(a, b, "the scene written as TOML renders other bytes");
+    let _ = std::fs::remove_dir_all(&dir);
+}
