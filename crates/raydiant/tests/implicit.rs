@@ -44,7 +44,10 @@ fn an_error_in_the_expression_names_its_line_column_and_column_in_the_expression
     let e = scene("[[implicit]]\nf = \"x + y\"\n")
         .unwrap_err()
         .to_string();
-    assert!(e.contains("i.toml:6:1") && e.contains("min"), "{e}");
+    assert!(
+        e.contains("i.toml:6:1") && e.contains("needs its box, `min` and `max`"),
+        "{e}"
+    );
     // a box with no volume
     let e = scene("[[implicit]]\nf = \"x\"\nmin = [0, 0, 0]\nmax = [1, 0, 1]\n")
         .unwrap_err()

@@ -997,10 +997,10 @@ object_desc!(
         /// Named constants the expression uses.
         #[serde(default)]
         params: BTreeMap<String, Real>,
-        /// The box's lowest corner.
-        min: Vec3D,
+        /// The box's lowest corner (required: the box bounds the surface).
+        min: Option<Vec3D>,
         /// Its highest corner.
-        max: Vec3D,
+        max: Option<Vec3D>,
     }
 );
 
@@ -1018,9 +1018,15 @@ impl ShapeDesc for ImplicitDesc {
 fn expression_shape(
     f: &Spanned<String>,
     params: &BTreeMap<String, Real>,
-    min: Vec3D,
-    max: Vec3D,
+    min: Option<Vec3D>,
+    max: Option<Vec3D>,
 ) -> Result<crate::shape::Implicit, (Option<usize>, String)> {
+    let (Some(min), Some(max)) = (min, max) else {
+        return Err((
+            None,
+            "an implicit surface needs its box, `min` and `max`: the surface is looked for inside it (it may be unbounded; the box is what makes it finite)".into(),
+        ));
+    };
     let src = f.get_ref();
     let params = params
         .iter()
@@ -1044,10 +1050,10 @@ object_desc!(
         /// Named constants the expression uses.
         #[serde(default)]
         params: BTreeMap<String, Real>,
-        /// The box's lowest corner.
-        min: Vec3D,
+        /// The box's lowest corner (required).
+        min: Option<Vec3D>,
         /// Its highest corner.
-        max: Vec3D,
+        max: Option<Vec3D>,
         /// The bound on `|grad f|` (1 for an exact distance).
         #[serde(default = "one_positive")]
         lipschitz: Positive,
