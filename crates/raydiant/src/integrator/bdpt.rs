@@ -1017,11 +1017,9 @@ impl Engine {
         }
         // the whole path from the light's end: each vertex's density as the light's side and
         // as the camera's side would sample it
-        let x: Vec<(f32, f32, bool)> = lq
-            .iter()
-            .copied()
-            .chain(cq.iter().rev().map(|&(fwd, rev, d)| (rev, fwd, d)))
-            .collect();
+        // (the light subpath's list grown into the whole path's: no third allocation)
+        let mut x = lq;
+        x.extend(cq.iter().rev().map(|&(fwd, rev, d)| (rev, fwd, d)));
         let delta_light = s > 0 && is_delta_light(ctx, lvert(0));
         technique_weight(&x, Technique::Connect(s), delta_light, self.eta)
     }

@@ -205,12 +205,7 @@ mod tests {
             r * (1.0 - (th / s).sqrt()).sqrt(),
         );
         let mut st = 0x1357_9bdf_2468_ace0u64;
-        let mut u = || {
-            st ^= st << 13;
-            st ^= st >> 7;
-            st ^= st << 17;
-            (st >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut u = || crate::shape::test_util::uniform(&mut st);
         let mut hits = 0;
         for _ in 0..2000 {
             let o = Vec3::new(u(), u(), u()) * 6.0 - Vec3::splat(3.0);
@@ -244,12 +239,7 @@ mod tests {
             0.4,
         );
         let mut st = 0x0f0f_1234_5678_9abcu64;
-        let mut u = || {
-            st ^= st << 13;
-            st ^= st >> 7;
-            st ^= st << 17;
-            (st >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut u = || crate::shape::test_util::uniform(&mut st);
         let mut hits = 0;
         for _ in 0..300 {
             let o = Vec3::new(u(), u(), u()) * 6.0 - Vec3::splat(3.0);

@@ -264,12 +264,7 @@ mod tests {
         Implicit::new(src, BTreeMap::new(), Vec3::splat(-r), Vec3::splat(r)).unwrap()
     }
 
-    fn rng(s: &mut u64) -> f32 {
-        *s ^= *s << 13;
-        *s ^= *s >> 7;
-        *s ^= *s << 17;
-        (*s >> 40) as f32 / (1u64 << 24) as f32
-    }
+    use crate::shape::test_util::uniform as rng;
 
     fn random_ray(s: &mut u64) -> Ray {
         let o = Vec3::new(rng(s), rng(s), rng(s)) * 6.0 - Vec3::splat(3.0);

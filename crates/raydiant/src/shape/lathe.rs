@@ -309,12 +309,7 @@ mod tests {
                     .is_some_and(|r| ((p[0] * p[0] + p[2] * p[2]) as f32) < r * r)
         };
         let mut s = 0x0123_4567_89ab_cdefu64;
-        let mut u = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut u = || crate::shape::test_util::uniform(&mut s);
         let mut hits = 0;
         for _ in 0..300 {
             let o = Vec3::new(u() * 6.0 - 3.0, u() * 5.0 - 1.5, u() * 6.0 - 3.0);

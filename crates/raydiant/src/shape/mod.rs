@@ -340,6 +340,15 @@ pub(crate) mod test_util {
         Ray::new(Vec3::from(o), Vec3::from(d).normalize())
     }
 
+    /// A small deterministic generator (xorshift) for the shapes' random-ray tests: a number
+    /// in `[0, 1)` from `state`, which it advances.
+    pub fn uniform(state: &mut u64) -> f32 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        (*state >> 40) as f32 / (1u64 << 24) as f32
+    }
+
     pub fn close(a: Vec3, b: Vec3, eps: f32) -> bool {
         (a - b).length() < eps
     }

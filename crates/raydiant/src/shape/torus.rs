@@ -245,12 +245,7 @@ mod tests {
             0.4,
         );
         let mut s = 0x2545_f491_4f6c_dd1du64;
-        let mut u = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut u = || crate::shape::test_util::uniform(&mut s);
         let (mut hits, mut n) = (0, 0);
         while n < 300 {
             // from a point in a box about the torus toward another: many through the tube,
