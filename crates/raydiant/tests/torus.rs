@@ -7,53 +7,13 @@ use raydiant::scene::IntegratorKind;
 use raydiant::RenderOptions;
 use std::path::Path;
 
-/// A floor under a fat glowing torus, seen from above; `light` says whether the torus is an
-/// `[[area_light]]` (sampled) or only a glowing surface (found by the BSDF's rays).
+/// A floor under a fat glowing torus, seen from above.
 fn glowing_ring(light: bool, integrator: &str) -> raydiant::Scene {
-    let src = format!(
-        r#"
-[camera]
-position = [0, 6, -0.01]
-look_at = [0, 0, 0]
-fov = 50
-
-[render]
-resolution = [16, 16]
-spp = 1024
-max_depth = 1
-integrator = "{integrator}"
-sampler = "independent"
-
-[material.floor]
-type = "diffuse"
-color = 0.5
-
-[material.glow]
-type = "diffuse"
-color = 0
-emission = 2
-
-[[plane]]
-point = [0, 0, 0]
-normal = [0, 1, 0]
-material = "floor"
-
-[[torus]]
-name = "ring"
-center = [0, 1.2, 0]
-axis = [0.2, 1, 0.1]
-major_radius = 1.2
-minor_radius = 0.5
-material = "glow"
-{}
-"#,
-        if light {
-            "[[area_light]]\nobject = \"ring\"\n"
-        } else {
-            ""
-        }
-    );
-    raydiant::parse_scene(&src, Path::new("ring.toml")).unwrap()
+    common::glowing_over_floor(
+        "[[torus]]\ncenter = [0, 1.2, 0]\naxis = [0.2, 1, 0.1]\nmajor_radius = 1.2\nminor_radius = 0.5\n",
+        light,
+        integrator,
+    )
 }
 
 #[test]

@@ -70,6 +70,19 @@ pub enum Emitter {
     Triangles(TriangleSet),
     /// Emits outward.
     Torus(crate::shape::Torus),
+    /// A surface of revolution, placed by a transform that scales all axes alike; emits outward.
+    Lathe(Box<PlacedLathe>),
+}
+
+/// A [`crate::shape::Lathe`] (about its own y axis) where an area light puts it in the world.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlacedLathe {
+    /// The lathe in its own space.
+    pub lathe: crate::shape::Lathe,
+    /// Its place: a rotation, a translation and a scale the same on every axis.
+    pub to_world: crate::math::Transform,
+    /// That scale (areas grow by its square).
+    pub scale: f32,
 }
 
 /// Triangles `(a, b, c)` laid out for picking one in proportion to its area in one read of
@@ -185,6 +198,7 @@ impl Emitter {
             Emitter::Sphere { radius, .. } => 4.0 * std::f32::consts::PI * radius * radius,
             Emitter::Triangles(set) => set.area,
             Emitter::Torus(t) => t.area(),
+            Emitter::Lathe(l) => l.lathe.area() * l.scale * l.scale,
         }
     }
 
@@ -263,6 +277,11 @@ impl Emitter {
                     theta -= (rr * theta + r * theta.sin() - target) / (rr + r * theta.cos());
                 }
                 t.point(2.0 * std::f32::consts::PI * u, theta)
+            }
+            Emitter::Lathe(l) => {
+                // uniform in the lathe's own space stays uniform under a similarity
+                let (p, n) = l.lathe.sample(u, v);
+                (l.to_world.point(p), l.to_world.normal(n))
             }
         }
     }
@@ -543,13 +562,30 @@ mod tests {
                 [Vec3::ZERO, Vec3::X * sq, Vec3::Z * sq],
             ]),
             Emitter::Torus(crate::shape::Torus::new(Vec3::ONE, Vec3::Y, 2.0, 0.5)),
+            // a closed cylinder of radius 1 and height 2 (area 6 pi), halved and moved
+            Emitter::Lathe(Box::new(PlacedLathe {
+                lathe: crate::shape::Lathe::new(
+                    (0..5).map(|i| [1.0, i as f32 - 1.0]).collect(),
+                    false,
+                )
+                .unwrap(),
+                to_world: crate::math::Transform::new(
+                    glam::Affine3A::from_scale_rotation_translation(
+                        glam::Vec3::splat(0.5),
+                        glam::Quat::from_rotation_x(0.3),
+                        glam::Vec3::ONE,
+                    ),
+                )
+                .unwrap(),
+                scale: 0.5,
+            })),
         ];
         let pi = std::f32::consts::PI;
-        let areas = [6.0, 3.0 * pi, 9.0 * pi, 1.5, 4.0 * pi * pi];
+        let areas = [6.0, 3.0 * pi, 9.0 * pi, 1.5, 4.0 * pi * pi, 1.5 * pi];
         for (e, want) in emitters.iter().zip(areas) {
             assert!((e.area() - want).abs() < 1e-4 * want, "{e:?}");
             // the mean of the samples' first coordinate against the surface's centroid
-            let n = 64;
+            let n = 256;
             let mut mean = Vec3::ZERO;
             // (for the torus: the mean distance from its axis, R + r^2 / (2 R) when uniform in
             // area, R if the angle about the tube were uniform)
@@ -581,6 +617,8 @@ mod tests {
                     (Vec3::new(1.0, 1.0, 0.0) / 3.0 * 0.5 + Vec3::new(sq, 0.0, sq) / 3.0) / 1.5
                 }
                 Emitter::Torus(t) => t.center,
+                // the cylinder's middle, (0, 1, 0) in its own space
+                Emitter::Lathe(l) => l.to_world.point(Vec3::Y),
             };
             assert!(
                 (mean - want_mean).length() < 0.01,

@@ -1353,7 +1353,7 @@ struct Textures {
 }
 
 /// The world-space surface of an object that is an area light. Quads, triangles, polygons and
-/// meshes take any affine transform; disks, spheres and tori a transform that scales all axes alike.
+/// meshes take any affine transform; disks, spheres, tori and lathes a transform that scales all axes alike.
 fn emitter_of(obj: &Object) -> Result<Emitter, String> {
     if obj.alpha.is_some() {
         return Err("has a cut-out (alpha): an area light with holes is not supported".into());
@@ -1416,9 +1416,14 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
                 tr.minor_radius * s,
             ))
         }
+        Shape::Lathe(l) => Emitter::Lathe(Box::new(crate::light::PlacedLathe {
+            lathe: l.clone(),
+            to_world: t,
+            scale: uniform_scale().ok_or_else(not_uniform)?,
+        })),
         other => {
             return Err(format!(
-            "is a {}: area lights are quads, disks, spheres, tori, triangles, polygons or meshes",
+            "is a {}: area lights are quads, disks, spheres, tori, lathes, triangles, polygons or meshes",
             other.kind()
         ))
         }

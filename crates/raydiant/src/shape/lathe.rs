@@ -27,7 +27,24 @@ pub struct Lathe {
     segments: Vec<([f64; 4], f64, f64)>,
     /// The largest radius.
     reach: f32,
+    /// The side's area per radian of turn, summed from the bottom to each of
+    /// [`AREA_STEPS`] equal steps of `s` in each segment (the first entry 0): the table that
+    /// [`Lathe::sample`] inverts.
+    side_area: Vec<f64>,
 }
+
+/// Steps of `s` per segment in the area table (each integrated by Gauss-Legendre, exact to
+/// float precision for the smooth integrand).
+const AREA_STEPS: usize = 8;
+
+/// Five-point Gauss-Legendre nodes on `[-1, 1]` and their weights.
+const GAUSS5: [(f64, f64); 5] = [
+    (0.0, 0.568_888_888_888_888_9),
+    (-0.538_469_310_105_683, 0.478_628_670_499_366_5),
+    (0.538_469_310_105_683, 0.478_628_670_499_366_5),
+    (-0.906_179_845_938_664, 0.236_926_885_056_189_1),
+    (0.906_179_845_938_664, 0.236_926_885_056_189_1),
+];
 
 impl Lathe {
     /// The lathe of `points` (at least 4, `y` strictly rising, `r >= 0`), or what is wrong.
@@ -85,12 +102,140 @@ impl Lathe {
                 reach2 = reach2.max(poly::eval(a, *s));
             }
         }
-        Ok(Lathe {
+        let mut lathe = Lathe {
             points,
             open,
             segments,
             reach: (reach2.sqrt() as f32) * (1.0 + 1e-5),
-        })
+            side_area: vec![0.0],
+        };
+        let mut sum = 0.0;
+        for k in 0..lathe.segments.len() {
+            for j in 0..AREA_STEPS {
+                let w = 1.0 / AREA_STEPS as f64;
+                sum += lathe.side_integral(k, j as f64 * w, (j + 1) as f64 * w);
+                lathe.side_area.push(sum);
+            }
+        }
+        Ok(lathe)
+    }
+
+    /// The side's area per radian per unit of `s` in segment `k`. A ring at height `y` has
+    /// radius `r = sqrt(H)` and its profile a length `sqrt(1 + r'^2) dy`, so turning it through
+    /// `dphi` sweeps `r sqrt(1 + r'^2) dy dphi`; with `r' = H' / (2 r)` that is
+    /// `sqrt(H + H'^2 / 4) dy dphi`, which stays finite where the profile meets the axis.
+    fn side_density(&self, k: usize, s: f64) -> f64 {
+        let (a, y0, y1) = &self.segments[k];
+        let dy = y1 - y0;
+        let h = poly::eval(a, s).max(0.0);
+        let h_y = (a[1] + s * (2.0 * a[2] + s * 3.0 * a[3])) / dy;
+        (h + h_y * h_y / 4.0).sqrt() * dy
+    }
+
+    /// The integral of [`Lathe::side_density`] over `s` in `[s0, s1]` of segment `k`.
+    fn side_integral(&self, k: usize, s0: f64, s1: f64) -> f64 {
+        let (mid, half) = ((s0 + s1) / 2.0, (s1 - s0) / 2.0);
+        GAUSS5
+            .iter()
+            .map(|&(x, w)| w * self.side_density(k, mid + half * x))
+            .sum::<f64>()
+            * half
+    }
+
+    /// The ends' disks' areas (bottom, top): zero for an open lathe.
+    fn cap_areas(&self) -> (f64, f64) {
+        if self.open {
+            return (0.0, 0.0);
+        }
+        let n = self.points.len();
+        let disk = |r: f32| std::f64::consts::PI * (r as f64).powi(2);
+        (disk(self.points[1][0]), disk(self.points[n - 2][0]))
+    }
+
+    /// The surface area: the side, `2 pi` times its area per radian, and the end disks.
+    pub fn area(&self) -> f32 {
+        let (b, t) = self.cap_areas();
+        (2.0 * std::f64::consts::PI * self.side_area[self.side_area.len() - 1] + b + t) as f32
+    }
+
+    /// A point uniformly distributed over the surface for `(u, v)` in `[0, 1)^2`, and the outward
+    /// normal there. `u` picks the side or an end in proportion to area and then, on the side,
+    /// the height, by inverting the area table (the step by its cumulative sum, the place in the
+    /// step by Newton's method on the integral, kept inside the step by bisection); `v` is the
+    /// angle about the axis, or the angle on an end's disk.
+    pub fn sample(&self, u: f32, v: f32) -> (Vec3, Vec3) {
+        let (bottom_area, top_area) = self.cap_areas();
+        let side = 2.0 * std::f64::consts::PI * self.side_area[self.side_area.len() - 1];
+        let total = side + bottom_area + top_area;
+        let x = u as f64 * total;
+        let (bottom, top) = self.ends();
+        let n = self.points.len();
+        if x >= side {
+            // an end: the rest of u for the radius, uniform in area
+            let (y, r, x, area, normal) = if x < side + bottom_area {
+                (bottom, self.points[1][0], x - side, bottom_area, -Vec3::Y)
+            } else {
+                (
+                    top,
+                    self.points[n - 2][0],
+                    x - side - bottom_area,
+                    top_area,
+                    Vec3::Y,
+                )
+            };
+            let rho = r * ((x / area).clamp(0.0, 1.0) as f32).sqrt();
+            let phi = 2.0 * PI * v;
+            return (Vec3::new(rho * phi.cos(), y, rho * phi.sin()), normal);
+        }
+        // the side: find the step whose cumulative area passes the target, then s within it
+        let target = x / (2.0 * std::f64::consts::PI);
+        let step = (self.side_area.partition_point(|&a| a <= target).max(1) - 1)
+            .min(self.side_area.len() - 2);
+        let (k, j) = (step / AREA_STEPS, step % AREA_STEPS);
+        let w = 1.0 / AREA_STEPS as f64;
+        let (mut lo, mut hi) = (j as f64 * w, (j + 1) as f64 * w);
+        let rest = target - self.side_area[step];
+        let mut s = (lo + hi) / 2.0;
+        for _ in 0..20 {
+            let f = self.side_integral(k, j as f64 * w, s) - rest;
+            if f.abs() < 1e-13 * self.side_area[self.side_area.len() - 1] {
+                break;
+            }
+            if f > 0.0 {
+                hi = s;
+            } else {
+                lo = s;
+            }
+            let g = self.side_density(k, s);
+            let next = s - f / g;
+            s = if g > 0.0 && next >= lo && next <= hi {
+                next
+            } else {
+                (lo + hi) / 2.0
+            };
+            if hi - lo < 1e-12 {
+                break;
+            }
+        }
+        let (a, y0, y1) = &self.segments[k];
+        let y = (y0 + s * (y1 - y0)) as f32;
+        let r = poly::eval(a, s).max(0.0).sqrt() as f32;
+        let phi = 2.0 * PI * v;
+        let p = Vec3::new(r * phi.cos(), y, r * phi.sin());
+        let h_y = ((a[1] + s * (2.0 * a[2] + s * 3.0 * a[3])) / (y1 - y0)) as f32;
+        let g = Vec3::new(2.0 * p.x, -h_y, 2.0 * p.z);
+        let normal = if g.length_squared() > 0.0 && g.is_finite() {
+            g.normalize()
+        } else {
+            Vec3::Y
+        };
+        (
+            p.clamp(
+                Vec3::new(-self.reach, bottom, -self.reach),
+                Vec3::new(self.reach, top, self.reach),
+            ),
+            normal,
+        )
     }
 
     /// The heights of the bottom and the top (the second and the last but one points).
@@ -337,6 +482,101 @@ mod tests {
             }
         }
         assert!(hits > 100, "{hits}");
+    }
+
+    #[test]
+    fn the_area_is_the_cylinders_and_the_cones() {
+        // r = 1 from y = 0 to 2: a side of 2 pi r h = 4 pi and two unit disks
+        let cyl = Lathe::new(
+            vec![[1.0, -1.0], [1.0, 0.0], [1.0, 1.0], [1.0, 2.0], [1.0, 3.0]],
+            false,
+        )
+        .unwrap();
+        assert!((cyl.area() - 6.0 * PI).abs() < 1e-5, "{}", cyl.area());
+        // r = y (the spline in r^2 is y^2 exactly) from 0.5 to 1.5: the frustum's side
+        // pi (r1 + r2) slant = 2 sqrt 2 pi, and disks of radius 0.5 and 1.5
+        let pts: Vec<[f32; 2]> = (0..5).map(|i| [i as f32 * 0.5; 2]).collect();
+        let cone = Lathe::new(pts.clone(), false).unwrap();
+        let want = 2.0 * 2f32.sqrt() * PI + 2.5 * PI;
+        assert!((cone.area() - want).abs() < 1e-5 * want, "{}", cone.area());
+        let open = Lathe::new(pts, true).unwrap();
+        assert!((open.area() - 2.0 * 2f32.sqrt() * PI).abs() < 1e-5 * want);
+    }
+
+    #[test]
+    fn samples_are_uniform_in_area_on_the_surface_with_outward_normals() {
+        let l = vase();
+        let (bottom, top) = (0.0f32, 2.2f32);
+        // the side as thin frustums from the radius at many heights: its area below each height
+        let rings = 4000;
+        let y_at = |i: usize| bottom + (top - bottom) * i as f32 / rings as f32;
+        let mut below = vec![0.0f64];
+        for i in 0..rings {
+            let (ya, yb) = (y_at(i), y_at(i + 1));
+            let (ra, rb) = (l.radius_at(ya).unwrap(), l.radius_at(yb).unwrap());
+            let band = PI * (ra + rb) * ((rb - ra).powi(2) + (yb - ya).powi(2)).sqrt();
+            below.push(below[i] + band as f64);
+        }
+        let side = below[rings];
+        let caps = PI * (0.3f32.powi(2) + 0.5f32.powi(2));
+        assert!(
+            (l.area() as f64 - side - caps as f64).abs() < 1e-4 * side,
+            "{} vs {}",
+            l.area(),
+            side + caps as f64
+        );
+        // stratified samples: the share at each end and the share of the side below each height
+        let n = 256;
+        let mut counts = [0usize; 2];
+        let quarters = [rings / 4, rings / 2, 3 * rings / 4];
+        let mut under = [0usize; 3];
+        for i in 0..n {
+            for j in 0..n {
+                let (p, nrm) = l.sample((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+                assert!((nrm.length() - 1.0).abs() < 1e-4);
+                if nrm == -Vec3::Y && p.y == bottom {
+                    counts[0] += 1;
+                    continue;
+                }
+                if nrm == Vec3::Y && p.y == top {
+                    counts[1] += 1;
+                    continue;
+                }
+                let r = (p.x * p.x + p.z * p.z).sqrt();
+                let want = l.radius_at(p.y).unwrap();
+                assert!((r - want).abs() < 1e-4, "{p:?}: {r} vs {want}");
+                // outward and across the profile
+                let dy = 1e-3;
+                let (ya, yb) = ((p.y - dy).max(bottom), (p.y + dy).min(top));
+                let slope = (l.radius_at(yb).unwrap() - l.radius_at(ya).unwrap()) / (yb - ya);
+                let out = Vec3::new(p.x, 0.0, p.z) / r;
+                let along = (out * slope + Vec3::Y).normalize();
+                assert!(nrm.dot(along).abs() < 2e-3, "{p:?}: {nrm:?}");
+                assert!(nrm.dot(out) > 0.0, "{p:?}: {nrm:?}");
+                for (k, &q) in quarters.iter().enumerate() {
+                    under[k] += (p.y < y_at(q)) as usize;
+                }
+            }
+        }
+        let total = l.area() as f64;
+        let samples = (n * n) as f64;
+        let ends = [
+            0.3f64.powi(2) * std::f64::consts::PI,
+            0.5f64.powi(2) * std::f64::consts::PI,
+        ];
+        for k in 0..2 {
+            let share = counts[k] as f64 / samples;
+            assert!((share - ends[k] / total).abs() < 2e-3, "end {k}: {share}");
+        }
+        for (k, &q) in quarters.iter().enumerate() {
+            let share = under[k] as f64 / samples;
+            let want = below[q] / total;
+            assert!(
+                (share - want).abs() < 2e-3,
+                "below {}: {share} vs {want}",
+                y_at(q)
+            );
+        }
     }
 
     #[test]

@@ -242,3 +242,49 @@ pub fn mirror_room(cam: raydiant::Camera, rho: f32, i: f32, h: f32, top: f32) ->
     .unwrap();
     b.build().unwrap()
 }
+
+/// A floor under a glowing object (`shape`: one TOML table, given the name `glow` and the
+/// emissive material here), seen from above at 16x16, 1024 spp, direct light only; `light` says
+/// whether the object is also an `[[area_light]]` (sampled by area) or only a glowing surface
+/// (found by the BSDF's rays). The two are estimates of the same image.
+pub fn glowing_over_floor(shape: &str, light: bool, integrator: &str) -> Scene {
+    let src = format!(
+        r#"
+[camera]
+position = [0, 6, -0.01]
+look_at = [0, 0, 0]
+fov = 50
+
+[render]
+resolution = [16, 16]
+spp = 1024
+max_depth = 1
+integrator = "{integrator}"
+sampler = "independent"
+
+[material.floor]
+type = "diffuse"
+color = 0.5
+
+[material.glow]
+type = "diffuse"
+color = 0
+emission = 2
+
+[[plane]]
+point = [0, 0, 0]
+normal = [0, 1, 0]
+material = "floor"
+
+{shape}name = "glow"
+material = "glow"
+{}
+"#,
+        if light {
+            "[[area_light]]\nobject = \"glow\"\n"
+        } else {
+            ""
+        }
+    );
+    raydiant::parse_scene(&src, std::path::Path::new("glow.toml")).unwrap()
+}
