@@ -76,9 +76,31 @@ enum F1Or {
 impl Expr {
     /// Parses `src` with `params` as named constants.
     pub fn parse(src: &str, params: &BTreeMap<String, f64>) -> Result<Expr, ExprError> {
-        const TAKEN: [&str; 19] = [
-            "x", "y", "z", "pi", "e", "sqrt", "abs", "sin", "cos", "tan", "exp", "log", "min",
-            "max", "pow", "length", "clamp", "smin", "smax",
+        const TAKEN: [&str; 24] = [
+            "x",
+            "y",
+            "z",
+            "pi",
+            "e",
+            "sqrt",
+            "abs",
+            "sin",
+            "cos",
+            "tan",
+            "exp",
+            "log",
+            "min",
+            "max",
+            "pow",
+            "length",
+            "clamp",
+            "smin",
+            "smax",
+            "sdsphere",
+            "sdbox",
+            "sdtorus",
+            "sdcylinder",
+            "sdcapsule",
         ];
         if let Some(name) = params.keys().find(|k| TAKEN.contains(&k.as_str())) {
             return Err(ExprError {
@@ -358,7 +380,7 @@ impl Parser<'_> {
                     "min" | "max" | "pow" => None,
                     _ => {
                         return Err(ExprError {
-                            message: format!("unknown function {name:?}: the functions are sqrt, abs, sin, cos, tan, exp, log, min, max, pow, length, clamp, smin, smax"),
+                            message: format!("unknown function {name:?}: the functions are sqrt, abs, sin, cos, tan, exp, log, min, max, pow, length, clamp, smin, smax, sdsphere, sdbox, sdtorus, sdcylinder, sdcapsule"),
                             ..at
                         })
                     }
@@ -409,7 +431,15 @@ impl Parser<'_> {
 /// `length(a, b[, c]) = sqrt(a^2 + b^2 [+ c^2])`, `clamp(v, lo, hi) = min(max(v, lo), hi)`,
 /// `smin(a, b, k)`, the polynomial smooth minimum (a union whose seam is rounded over `k`:
 /// `h = clamp(1/2 + (b - a) / 2k, 0, 1)`, `b + (a - b) h - k h (1 - h)`), and `smax(a, b, k) =
-/// -smin(-a, -b, k)`. `None` for any other name; the error for a wrong count of arguments.
+/// -smin(-a, -b, k)`; and the classic exact distances from a point `(px, py, pz)` (centred at
+/// the origin, axes along y; translate by giving `x - cx` for `px`): `sdsphere(p, r) = |p| - r`;
+/// `sdbox(p, bx, by, bz)` of half-sizes `b`, with `q = |p| - b` per axis, `|max(q, 0)| +
+/// min(max(qx, qy, qz), 0)` (outside, the distance to the nearest corner, edge or face; inside,
+/// minus the distance to the nearest face); `sdtorus(p, R, r) = |(|(px, pz)| - R, py)| - r`
+/// (the distance to the tube's core circle, less its radius); `sdcylinder(p, r, h)`, capped at
+/// `y = -h` and `h`, the box's formula in the plane of `(|(px, pz)| - r, |py| - h)`; and
+/// `sdcapsule(p, h, r)`, the distance to the segment from `y = -h` to `h` (to its nearest point,
+/// `py` clamped) less `r`. `None` for any other name; the error for a wrong count of arguments.
 fn derived(name: &str, args: &[Node], at: usize) -> Option<Result<Node, String>> {
     let bin = |op: char, a: Node, b: Node| Node::Bin(op, Box::new(a), Box::new(b), at);
     let num = Node::Num;
@@ -432,17 +462,26 @@ fn derived(name: &str, args: &[Node], at: usize) -> Option<Result<Node, String>>
         )
     };
     let a = |i: usize| args[i].clone();
+    let abs = |n: Node| Node::Un(F1Or::F(F1::Abs), Box::new(n));
+    let len = |parts: &[Node]| {
+        let sq = |n: Node| Node::Bin('^', Box::new(n), Box::new(num(2.0)), at);
+        let sum = parts[1..]
+            .iter()
+            .fold(sq(parts[0].clone()), |s, n| bin('+', s, sq(n.clone())));
+        Node::Un(F1Or::F(F1::Sqrt), Box::new(sum))
+    };
+    // a box's distance from its per-axis excesses q: |max(q, 0)| + min(max of q, 0)
+    let box_distance = |q: &[Node]| {
+        let outside: Vec<Node> = q.iter().map(|n| bin('M', n.clone(), num(0.0))).collect();
+        let most = q[1..]
+            .iter()
+            .fold(q[0].clone(), |m, n| bin('M', m, n.clone()));
+        bin('+', len(&outside), bin('m', most, num(0.0)))
+    };
     Some(match name {
         "length" => match count("2 or 3", args.len() == 2 || args.len() == 3) {
             Some(e) => Err(e),
-            None => {
-                let sq = |n: Node| Node::Bin('^', Box::new(n), Box::new(num(2.0)), at);
-                let sum = args
-                    .iter()
-                    .skip(1)
-                    .fold(sq(a(0)), |s, n| bin('+', s, sq(n.clone())));
-                Ok(Node::Un(F1Or::F(F1::Sqrt), Box::new(sum)))
-            }
+            None => Ok(len(args)),
         },
         "clamp" => match count("3", args.len() == 3) {
             Some(e) => Err(e),
@@ -455,6 +494,38 @@ fn derived(name: &str, args: &[Node], at: usize) -> Option<Result<Node, String>>
         "smax" => match count("3", args.len() == 3) {
             Some(e) => Err(e),
             None => Ok(neg(smin(neg(a(0)), neg(a(1)), a(2)))),
+        },
+        "sdsphere" => match count("4", args.len() == 4) {
+            Some(e) => Err(e),
+            None => Ok(bin('-', len(&[a(0), a(1), a(2)]), a(3))),
+        },
+        "sdbox" => match count("6", args.len() == 6) {
+            Some(e) => Err(e),
+            None => {
+                let q: Vec<Node> = (0..3).map(|i| bin('-', abs(a(i)), a(i + 3))).collect();
+                Ok(box_distance(&q))
+            }
+        },
+        "sdtorus" => match count("5", args.len() == 5) {
+            Some(e) => Err(e),
+            None => {
+                let ring = bin('-', len(&[a(0), a(2)]), a(3));
+                Ok(bin('-', len(&[ring, a(1)]), a(4)))
+            }
+        },
+        "sdcylinder" => match count("5", args.len() == 5) {
+            Some(e) => Err(e),
+            None => Ok(box_distance(&[
+                bin('-', len(&[a(0), a(2)]), a(3)),
+                bin('-', abs(a(1)), a(4)),
+            ])),
+        },
+        "sdcapsule" => match count("5", args.len() == 5) {
+            Some(e) => Err(e),
+            None => {
+                let along = bin('m', bin('M', a(1), neg(a(3))), a(3));
+                Ok(bin('-', len(&[a(0), bin('-', a(1), along), a(2)]), a(4)))
+            }
         },
         _ => return None,
     })
@@ -1003,6 +1074,20 @@ mod tests {
             ),
             // far apart, the smooth minimum is the minimum; where they meet, k/4 below it
             ("smin(x, 3, 0.1) + smax(1, 1, 0.4)", 0.5 + 1.1),
+            // from (0.5, 0.25, 0): 0.5590 from the centre; 0.25 outside a box's x face, 0.25
+            // inside its y face; the core circle of radius 1 is 1 - 0.5590 away
+            ("sdsphere(x, y, z, 0.5)", 0.3125f64.sqrt() - 0.5),
+            ("sdbox(x, y, z, 0.25, 1, 1)", 0.25),
+            ("sdbox(x, y, z, 1, 0.5, 1)", -0.25),
+            // (-0.5, -0.75) from a corner's box: 0.25 and 0.5 beyond its faces
+            ("sdbox(x - 1, y - 1, z, 0.25, 0.25, 1)", 0.3125f64.sqrt()),
+            ("sdtorus(x, z, y, 1, 0.25)", 1.0 - 0.3125f64.sqrt() - 0.25),
+            ("sdcylinder(x, y, z, 0.25, 1)", 0.25),
+            ("sdcylinder(x, y, z, 1, 0.1)", 0.15),
+            (
+                "sdcapsule(x, y, z, 0.1, 0.2)",
+                (0.25f64 + 0.0225).sqrt() - 0.2,
+            ),
         ];
         for (s, want) in cases {
             let e = parse(s).unwrap();

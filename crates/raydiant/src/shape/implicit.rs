@@ -385,6 +385,72 @@ mod tests {
     }
 
     #[test]
+    fn the_named_distances_sphere_traced_are_the_analytic_box_torus_and_cylinder() {
+        use crate::shape::{Cuboid, Cylinder, Shape, Torus};
+        let cases = [
+            (
+                "sdbox(x - 0.1, y, z, 0.8, 0.5, 0.6)",
+                Shape::Cuboid(Cuboid::new(
+                    Vec3::new(-0.7, -0.5, -0.6),
+                    Vec3::new(0.9, 0.5, 0.6),
+                )),
+            ),
+            (
+                "sdtorus(x, y, z, 1, 0.4)",
+                Shape::Torus(Torus::new(Vec3::ZERO, Vec3::Y, 1.0, 0.4)),
+            ),
+            (
+                "sdcylinder(x, y, z, 0.7, 0.9)",
+                Shape::Cylinder(Cylinder::new(
+                    Vec3::new(0.0, -0.9, 0.0),
+                    Vec3::new(0.0, 0.9, 0.0),
+                    0.7,
+                    true,
+                )),
+            ),
+        ];
+        let mut s = 0x2468_ace0_1357_9bdfu64;
+        for (src, shape) in &cases {
+            // exact distances: the bound of 1 holds (checked when made)
+            let sdf = implicit(src, 2.0).sphere_traced(1.0).unwrap();
+            let mut hits = 0;
+            for _ in 0..1500 {
+                let r = random_ray(&mut s);
+                match (
+                    shape.intersect(&r, f32::INFINITY),
+                    sdf.intersect(&r, f32::INFINITY),
+                ) {
+                    (Some(a), Some(b)) => {
+                        // it stops short, within its tolerance (7e-5) of the surface: as far
+                        // before the hit as that over the cosine of incidence
+                        let short = (a.t - b.t) * r.d.dot(a.ng).abs();
+                        assert!(
+                            b.t <= a.t + 1e-5 && short < 1e-4,
+                            "{src} {r:?}: {} vs {}",
+                            b.t,
+                            a.t
+                        );
+                        // the same normal, but where an edge is within the tolerance
+                        let edge = a.ng.dot(b.ng) < 0.999;
+                        assert!(!edge || (a.t - b.t).abs() < 2e-3, "{src} {r:?}: {b:?}");
+                        hits += 1;
+                    }
+                    (None, None) => {}
+                    // grazing an edge or the silhouette: stops within its tolerance of it
+                    (None, Some(b)) => {
+                        assert!(
+                            sdf.value(b.p.to_array().map(|v| v as f64)).abs() < 1e-3,
+                            "{src} {r:?}"
+                        );
+                    }
+                    (a, b) => panic!("{src} {r:?}: {b:?} vs {a:?}"),
+                }
+            }
+            assert!(hits > 300, "{src}: {hits}");
+        }
+    }
+
+    #[test]
     fn the_first_root_of_several_and_none_outside_the_box() {
         // two spheres along x: the nearer is found though the farther is larger
         let two = implicit(
