@@ -142,3 +142,14 @@ fn a_signed_distance_function_is_sphere_traced_and_its_bound_checked() {
         "{e}"
     );
 }
+
+#[test]
+fn an_implicit_surface_named_as_an_area_light_is_an_error_that_says_why() {
+    let src = "[material.glow]\nemission = 1\n\n[[implicit]]\nname = \"shell\"\nf = \"x^2 + y^2 + z^2 - 1\"\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\nmaterial = \"glow\"\n\n[[area_light]]\nobject = \"shell\"\n";
+    let e = scene(src).unwrap_err().to_string();
+    assert!(
+        e.contains("i.toml:17:10") && e.contains("\"shell\" is an implicit: area lights are"),
+        "{e}"
+    );
+    assert!(e.contains("pick points uniformly by area"), "{e}");
+}

@@ -1422,10 +1422,25 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
             scale: uniform_scale().ok_or_else(not_uniform)?,
         })),
         other => {
+            let why = match other {
+                Shape::Plane(_) => "a plane has no finite area",
+                Shape::Implicit(_) | Shape::Blob(_) => {
+                    "a surface known only as the zero of a function has no map from the unit \
+                     square onto it to pick points uniformly by area"
+                }
+                _ => "its area is not sampled",
+            };
+            let kind = other.kind();
+            let article = if kind.starts_with(['a', 'e', 'i', 'o', 'u']) {
+                "an"
+            } else {
+                "a"
+            };
             return Err(format!(
-            "is a {}: area lights are quads, disks, spheres, tori, lathes, triangles, polygons or meshes",
-            other.kind()
-        ))
+                "is {article} {kind}: area lights are quads, disks, spheres, tori, lathes, \
+                 triangles, polygons or meshes ({why}); a glowing material on it still glows \
+                 where rays find it"
+            ));
         }
     })
 }
