@@ -29,7 +29,7 @@ impl Grid {
     }
 
     /// The grid of the disks `disk(i)` for `i` below `n` (`None`: no disk): cells twice the
-    /// largest radius wide, so that a disk overlaps at most two a side; each disk listed once in
+    /// largest radius wide (or a millionth of the disks' extent, if that is more), so that a disk overlaps at most two a side; each disk listed once in
     /// each bucket it reaches, in the order of `i` (so a search's order is a function of the
     /// disks alone). `None` when there is no disk of a radius above zero.
     pub(super) fn new(n: usize, disk: impl Fn(usize) -> Option<(Vec3, f32)>) -> Option<Grid> {
@@ -46,9 +46,11 @@ impl Grid {
         if count == 0 || !(max_r > 0.0) || !lo.is_finite() || !hi.is_finite() {
             return None;
         }
-        let cell = 2.0 * max_r;
+        // (no finer than a millionth of the extent: f32 cell coordinates stay exact, and a disk
+        // still reaches at most two cells a side)
+        let cell = (2.0 * max_r).max((hi - lo).max_element() / (1 << 20) as f32);
         let ext = (hi - lo) / cell;
-        let res = [ext.x, ext.y, ext.z].map(|e| (e as i64 + 1).max(1));
+        let res = [ext.x, ext.y, ext.z].map(|e| (e as i64).saturating_add(1).max(1));
         let mut grid = Grid {
             lo,
             inv_cell: 1.0 / cell,
@@ -117,5 +119,26 @@ impl Grid {
     /// order a search reads it).
     pub(super) fn items(&self) -> &[u32] {
         &self.items
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn disks_far_apart_and_tiny_neither_overflow_nor_hang_and_are_found() {
+        // an extent of 1e30 in cells of 1e-30 (a radius a mutated scene can ask for): the cells
+        // widen to a millionth of the extent, each disk is still found where it is
+        let disks = [
+            (Vec3::ZERO, 1e-30),
+            (Vec3::new(1e30, -1e30, 3.0), 1e-30),
+            (Vec3::new(5.0, 5.0, 5.0), 1e-30),
+        ];
+        let g = Grid::new(disks.len(), |i| Some(disks[i])).unwrap();
+        for (i, (p, _)) in disks.iter().enumerate() {
+            assert!(g.near(*p).contains(&(i as u32)), "disk {i}");
+        }
+        assert!(g.near(Vec3::splat(f32::NAN)).is_empty());
     }
 }
