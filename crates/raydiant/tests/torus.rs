@@ -89,13 +89,14 @@ fn the_povray_comparison_scenes_load_and_render() {
 
 #[test]
 fn the_new_shapes_move_over_the_shutter() {
-    // a torus, a lathe and an implicit surface each moving across the frame: their motion
+    // a torus, a lathe, an implicit surface and a CSG node each moving across the frame: their motion
     // blur spreads them over more pixels than they cover standing still
     let camera = "[camera]\nposition = [0, 0, -6]\nlook_at = [0, 0, 0]\nfov = 40\nshutter = [0, 1]\n\n[render]\nresolution = [32, 16]\nspp = 16\n\n[world]\nbackground = 0\n\n[material.w]\nemission = 1\ncolor = 0\ndiffuse = 0\nambient = 0\n\n";
     for shape in [
         "[[torus]]\ncenter = [0, 0, 0]\naxis = [0, 0, 1]\nmajor_radius = 0.6\nminor_radius = 0.2\n",
         "[[lathe]]\npoints = [[0.3, -0.7], [0.4, -0.5], [0.5, 0], [0.4, 0.5], [0.3, 0.7]]\n",
         "[[implicit]]\nf = \"x^2 + y^2 + z^2 - 0.25\"\nmin = [-0.6, -0.6, -0.6]\nmax = [0.6, 0.6, 0.6]\n",
+        "[[sphere]]\nname = \"a\"\ncenter = [0, 0, 0]\nradius = 0.6\n\n[[box]]\nname = \"b\"\nmin = [-0.2, -1, -1]\nmax = [0.2, 1, 1]\n\n[[csg]]\nop = \"difference\"\nchildren = [\"a\", \"b\"]\n",
     ] {
         let covered = |moving: bool| {
             let end = if moving {
@@ -172,6 +173,31 @@ fn the_new_shapes_are_written_as_toml_and_read_back_to_the_same_picture() {
             0.4,
         )),
     ];
+    // a ball with a slot cut through it (a CSG difference of children added by handle)
+    let ball = common::add_object(
+        &mut b,
+        raydiant::scene::ObjectSpec::new(Shape::Sphere(raydiant::shape::Sphere::new(
+            Vec3::new(0.0, 1.2, 1.0),
+            0.6,
+        ))),
+    );
+    let slot = common::add_object(
+        &mut b,
+        raydiant::scene::ObjectSpec::new(Shape::Cuboid(raydiant::shape::Cuboid::new(
+            Vec3::new(-0.15, 0.0, 0.0),
+            Vec3::new(0.15, 2.5, 2.0),
+        ))),
+    );
+    common::add_object(
+        &mut b,
+        raydiant::scene::ObjectSpec::csg(
+            raydiant::shape::CsgOp::Difference,
+            vec![
+                raydiant::scene::ObjectRef::Id(ball),
+                raydiant::scene::ObjectRef::Id(slot),
+            ],
+        ),
+    );
     for (k, shape) in shapes.into_iter().enumerate() {
         // (each moved apart, so that all are seen)
         // (the default material: a finished one has no TOML)
@@ -204,7 +230,7 @@ fn the_new_shapes_are_written_as_toml_and_read_back_to_the_same_picture() {
     for s in [&mut original, &mut read] {
         (s.settings_mut().width, s.settings_mut().height) = (48, 32);
     }
-    assert_eq!(read.objects().len(), 5);
+    assert_eq!(read.objects().len(), 6);
     let a = common::render_rgb8(&original, 1, 16);
     let b = common::render_rgb8(&read, 1, 16);
     assert!(a.iter().any(|&v| v > 0));

@@ -391,6 +391,10 @@ pub enum Geometry {
     Shape(Shape),
     /// A mesh added to the builder, shared with every other object that places it.
     Mesh(MeshId),
+    /// Other objects combined by union, intersection or difference. The children become part
+    /// of this object (they are not rendered on their own); each keeps its transform (child to
+    /// this object's coordinates) and material (or takes this object's where it has none).
+    Csg(crate::shape::CsgOp, Vec<ObjectRef>),
 }
 
 /// An object: geometry, material, placement, name.
@@ -433,6 +437,14 @@ impl ObjectSpec {
             transform_end: None,
             name: None,
             alpha: None,
+        }
+    }
+
+    /// A CSG node over objects added to the builder (before or after it).
+    pub fn csg(op: crate::shape::CsgOp, children: Vec<ObjectRef>) -> ObjectSpec {
+        ObjectSpec {
+            geometry: Geometry::Csg(op, children),
+            ..ObjectSpec::mesh(MeshId(0))
         }
     }
 
@@ -538,6 +550,8 @@ pub struct SceneBuilder {
     mesh_files: HashMap<(PathBuf, bool), MeshId>,
     objects: Vec<(ObjectSpec, Location)>,
     object_names: HashMap<String, ObjectId>,
+    /// Once built: the scene's index of each object given (none for a CSG node's child).
+    scene_index: Vec<Option<u32>>,
     lights: Vec<(LightSpec, Location)>,
     warnings: Vec<String>,
     inputs: Vec<PathBuf>,
@@ -572,6 +586,7 @@ impl SceneBuilder {
             mesh_files: HashMap::new(),
             objects: Vec::new(),
             object_names: HashMap::new(),
+            scene_index: Vec::new(),
             lights: Vec::new(),
             warnings: Vec::new(),
             inputs: Vec::new(),
@@ -753,6 +768,22 @@ impl SceneBuilder {
                 return Err(at.error(format!("no mesh {}", m.0)))
             }
             Geometry::Mesh(_) => {}
+            Geometry::Csg(op, kids) if kids.len() < 2 => {
+                return Err(at.error(format!(
+                    "csg: a {} of {} child: a CSG node combines at least two",
+                    op.name(),
+                    kids.len()
+                )))
+            }
+            Geometry::Csg(_, kids) => {
+                for k in kids {
+                    if let ObjectRef::Id(id) = k {
+                        if id.0 as usize >= self.objects.len() {
+                            return Err(at.error(format!("no object {}", id.0)));
+                        }
+                    }
+                }
+            }
         }
         if let Some(r) = &spec.material {
             self.check_material_id(r, at)?;
@@ -871,13 +902,21 @@ impl SceneBuilder {
         scene.background = self.background.clone();
         scene.ambient_light = self.ambient_light;
         scene.materials = materials;
-        for (spec, _) in std::mem::take(&mut self.objects) {
+        let objects = std::mem::take(&mut self.objects);
+        let csg = self.resolve_csg(&objects)?;
+        // the scene's index of each object the builder was given (children of CSG nodes have
+        // none: they are part of their node)
+        let mut index = vec![None; objects.len()];
+        for (k, (spec, at)) in objects.iter().enumerate() {
+            if csg.parent[k].is_some() {
+                continue;
+            }
             let material = match &spec.material {
                 None => MaterialId::DEFAULT,
                 Some(r) => self.material_of(r)?,
             };
-            let (shape, slots) = match spec.geometry {
-                Geometry::Shape(s) => (s, Vec::new()),
+            let (shape, slots) = match &spec.geometry {
+                Geometry::Shape(s) => (s.clone(), Vec::new()),
                 Geometry::Mesh(m) => {
                     let (mesh, slots) = &self.meshes[m.0 as usize];
                     let slots = if spec.material.is_none() {
@@ -887,22 +926,35 @@ impl SceneBuilder {
                     };
                     (Shape::Mesh(mesh.clone()), slots)
                 }
+                Geometry::Csg(..) => {
+                    let mut tree = csg.trees[k].clone().expect("every CSG node is resolved");
+                    for l in &mut tree.0 {
+                        if l.material == u32::MAX {
+                            l.material = material.0;
+                        }
+                    }
+                    let tree = crate::shape::Csg::new(tree.0, tree.1)
+                        .map_err(|m| at.error(format!("csg: {m}")))?;
+                    (Shape::Csg(Arc::new(tree)), Vec::new())
+                }
             };
             let alpha = match &spec.alpha {
                 None => None,
                 Some(Input::Value(a)) if a.x >= 1.0 => None,
                 Some(i) => Some(self.input_of(i, true, &mut cx)?),
             };
+            index[k] = Some(scene.objects.len() as u32);
             scene.objects.push(Object {
                 shape,
                 transform: spec.transform,
                 transform_end: spec.transform_end,
                 material: material.0,
                 slot_materials: slots,
-                name: spec.name.map(|(n, _)| n),
+                name: spec.name.clone().map(|(n, _)| n),
                 alpha,
             });
         }
+        self.scene_index = index;
         for (spec, at) in std::mem::take(&mut self.lights) {
             let light = match spec {
                 LightSpec::Point {
@@ -991,7 +1043,8 @@ impl SceneBuilder {
         }
     }
 
-    fn object_of(&self, r: &ObjectRef, what: &str) -> Result<ObjectId, Error> {
+    /// The object a reference names, among those the builder was given.
+    fn given_object(&self, r: &ObjectRef, what: &str) -> Result<ObjectId, Error> {
         match r {
             ObjectRef::Id(id) => Ok(*id),
             ObjectRef::Name(n, at) => self.object_names.get(n).copied().ok_or_else(|| {
@@ -1001,6 +1054,171 @@ impl SceneBuilder {
                 ))
             }),
         }
+    }
+
+    /// The scene's object for a reference (once the objects are built): an error for a child
+    /// of a CSG node, which is part of its node.
+    fn object_of(&self, r: &ObjectRef, what: &str) -> Result<ObjectId, Error> {
+        let id = self.given_object(r, what)?;
+        match self.scene_index.get(id.0 as usize).copied().flatten() {
+            Some(i) => Ok(ObjectId(i)),
+            None => {
+                let (at, name) = match r {
+                    ObjectRef::Name(n, at) => (at.clone(), format!("{n:?}")),
+                    ObjectRef::Id(_) => (self.source.clone(), format!("#{}", id.0)),
+                };
+                Err(at.error(format!(
+                    "{what} {name} is part of a CSG node: name the node instead"
+                )))
+            }
+        }
+    }
+
+    /// Every CSG node's tree, its children's leaves gathered depth first (a child that is
+    /// itself a node brings its own leaves, their transforms composed with its own), and the
+    /// node each child belongs to. A child named by two nodes, a node that contains itself,
+    /// a moving or cut-out child, or an open surface is an error at the node.
+    fn resolve_csg(&self, objects: &[(ObjectSpec, Location)]) -> Result<CsgTrees, Error> {
+        use crate::shape::{CsgLeaf, CsgNode};
+        let mut out = CsgTrees {
+            trees: vec![None; objects.len()],
+            parent: vec![None; objects.len()],
+        };
+        // the node's own name, for messages
+        let what = |k: usize| match &objects[k].0.name {
+            Some((n, _)) => format!("{n:?}"),
+            None => format!("#{k}"),
+        };
+        #[allow(clippy::too_many_arguments)]
+        fn build(
+            b: &SceneBuilder,
+            objects: &[(ObjectSpec, Location)],
+            k: usize,
+            out: &mut CsgTrees,
+            making: &mut Vec<usize>,
+            what: &dyn Fn(usize) -> String,
+        ) -> Result<(), Error> {
+            if out.trees[k].is_some() {
+                return Ok(());
+            }
+            // a node by its name, for messages (the place says which unnamed one)
+            let node = |k: usize| match &objects[k].0.name {
+                Some((n, _)) => format!(" {n:?}"),
+                None => String::new(),
+            };
+            let (spec, at) = &objects[k];
+            let Geometry::Csg(op, kids) = &spec.geometry else {
+                return Ok(());
+            };
+            if making.contains(&k) {
+                return Err(at.error(format!("csg{}: contains itself", node(k))));
+            }
+            making.push(k);
+            let node_material = match &spec.material {
+                Some(r) => Some(b.material_of(r)?),
+                None => None,
+            };
+            let mut leaves: Vec<CsgLeaf> = Vec::new();
+            let mut nodes = Vec::new();
+            for r in kids {
+                let c = b.given_object(r, "csg: child")?.0 as usize;
+                let at_ref = match r {
+                    ObjectRef::Name(_, a) => a.clone(),
+                    ObjectRef::Id(_) => at.clone(),
+                };
+                if c == k {
+                    return Err(at_ref.error(format!("csg{}: contains itself", node(k))));
+                }
+                if let Some(p) = out.parent[c] {
+                    if p != k as u32 {
+                        return Err(at_ref.error(format!(
+                            "csg{}: child {} is already part of csg{}",
+                            node(k),
+                            what(c),
+                            node(p as usize)
+                        )));
+                    }
+                }
+                out.parent[c] = Some(k as u32);
+                let (child, _) = &objects[c];
+                if child.transform_end.is_some() {
+                    return Err(at_ref.error(format!(
+                        "csg{}: child {} moves: move the whole node (its transform_end)",
+                        node(k),
+                        what(c)
+                    )));
+                }
+                if child.alpha.is_some() {
+                    return Err(at_ref.error(format!(
+                        "csg{}: child {} has a cut-out (alpha): a solid with holes has no inside",
+                        node(k),
+                        what(c)
+                    )));
+                }
+                // a child without a material takes the nearest node's that has one (or, at the
+                // root, the default: see `build`)
+                let material = match &child.material {
+                    Some(r) => b.material_of(r)?,
+                    None => node_material.unwrap_or(UNSET),
+                };
+                let shape = match &child.geometry {
+                    Geometry::Shape(s) => Some(s.clone()),
+                    Geometry::Mesh(m) => Some(Shape::Mesh(b.meshes[m.0 as usize].0.clone())),
+                    Geometry::Csg(..) => None,
+                };
+                match shape {
+                    Some(shape) => {
+                        if let Some(why) = crate::shape::open_surface(&shape) {
+                            return Err(at_ref.error(format!(
+                                "csg{}: child {} is {why}",
+                                node(k),
+                                what(c)
+                            )));
+                        }
+                        nodes.push(CsgNode::Leaf(leaves.len() as u32));
+                        leaves.push(CsgLeaf {
+                            shape,
+                            transform: child.transform,
+                            material: material.0,
+                        });
+                    }
+                    None => {
+                        build(b, objects, c, out, making, what)?;
+                        let (sub_leaves, sub_root) = out.trees[c].clone().expect("built");
+                        let offset = leaves.len() as u32;
+                        for mut l in sub_leaves {
+                            l.transform = match (child.transform, l.transform) {
+                                (None, t) => t,
+                                (Some(p), None) => Some(p),
+                                (Some(p), Some(q)) => Transform::new(p.m * q.m),
+                            };
+                            if l.material == UNSET.0 {
+                                l.material = material.0;
+                            }
+                            leaves.push(l);
+                        }
+                        nodes.push(shift_leaves(sub_root, offset));
+                    }
+                }
+            }
+            making.pop();
+            out.trees[k] = Some((leaves, CsgNode::Op(*op, nodes)));
+            Ok(())
+        }
+        const UNSET: MaterialId = MaterialId(u32::MAX);
+        fn shift_leaves(n: crate::shape::CsgNode, by: u32) -> crate::shape::CsgNode {
+            use crate::shape::CsgNode;
+            match n {
+                CsgNode::Leaf(i) => CsgNode::Leaf(i + by),
+                CsgNode::Op(o, kids) => {
+                    CsgNode::Op(o, kids.into_iter().map(|c| shift_leaves(c, by)).collect())
+                }
+            }
+        }
+        for k in 0..objects.len() {
+            build(self, objects, k, &mut out, &mut Vec::new(), &what)?;
+        }
+        Ok(out)
     }
 
     /// Each material's references, resolved; then the check that two-sided and blend materials
@@ -1350,6 +1568,13 @@ struct Textures {
     made: HashMap<(TextureId, bool), Texture>,
     /// The textures being made, outermost first (to find cycles).
     making: Vec<TextureId>,
+}
+
+/// The CSG nodes' trees by the index of the object given to the builder, and the node each
+/// child belongs to.
+struct CsgTrees {
+    trees: Vec<Option<(Vec<crate::shape::CsgLeaf>, crate::shape::CsgNode)>>,
+    parent: Vec<Option<u32>>,
 }
 
 /// The world-space surface of an object that is an area light. Quads, triangles, polygons and

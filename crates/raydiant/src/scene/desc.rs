@@ -324,6 +324,9 @@ pub struct SceneDesc {
     /// `[[mesh]]`.
     #[serde(default)]
     pub mesh: Vec<Spanned<MeshDesc>>,
+    /// `[[csg]]`.
+    #[serde(default)]
+    pub csg: Vec<Spanned<CsgDesc>>,
     /// `[[point_light]]`.
     #[serde(default)]
     pub point_light: Vec<Spanned<PointLightDesc>>,
@@ -1128,6 +1131,28 @@ object_desc!(
         max: Vec3D
     } => |o| Ok(Shape::Cuboid(Cuboid::new(v3(o.min), v3(o.max))))
 );
+object_desc!(
+    /// `[[csg]]`: named objects combined as solids.
+    CsgDesc {
+        /// How the children combine.
+        op: CsgOpDesc,
+        /// The children, by name: at least two.
+        children: Spanned<Vec<Spanned<String>>>,
+    }
+);
+
+/// `op` of `[[csg]]`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum CsgOpDesc {
+    /// Inside any child.
+    Union,
+    /// Inside every child.
+    Intersection,
+    /// Inside the first child and no other.
+    Difference,
+}
+
 object_desc!(
     /// `[[mesh]]`: a mesh file placed in the scene (a file placed twice is loaded once).
     MeshDesc {

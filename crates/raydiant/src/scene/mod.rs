@@ -187,6 +187,7 @@ impl Object {
                 .material_slot(c.part)
                 .and_then(|s| self.slot_materials.get(s as usize).copied())
                 .unwrap_or(self.material),
+            Shape::Csg(t) => t.material_at(c),
             _ => self.material,
         }
     }

@@ -6,8 +6,8 @@
 use super::builder::check_blend_weight;
 use super::desc::*;
 use super::{
-    Background, Classic, Input, Location, MaterialRef, MaterialSpec, ModelSpec, ObjectSpec,
-    RenderSettings, Scene, SceneBuilder, TextureRef, TextureSpec,
+    Background, Classic, Input, Location, MaterialRef, MaterialSpec, ModelSpec, ObjectRef,
+    ObjectSpec, RenderSettings, Scene, SceneBuilder, TextureRef, TextureSpec,
 };
 use crate::camera::{Camera, CameraError, Projection};
 use crate::error::Error;
@@ -457,6 +457,40 @@ impl<'a> Cx<'a> {
             let file = self.path(o.file.get_ref());
             let mesh = b.load_mesh(&file, o.smooth, &self.at(o.file.span()))?;
             self.place(&mut b, ObjectSpec::mesh(mesh), item.span(), o.placement())?;
+        }
+        // CSG nodes name their children, which may come before or after them
+        for item in &d.csg {
+            let o = item.get_ref();
+            let op = match o.op {
+                CsgOpDesc::Union => crate::shape::CsgOp::Union,
+                CsgOpDesc::Intersection => crate::shape::CsgOp::Intersection,
+                CsgOpDesc::Difference => crate::shape::CsgOp::Difference,
+            };
+            if o.children.get_ref().len() < 2 {
+                return Err(self.err(
+                    o.children.span(),
+                    format!(
+                        "csg: a {} of {} child: a CSG node combines at least two",
+                        op.name(),
+                        o.children.get_ref().len()
+                    ),
+                ));
+            }
+            let kids = o
+                .children
+                .get_ref()
+                .iter()
+                .map(|c| {
+                    let (n, at) = self.name(c);
+                    ObjectRef::Name(n, at)
+                })
+                .collect();
+            self.place(
+                &mut b,
+                ObjectSpec::csg(op, kids),
+                item.span(),
+                o.placement(),
+            )?;
         }
 
         for (span, l) in d.lights() {

@@ -16,10 +16,10 @@ pub struct Cylinder {
     pub radius: f32,
     /// Whether the ends are closed by disks.
     pub capped: bool,
-    axis: Vec3, // unit, base -> top
-    height: f32,
-    ex: Vec3,
-    ey: Vec3,
+    pub(crate) axis: Vec3, // unit, base -> top
+    pub(crate) height: f32,
+    pub(crate) ex: Vec3,
+    pub(crate) ey: Vec3,
 }
 
 impl Cylinder {

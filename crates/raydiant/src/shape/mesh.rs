@@ -311,6 +311,24 @@ impl Mesh {
             .map(|i| self.triangle(i))
     }
 
+    /// The edges that an odd number of triangles share, by vertex position (0 for a closed
+    /// surface, where every edge has a triangle on each side; a seam of uv or normals, where
+    /// the file splits a vertex, still counts as shared).
+    pub fn boundary_edges(&self) -> usize {
+        let key = |v: Vec3| v.to_array().map(f32::to_bits);
+        let mut count: std::collections::HashMap<([u32; 3], [u32; 3]), u32> =
+            std::collections::HashMap::new();
+        for t in self.triangles() {
+            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                let (a, b) = (key(a), key(b));
+                *count
+                    .entry(if a < b { (a, b) } else { (b, a) })
+                    .or_default() += 1;
+            }
+        }
+        count.values().filter(|&&n| n % 2 == 1).count()
+    }
+
     /// The file's triangle number of stored triangle `i` (as a hit's `part` reports it).
     pub fn original_index(&self, i: u32) -> u32 {
         self.original[i as usize]

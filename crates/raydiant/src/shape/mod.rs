@@ -4,6 +4,7 @@
 //! carries the transform that places it in the world.
 
 mod blob;
+mod csg;
 mod cuboid;
 mod cylinder;
 mod disk;
@@ -18,6 +19,7 @@ mod torus;
 mod triangle;
 
 pub use blob::{Blob, BlobComponent};
+pub use csg::{open_surface, Csg, CsgLeaf, CsgNode, CsgOp, MAX_CROSSINGS};
 pub use cuboid::Cuboid;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
@@ -132,6 +134,8 @@ pub enum Shape {
     Lathe(Lathe),
     /// A blob (metaballs).
     Blob(Blob),
+    /// Solids combined by union, intersection and difference.
+    Csg(Arc<Csg>),
 }
 
 impl Shape {
@@ -153,6 +157,7 @@ impl Shape {
             Shape::Implicit(s) => s.hit(ray, t_max),
             Shape::Lathe(s) => s.hit(ray, t_max),
             Shape::Blob(s) => s.hit(ray, t_max),
+            Shape::Csg(s) => s.hit(ray, t_max),
         }
     }
 
@@ -173,6 +178,7 @@ impl Shape {
             Shape::Implicit(s) => s.surface(ray, c),
             Shape::Lathe(s) => s.surface(ray, c),
             Shape::Blob(s) => s.surface(ray, c),
+            Shape::Csg(s) => s.surface(ray, c),
         }
     }
 
@@ -207,6 +213,7 @@ impl Shape {
             Shape::Implicit(s) => s.bounds(),
             Shape::Lathe(s) => s.bounds(),
             Shape::Blob(s) => s.bounds(),
+            Shape::Csg(s) => s.bounds(),
         }
     }
 
@@ -260,9 +267,9 @@ impl Shape {
     }
 
     /// The kinds of shape in the order of the enum (and of raydiant's scene format).
-    pub const ORDER: [&'static str; 14] = [
+    pub const ORDER: [&'static str; 15] = [
         "sphere", "plane", "disk", "cylinder", "triangle", "polygon", "quad", "box", "torus",
-        "implicit", "sdf", "lathe", "blob", "mesh",
+        "implicit", "sdf", "lathe", "blob", "mesh", "csg",
     ];
 
     /// The name used in scene files and messages.
@@ -282,6 +289,7 @@ impl Shape {
             Shape::Implicit(_) => "implicit",
             Shape::Lathe(_) => "lathe",
             Shape::Blob(_) => "blob",
+            Shape::Csg(_) => "csg",
         }
     }
 }

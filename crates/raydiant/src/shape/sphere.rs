@@ -24,17 +24,25 @@ impl Sphere {
     /// `a = c.c`, half-`b = c.f` and `cc = f.f - r^2`. Its discriminant `b^2 - a cc` is computed as
     /// `a (r^2 - |f - (b/a) c|^2)` (the same value, since `|f - (b/a) c|^2 = f.f - b^2/a`), which does
     /// not cancel catastrophically for a small sphere far away (Ray Tracing Gems, ch. 7).
-    /// The stable solver then gives both roots accurately; the nearest positive one is the hit.
+    /// The stable solver then gives both roots accurately ([`Sphere::roots`]); the nearest
+    /// positive one is the hit.
     #[inline]
     pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
+        let t = nearest_root(self.roots(ray)?, t_max)?;
+        Some(Candidate::at(t))
+    }
+
+    /// The lecture's quadratic's two roots `t0 <= t1` along the ray's whole line (where it
+    /// enters and leaves the ball: a CSG node needs both), or `None` for a miss.
+    #[inline]
+    pub fn roots(&self, ray: &Ray) -> Option<(f32, f32)> {
         let f = ray.o - self.center;
         let a = ray.d.dot(ray.d);
         let b = ray.d.dot(f);
         let cc = f.dot(f) - self.radius * self.radius;
         let l = f - ray.d * (b / a);
         let disc = a * (self.radius * self.radius - l.dot(l));
-        let t = nearest_root(solve_quadratic(a, b, cc, disc)?, t_max)?;
-        Some(Candidate::at(t))
+        solve_quadratic(a, b, cc, disc)
     }
 
     /// The normal is `(p - p_c) / r`; uv are longitude and colatitude, with +y as the pole.

@@ -554,11 +554,15 @@ impl SceneBuilder {
             .collect();
         let mut taken: std::collections::HashSet<String> =
             named.iter().flatten().cloned().collect();
-        for (l, _) in &self.lights {
-            let r = match l {
-                LightSpec::Point { body: Some(r), .. } | LightSpec::Area { object: r, .. } => r,
-                _ => continue,
-            };
+        let csg_children = self.objects.iter().flat_map(|(o, _)| match &o.geometry {
+            Geometry::Csg(_, kids) => kids.iter().collect::<Vec<_>>(),
+            _ => Vec::new(),
+        });
+        let light_objects = self.lights.iter().filter_map(|(l, _)| match l {
+            LightSpec::Point { body: Some(r), .. } | LightSpec::Area { object: r, .. } => Some(r),
+            _ => None,
+        });
+        for r in light_objects.chain(csg_children) {
             if let ObjectRef::Id(id) = r {
                 let k = id.0 as usize;
                 if named[k].is_none() {
@@ -581,6 +585,7 @@ impl SceneBuilder {
                 let this = match &o.geometry {
                     Geometry::Shape(s) => s.kind(),
                     Geometry::Mesh(_) => "mesh",
+                    Geometry::Csg(..) => "csg",
                 };
                 if this != kind {
                     continue;
@@ -697,6 +702,21 @@ impl SceneBuilder {
                     Geometry::Shape(Shape::Mesh(_)) => {
                         return Err(cannot(at, "a mesh made outside the builder".into()))
                     }
+                    Geometry::Shape(Shape::Csg(_)) => {
+                        return Err(cannot(
+                            at,
+                            "a CSG tree made outside the builder (give its children as objects)"
+                                .into(),
+                        ))
+                    }
+                    Geometry::Csg(op, kids) => format!(
+                        "op = {}\nchildren = [{}]\n",
+                        q(op.name()),
+                        kids.iter()
+                            .map(|r| q(&obj_name(r)))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
                     Geometry::Mesh(id) => {
                         let file = match mesh_files.get(&id.0) {
                             Some(f) => f.clone(),

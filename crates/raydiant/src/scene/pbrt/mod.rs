@@ -1363,7 +1363,7 @@ impl Importer {
     /// The objects and lights to the builder, in the order of raydiant's own format.
     fn flush(&mut self) -> Result<(), Error> {
         let kind = |o: &ObjectSpec| match &o.geometry {
-            crate::scene::Geometry::Mesh(_) => Shape::ORDER.len(),
+            crate::scene::Geometry::Mesh(_) | crate::scene::Geometry::Csg(..) => Shape::ORDER.len(),
             crate::scene::Geometry::Shape(s) => Shape::ORDER
                 .iter()
                 .position(|k| *k == s.kind())
