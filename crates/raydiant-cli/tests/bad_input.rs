@@ -822,3 +822,49 @@ fn photon_counts_and_radii_out_of_range_are_errors_at_the_value() {
     let out = run(&d, &["render", "s.toml", "-o", "o.exr"]);
     assert_bad(&out, &["photons 20000000", "16777216"]);
 }
+
+#[test]
+fn the_shapes_of_expressions_profiles_fields_and_csg_refuse_what_they_cannot_be() {
+    let d = tmp("new-shapes");
+    let ball = "[[sphere]]\nname = \"a\"\ncenter = [0, 0, -3]\nradius = 1\n";
+    for (body, needles) in [
+        (
+            "[[implicit]]\nf = \"x^2 + cot(y)\"\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\n".to_string(),
+            &["s.toml:6:", "unknown function \"cot\""][..],
+        ),
+        (
+            "[[implicit]]\nf = \"x / (1 - 1)\"\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\n".to_string(),
+            &["s.toml:6:", "division by zero"][..],
+        ),
+        (
+            "[[implicit]]\nf = \"x + y\"\n".to_string(),
+            &["s.toml:5:1", "needs its box"][..],
+        ),
+        (
+            "[[lathe]]\npoints = [[0.5, 0], [0.5, 1], [-0.2, 2], [0.5, 3]]\n".to_string(),
+            &["s.toml:5:1", "radius -0.2", "crosses the axis"][..],
+        ),
+        (
+            "[[blob]]\nthreshold = -1\ncomponents = [{ center = [0, 0, -3], radius = 1, strength = 1 }]\n"
+                .to_string(),
+            &["s.toml:6:", "-1"][..],
+        ),
+        (
+            "[[blob]]\nthreshold = 0.5\ncomponents = []\n".to_string(),
+            &["s.toml:", "component"][..],
+        ),
+        (
+            format!("{ball}[[csg]]\nop = \"union\"\nchildren = [\"a\"]\n"),
+            &["s.toml:11:12", "a union of 1 child"][..],
+        ),
+        (
+            format!("{ball}[[quad]]\nname = \"q\"\ncorner = [0, 0, -2]\nedge_u = [1, 0, 0]\nedge_v = [0, 1, 0]\n[[csg]]\nop = \"difference\"\nchildren = [\"a\", \"q\"]\n"),
+            &["s.toml:", "child \"q\" is a quad, an open surface"][..],
+        ),
+    ] {
+        std::fs::write(d.join("s.toml"), format!("{CAMERA}{body}")).unwrap();
+        let out = run(&d, &["render", "s.toml", "-o", "o.exr"]);
+        assert_bad(&out, needles);
+        assert!(!d.join("o.exr").exists());
+    }
+}
