@@ -1,6 +1,6 @@
 // CSG: the classic tree (a cube rounded by a sphere, less three cylinders through it), a glass
-// lens (two spheres' intersection) and a bowl (a shell less the half-space above its rim)
-// (raydiant: csg.toml).
+// lens (two spheres' intersection), a bowl (a shell less the half-space above its rim) and a
+// dumbbell (a union of two balls and a bar) (raydiant: csg.toml).
 #version 3.7;
 #include "common.inc"
 difference {
@@ -28,4 +28,10 @@ difference {
   sphere { <0, 0.8, 2.8>, 0.7 }
   plane { -y, -0.8 }
   pigment { color rgb <0.75, 0.75, 0.8> } finish { Mirror }
+}
+union {
+  sphere { <-0.6, 0.25, -2.2>, 0.25 }
+  sphere { <0.6, 0.25, -2.2>, 0.25 }
+  cylinder { <-0.6, 0.25, -2.2>, <0.6, 0.25, -2.2>, 0.1 }
+  pigment { color rgb <0.2, 0.35, 0.9> } finish { Matte }
 }

@@ -425,6 +425,10 @@ pub fn open_surface(s: &Shape) -> Option<String> {
         Shape::Disk(_) | Shape::Triangle(_) | Shape::Polygon(_) | Shape::Quad(_) => Some(format!(
             "a {kind}, an open surface: CSG combines solids (a plane serves as a half-space)"
         )),
+        Shape::Heightfield(_) => Some(
+            "a heightfield, an open surface (a sheet of triangles over its box): CSG combines solids"
+                .into(),
+        ),
         Shape::Cylinder(c) if !c.capped => {
             Some("an uncapped cylinder, an open surface: give it `capped = true`".into())
         }
@@ -632,6 +636,15 @@ mod tests {
                 (rho - t.major_radius).hypot(along) < t.minor_radius
             }
             Shape::Plane(pl) => (p - pl.point).dot(pl.normal) < 0.0,
+            Shape::Implicit(i) => {
+                p.cmpgt(i.min).all()
+                    && p.cmplt(i.max).all()
+                    && i.value(p.to_array().map(f64::from)) < 0.0
+            }
+            Shape::Lathe(l) => {
+                let (lo, hi) = (l.points[1][1], l.points[l.points.len() - 2][1]);
+                p.y > lo && p.y < hi && l.radius_at(p.y).is_some_and(|r| p.x.hypot(p.z) < r)
+            }
             _ => unreachable!(),
         }
     }
@@ -707,7 +720,38 @@ mod tests {
             ),
         )
         .unwrap();
-        vec![die, lens, ring, cut]
+        // a vase (a closed lathe) with a ball typed as an implicit surface bitten out of its
+        // side: the generic crossings of both
+        let bitten = Csg::new(
+            vec![
+                leaf(Shape::Lathe(
+                    crate::shape::Lathe::new(
+                        vec![
+                            [0.2, -1.5],
+                            [0.3, -1.0],
+                            [0.9, -0.3],
+                            [0.8, 0.5],
+                            [0.4, 1.0],
+                            [0.5, 1.4],
+                        ],
+                        false,
+                    )
+                    .unwrap(),
+                )),
+                leaf(Shape::Implicit(
+                    crate::shape::Implicit::new(
+                        "(x - 0.8)^2 + y^2 + z^2 - 0.3",
+                        Default::default(),
+                        Vec3::new(0.2, -0.6, -0.6),
+                        Vec3::new(1.4, 0.6, 0.6),
+                    )
+                    .unwrap(),
+                )),
+            ],
+            op(CsgOp::Difference, &[0, 1]),
+        )
+        .unwrap();
+        vec![die, lens, ring, cut, bitten]
     }
 
     #[test]
