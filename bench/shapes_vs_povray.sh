@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# raydiant against POV-Ray 3.7 on the shapes of scenes/povray/ (torus, sor, isosurface, blob, csg): each
-# scene in both formats, point lights, no antialiasing, the Whitted integrator.
+# raydiant against POV-Ray 3.7 on the shapes of scenes/povray/ (torus, sor, isosurface, blob, csg,
+# height_field): each scene in both formats, point lights, no antialiasing, the Whitted integrator.
 #   1. the pictures at 512x512: the share of pixels within 8/255 (examples/png_diff.rs);
 #   2. the speed at 1024x1024, whole process, both sides on THREADS threads, alternated over
 #      ROUNDS rounds: each side's median and range, and the median of the per-round ratios.
 # Needs povray (apt-get install povray). Env: ROUNDS (default 5), THREADS (default 2),
-# SCENES (default "torus sor isosurface blob csg").
+# SCENES (default "torus sor isosurface blob csg height_field").
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cargo build --release -q --manifest-path "$root/Cargo.toml"
@@ -16,7 +16,7 @@ out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 ROUNDS="${ROUNDS:-5}"
 THREADS="${THREADS:-2}"
-SCENES="${SCENES:-torus sor isosurface blob csg}"
+SCENES="${SCENES:-torus sor isosurface blob csg height_field}"
 cd "$root/scenes/povray"
 pov() { povray +I"$1.pov" +O"$2" +FN +W"$3" +H"$3" -D -P -V -A +WT"$THREADS" >/dev/null 2>&1; }
 rd() { "$bin" render "$1.toml" -o "$2" --resolution "$3x$3" --threads "$THREADS" -q; }

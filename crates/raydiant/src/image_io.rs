@@ -657,6 +657,91 @@ pub fn read_rgb8(path: &Path) -> Result<(u32, u32, Vec<u8>), Error> {
     Ok((rgb.width(), rgb.height(), rgb.into_raw()))
 }
 
+/// The heights of a greyscale image, for a height field: a PNG (8 or 16 bits, each value over
+/// its largest) or an OpenEXR file (its channels equal in every pixel, values in `[0, 1]`).
+/// Returns the width, the height and the heights row by row from the image's bottom row up (the
+/// bottom row is `z = 0`, as POV-Ray maps its `height_field`). A colour image, one smaller than
+/// 2x2 or a value out of range is an error naming the file and the pixel.
+pub fn read_heights(path: &Path) -> Result<(usize, usize, Vec<f32>), Error> {
+    let bad = |message: String| Error::Image {
+        path: path.to_path_buf(),
+        message,
+    };
+    let bytes = crate::files::read_limited(path, crate::files::MAX_IMAGE_BYTES, "image")?;
+    let (w, h, rows): (usize, usize, Vec<f32>) = if extension(path).as_deref() == Some("exr") {
+        let img = decode_exr(&bytes, path)?;
+        let (w, h) = (img.width as usize, img.height as usize);
+        let mut v = Vec::with_capacity(w * h);
+        for (k, p) in img.pixels.iter().enumerate() {
+            if p[0] != p[1] || p[0] != p[2] {
+                return Err(bad(format!(
+                    "not greyscale: pixel ({}, {}) is {:?} (a height field's image has one value a pixel)",
+                    k % w.max(1),
+                    k / w.max(1),
+                    p
+                )));
+            }
+            if !(0.0..=1.0).contains(&p[0]) {
+                return Err(bad(format!(
+                    "pixel ({}, {}) is {}: heights are 0 to 1",
+                    k % w.max(1),
+                    k / w.max(1),
+                    p[0]
+                )));
+            }
+            v.push(p[0]);
+        }
+        (w, h, v)
+    } else {
+        let reader = || {
+            image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
+                .with_guessed_format()
+                .map_err(|error| Error::Io {
+                    path: path.to_path_buf(),
+                    error,
+                })
+        };
+        let unreadable = |e: image::ImageError| bad(format!("not a readable image: {e}"));
+        // the size before the pixels (a file may claim more than memory holds)
+        let (w, h) = reader()?.into_dimensions().map_err(unreadable)?;
+        check_size(w as u64, h as u64, path)?;
+        let img = reader()?.decode().map_err(unreadable)?;
+        let (w, h) = (w as usize, h as usize);
+        use image::ColorType as C;
+        let v: Vec<f32> = match img.color() {
+            C::L8 | C::La8 => img.to_luma8().pixels().map(|p| p.0[0] as f32 / 255.0).collect(),
+            C::L16 | C::La16 => img
+                .to_luma16()
+                .pixels()
+                .map(|p| p.0[0] as f32 / 65535.0)
+                .collect(),
+            other => {
+                return Err(bad(format!(
+                    "not greyscale: the image is {other:?}; a height field reads a greyscale (L8 or L16) PNG"
+                )))
+            }
+        };
+        (w, h, v)
+    };
+    if w < 2 || h < 2 {
+        return Err(bad(format!(
+            "the image is {w}x{h}: a height field needs at least 2x2 samples"
+        )));
+    }
+    if w > crate::shape::MAX_SAMPLES || h > crate::shape::MAX_SAMPLES {
+        return Err(bad(format!(
+            "the image is {w}x{h}: a height field takes at most {} samples a side",
+            crate::shape::MAX_SAMPLES
+        )));
+    }
+    // bottom row first
+    let mut heights = Vec::with_capacity(w * h);
+    for r in (0..h).rev() {
+        heights.extend_from_slice(&rows[r * w..(r + 1) * w]);
+    }
+    Ok((w, h, heights))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -36,6 +36,7 @@ pub mod light;
 pub mod material;
 pub mod math;
 pub mod names;
+pub mod noise;
 pub mod render;
 pub mod sampler;
 pub mod scene;

@@ -40,13 +40,7 @@ fn every_integrator_sees_a_ball_cut_by_csg_as_the_ball_it_is() {
     // ball outside it: the same solid as the ball, so the same picture within the noise
     let csg = "[[sphere]]\nname = \"ball\"\ncenter = [0, 0, 0]\nradius = 1\n\n[[box]]\nname = \"big\"\nmin = [-2, -2, -2]\nmax = [2, 2, 2]\n\n[[sphere]]\nname = \"core\"\ncenter = [0.2, 0, 0]\nradius = 0.5\n\n[[sphere]]\nname = \"away\"\ncenter = [3, 0, 0]\nradius = 0.5\n\n[[csg]]\nname = \"kept\"\nop = \"intersection\"\nchildren = [\"ball\", \"big\"]\n\n[[csg]]\nname = \"joined\"\nop = \"union\"\nchildren = [\"kept\", \"core\"]\n\n[[csg]]\nop = \"difference\"\nchildren = [\"joined\", \"away\"]\nmaterial = \"m\"\n";
     let ball = "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n";
-    for integrator in [
-        IntegratorKind::Whitted,
-        IntegratorKind::Path,
-        IntegratorKind::Light,
-        IntegratorKind::Bdpt,
-        IntegratorKind::Sppm,
-    ] {
+    for integrator in common::EVERY_INTEGRATOR {
         let a = lit(csg, integrator);
         assert_eq!(a.objects().len(), 3, "the children are part of the node");
         let (ia, ib) = (render(&a), render(&lit(ball, integrator)));
@@ -129,16 +123,7 @@ fn a_closed_mesh_is_a_solid_and_a_child_keeps_its_material() {
             )
             .with_material(grey),
         );
-        b.light(
-            raydiant::scene::LightSpec::Point {
-                position: Vec3::new(2.0, 4.0, -3.0),
-                intensity: Color::splat(30.0),
-                falloff: raydiant::light::Falloff::InverseSquare,
-                body: None,
-            },
-            &raydiant::scene::Location::in_code(),
-        )
-        .unwrap();
+        common::point_light(&mut b, Vec3::new(2.0, 4.0, -3.0), 30.0);
         let mut s = b.build().unwrap();
         (s.settings_mut().width, s.settings_mut().height) = (40, 40);
         render(&s)

@@ -75,13 +75,7 @@ fn every_integrator_renders_an_implicit_surface_the_same_on_one_and_two_threads(
     };
     let implicit = "[[implicit]]\nf = \"x^2 + y^2 + z^2 - 1\"\nmin = [-1.1, -1.1, -1.1]\nmax = [1.1, 1.1, 1.1]\n";
     let sphere = "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n";
-    for integrator in [
-        IntegratorKind::Whitted,
-        IntegratorKind::Path,
-        IntegratorKind::Light,
-        IntegratorKind::Bdpt,
-        IntegratorKind::Sppm,
-    ] {
+    for integrator in common::EVERY_INTEGRATOR {
         let a = with(implicit, integrator);
         let b = with(sphere, integrator);
         let img = |s: &raydiant::Scene| {

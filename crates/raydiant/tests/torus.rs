@@ -89,13 +89,14 @@ fn the_povray_comparison_scenes_load_and_render() {
 
 #[test]
 fn the_new_shapes_move_over_the_shutter() {
-    // a torus, a lathe, an implicit surface and a CSG node each moving across the frame: their motion
+    // a torus, a lathe, an implicit surface, a height field and a CSG node each moving across the frame: their motion
     // blur spreads them over more pixels than they cover standing still
     let camera = "[camera]\nposition = [0, 0, -6]\nlook_at = [0, 0, 0]\nfov = 40\nshutter = [0, 1]\n\n[render]\nresolution = [32, 16]\nspp = 16\n\n[world]\nbackground = 0\n\n[material.w]\nemission = 1\ncolor = 0\ndiffuse = 0\nambient = 0\n\n";
     for shape in [
         "[[torus]]\ncenter = [0, 0, 0]\naxis = [0, 0, 1]\nmajor_radius = 0.6\nminor_radius = 0.2\n",
         "[[lathe]]\npoints = [[0.3, -0.7], [0.4, -0.5], [0.5, 0], [0.4, 0.5], [0.3, 0.7]]\n",
         "[[implicit]]\nf = \"x^2 + y^2 + z^2 - 0.25\"\nmin = [-0.6, -0.6, -0.6]\nmax = [0.6, 0.6, 0.6]\n",
+        "[[heightfield]]\nmin = [-0.6, -0.6, -0.6]\nmax = [0.6, 0.6, 0.6]\nnoise = \"fbm\"\nresolution = 17\n",
         "[[sphere]]\nname = \"a\"\ncenter = [0, 0, 0]\nradius = 0.6\n\n[[box]]\nname = \"b\"\nmin = [-0.2, -1, -1]\nmax = [0.2, 1, 1]\n\n[[csg]]\nop = \"difference\"\nchildren = [\"a\", \"b\"]\n",
     ] {
         let covered = |moving: bool| {

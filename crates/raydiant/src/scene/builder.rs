@@ -1577,8 +1577,12 @@ struct CsgTrees {
     parent: Vec<Option<u32>>,
 }
 
-/// The world-space surface of an object that is an area light. Quads, triangles, polygons and
-/// meshes take any affine transform; disks, spheres, tori and lathes a transform that scales all axes alike.
+/// The most triangles a height field may have to be an area light (its alias table is 64 bytes
+/// a triangle).
+const MAX_LIGHT_TRIANGLES: usize = 1 << 21;
+
+/// The world-space surface of an object that is an area light. Quads, triangles, polygons,
+/// meshes and height fields take any affine transform; disks, spheres, tori and lathes a transform that scales all axes alike.
 fn emitter_of(obj: &Object) -> Result<Emitter, String> {
     if obj.alpha.is_some() {
         return Err("has a cut-out (alpha): an area light with holes is not supported".into());
@@ -1641,6 +1645,15 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
                 tr.minor_radius * s,
             ))
         }
+        Shape::Heightfield(h) => {
+            let n = 2 * (h.nx - 1) * (h.nz - 1);
+            if n > MAX_LIGHT_TRIANGLES {
+                return Err(format!(
+                    "is a heightfield of {n} triangles: an area light takes at most {MAX_LIGHT_TRIANGLES} (each sampled by area from a table), so give it fewer samples"
+                ));
+            }
+            Emitter::triangles(h.triangles().map(|t| t.map(p)).collect())
+        }
         Shape::Lathe(l) => Emitter::Lathe(Box::new(crate::light::PlacedLathe {
             lathe: l.clone(),
             to_world: t,
@@ -1649,6 +1662,10 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
         other => {
             let why = match other {
                 Shape::Plane(_) => "a plane has no finite area",
+                Shape::Csg(_) => {
+                    "a CSG node's surface is found only along rays, with no map of its area to \
+                     pick points on it"
+                }
                 Shape::Implicit(_) | Shape::Blob(_) => {
                     "a surface known only as the zero of a function has no map from the unit \
                      square onto it to pick points uniformly by area"
@@ -1663,7 +1680,7 @@ fn emitter_of(obj: &Object) -> Result<Emitter, String> {
             };
             return Err(format!(
                 "is {article} {kind}: area lights are quads, disks, spheres, tori, lathes, \
-                 triangles, polygons or meshes ({why}); a glowing material on it still glows \
+                 triangles, polygons, meshes or height fields ({why}); a glowing material on it still glows \
                  where rays find it"
             ));
         }

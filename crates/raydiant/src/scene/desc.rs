@@ -321,6 +321,9 @@ pub struct SceneDesc {
     /// `[[blob]]`.
     #[serde(default)]
     pub blob: Vec<Spanned<BlobDesc>>,
+    /// `[[heightfield]]`.
+    #[serde(default)]
+    pub heightfield: Vec<Spanned<HeightfieldDesc>>,
     /// `[[mesh]]`.
     #[serde(default)]
     pub mesh: Vec<Spanned<MeshDesc>>,
@@ -1151,6 +1154,79 @@ pub enum CsgOpDesc {
     Intersection,
     /// Inside the first child and no other.
     Difference,
+}
+
+object_desc!(
+    /// `[[heightfield]]`: heights from an image or from fractal noise over a box.
+    HeightfieldDesc {
+        /// The box's lowest corner (height 0 at its y).
+        min: Vec3D,
+        /// Its highest (height 1 at its y).
+        max: Vec3D,
+        /// A greyscale PNG (8 or 16 bits) or EXR of heights, relative to the scene file.
+        image: Option<Spanned<String>>,
+        /// Or noise: `"fbm"` or `"ridged"`.
+        noise: Option<Spanned<NoiseKind>>,
+        /// Samples a side of a noise field.
+        #[serde(default = "default_hf_resolution")]
+        resolution: Spanned<i64>,
+        /// Octaves of noise summed.
+        #[serde(default = "default_octaves")]
+        octaves: Spanned<i64>,
+        /// Frequency ratio between octaves.
+        #[serde(default = "default_lacunarity")]
+        lacunarity: Spanned<f64>,
+        /// Musgrave's fractal increment H.
+        #[serde(default = "default_hf_h")]
+        h: Spanned<f64>,
+        /// The ridged multifractal's offset.
+        #[serde(default = "default_hf_offset")]
+        offset: Spanned<f64>,
+        /// The ridged multifractal's gain.
+        #[serde(default = "default_hf_gain")]
+        gain: Spanned<f64>,
+        /// The lowest octave's features across the field.
+        #[serde(default = "default_hf_frequency")]
+        frequency: Spanned<f64>,
+        /// Which noise.
+        #[serde(default)]
+        seed: u32,
+        /// Normals blended from the samples' rather than each triangle's own.
+        #[serde(default = "yes")]
+        smooth: bool,
+    }
+);
+
+/// `noise` of `[[heightfield]]`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum NoiseKind {
+    /// Fractional Brownian motion.
+    Fbm,
+    /// Musgrave's ridged multifractal.
+    Ridged,
+}
+
+fn default_hf_resolution() -> Spanned<i64> {
+    Spanned::new(0..0, 257)
+}
+fn default_octaves() -> Spanned<i64> {
+    Spanned::new(0..0, 8)
+}
+fn default_lacunarity() -> Spanned<f64> {
+    Spanned::new(0..0, 2.0)
+}
+fn default_hf_h() -> Spanned<f64> {
+    Spanned::new(0..0, 1.0)
+}
+fn default_hf_offset() -> Spanned<f64> {
+    Spanned::new(0..0, 1.0)
+}
+fn default_hf_gain() -> Spanned<f64> {
+    Spanned::new(0..0, 2.0)
+}
+fn default_hf_frequency() -> Spanned<f64> {
+    Spanned::new(0..0, 4.0)
 }
 
 object_desc!(

@@ -451,6 +451,15 @@ impl<'a> Cx<'a> {
             })?;
             self.place(&mut b, ObjectSpec::new(shape), span, item.placement())?;
         }
+        for item in &d.heightfield {
+            let field = self.heightfield(&mut b, item)?;
+            self.place(
+                &mut b,
+                ObjectSpec::new(crate::shape::Shape::Heightfield(Arc::new(field))),
+                item.span(),
+                item.get_ref().placement(),
+            )?;
+        }
         // a mesh file placed several times is loaded once and shared (instancing)
         for item in &d.mesh {
             let o = item.get_ref();
@@ -498,6 +507,97 @@ impl<'a> Cx<'a> {
             b.light(spec, &self.at(span))?;
         }
         b.build()
+    }
+
+    /// A `[[heightfield]]`'s field: its image read, or its noise made, each number checked
+    /// where it is written.
+    fn heightfield(
+        &self,
+        b: &mut SceneBuilder,
+        item: &Spanned<HeightfieldDesc>,
+    ) -> Result<crate::shape::Heightfield, Error> {
+        use crate::shape::{HeightSource, Heightfield};
+        let o = item.get_ref();
+        let (min, max) = (
+            crate::math::Vec3::from(o.min.0),
+            crate::math::Vec3::from(o.max.0),
+        );
+        let (nx, nz, heights, source) = match (&o.image, &o.noise) {
+            (Some(_), Some(n)) => {
+                return Err(self.err(
+                    n.span(),
+                    "heightfield: give image or noise, not both".into(),
+                ))
+            }
+            (None, None) => {
+                return Err(self.err(
+                    item.span(),
+                    "heightfield: give its heights, an `image` or a `noise`".into(),
+                ))
+            }
+            (Some(img), None) => {
+                let path = self.path(img.get_ref());
+                b.input(&path);
+                let (w, h, v) = crate::image_io::read_heights(&path)
+                    .map_err(|e| self.err(img.span(), format!("heightfield: {e}")))?;
+                (w, h, v, HeightSource::Image(path))
+            }
+            (None, Some(kind)) => {
+                let r = *o.resolution.get_ref();
+                let max_n = crate::shape::MAX_SAMPLES as i64;
+                if !(2..=max_n).contains(&r) {
+                    return Err(self.err(
+                        o.resolution.span(),
+                        format!("heightfield: resolution {r}: samples a side, 2 to {max_n}"),
+                    ));
+                }
+                let oct = *o.octaves.get_ref();
+                let fractal = crate::noise::Fractal {
+                    octaves: oct.clamp(0, 1000) as u32,
+                    lacunarity: *o.lacunarity.get_ref(),
+                    h: *o.h.get_ref(),
+                    offset: *o.offset.get_ref(),
+                    gain: *o.gain.get_ref(),
+                };
+                if let Err(m) = fractal.check() {
+                    let at = if m.starts_with("octaves") {
+                        o.octaves.span()
+                    } else if m.starts_with("lacunarity") {
+                        o.lacunarity.span()
+                    } else if m.starts_with("h ") {
+                        o.h.span()
+                    } else {
+                        o.gain.span()
+                    };
+                    let m = if oct != fractal.octaves as i64 {
+                        format!("octaves {oct}: must be 1 to 24")
+                    } else {
+                        m
+                    };
+                    return Err(self.err(at, format!("heightfield: {m}")));
+                }
+                let f = *o.frequency.get_ref();
+                if !(f > 0.0 && f <= 1e6) {
+                    return Err(self.err(
+                        o.frequency.span(),
+                        format!("heightfield: frequency {f}: must be above 0 (and at most 1e6)"),
+                    ));
+                }
+                let source = HeightSource::Noise {
+                    ridged: *kind.get_ref() == NoiseKind::Ridged,
+                    resolution: r as usize,
+                    fractal,
+                    frequency: f,
+                    seed: o.seed,
+                };
+                let v = source.noise_heights().expect("a noise source");
+                (r as usize, r as usize, v, source)
+            }
+        };
+        let mut field = Heightfield::new(heights, nx, nz, min, max, o.smooth)
+            .map_err(|m| self.err(item.span(), format!("heightfield: {m}")))?;
+        field.source = Some(source);
+        Ok(field)
     }
 
     /// Adds an object with its material, transforms and name, at the place of its table.

@@ -8,6 +8,7 @@ mod csg;
 mod cuboid;
 mod cylinder;
 mod disk;
+mod heightfield;
 mod implicit;
 mod lathe;
 mod mesh;
@@ -23,6 +24,7 @@ pub use csg::{open_surface, Csg, CsgLeaf, CsgNode, CsgOp, MAX_CROSSINGS};
 pub use cuboid::Cuboid;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
+pub use heightfield::{HeightSource, Heightfield, MAX_SAMPLES};
 pub use implicit::{Implicit, MAX_EVALUATIONS, MAX_STEPS};
 pub use lathe::Lathe;
 pub use mesh::{Mesh, MeshData};
@@ -136,6 +138,8 @@ pub enum Shape {
     Blob(Blob),
     /// Solids combined by union, intersection and difference.
     Csg(Arc<Csg>),
+    /// A height field (a terrain), shared by every object that places it.
+    Heightfield(Arc<Heightfield>),
 }
 
 impl Shape {
@@ -158,6 +162,7 @@ impl Shape {
             Shape::Lathe(s) => s.hit(ray, t_max),
             Shape::Blob(s) => s.hit(ray, t_max),
             Shape::Csg(s) => s.hit(ray, t_max),
+            Shape::Heightfield(s) => s.hit(ray, t_max),
         }
     }
 
@@ -179,6 +184,7 @@ impl Shape {
             Shape::Lathe(s) => s.surface(ray, c),
             Shape::Blob(s) => s.surface(ray, c),
             Shape::Csg(s) => s.surface(ray, c),
+            Shape::Heightfield(s) => s.surface(ray, c),
         }
     }
 
@@ -214,6 +220,7 @@ impl Shape {
             Shape::Lathe(s) => s.bounds(),
             Shape::Blob(s) => s.bounds(),
             Shape::Csg(s) => s.bounds(),
+            Shape::Heightfield(s) => s.bounds(),
         }
     }
 
@@ -267,9 +274,23 @@ impl Shape {
     }
 
     /// The kinds of shape in the order of the enum (and of raydiant's scene format).
-    pub const ORDER: [&'static str; 15] = [
-        "sphere", "plane", "disk", "cylinder", "triangle", "polygon", "quad", "box", "torus",
-        "implicit", "sdf", "lathe", "blob", "mesh", "csg",
+    pub const ORDER: [&'static str; 16] = [
+        "sphere",
+        "plane",
+        "disk",
+        "cylinder",
+        "triangle",
+        "polygon",
+        "quad",
+        "box",
+        "torus",
+        "implicit",
+        "sdf",
+        "lathe",
+        "blob",
+        "heightfield",
+        "mesh",
+        "csg",
     ];
 
     /// The name used in scene files and messages.
@@ -290,6 +311,7 @@ impl Shape {
             Shape::Lathe(_) => "lathe",
             Shape::Blob(_) => "blob",
             Shape::Csg(_) => "csg",
+            Shape::Heightfield(_) => "heightfield",
         }
     }
 }

@@ -248,6 +248,17 @@ pub fn mirror_room(cam: raydiant::Camera, rho: f32, i: f32, h: f32, top: f32) ->
 /// whether the object is also an `[[area_light]]` (sampled by area) or only a glowing surface
 /// (found by the BSDF's rays). The two are estimates of the same image.
 pub fn glowing_over_floor(shape: &str, light: bool, integrator: &str) -> Scene {
+    let light = if light {
+        "[[area_light]]\nobject = \"glow\"\n"
+    } else {
+        ""
+    };
+    glowing_over_floor_with(shape, light, integrator)
+}
+
+/// [`glowing_over_floor`] with the area light's table as given (`""`: none): an open surface,
+/// which glows on both sides when it is not a light, is compared as a two-sided light.
+pub fn glowing_over_floor_with(shape: &str, light: &str, integrator: &str) -> Scene {
     let src = format!(
         r#"
 [camera]
@@ -278,13 +289,35 @@ material = "floor"
 
 {shape}name = "glow"
 material = "glow"
-{}
-"#,
-        if light {
-            "[[area_light]]\nobject = \"glow\"\n"
-        } else {
-            ""
-        }
+{light}
+"#
     );
     raydiant::parse_scene(&src, std::path::Path::new("glow.toml")).unwrap()
+}
+
+/// The integrators a new shape must render alike (VCM shares BDPT's code).
+pub const EVERY_INTEGRATOR: [raydiant::scene::IntegratorKind; 5] = [
+    raydiant::scene::IntegratorKind::Whitted,
+    raydiant::scene::IntegratorKind::Path,
+    raydiant::scene::IntegratorKind::Light,
+    raydiant::scene::IntegratorKind::Bdpt,
+    raydiant::scene::IntegratorKind::Sppm,
+];
+
+/// Adds a point light of `intensity` that dims with the square of the distance.
+pub fn point_light(
+    b: &mut raydiant::scene::SceneBuilder,
+    position: raydiant::math::Vec3,
+    intensity: f32,
+) {
+    b.light(
+        raydiant::scene::LightSpec::Point {
+            position,
+            intensity: raydiant::math::Color::splat(intensity),
+            falloff: raydiant::light::Falloff::InverseSquare,
+            body: None,
+        },
+        &raydiant::scene::Location::in_code(),
+    )
+    .expect("a point light");
 }

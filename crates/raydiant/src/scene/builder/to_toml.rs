@@ -702,6 +702,46 @@ impl SceneBuilder {
                     Geometry::Shape(Shape::Mesh(_)) => {
                         return Err(cannot(at, "a mesh made outside the builder".into()))
                     }
+                    Geometry::Shape(Shape::Heightfield(hf)) => {
+                        let mut b = format!(
+                            "min = {}\nmax = {}\nsmooth = {}\n",
+                            v3(hf.min),
+                            v3(hf.max),
+                            hf.smooth
+                        );
+                        match &hf.source {
+                            Some(crate::shape::HeightSource::Image(p)) => {
+                                let p = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+                                let _ = writeln!(b, "image = {}", q(&p.to_string_lossy()));
+                            }
+                            Some(crate::shape::HeightSource::Noise {
+                                ridged,
+                                resolution,
+                                fractal,
+                                frequency,
+                                seed,
+                            }) => {
+                                let _ = write!(
+                                    b,
+                                    "noise = {}\nresolution = {resolution}\noctaves = {}\nlacunarity = {:?}\nh = {:?}\noffset = {:?}\ngain = {:?}\nfrequency = {frequency:?}\nseed = {seed}\n",
+                                    q(if *ridged { "ridged" } else { "fbm" }),
+                                    fractal.octaves,
+                                    fractal.lacunarity,
+                                    fractal.h,
+                                    fractal.offset,
+                                    fractal.gain
+                                );
+                            }
+                            None => {
+                                return Err(cannot(
+                                    at,
+                                    "a height field given as numbers (it has no image or noise)"
+                                        .into(),
+                                ))
+                            }
+                        }
+                        b
+                    }
                     Geometry::Shape(Shape::Csg(_)) => {
                         return Err(cannot(
                             at,
