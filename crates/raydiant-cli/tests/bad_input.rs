@@ -824,7 +824,7 @@ fn photon_counts_and_radii_out_of_range_are_errors_at_the_value() {
 }
 
 #[test]
-fn the_shapes_of_expressions_profiles_fields_and_csg_refuse_what_they_cannot_be() {
+fn the_shapes_of_expressions_profiles_fields_csg_and_terrain_refuse_what_they_cannot_be() {
     let d = tmp("new-shapes");
     let ball = "[[sphere]]\nname = \"a\"\ncenter = [0, 0, -3]\nradius = 1\n";
     for (body, needles) in [
@@ -852,6 +852,16 @@ fn the_shapes_of_expressions_profiles_fields_and_csg_refuse_what_they_cannot_be(
         (
             "[[blob]]\nthreshold = 0.5\ncomponents = []\n".to_string(),
             &["s.toml:", "component"][..],
+        ),
+        (
+            "[[heightfield]]\nmin = [-1, 0, -1]\nmax = [1, 1, 1]\nnoise = \"ridged\"\noctaves = 0\n"
+                .to_string(),
+            &["s.toml:9:11", "octaves 0"][..],
+        ),
+        (
+            "[[heightfield]]\nmin = [-1, 0, -1]\nmax = [1, 1, 1]\nimage = \"nowhere.png\"\n"
+                .to_string(),
+            &["s.toml:8:9", "nowhere.png"][..],
         ),
         (
             format!("{ball}[[csg]]\nop = \"union\"\nchildren = [\"a\"]\n"),
