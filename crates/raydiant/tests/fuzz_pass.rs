@@ -152,8 +152,9 @@ fn mutated_example_scenes_load_or_fail_cleanly() {
     assert!(scenes.len() >= 15, "the example scenes: {}", scenes.len());
     let (mut n, mut rendered) = (0, 0);
     for (name, src) in &scenes {
-        // the bunny's BVH is built each time it loads: fewer mutants of its scene
-        let count = if name.ends_with("bunny.toml") {
+        // the bunny's BVH is built each time it loads, the terrain's million samples of noise
+        // too: fewer mutants of their scenes
+        let count = if name.ends_with("bunny.toml") || name.ends_with("terrain.toml") {
             20
         } else {
             1000

@@ -84,9 +84,9 @@ pub struct Csg {
     bounds: Aabb,
 }
 
-/// The most crossings followed through one leaf along a line (a closed mesh crossed this many
-/// times by one line is beyond any scene; the rest of the line counts as outside).
-pub const MAX_CROSSINGS: usize = 256;
+/// The most surfaces followed through one leaf along a line (a closed mesh crossed this many
+/// times by one line is beyond any scene; past them the line stays inside or outside as it was).
+pub const MAX_CROSSINGS: usize = 512;
 
 /// Where a span begins or ends: a crossing of one leaf's surface, or an end of the line.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -325,7 +325,7 @@ impl Csg {
         let step = 1e-6 * (t_out - t_in) + f32::MIN_POSITIVE;
         let (mut shift, end) = (t_in - margin, t_out + margin);
         let mut inside = false;
-        for _ in 0..2 * MAX_CROSSINGS {
+        for _ in 0..MAX_CROSSINGS {
             let moved = Ray::new(local.o + local.d * shift, local.d).at_time(local.time);
             let Some(c) = leaf.shape.hit(&moved, end - shift) else {
                 break;
