@@ -6,6 +6,7 @@ pub mod builder;
 pub mod desc;
 pub mod import;
 mod native;
+pub mod nff;
 pub mod pbrt;
 
 pub use builder::{
@@ -27,9 +28,17 @@ pub fn load_scene_with(
 ) -> Result<Scene, crate::Error> {
     if is_pbrt(path) {
         pbrt::load_pbrt(path, pbrt_options)
+    } else if is_nff(path) {
+        nff::load_nff(path)
     } else {
         native::load_scene(path)
     }
+}
+
+/// Whether `path` names an NFF file (`.nff`).
+pub fn is_nff(path: &std::path::Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.to_string_lossy().eq_ignore_ascii_case("nff"))
 }
 
 /// Whether `path` names a pbrt file (`.pbrt` or `.pbrt.gz`).
