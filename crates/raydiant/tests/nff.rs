@@ -183,3 +183,13 @@ fn mutated_files_read_or_fail_cleanly() {
     }
     assert!(n > 2000 && ok > 100, "{ok} of {n} read");
 }
+
+#[test]
+fn a_file_renders_the_same_bytes_on_one_and_two_threads() {
+    let s = raydiant::load_scene(
+        &common::root().join("crates/raydiant/tests/data/nff/every-entity.nff"),
+    )
+    .unwrap();
+    assert_eq!((s.settings().width, s.settings().height), (16, 16));
+    common::assert_same_bytes_on_one_and_two_threads(&s);
+}
