@@ -31,9 +31,12 @@ seeds() {
 for t in "${targets[@]}"; do
     mkdir -p "corpus/$t" "artifacts/$t"
     echo "== $t: $secs s"
+    # (no leak check: at exit LeakSanitizer counts the scratch buffers rayon's worker threads keep
+    # for as long as the process lives, e.g. the Whitted integrator's ray-tree stack, and writes
+    # an empty "crash")
     # shellcheck disable=SC2046
     cargo +nightly fuzz run "$t" "corpus/$t" $(seeds "$t") -- -max_total_time="$secs" -rss_limit_mb=4096 \
-        -timeout=10 -print_final_stats=1 -artifact_prefix="artifacts/$t/" 2>&1 |
+        -detect_leaks=0 -timeout=10 -print_final_stats=1 -artifact_prefix="artifacts/$t/" 2>&1 |
         grep -E "^(stat::|==|#[0-9]+ *DONE|SUMMARY|thread|panicked|ERROR|artifact_prefix|Test unit written)" | grep -v "^stat::peak" 
     echo "corpus: $(ls "corpus/$t" | wc -l) files"
 done
