@@ -33,9 +33,9 @@ for t in "${targets[@]}"; do
     echo "== $t: $secs s"
     # (no leak check: at exit LeakSanitizer counts the scratch buffers rayon's worker threads keep
     # for as long as the process lives, e.g. the Whitted integrator's ray-tree stack, and writes
-    # an empty "crash")
+    # an empty "crash"; libFuzzer's -detect_leaks=0 covers each input, ASAN_OPTIONS the exit)
     # shellcheck disable=SC2046
-    cargo +nightly fuzz run "$t" "corpus/$t" $(seeds "$t") -- -max_total_time="$secs" -rss_limit_mb=4096 \
+    ASAN_OPTIONS=detect_leaks=0 cargo +nightly fuzz run "$t" "corpus/$t" $(seeds "$t") -- -max_total_time="$secs" -rss_limit_mb=4096 \
         -detect_leaks=0 -timeout=10 -print_final_stats=1 -artifact_prefix="artifacts/$t/" 2>&1 |
         grep -E "^(stat::|==|#[0-9]+ *DONE|SUMMARY|thread|panicked|ERROR|artifact_prefix|Test unit written)" | grep -v "^stat::peak" 
     echo "corpus: $(ls "corpus/$t" | wc -l) files"
