@@ -413,28 +413,7 @@ pub fn decode_hdr(bytes: &[u8], path: &Path) -> Result<Image, Error> {
 /// Decodes an 8-bit image (PNG, JPEG) held in memory to linear values: through the sRGB curve
 /// when `srgb` (colours), or as stored (normal and roughness maps, which hold data).
 pub fn decode_8bit(bytes: &[u8], path: &Path, srgb: bool) -> Result<Image, Error> {
-    let bad = |e: image::ImageError| Error::Image {
-        path: path.to_path_buf(),
-        message: format!("not a readable image: {e}"),
-    };
-    // the format from the bytes, else (TGA has no signature) from the extension
-    let reader = || -> Result<_, Error> {
-        let mut r = image::ImageReader::new(std::io::Cursor::new(bytes))
-            .with_guessed_format()
-            .map_err(|error| Error::Io {
-                path: path.to_path_buf(),
-                error,
-            })?;
-        if r.format().is_none() {
-            if let Ok(f) = image::ImageFormat::from_path(path) {
-                r.set_format(f);
-            }
-        }
-        Ok(r)
-    };
-    let (w, h) = reader()?.into_dimensions().map_err(bad)?;
-    check_size(w as u64, h as u64, path)?;
-    let img = reader()?.decode().map_err(bad)?;
+    let img = decode_checked(bytes, path)?;
     let rgb = img.to_rgb8();
     let lut: Vec<f32> = (0..256)
         .map(|c| {
@@ -451,6 +430,32 @@ pub fn decode_8bit(bytes: &[u8], path: &Path, srgb: bool) -> Result<Image, Error
         height: rgb.height(),
         pixels: rgb.pixels().map(|p| p.0.map(|c| lut[c as usize])).collect(),
     })
+}
+
+/// Decodes an image the `image` crate reads (its format from the bytes, else, for TGA, which
+/// has no signature, from the extension), its size checked before its pixels are.
+fn decode_checked(bytes: &[u8], path: &Path) -> Result<image::DynamicImage, Error> {
+    let bad = |e: image::ImageError| Error::Image {
+        path: path.to_path_buf(),
+        message: format!("not a readable image: {e}"),
+    };
+    let reader = || -> Result<_, Error> {
+        let mut r = image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|error| Error::Io {
+                path: path.to_path_buf(),
+                error,
+            })?;
+        if r.format().is_none() {
+            if let Ok(f) = image::ImageFormat::from_path(path) {
+                r.set_format(f);
+            }
+        }
+        Ok(r)
+    };
+    let (w, h) = reader()?.into_dimensions().map_err(bad)?;
+    check_size(w as u64, h as u64, path)?;
+    reader()?.decode().map_err(bad)
 }
 
 /// Decodes a portable float map (`.pfm`) held in memory: `PF` (colour) or `Pf` (grey), the width
@@ -693,20 +698,8 @@ pub fn read_heights(path: &Path) -> Result<(usize, usize, Vec<f32>), Error> {
         }
         (w, h, v)
     } else {
-        let reader = || {
-            image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
-                .with_guessed_format()
-                .map_err(|error| Error::Io {
-                    path: path.to_path_buf(),
-                    error,
-                })
-        };
-        let unreadable = |e: image::ImageError| bad(format!("not a readable image: {e}"));
-        // the size before the pixels (a file may claim more than memory holds)
-        let (w, h) = reader()?.into_dimensions().map_err(unreadable)?;
-        check_size(w as u64, h as u64, path)?;
-        let img = reader()?.decode().map_err(unreadable)?;
-        let (w, h) = (w as usize, h as usize);
+        let img = decode_checked(&bytes, path)?;
+        let (w, h) = (img.width() as usize, img.height() as usize);
         use image::ColorType as C;
         let v: Vec<f32> = match img.color() {
             C::L8 | C::La8 => img.to_luma8().pixels().map(|p| p.0[0] as f32 / 255.0).collect(),

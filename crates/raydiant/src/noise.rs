@@ -92,25 +92,34 @@ pub struct Fractal {
 }
 
 impl Fractal {
-    /// What is out of range: octaves below 1 or above 24, a lacunarity not above 1, `H` not in
-    /// `[0, 2]`, a gain not above 0.
-    pub fn check(&self) -> Result<(), String> {
+    /// What is out of range, by the parameter's name: octaves below 1 or above 24, a
+    /// lacunarity not above 1, `H` not in `[0, 2]`, a gain not above 0.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
         if !(1..=24).contains(&self.octaves) {
-            return Err(format!("octaves {}: must be 1 to 24", self.octaves));
+            return Err((
+                "octaves",
+                format!("octaves {}: must be 1 to 24", self.octaves),
+            ));
         }
         if !(self.lacunarity > 1.0 && self.lacunarity <= 16.0) {
-            return Err(format!(
+            return Err((
+                "lacunarity",
+                format!(
                 "lacunarity {}: must be above 1 (each octave finer than the last) and at most 16",
                 self.lacunarity
+            ),
             ));
         }
         if !(0.0..=2.0).contains(&self.h) {
-            return Err(format!("h {}: must be 0 to 2", self.h));
+            return Err(("h", format!("h {}: must be 0 to 2", self.h)));
         }
         if !(self.gain > 0.0 && self.gain.is_finite() && self.offset.is_finite()) {
-            return Err(format!(
-                "gain {} and offset {}: the gain must be above 0",
-                self.gain, self.offset
+            return Err((
+                "gain",
+                format!(
+                    "gain {} and offset {}: the gain must be above 0",
+                    self.gain, self.offset
+                ),
             ));
         }
         Ok(())
@@ -214,7 +223,7 @@ mod tests {
             ),
             (Fractal { h: -1.0, ..f }, "h -1"),
         ] {
-            let e = bad.check().unwrap_err();
+            let (_, e) = bad.check().unwrap_err();
             assert!(e.contains(what), "{e}");
         }
     }

@@ -4,7 +4,6 @@
 mod common;
 
 use raydiant::scene::IntegratorKind;
-use raydiant::RenderOptions;
 use std::path::Path;
 
 const CAMERA: &str = "[camera]\nposition = [0, 0.5, -5]\nlook_at = [0, 0, 0]\nfov = 40\n\n";
@@ -28,12 +27,6 @@ fn lit(object: &str, integrator: IntegratorKind) -> raydiant::Scene {
     s
 }
 
-fn render(s: &raydiant::Scene) -> raydiant::Image {
-    raydiant::render(s, &RenderOptions::default(), None)
-        .unwrap()
-        .image
-}
-
 #[test]
 fn every_integrator_sees_a_ball_cut_by_csg_as_the_ball_it_is() {
     // a ball intersected with a larger box, joined with a smaller ball inside it, and less a
@@ -43,7 +36,10 @@ fn every_integrator_sees_a_ball_cut_by_csg_as_the_ball_it_is() {
     for integrator in common::EVERY_INTEGRATOR {
         let a = lit(csg, integrator);
         assert_eq!(a.objects().len(), 3, "the children are part of the node");
-        let (ia, ib) = (render(&a), render(&lit(ball, integrator)));
+        let (ia, ib) = (
+            common::render_image(&a),
+            common::render_image(&lit(ball, integrator)),
+        );
         assert!(ia.mean()[1] > 0.0, "{integrator:?}");
         common::assert_means_within(&ia, &ib, 0.03);
         common::assert_same_bytes_on_one_and_two_threads(&a);
@@ -126,7 +122,7 @@ fn a_closed_mesh_is_a_solid_and_a_child_keeps_its_material() {
         common::point_light(&mut b, Vec3::new(2.0, 4.0, -3.0), 30.0);
         let mut s = b.build().unwrap();
         (s.settings_mut().width, s.settings_mut().height) = (40, 40);
-        render(&s)
+        common::render_image(&s)
     };
     let (a, b) = (picture(true), picture(false));
     let red = |img: &raydiant::Image| {
@@ -140,12 +136,7 @@ fn a_closed_mesh_is_a_solid_and_a_child_keeps_its_material() {
         "the bite shows the ball's red wall: {}",
         red(&b)
     );
-    let differ = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .filter(|(p, q)| (0..3).any(|k| (p[k] - q[k]).abs() > 0.02))
-        .count();
+    let differ = common::pixels_differing(&a, &b, 0.02);
     assert!(differ <= 16, "{differ} of 1600 pixels differ");
 }
 
@@ -264,5 +255,5 @@ fn an_open_mesh_in_a_node_is_an_error_that_counts_its_open_edges() {
 fn the_example_scene_renders_the_same_bytes_on_one_and_two_threads() {
     let s = common::scene_at("csg.toml", 24, 16, 2);
     common::assert_same_bytes_on_one_and_two_threads(&s);
-    assert!(render(&s).mean()[1] > 0.0);
+    assert!(common::render_image(&s).mean()[1] > 0.0);
 }

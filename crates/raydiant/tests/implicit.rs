@@ -118,12 +118,7 @@ fn a_signed_distance_function_is_sphere_traced_and_its_bound_checked() {
         .image
     };
     let (a, b) = (img("sdf"), img("implicit"));
-    let differ = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .filter(|(p, q)| (0..3).any(|k| (p[k] - q[k]).abs() > 0.02))
-        .count();
+    let differ = common::pixels_differing(&a, &b, 0.02);
     assert!(differ <= 6, "{differ} of 576 pixels differ");
     assert!(a.mean()[1] > 0.01, "{:?}", a.mean());
     // a function that is not a distance bound of its lipschitz: an error at the table

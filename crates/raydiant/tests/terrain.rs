@@ -6,7 +6,6 @@ mod common;
 use raydiant::math::Vec3;
 use raydiant::scene::IntegratorKind;
 use raydiant::shape::{Heightfield, Shape};
-use raydiant::RenderOptions;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -16,12 +15,6 @@ fn error(body: &str) -> String {
     raydiant::parse_scene(&format!("{CAMERA}{body}"), Path::new("t.toml"))
         .unwrap_err()
         .to_string()
-}
-
-fn render(s: &raydiant::Scene) -> raydiant::Image {
-    raydiant::render(s, &RenderOptions::default(), None)
-        .unwrap()
-        .image
 }
 
 #[test]
@@ -68,8 +61,8 @@ fn a_level_field_is_seen_by_every_integrator_as_the_quad_it_is() {
     };
     for integrator in common::EVERY_INTEGRATOR {
         let (a, b) = (
-            render(&scene(true, integrator)),
-            render(&scene(false, integrator)),
+            common::render_image(&scene(true, integrator)),
+            common::render_image(&scene(false, integrator)),
         );
         assert!(a.mean()[1] > 0.0, "{integrator:?}");
         common::assert_means_within(&a, &b, 0.03);
@@ -166,7 +159,7 @@ fn noise_fields_are_the_same_on_any_number_of_threads_and_read_back_from_toml() 
 fn the_example_scene_and_the_povray_image_field_render() {
     let s = common::scene_at("terrain.toml", 24, 14, 2);
     common::assert_same_bytes_on_one_and_two_threads(&s);
-    assert!(render(&s).mean()[1] > 0.0);
+    assert!(common::render_image(&s).mean()[1] > 0.0);
     // the 16-bit PNG of the POV-Ray comparison: its bottom row at z = min.z, heights over 65535
     let s = raydiant::load_scene(&common::root().join("scenes/povray/height_field.toml")).unwrap();
     let field = s
@@ -267,10 +260,10 @@ fn a_glowing_field_sampled_by_area_gives_what_its_rays_find() {
     let hills = "[[heightfield]]\nmin = [-1.0, 0.8, -1.0]\nmax = [1.0, 2.4, 1.0]\nnoise = \"fbm\"\nresolution = 9\noctaves = 3\nsmooth = false\ntransform = [{ rotate_y = 20 }]\n";
     // (an open sheet that glows, not a light, glows on both sides: so does this light)
     let light = "[[area_light]]\nobject = \"glow\"\ntwo_sided = true\n";
-    let sampled = render(&common::glowing_over_floor_with(hills, light, "path"));
+    let sampled = common::render_image(&common::glowing_over_floor_with(hills, light, "path"));
     let mut s = common::glowing_over_floor(hills, false, "path");
     s.settings_mut().spp = 4096;
-    common::assert_means_within(&sampled, &render(&s), 0.02);
+    common::assert_means_within(&sampled, &common::render_image(&s), 0.02);
 }
 
 #[test]

@@ -559,16 +559,14 @@ impl<'a> Cx<'a> {
                     offset: *o.offset.get_ref(),
                     gain: *o.gain.get_ref(),
                 };
-                if let Err(m) = fractal.check() {
-                    let at = if m.starts_with("octaves") {
-                        o.octaves.span()
-                    } else if m.starts_with("lacunarity") {
-                        o.lacunarity.span()
-                    } else if m.starts_with("h ") {
-                        o.h.span()
-                    } else {
-                        o.gain.span()
+                if let Err((field, m)) = fractal.check() {
+                    let at = match field {
+                        "octaves" => o.octaves.span(),
+                        "lacunarity" => o.lacunarity.span(),
+                        "h" => o.h.span(),
+                        _ => o.gain.span(),
                     };
+                    // (a count too large for the type was clamped: say the one written)
                     let m = if oct != fractal.octaves as i64 {
                         format!("octaves {oct}: must be 1 to 24")
                     } else {

@@ -251,8 +251,8 @@ fn triangulate(p: &[Vec3]) -> Option<Vec<[usize; 3]>> {
     Some(out)
 }
 
-/// A cone's side from `base` (radius `rb`) to `apex` (radius `ra`), as quads of two triangles
-/// with the cone's normals at the vertices.
+/// A cone's side from `base` (radius `rb`) to `apex` (radius `ra`): the grid of pbrt's partial
+/// quadrics, `CONE_FACETS` around and one along, with the cone's normals at the vertices.
 fn cone(base: Vec3, rb: f32, apex: Vec3, ra: f32, tris: &mut Triangles) {
     let axis = apex - base;
     let h = axis.length();
@@ -260,27 +260,19 @@ fn cone(base: Vec3, rb: f32, apex: Vec3, ra: f32, tris: &mut Triangles) {
     let (u, v) = crate::math::orthonormal_basis(w);
     // the side's normal leans toward the narrow end by the slope (rb - ra) / h
     let slope = (rb - ra) / h;
+    let d = super::pbrt::partial::grid(CONE_FACETS, 1, |s, t| {
+        let phi = 2.0 * std::f32::consts::PI * s as f32;
+        let radial = u * phi.cos() + v * phi.sin();
+        let p = base + axis * t as f32 + radial * (rb + (ra - rb) * t as f32);
+        let n = (radial + w * slope).normalize();
+        (p.to_array().map(f64::from), n.to_array().map(f64::from))
+    });
     let m = &mut tris.smooth;
     let start = m.positions.len() as u32;
-    for k in 0..=CONE_FACETS {
-        let phi = 2.0 * std::f32::consts::PI * k as f32 / CONE_FACETS as f32;
-        let radial = u * phi.cos() + v * phi.sin();
-        let n = (radial + w * slope).normalize();
-        m.positions.push((base + radial * rb).to_array());
-        m.positions.push((apex + radial * ra).to_array());
-        m.normals.push(n.to_array());
-        m.normals.push(n.to_array());
-    }
-    for k in 0..CONE_FACETS as u32 {
-        let (a, b, c, d) = (
-            start + 2 * k,
-            start + 2 * k + 2,
-            start + 2 * k + 3,
-            start + 2 * k + 1,
-        );
-        m.indices.push([a, b, c]);
-        m.indices.push([a, c, d]);
-    }
+    m.positions.extend(d.positions);
+    m.normals.extend(d.normals);
+    m.indices
+        .extend(d.indices.iter().map(|t| t.map(|k| start + k)));
 }
 
 /// Reads an NFF file into a scene.

@@ -358,17 +358,6 @@ impl Csg {
             .as_ref()
             .map_or(*ray, |t| t.ray_to_local(ray));
         let mut spans = Spans::new();
-        if let Shape::Sphere(_) | Shape::Cuboid(_) | Shape::Cylinder(_) = &leaf.shape {
-            // a convex solid: one span, or none
-            if let Some((a, b)) = convex_span(&leaf.shape, &local) {
-                let end = |t: f32, enter: bool| End { t, leaf: i, enter };
-                spans.push(Span {
-                    from: end(a.t, true),
-                    to: end(b.t, false),
-                });
-            }
-            return spans;
-        }
         let mut open: Option<End> = None;
         let line_start = End {
             t: f32::NEG_INFINITY,
@@ -460,24 +449,8 @@ fn convex_span(s: &Shape, r: &Ray) -> Option<(Candidate, Candidate)> {
             Some((Candidate::at(t0), Candidate::at(t1)))
         }
         Shape::Cuboid(bx) => {
-            // the slabs: the latest entry and the earliest exit, with their axes
-            let (mut near, mut far) = ((f32::NEG_INFINITY, 0), (f32::INFINITY, 0));
-            for k in 0..3 {
-                if r.d[k] == 0.0 {
-                    if r.o[k] < bx.min[k] || r.o[k] > bx.max[k] {
-                        return None;
-                    }
-                    continue;
-                }
-                let (a, b) = ((bx.min[k] - r.o[k]) / r.d[k], (bx.max[k] - r.o[k]) / r.d[k]);
-                if a.min(b) > near.0 {
-                    near = (a.min(b), k as u32);
-                }
-                if a.max(b) < far.0 {
-                    far = (a.max(b), k as u32);
-                }
-            }
-            (near.0 <= far.0).then(|| (part(near.0, near.1), part(far.0, far.1)))
+            let ((t0, a0), (t1, a1)) = bx.span(r)?;
+            Some((part(t0, a0 as u32), part(t1, a1 as u32)))
         }
         Shape::Cylinder(cy) => {
             // the infinite tube's span (part 0) cut by the caps' slab (parts 1 and 2)

@@ -27,6 +27,27 @@ impl Cuboid {
     /// entry, or the exit when the ray starts inside. The normal is the axis of that slab.
     #[inline]
     pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
+        let ((t_near, near_axis), (t_far, far_axis)) = self.span(ray)?;
+        let (t, axis) = if t_near > 0.0 {
+            (t_near, near_axis)
+        } else {
+            (t_far, far_axis)
+        };
+        if !(t > 0.0 && t < t_max) {
+            return None;
+        }
+        Some(Candidate {
+            t,
+            u: 0.0,
+            v: 0.0,
+            part: axis as u32,
+        })
+    }
+
+    /// Where the ray's whole line enters and leaves the box (the latest entry and the earliest
+    /// exit over the slabs), each with the axis of its slab, or `None` for a miss.
+    #[inline]
+    pub fn span(&self, ray: &Ray) -> Option<((f32, usize), (f32, usize))> {
         let inv = ray.d.recip();
         let t0 = (self.min - ray.o) * inv;
         let t1 = (self.max - ray.o) * inv;
@@ -53,23 +74,7 @@ impl Cuboid {
                 far_axis = a;
             }
         }
-        if !(t_near <= t_far) {
-            return None;
-        }
-        let (t, axis) = if t_near > 0.0 {
-            (t_near, near_axis)
-        } else {
-            (t_far, far_axis)
-        };
-        if !(t > 0.0 && t < t_max) {
-            return None;
-        }
-        Some(Candidate {
-            t,
-            u: 0.0,
-            v: 0.0,
-            part: axis as u32,
-        })
+        (t_near <= t_far).then_some(((t_near, near_axis), (t_far, far_axis)))
     }
 
     /// The normal is the hit slab's axis, pointing away from the box's middle.

@@ -321,3 +321,19 @@ pub fn point_light(
     )
     .expect("a point light");
 }
+
+/// The image of a scene rendered with the default options.
+pub fn render_image(scene: &Scene) -> raydiant::Image {
+    raydiant::render(scene, &RenderOptions::default(), None)
+        .expect("the scene renders")
+        .image
+}
+
+/// How many pixels of two images of one size differ by more than `tol` in some channel.
+pub fn pixels_differing(a: &raydiant::Image, b: &raydiant::Image, tol: f32) -> usize {
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .filter(|(p, q)| (0..3).any(|k| (p[k] - q[k]).abs() > tol))
+        .count()
+}

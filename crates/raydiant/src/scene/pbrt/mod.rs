@@ -10,7 +10,7 @@ mod curves;
 mod lexer;
 mod named_spectra;
 mod params;
-mod partial;
+pub(crate) mod partial;
 mod spectrum;
 mod subdiv;
 

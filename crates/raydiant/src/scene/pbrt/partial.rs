@@ -13,7 +13,7 @@ const AROUND: f64 = 128.0;
 
 /// A grid of `(nu + 1) x (nv + 1)` vertices from `f(u, v)` (position, normal), in two
 /// triangles per cell.
-fn grid(nu: usize, nv: usize, f: impl Fn(f64, f64) -> ([f64; 3], [f64; 3])) -> MeshData {
+pub(crate) fn grid(nu: usize, nv: usize, f: impl Fn(f64, f64) -> ([f64; 3], [f64; 3])) -> MeshData {
     let mut d = MeshData::default();
     for j in 0..=nv {
         for i in 0..=nu {
