@@ -29,11 +29,14 @@ struct Cli {
 enum Command {
     /// Render a scene file to an image (PNG, PPM, OpenEXR or Radiance HDR, by the output's extension).
     Render {
-        /// The scene file: raydiant's TOML, or pbrt-v4's `.pbrt` / `.pbrt.gz`.
+        /// The scene file: raydiant's TOML, pbrt-v4's `.pbrt` / `.pbrt.gz`, glTF's `.gltf` /
+        /// `.glb`, or NFF's `.nff`.
         scene: PathBuf,
         /// A pbrt file's warnings (what is read approximately or ignored) are errors.
         #[arg(long)]
         strict: bool,
+        #[command(flatten)]
+        model: ModelArgs,
         /// Output image; overrides `file` in the scene's `[output]` table.
         #[arg(short, long)]
         output: Option<PathBuf>,
@@ -82,11 +85,16 @@ enum Command {
         /// (and above 0.001).
         #[arg(long, default_value_t = 10.0)]
         outlier_factor: f32,
+        /// Box-filter both images down to this width first (a divisor of their width), so that
+        /// the RMSE compares what the images show rather than their noise.
+        #[arg(long, value_name = "WIDTH", value_parser = clap::value_parser!(u32).range(1..=65536))]
+        box_to: Option<u32>,
     },
-    /// Write a pbrt-v4 scene as raydiant's own TOML (meshes as PLY files beside it), which
-    /// renders the same image; stops, writing nothing, where the format cannot say what was read.
+    /// Write a pbrt-v4 scene or a glTF model as raydiant's own TOML (meshes as PLY files and
+    /// embedded images beside it), which renders the same image; stops, writing nothing, where
+    /// the format cannot say what was read.
     Convert {
-        /// The pbrt-v4 file (`.pbrt` or `.pbrt.gz`).
+        /// The pbrt-v4 file (`.pbrt` or `.pbrt.gz`) or glTF model (`.gltf` or `.glb`).
         scene: PathBuf,
         /// The TOML file to write.
         #[arg(short, long)]
@@ -94,14 +102,19 @@ enum Command {
         /// The pbrt file's warnings (what is read approximately or ignored) are errors.
         #[arg(long)]
         strict: bool,
+        #[command(flatten)]
+        model: ModelArgs,
     },
     /// Check a scene file without rendering it.
     Check {
-        /// The scene file: raydiant's TOML, or pbrt-v4's `.pbrt` / `.pbrt.gz`.
+        /// The scene file: raydiant's TOML, pbrt-v4's `.pbrt` / `.pbrt.gz`, glTF's `.gltf` /
+        /// `.glb`, or NFF's `.nff`.
         scene: PathBuf,
         /// A pbrt file's warnings (what is read approximately or ignored) are errors.
         #[arg(long)]
         strict: bool,
+        #[command(flatten)]
+        model: ModelArgs,
     },
 }
 
@@ -136,6 +149,78 @@ enum BenchCommand {
         #[command(flatten)]
         run: BenchRun,
     },
+}
+
+/// What to take of a glTF model: which scene and camera, and what light where it has none.
+#[derive(clap::Args, Clone, Default)]
+struct ModelArgs {
+    /// glTF: the scene to render, by name or index (default: the file's default scene).
+    #[arg(long = "scene", id = "model_scene", value_name = "NAME")]
+    scene: Option<String>,
+    /// glTF: the camera, by name or index (default: the first the scene places, or one that
+    /// frames the model).
+    #[arg(long, value_name = "NAME")]
+    camera: Option<String>,
+    /// glTF: light the model with this equirectangular image (.exr, .hdr or .pfm) instead of
+    /// the default sky.
+    #[arg(long, value_name = "FILE")]
+    env: Option<PathBuf>,
+    /// glTF: light the model with a constant sky of this radiance, R,G,B.
+    #[arg(long, value_name = "R,G,B")]
+    sky: Option<String>,
+}
+
+impl ModelArgs {
+    fn options(&self, path: &Path, strict: bool) -> Result<raydiant::scene::LoadOptions> {
+        let gltf = raydiant::scene::gltf::is_gltf(path);
+        if !gltf
+            && (self.scene.is_some()
+                || self.camera.is_some()
+                || self.env.is_some()
+                || self.sky.is_some())
+        {
+            return Err(input(anyhow!(
+                "{}: --scene, --camera, --env and --sky are for glTF models (.gltf, .glb)",
+                path.display()
+            )));
+        }
+        if self.env.is_some() && self.sky.is_some() {
+            return Err(input(anyhow!("give --env or --sky, not both")));
+        }
+        let sky = match &self.sky {
+            None => None,
+            Some(s) => {
+                let v: Vec<f32> = s
+                    .split(',')
+                    .map(|x| x.trim().parse::<f32>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|_| input(anyhow!("--sky {s:?}: three numbers, R,G,B")))?;
+                match v[..] {
+                    [r, g, b] if [r, g, b].iter().all(|x| x.is_finite() && *x >= 0.0) => {
+                        Some(raydiant::math::Color::new(r, g, b))
+                    }
+                    _ => {
+                        return Err(input(anyhow!(
+                            "--sky {s:?}: three finite numbers not below 0, R,G,B"
+                        )))
+                    }
+                }
+            }
+        };
+        Ok(raydiant::scene::LoadOptions {
+            pbrt: raydiant::scene::pbrt::PbrtOptions {
+                strict,
+                ..Default::default()
+            },
+            gltf: raydiant::scene::gltf::GltfOptions {
+                scene: self.scene.clone(),
+                camera: self.camera.clone(),
+                env: self.env.clone(),
+                sky,
+                keep_mesh_data: false,
+            },
+        })
+    }
 }
 
 /// How a benchmark runs and reports.
@@ -212,8 +297,12 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Check { scene, strict } => {
-            let s = load(&scene, strict)?;
+        Command::Check {
+            scene,
+            strict,
+            model,
+        } => {
+            let s = load(&scene, &model.options(&scene, strict)?)?;
             warn(s.warnings());
             println!(
                 "{}: ok: {} objects, {} lights, {} materials, {}x{} at {} spp",
@@ -233,18 +322,21 @@ fn run(cli: Cli) -> Result<()> {
             exclude_above,
             exclude_margin,
             outlier_factor,
+            box_to,
         } => compare(
             &image,
             &reference,
             exclude_above,
             exclude_margin,
             outlier_factor,
+            box_to,
         ),
         Command::Convert {
             scene,
             output,
             strict,
-        } => convert(&scene, &output, strict),
+            model,
+        } => convert(&scene, &output, &model.options(&scene, strict)?),
         Command::Bench(BenchCommand::Mesh {
             path,
             rays,
@@ -256,6 +348,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Render {
             scene,
             strict,
+            model,
             output,
             resolution,
             spp,
@@ -265,16 +358,27 @@ fn run(cli: Cli) -> Result<()> {
             sampler,
             quiet,
         } => render(
-            &scene, strict, output, resolution, spp, seed, threads, integrator, sampler, quiet,
+            &scene,
+            &model.options(&scene, strict)?,
+            output,
+            resolution,
+            spp,
+            seed,
+            threads,
+            integrator,
+            sampler,
+            quiet,
         ),
     }
 }
 
-/// `raydiant convert`: the pbrt scene read into a builder, checked by building a copy, written.
-fn convert(scene: &Path, output: &Path, strict: bool) -> Result<()> {
-    if !raydiant::scene::is_pbrt(scene) {
+/// `raydiant convert`: the pbrt scene or glTF model read into a builder, checked by building
+/// a copy, written.
+fn convert(scene: &Path, output: &Path, options: &raydiant::scene::LoadOptions) -> Result<()> {
+    let gltf = raydiant::scene::gltf::is_gltf(scene);
+    if !raydiant::scene::is_pbrt(scene) && !gltf {
         return Err(input(anyhow!(
-            "{}: convert reads pbrt-v4 files (.pbrt, .pbrt.gz)",
+            "{}: convert reads pbrt-v4 files (.pbrt, .pbrt.gz) and glTF models (.gltf, .glb)",
             scene.display()
         )));
     }
@@ -284,11 +388,20 @@ fn convert(scene: &Path, output: &Path, strict: bool) -> Result<()> {
             output.display()
         )));
     }
-    let options = raydiant::scene::pbrt::PbrtOptions {
-        strict,
-        keep_mesh_data: true,
-    };
-    let b = raydiant::scene::pbrt::import_pbrt(scene, options).map_err(lib_err)?;
+    let b = if gltf {
+        let o = raydiant::scene::gltf::GltfOptions {
+            keep_mesh_data: true,
+            ..options.gltf.clone()
+        };
+        raydiant::scene::gltf::gltf_builder(scene, &o)
+    } else {
+        let o = raydiant::scene::pbrt::PbrtOptions {
+            keep_mesh_data: true,
+            ..options.pbrt
+        };
+        raydiant::scene::pbrt::import_pbrt(scene, o)
+    }
+    .map_err(lib_err)?;
     let built = b.clone().build().map_err(lib_err)?;
     warn(built.warnings());
     let written = b.write_toml(output).map_err(lib_err)?;
@@ -298,22 +411,15 @@ fn convert(scene: &Path, output: &Path, strict: bool) -> Result<()> {
     Ok(())
 }
 
-/// A scene file, of either format.
-fn load(path: &Path, strict: bool) -> Result<raydiant::Scene> {
-    raydiant::scene::load_scene_with(
-        path,
-        raydiant::scene::pbrt::PbrtOptions {
-            strict,
-            ..Default::default()
-        },
-    )
-    .map_err(lib_err)
+/// A scene file, of any format.
+fn load(path: &Path, options: &raydiant::scene::LoadOptions) -> Result<raydiant::Scene> {
+    raydiant::scene::load_scene_opts(path, options).map_err(lib_err)
 }
 
 #[allow(clippy::too_many_arguments)]
 fn render(
     scene_path: &Path,
-    strict: bool,
+    options: &raydiant::scene::LoadOptions,
     output: Option<PathBuf>,
     resolution: Option<String>,
     spp: Option<u32>,
@@ -323,7 +429,7 @@ fn render(
     sampler: Option<SamplerKind>,
     quiet: bool,
 ) -> Result<()> {
-    let mut scene = load(scene_path, strict)?;
+    let mut scene = load(scene_path, options)?;
     if let Some(i) = integrator {
         scene.settings_mut().integrator = i;
     }
@@ -686,8 +792,9 @@ fn compare(
     exclude_above: Option<f32>,
     exclude_margin: u32,
     outlier_factor: f32,
+    box_to: Option<u32>,
 ) -> Result<()> {
-    let a = raydiant::image_io::read_exr(image).map_err(lib_err)?;
+    let mut a = raydiant::image_io::read_exr(image).map_err(lib_err)?;
     let mut b = raydiant::image_io::read_exr(reference).map_err(lib_err)?;
     if b.width != a.width || b.height != a.height {
         let k = b.width / a.width.max(1);
@@ -702,6 +809,18 @@ fn compare(
                 b.height
             )));
         }
+        b = raydiant::image_io::downsample(&b, k);
+    }
+    if let Some(w) = box_to {
+        let k = a.width / w;
+        if k == 0 || a.width != k * w || a.height % k != 0 {
+            return Err(input(anyhow!(
+                "--box-to {w}: the images are {}x{}, not a multiple of it",
+                a.width,
+                a.height
+            )));
+        }
+        a = raydiant::image_io::downsample(&a, k);
         b = raydiant::image_io::downsample(&b, k);
     }
     // (a reference pixel left out by --exclude-above may be infinite: it is not compared)

@@ -878,3 +878,61 @@ fn the_shapes_of_expressions_profiles_fields_csg_and_terrain_refuse_what_they_ca
         assert!(!d.join("o.exr").exists());
     }
 }
+
+#[test]
+fn gltf_errors_name_the_element_and_leave_no_image() {
+    let d = tmp("gltf");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../raydiant/tests/data/gltf/Box");
+    for f in ["Box.gltf", "Box0.bin"] {
+        std::fs::copy(src.join(f), d.join(f)).unwrap();
+    }
+    // it renders as it is
+    let out = run(
+        &d,
+        &[
+            "render",
+            "Box.gltf",
+            "-o",
+            "o.png",
+            "--resolution",
+            "16x16",
+            "--spp",
+            "1",
+            "-q",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    std::fs::remove_file(d.join("o.png")).unwrap();
+    let text = std::fs::read_to_string(d.join("Box.gltf")).unwrap();
+    let cases = [
+        // the buffer's file is gone
+        (
+            text.replace("Box0.bin", "gone.bin"),
+            vec!["Box.gltf#/buffers/0", "gone.bin"],
+        ),
+        // an extension that must be read and is not
+        (
+            text.replacen('{', "{\"extensionsRequired\": [\"KHR_draco_mesh_compression\"], \"extensionsUsed\": [\"KHR_draco_mesh_compression\"],", 1),
+            vec!["Box.gltf#/extensionsRequired/0", "KHR_draco_mesh_compression"],
+        ),
+        // JSON cut short
+        (text[..text.len() / 2].to_string(), vec!["Box.gltf:", "not a glTF 2.0 document"]),
+    ];
+    for (model, needles) in cases {
+        std::fs::write(d.join("Box.gltf"), model).unwrap();
+        for cmd in [
+            &["check", "Box.gltf"][..],
+            &["render", "Box.gltf", "-o", "o.png"][..],
+        ] {
+            assert_bad(&run(&d, cmd), &needles);
+        }
+        assert!(!d.join("o.png").exists());
+    }
+    // glTF's options are for glTF
+    std::fs::write(d.join("s.toml"), CAMERA).unwrap();
+    assert_bad(
+        &run(&d, &["check", "s.toml", "--camera", "1"]),
+        &["are for glTF models"],
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -16,6 +16,9 @@ pub struct Location {
     pub line: u32,
     /// Column, from 1, in characters.
     pub column: u32,
+    /// In a JSON file (glTF), the element's JSON pointer (RFC 6901: `/meshes/0/primitives/1`),
+    /// where a line and column would say less.
+    pub pointer: Option<Arc<str>>,
 }
 
 impl Location {
@@ -25,6 +28,17 @@ impl Location {
             file: Some(file.clone()),
             line,
             column,
+            pointer: None,
+        }
+    }
+
+    /// The element at JSON pointer `pointer` of `file` (a glTF file's `/materials/2`).
+    pub fn pointer(file: &Arc<Path>, pointer: impl Into<Arc<str>>) -> Location {
+        Location {
+            file: Some(file.clone()),
+            line: 0,
+            column: 0,
+            pointer: Some(pointer.into()),
         }
     }
 
@@ -34,6 +48,7 @@ impl Location {
             file: Some(Arc::from(path)),
             line: 0,
             column: 0,
+            pointer: None,
         }
     }
 
@@ -43,6 +58,7 @@ impl Location {
             file: None,
             line: 0,
             column: 0,
+            pointer: None,
         }
     }
 
@@ -59,6 +75,14 @@ impl std::fmt::Display for Location {
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
         match &self.file {
             None => write!(f, "scene built in code"),
+            Some(p) if self.pointer.is_some() => {
+                write!(
+                    f,
+                    "{}#{}",
+                    p.display(),
+                    self.pointer.as_deref().unwrap_or("")
+                )
+            }
             Some(p) if self.line == 0 => write!(f, "{}", p.display()),
             Some(p) => write!(f, "{}:{}:{}", p.display(), self.line, self.column),
         }

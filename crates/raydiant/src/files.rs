@@ -11,6 +11,8 @@ pub const MAX_SCENE_BYTES: u64 = 64 << 20;
 
 /// The largest image file (texture, environment map, EXR to compare) raydiant reads (1 GiB).
 pub const MAX_IMAGE_BYTES: u64 = 1 << 30;
+/// The largest model file (a `.glb`, a glTF buffer) read.
+pub const MAX_MODEL_BYTES: u64 = 1 << 30;
 
 /// Reads the whole file at `path`, failing once it passes `limit` bytes.
 pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, Error> {

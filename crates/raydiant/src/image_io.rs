@@ -552,20 +552,41 @@ pub fn decode_pfm(bytes: &[u8], path: &Path) -> Result<Image, Error> {
 
 /// A linear image from an `.exr`, `.hdr` or `.pfm` file, as a texture or an environment reads it.
 pub fn read_linear_image(path: &Path) -> Result<Image, Error> {
-    let ext = extension(path);
-    let decode = match ext.as_deref() {
-        Some("exr") => decode_exr,
-        Some("hdr") => decode_hdr,
-        Some("pfm") => decode_pfm,
-        _ => {
-            return Err(Error::Image {
-                path: path.to_path_buf(),
-                message: "a linear image must be .exr, .hdr or .pfm".into(),
-            })
-        }
-    };
+    linear_decoder(path)?;
     let bytes = crate::files::read_limited(path, crate::files::MAX_IMAGE_BYTES, "image")?;
-    decode(&bytes, path)
+    decode_linear(&bytes, path)
+}
+
+/// A decoder of an image held in memory (`path` names it in messages).
+type Decoder = fn(&[u8], &Path) -> Result<Image, Error>;
+
+/// The decoder of a linear image format, by `path`'s extension.
+fn linear_decoder(path: &Path) -> Result<Decoder, Error> {
+    match extension(path).as_deref() {
+        Some("exr") => Ok(decode_exr),
+        Some("hdr") => Ok(decode_hdr),
+        Some("pfm") => Ok(decode_pfm),
+        _ => Err(Error::Image {
+            path: path.to_path_buf(),
+            message: "a linear image must be .exr, .hdr or .pfm".into(),
+        }),
+    }
+}
+
+/// Decodes an `.exr`, `.hdr` or `.pfm` image held in memory, by `path`'s extension.
+pub fn decode_linear(bytes: &[u8], path: &Path) -> Result<Image, Error> {
+    linear_decoder(path)?(bytes, path)
+}
+
+/// Decodes the alpha channel of an 8-bit image (PNG, JPEG...) held in memory, as stored, into
+/// all three channels: 1 where the image has no alpha.
+pub fn decode_alpha(bytes: &[u8], path: &Path) -> Result<Image, Error> {
+    let img = decode_checked(bytes, path)?.to_rgba8();
+    Ok(Image {
+        width: img.width(),
+        height: img.height(),
+        pixels: img.pixels().map(|p| [p.0[3] as f32 / 255.0; 3]).collect(),
+    })
 }
 
 /// Makes an image fit to light a scene: NaN or infinite values are an error (naming the first

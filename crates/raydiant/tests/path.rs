@@ -122,7 +122,7 @@ impl Case {
     fn bsdf(&self, n: Vec3) -> Bsdf {
         let sp = ShadingPoint {
             n,
-            uv: raydiant::math::Vec2::ZERO,
+            tex: raydiant::texture::TexCoord::at(raydiant::math::Vec2::ZERO),
             dpdu: raydiant::math::orthonormal_basis(n).0,
             front_face: self.front_face,
         };

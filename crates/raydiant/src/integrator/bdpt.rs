@@ -67,11 +67,15 @@ struct Vertex {
     /// The subpath's throughput up to this vertex.
     beta: Color,
     bsdf: Option<Bsdf>,
-    /// The object hit (surfaces), to find an area light, and its material.
+    /// The object hit (surfaces), to find an area light, and its material (which the tests
+    /// rebuild a path's BSDFs from).
     object: u32,
+    #[cfg_attr(not(test), allow(dead_code))]
     material: u32,
     /// A surface hit on its front (for a one-sided area light).
     front: bool,
+    /// The radiance the surface gives off here (its material's, textured).
+    le: Color,
     /// Sampled from a delta lobe (a mirror, glass): no connection can end here.
     delta: bool,
     /// Density of being sampled by its own subpath (area measure).
@@ -96,6 +100,7 @@ impl Vertex {
             object: 0,
             material: 0,
             front: true,
+            le: Color::ZERO,
             delta: false,
             pdf_fwd,
             pdf_rev: 0.0,
@@ -247,14 +252,13 @@ impl<'a> Ctx<'a> {
         if v.kind != Kind::Surface {
             return Color::ZERO;
         }
-        let m = &self.scene.materials()[v.material as usize];
-        if m.emission == Color::ZERO {
+        if v.le == Color::ZERO {
             return Color::ZERO;
         }
         if !self.scene.light_power().emits_toward(v.object, v.front) {
             return Color::ZERO;
         }
-        m.emission
+        v.le
     }
 
     /// The camera ray of a sample of pixel `(x, y)`, its place about the pixel's centre drawn
@@ -757,6 +761,7 @@ impl Engine {
                 object: hit.object,
                 material: hit.material,
                 front: hit.front_face,
+                le: m.emitted(&hit.tex()),
                 delta: false,
                 pdf_fwd: 0.0,
                 pdf_rev: 0.0,
@@ -1210,7 +1215,7 @@ mod tests {
                         let m = &scene.materials()[c.material as usize];
                         let sp = crate::material::ShadingPoint {
                             n: c.ns,
-                            uv: crate::math::Vec2::ZERO,
+                            tex: crate::texture::TexCoord::at(crate::math::Vec2::ZERO),
                             dpdu: Vec3::X,
                             front_face: c.front,
                         };
@@ -1220,6 +1225,7 @@ mod tests {
                     object: c.object,
                     material: c.material,
                     front: c.front,
+                    le: c.le,
                     delta: c.delta,
                     pdf_fwd: 0.0,
                     pdf_rev: c.pdf_fwd,

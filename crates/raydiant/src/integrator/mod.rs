@@ -25,7 +25,8 @@ pub(crate) fn shading_point(
     m: &crate::material::Material,
     hit: &crate::scene::Hit,
 ) -> (crate::material::ShadingPoint, crate::math::Vec3) {
-    let ns = m.shading_normal(hit.ns, hit.dpdu, hit.uv);
+    let tex = hit.tex();
+    let ns = m.shading_normal(hit.ns, hit.dpdu, hit.bitangent_sign, &tex);
     let (n, ng) = if hit.front_face {
         (ns, hit.ng)
     } else {
@@ -33,7 +34,7 @@ pub(crate) fn shading_point(
     };
     let sp = crate::material::ShadingPoint {
         n,
-        uv: hit.uv,
+        tex,
         dpdu: hit.dpdu,
         front_face: hit.front_face,
     };

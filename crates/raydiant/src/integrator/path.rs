@@ -70,6 +70,9 @@ impl Integrator for PathTracer {
                 *u = Some(u_light);
             }
         }
+        // the absorption of the medium the ray travels in (inside a closed surface of a
+        // material that absorbs), for Beer's law along each segment
+        let mut inside: Option<Color> = None;
         for depth in 0..=self.max_depth {
             // this vertex's numbers for the light point and the BSDF direction, drawn before the
             // ray is traced: they do not depend on the hit, and the processor computes them
@@ -91,11 +94,21 @@ impl Integrator for PathTracer {
                 l += beta * scene.background.eval(ray.d) * w;
                 break;
             };
+            if let Some(sigma) = inside {
+                // Beer's law: what a segment of length d keeps, exp(-sigma d)
+                let d = hit.t * ray.d.length();
+                beta *= Color::new(
+                    (-sigma.x * d).exp(),
+                    (-sigma.y * d).exp(),
+                    (-sigma.z * d).exp(),
+                );
+            }
             let m = &scene.materials[hit.material as usize];
             // light emitted by the surface hit, toward the ray. An area light emits on its front
             // side only unless it is two-sided (the sides its sampling counts); other glowing
             // surfaces on both sides.
-            if m.emission != Color::ZERO {
+            let le = m.emitted(&hit.tex());
+            if le != Color::ZERO {
                 let w = match (lights.index_of(hit.object), last_pdf) {
                     _ if !lights.emits_toward(hit.object, hit.front_face) => 0.0,
                     (Some(k), Some(pdf_bsdf)) => {
@@ -103,7 +116,7 @@ impl Integrator for PathTracer {
                     }
                     _ => 1.0,
                 };
-                l += beta * m.emission * w;
+                l += beta * le * w;
             }
             if depth == self.max_depth {
                 break; // the ray past the last vertex: its light only
@@ -145,6 +158,12 @@ impl Integrator for PathTracer {
             };
             beta *= bs.weight;
             last_pdf = (!bs.delta).then_some(bs.pdf);
+            // through an absorbing surface: into its medium from the front, out from the back
+            if let Some(sigma) = m.absorption {
+                if bs.wi.dot(ng) < 0.0 {
+                    inside = hit.front_face.then_some(sigma);
+                }
+            }
             if beta == Color::ZERO {
                 break;
             }

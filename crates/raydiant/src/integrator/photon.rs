@@ -422,7 +422,7 @@ impl Integrator for PhotonMaps {
                 let m = &scene.materials()[hit.material as usize];
                 // emission seen directly or through mirrors and glass
                 if m.emission != Color::ZERO && lights.emits_toward(hit.object, hit.front_face) {
-                    l += beta * m.emission;
+                    l += beta * m.emitted(&hit.tex());
                 }
                 if depth == self.max_depth {
                     break;

@@ -253,7 +253,7 @@ impl Sppm {
             // emission seen directly or through mirrors and glass: an area light on its
             // front (both sides if two-sided), other glowing surfaces on both
             if mt.emission != Color::ZERO && lights.emits_toward(hit.object, hit.front_face) {
-                l += beta * mt.emission;
+                l += beta * mt.emitted(&hit.tex());
             }
             if depth == self.max_depth {
                 break;

@@ -107,18 +107,19 @@ impl Whitted {
         let m = &scene.materials[hit.material as usize];
         // Leaving a solid, the ray meets the back of the surface: flip the normals so they face the
         // ray (Heckbert's `if (d < 0) N = -N`), and the relative index becomes `1 / ior`.
-        let ns = m.shading_normal(hit.ns, hit.dpdu, hit.uv);
+        let tex = hit.tex();
+        let ns = m.shading_normal(hit.ns, hit.dpdu, hit.bitangent_sign, &tex);
         let (n, ng, eta) = if hit.front_face {
             (ns, hit.ng, 1.0 / m.ior)
         } else {
             (-ns, -hit.ng, m.ior)
         };
-        let color = m.color.eval(hit.uv);
+        let color = m.color.eval_at(&tex);
         let v = -ray.d;
 
         // C_local = C_ambient + sum over lights of (C_diffuse + C_specular), each light counted only
         // as far as shadow feelers from the point reach it.
-        let mut c_local = m.emission + color * scene.ambient_light * m.ambient;
+        let mut c_local = m.emitted(&tex) + color * scene.ambient_light * m.ambient;
         // Lambert: max(0, N.L) color I_light; Phong: k_s (R.V)^p I_light, R the mirror image of L
         let brdf = |wi: Vec3, n_dot_l: f32| {
             let diffuse = color * (m.diffuse * n_dot_l);

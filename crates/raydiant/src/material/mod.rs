@@ -7,20 +7,22 @@ pub mod coated;
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
+pub mod gltf;
 pub mod microfacet;
 pub mod plastic;
 pub mod thin;
 pub mod translucent;
 pub mod twosided;
 
-use crate::math::{Color, Vec2, Vec3};
-use crate::texture::Texture;
+use crate::math::{Color, Vec3};
+use crate::texture::{TexCoord, Texture};
 pub use blend::BlendBsdf;
 pub use classic::ClassicBsdf;
 pub use coated::CoatedConductorBsdf;
 pub use conductor::{ConductorBsdf, Metal};
 pub use dielectric::DielectricBsdf;
 pub use diffuse::DiffuseBsdf;
+pub use gltf::{MetalRough, MetallicRoughnessBsdf};
 pub use plastic::PlasticBsdf;
 pub use thin::ThinDielectricBsdf;
 pub use translucent::DiffuseTransmissionBsdf;
@@ -79,6 +81,29 @@ pub enum Model {
         /// The weight `w`, from the texture's first channel.
         weight: Texture,
     },
+    /// glTF's metallic-roughness material ([`MetallicRoughnessBsdf`]): base colour `color`,
+    /// `roughness`, index `ior`, and the rest here.
+    MetallicRoughness(Box<MetalRoughMaps>),
+}
+
+/// The parameters of glTF's metallic-roughness material besides its base colour, roughness
+/// and index, each a texture's first channel (or colour).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MetalRoughMaps {
+    /// 0 (dielectric) to 1 (metal).
+    pub metallic: Texture,
+    /// The weight of the dielectric's reflection (`KHR_materials_specular`).
+    pub specular: Texture,
+    /// The colour of the dielectric's normal reflectance (`KHR_materials_specular`).
+    pub specular_color: Texture,
+    /// The share that is glass (`KHR_materials_transmission`).
+    pub transmission: Texture,
+    /// The glass bounds a volume, which refracts (`KHR_materials_volume` with a thickness).
+    pub volume: bool,
+    /// The clear coat's weight (`KHR_materials_clearcoat`).
+    pub clearcoat: Texture,
+    /// The clear coat's roughness.
+    pub clearcoat_roughness: Texture,
 }
 
 /// What happens to the transmitted share `k_t` when refraction is impossible (total internal
@@ -118,6 +143,8 @@ pub enum MaterialKind {
     CoatedConductor,
     /// A material per side.
     TwoSided,
+    /// glTF's metallic-roughness material.
+    MetallicRoughness,
     /// A blend of two materials.
     Blend,
 }
@@ -133,6 +160,7 @@ crate::names::named!(MaterialKind, "material type" {
     CoatedConductor = "coated_conductor",
     TwoSided = "two_sided",
     Blend = "blend",
+    MetallicRoughness = "metallic_roughness",
 });
 
 impl MaterialKind {
@@ -163,6 +191,7 @@ impl MaterialKind {
             MaterialKind::ThinDielectric => &["ior", "color"],
             MaterialKind::DiffuseTransmission => &["color"],
             MaterialKind::CoatedConductor => &["color", "ior", "roughness"],
+            MaterialKind::MetallicRoughness => &["color", "ior", "roughness"],
         }
     }
 }
@@ -207,6 +236,14 @@ pub struct Material {
     pub roughness_v: Option<Texture>,
     /// A tangent-space normal map (`2 rgb - 1`, +z along the normal, +x along increasing u).
     pub normal_map: Option<Texture>,
+    /// What the normal map's x and y are scaled by (1: as stored).
+    pub normal_scale: f32,
+    /// What `emission` is multiplied by over the surface (an emissive texture). `None`: 1.
+    pub emission_texture: Option<Texture>,
+    /// Inside a closed surface of this material, light is absorbed at this rate per unit
+    /// length (Beer's law: a path of length `d` inside keeps `exp(-absorption d)`); the path
+    /// tracer follows it. `None`: nothing absorbed.
+    pub absorption: Option<Color>,
 }
 
 impl Default for Material {
@@ -230,6 +267,9 @@ impl Default for Material {
             roughness: Texture::Constant(Color::ZERO),
             roughness_v: None,
             normal_map: None,
+            normal_scale: 1.0,
+            emission_texture: None,
+            absorption: None,
         }
     }
 }
@@ -237,24 +277,40 @@ impl Default for Material {
 impl Material {
     /// The shading normal at a hit: `ns` itself, or bent by the normal map. The map's texel
     /// `c` in `[0, 1]^3` is the normal `2 c - 1` in the tangent frame `(T, B, N)`: `N = ns`,
-    /// `T` the surface's `dp/du` made perpendicular to it (Gram-Schmidt), `B = N x T`.
-    pub fn shading_normal(&self, ns: Vec3, dpdu: Vec3, uv: Vec2) -> Vec3 {
+    /// `T` the surface's `dp/du` made perpendicular to it (Gram-Schmidt), `B = N x T` (times
+    /// `sign`, -1 where the uv are mirrored, so that `B` follows `dp/dv`). The map's x and y
+    /// are scaled by `normal_scale` (glTF's `normalTexture.scale`).
+    pub fn shading_normal(&self, ns: Vec3, dpdu: Vec3, sign: f32, tex: &TexCoord) -> Vec3 {
         let Some(map) = &self.normal_map else {
             return ns;
         };
-        let c = map.eval(uv) * 2.0 - Color::ONE;
+        let mut c = map.eval_at(tex) * 2.0 - Color::ONE;
+        c.x *= self.normal_scale;
+        c.y *= self.normal_scale;
         let t = (dpdu - ns * ns.dot(dpdu)).normalize_or_zero();
         let t = if t == Vec3::ZERO {
             crate::math::orthonormal_basis(ns).0
         } else {
             t
         };
-        let b = ns.cross(t);
+        let b = ns.cross(t) * sign;
         let n = (t * c.x + b * c.y + ns * c.z).normalize_or_zero();
         if n == Vec3::ZERO || !n.is_finite() {
             ns
         } else {
             n
+        }
+    }
+}
+
+impl Material {
+    /// The radiance the surface gives off at a point: `emission`, times the emissive texture.
+    #[inline]
+    pub fn emitted(&self, tex: &TexCoord) -> Color {
+        match &self.emission_texture {
+            _ if self.emission == Color::ZERO => Color::ZERO,
+            None => self.emission,
+            Some(t) => self.emission * t.eval_at(tex).max(Color::ZERO),
         }
     }
 }
@@ -363,8 +419,8 @@ pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
 pub struct ShadingPoint {
     /// Shading normal, on the side the ray arrives from.
     pub n: Vec3,
-    /// Surface coordinates of the hit, for textures.
-    pub uv: Vec2,
+    /// Surface coordinates (and vertex colour) of the hit, for textures.
+    pub tex: TexCoord,
     /// The surface's `dp/du` at the hit: the direction an anisotropic BSDF's tangent follows.
     pub dpdu: Vec3,
     /// True when the ray arrives on the side the geometric normal points to (outside a solid).
@@ -397,6 +453,8 @@ pub enum Bsdf {
     CoatedConductor(CoatedConductorBsdf),
     /// A blend of two.
     Blend(Box<BlendBsdf>),
+    /// glTF's metallic-roughness material.
+    MetallicRoughness(Box<MetallicRoughnessBsdf>),
 }
 
 impl Bsdf {
@@ -409,9 +467,9 @@ impl Bsdf {
     fn nested(materials: &[Material], index: u32, sp: &ShadingPoint, depth: u32) -> Bsdf {
         let m = &materials[index as usize];
         let n = sp.n;
-        let color = m.color.eval(sp.uv);
+        let color = m.color.eval_at(&sp.tex);
         let alpha = || {
-            let r = m.roughness.eval(sp.uv).x.clamp(0.0, 1.0);
+            let r = m.roughness.eval_at(&sp.tex).x.clamp(0.0, 1.0);
             r * r
         };
         if depth > MAX_NESTING {
@@ -434,7 +492,7 @@ impl Bsdf {
             Model::Conductor(metal) => match &m.roughness_v {
                 None => Bsdf::Conductor(ConductorBsdf::new(*metal, alpha(), color, n)),
                 Some(rv) => {
-                    let r = rv.eval(sp.uv).x.clamp(0.0, 1.0);
+                    let r = rv.eval_at(&sp.tex).x.clamp(0.0, 1.0);
                     let ggx = microfacet::Ggx::anisotropic(alpha(), r * r);
                     Bsdf::Conductor(ConductorBsdf::anisotropic(*metal, ggx, color, n, sp.dpdu))
                 }
@@ -450,13 +508,13 @@ impl Bsdf {
                 Bsdf::ThinDielectric(ThinDielectricBsdf::new(*eta, color, n))
             }
             Model::DiffuseTransmission { transmittance } => Bsdf::DiffuseTransmission(
-                DiffuseTransmissionBsdf::new(color, transmittance.eval(sp.uv), n),
+                DiffuseTransmissionBsdf::new(color, transmittance.eval_at(&sp.tex), n),
             ),
             Model::CoatedConductor {
                 metal,
                 base_roughness,
             } => {
-                let r = base_roughness.eval(sp.uv).x.clamp(0.0, 1.0);
+                let r = base_roughness.eval_at(&sp.tex).x.clamp(0.0, 1.0);
                 let base = ConductorBsdf::new(*metal, r * r, color, n);
                 Bsdf::CoatedConductor(CoatedConductorBsdf::new(m.ior, alpha(), base, n))
             }
@@ -467,9 +525,25 @@ impl Bsdf {
             Model::Blend { a, b, weight } => Bsdf::Blend(Box::new(BlendBsdf::new(
                 Bsdf::nested(materials, *a, sp, depth + 1),
                 Bsdf::nested(materials, *b, sp, depth + 1),
-                weight.eval(sp.uv).x,
+                weight.eval_at(&sp.tex).x,
                 n,
             ))),
+            Model::MetallicRoughness(maps) => {
+                let at = |t: &Texture| t.eval_at(&sp.tex);
+                let p = MetalRough {
+                    base: color,
+                    metallic: at(&maps.metallic).x,
+                    roughness: at(&m.roughness).x,
+                    ior: m.ior,
+                    specular: at(&maps.specular).x,
+                    specular_color: at(&maps.specular_color),
+                    transmission: at(&maps.transmission).x,
+                    volume: maps.volume,
+                    clearcoat: at(&maps.clearcoat).x,
+                    clearcoat_roughness: at(&maps.clearcoat_roughness).x,
+                };
+                Bsdf::MetallicRoughness(Box::new(MetallicRoughnessBsdf::new(p, n, sp.front_face)))
+            }
         }
     }
 
@@ -485,6 +559,7 @@ impl Bsdf {
             Bsdf::DiffuseTransmission(_) => true,
             Bsdf::CoatedConductor(b) => b.has_smooth_part(),
             Bsdf::Blend(b) => b.a.has_smooth_part() || b.b.has_smooth_part(),
+            Bsdf::MetallicRoughness(b) => b.has_smooth_part(),
         }
     }
 
@@ -505,6 +580,7 @@ impl Bsdf {
             Bsdf::DiffuseTransmission(b) => b.eval(wo, wi),
             Bsdf::CoatedConductor(b) => b.eval(wo, wi),
             Bsdf::Blend(b) => b.eval(wo, wi, TransportMode::Radiance),
+            Bsdf::MetallicRoughness(b) => b.eval(wo, wi),
         }
     }
 
@@ -520,6 +596,7 @@ impl Bsdf {
             Bsdf::DiffuseTransmission(b) => b.pdf(wo, wi),
             Bsdf::CoatedConductor(b) => b.pdf(wo, wi),
             Bsdf::Blend(b) => b.pdf(wo, wi),
+            Bsdf::MetallicRoughness(b) => b.pdf(wo, wi),
         }
     }
 
@@ -535,6 +612,7 @@ impl Bsdf {
             Bsdf::DiffuseTransmission(b) => b.sample(wo, u_lobe, u),
             Bsdf::CoatedConductor(b) => b.sample(wo, u_lobe, u),
             Bsdf::Blend(b) => b.sample(wo, u_lobe, u, TransportMode::Radiance),
+            Bsdf::MetallicRoughness(b) => b.sample(wo, u_lobe, u),
         }
     }
 
@@ -550,6 +628,7 @@ impl Bsdf {
             Bsdf::DiffuseTransmission(b) => b.normal(),
             Bsdf::CoatedConductor(b) => b.normal(),
             Bsdf::Blend(b) => b.normal(),
+            Bsdf::MetallicRoughness(b) => b.normal(),
         }
     }
 
@@ -570,6 +649,9 @@ impl Bsdf {
                 // bends it, and its BTDF has the 1 / eta^2 that importance does not
                 let eta2 = match self {
                     Bsdf::Dielectric(b) if wo.dot(n) * wi.dot(n) < 0.0 => b.eta * b.eta,
+                    Bsdf::MetallicRoughness(b) if wo.dot(n) * wi.dot(n) < 0.0 => {
+                        b.refraction_eta() * b.refraction_eta()
+                    }
                     _ => 1.0,
                 };
                 f * (eta2 * shading_correction(wo, wi, n, ng))
@@ -602,6 +684,7 @@ impl Bsdf {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::Vec2;
 
     #[test]
     fn normal_map_bends_the_normal_in_the_tangent_frame() {
@@ -614,7 +697,7 @@ mod tests {
         };
         // dp/du need not be perpendicular to the normal: Gram-Schmidt makes it so
         for dpdu in [Vec3::X, Vec3::new(2.0, 0.0, 0.7)] {
-            let n = m.shading_normal(Vec3::Z, dpdu, Vec2::ZERO);
+            let n = m.shading_normal(Vec3::Z, dpdu, 1.0, &TexCoord::at(Vec2::ZERO));
             assert!((n - Vec3::new(s, 0.0, c)).length() < 2e-3, "{n:?}");
         }
         // +y of the map goes along N x T
@@ -626,11 +709,25 @@ mod tests {
             ))),
             ..Material::default()
         };
-        let n = m.shading_normal(Vec3::Z, Vec3::X, Vec2::ZERO);
+        let at = TexCoord::at(Vec2::ZERO);
+        let n = m.shading_normal(Vec3::Z, Vec3::X, 1.0, &at);
         assert!((n - Vec3::new(0.0, s, c)).length() < 2e-3, "{n:?}");
+        // where the uv are mirrored, +y goes the other way (along dp/dv)
+        let n = m.shading_normal(Vec3::Z, Vec3::X, -1.0, &at);
+        assert!((n - Vec3::new(0.0, -s, c)).length() < 2e-3, "{n:?}");
+        // the scale tilts it further (glTF's normalTexture.scale)
+        let scaled = Material {
+            normal_scale: 2.0,
+            ..m.clone()
+        };
+        let n = scaled.shading_normal(Vec3::Z, Vec3::X, 1.0, &at);
+        assert!(
+            (n - Vec3::new(0.0, 2.0 * s, c).normalize()).length() < 2e-3,
+            "{n:?}"
+        );
         // without a map the normal is kept
         assert_eq!(
-            Material::default().shading_normal(Vec3::Y, Vec3::X, Vec2::ZERO),
+            Material::default().shading_normal(Vec3::Y, Vec3::X, 1.0, &at),
             Vec3::Y
         );
     }
@@ -650,7 +747,7 @@ mod tests {
         let at = |u: f32| {
             let sp = ShadingPoint {
                 n: Vec3::Z,
-                uv: Vec2::new(u, 0.5),
+                tex: TexCoord::at(Vec2::new(u, 0.5)),
                 dpdu: Vec3::X,
                 front_face: true,
             };

@@ -124,6 +124,27 @@ pub enum Input {
     Texture(TextureRef),
 }
 
+impl TextureSpec {
+    /// The image in `file`, over the uv square as it is (repeated, bilinear).
+    pub fn image(file: PathBuf) -> TextureSpec {
+        TextureSpec::Image {
+            file,
+            bytes: None,
+            mapping: crate::texture::Mapping::default(),
+            alpha: false,
+        }
+    }
+
+    /// The image in `file` repeated `scale` times across the uv square.
+    pub fn image_scaled(file: PathBuf, scale: Vec2) -> TextureSpec {
+        let mut t = TextureSpec::image(file);
+        if let TextureSpec::Image { mapping, .. } = &mut t {
+            mapping.transform = glam::Affine2::from_scale(scale);
+        }
+        t
+    }
+}
+
 impl Input {
     /// One scalar everywhere.
     pub fn scalar(x: f32) -> Input {
@@ -147,10 +168,17 @@ pub enum TextureSpec {
     /// texture is a colour, read as stored where it is data: roughness, weight, a normal map);
     /// EXR and HDR are linear. Read when the scene is built, once per way it is read.
     Image {
-        /// The file.
+        /// The file (for an image held in memory, the name messages give it: its extension
+        /// says the format where the bytes do not).
         file: PathBuf,
-        /// Repeats across the uv square, `(u, v)`.
-        scale: Vec2,
+        /// The encoded image, where a front end holds it in memory (an image inside a glTF
+        /// buffer or data URI); `None`: read `file`.
+        bytes: Option<Arc<Vec<u8>>>,
+        /// Which uv, transformed how, wrapped and filtered how.
+        mapping: crate::texture::Mapping,
+        /// The image's alpha channel (1 where it has none), in all three channels, instead of
+        /// its colour.
+        alpha: bool,
     },
     /// The product `a b` of two textures or colours ([`Texture::Scale`]).
     Scale {
@@ -158,6 +186,25 @@ pub enum TextureSpec {
         a: Input,
         /// The other.
         b: Input,
+    },
+    /// One channel of a texture, in all three ([`Texture::Channel`]).
+    Channel {
+        /// The texture.
+        texture: TextureRef,
+        /// 0 red, 1 green, 2 blue.
+        channel: u8,
+    },
+    /// The surface's vertex colour, or its vertex alpha ([`Texture::VertexColor`]).
+    VertexColor {
+        /// The alpha, in all three channels, instead of the colour.
+        alpha: bool,
+    },
+    /// 1 where the input's first channel is at least `cutoff`, else 0 ([`Texture::Threshold`]).
+    Threshold {
+        /// What is compared.
+        input: Input,
+        /// The cutoff.
+        cutoff: f32,
     },
     /// `(1 - t) a + t b` with `t` from `amount` ([`Texture::Mix`]).
     Mix {
@@ -257,6 +304,45 @@ pub enum ModelSpec {
         /// The weight.
         weight: Input,
     },
+    /// glTF's metallic-roughness material: base colour `color`, perceptual `roughness`, index
+    /// `classic.ior`, and the rest here.
+    MetallicRoughness(Box<MetalRoughSpec>),
+}
+
+/// What glTF's metallic-roughness material has besides its base colour, roughness and index:
+/// each a value or a texture (scalars read its first channel, as data).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MetalRoughSpec {
+    /// 0 (dielectric) to 1 (metal).
+    pub metallic: Input,
+    /// The weight of the dielectric's reflection, 0 to 1 (`KHR_materials_specular`).
+    pub specular: Input,
+    /// The colour of the dielectric's normal reflectance (`KHR_materials_specular`).
+    pub specular_color: Input,
+    /// The share of the dielectric that is glass, 0 to 1 (`KHR_materials_transmission`).
+    pub transmission: Input,
+    /// The glass bounds a volume, so refracts (`KHR_materials_volume` with a thickness);
+    /// otherwise it is a thin wall.
+    pub volume: bool,
+    /// The clear coat's weight, 0 to 1 (`KHR_materials_clearcoat`).
+    pub clearcoat: Input,
+    /// The clear coat's perceptual roughness.
+    pub clearcoat_roughness: Input,
+}
+
+impl Default for MetalRoughSpec {
+    /// glTF's defaults: metallic 1, no extension.
+    fn default() -> MetalRoughSpec {
+        MetalRoughSpec {
+            metallic: Input::scalar(1.0),
+            specular: Input::scalar(1.0),
+            specular_color: Input::scalar(1.0),
+            transmission: Input::scalar(0.0),
+            volume: false,
+            clearcoat: Input::scalar(0.0),
+            clearcoat_roughness: Input::scalar(0.0),
+        }
+    }
 }
 
 impl ModelSpec {
@@ -273,7 +359,8 @@ impl ModelSpec {
             | MaterialKind::TwoSided
             | MaterialKind::Blend
             | MaterialKind::DiffuseTransmission
-            | MaterialKind::CoatedConductor => None,
+            | MaterialKind::CoatedConductor
+            | MaterialKind::MetallicRoughness => None,
         }
     }
 
@@ -290,6 +377,7 @@ impl ModelSpec {
             ModelSpec::CoatedConductor { .. } => MaterialKind::CoatedConductor,
             ModelSpec::TwoSided { .. } => MaterialKind::TwoSided,
             ModelSpec::Blend { .. } => MaterialKind::Blend,
+            ModelSpec::MetallicRoughness(_) => MaterialKind::MetallicRoughness,
         }
     }
 }
@@ -318,8 +406,16 @@ pub struct MaterialSpec {
     pub roughness_v: Option<Input>,
     /// A tangent-space normal map.
     pub normal_map: Option<TextureRef>,
+    /// What the normal map's x and y are scaled by (glTF's `normalTexture.scale`; 1: as
+    /// stored).
+    pub normal_scale: f32,
     /// Emitted radiance.
     pub emission: Color,
+    /// What `emission` is multiplied by over the surface (an emissive texture, as colour).
+    pub emission_texture: Option<TextureRef>,
+    /// Light absorbed per unit length inside a closed surface of this material (Beer's law;
+    /// the path tracer's). `None`: none.
+    pub absorption: Option<Color>,
     /// `k_a`.
     pub ambient: f32,
     /// Shadow feelers pass through, filtered by `classic.transmit`.
@@ -338,7 +434,10 @@ impl MaterialSpec {
             roughness: Input::scalar(0.0),
             roughness_v: None,
             normal_map: None,
+            normal_scale: 1.0,
             emission: m.emission,
+            emission_texture: None,
+            absorption: None,
             ambient: m.ambient,
             transmit_shadows: m.transmit_shadows,
             classic: Classic::default(),
@@ -1011,6 +1110,15 @@ impl SceneBuilder {
                             "area light: object {what:?} has a material with no emission"
                         )));
                     }
+                    if scene.materials[obj.material as usize]
+                        .emission_texture
+                        .is_some()
+                    {
+                        return Err(at.error(format!(
+                            "area light: object {what:?} glows through a texture, which an area \
+                             light's sampling cannot follow (it still glows where rays hit it)"
+                        )));
+                    }
                     let emitter = emitter_of(obj)
                         .map_err(|m| at.error(format!("area light: {what:?} {m}")))?;
                     Light::Area {
@@ -1364,22 +1472,73 @@ impl SceneBuilder {
                 amount: Box::new(self.input_of(&amount, true, cx)?),
             },
             TextureSpec::Checker { even, odd, scale } => Texture::Checker { even, odd, scale },
-            TextureSpec::Image { file, scale } => {
-                let image = match crate::image_io::extension(&file).as_deref() {
-                    Some("exr" | "hdr" | "pfm") => self.linear_image(&file),
-                    _ => {
-                        self.input(&file);
-                        crate::files::read_limited(&file, crate::files::MAX_IMAGE_BYTES, "image")
-                            .and_then(|bytes| crate::image_io::decode_8bit(&bytes, &file, !data))
+            TextureSpec::Channel { texture, channel } => Texture::Channel(
+                Box::new(self.texture_of(&texture, data, cx)?),
+                channel.min(2),
+            ),
+            TextureSpec::VertexColor { alpha: false } => Texture::VertexColor,
+            TextureSpec::VertexColor { alpha: true } => Texture::VertexAlpha,
+            TextureSpec::Threshold { input, cutoff } => {
+                Texture::Threshold(Box::new(self.input_of(&input, true, cx)?), cutoff)
+            }
+            TextureSpec::Image {
+                file,
+                bytes,
+                mapping,
+                alpha,
+            } => {
+                let srgb = !data && !alpha;
+                let key = (file.clone(), srgb, alpha);
+                let image = match cx.images.get(&key) {
+                    Some(image) => image.clone(),
+                    None => {
+                        let image = self
+                            .read_image(&file, bytes.as_deref().map(|b| b.as_slice()), srgb, alpha)
+                            .map_err(|e| at.error(format!("image_texture: {e}")))?;
+                        let image = Arc::new(image);
+                        cx.images.insert(key, image.clone());
+                        image
                     }
-                }
-                .map_err(|e| at.error(format!("image_texture: {e}")))?;
-                Texture::Image {
-                    image: Arc::new(image),
-                    scale,
-                }
+                };
+                Texture::Image { image, mapping }
             }
         })
+    }
+
+    /// An image texture's pixels: from memory or the file; EXR, HDR and PFM linear, 8-bit
+    /// images through the sRGB curve where `srgb`; or the alpha channel alone.
+    fn read_image(
+        &mut self,
+        file: &Path,
+        bytes: Option<&[u8]>,
+        srgb: bool,
+        alpha: bool,
+    ) -> Result<crate::image_io::Image, Error> {
+        let linear = matches!(
+            crate::image_io::extension(file).as_deref(),
+            Some("exr" | "hdr" | "pfm")
+        );
+        let owned;
+        let bytes = match bytes {
+            Some(b) => b,
+            None if linear && !alpha => return self.linear_image(file),
+            None => {
+                self.input(file);
+                owned = crate::files::read_limited(file, crate::files::MAX_IMAGE_BYTES, "image")?;
+                &owned
+            }
+        };
+        if alpha {
+            crate::image_io::decode_alpha(bytes, file)
+        } else if linear {
+            let mut img = crate::image_io::decode_linear(bytes, file)?;
+            if let Some(w) = crate::image_io::clamp_radiance(&mut img, file)? {
+                self.warn(w);
+            }
+            Ok(img)
+        } else {
+            crate::image_io::decode_8bit(bytes, file, srgb)
+        }
     }
 
     fn input_of(&mut self, i: &Input, data: bool, cx: &mut Textures) -> Result<Texture, Error> {
@@ -1417,6 +1576,10 @@ impl SceneBuilder {
             Some(t) => Some(self.texture_of(t, true, cx)?),
             None => None,
         };
+        let emission_texture = match &spec.emission_texture {
+            Some(t) => Some(self.texture_of(t, false, cx)?),
+            None => None,
+        };
         let model = match &spec.model {
             ModelSpec::Classic => Model::Classic,
             ModelSpec::Diffuse => Model::Diffuse,
@@ -1445,6 +1608,17 @@ impl SceneBuilder {
                 b: refs[1],
                 weight: self.input_of(weight, true, cx)?,
             },
+            ModelSpec::MetallicRoughness(g) => {
+                Model::MetallicRoughness(Box::new(crate::material::MetalRoughMaps {
+                    metallic: self.input_of(&g.metallic, true, cx)?,
+                    specular: self.input_of(&g.specular, true, cx)?,
+                    specular_color: self.input_of(&g.specular_color, false, cx)?,
+                    transmission: self.input_of(&g.transmission, true, cx)?,
+                    volume: g.volume,
+                    clearcoat: self.input_of(&g.clearcoat, true, cx)?,
+                    clearcoat_roughness: self.input_of(&g.clearcoat_roughness, true, cx)?,
+                }))
+            }
         };
         // The Whitted integrator reads the classic coefficients: a metal is a mirror of its
         // normal-incidence colour, glass a clear refractor with its normal-incidence reflection
@@ -1473,6 +1647,26 @@ impl SceneBuilder {
             Model::ThinDielectric { .. } => {
                 let r = 2.0 * f0 / (1.0 + f0);
                 (Color::splat(r), 0.0, 0.0, color_tint(&color) * (1.0 - r))
+            }
+            // metal: a mirror of its base colour; dielectric: diffuse with F0's reflection;
+            // glass: F0 reflected, the rest refracted (the factors; textures are the path
+            // tracer's)
+            Model::MetallicRoughness(_) => {
+                let ModelSpec::MetallicRoughness(g) = &spec.model else {
+                    unreachable!()
+                };
+                let v = |i: &Input| match i {
+                    Input::Value(c) => c.x.clamp(0.0, 1.0),
+                    Input::Texture(_) => 1.0,
+                };
+                let (metal, glass) = (v(&g.metallic), v(&g.transmission));
+                let tint = given_color.as_ref().map_or(Color::ONE, color_tint);
+                (
+                    tint * metal + Color::splat(f0 * (1.0 - metal)),
+                    roughness,
+                    (1.0 - metal) * (1.0 - glass) * (1.0 - f0),
+                    tint * ((1.0 - metal) * glass * (1.0 - f0)),
+                )
             }
             // the coat's reflection, and the metal's through the coat twice
             Model::CoatedConductor { metal, .. } => (
@@ -1529,6 +1723,9 @@ impl SceneBuilder {
             transmit_roughness: c.transmit_roughness.min(1.0),
             ior,
             emission: spec.emission,
+            emission_texture,
+            normal_scale: spec.normal_scale,
+            absorption: spec.absorption,
             tir: c.tir,
             transmit_shadows: spec.transmit_shadows,
         })
@@ -1566,6 +1763,8 @@ pub(crate) fn check_blend_weight(w: f32) -> Result<(), String> {
 #[derive(Default)]
 struct Textures {
     made: HashMap<(TextureId, bool), Texture>,
+    /// Images decoded, by file (or in-memory name), sRGB decoding and alpha: one decode each.
+    images: HashMap<(PathBuf, bool, bool), Arc<crate::image_io::Image>>,
     /// The textures being made, outermost first (to find cycles).
     making: Vec<TextureId>,
 }
@@ -1956,10 +2155,7 @@ mod tests {
         // one image texture read as colour by two materials and as data by a third
         let tex =
             Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/textures/bumps-normal.png");
-        let spec = TextureSpec::Image {
-            file: tex,
-            scale: Vec2::ONE,
-        };
+        let spec = TextureSpec::image(tex);
         let t = b.texture(Some("bumps"), spec, &at(7)).unwrap();
         for r in [TextureRef::Id(t), TextureRef::Name("bumps".into(), at(8))] {
             let spec = MaterialSpec {

@@ -282,6 +282,15 @@ pub struct SceneDesc {
     /// `[mix_texture.NAME]`, by name.
     #[serde(default)]
     pub mix_texture: BTreeMap<String, Spanned<MixTextureDesc>>,
+    /// `[channel_texture.NAME]`, by name.
+    #[serde(default)]
+    pub channel_texture: BTreeMap<String, Spanned<ChannelTextureDesc>>,
+    /// `[vertex_color.NAME]`, by name.
+    #[serde(default)]
+    pub vertex_color: BTreeMap<String, Spanned<VertexColorDesc>>,
+    /// `[threshold_texture.NAME]`, by name.
+    #[serde(default)]
+    pub threshold_texture: BTreeMap<String, Spanned<ThresholdTextureDesc>>,
     /// `[[sphere]]`.
     #[serde(default)]
     pub sphere: Vec<Spanned<SphereDesc>>,
@@ -689,6 +698,39 @@ pub struct MaterialDesc {
     pub roughness_v_texture: Option<Spanned<String>>,
     /// An image texture holding a tangent-space normal map (read as data).
     pub normal_map: Option<Spanned<String>>,
+    /// What the normal map's x and y are scaled by.
+    #[serde(default = "one")]
+    pub normal_scale: NonNegative,
+    /// A texture that `emission` is multiplied by (as colour).
+    pub emission_texture: Option<Spanned<String>>,
+    /// Light absorbed per unit length inside a closed surface of this material.
+    pub absorption: Option<Rgb>,
+    /// metallic_roughness: 0 (dielectric) to 1 (metal) ...
+    pub metallic: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub metallic_texture: Option<Spanned<String>>,
+    /// metallic_roughness: the weight of the dielectric's reflection, 0 to 1 ...
+    pub specular_weight: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub specular_weight_texture: Option<Spanned<String>>,
+    /// metallic_roughness: the colour of the dielectric's normal reflectance ...
+    pub specular_color: Option<Rgb>,
+    /// ... or a texture.
+    pub specular_color_texture: Option<Spanned<String>>,
+    /// metallic_roughness: the share of the dielectric that is glass, 0 to 1 ...
+    pub transmission: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub transmission_texture: Option<Spanned<String>>,
+    /// metallic_roughness: the glass bounds a volume and refracts (else a thin wall).
+    pub volume: Option<bool>,
+    /// metallic_roughness: the clear coat's weight, 0 to 1 ...
+    pub clearcoat: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub clearcoat_texture: Option<Spanned<String>>,
+    /// metallic_roughness: the clear coat's roughness ...
+    pub clearcoat_roughness: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub clearcoat_roughness_texture: Option<Spanned<String>>,
     /// two_sided: the materials of the front and back sides.
     pub front: Option<Spanned<String>>,
     /// two_sided: the back side's material.
@@ -741,6 +783,75 @@ pub struct ImageTextureDesc {
     pub file: Spanned<String>,
     /// Repeats across the uv square, `[u, v]`.
     pub scale: Option<[Positive; 2]>,
+    /// `[a, b, c, d, e, f]`: the image is looked up at `(a u + b v + c, d u + e v + f)` (a
+    /// general affine map of uv; instead of `scale`).
+    pub uv_transform: Option<Spanned<[f32; 6]>>,
+    /// Which set of surface coordinates, 0 or 1 (a mesh's second set; the first where a
+    /// surface has one).
+    pub uv_set: Option<Spanned<u8>>,
+    /// `"repeat"`, `"clamp"` or `"mirror"`, or one per axis `[u, v]`.
+    pub wrap: Option<WrapDesc>,
+    /// `"bilinear"` (the default) or `"nearest"`.
+    #[serde(default)]
+    pub filter: TextureFilter,
+    /// Read the image's alpha channel (1 where it has none) instead of its colour.
+    #[serde(default)]
+    pub alpha: bool,
+}
+
+/// One wrap mode for both axes, or one each.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum WrapDesc {
+    /// The same along u and v.
+    Both(crate::texture::Wrap),
+    /// Along u, along v.
+    Each([crate::texture::Wrap; 2]),
+}
+
+/// An image texture's filter.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TextureFilter {
+    /// Bilinear interpolation of the four nearest texels.
+    #[default]
+    Bilinear,
+    /// The nearest texel.
+    Nearest,
+}
+
+crate::names::named!(TextureFilter, "texture filter" {
+    Bilinear = "bilinear",
+    Nearest = "nearest",
+});
+
+/// `[channel_texture.NAME]`: one channel of a texture, in all three.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelTextureDesc {
+    /// The texture.
+    pub texture: Spanned<String>,
+    /// 0 (red), 1 (green) or 2 (blue).
+    pub channel: Spanned<u8>,
+}
+
+/// `[vertex_color.NAME]`: a mesh's vertex colours (white where it has none).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VertexColorDesc {
+    /// The vertex alpha, in all three channels, instead of the colour.
+    #[serde(default)]
+    pub alpha: bool,
+}
+
+/// `[threshold_texture.NAME]`: 1 where a texture's first channel is at least `cutoff`, else 0
+/// (a cut-out from a texture's alpha, glTF's alpha mask).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThresholdTextureDesc {
+    /// The texture compared.
+    pub texture: Spanned<String>,
+    /// The cutoff.
+    pub cutoff: NonNegative,
 }
 
 /// `[scale_texture.NAME]`: a texture times a colour or another texture.

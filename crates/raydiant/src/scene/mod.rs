@@ -4,6 +4,7 @@
 
 pub mod builder;
 pub mod desc;
+pub mod gltf;
 pub mod import;
 mod native;
 pub mod nff;
@@ -11,7 +12,8 @@ pub mod pbrt;
 
 pub use builder::{
     Classic, Geometry, Input, LightSpec, Location, MaterialId, MaterialRef, MaterialSpec, MeshId,
-    ModelSpec, ObjectId, ObjectRef, ObjectSpec, SceneBuilder, TextureId, TextureRef, TextureSpec,
+    MetalRoughSpec, ModelSpec, ObjectId, ObjectRef, ObjectSpec, SceneBuilder, TextureId,
+    TextureRef, TextureSpec,
 };
 pub use native::parse_scene;
 
@@ -26,8 +28,34 @@ pub fn load_scene_with(
     path: &std::path::Path,
     pbrt_options: pbrt::PbrtOptions,
 ) -> Result<Scene, crate::Error> {
+    load_scene_opts(
+        path,
+        &LoadOptions {
+            pbrt: pbrt_options,
+            ..LoadOptions::default()
+        },
+    )
+}
+
+/// What the readers of the formats that have choices are told.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LoadOptions {
+    /// The pbrt reader's.
+    pub pbrt: pbrt::PbrtOptions,
+    /// The glTF reader's: which scene and camera, what light.
+    pub gltf: gltf::GltfOptions,
+}
+
+/// [`load_scene`] with each reader's options: raydiant's TOML, pbrt-v4 (`.pbrt`,
+/// `.pbrt.gz`), glTF 2.0 (`.gltf`, `.glb`) or NFF (`.nff`), by the file's name.
+pub fn load_scene_opts(
+    path: &std::path::Path,
+    options: &LoadOptions,
+) -> Result<Scene, crate::Error> {
     if is_pbrt(path) {
-        pbrt::load_pbrt(path, pbrt_options)
+        pbrt::load_pbrt(path, options.pbrt)
+    } else if gltf::is_gltf(path) {
+        gltf::load_gltf(path, &options.gltf)
     } else if is_nff(path) {
         nff::load_nff(path)
     } else {
@@ -93,7 +121,7 @@ impl Object {
         let Some(alpha) = &self.alpha else {
             return true;
         };
-        let a = alpha.eval(hit.uv).x;
+        let a = alpha.eval_at(&hit.tex()).x;
         if a >= 1.0 {
             return true;
         }
@@ -244,6 +272,13 @@ pub struct Hit {
     pub uv: Vec2,
     /// `dp/du`, the tangent that orients a normal map.
     pub dpdu: Vec3,
+    /// The side of the bitangent `dp/dv`: `+1` where it is `ns x dpdu`, `-1` where the surface's
+    /// uv are mirrored.
+    pub bitangent_sign: f32,
+    /// A mesh's second set of uv (`uv` where it has none).
+    pub uv1: Vec2,
+    /// A mesh's vertex colour, RGBA (white where it has none).
+    pub color: [f32; 4],
     /// True when the ray arrives on the side `ng` points to (from outside a solid).
     pub front_face: bool,
     /// Index into [`Scene::objects`].
@@ -252,6 +287,17 @@ pub struct Hit {
     pub material: u32,
     /// The moment of the ray that found the hit (for the rays spawned from it).
     pub time: f32,
+}
+
+impl Hit {
+    /// What textures are looked up by here.
+    pub fn tex(&self) -> crate::texture::TexCoord {
+        crate::texture::TexCoord {
+            uv: self.uv,
+            uv1: self.uv1,
+            color: self.color,
+        }
+    }
 }
 
 /// What a ray that hits nothing sees.
@@ -1014,6 +1060,20 @@ impl Scene {
             Some(k) => self.accel.surface(&self.objects, k, ray, &c),
             None => obj.surface(ray, &c),
         };
+        let (mut uv1, mut color, mut bitangent_sign) = (h.uv, [1.0; 4], 1.0);
+        if let Shape::Mesh(m) = &obj.shape {
+            if m.has_attributes() {
+                let (second, col, sign) = m.attributes(&c);
+                uv1 = second.unwrap_or(h.uv);
+                color = col;
+                // a mirroring placement turns the frame over
+                let mirrored = obj
+                    .transform
+                    .as_ref()
+                    .is_some_and(|t| t.m.matrix3.determinant() < 0.0);
+                bitangent_sign = if mirrored { -sign } else { sign };
+            }
+        }
         Some(Hit {
             t: h.t,
             p: h.p,
@@ -1021,6 +1081,9 @@ impl Scene {
             ns: h.ns,
             uv: h.uv,
             dpdu: h.dpdu,
+            bitangent_sign,
+            uv1,
+            color,
             front_face: ray.d.dot(h.ng) < 0.0,
             object: i,
             material: obj.material_at(&c),

@@ -80,7 +80,10 @@ struct WrittenKeys {
 const COMMON_KEYS: &[&str] = &[
     "type",
     "emission",
+    "emission_texture",
     "normal_map",
+    "normal_scale",
+    "absorption",
     "ambient",
     "transmit_shadows",
 ];
@@ -106,6 +109,21 @@ fn material_keys(kind: Option<MaterialKind>, metal: bool) -> Vec<&'static str> {
         MaterialKind::DiffuseTransmission => &["transmittance", "transmittance_texture"],
         MaterialKind::TwoSided => &["front", "back"],
         MaterialKind::Blend => &["a", "b", "weight", "weight_texture"],
+        MaterialKind::MetallicRoughness => &[
+            "metallic",
+            "metallic_texture",
+            "specular_weight",
+            "specular_weight_texture",
+            "specular_color",
+            "specular_color_texture",
+            "transmission",
+            "transmission_texture",
+            "volume",
+            "clearcoat",
+            "clearcoat_texture",
+            "clearcoat_roughness",
+            "clearcoat_roughness_texture",
+        ],
         _ => &[],
     };
     let mut keys: Vec<&str> = COMMON_KEYS.iter().chain(own).copied().collect();
@@ -373,10 +391,40 @@ impl<'a> Cx<'a> {
         }
         for (name, t) in &d.image_texture {
             let td = t.get_ref();
-            let spec = TextureSpec::Image {
-                file: self.path(td.file.get_ref()),
-                scale: td.scale.map_or(Vec2::ONE, |[u, v]| Vec2::new(u.0, v.0)),
-            };
+            let mut spec = TextureSpec::image_scaled(
+                self.path(td.file.get_ref()),
+                td.scale.map_or(Vec2::ONE, |[u, v]| Vec2::new(u.0, v.0)),
+            );
+            if let TextureSpec::Image { mapping, alpha, .. } = &mut spec {
+                if let Some(m) = &td.uv_transform {
+                    if td.scale.is_some() {
+                        return Err(
+                            self.err(m.span(), "give scale or uv_transform, not both".into())
+                        );
+                    }
+                    let [a, b, c, d, e, f] = *m.get_ref();
+                    if ![a, b, c, d, e, f].iter().all(|x| x.is_finite()) {
+                        return Err(self.err(m.span(), "uv_transform must be finite".into()));
+                    }
+                    mapping.transform = glam::Affine2::from_cols_array(&[a, d, b, e, c, f]);
+                }
+                if let Some(set) = &td.uv_set {
+                    if *set.get_ref() > 1 {
+                        return Err(self.err(
+                            set.span(),
+                            format!("uv_set {} must be 0 or 1", set.get_ref()),
+                        ));
+                    }
+                    mapping.set = *set.get_ref();
+                }
+                mapping.wrap = match td.wrap {
+                    None => [crate::texture::Wrap::Repeat; 2],
+                    Some(crate::scene::desc::WrapDesc::Both(w)) => [w; 2],
+                    Some(crate::scene::desc::WrapDesc::Each(w)) => w,
+                };
+                mapping.nearest = td.filter == crate::scene::desc::TextureFilter::Nearest;
+                *alpha = td.alpha;
+            }
             b.texture(Some(name), spec, &self.at(td.file.span()))?;
         }
         // a colour or a texture's name; both is an error at the texture's key
@@ -436,6 +484,37 @@ impl<'a> Cx<'a> {
                 a: either(name, "a", &td.a, td.a_color, Color::ZERO)?,
                 b: either(name, "b", &td.b, td.b_color, Color::ONE)?,
                 amount,
+            };
+            b.texture(Some(name), spec, &self.at(t.span()))?;
+        }
+        for (name, t) in &d.channel_texture {
+            let td = t.get_ref();
+            if *td.channel.get_ref() > 2 {
+                return Err(self.err(
+                    td.channel.span(),
+                    format!(
+                        "texture {name:?}: channel {} must be 0 (red), 1 (green) or 2 (blue)",
+                        td.channel.get_ref()
+                    ),
+                ));
+            }
+            let spec = TextureSpec::Channel {
+                texture: self.texture(&td.texture),
+                channel: *td.channel.get_ref(),
+            };
+            b.texture(Some(name), spec, &self.at(t.span()))?;
+        }
+        for (name, t) in &d.vertex_color {
+            let spec = TextureSpec::VertexColor {
+                alpha: t.get_ref().alpha,
+            };
+            b.texture(Some(name), spec, &self.at(t.span()))?;
+        }
+        for (name, t) in &d.threshold_texture {
+            let td = t.get_ref();
+            let spec = TextureSpec::Threshold {
+                input: Input::Texture(self.texture(&td.texture)),
+                cutoff: td.cutoff.0,
             };
             b.texture(Some(name), spec, &self.at(t.span()))?;
         }
@@ -742,6 +821,69 @@ impl<'a> Cx<'a> {
                     (None, None) => Input::scalar(0.5),
                 },
             },
+            (Some(MaterialKind::MetallicRoughness), None) => {
+                // a share from 0 to 1, or a texture's first channel
+                let share = |key: &str,
+                             v: &Option<Spanned<NonNegative>>,
+                             t: &Option<Spanned<String>>,
+                             default: f32|
+                 -> Result<Input, Error> {
+                    Ok(match (v, t) {
+                        (Some(_), Some(t)) => {
+                            return Err(self.err(
+                                t.span(),
+                                format!("material {name:?}: give {key} or {key}_texture, not both"),
+                            ))
+                        }
+                        (Some(v), None) if v.get_ref().0 > 1.0 => {
+                            return Err(self.err(
+                                v.span(),
+                                format!(
+                                    "material {name:?}: {key} {} must be between 0 and 1",
+                                    v.get_ref().0
+                                ),
+                            ))
+                        }
+                        (Some(v), None) => Input::scalar(v.get_ref().0),
+                        (None, Some(t)) => Input::Texture(self.texture(t)),
+                        (None, None) => Input::scalar(default),
+                    })
+                };
+                ModelSpec::MetallicRoughness(Box::new(crate::scene::MetalRoughSpec {
+                    metallic: share("metallic", &md.metallic, &md.metallic_texture, 1.0)?,
+                    specular: share(
+                        "specular_weight",
+                        &md.specular_weight,
+                        &md.specular_weight_texture,
+                        1.0,
+                    )?,
+                    specular_color: match (&md.specular_color, &md.specular_color_texture) {
+                        (Some(_), Some(t)) => {
+                            return Err(self.err(
+                                t.span(),
+                                format!("material {name:?}: give specular_color or specular_color_texture, not both"),
+                            ))
+                        }
+                        (Some(c), None) => Input::Value(rgb(*c)),
+                        (None, Some(t)) => Input::Texture(self.texture(t)),
+                        (None, None) => Input::scalar(1.0),
+                    },
+                    transmission: share(
+                        "transmission",
+                        &md.transmission,
+                        &md.transmission_texture,
+                        0.0,
+                    )?,
+                    volume: md.volume.unwrap_or(false),
+                    clearcoat: share("clearcoat", &md.clearcoat, &md.clearcoat_texture, 0.0)?,
+                    clearcoat_roughness: share(
+                        "clearcoat_roughness",
+                        &md.clearcoat_roughness,
+                        &md.clearcoat_roughness_texture,
+                        0.0,
+                    )?,
+                }))
+            }
             (Some(MaterialKind::TwoSided), None) => ModelSpec::TwoSided {
                 front: reference("front", &md.front)?,
                 back: reference("back", &md.back)?,
@@ -800,7 +942,10 @@ impl<'a> Cx<'a> {
             roughness,
             roughness_v,
             normal_map: md.normal_map.as_ref().map(|t| self.texture(t)),
+            normal_scale: md.normal_scale.0,
             emission: rgb(md.emission),
+            emission_texture: md.emission_texture.as_ref().map(|t| self.texture(t)),
+            absorption: md.absorption.map(rgb),
             ambient: md.ambient.0,
             transmit_shadows: md.transmit_shadows,
             classic: Classic {

@@ -139,6 +139,11 @@ pub struct Mesh {
     indices: Vec<[u32; 3]>,
     normals: Vec<[f32; 3]>,
     uvs: Vec<[f32; 2]>,
+    /// A second set of uv, vertex colours (RGBA) and tangents (xyz, and w the sign of the
+    /// bitangent, glTF's convention), one per vertex each or empty.
+    uvs1: Vec<[f32; 2]>,
+    colors: Vec<[f32; 4]>,
+    tangents: Vec<[f32; 4]>,
     /// Material slot per triangle, in BVH order; empty when the whole mesh has one material.
     materials: Vec<u32>,
     /// The one material slot of every triangle, when the file gave slots that are all the same.
@@ -165,6 +170,13 @@ pub struct MeshData {
     pub normals: Vec<[f32; 3]>,
     /// One per vertex, or empty.
     pub uvs: Vec<[f32; 2]>,
+    /// A second set of uv: one per vertex, or empty.
+    pub uvs1: Vec<[f32; 2]>,
+    /// Vertex colours, RGBA (linear): one per vertex, or empty.
+    pub colors: Vec<[f32; 4]>,
+    /// Tangents along increasing u, with `w = +-1` the side of the bitangent (`B = w N x T`,
+    /// glTF's convention): one per vertex, or empty (then they follow from the uv).
+    pub tangents: Vec<[f32; 4]>,
     /// One material slot per triangle, or empty.
     pub materials: Vec<u32>,
 }
@@ -178,15 +190,24 @@ impl Mesh {
             indices,
             normals,
             uvs,
+            uvs1,
+            colors,
+            tangents,
             materials,
         } = data;
         let n_v = positions.len();
-        let normals = if normals.len() == n_v {
-            normals
-        } else {
-            Vec::new()
-        };
-        let uvs = if uvs.len() == n_v { uvs } else { Vec::new() };
+        fn per_vertex<T>(v: Vec<T>, n: usize) -> Vec<T> {
+            if v.len() == n {
+                v
+            } else {
+                Vec::new()
+            }
+        }
+        let normals = per_vertex(normals, n_v);
+        let uvs = per_vertex(uvs, n_v);
+        let uvs1 = per_vertex(uvs1, n_v);
+        let colors = per_vertex(colors, n_v);
+        let tangents = per_vertex(tangents, n_v);
         let per_tri_material =
             materials.len() == indices.len() && materials.iter().any(|&m| m != materials[0]);
         let pos = |i: u32| Vec3::from(positions[i as usize]);
@@ -245,7 +266,11 @@ impl Mesh {
                 tris[i / LANES as usize].set(i % LANES as usize, a, b - a, c - a);
             }
         }
-        let keep_indices = !normals.is_empty() || !uvs.is_empty();
+        let keep_indices = !normals.is_empty()
+            || !uvs.is_empty()
+            || !uvs1.is_empty()
+            || !colors.is_empty()
+            || !tangents.is_empty();
         Mesh {
             tris,
             indices: if keep_indices {
@@ -255,6 +280,9 @@ impl Mesh {
             },
             normals,
             uvs,
+            uvs1,
+            colors,
+            tangents,
             materials: if per_tri_material {
                 per_slot(&original, 0, |t| materials[t])
             } else {
@@ -410,6 +438,13 @@ impl Mesh {
                     dpdu = d;
                 }
             }
+            if !self.tangents.is_empty() {
+                let t = idx.map(|i| Vec3::from_slice(&self.tangents[i as usize][..3]));
+                let d = t[0] * w + t[1] * c.u + t[2] * c.v;
+                if d != Vec3::ZERO && d.is_finite() {
+                    dpdu = d;
+                }
+            }
         }
         LocalHit {
             t: c.t,
@@ -419,6 +454,56 @@ impl Mesh {
             uv,
             dpdu,
         }
+    }
+}
+
+impl Mesh {
+    /// True when a hit has more to say than its uv: a second uv set, vertex colours, or a
+    /// tangent frame from uv or tangents.
+    pub fn has_attributes(&self) -> bool {
+        !self.uvs.is_empty()
+            || !self.uvs1.is_empty()
+            || !self.colors.is_empty()
+            || !self.tangents.is_empty()
+    }
+
+    /// At hit `c`: the second uv set (the first where there is none), the vertex colour (white
+    /// where there is none), and the side of the bitangent, `+1` where `(dp/du, dp/dv, n)` is
+    /// right-handed with the face normal `e1 x e2`, `-1` where the uv are mirrored (a
+    /// tangent's `w`, or the sign of the uv's orientation).
+    pub fn attributes(&self, c: &Candidate) -> (Option<Vec2>, [f32; 4], f32) {
+        let Some(idx) = self.indices.get(c.part as usize) else {
+            return (None, [1.0; 4], 1.0);
+        };
+        let w = 1.0 - c.u - c.v;
+        let uv1 = (!self.uvs1.is_empty()).then(|| {
+            let t = idx.map(|i| Vec2::from(self.uvs1[i as usize]));
+            t[0] * w + t[1] * c.u + t[2] * c.v
+        });
+        let color = if self.colors.is_empty() {
+            [1.0; 4]
+        } else {
+            let k = idx.map(|i| glam::Vec4::from(self.colors[i as usize]));
+            (k[0] * w + k[1] * c.u + k[2] * c.v).to_array()
+        };
+        let sign = if let Some(t) = idx.first().and_then(|&i| self.tangents.get(i as usize)) {
+            if t[3] < 0.0 {
+                -1.0
+            } else {
+                1.0
+            }
+        } else if self.uvs.is_empty() {
+            1.0
+        } else {
+            let t = idx.map(|i| Vec2::from(self.uvs[i as usize]));
+            let (d1, d2) = (t[1] - t[0], t[2] - t[0]);
+            if d1.x * d2.y - d1.y * d2.x < 0.0 {
+                -1.0
+            } else {
+                1.0
+            }
+        };
+        (uv1, color, sign)
     }
 }
 

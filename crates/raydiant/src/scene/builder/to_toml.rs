@@ -396,6 +396,33 @@ impl SceneBuilder {
                         part("b", "b_color", b)
                     );
                 }
+                TextureSpec::Channel { texture, channel } => {
+                    let _ = write!(
+                        t,
+                        "\n[channel_texture.{}]\ntexture = {}\nchannel = {channel}\n",
+                        q(&tex_names[k]),
+                        q(&tex_name(texture))
+                    );
+                }
+                TextureSpec::VertexColor { alpha } => {
+                    let _ = write!(
+                        t,
+                        "\n[vertex_color.{}]\nalpha = {alpha}\n",
+                        q(&tex_names[k])
+                    );
+                }
+                TextureSpec::Threshold { input, cutoff } => {
+                    let Input::Texture(r) = input else {
+                        return Err(cannot(at, "a threshold of a constant".into()));
+                    };
+                    let _ = write!(
+                        t,
+                        "\n[threshold_texture.{}]\ntexture = {}\ncutoff = {}\n",
+                        q(&tex_names[k]),
+                        q(&tex_name(r)),
+                        f(*cutoff)
+                    );
+                }
                 TextureSpec::Checker { even, odd, scale } => {
                     let _ = write!(
                         t,
@@ -406,17 +433,70 @@ impl SceneBuilder {
                         f(*scale)
                     );
                 }
-                TextureSpec::Image { file, scale } => {
-                    let abs = std::fs::canonicalize(file)
-                        .map_err(|e| at.error(format!("image_texture {}: {e}", file.display())))?;
+                TextureSpec::Image {
+                    file,
+                    bytes,
+                    mapping,
+                    alpha,
+                } => {
+                    let file = match bytes {
+                        // an image held in memory goes beside the scene, as it was encoded
+                        Some(b) => {
+                            let ext = crate::image_io::extension(file)
+                                .filter(|e| e.chars().all(|c| c.is_ascii_alphanumeric()))
+                                .unwrap_or_else(|| "png".into());
+                            let name = format!("{stem}-image{k}.{ext}");
+                            side.push((dir.join(&name), b.to_vec()));
+                            name
+                        }
+                        None => std::fs::canonicalize(file)
+                            .map_err(|e| {
+                                at.error(format!("image_texture {}: {e}", file.display()))
+                            })?
+                            .to_string_lossy()
+                            .into_owned(),
+                    };
                     let _ = write!(
                         t,
-                        "\n[image_texture.{}]\nfile = {}\nscale = [{}, {}]\n",
+                        "\n[image_texture.{}]\nfile = {}\n",
                         q(&tex_names[k]),
-                        q(&abs.to_string_lossy()),
-                        f(scale.x),
-                        f(scale.y)
+                        q(&file)
                     );
+                    let m = mapping.transform;
+                    let (x, y, o) = (m.matrix2.x_axis, m.matrix2.y_axis, m.translation);
+                    if x.y == 0.0 && y.x == 0.0 && o == Vec2::ZERO {
+                        if x.x != 1.0 || y.y != 1.0 {
+                            let _ = writeln!(t, "scale = [{}, {}]", f(x.x), f(y.y));
+                        }
+                    } else {
+                        let _ = writeln!(
+                            t,
+                            "uv_transform = [{}, {}, {}, {}, {}, {}]",
+                            f(x.x),
+                            f(y.x),
+                            f(o.x),
+                            f(x.y),
+                            f(y.y),
+                            f(o.y)
+                        );
+                    }
+                    if mapping.set != 0 {
+                        let _ = writeln!(t, "uv_set = {}", mapping.set);
+                    }
+                    if mapping.wrap != [crate::texture::Wrap::Repeat; 2] {
+                        let _ = writeln!(
+                            t,
+                            "wrap = [{}, {}]",
+                            q(mapping.wrap[0].name()),
+                            q(mapping.wrap[1].name())
+                        );
+                    }
+                    if mapping.nearest {
+                        let _ = writeln!(t, "filter = \"nearest\"");
+                    }
+                    if *alpha {
+                        let _ = writeln!(t, "alpha = true");
+                    }
                 }
             }
         }
@@ -496,6 +576,35 @@ impl SceneBuilder {
                     }
                     m += &input("weight", "weight_texture", weight, true)?;
                 }
+                ModelSpec::MetallicRoughness(g) => {
+                    m += &input("metallic", "metallic_texture", &g.metallic, true)?;
+                    m += &input(
+                        "specular_weight",
+                        "specular_weight_texture",
+                        &g.specular,
+                        true,
+                    )?;
+                    m += &input(
+                        "specular_color",
+                        "specular_color_texture",
+                        &g.specular_color,
+                        false,
+                    )?;
+                    m += &input(
+                        "transmission",
+                        "transmission_texture",
+                        &g.transmission,
+                        true,
+                    )?;
+                    let _ = writeln!(m, "volume = {}", g.volume);
+                    m += &input("clearcoat", "clearcoat_texture", &g.clearcoat, true)?;
+                    m += &input(
+                        "clearcoat_roughness",
+                        "clearcoat_roughness_texture",
+                        &g.clearcoat_roughness,
+                        true,
+                    )?;
+                }
                 _ => {}
             }
             if let Some(c) = &spec.color {
@@ -541,6 +650,15 @@ impl SceneBuilder {
             );
             if let Some(n) = &spec.normal_map {
                 let _ = writeln!(m, "normal_map = {}", q(&tex_name(n)));
+            }
+            if spec.normal_scale != 1.0 {
+                let _ = writeln!(m, "normal_scale = {}", f(spec.normal_scale));
+            }
+            if let Some(e) = &spec.emission_texture {
+                let _ = writeln!(m, "emission_texture = {}", q(&tex_name(e)));
+            }
+            if let Some(a) = spec.absorption {
+                let _ = writeln!(m, "absorption = {}", rgb(a));
             }
             t += &m;
         }

@@ -1692,10 +1692,7 @@ impl Importer {
                 }
                 let id = self.b.texture(
                     None,
-                    TextureSpec::Image {
-                        file,
-                        scale: Vec2::new(su, sv),
-                    },
+                    TextureSpec::image_scaled(file, Vec2::new(su, sv)),
                     &p.at("filename").unwrap_or(at.clone()),
                 )?;
                 Ok(Tex::Made(id))
@@ -1791,14 +1788,9 @@ impl Importer {
             None => None,
             Some(f) => {
                 let here = p.at("normalmap").unwrap_or(at.clone());
-                let id = self.b.texture(
-                    None,
-                    TextureSpec::Image {
-                        file: self.path(&f),
-                        scale: Vec2::ONE,
-                    },
-                    &here,
-                )?;
+                let id = self
+                    .b
+                    .texture(None, TextureSpec::image(self.path(&f)), &here)?;
                 Some(TextureRef::Id(id))
             }
         };
@@ -2628,7 +2620,7 @@ impl Importer {
             indices,
             normals,
             uvs,
-            materials: Vec::new(),
+            ..MeshData::default()
         })
     }
 

@@ -154,8 +154,7 @@ pub fn loop_subdivide(positions: &[[f32; 3]], faces: &[[u32; 3]], levels: u32) -
             .iter()
             .map(|n| n.normalize_or(Vec3::Z).to_array())
             .collect(),
-        uvs: Vec::new(),
-        materials: Vec::new(),
+        ..MeshData::default()
     }
 }
 
