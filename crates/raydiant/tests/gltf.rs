@@ -658,66 +658,40 @@ fn a_model_without_camera_or_light_is_framed_and_lit() {
     );
 }
 
+/// `s` rendered at 48 x 48, 4 spp, on `threads` threads.
+fn render_on(s: &mut Scene, threads: usize) -> raydiant::Image {
+    let set = s.settings_mut();
+    (set.width, set.height, set.spp) = (48, 48, 4);
+    let options = raydiant::RenderOptions {
+        threads: Some(threads),
+        ..Default::default()
+    };
+    raydiant::render(s, &options, None).unwrap().image
+}
+
 #[test]
 fn renders_the_same_bytes_on_one_and_two_threads_and_after_convert() {
-    let mut s = raydiant::scene::gltf::load_gltf(
-        &data("TextureCoordinateTest.glb"),
-        &GltfOptions::default(),
-    )
-    .unwrap();
-    {
-        let set = s.settings_mut();
-        (set.width, set.height, set.spp) = (48, 48, 4);
-    }
-    let one = raydiant::render(
-        &s,
-        &raydiant::RenderOptions {
-            threads: Some(1),
-            ..Default::default()
-        },
-        None,
-    )
-    .unwrap()
-    .image;
-    let two = raydiant::render(
-        &s,
-        &raydiant::RenderOptions {
-            threads: Some(2),
-            ..Default::default()
-        },
-        None,
-    )
-    .unwrap()
-    .image;
-    assert_eq!(one, two);
+    let model = data("TextureCoordinateTest.glb");
+    let mut s = raydiant::scene::gltf::load_gltf(&model, &GltfOptions::default()).unwrap();
+    let one = render_on(&mut s, 1);
+    assert_eq!(one, render_on(&mut s, 2));
     // the TOML that convert writes (the embedded images beside it) renders the same picture
     let dir = std::env::temp_dir().join(format!("raydiant-gltf-convert-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let b = raydiant::scene::gltf::gltf_builder(
-        &data("TextureCoordinateTest.glb"),
-        &GltfOptions {
-            keep_mesh_data: true,
-            ..GltfOptions::default()
-        },
-    )
-    .unwrap();
+    let keep = GltfOptions {
+        keep_mesh_data: true,
+        ..GltfOptions::default()
+    };
+    let b = raydiant::scene::gltf::gltf_builder(&model, &keep).unwrap();
     let toml = dir.join("tct.toml");
-    b.write_toml(&toml).unwrap();
-    let mut t = raydiant::scene::load_scene(&toml).unwrap();
-    {
-        let set = t.settings_mut();
-        (set.width, set.height, set.spp) = (48, 48, 4);
-    }
-    let conv = raydiant::render(
-        &t,
-        &raydiant::RenderOptions {
-            threads: Some(2),
-            ..Default::default()
-        },
-        None,
-    )
-    .unwrap()
-    .image;
+    let written = b.write_toml(&toml).unwrap();
+    assert!(
+        written
+            .iter()
+            .any(|f| f.extension().is_some_and(|e| e == "png")),
+        "the embedded image is written beside the scene: {written:?}"
+    );
+    let conv = render_on(&mut raydiant::scene::load_scene(&toml).unwrap(), 2);
     std::fs::remove_dir_all(&dir).ok();
     assert_eq!(conv, one);
 }
@@ -903,4 +877,27 @@ fn bad_models_are_errors_at_their_json_pointer() {
     .unwrap()
     .to_string();
     assert!(e.starts_with("b.glb: not a readable binary glTF"), "{e}");
+}
+
+#[test]
+fn inputs_the_fuzzer_found_are_errors_or_scenes_never_panics() {
+    // tests/data/gltf/fuzz: each file once made the reader panic (kept as found)
+    let dir = data("fuzz");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let bytes = std::fs::read(&path).unwrap();
+        if let Ok(b) = parse_gltf(&bytes, &path, &GltfOptions::default()) {
+            if let Ok(mut s) = b.build() {
+                let img = render(&mut s, 1);
+                assert!(img
+                    .pixels
+                    .iter()
+                    .flatten()
+                    .all(|v| v.is_finite() && *v >= 0.0));
+            }
+        }
+        n += 1;
+    }
+    assert!(n >= 1);
 }

@@ -380,8 +380,9 @@ struct Importer<'d> {
     textures: HashMap<(usize, u32, [u32; 5], Read), TextureRef>,
     /// Builder materials by (material, whether the primitive has vertex colours).
     materials: HashMap<(Option<usize>, bool), MadeMaterial>,
-    /// Meshes made of a primitive that no node changes (no skin, the mesh's own weights).
-    meshes: HashMap<(usize, usize), MeshId>,
+    /// Meshes made of a primitive that no node changes (no skin, the mesh's own weights), and
+    /// their bounds.
+    meshes: HashMap<(usize, usize), (MeshId, crate::math::Aabb)>,
     visits: usize,
     /// The world bounds of everything placed (for a default camera).
     bounds: crate::math::Aabb,
@@ -688,8 +689,24 @@ impl Importer<'_> {
                 }
             }
         }
-        if let Some(light) = node.light() {
-            self.light(&light, global, &at)?;
+        // (the gltf crate's light() unwraps a light the document may not have)
+        let light = self.doc.as_json().nodes[node.index()]
+            .extensions
+            .as_ref()
+            .and_then(|e| e.khr_lights_punctual.as_ref())
+            .map(|l| l.light.value());
+        if let Some(k) = light {
+            if k >= self.doc.lights().map_or(0, |l| l.len()) {
+                return Err(self
+                    .at(format!(
+                        "/nodes/{}/extensions/KHR_lights_punctual/light",
+                        node.index()
+                    ))
+                    .error(format!("no light {k}")));
+            }
+            if let Some(light) = node.light() {
+                self.light(&light, global, &at)?;
+            }
         }
         if let Some(mesh) = node.mesh() {
             let placements = self.instances(node, global)?;
@@ -903,26 +920,26 @@ impl Importer<'_> {
             let cached = shared
                 .then(|| self.meshes.get(&(mesh.index(), prim.index())).copied())
                 .flatten();
-            let (id, has_colors, bounds) = match cached {
-                Some(id) => {
+            let (id, has_colors, local) = match cached {
+                Some((id, bounds)) => {
                     let colors = prim.get(&gltf::Semantic::Colors(0)).is_some();
-                    (id, colors, None)
+                    (id, colors, bounds)
                 }
                 None => {
                     let mut data = self.primitive(&prim, &pointer, weights)?;
-                    let joints = match &skin {
-                        Some(s) => Some(self.skin(s, &prim, &pointer, &mut data)?),
-                        None => None,
-                    };
+                    if let Some(s) = &skin {
+                        self.skin(s, &prim, &pointer, &mut data)?;
+                    }
                     let has_colors = !data.colors.is_empty();
                     let bounds = crate::math::Aabb::from_points(
                         data.positions.iter().map(|p| Vec3::from(*p)),
                     );
                     let id = self.b.mesh(data, Vec::new(), &at)?;
                     if shared {
-                        self.meshes.insert((mesh.index(), prim.index()), id);
+                        self.meshes
+                            .insert((mesh.index(), prim.index()), (id, bounds));
                     }
-                    (id, has_colors, Some((bounds, joints.is_some())))
+                    (id, has_colors, bounds)
                 }
             };
             let material = self.material(prim.material(), has_colors)?;
@@ -939,22 +956,12 @@ impl Importer<'_> {
                 }
                 o.alpha = material.alpha.clone();
                 self.b.object(o, &at)?;
-                let local = match bounds {
-                    Some((b, _)) => b,
-                    None => self.mesh_bounds(mesh, &prim),
-                };
                 self.bounds = self
                     .bounds
                     .union(local.transformed(&glam::Affine3A::from_mat4(m)));
             }
         }
         Ok(())
-    }
-
-    /// A primitive's bounds as its POSITION accessor states them.
-    fn mesh_bounds(&self, _mesh: &gltf::Mesh, prim: &gltf::Primitive) -> crate::math::Aabb {
-        let bb = prim.bounding_box();
-        crate::math::Aabb::from_points([Vec3::from(bb.min), Vec3::from(bb.max)])
     }
 
     /// A primitive's vertices and triangles (morph targets applied at `weights`).
@@ -1138,14 +1145,14 @@ impl Importer<'_> {
     }
 
     /// Poses a skinned primitive: each vertex by the sum over its joints of
-    /// `weight global(joint) inverse_bind(joint)`. Returns the joints' count.
+    /// `weight global(joint) inverse_bind(joint)`.
     fn skin(
         &mut self,
         skin: &gltf::Skin,
         prim: &gltf::Primitive,
         pointer: &str,
         data: &mut MeshData,
-    ) -> Result<usize, Error> {
+    ) -> Result<(), Error> {
         let at = self.at(format!("/skins/{}", skin.index()));
         let joints: Vec<usize> = skin.joints().map(|j| j.index()).collect();
         let mut ibm = vec![Mat4::IDENTITY; joints.len()];
@@ -1214,7 +1221,7 @@ impl Importer<'_> {
         if data.positions.iter().flatten().any(|x| !x.is_finite()) {
             return Err(at.error("the skin poses a vertex at a point that is not finite"));
         }
-        Ok(joints.len())
+        Ok(())
     }
 
     /// Every node's global transform (nodes not in a scene's tree keep their own).
@@ -1317,6 +1324,22 @@ impl Importer<'_> {
         };
         let file = self.file.clone();
         let name = |e: &str| PathBuf::from(format!("{}#{pointer}.{e}", file.display()));
+        // (the gltf crate's source() unwraps what validation leaves open: an image in a
+        // buffer view without its mimeType, an image with neither a view nor a URI)
+        let raw = &self.doc.as_json().images[image.index()];
+        match (&raw.buffer_view, &raw.uri) {
+            (None, None) => return Err(at.error("the image has neither a bufferView nor a uri")),
+            (Some(v), _) if raw.mime_type.is_none() => {
+                let view = self
+                    .doc
+                    .views()
+                    .nth(v.value())
+                    .ok_or_else(|| at.error(format!("no buffer view {}", v.value())))?;
+                let bytes = self.view_bytes(&view)?.to_vec();
+                return Ok((name("img"), Some(Arc::new(bytes))));
+            }
+            _ => {}
+        }
         Ok(match image.source() {
             gltf::image::Source::View { view, mime_type } => {
                 let bytes = self.view_bytes(&view)?.to_vec();
