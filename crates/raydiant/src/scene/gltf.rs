@@ -59,6 +59,9 @@ pub const LUMENS_PER_WATT: f32 = 683.0;
 /// exponential number of instances).
 pub const MAX_NODE_VISITS: usize = 1 << 20;
 
+/// Meshes placed at most (nodes, instances and primitives together).
+pub const MAX_PLACEMENTS: usize = 1 << 22;
+
 /// Choices a user makes about a glTF model.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct GltfOptions {
@@ -156,6 +159,7 @@ pub fn parse_gltf(bytes: &[u8], path: &Path, options: &GltfOptions) -> Result<Sc
         textures: HashMap::new(),
         materials: HashMap::new(),
         meshes: HashMap::new(),
+        placed: 0,
         visits: 0,
         bounds: crate::math::Aabb::EMPTY,
         camera: None,
@@ -354,6 +358,15 @@ fn uv_transform(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> Affine2 {
     flip * m * flip
 }
 
+/// What makes a primitive's mesh: the primitive, the skin that poses it, the morph weights.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+struct MeshKey {
+    mesh: usize,
+    primitive: usize,
+    skin: Option<usize>,
+    weights: Vec<u32>,
+}
+
 /// Where an image's pixels are: its file (or in-memory name), and its encoded bytes where they
 /// are held in memory.
 type ImageSource = (PathBuf, Option<Arc<Vec<u8>>>);
@@ -380,9 +393,10 @@ struct Importer<'d> {
     textures: HashMap<(usize, u32, [u32; 5], Read), TextureRef>,
     /// Builder materials by (material, whether the primitive has vertex colours).
     materials: HashMap<(Option<usize>, bool), MadeMaterial>,
-    /// Meshes made of a primitive that no node changes (no skin, the mesh's own weights), and
-    /// their bounds.
-    meshes: HashMap<(usize, usize), (MeshId, crate::math::Aabb)>,
+    /// Meshes made of primitives, with their bounds.
+    meshes: HashMap<MeshKey, (MeshId, crate::math::Aabb)>,
+    /// Objects placed so far.
+    placed: usize,
     visits: usize,
     /// The world bounds of everything placed (for a default camera).
     bounds: crate::math::Aabb,
@@ -916,10 +930,15 @@ impl Importer<'_> {
                     continue;
                 }
             }
-            let shared = skin.is_none() && node.weights().is_none();
-            let cached = shared
-                .then(|| self.meshes.get(&(mesh.index(), prim.index())).copied())
-                .flatten();
+            // the same primitive under the same skin and weights is the same mesh, wherever a
+            // node places it (a skinned mesh does not move with its node)
+            let key = MeshKey {
+                mesh: mesh.index(),
+                primitive: prim.index(),
+                skin: skin.as_ref().map(|s| s.index()),
+                weights: weights.map_or(Vec::new(), |w| w.iter().map(|x| x.to_bits()).collect()),
+            };
+            let cached = self.meshes.get(&key).copied();
             let (id, has_colors, local) = match cached {
                 Some((id, bounds)) => {
                     let colors = prim.get(&gltf::Semantic::Colors(0)).is_some();
@@ -935,10 +954,7 @@ impl Importer<'_> {
                         data.positions.iter().map(|p| Vec3::from(*p)),
                     );
                     let id = self.b.mesh(data, Vec::new(), &at)?;
-                    if shared {
-                        self.meshes
-                            .insert((mesh.index(), prim.index()), (id, bounds));
-                    }
+                    self.meshes.insert(key, (id, bounds));
                     (id, has_colors, bounds)
                 }
             };
@@ -955,6 +971,12 @@ impl Importer<'_> {
                     o = o.with_transform(t);
                 }
                 o.alpha = material.alpha.clone();
+                self.placed += 1;
+                if self.placed > MAX_PLACEMENTS {
+                    return Err(at.error(format!(
+                        "the model places more than {MAX_PLACEMENTS} meshes"
+                    )));
+                }
                 self.b.object(o, &at)?;
                 self.bounds = self
                     .bounds
