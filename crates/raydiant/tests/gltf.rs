@@ -692,8 +692,17 @@ fn renders_the_same_bytes_on_one_and_two_threads_and_after_convert() {
         "the embedded image is written beside the scene: {written:?}"
     );
     let conv = render_on(&mut raydiant::scene::load_scene(&toml).unwrap(), 2);
-    std::fs::remove_dir_all(&dir).ok();
     assert_eq!(conv, one);
+    // and every feature: the second uv set, vertex colours and tangents go into the PLY files,
+    // the mask and channel textures into the TOML
+    let model = data("features.gltf");
+    let b = raydiant::scene::gltf::gltf_builder(&model, &keep).unwrap();
+    let toml = dir.join("features.toml");
+    b.write_toml(&toml).unwrap();
+    let mut s = raydiant::scene::gltf::load_gltf(&model, &GltfOptions::default()).unwrap();
+    let conv = render_on(&mut raydiant::scene::load_scene(&toml).unwrap(), 2);
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(conv, render_on(&mut s, 2));
 }
 
 #[test]

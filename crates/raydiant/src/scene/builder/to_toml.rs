@@ -69,7 +69,9 @@ fn names<T: Copy + Eq + std::hash::Hash>(
         .collect()
 }
 
-/// A binary PLY of a mesh's data: positions, and normals and uv where it has them.
+/// A binary PLY of a mesh's data: positions, and normals, uv, a second uv set (`u1 v1`),
+/// vertex colours (`red green blue alpha`, floats) and tangents (`tx ty tz tw`) where it has
+/// them.
 fn ply(d: &MeshData) -> Vec<u8> {
     let mut h = format!(
         "ply\nformat binary_little_endian 1.0\ncomment written by raydiant convert\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\n",
@@ -82,6 +84,22 @@ fn ply(d: &MeshData) -> Vec<u8> {
     }
     if uvs {
         h += "property float u\nproperty float v\n";
+    }
+    let n = d.positions.len();
+    let (uvs1, colors, tangents) = (
+        d.uvs1.len() == n && n > 0,
+        d.colors.len() == n && n > 0,
+        d.tangents.len() == n && n > 0,
+    );
+    if uvs1 {
+        h += "property float u1\nproperty float v1\n";
+    }
+    if colors {
+        h +=
+            "property float red\nproperty float green\nproperty float blue\nproperty float alpha\n";
+    }
+    if tangents {
+        h += "property float tx\nproperty float ty\nproperty float tz\nproperty float tw\n";
     }
     let _ = write!(
         h,
@@ -97,6 +115,15 @@ fn ply(d: &MeshData) -> Vec<u8> {
         }
         if uvs {
             d.uvs[i].iter().for_each(|&x| put(x));
+        }
+        if uvs1 {
+            d.uvs1[i].iter().for_each(|&x| put(x));
+        }
+        if colors {
+            d.colors[i].iter().for_each(|&x| put(x));
+        }
+        if tangents {
+            d.tangents[i].iter().for_each(|&x| put(x));
         }
     }
     for t in &d.indices {

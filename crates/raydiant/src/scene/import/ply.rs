@@ -15,6 +15,9 @@ struct Vertex {
     p: [f32; 3],
     n: [f32; 3],
     uv: [f32; 2],
+    uv1: [f32; 2],
+    color: [f32; 4],
+    tangent: [f32; 4],
 }
 
 impl PropertyAccess for Vertex {
@@ -31,12 +34,29 @@ impl PropertyAccess for Vertex {
             "nz" => self.n[2] = v,
             "u" | "s" | "texture_u" | "texture_s" => self.uv[0] = v,
             "v" | "t" | "texture_v" | "texture_t" => self.uv[1] = v,
+            "u1" => self.uv1[0] = v,
+            "v1" => self.uv1[1] = v,
+            "red" => self.color[0] = v,
+            "green" => self.color[1] = v,
+            "blue" => self.color[2] = v,
+            "alpha" => self.color[3] = v,
+            "tx" => self.tangent[0] = v,
+            "ty" => self.tangent[1] = v,
+            "tz" => self.tangent[2] = v,
+            "tw" => self.tangent[3] = v,
             _ => return PropertyAccessResult::Ignored,
         }
         PropertyAccessResult::Set
     }
     fn set_double(&mut self, name: &str, v: f64) -> PropertyAccessResult {
         self.set_float(name, v as f32)
+    }
+    // colours as bytes (the usual PLY vertex colour) are read as 0 to 1
+    fn set_uchar(&mut self, name: &str, v: u8) -> PropertyAccessResult {
+        match name {
+            "red" | "green" | "blue" | "alpha" => self.set_float(name, v as f32 / 255.0),
+            _ => PropertyAccessResult::Ignored,
+        }
     }
 }
 
@@ -172,6 +192,11 @@ pub fn read_ply(input: impl Read, path: &Path) -> Result<MeshData, Error> {
                 let has_normals = ["nx", "ny", "nz"].iter().all(|k| keys.contains(k));
                 let has_uvs = (keys.contains(&"u") && keys.contains(&"v"))
                     || (keys.contains(&"s") && keys.contains(&"t"));
+                let all = |ks: &[&str]| ks.iter().all(|k| keys.contains(k));
+                let has_uvs1 = all(&["u1", "v1"]);
+                let has_colors = all(&["red", "green", "blue"]);
+                let has_alpha = keys.contains(&"alpha");
+                let has_tangents = all(&["tx", "ty", "tz", "tw"]);
                 let vs = vparser
                     .read_payload_for_element(&mut reader, element, &header)
                     .map_err(|e| where_(&reader, &e))?;
@@ -181,6 +206,21 @@ pub fn read_ply(input: impl Read, path: &Path) -> Result<MeshData, Error> {
                 }
                 if has_uvs {
                     data.uvs = vs.iter().map(|v| v.uv).collect();
+                }
+                if has_uvs1 {
+                    data.uvs1 = vs.iter().map(|v| v.uv1).collect();
+                }
+                if has_colors {
+                    data.colors = vs
+                        .iter()
+                        .map(|v| {
+                            let a = if has_alpha { v.color[3] } else { 1.0 };
+                            [v.color[0], v.color[1], v.color[2], a]
+                        })
+                        .collect();
+                }
+                if has_tangents {
+                    data.tangents = vs.iter().map(|v| v.tangent).collect();
                 }
             }
             "face" => {
