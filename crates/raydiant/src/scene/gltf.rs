@@ -103,9 +103,9 @@ pub fn parse_gltf(bytes: &[u8], path: &Path, options: &GltfOptions) -> Result<Sc
     let file: Arc<Path> = Arc::from(path);
     let whole = Location::file(path);
     let (json, blob) = if bytes.starts_with(b"glTF") {
-        let glb = gltf::binary::Glb::from_slice(bytes)
+        let (json, bin) = split_glb(bytes)
             .map_err(|e| whole.error(format!("not a readable binary glTF (.glb) file: {e}")))?;
-        (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
+        (json.to_vec(), bin.map(|b| b.to_vec()))
     } else {
         (bytes.to_vec(), None)
     };
@@ -174,6 +174,57 @@ pub fn parse_gltf(bytes: &[u8], path: &Path, options: &GltfOptions) -> Result<Sc
     g.read_buffers(blob)?;
     g.import(options)?;
     Ok(g.b)
+}
+
+/// A `.glb` file's JSON chunk and its binary chunk, if any (the container of glTF's spec: a
+/// 12-byte header `glTF`, version 2, length; then chunks of a length, a type and the bytes).
+/// (The gltf crate's own reader subtracts a header length it has not checked.)
+pub fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
+    let word = |at: usize| -> Option<u32> {
+        let b = bytes.get(at..at.checked_add(4)?)?;
+        Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    let version = word(4).ok_or("the header is cut short")?;
+    if version != 2 {
+        return Err(format!("version {version}: raydiant reads glTF 2.0"));
+    }
+    let length = word(8).ok_or("the header is cut short")? as usize;
+    if length > bytes.len() {
+        return Err(format!(
+            "the header says {length} bytes, the file has {}: it is truncated",
+            bytes.len()
+        ));
+    }
+    let bytes = &bytes[..length];
+    // a chunk's type, its bytes, and where the next begins
+    type Chunk<'a> = (u32, &'a [u8], usize);
+    let chunk = |at: usize| -> Result<Option<Chunk>, String> {
+        if at == bytes.len() {
+            return Ok(None);
+        }
+        let (len, kind) = match (word(at), word(at + 4)) {
+            (Some(l), Some(k)) if at + 8 <= bytes.len() => (l as usize, k),
+            _ => return Err(format!("a chunk header at byte {at} is cut short")),
+        };
+        let data = (at + 8)
+            .checked_add(len)
+            .and_then(|end| bytes.get(at + 8..end))
+            .ok_or_else(|| format!("the chunk at byte {at} says {len} bytes, past the end"))?;
+        Ok(Some((kind, data, at + 8 + len)))
+    };
+    const JSON: u32 = 0x4E4F_534A;
+    const BIN: u32 = 0x004E_4942;
+    let Some((kind, json, next)) = chunk(12)? else {
+        return Err("there is no JSON chunk".into());
+    };
+    if kind != JSON {
+        return Err(format!("the first chunk is of type {kind:#x}, not JSON"));
+    }
+    let bin = match chunk(next)? {
+        Some((BIN, data, _)) => Some(data),
+        _ => None,
+    };
+    Ok((json, bin))
 }
 
 /// A validation error of the gltf crate, at its element's JSON pointer.
