@@ -854,6 +854,14 @@ fn bad_models_are_errors_at_their_json_pointer() {
             "m.gltf#/cameras/0/perspective/yfov: yfov 0",
         ),
         (
+            with(&|j| j["cameras"][0]["type"] = json!("perspective")),
+            "m.gltf#/cameras/0: the camera's type names a projection it does not give",
+        ),
+        (
+            with(&|j| j["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(99)),
+            "m.gltf#/meshes/0/primitives/0/attributes/POSITION: accessor 99 is past the",
+        ),
+        (
             with(&|j| {
                 j["materials"] = json!([{"pbrMetallicRoughness": {"metallicFactor": 2.0}}]);
                 j["meshes"][0]["primitives"][0]["material"] = json!(0);

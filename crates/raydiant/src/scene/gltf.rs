@@ -148,6 +148,26 @@ pub fn parse_gltf(bytes: &[u8], path: &Path, options: &GltfOptions) -> Result<Sc
     // reads those two from the JSON itself)
     root.extensions_required
         .retain(|e| e != "KHR_materials_clearcoat" && e != "EXT_mesh_gpu_instancing");
+    // (the gltf crate's validation looks up a primitive's POSITION accessor before it checks
+    // that the index is in range)
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let position = gltf::json::validation::Checked::Valid(gltf::Semantic::Positions);
+            if let Some(i) = prim.attributes.get(&position) {
+                if i.value() >= root.accessors.len() {
+                    return Err(Location::pointer(
+                        &file,
+                        format!("/meshes/{m}/primitives/{p}/attributes/POSITION"),
+                    )
+                    .error(format!(
+                        "accessor {} is past the {} accessors",
+                        i.value(),
+                        root.accessors.len()
+                    )));
+                }
+            }
+        }
+    }
     let doc = gltf::Document::from_json(root).map_err(|e| validation_error(&file, e))?;
     let mut g = Importer {
         file: file.clone(),
@@ -861,6 +881,23 @@ impl Importer<'_> {
         let forward = global.transform_vector3a(Vec3::NEG_Z);
         let up = global.transform_vector3a(Vec3::Y);
         let bad = |e| at.error(format!("camera {}: {e:?}", cam.index()));
+        // (the gltf crate's projection() unwraps the object its type names, which validation
+        // does not ask for)
+        let raw = &self.doc.as_json().cameras[cam.index()];
+        let given = match raw.type_ {
+            gltf::json::validation::Checked::Valid(gltf::json::camera::Type::Perspective) => {
+                raw.perspective.is_some()
+            }
+            gltf::json::validation::Checked::Valid(gltf::json::camera::Type::Orthographic) => {
+                raw.orthographic.is_some()
+            }
+            gltf::json::validation::Checked::Invalid => false,
+        };
+        if !given {
+            return Err(self
+                .at(format!("/cameras/{}", cam.index()))
+                .error("the camera's type names a projection it does not give"));
+        }
         match cam.projection() {
             gltf::camera::Projection::Perspective(p) => {
                 let yfov = p.yfov();
