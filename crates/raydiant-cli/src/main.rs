@@ -30,7 +30,7 @@ enum Command {
     /// Render a scene file to an image (PNG, PPM, OpenEXR or Radiance HDR, by the output's extension).
     Render {
         /// The scene file: raydiant's TOML, pbrt-v4's `.pbrt` / `.pbrt.gz`, glTF's `.gltf` /
-        /// `.glb`, or NFF's `.nff`.
+        /// `.glb`, Mitsuba 3's `.xml`, or NFF's `.nff`.
         scene: PathBuf,
         /// A pbrt file's warnings (what is read approximately or ignored) are errors.
         #[arg(long)]
@@ -108,7 +108,7 @@ enum Command {
     /// Check a scene file without rendering it.
     Check {
         /// The scene file: raydiant's TOML, pbrt-v4's `.pbrt` / `.pbrt.gz`, glTF's `.gltf` /
-        /// `.glb`, or NFF's `.nff`.
+        /// `.glb`, Mitsuba 3's `.xml`, or NFF's `.nff`.
         scene: PathBuf,
         /// A pbrt file's warnings (what is read approximately or ignored) are errors.
         #[arg(long)]
@@ -168,6 +168,9 @@ struct ModelArgs {
     /// glTF: light the model with a constant sky of this radiance, R,G,B.
     #[arg(long, value_name = "R,G,B")]
     sky: Option<String>,
+    /// Mitsuba: set the scene's parameter NAME (over its `<default>`), as Mitsuba's -D does.
+    #[arg(short = 'D', value_name = "NAME=VALUE")]
+    define: Vec<String>,
 }
 
 impl ModelArgs {
@@ -183,6 +186,20 @@ impl ModelArgs {
                 "{}: --scene, --camera, --env and --sky are for glTF models (.gltf, .glb)",
                 path.display()
             )));
+        }
+        let mitsuba = raydiant::scene::mitsuba::is_mitsuba(path);
+        if !mitsuba && !self.define.is_empty() {
+            return Err(input(anyhow!(
+                "{}: -D is for Mitsuba scenes (.xml)",
+                path.display()
+            )));
+        }
+        let mut defines = Vec::new();
+        for d in &self.define {
+            let (k, v) = d
+                .split_once('=')
+                .ok_or_else(|| input(anyhow!("-D {d:?}: NAME=VALUE")))?;
+            defines.push((k.to_string(), v.to_string()));
         }
         if self.env.is_some() && self.sky.is_some() {
             return Err(input(anyhow!("give --env or --sky, not both")));
@@ -219,6 +236,7 @@ impl ModelArgs {
                 sky,
                 keep_mesh_data: false,
             },
+            mitsuba: defines,
         })
     }
 }

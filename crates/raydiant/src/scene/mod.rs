@@ -6,6 +6,7 @@ pub mod builder;
 pub mod desc;
 pub mod gltf;
 pub mod import;
+pub mod mitsuba;
 mod native;
 pub mod nff;
 pub mod pbrt;
@@ -44,10 +45,13 @@ pub struct LoadOptions {
     pub pbrt: pbrt::PbrtOptions,
     /// The glTF reader's: which scene and camera, what light.
     pub gltf: gltf::GltfOptions,
+    /// A Mitsuba scene's parameters, `(name, value)` over its `<default>`s (`-D name=value`).
+    pub mitsuba: Vec<(String, String)>,
 }
 
 /// [`load_scene`] with each reader's options: raydiant's TOML, pbrt-v4 (`.pbrt`,
-/// `.pbrt.gz`), glTF 2.0 (`.gltf`, `.glb`) or NFF (`.nff`), by the file's name.
+/// `.pbrt.gz`), glTF 2.0 (`.gltf`, `.glb`), Mitsuba 3 (`.xml`) or NFF (`.nff`), by the file's
+/// name.
 pub fn load_scene_opts(
     path: &std::path::Path,
     options: &LoadOptions,
@@ -56,6 +60,8 @@ pub fn load_scene_opts(
         pbrt::load_pbrt(path, options.pbrt)
     } else if gltf::is_gltf(path) {
         gltf::load_gltf(path, &options.gltf)
+    } else if mitsuba::is_mitsuba(path) {
+        mitsuba::load_mitsuba(path, &options.mitsuba)
     } else if is_nff(path) {
         nff::load_nff(path)
     } else {

@@ -1,0 +1,193 @@
+//! Mitsuba 3's XML scenes: Bitterli's Cornell box against its reference, the parameters, the
+//! transforms and BSDFs as Mitsuba defines them, and what is not read yet at its line.
+
+mod common;
+
+use raydiant::math::{Color, Vec3};
+use raydiant::scene::mitsuba::parse_mitsuba;
+use std::path::Path;
+
+fn scene(xml: &str, params: &[(&str, &str)]) -> Result<raydiant::Scene, raydiant::Error> {
+    let p: Vec<(String, String)> = params
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    parse_mitsuba(xml, Path::new("s.xml"), &p)?.build()
+}
+
+/// A scene around `body`: a camera at z = 5 looking down -z.
+fn wrap(body: &str) -> String {
+    format!(
+        r#"<scene version="3.0.0">
+<sensor type="perspective"><float name="fov" value="40"/>
+<transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0" up="0, 1, 0"/></transform>
+<film type="hdrfilm"><integer name="width" value="32"/><integer name="height" value="16"/></film>
+</sensor>
+{body}
+</scene>"#
+    )
+}
+
+#[test]
+fn bitterlis_cornell_box_renders_as_its_reference() {
+    let path = common::root().join("crates/raydiant/tests/data/mitsuba/cornell-box.xml");
+    let xml = std::fs::read_to_string(&path).unwrap();
+    let s = scene(&xml, &[("resx", "32"), ("resy", "32"), ("spp", "256")]).unwrap();
+    let set = s.settings();
+    assert_eq!((set.width, set.height, set.spp), (32, 32, 256));
+    // Mitsuba's max_depth 65 counts vertices: 64 of raydiant's bounces
+    assert_eq!(set.max_depth, 64);
+    assert_eq!(s.lights().len(), 1);
+    assert!((s.camera().fov_degrees - 19.5).abs() < 1e-4);
+    let img = common::render_image(&s);
+    common::assert_means_within(&img, &common::cornell_reference(), 0.03);
+    // the red wall on the left, the green one on the right
+    let side = |x0: u32, x1: u32| {
+        let mut c = Color::ZERO;
+        for y in 8..24 {
+            for x in x0..x1 {
+                c += Color::from(img.get(x, y));
+            }
+        }
+        c
+    };
+    let (left, right) = (side(0, 3), side(29, 32));
+    assert!(
+        left.x > 2.0 * left.y && right.y > 2.0 * right.x,
+        "{left} {right}"
+    );
+}
+
+#[test]
+fn parameters_default_and_are_overridden() {
+    let xml = wrap(
+        r#"<default name="r" value="0.5"/><shape type="sphere"><float name="radius" value="$r"/></shape>"#,
+    );
+    let r = |s: &raydiant::Scene| s.objects()[0].bounds().max.x;
+    assert!((r(&scene(&xml, &[]).unwrap()) - 0.5).abs() < 1e-5);
+    assert!((r(&scene(&xml, &[("r", "2")]).unwrap()) - 2.0).abs() < 1e-5);
+    let e = scene(
+        &wrap(r#"<shape type="sphere"><float name="radius" value="$nope"/></shape>"#),
+        &[],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("s.xml:6:") && e.contains("$nope"), "{e}");
+}
+
+#[test]
+fn transforms_apply_in_the_order_written() {
+    // scale by 2, then move by 3 along x: the unit sphere spans x 1..5 (the other way: 4..8)
+    let xml = wrap(
+        r#"<shape type="sphere"><transform name="to_world"><scale value="2"/><translate x="3"/></transform></shape>"#,
+    );
+    let b = scene(&xml, &[]).unwrap().objects()[0].bounds();
+    assert!(
+        (b.min.x - 1.0).abs() < 1e-4 && (b.max.x - 5.0).abs() < 1e-4,
+        "{b:?}"
+    );
+    // a rectangle turned 90 degrees about y faces +x; a matrix by rows moves it along y
+    let xml = wrap(
+        r#"<shape type="rectangle"><transform name="to_world"><rotate y="1" angle="90"/><matrix value="1 0 0 0 0 1 0 7 0 0 1 0 0 0 0 1"/></transform></shape>"#,
+    );
+    let b = scene(&xml, &[]).unwrap().objects()[0].bounds();
+    assert!(
+        b.max.x - b.min.x < 1e-3 && (b.min.y - 6.0).abs() < 1e-4,
+        "{b:?}"
+    );
+}
+
+#[test]
+fn bsdfs_and_emitters_are_mitsubas() {
+    let xml = wrap(
+        r#"<bsdf type="conductor" id="gold"><string name="material" value="Au"/></bsdf>
+<bsdf type="dielectric" id="water"><string name="int_ior" value="water"/></bsdf>
+<bsdf type="roughconductor" id="rough"><string name="distribution" value="ggx"/><float name="alpha" value="0.09"/></bsdf>
+<shape type="sphere"><ref id="gold"/></shape>
+<shape type="sphere"><ref id="water"/></shape>
+<shape type="sphere"><ref id="rough"/></shape>
+<shape type="sphere"/>
+<shape type="rectangle"><emitter type="area"><rgb name="radiance" value="1, 2, 3"/></emitter></shape>
+<emitter type="point"><point name="position" x="1" y="2" z="3"/><rgb name="intensity" value="4"/></emitter>"#,
+    );
+    let s = scene(&xml, &[]).unwrap();
+    let m = |i: usize| &s.materials()[s.objects()[i].material as usize];
+    assert!(matches!(
+        m(0).model,
+        raydiant::material::Model::Conductor(_)
+    ));
+    // water over air
+    assert!((m(1).ior - 1.333 / 1.000277).abs() < 1e-4, "{}", m(1).ior);
+    // alpha 0.09 is roughness 0.3
+    assert!((m(2).roughness.eval(raydiant::math::Vec2::ZERO).x - 0.3).abs() < 1e-5);
+    // no BSDF: Mitsuba's diffuse of 0.5
+    assert_eq!(m(3).model, raydiant::material::Model::Diffuse);
+    assert_eq!(
+        m(3).color.eval(raydiant::math::Vec2::ZERO),
+        Color::splat(0.5)
+    );
+    // the area emitter glows (one-sided) and is a light; the point light too
+    assert_eq!(m(4).emission, Color::new(1.0, 2.0, 3.0));
+    assert_eq!(s.lights().len(), 2);
+    match &s.lights()[1] {
+        raydiant::light::Light::Point {
+            position,
+            intensity,
+            ..
+        } => {
+            assert_eq!(*position, Vec3::new(1.0, 2.0, 3.0));
+            assert_eq!(*intensity, Color::splat(4.0));
+        }
+        l => panic!("{l:?}"),
+    }
+}
+
+#[test]
+fn fov_axis_turns_into_the_horizontal_field() {
+    // 32 x 16 pixels: 40 degrees along y are 2 atan(2 tan 20) along x
+    let xml = wrap("").replace(
+        r#"<float name="fov" value="40"/>"#,
+        r#"<float name="fov" value="40"/><string name="fov_axis" value="y"/>"#,
+    );
+    let s = scene(&xml, &[]).unwrap();
+    let want = 2.0 * (2.0 * 20f32.to_radians().tan()).atan().to_degrees();
+    assert!((s.camera().fov_degrees - want).abs() < 1e-3);
+}
+
+#[test]
+fn what_is_not_read_is_an_error_at_its_line() {
+    let cases = [
+        (
+            wrap(r#"<shape type="hair"/>"#),
+            "s.xml:6:1: the shape \"hair\" is not read yet",
+        ),
+        (
+            wrap(r#"<bsdf type="roughconductor"><float name="alpha" value="0.1"/></bsdf>"#),
+            "Beckmann, is not read yet",
+        ),
+        (
+            wrap(r#"<medium type="homogeneous"/>"#),
+            "s.xml:6:1: <medium> is not read yet",
+        ),
+        (
+            wrap(r#"<bsdf type="diffuse"><float name="roughness" value="0.5"/></bsdf>"#),
+            "s.xml:6:22: <bsdf type=\"diffuse\">: the parameter \"roughness\" is not read yet (it reads reflectance)",
+        ),
+        ("<scene version=\"3.0.0\"><shape".to_string(), "s.xml:1:"),
+        (
+            "<scene><shape/></scene>".to_string(),
+            "the <scene> has no version",
+        ),
+        (
+            wrap(r#"<integrator type="path"><integer name="max_depth" value="1"/></integrator>"#),
+            "max_depth 1: raydiant renders 2 (direct light)",
+        ),
+    ];
+    for (xml, want) in &cases {
+        let e = scene(xml, &[])
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(e.contains(want), "{e:?} should contain {want:?}");
+    }
+}
