@@ -24,6 +24,16 @@ pub struct Environment {
 }
 
 impl Environment {
+    /// The same radiance `c` from every direction (a sky of one colour, sampled as a light).
+    pub fn constant(c: Color) -> Environment {
+        let image = Image {
+            width: 1,
+            height: 1,
+            pixels: vec![c.to_array()],
+        };
+        Environment::new(image, 1.0, 0.0)
+    }
+
     /// The sky from an equirectangular image, scaled by `scale` and turned about +y. Values that
     /// no light has (negative, NaN, infinite) are taken as black, and an image without pixels
     /// as one black pixel.

@@ -693,15 +693,8 @@ impl Importer<'_> {
         if let Some(env) = &options.env {
             self.b.environment(env, 1.0, 0.0, &whole)?;
         } else if let Some(c) = options.sky {
-            self.b.background = Background::Environment(Arc::new(crate::light::Environment::new(
-                crate::image_io::Image {
-                    width: 1,
-                    height: 1,
-                    pixels: vec![c.to_array()],
-                },
-                1.0,
-                0.0,
-            )));
+            self.b.background =
+                Background::Environment(Arc::new(crate::light::Environment::constant(c)));
         } else if self.lights == 0 {
             self.b.background = Background::Environment(Arc::new(crate::light::Environment::new(
                 default_sky(),

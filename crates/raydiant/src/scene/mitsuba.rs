@@ -935,16 +935,9 @@ impl Reader<'_, '_> {
             }
             ("constant", ()) => {
                 let c = self.color_prop(&props, "radiance", Color::ONE)?;
-                self.b.background =
-                    super::Background::Environment(Arc::new(crate::light::Environment::new(
-                        crate::image_io::Image {
-                            width: 1,
-                            height: 1,
-                            pixels: vec![c.to_array()],
-                        },
-                        1.0,
-                        0.0,
-                    )));
+                self.b.background = super::Background::Environment(Arc::new(
+                    crate::light::Environment::constant(c),
+                ));
                 Ok(())
             }
             (other, _) => Err(self.not_yet(n, &format!("the emitter {other:?}"))),
