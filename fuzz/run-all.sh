@@ -7,7 +7,7 @@ cd "$(dirname "$0")"
 secs=${1:-1200}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(scene pbrt nff gltf ply obj hdr exr pfm)
+[ ${#targets[@]} -eq 0 ] && targets=(scene pbrt nff gltf mitsuba ply obj hdr exr pfm)
 # seeds beyond corpus/TARGET (where a run writes what it finds): the project's own files
 seeds() {
     case $1 in
@@ -23,6 +23,7 @@ seeds() {
             ;;
         pbrt) echo ../crates/raydiant/tests/data/pbrt ;;
         nff) echo ../crates/raydiant/tests/data/nff ;;
+        mitsuba) echo ../crates/raydiant/tests/data/mitsuba ;;
         gltf)
             # the test models, and one glTF file of each feature the tests write
             echo ../crates/raydiant/tests/data/gltf ../crates/raydiant/tests/data/gltf/*/
