@@ -242,6 +242,8 @@ pub struct Transform {
     /// World to object (the inverse of `m`).
     pub inv: Affine3A,
     normal: Mat3A,
+    /// The matrix's determinant is negative: it turns a frame over (a mirror).
+    mirrors: bool,
 }
 
 impl Transform {
@@ -256,7 +258,14 @@ impl Transform {
             m,
             inv,
             normal: inv.matrix3.transpose(),
+            mirrors: det < 0.0,
         })
+    }
+
+    /// Whether it turns a frame over (a negative determinant: a mirror), computed once.
+    #[inline]
+    pub fn mirrors(&self) -> bool {
+        self.mirrors
     }
 
     /// The transform that changes nothing.

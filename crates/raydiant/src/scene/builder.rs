@@ -1651,15 +1651,12 @@ impl SceneBuilder {
             // metal: a mirror of its base colour; dielectric: diffuse with F0's reflection;
             // glass: F0 reflected, the rest refracted (the factors; textures are the path
             // tracer's)
-            Model::MetallicRoughness(_) => {
-                let ModelSpec::MetallicRoughness(g) = &spec.model else {
-                    unreachable!()
+            Model::MetallicRoughness(maps) => {
+                let v = |t: &Texture| match t {
+                    Texture::Constant(c) => c.x.clamp(0.0, 1.0),
+                    _ => 1.0,
                 };
-                let v = |i: &Input| match i {
-                    Input::Value(c) => c.x.clamp(0.0, 1.0),
-                    Input::Texture(_) => 1.0,
-                };
-                let (metal, glass) = (v(&g.metallic), v(&g.transmission));
+                let (metal, glass) = (v(&maps.metallic), v(&maps.transmission));
                 let tint = given_color.as_ref().map_or(Color::ONE, color_tint);
                 (
                     tint * metal + Color::splat(f0 * (1.0 - metal)),

@@ -180,6 +180,7 @@ pub fn parse_gltf(bytes: &[u8], path: &Path, options: &GltfOptions) -> Result<Sc
         materials: HashMap::new(),
         meshes: HashMap::new(),
         placed: 0,
+        globals: None,
         visits: 0,
         bounds: crate::math::Aabb::EMPTY,
         camera: None,
@@ -468,6 +469,8 @@ struct Importer<'d> {
     meshes: HashMap<MeshKey, (MeshId, crate::math::Aabb)>,
     /// Objects placed so far.
     placed: usize,
+    /// Every node's global transform, once a skin asks for them.
+    globals: Option<Vec<Mat4>>,
     visits: usize,
     /// The world bounds of everything placed (for a default camera).
     bounds: crate::math::Aabb,
@@ -1276,8 +1279,11 @@ impl Importer<'_> {
                 }
             }
         }
-        // each joint's global transform in the pose the nodes give
-        let globals = self.globals();
+        // each joint's global transform in the pose the nodes give (worked out once a model)
+        if self.globals.is_none() {
+            self.globals = Some(self.node_globals());
+        }
+        let globals = self.globals.as_deref().unwrap_or_default();
         let mats: Vec<Mat4> = joints
             .iter()
             .zip(&ibm)
@@ -1328,7 +1334,7 @@ impl Importer<'_> {
     }
 
     /// Every node's global transform (nodes not in a scene's tree keep their own).
-    fn globals(&self) -> Vec<Mat4> {
+    fn node_globals(&self) -> Vec<Mat4> {
         let nodes: Vec<gltf::Node> = self.doc.nodes().collect();
         let mut parent = vec![None; nodes.len()];
         for n in &nodes {

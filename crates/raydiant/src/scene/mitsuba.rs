@@ -280,6 +280,11 @@ impl Reader<'_, '_> {
     /// A `<point>` or `<vector>`: `value="x, y, z"` (or one value for all three), or `x`, `y`,
     /// `z` attributes (0 where absent).
     fn vec3(&self, n: Node) -> Result<Vec3, Error> {
+        self.vec3_or(n, 0.0)
+    }
+
+    /// [`Reader::vec3`] with `absent` for an `x`, `y` or `z` not written (a scale's is 1).
+    fn vec3_or(&self, n: Node, absent: f32) -> Result<Vec3, Error> {
         if let Some(v) = n.attribute("value") {
             let v = self.numbers(n, &self.subst(v, n)?)?;
             return match v[..] {
@@ -292,7 +297,7 @@ impl Reader<'_, '_> {
         }
         let c = |k: &str| -> Result<f32, Error> {
             match n.attribute(k) {
-                None => Ok(0.0),
+                None => Ok(absent),
                 Some(s) => {
                     let v = self.numbers(n, &self.subst(s, n)?)?;
                     v.first()
@@ -310,23 +315,7 @@ impl Reader<'_, '_> {
         for op in t.children().filter(|c| c.is_element()) {
             let step = match op.tag_name().name() {
                 "translate" => Mat4::from_translation(self.vec3(op)?.into()),
-                "scale" => {
-                    let s = if op.attribute("value").is_some() {
-                        self.vec3(op)?
-                    } else {
-                        let c = |k: &str| -> Result<f32, Error> {
-                            match op.attribute(k) {
-                                None => Ok(1.0),
-                                Some(s) => Ok(*self
-                                    .numbers(op, &self.subst(s, op)?)?
-                                    .first()
-                                    .unwrap_or(&1.0)),
-                            }
-                        };
-                        Vec3::new(c("x")?, c("y")?, c("z")?)
-                    };
-                    Mat4::from_scale(s.into())
-                }
+                "scale" => Mat4::from_scale(self.vec3_or(op, 1.0)?.into()),
                 "rotate" => {
                     let axis = match op.attribute("axis") {
                         Some(a) => {

@@ -1073,10 +1073,7 @@ impl Scene {
                 uv1 = second.unwrap_or(h.uv);
                 color = col;
                 // a mirroring placement turns the frame over
-                let mirrored = obj
-                    .transform
-                    .as_ref()
-                    .is_some_and(|t| t.m.matrix3.determinant() < 0.0);
+                let mirrored = obj.transform.as_ref().is_some_and(Transform::mirrors);
                 bitangent_sign = if mirrored { -sign } else { sign };
             }
         }
