@@ -2,6 +2,9 @@
 //! one-line message naming the file, place and value and exit code 2 (or renders, where the input
 //! is valid), never a panic, an abort, a hang, a NaN pixel or a lost file.
 
+mod common;
+
+use common::Scratch;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -31,12 +34,9 @@ fn run(dir: &Path, args: &[&str]) -> Output {
     run_in(dir, args, Duration::from_secs(60))
 }
 
-/// A fresh folder for one test.
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("raydiant-bad-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh folder for one test, removed when it passes.
+fn tmp(name: &str) -> Scratch {
+    Scratch::new("bad", name)
 }
 
 const CAMERA: &str = "[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, -1]\nfov = 40\n";

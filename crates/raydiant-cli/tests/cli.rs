@@ -1,5 +1,8 @@
 //! The command line, tested by running the binary: exit codes, messages, and files left behind.
 
+mod common;
+
+use common::Scratch;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -15,12 +18,9 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// A fresh folder for one test.
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("raydiant-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh folder for one test, removed when it passes.
+fn tmp(name: &str) -> Scratch {
+    Scratch::new("cli", name)
 }
 
 const CAMERA: &str = "[camera]\nposition = [0, 1, -5]\nlook_at = [0, 0, 0]\nfov = 40\n";

@@ -1151,4 +1151,5 @@ AttributeEnd
     );
     let got = e("Material \"diffuse\" \"spectrum reflectance\" \"stdillum-A\"\nShape \"sphere\"\n");
     assert!(got.contains("an illuminant is a light's colour"), "{got}");
+    std::fs::remove_dir_all(&d).unwrap();
 }
