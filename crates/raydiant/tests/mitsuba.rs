@@ -111,7 +111,25 @@ fn bsdfs_and_emitters_are_mitsubas() {
 <emitter type="point"><point name="position" x="1" y="2" z="3"/><rgb name="intensity" value="4"/></emitter>"#,
     );
     let s = scene(&xml, &[]).unwrap();
-    let m = |i: usize| &s.materials()[s.objects()[i].material as usize];
+    let ms = s.materials();
+    let top = |i: usize| &ms[s.objects()[i].material as usize];
+    // a one-sided BSDF is its front over a black back (raydiant's opaque models shade both
+    // sides)
+    let m = |i: usize| match top(i).model {
+        raydiant::material::Model::TwoSided { front, back } => {
+            assert_eq!(ms[back as usize].model, raydiant::material::Model::Diffuse);
+            assert_eq!(
+                ms[back as usize].color.eval(raydiant::math::Vec2::ZERO),
+                Color::ZERO
+            );
+            &ms[front as usize]
+        }
+        _ => top(i),
+    };
+    assert!(matches!(
+        top(0).model,
+        raydiant::material::Model::TwoSided { .. }
+    ));
     assert!(matches!(
         m(0).model,
         raydiant::material::Model::Conductor(_)
@@ -126,8 +144,10 @@ fn bsdfs_and_emitters_are_mitsubas() {
         m(3).color.eval(raydiant::math::Vec2::ZERO),
         Color::splat(0.5)
     );
-    // the area emitter glows (one-sided) and is a light; the point light too
+    // the area emitter glows (one-sided) and is a light, its own BSDF black; the point light
+    // too
     assert_eq!(m(4).emission, Color::new(1.0, 2.0, 3.0));
+    assert_eq!(m(4).color.eval(raydiant::math::Vec2::ZERO), Color::ZERO);
     assert_eq!(s.lights().len(), 2);
     match &s.lights()[1] {
         raydiant::light::Light::Point {
@@ -162,8 +182,32 @@ fn what_is_not_read_is_an_error_at_its_line() {
             "s.xml:6:1: the shape \"hair\" is not read yet",
         ),
         (
-            wrap(r#"<bsdf type="roughconductor"><float name="alpha" value="0.1"/></bsdf>"#),
-            "Beckmann, is not read yet",
+            wrap(r#"<bsdf type="principled"/>"#),
+            "s.xml:6:1: the BSDF \"principled\" is not read yet",
+        ),
+        (
+            wrap(
+                r#"<bsdf type="roughconductor"><string name="distribution" value="phong"/></bsdf>"#,
+            ),
+            "s.xml:6:29: distribution \"phong\": beckmann or ggx",
+        ),
+        (
+            wrap(r#"<bsdf type="roughconductor"><float name="alpha_u" value="0.1"/></bsdf>"#),
+            "alpha_u and alpha_v come together",
+        ),
+        (
+            wrap(r#"<bsdf type="conductor"><string name="material" value="Unobtainium"/></bsdf>"#),
+            "no conductor named \"Unobtainium\" (Mitsuba's are a-C, Ag, Al",
+        ),
+        (
+            wrap(
+                r#"<bsdf type="diffuse"><texture type="bitmap" name="reflectance"/></bsdf>"#,
+            ),
+            "bitmap: no filename",
+        ),
+        (
+            wrap(r#"<shape type="sphere"><ref id="nothing"/></shape>"#),
+            "no BSDF with id \"nothing\"",
         ),
         (
             wrap(r#"<medium type="homogeneous"/>"#),

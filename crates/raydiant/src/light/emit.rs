@@ -199,6 +199,7 @@ impl Light {
                 intensity,
                 cos_outer,
                 cos_inner,
+                edge,
                 ..
             } => {
                 let cos = d.dot(*axis);
@@ -207,6 +208,10 @@ impl Light {
                 }
                 let s = if cos >= *cos_inner {
                     1.0
+                } else if *edge == super::SpotEdge::Linear {
+                    // (outer angle - angle) / (outer angle - inner angle)
+                    let (outer, inner) = (cos_outer.acos(), cos_inner.acos());
+                    ((outer - cos.min(1.0).acos()) / (outer - inner)).clamp(0.0, 1.0)
                 } else {
                     let x = (cos - cos_outer) / (cos_inner - cos_outer);
                     x * x * (3.0 - 2.0 * x)
@@ -289,6 +294,7 @@ mod tests {
                     falloff: Falloff::InverseSquare,
                     cos_outer: 40f32.to_radians().cos(),
                     cos_inner: 30f32.to_radians().cos(),
+                    edge: crate::light::SpotEdge::Smooth,
                 },
             ),
             (

@@ -287,6 +287,21 @@ impl Emitter {
     }
 }
 
+/// How a spot light fades from its full inner cone to its outer edge.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SpotEdge {
+    /// `smoothstep` in the cosine of the angle from the axis (pbrt-v4's spot light).
+    #[default]
+    Smooth,
+    /// Linearly in the angle itself (Mitsuba's `spot`).
+    Linear,
+}
+
+crate::names::named!(SpotEdge, "spot light edge" {
+    Smooth = "smooth",
+    Linear = "linear",
+});
+
 /// A light source.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Light {
@@ -323,6 +338,8 @@ pub enum Light {
         cos_outer: f32,
         /// Cosine of the half-angle inside which the light is full.
         cos_inner: f32,
+        /// How it fades between the two.
+        edge: SpotEdge,
     },
     /// An emissive object seen as a light: the lecture's "area light as many point lights", with
     /// `samples x samples` shadow feelers to stratified points of it from each shaded point.
@@ -672,6 +689,7 @@ mod tests {
             falloff: Falloff::None,
             cos_outer: 30f32.to_radians().cos(),
             cos_inner: 20f32.to_radians().cos(),
+            edge: SpotEdge::Smooth,
         };
         let at = |p: Vec3| l.sample_li(p, (0.5, 0.5), 1.0);
         assert_eq!(at(Vec3::ZERO).unwrap().li, Color::ONE);

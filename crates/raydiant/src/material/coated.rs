@@ -11,7 +11,7 @@
 //! adds `R_metal F / (1 - R_metal F)`, about 4% at normal incidence.
 
 use super::conductor::ConductorBsdf;
-use super::microfacet::{reflect_local, reflection, Frame, Ggx};
+use super::microfacet::{reflect_local, reflection, Frame, Microfacet};
 use super::{fresnel_dielectric, BsdfSample};
 use crate::math::{Color, Vec3};
 
@@ -21,7 +21,7 @@ pub struct CoatedConductorBsdf {
     /// The coat's index over the outside's.
     pub eta: f32,
     /// The coat's microfacet distribution (alpha 0: smooth).
-    pub coat: Ggx,
+    pub coat: Microfacet,
     /// The metal under it.
     pub base: ConductorBsdf,
     frame: Frame,
@@ -37,7 +37,7 @@ impl CoatedConductorBsdf {
     pub fn new(eta: f32, alpha: f32, base: ConductorBsdf, n: Vec3) -> CoatedConductorBsdf {
         CoatedConductorBsdf {
             eta,
-            coat: Ggx::new(alpha),
+            coat: Microfacet::new(alpha),
             base,
             frame: Frame::new(n),
         }
@@ -112,7 +112,7 @@ impl CoatedConductorBsdf {
                     p,
                 ));
             }
-            reflect_local(o, self.coat.sample_visible(o, u))
+            reflect_local(o, self.coat.sample_normal(o, u))
         } else {
             let s = self.base.sample(wo, u)?;
             if s.delta {

@@ -2,7 +2,7 @@
 //! (a mirror) or rough, with the Trowbridge-Reitz (GGX) microfacet distribution and its visible
 //! normals sampled (Heitz 2018).
 
-use super::microfacet::{reflect_local, reflection, Frame, Ggx};
+use super::microfacet::{reflect_local, reflection, Frame, Microfacet};
 use super::BsdfSample;
 use crate::math::{Color, Vec3};
 
@@ -61,7 +61,7 @@ pub struct ConductorBsdf {
     /// The metal's complex index.
     pub metal: Metal,
     /// The microfacet distribution (alpha 0: a smooth mirror).
-    pub ggx: Ggx,
+    pub dist: Microfacet,
     /// A tint multiplied in (1 for a physical metal).
     pub tint: Color,
     frame: Frame,
@@ -77,18 +77,24 @@ impl ConductorBsdf {
     pub fn new(metal: Metal, alpha: f32, tint: Color, n: Vec3) -> ConductorBsdf {
         ConductorBsdf {
             metal,
-            ggx: Ggx::new(alpha),
+            dist: Microfacet::new(alpha),
             tint,
             frame: Frame::new(n),
         }
     }
 
-    /// An anisotropic conductor: GGX `ggx` in the frame of normal `n` and the surface's
+    /// An anisotropic conductor: GGX `dist` in the frame of normal `n` and the surface's
     /// tangent `dpdu` (its `alpha_x` along the tangent).
-    pub fn anisotropic(metal: Metal, ggx: Ggx, tint: Color, n: Vec3, dpdu: Vec3) -> ConductorBsdf {
+    pub fn anisotropic(
+        metal: Metal,
+        dist: Microfacet,
+        tint: Color,
+        n: Vec3,
+        dpdu: Vec3,
+    ) -> ConductorBsdf {
         ConductorBsdf {
             metal,
-            ggx,
+            dist,
             tint,
             frame: Frame::with_tangent(n, dpdu),
         }
@@ -96,7 +102,7 @@ impl ConductorBsdf {
 
     /// True when the surface is a perfect mirror (a delta lobe).
     pub fn is_smooth(&self) -> bool {
-        self.ggx.is_smooth()
+        self.dist.is_smooth()
     }
 
     /// `f(wo, wi)`: Fresnel times the GGX microfacet BRDF (0 for a smooth mirror).
@@ -105,7 +111,7 @@ impl ConductorBsdf {
             return Color::ZERO;
         }
         let (o, i) = (self.frame.local(wo), self.frame.local(wi));
-        match reflection(&self.ggx, o, i) {
+        match reflection(&self.dist, o, i) {
             Some((f, _, h)) => self.tint * fresnel_conductor(o.dot(h), &self.metal) * f,
             None => Color::ZERO,
         }
@@ -117,7 +123,7 @@ impl ConductorBsdf {
             return 0.0;
         }
         let (o, i) = (self.frame.local(wo), self.frame.local(wi));
-        reflection(&self.ggx, o, i).map_or(0.0, |(_, pdf, _)| pdf)
+        reflection(&self.dist, o, i).map_or(0.0, |(_, pdf, _)| pdf)
     }
 
     /// A reflected direction: a mirror, or the reflection about a visible normal.
@@ -133,9 +139,9 @@ impl ConductorBsdf {
                 1.0,
             ));
         }
-        let h = self.ggx.sample_visible(o, u);
+        let h = self.dist.sample_normal(o, u);
         let i = reflect_local(o, h);
-        let (f, pdf, h) = reflection(&self.ggx, o, i)?;
+        let (f, pdf, h) = reflection(&self.dist, o, i)?;
         if pdf <= 0.0 {
             return None;
         }
@@ -173,7 +179,7 @@ mod tests {
         let gold = Metal::preset("gold").unwrap();
         let b = ConductorBsdf::anisotropic(
             gold,
-            Ggx::anisotropic(0.5, 0.05),
+            Microfacet::anisotropic(0.5, 0.05),
             Color::ONE,
             Vec3::Z,
             Vec3::new(1.0, 0.0, 0.3),
@@ -189,7 +195,7 @@ mod tests {
         // and the same distribution turned a quarter turn with its tangent turns with it
         let turned = ConductorBsdf::anisotropic(
             gold,
-            Ggx::anisotropic(0.5, 0.05),
+            Microfacet::anisotropic(0.5, 0.05),
             Color::ONE,
             Vec3::Z,
             Vec3::Y,

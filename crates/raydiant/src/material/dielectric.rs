@@ -7,7 +7,7 @@
 //! carries `1 / eta^2` (`eta = n_t / n_i`, pbrt's and Mitsuba's convention for radiance), which
 //! cancels for a path that enters and leaves a closed object.
 
-use super::microfacet::{reflect_local, Frame, Ggx};
+use super::microfacet::{reflect_local, Frame, Microfacet};
 use super::{fresnel_dielectric, BsdfSample};
 use crate::math::{Color, Vec3};
 
@@ -18,7 +18,7 @@ pub struct DielectricBsdf {
     /// Index of refraction inside over outside, as the ray sees it.
     pub eta: f32,
     /// The microfacet distribution (alpha 0: smooth glass).
-    pub ggx: Ggx,
+    pub dist: Microfacet,
     /// Tints the transmitted light.
     pub tint: Color,
     frame: Frame,
@@ -47,7 +47,7 @@ impl DielectricBsdf {
     pub fn new(eta: f32, alpha: f32, tint: Color, n: Vec3) -> DielectricBsdf {
         DielectricBsdf {
             eta,
-            ggx: Ggx::new(alpha),
+            dist: Microfacet::new(alpha),
             tint,
             frame: Frame::new(n),
         }
@@ -55,7 +55,7 @@ impl DielectricBsdf {
 
     /// True when the surface is smooth (two delta lobes).
     pub fn is_smooth(&self) -> bool {
-        self.ggx.is_smooth() || self.eta == 1.0
+        self.dist.is_smooth() || self.eta == 1.0
     }
 
     /// Fresnel reflectance for the cosine `c` between `o` and the (micro)normal.
@@ -83,10 +83,10 @@ impl DielectricBsdf {
         if oh <= 0.0 || (reflect && ih <= 0.0) || (!reflect && ih >= 0.0) {
             return None;
         }
-        let d = self.ggx.d(h);
-        let g = self.ggx.g(o, i);
+        let d = self.dist.d(h);
+        let g = self.dist.g(o, i);
         let fr = self.fresnel(oh);
-        let vis = self.ggx.pdf_visible(o, h);
+        let vis = self.dist.pdf_normal(o, h);
         if reflect {
             let f = d * g * fr / (4.0 * o.z * i.z);
             let pdf = vis / (4.0 * oh) * fr;
@@ -155,7 +155,10 @@ impl DielectricBsdf {
                 })
             };
         }
-        let h = self.ggx.sample_visible(o, u);
+        let h = self.dist.sample_normal(o, u);
+        if o.dot(h) <= 0.0 {
+            return None; // (a visible normal faces o; this guards rounding)
+        }
         let fr = self.fresnel(o.dot(h));
         let i = if u_lobe < fr {
             reflect_local(o, h)

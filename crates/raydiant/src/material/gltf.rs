@@ -18,7 +18,7 @@
 //! Roughness 0 makes a lobe a delta (a mirror, clear glass), sampled apart from the rest.
 
 use super::diffuse::sample_cosine;
-use super::microfacet::{reflect_local, reflection, Frame, Ggx};
+use super::microfacet::{reflect_local, reflection, Frame, Microfacet};
 use super::{fresnel_dielectric, BsdfSample, DielectricBsdf, ThinDielectricBsdf};
 use crate::math::{luminance, Color, Vec3};
 use std::f32::consts::FRAC_1_PI;
@@ -83,7 +83,11 @@ enum Glass {
     Thin(ThinDielectricBsdf),
     /// A rough thin wall: the GGX reflection lobe, its transmitted share mirrored to the far
     /// side (no bend, the blur of the roughness).
-    ThinRough { ggx: Ggx, eta: f32, tint: Color },
+    ThinRough {
+        ggx: Microfacet,
+        eta: f32,
+        tint: Color,
+    },
 }
 
 impl Glass {
@@ -96,7 +100,13 @@ impl Glass {
     }
 
     /// `f` and pdf of the rough thin wall in local coordinates.
-    fn thin_rough(ggx: &Ggx, eta: f32, tint: Color, o: Vec3, i: Vec3) -> Option<(Color, f32)> {
+    fn thin_rough(
+        ggx: &Microfacet,
+        eta: f32,
+        tint: Color,
+        o: Vec3,
+        i: Vec3,
+    ) -> Option<(Color, f32)> {
         let m = Vec3::new(i.x, i.y, i.z.abs());
         let (spec, pdf, h) = reflection(ggx, o, m)?;
         let fr = fresnel_dielectric(o.dot(h), 1.0 / eta);
@@ -112,8 +122,8 @@ impl Glass {
 #[derive(Clone, Debug)]
 pub struct MetallicRoughnessBsdf {
     p: MetalRough,
-    ggx: Ggx,
-    coat: Ggx,
+    ggx: Microfacet,
+    coat: Microfacet,
     /// The dielectric's normal reflectance.
     f0: Color,
     glass: Option<Glass>,
@@ -154,19 +164,19 @@ impl MetallicRoughnessBsdf {
             if p.volume {
                 let eta = if front_face { p.ior } else { 1.0 / p.ior };
                 Glass::Thick(DielectricBsdf::new(eta, alpha, p.base, n))
-            } else if Ggx::new(alpha).is_smooth() {
+            } else if Microfacet::new(alpha).is_smooth() {
                 Glass::Thin(ThinDielectricBsdf::new(p.ior, p.base, n))
             } else {
                 Glass::ThinRough {
-                    ggx: Ggx::new(alpha),
+                    ggx: Microfacet::new(alpha),
                     eta: p.ior,
                     tint: p.base,
                 }
             }
         });
         MetallicRoughnessBsdf {
-            ggx: Ggx::new(alpha),
-            coat: Ggx::new(p.clearcoat_roughness * p.clearcoat_roughness),
+            ggx: Microfacet::new(alpha),
+            coat: Microfacet::new(p.clearcoat_roughness * p.clearcoat_roughness),
             f0: (p.specular_color * r0).min(Color::ONE),
             glass,
             frame: Frame::new(n),
@@ -354,7 +364,7 @@ impl MetallicRoughnessBsdf {
                 let w = (fd * wd + fm * wm) * ((1.0 - coat) / p[1]);
                 return Some(BsdfSample::delta(self.frame.world(mirror), w, p[1]));
             }
-            1 => reflect_local(o, self.ggx.sample_visible(o, u)),
+            1 => reflect_local(o, self.ggx.sample_normal(o, u)),
             2 => {
                 let (_, _, wg) = self.weights();
                 let scale = wg * (1.0 - coat) / p[2];
@@ -362,7 +372,7 @@ impl MetallicRoughnessBsdf {
                     Glass::Thick(d) => d.sample(wo, u_rest, u)?,
                     Glass::Thin(t) => t.sample(wo, u_rest)?,
                     Glass::ThinRough { ggx, eta, .. } => {
-                        let h = ggx.sample_visible(o, u);
+                        let h = ggx.sample_normal(o, u);
                         let r = reflect_local(o, h);
                         let fr = fresnel_dielectric(o.dot(h), 1.0 / eta);
                         let i = if u_rest < fr {
@@ -389,7 +399,7 @@ impl MetallicRoughnessBsdf {
                     p[3],
                 ));
             }
-            _ => reflect_local(o, self.coat.sample_visible(o, u)),
+            _ => reflect_local(o, self.coat.sample_normal(o, u)),
         };
         self.smooth_sample(o, i)
     }

@@ -44,6 +44,12 @@ pub enum Model {
     Plastic {
         /// The coating's internal diffuse reflectance, computed once from `ior`.
         fdr_inside: f32,
+        /// The inter-reflections divide by `1 - rho F_dr` (true) or by `1 - F_dr` (Mitsuba's
+        /// default linear form).
+        nonlinear: bool,
+        /// A rough coating's transmittance tables, worked out once where the roughness is one
+        /// value (`None`: smooth, or a roughness texture, which keeps the smooth Fresnel terms).
+        rough: Option<std::sync::Arc<plastic::RoughCoating>>,
     },
     /// A thin sheet of index `eta` ([`ThinDielectricBsdf`]): light passes straight through;
     /// `color` tints it. (The classic `ior` is 1: the Whitted ray goes straight on too.)
@@ -185,9 +191,15 @@ impl MaterialKind {
         match self {
             MaterialKind::Classic | MaterialKind::TwoSided | MaterialKind::Blend => CLASSIC,
             MaterialKind::Diffuse => &["color"],
-            MaterialKind::Conductor => &["color", "roughness", "roughness_v"],
-            MaterialKind::Dielectric => &["ior", "color", "roughness", "total_internal_reflection"],
-            MaterialKind::Plastic => &["color", "ior", "roughness"],
+            MaterialKind::Conductor => &["color", "roughness", "roughness_v", "distribution"],
+            MaterialKind::Dielectric => &[
+                "ior",
+                "color",
+                "roughness",
+                "total_internal_reflection",
+                "distribution",
+            ],
+            MaterialKind::Plastic => &["color", "ior", "roughness", "distribution", "nonlinear"],
             MaterialKind::ThinDielectric => &["ior", "color"],
             MaterialKind::DiffuseTransmission => &["color"],
             MaterialKind::CoatedConductor => &["color", "ior", "roughness"],
@@ -234,6 +246,8 @@ pub struct Material {
     /// For an anisotropic conductor: the roughness across the surface's `u` direction (along
     /// `dp/dv`), `roughness` being the one along `u`. `None`: isotropic.
     pub roughness_v: Option<Texture>,
+    /// The microfacet distribution of a rough conductor, dielectric or plastic.
+    pub distribution: microfacet::Distribution,
     /// A tangent-space normal map (`2 rgb - 1`, +z along the normal, +x along increasing u).
     pub normal_map: Option<Texture>,
     /// What the normal map's x and y are scaled by (1: as stored).
@@ -266,6 +280,7 @@ impl Default for Material {
             model: Model::Classic,
             roughness: Texture::Constant(Color::ZERO),
             roughness_v: None,
+            distribution: microfacet::Distribution::Ggx,
             normal_map: None,
             normal_scale: 1.0,
             emission_texture: None,
@@ -472,6 +487,7 @@ impl Bsdf {
             let r = m.roughness.eval_at(&sp.tex).x.clamp(0.0, 1.0);
             r * r
         };
+        let dist = |a: f32| microfacet::Microfacet::new(a).with_kind(m.distribution);
         if depth > MAX_NESTING {
             return Bsdf::Diffuse(DiffuseBsdf::new(Color::ZERO, n));
         }
@@ -490,19 +506,37 @@ impl Bsdf {
             }
             Model::Diffuse => Bsdf::Diffuse(DiffuseBsdf::new(color, n)),
             Model::Conductor(metal) => match &m.roughness_v {
-                None => Bsdf::Conductor(ConductorBsdf::new(*metal, alpha(), color, n)),
+                None => {
+                    let mut b = ConductorBsdf::new(*metal, alpha(), color, n);
+                    b.dist = b.dist.with_kind(m.distribution);
+                    Bsdf::Conductor(b)
+                }
                 Some(rv) => {
                     let r = rv.eval_at(&sp.tex).x.clamp(0.0, 1.0);
-                    let ggx = microfacet::Ggx::anisotropic(alpha(), r * r);
-                    Bsdf::Conductor(ConductorBsdf::anisotropic(*metal, ggx, color, n, sp.dpdu))
+                    let d = microfacet::Microfacet::anisotropic(alpha(), r * r)
+                        .with_kind(m.distribution);
+                    Bsdf::Conductor(ConductorBsdf::anisotropic(*metal, d, color, n, sp.dpdu))
                 }
             },
             Model::Dielectric => {
                 let eta = if sp.front_face { m.ior } else { 1.0 / m.ior };
-                Bsdf::Dielectric(DielectricBsdf::new(eta, alpha(), color, n))
+                let mut b = DielectricBsdf::new(eta, alpha(), color, n);
+                b.dist = b.dist.with_kind(m.distribution);
+                Bsdf::Dielectric(b)
             }
-            Model::Plastic { fdr_inside } => {
-                Bsdf::Plastic(PlasticBsdf::new(color, m.ior, alpha(), *fdr_inside, n))
+            Model::Plastic {
+                fdr_inside,
+                nonlinear,
+                rough,
+            } => {
+                let a = alpha();
+                Bsdf::Plastic(
+                    PlasticBsdf::new(color, m.ior, a, *fdr_inside, n).with_coating(
+                        dist(a),
+                        *nonlinear,
+                        rough.clone(),
+                    ),
+                )
             }
             Model::ThinDielectric { eta } => {
                 Bsdf::ThinDielectric(ThinDielectricBsdf::new(*eta, color, n))

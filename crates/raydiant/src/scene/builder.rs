@@ -404,6 +404,11 @@ pub struct MaterialSpec {
     /// A conductor's roughness across `u` (along `dp/dv`), `roughness` then being the one
     /// along `u`: an anisotropic metal. `None`: isotropic.
     pub roughness_v: Option<Input>,
+    /// The microfacet distribution of a rough conductor, dielectric or plastic.
+    pub distribution: crate::material::microfacet::Distribution,
+    /// A plastic's inter-reflections divide by `1 - rho F_dr` (true) or `1 - F_dr` (false,
+    /// Mitsuba's default).
+    pub nonlinear: bool,
     /// A tangent-space normal map.
     pub normal_map: Option<TextureRef>,
     /// What the normal map's x and y are scaled by (glTF's `normalTexture.scale`; 1: as
@@ -433,6 +438,8 @@ impl MaterialSpec {
             color: None,
             roughness: Input::scalar(0.0),
             roughness_v: None,
+            distribution: Default::default(),
+            nonlinear: true,
             normal_map: None,
             normal_scale: 1.0,
             emission: m.emission,
@@ -452,6 +459,8 @@ impl MaterialSpec {
             ("color", self.color.is_some()),
             ("roughness", self.roughness != Input::scalar(0.0)),
             ("roughness_v", self.roughness_v.is_some()),
+            ("distribution", self.distribution != Default::default()),
+            ("nonlinear", !self.nonlinear),
             ("diffuse", c.diffuse != d.diffuse),
             ("specular", c.specular != d.specular),
             ("shininess", c.shininess != d.shininess),
@@ -596,6 +605,8 @@ pub enum LightSpec {
         angle: f32,
         /// Degrees inside `angle` over which the light fades in, at most `angle`.
         soft_edge: f32,
+        /// How it fades there.
+        edge: crate::light::SpotEdge,
     },
     /// An object whose material glows, sampled as a light.
     Area {
@@ -1084,6 +1095,7 @@ impl SceneBuilder {
                     falloff,
                     angle,
                     soft_edge,
+                    edge,
                 } => Light::Spot {
                     position,
                     axis: (look_at - position).normalize(),
@@ -1091,6 +1103,7 @@ impl SceneBuilder {
                     falloff,
                     cos_outer: angle.to_radians().cos(),
                     cos_inner: (angle - soft_edge).to_radians().cos(),
+                    edge,
                 },
                 LightSpec::Area {
                     object,
@@ -1587,6 +1600,19 @@ impl SceneBuilder {
             ModelSpec::Dielectric => Model::Dielectric,
             ModelSpec::Plastic => Model::Plastic {
                 fdr_inside: crate::material::plastic::diffuse_fresnel(c.ior),
+                nonlinear: spec.nonlinear,
+                // one roughness for the whole surface: its coating's tables, worked out once
+                rough: match &spec.roughness {
+                    Input::Value(r) if r.x > 0.0 => {
+                        let alpha = r.x.min(1.0) * r.x.min(1.0);
+                        let d = crate::material::microfacet::Microfacet::new(alpha)
+                            .with_kind(spec.distribution);
+                        (!d.is_smooth()).then(|| {
+                            Arc::new(crate::material::plastic::RoughCoating::new(d, c.ior))
+                        })
+                    }
+                    _ => None,
+                },
             },
             ModelSpec::ThinDielectric => Model::ThinDielectric { eta: c.ior },
             ModelSpec::DiffuseTransmission { transmittance } => Model::DiffuseTransmission {
@@ -1708,6 +1734,7 @@ impl SceneBuilder {
             model,
             roughness: roughness_texture,
             roughness_v,
+            distribution: spec.distribution,
             normal_map,
             color,
             ambient: spec.ambient,

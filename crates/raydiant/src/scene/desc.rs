@@ -696,6 +696,13 @@ pub struct MaterialDesc {
     pub roughness_v: Option<Spanned<NonNegative>>,
     /// ... or a texture's first channel.
     pub roughness_v_texture: Option<Spanned<String>>,
+    /// The microfacet distribution of a rough conductor, dielectric or plastic: "ggx" or
+    /// "beckmann".
+    #[serde(default)]
+    pub distribution: crate::material::microfacet::Distribution,
+    /// A plastic's inter-reflections divide by `1 - rho F_dr` (true) or `1 - F_dr`.
+    #[serde(default = "yes")]
+    pub nonlinear: bool,
     /// An image texture holding a tangent-space normal map (read as data).
     pub normal_map: Option<Spanned<String>>,
     /// What the normal map's x and y are scaled by.
@@ -1437,6 +1444,9 @@ pub struct SpotLightDesc {
     /// Width of the soft edge inside the cone, degrees.
     #[serde(default = "default_soft_edge")]
     pub soft_edge: NonNegative,
+    /// How the light fades over the soft edge.
+    #[serde(default)]
+    pub edge: crate::light::SpotEdge,
 }
 
 fn default_spot_angle() -> Positive {
@@ -1507,6 +1517,7 @@ impl LightDesc for SpotLightDesc {
             falloff: self.falloff,
             angle: self.angle.0,
             soft_edge: self.soft_edge.0,
+            edge: self.edge,
         }
     }
 }

@@ -983,6 +983,7 @@ impl Importer<'_> {
                     falloff: crate::light::Falloff::InverseSquare,
                     angle: outer,
                     soft_edge: outer - inner,
+                    edge: crate::light::SpotEdge::Smooth,
                 }
             }
         };

@@ -23,13 +23,14 @@
 
 use super::builder::{
     Classic, Input, LightSpec, MaterialId, MaterialSpec, ModelSpec, ObjectRef, ObjectSpec,
-    SceneBuilder,
+    SceneBuilder, TextureRef, TextureSpec,
 };
 use super::Scene;
 use crate::error::{Error, Location};
 use crate::material::Metal;
 use crate::math::{Color, Transform, Vec3};
-use crate::shape::{Cuboid, Disk, Quad, Shape, Sphere};
+use crate::shape::{Cuboid, Cylinder, Disk, Quad, Shape, Sphere};
+use crate::texture::Wrap;
 use glam::{Affine3A, Mat4};
 use roxmltree::Node;
 use std::collections::HashMap;
@@ -80,6 +81,11 @@ pub fn parse_mitsuba(
         specs: HashMap::new(),
         objects: 0,
         fov: None,
+        mirrored: false,
+        textures: HashMap::new(),
+        masks: HashMap::new(),
+        black: None,
+        meshes: HashMap::new(),
     };
     let root = doc.root_element();
     if root.tag_name().name() != "scene" {
@@ -114,6 +120,12 @@ pub fn parse_mitsuba(
     if let Some((fov, axis, at)) = r.fov.take() {
         r.camera_fov(fov, &axis, &at)?;
     }
+    if r.mirrored {
+        if let Some(c) = &mut r.b.camera {
+            let a = r.b.settings.height as f32 / r.b.settings.width as f32;
+            c.screen_window = Some([1.0, -1.0, -a, a]);
+        }
+    }
     Ok(r.b)
 }
 
@@ -129,6 +141,16 @@ struct Reader<'a, 'input> {
     objects: u32,
     /// The sensor's field of view, its axis and place, applied once the film's size is known.
     fov: Option<(f32, String, Location)>,
+    /// The sensor's to_world mirrors the image (raydiant's camera frame is right-handed).
+    mirrored: bool,
+    /// Textures defined at the top, by id.
+    textures: HashMap<String, TextureRef>,
+    /// The opacity of `mask` BSDFs, which the shapes that use them take as their cut-out.
+    masks: HashMap<MaterialId, Input>,
+    /// The black back of one-sided BSDFs, once made.
+    black: Option<MaterialId>,
+    /// Mesh files loaded, by how they were read.
+    meshes: HashMap<(PathBuf, bool, bool), crate::scene::builder::MeshId>,
 }
 
 impl Reader<'_, '_> {
@@ -411,6 +433,12 @@ impl Reader<'_, '_> {
             }
             "shape" => self.shape(n),
             "emitter" => self.emitter(n),
+            "texture" => {
+                let id = self.attr(n, "id")?;
+                let t = self.texture(n)?;
+                self.textures.insert(id, t);
+                Ok(())
+            }
             "include" => Err(self.not_yet(n, "<include>")),
             other => Err(self.not_yet(n, &format!("<{other}>"))),
         }
@@ -477,23 +505,45 @@ impl Reader<'_, '_> {
 
     fn sensor(&mut self, n: Node) -> Result<(), Error> {
         let kind = self.attr(n, "type")?;
-        if kind != "perspective" {
+        if !matches!(kind.as_str(), "perspective" | "thinlens" | "orthographic") {
             return Err(self.not_yet(n, &format!("sensor {kind:?}")));
         }
         let props = self.props(n);
-        let fov = self.float_prop(&props, "fov", 39.3077)?;
-        let axis = match props.get("fov_axis") {
-            Some(&a) => self.attr(a, "value")?,
-            None => "x".into(),
-        };
         let m = self.to_world(&props)?.map_or(Mat4::IDENTITY, |x| x.0);
         let eye = m.transform_point3a(Vec3::ZERO);
         let forward = m.transform_vector3a(Vec3::Z);
         let up = m.transform_vector3a(Vec3::Y);
-        let cam = crate::camera::Camera::look_at(eye, eye + forward, up, 40.0)
+        let mut cam = crate::camera::Camera::look_at(eye, eye + forward, up, 40.0)
             .map_err(|e| self.at(n).error(format!("sensor: {e:?}")))?;
+        // Mitsuba's image runs along the camera's -x: a to_world that mirrors turns it over
+        self.mirrored = cam.right.dot(m.transform_vector3a(-Vec3::X)) < 0.0;
+        if kind == "orthographic" {
+            // the view is camera space's [-1, 1] across, scaled by to_world
+            let half_width = m.transform_vector3a(Vec3::X).length();
+            cam.projection = crate::camera::Projection::Orthographic { half_width };
+        } else {
+            let fov = self.float_prop(&props, "fov", 39.3077)?;
+            let axis = match props.get("fov_axis") {
+                Some(&a) => self.attr(a, "value")?,
+                None => "x".into(),
+            };
+            self.fov = Some((fov, axis, self.at(n)));
+        }
+        if kind == "thinlens" {
+            let radius = match props.get("aperture_radius") {
+                Some(_) => self.float_prop(&props, "aperture_radius", 0.0)?,
+                None => return Err(self.at(n).error("thinlens: no aperture_radius")),
+            };
+            let focus = self.float_prop(&props, "focus_distance", 0.0)?;
+            if !(radius >= 0.0 && focus > 0.0) {
+                return Err(self.at(n).error(format!(
+                    "thinlens: aperture_radius {radius} must be at least 0 and focus_distance {focus} above 0"
+                )));
+            }
+            cam.lens_radius = radius;
+            cam.focus_distance = focus;
+        }
         self.b.camera = Some(cam);
-        self.fov = Some((fov, axis, self.at(n)));
         for c in n.children().filter(|c| c.is_element()) {
             match (c.tag_name().name(), c.attribute("name")) {
                 ("sampler", _) => {
@@ -510,8 +560,13 @@ impl Reader<'_, '_> {
                     }
                 }
                 ("film", _) => self.film(c)?,
-                (_, Some("fov" | "fov_axis" | "to_world")) => {}
-                (_, Some("near_clip" | "far_clip" | "focus_distance")) => {}
+                (_, Some("fov" | "fov_axis" | "to_world")) if kind != "orthographic" => {}
+                (_, Some("to_world")) => {}
+                (_, Some("aperture_radius" | "focus_distance")) if kind == "thinlens" => {}
+                (_, Some(k @ ("near_clip" | "far_clip"))) => self.b.warn(format!(
+                    "{}: {k} is not read: raydiant's camera rays start at the eye and go on for ever",
+                    self.at(c)
+                )),
                 (t, _) => return Err(self.not_yet(c, &format!("<{t}> in a sensor"))),
             }
         }
@@ -533,6 +588,11 @@ impl Reader<'_, '_> {
         };
         self.b.settings.width = side(self, "width", 768.0)?;
         self.b.settings.height = side(self, "height", 576.0)?;
+        // Mitsuba's default reconstruction filter
+        self.b.settings.filter = crate::film::Filter::Gaussian {
+            radius: 2.0,
+            sigma: 0.5,
+        };
         for c in n.children().filter(|c| c.is_element()) {
             if c.tag_name().name() == "rfilter" {
                 self.b.settings.filter = match self.attr(c, "type")?.as_str() {
@@ -582,60 +642,215 @@ impl Reader<'_, '_> {
         Ok(())
     }
 
-    /// A BSDF (and its id, if it has one).
+    /// A BSDF (and its id, if it has one). Outside a `twosided`, a BSDF that only reflects
+    /// (diffuse, conductor, plastic) is black seen from behind, as in Mitsuba.
     fn bsdf(&mut self, n: Node) -> Result<MaterialId, Error> {
+        self.bsdf_sided(n, false)
+    }
+
+    fn bsdf_sided(&mut self, n: Node, in_twosided: bool) -> Result<MaterialId, Error> {
+        let kind = self.attr(n, "type")?;
+        let at = self.at(n);
+        // the BSDFs inside a wrapper
+        let kids: Vec<Node> = n
+            .children()
+            .filter(|c| c.is_element() && matches!(c.tag_name().name(), "bsdf" | "ref"))
+            .filter(|c| c.attribute("name").is_none())
+            .collect();
+        let id = match kind.as_str() {
+            "twosided" => {
+                let id = match kids[..] {
+                    [one] => self.bsdf_child(one, true)?,
+                    _ => return Err(self.not_yet(n, "a twosided BSDF of other than one BSDF")),
+                };
+                // raydiant's opaque models reflect on both sides: the inner BSDF as it is
+                id
+            }
+            "blendbsdf" => {
+                let props = self.props(n);
+                self.only(n, &props, &["weight"])?;
+                let weight = self.input(&props, "weight", Color::splat(0.5), true)?;
+                let (a, b) = match kids[..] {
+                    [a, b] => (
+                        self.bsdf_child(a, in_twosided)?,
+                        self.bsdf_child(b, in_twosided)?,
+                    ),
+                    _ => return Err(at.error("blendbsdf: it blends two BSDFs")),
+                };
+                let spec = MaterialSpec::new(ModelSpec::Blend {
+                    a: a.into(),
+                    b: b.into(),
+                    weight,
+                });
+                self.add_bsdf(spec, &at)?
+            }
+            "mask" => {
+                let props = self.props(n);
+                self.only(n, &props, &["opacity"])?;
+                let opacity = self.input(&props, "opacity", Color::splat(0.5), true)?;
+                let id = match kids[..] {
+                    [one] => self.bsdf_child(one, in_twosided)?,
+                    _ => return Err(at.error("mask: it holds one BSDF")),
+                };
+                // raydiant's cut-outs belong to the object: the shapes that use this take it
+                let spec = self
+                    .specs
+                    .get(&id)
+                    .cloned()
+                    .unwrap_or_else(Self::default_bsdf);
+                let id = self.add_bsdf(spec, &at)?;
+                self.masks.insert(id, opacity);
+                id
+            }
+            "normalmap" => {
+                let props = self.props(n);
+                self.only(n, &props, &["normalmap"])?;
+                let map = match props.get("normalmap") {
+                    Some(&t) if t.tag_name().name() == "texture" => self.texture(t)?,
+                    Some(&t) if t.tag_name().name() == "ref" => self.texture_ref(t)?,
+                    _ => return Err(at.error("normalmap: no <texture name=\"normalmap\">")),
+                };
+                let (mut spec, reflecting) = match kids[..] {
+                    [one] if one.tag_name().name() == "bsdf" => self.leaf(one)?,
+                    _ => return Err(self.not_yet(n, "a normalmap of other than one plain BSDF")),
+                };
+                spec.normal_map = Some(map);
+                let id = self.add_bsdf(spec, &at)?;
+                if reflecting && !in_twosided {
+                    self.one_sided(id, &at)?
+                } else {
+                    id
+                }
+            }
+            _ => {
+                let (spec, reflecting) = self.leaf(n)?;
+                let id = self.add_bsdf(spec, &at)?;
+                if reflecting && !in_twosided {
+                    self.one_sided(id, &at)?
+                } else {
+                    id
+                }
+            }
+        };
+        if let Some(name) = n.attribute("id") {
+            self.bsdfs.insert(name.to_string(), id);
+        }
+        Ok(id)
+    }
+
+    /// A nested `<bsdf>`, or a `<ref>` to one.
+    fn bsdf_child(&mut self, c: Node, in_twosided: bool) -> Result<MaterialId, Error> {
+        if c.tag_name().name() == "ref" {
+            let id = self.attr(c, "id")?;
+            return self.bsdfs.get(&id).copied().ok_or_else(|| {
+                self.at(c)
+                    .error(format!("no BSDF with id {id:?} (before this)"))
+            });
+        }
+        self.bsdf_sided(c, in_twosided)
+    }
+
+    fn add_bsdf(&mut self, spec: MaterialSpec, at: &Location) -> Result<MaterialId, Error> {
+        let id = self.b.material(None, spec.clone(), at)?;
+        self.specs.insert(id, spec);
+        Ok(id)
+    }
+
+    /// `front` on the side the shape's normal points to, black behind.
+    fn one_sided(&mut self, front: MaterialId, at: &Location) -> Result<MaterialId, Error> {
+        let back = match self.black {
+            Some(b) => b,
+            None => {
+                let black = MaterialSpec {
+                    color: Some(Input::Value(Color::ZERO)),
+                    ..MaterialSpec::new(ModelSpec::Diffuse)
+                };
+                let b = self.b.material(None, black, at)?;
+                self.black = Some(b);
+                b
+            }
+        };
+        let mask = self.masks.get(&front).cloned();
+        // (the normal map bends the shading normal before a side is chosen: the wrapper holds
+        // its front's)
+        let normal_map = self.specs.get(&front).and_then(|s| s.normal_map.clone());
+        let spec = MaterialSpec {
+            normal_map,
+            ..MaterialSpec::new(ModelSpec::TwoSided {
+                front: front.into(),
+                back: back.into(),
+            })
+        };
+        let id = self.add_bsdf(spec, at)?;
+        if let Some(m) = mask {
+            self.masks.insert(id, m);
+        }
+        Ok(id)
+    }
+
+    /// A BSDF of one model (not a wrapper of others), and whether it only reflects.
+    fn leaf(&mut self, n: Node) -> Result<(MaterialSpec, bool), Error> {
         let kind = self.attr(n, "type")?;
         let props = self.props(n);
         let at = self.at(n);
-        let allowed: &[&str] = match kind.as_str() {
-            "diffuse" => &["reflectance"],
-            "conductor" => &["material", "eta", "k", "specular_reflectance"],
-            "roughconductor" => &[
-                "material",
-                "eta",
-                "k",
-                "specular_reflectance",
-                "distribution",
-                "alpha",
-                "sample_visible",
-            ],
-            "dielectric" | "thindielectric" => &["int_ior", "ext_ior"],
-            "roughdielectric" => &[
-                "int_ior",
-                "ext_ior",
-                "distribution",
-                "alpha",
-                "sample_visible",
-            ],
-            _ => &[],
+        const ROUGH: [&str; 5] = [
+            "distribution",
+            "alpha",
+            "alpha_u",
+            "alpha_v",
+            "sample_visible",
+        ];
+        let allowed: Vec<&str> = match kind.as_str() {
+            "diffuse" => vec!["reflectance"],
+            "conductor" => vec!["material", "eta", "k", "specular_reflectance"],
+            "roughconductor" => [
+                &["material", "eta", "k", "specular_reflectance"][..],
+                &ROUGH,
+            ]
+            .concat(),
+            "dielectric" | "thindielectric" => vec!["int_ior", "ext_ior"],
+            "roughdielectric" => [&["int_ior", "ext_ior"][..], &ROUGH[..2], &ROUGH[4..]].concat(),
+            "plastic" => vec!["diffuse_reflectance", "int_ior", "ext_ior", "nonlinear"],
+            "roughplastic" => [
+                &["diffuse_reflectance", "int_ior", "ext_ior", "nonlinear"][..],
+                &ROUGH[..2],
+                &ROUGH[4..],
+            ]
+            .concat(),
+            other => return Err(self.not_yet(n, &format!("the BSDF {other:?}"))),
         };
-        if kind != "twosided" {
-            self.only(n, &props, allowed)?;
-        }
-        let spec = match kind.as_str() {
-            "twosided" => {
-                let inner: Vec<Node> = n
-                    .children()
-                    .filter(|c| c.is_element() && c.tag_name().name() == "bsdf")
-                    .collect();
-                let id = match inner[..] {
-                    [one] => self.bsdf(one)?,
-                    _ => return Err(self.not_yet(n, "a twosided BSDF of other than one BSDF")),
-                };
-                // raydiant's opaque models already reflect on both sides
-                if let Some(name) = n.attribute("id") {
-                    self.bsdfs.insert(name.to_string(), id);
+        self.only(n, &props, &allowed)?;
+        // an index by value or by Mitsuba's name
+        let ior = |r: &Self, k: &str, d: f32| -> Result<f32, Error> {
+            match props.get(k) {
+                None => Ok(d),
+                Some(&p) if p.tag_name().name() == "string" => {
+                    let name = r.attr(p, "value")?;
+                    ior_named(&name).ok_or_else(|| {
+                        r.at(p)
+                            .error(format!("{k}: no index of refraction named {name:?}"))
+                    })
                 }
-                return Ok(id);
+                Some(&p) => r.number(p),
             }
-            "diffuse" => MaterialSpec {
-                color: Some(Input::Value(self.color_prop(
-                    &props,
-                    "reflectance",
-                    Color::splat(0.5),
-                )?)),
-                ..MaterialSpec::new(ModelSpec::Diffuse)
-            },
+        };
+        let relative = |r: &Self, int: f32| -> Result<f32, Error> {
+            let eta = ior(r, "int_ior", int)? / ior(r, "ext_ior", 1.000277)?;
+            if !(eta > 0.0 && eta.is_finite()) || eta == 1.0 {
+                return Err(at.error(format!(
+                    "the relative index {eta} must be above 0 and not 1"
+                )));
+            }
+            Ok(eta)
+        };
+        Ok(match kind.as_str() {
+            "diffuse" => (
+                MaterialSpec {
+                    color: Some(self.input(&props, "reflectance", Color::splat(0.5), false)?),
+                    ..MaterialSpec::new(ModelSpec::Diffuse)
+                },
+                true,
+            ),
             "conductor" | "roughconductor" => {
                 let metal = match props.get("material") {
                     Some(&m) => {
@@ -646,8 +861,15 @@ impl Reader<'_, '_> {
                                 k: Color::ONE,
                             }
                         } else {
-                            crate::scene::pbrt::named_metal(&name).ok_or_else(|| {
-                                self.not_yet(m, &format!("the conductor {name:?}"))
+                            mitsuba_metal(&name).ok_or_else(|| {
+                                self.at(m).error(format!(
+                                    "no conductor named {name:?} (Mitsuba's are {})",
+                                    MITSUBA_METALS
+                                        .iter()
+                                        .map(|m| m.0)
+                                        .collect::<Vec<_>>()
+                                        .join(", ")
+                                ))
                             })?
                         }
                     }
@@ -655,43 +877,24 @@ impl Reader<'_, '_> {
                         eta: self.color_prop(&props, "eta", Color::ZERO)?,
                         k: self.color_prop(&props, "k", Color::ONE)?,
                     },
+                    // Mitsuba's default, "none": a perfect mirror
                     None => Metal {
                         eta: Color::ZERO,
                         k: Color::ONE,
                     },
                 };
                 let mut s = MaterialSpec::new(ModelSpec::Conductor(metal));
-                if let Some(&t) = props.get("specular_reflectance") {
-                    s.color = Some(Input::Value(self.color_prop(
-                        &props,
-                        "specular_reflectance",
-                        Color::ONE,
-                    )?));
-                    let _ = t;
+                if props.contains_key("specular_reflectance") {
+                    s.color =
+                        Some(self.input(&props, "specular_reflectance", Color::ONE, false)?);
                 }
                 if kind == "roughconductor" {
-                    self.microfacet(&props, &mut s)?;
+                    self.microfacet(&props, &mut s, true)?;
                 }
-                s
+                (s, true)
             }
             "dielectric" | "roughdielectric" | "thindielectric" => {
-                let ior = |r: &Self, k: &str, d: f32| -> Result<f32, Error> {
-                    match props.get(k) {
-                        None => Ok(d),
-                        Some(&p) if p.tag_name().name() == "string" => {
-                            let name = r.attr(p, "value")?;
-                            ior_named(&name).ok_or_else(|| {
-                                r.at(p)
-                                    .error(format!("{k}: no index of refraction named {name:?}"))
-                            })
-                        }
-                        Some(&p) => r.number(p),
-                    }
-                };
-                let eta = ior(self, "int_ior", 1.5046)? / ior(self, "ext_ior", 1.000277)?;
-                if !(eta > 0.0 && eta.is_finite()) {
-                    return Err(at.error(format!("the relative index {eta} must be above 0")));
-                }
+                let eta = relative(self, 1.5046)?;
                 let model = if kind == "thindielectric" {
                     ModelSpec::ThinDielectric
                 } else {
@@ -705,18 +908,37 @@ impl Reader<'_, '_> {
                     ..MaterialSpec::new(model)
                 };
                 if kind == "roughdielectric" {
-                    self.microfacet(&props, &mut s)?;
+                    self.microfacet(&props, &mut s, false)?;
                 }
-                s
+                (s, false)
             }
-            other => return Err(self.not_yet(n, &format!("the BSDF {other:?}"))),
-        };
-        let id = self.b.material(None, spec.clone(), &at)?;
-        self.specs.insert(id, spec);
-        if let Some(name) = n.attribute("id") {
-            self.bsdfs.insert(name.to_string(), id);
-        }
-        Ok(id)
+            "plastic" | "roughplastic" => {
+                let eta = relative(self, 1.49)?;
+                let nonlinear = match props.get("nonlinear") {
+                    Some(&p) => self.boolean(p)?,
+                    None => false,
+                };
+                let mut s = MaterialSpec {
+                    color: Some(self.input(
+                        &props,
+                        "diffuse_reflectance",
+                        Color::splat(0.5),
+                        false,
+                    )?),
+                    nonlinear,
+                    classic: Classic {
+                        ior: eta,
+                        ..Classic::default()
+                    },
+                    ..MaterialSpec::new(ModelSpec::Plastic)
+                };
+                if kind == "roughplastic" {
+                    self.microfacet(&props, &mut s, false)?;
+                }
+                (s, true)
+            }
+            _ => unreachable!("the kinds above are the ones `allowed` lets through"),
+        })
     }
 
     /// Mitsuba's default BSDF: diffuse, reflectance 0.5.
@@ -727,24 +949,238 @@ impl Reader<'_, '_> {
         }
     }
 
-    /// A rough BSDF's `alpha` (GGX; raydiant's roughness is its square root).
-    fn microfacet(&self, props: &HashMap<String, Node>, s: &mut MaterialSpec) -> Result<(), Error> {
-        if let Some(&d) = props.get("distribution") {
-            let v = self.attr(d, "value")?;
-            if v != "ggx" {
-                return Err(self.not_yet(d, &format!("the {v:?} microfacet distribution")));
+    /// A rough BSDF's `distribution` (Beckmann unless `ggx`) and `alpha` (raydiant's roughness
+    /// is its square root), or a conductor's `alpha_u` and `alpha_v` (anisotropic, `u` along
+    /// the surface's `dp/du`).
+    fn microfacet(
+        &mut self,
+        props: &HashMap<String, Node>,
+        s: &mut MaterialSpec,
+        anisotropic: bool,
+    ) -> Result<(), Error> {
+        use crate::material::microfacet::Distribution;
+        s.distribution = match props.get("distribution") {
+            None => Distribution::Beckmann,
+            Some(&d) => match self.attr(d, "value")?.as_str() {
+                "beckmann" => Distribution::Beckmann,
+                "ggx" => Distribution::Ggx,
+                v => {
+                    return Err(self
+                        .at(d)
+                        .error(format!("distribution {v:?}: beckmann or ggx")))
+                }
+            },
+        };
+        match (
+            self.alpha_root(props, "alpha_u")?,
+            self.alpha_root(props, "alpha_v")?,
+        ) {
+            (Some(u), Some(v)) if anisotropic => {
+                if props.contains_key("alpha") {
+                    return Err(self
+                        .at(props["alpha"])
+                        .error("give alpha, or alpha_u and alpha_v, not both"));
+                }
+                s.roughness = u;
+                s.roughness_v = Some(v);
             }
-        } else {
-            // Mitsuba's default is Beckmann
-            return Err(self.at(props.values().next().copied().unwrap_or_else(|| self.doc.root_element()))
-                .error("a rough BSDF without distribution=\"ggx\": Mitsuba's default, Beckmann, is not read yet"));
+            (None, None) => {
+                s.roughness = self
+                    .alpha_root(props, "alpha")?
+                    .unwrap_or(Input::scalar(0.1f32.sqrt()));
+            }
+            _ => {
+                let k = if props.contains_key("alpha_u") {
+                    "alpha_u"
+                } else {
+                    "alpha_v"
+                };
+                return Err(self
+                    .at(props[k])
+                    .error("alpha_u and alpha_v come together, on a roughconductor"));
+            }
         }
-        if props.contains_key("alpha_u") || props.contains_key("alpha_v") {
-            return Err(self.not_yet(props["alpha_u"], "an anisotropic alpha"));
-        }
-        let alpha = self.float_prop(props, "alpha", 0.1)?;
-        s.roughness = Input::scalar(alpha.max(0.0).sqrt().min(1.0));
         Ok(())
+    }
+
+    /// A roughness from Mitsuba's `alpha` parameter `k`: `sqrt(alpha)`. `None` where absent.
+    fn alpha_root(
+        &mut self,
+        props: &HashMap<String, Node>,
+        k: &str,
+    ) -> Result<Option<Input>, Error> {
+        if !props.contains_key(k) {
+            return Ok(None);
+        }
+        match self.input(props, k, Color::splat(0.1), true)? {
+            Input::Value(a) => Ok(Some(Input::scalar(a.x.max(0.0).sqrt().min(1.0)))),
+            Input::Texture(_) => Err(self.not_yet(props[k], &format!("a textured {k}"))),
+        }
+    }
+
+    fn boolean(&self, n: Node) -> Result<bool, Error> {
+        match self.attr(n, "value")?.as_str() {
+            "true" => Ok(true),
+            "false" => Ok(false),
+            v => Err(self.at(n).error(format!("{v:?} is not true or false"))),
+        }
+    }
+
+    /// A colour or scalar parameter that may be a texture: a value (as
+    /// [`Reader::color_prop`]), a nested `<texture>`, or a `<ref>` to a texture by id. `data`:
+    /// an 8-bit image is read as stored (roughness, weights), not as sRGB colour.
+    fn input(
+        &mut self,
+        props: &HashMap<String, Node>,
+        name: &str,
+        default: Color,
+        data: bool,
+    ) -> Result<Input, Error> {
+        match props.get(name) {
+            Some(&t) if t.tag_name().name() == "texture" => {
+                self.check_raw(t, data)?;
+                Ok(Input::Texture(self.texture(t)?))
+            }
+            Some(&t) if t.tag_name().name() == "ref" => Ok(Input::Texture(self.texture_ref(t)?)),
+            _ => Ok(Input::Value(self.color_prop(props, name, default)?)),
+        }
+    }
+
+    /// Mitsuba's `raw` (no sRGB decoding) is how raydiant reads data; a colour read raw is
+    /// not (raydiant decodes 8-bit colour images as sRGB).
+    fn check_raw(&self, t: Node, data: bool) -> Result<(), Error> {
+        let tp = self.props(t);
+        if let Some(&r) = tp.get("raw") {
+            if self.boolean(r)? && !data {
+                let f = tp
+                    .get("filename")
+                    .and_then(|f| f.attribute("value"))
+                    .unwrap_or("");
+                let linear = [".exr", ".hdr", ".pfm"]
+                    .iter()
+                    .any(|e| f.to_ascii_lowercase().ends_with(e));
+                if !linear {
+                    return Err(self.not_yet(r, "an 8-bit colour image read raw"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A `<ref id>` to a texture defined at the top of the scene.
+    fn texture_ref(&self, r: Node) -> Result<TextureRef, Error> {
+        let id = self.attr(r, "id")?;
+        match self.textures.get(&id) {
+            Some(t) => Ok(t.clone()),
+            None => Err(self
+                .at(r)
+                .error(format!("no texture with id {id:?} (before this)"))),
+        }
+    }
+
+    /// A `<texture>`: `bitmap`, `checkerboard` or `mesh_attribute`.
+    fn texture(&mut self, t: Node) -> Result<TextureRef, Error> {
+        let kind = self.attr(t, "type")?;
+        let props = self.props(t);
+        let at = self.at(t);
+        // to_uv's 2D part: (u, v) -> (m00 u + m01 v + m03, m10 u + m11 v + m13)
+        let to_uv = match props.get("to_uv") {
+            Some(&x) => {
+                let m = self.transform(x)?;
+                glam::Affine2::from_cols(
+                    glam::Vec2::new(m.x_axis.x, m.x_axis.y),
+                    glam::Vec2::new(m.y_axis.x, m.y_axis.y),
+                    glam::Vec2::new(m.w_axis.x, m.w_axis.y),
+                )
+            }
+            None => glam::Affine2::IDENTITY,
+        };
+        let spec = match kind.as_str() {
+            "bitmap" => {
+                self.only(
+                    t,
+                    &props,
+                    &["filename", "filter_type", "wrap_mode", "raw", "to_uv"],
+                )?;
+                let file = match props.get("filename") {
+                    Some(&f) => self.dir.join(self.attr(f, "value")?),
+                    None => return Err(at.error("bitmap: no filename")),
+                };
+                let nearest = match props.get("filter_type") {
+                    None => false,
+                    Some(&f) => match self.attr(f, "value")?.as_str() {
+                        "bilinear" => false,
+                        "nearest" => true,
+                        v => {
+                            return Err(self
+                                .at(f)
+                                .error(format!("filter_type {v:?}: bilinear or nearest")))
+                        }
+                    },
+                };
+                let wrap = match props.get("wrap_mode") {
+                    None => Wrap::Repeat,
+                    Some(&w) => match self.attr(w, "value")?.as_str() {
+                        "repeat" => Wrap::Repeat,
+                        "mirror" => Wrap::Mirror,
+                        "clamp" => Wrap::Clamp,
+                        v => {
+                            return Err(self
+                                .at(w)
+                                .error(format!("wrap_mode {v:?}: repeat, mirror or clamp")))
+                        }
+                    },
+                };
+                // Mitsuba's v runs down the image from its top row, raydiant's up from the
+                // bottom: the lookup is at (u, 1 - v) of to_uv's uv
+                let flip = glam::Affine2::from_cols(glam::Vec2::X, -glam::Vec2::Y, glam::Vec2::Y);
+                TextureSpec::Image {
+                    file,
+                    bytes: None,
+                    mapping: crate::texture::Mapping {
+                        set: 0,
+                        transform: flip * to_uv,
+                        wrap: [wrap; 2],
+                        nearest,
+                    },
+                    alpha: false,
+                }
+            }
+            "checkerboard" => {
+                self.only(t, &props, &["color0", "color1", "to_uv"])?;
+                // Mitsuba's squares are half a uv unit: color0 where the fractions of u and v
+                // are on the same side of 1/2, raydiant's `even` at scale 2
+                let s = to_uv.matrix2;
+                if s.x_axis.y != 0.0
+                    || s.y_axis.x != 0.0
+                    || s.x_axis.x != s.y_axis.y
+                    || to_uv.translation != glam::Vec2::ZERO
+                {
+                    return Err(self.not_yet(
+                        props["to_uv"],
+                        "a checkerboard's to_uv other than one scale for u and v",
+                    ));
+                }
+                TextureSpec::Checker {
+                    even: self.color_prop(&props, "color0", Color::splat(0.4))?,
+                    odd: self.color_prop(&props, "color1", Color::splat(0.2))?,
+                    scale: 2.0 * s.x_axis.x,
+                }
+            }
+            "mesh_attribute" => {
+                self.only(t, &props, &["name"])?;
+                let name = match props.get("name") {
+                    Some(&p) => self.attr(p, "value")?,
+                    None => return Err(at.error("mesh_attribute: no name")),
+                };
+                if name != "vertex_color" {
+                    return Err(self.not_yet(t, &format!("the mesh attribute {name:?}")));
+                }
+                TextureSpec::VertexColor { alpha: false }
+            }
+            other => return Err(self.not_yet(t, &format!("the texture {other:?}"))),
+        };
+        Ok(TextureRef::Id(self.b.texture(None, spec, &at)?))
     }
 
     fn shape(&mut self, n: Node) -> Result<(), Error> {
@@ -752,13 +1188,19 @@ impl Reader<'_, '_> {
         let props = self.props(n);
         let at = self.at(n);
         let allowed: &[&str] = match kind.as_str() {
-            "sphere" => &["to_world", "center", "radius"],
+            "sphere" => &["to_world", "center", "radius", "flip_normals"],
+            "cylinder" => &["to_world", "p0", "p1", "radius", "flip_normals"],
             "obj" | "ply" => &["to_world", "filename", "face_normals", "flip_normals"],
+            "rectangle" | "disk" => &["to_world", "flip_normals"],
             _ => &["to_world"],
         };
         self.only(n, &props, allowed)?;
         let world = self.to_world(&props)?;
         let m = world.as_ref().map_or(Mat4::IDENTITY, |x| x.0);
+        let flip = match props.get("flip_normals") {
+            Some(&p) => self.boolean(p)?,
+            None => false,
+        };
         // the material: nested or by reference
         let mut material = None;
         let mut emitter = None;
@@ -789,11 +1231,10 @@ impl Reader<'_, '_> {
             "rectangle" => {
                 let p = |x: f32, y: f32| m.transform_point3a(Vec3::new(x, y, 0.0));
                 let c = p(-1.0, -1.0);
-                ObjectSpec::new(Shape::Quad(Quad::new(
-                    c,
-                    p(1.0, -1.0) - c,
-                    p(-1.0, 1.0) - c,
-                )))
+                let (eu, ev) = (p(1.0, -1.0) - c, p(-1.0, 1.0) - c);
+                // the normal is eu x ev: flipped, the edges swap (and u with v)
+                let (eu, ev) = if flip { (ev, eu) } else { (eu, ev) };
+                ObjectSpec::new(Shape::Quad(Quad::new(c, eu, ev)))
             }
             "cube" => {
                 let mut o = ObjectSpec::new(Shape::Cuboid(Cuboid::new(-Vec3::ONE, Vec3::ONE)));
@@ -806,12 +1247,56 @@ impl Reader<'_, '_> {
                     None => Vec3::ZERO,
                 };
                 let r = self.float_prop(&props, "radius", 1.0)?;
-                let mut o = ObjectSpec::new(Shape::Sphere(Sphere::new(c, r.abs())));
-                o.transform = transform(m)?;
+                if !(r > 0.0) {
+                    return Err(at.error(format!("sphere: radius {r} must be above 0")));
+                }
+                // raydiant's unit sphere has its pole on +y and u = 1/2 + atan2(z, x) / 2 pi;
+                // Mitsuba's has its pole on +z and u = atan2(y, x) / 2 pi: (x, y, z) ->
+                // (-x, -z, y) takes one onto the other, uv, dp/du and all (a mirror: the two
+                // parametrisations turn opposite ways)
+                let onto = Mat4::from_cols(
+                    -Vec3::X.extend(0.0),
+                    Vec3::Z.extend(0.0),
+                    -Vec3::Y.extend(0.0),
+                    glam::Vec4::W,
+                );
+                let placed = m
+                    * Mat4::from_translation(c.into())
+                    * Mat4::from_scale(glam::Vec3::splat(r))
+                    * onto;
+                let mut o = ObjectSpec::new(Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0)));
+                o.transform = transform(placed)?;
+                if flip {
+                    return Err(self.not_yet(props["flip_normals"], "a sphere's flip_normals"));
+                }
                 o
             }
             "disk" => {
-                let mut o = ObjectSpec::new(Shape::Disk(Disk::new(Vec3::ZERO, Vec3::Z, 1.0, 0.0)));
+                let nz = if flip { -Vec3::Z } else { Vec3::Z };
+                let mut o = ObjectSpec::new(Shape::Disk(Disk::new(Vec3::ZERO, nz, 1.0, 0.0)));
+                o.transform = transform(m)?;
+                o
+            }
+            "cylinder" => {
+                if flip {
+                    return Err(self.not_yet(props["flip_normals"], "a cylinder's flip_normals"));
+                }
+                let p0 = match props.get("p0") {
+                    Some(&p) => self.vec3(p)?,
+                    None => Vec3::ZERO,
+                };
+                let p1 = match props.get("p1") {
+                    Some(&p) => self.vec3(p)?,
+                    None => Vec3::Z,
+                };
+                let r = self.float_prop(&props, "radius", 1.0)?;
+                if p0 == p1 || !(r > 0.0) {
+                    return Err(
+                        at.error("cylinder: p0 and p1 must differ and the radius be above 0")
+                    );
+                }
+                // Mitsuba's cylinder is open at both ends
+                let mut o = ObjectSpec::new(Shape::Cylinder(Cylinder::new(p0, p1, r, false)));
                 o.transform = transform(m)?;
                 o
             }
@@ -820,14 +1305,12 @@ impl Reader<'_, '_> {
                     Some(&f) => self.attr(f, "value")?,
                     None => return Err(at.error(format!("{kind}: no filename"))),
                 };
-                for k in ["face_normals", "flip_normals"] {
-                    if let Some(&p) = props.get(k) {
-                        if self.attr(p, "value")? == "true" {
-                            return Err(self.not_yet(p, k));
-                        }
-                    }
-                }
-                let id = self.b.load_mesh(&self.dir.join(fname), true, &at)?;
+                let face_normals = match props.get("face_normals") {
+                    Some(&p) => self.boolean(p)?,
+                    None => false,
+                };
+                let path = self.dir.join(fname);
+                let id = self.mesh_file(&path, kind == "obj", face_normals, flip, &at)?;
                 let mut o = ObjectSpec::mesh(id);
                 o.transform = transform(m)?;
                 o
@@ -852,6 +1335,7 @@ impl Reader<'_, '_> {
             }
             None => None,
         };
+        let mat_mask = material.and_then(|m| self.masks.get(&m).cloned());
         let material = match (material, glow) {
             (m, Some((_, radiance))) => {
                 let mut spec = match m {
@@ -860,14 +1344,24 @@ impl Reader<'_, '_> {
                         .get(&id)
                         .cloned()
                         .unwrap_or_else(Self::default_bsdf),
-                    None => Self::default_bsdf(),
+                    // an emitter's default BSDF is black (Mitsuba's: its light alone)
+                    None => MaterialSpec {
+                        color: Some(Input::Value(Color::ZERO)),
+                        ..MaterialSpec::new(ModelSpec::Diffuse)
+                    },
                 };
                 spec.emission = radiance;
                 self.b.material(None, spec, &at)?
             }
             (Some(id), None) => id,
-            (None, None) => self.b.material(None, Self::default_bsdf(), &at)?,
+            (None, None) => {
+                let id = self.add_bsdf(Self::default_bsdf(), &at)?;
+                self.one_sided(id, &at)?
+            }
         };
+        if let Some(m) = mat_mask {
+            object.alpha = Some(m);
+        }
         object.material = Some(material.into());
         let id = self.b.object(object, &at)?;
         self.objects += 1;
@@ -882,6 +1376,52 @@ impl Reader<'_, '_> {
             )?;
         }
         Ok(())
+    }
+
+    /// A mesh file as Mitsuba reads it: an OBJ's v turned over (Mitsuba's image rows run down
+    /// from v = 0, and it flips OBJ's v to keep images the right way up), its vertex normals
+    /// dropped for `face_normals`, its faces turned for `flip_normals`. Each way a file is read
+    /// is loaded once.
+    fn mesh_file(
+        &mut self,
+        path: &Path,
+        obj: bool,
+        face_normals: bool,
+        flip: bool,
+        at: &Location,
+    ) -> Result<crate::scene::builder::MeshId, Error> {
+        let key = (path.to_path_buf(), face_normals, flip);
+        if let Some(&id) = self.meshes.get(&key) {
+            return Ok(id);
+        }
+        self.b.input(path);
+        let file = super::import::load_mesh(path).map_err(|e| at.error(format!("mesh: {e}")))?;
+        let mut data = file.data;
+        data.materials.clear();
+        if obj {
+            for uv in &mut data.uvs {
+                uv[1] = 1.0 - uv[1];
+            }
+        }
+        if face_normals {
+            data.normals.clear();
+        } else if data.normals.is_empty() {
+            data.normals = angle_weighted_normals(&data.positions, &data.indices);
+        }
+        if flip {
+            for t in &mut data.indices {
+                t.swap(1, 2);
+            }
+            for n in &mut data.normals {
+                *n = n.map(|c| -c);
+            }
+        }
+        if data.indices.is_empty() {
+            return Err(at.error(format!("mesh {}: has no triangles", path.display())));
+        }
+        let id = self.b.mesh(data, Vec::new(), at)?;
+        self.meshes.insert(key, id);
+        Ok(id)
     }
 
     fn emitter(&mut self, n: Node) -> Result<(), Error> {
@@ -922,6 +1462,35 @@ impl Reader<'_, '_> {
                     &at,
                 )
             }
+            ("spot", ()) => {
+                self.only(
+                    n,
+                    &props,
+                    &["to_world", "intensity", "cutoff_angle", "beam_width"],
+                )?;
+                let m = self.to_world(&props)?.map_or(Mat4::IDENTITY, |x| x.0);
+                let position = m.transform_point3a(Vec3::ZERO);
+                let dir = m.transform_vector3a(Vec3::Z);
+                let cutoff = self.float_prop(&props, "cutoff_angle", 20.0)?;
+                let beam = self.float_prop(&props, "beam_width", cutoff * 0.75)?;
+                if !(cutoff > 0.0 && cutoff < 180.0 && beam >= 0.0) {
+                    return Err(at.error(format!(
+                        "spot: cutoff_angle {cutoff} must be above 0 and below 180, beam_width {beam} at least 0"
+                    )));
+                }
+                self.b.light(
+                    LightSpec::Spot {
+                        position,
+                        look_at: position + dir,
+                        intensity: self.color_prop(&props, "intensity", Color::ONE)?,
+                        falloff: crate::light::Falloff::InverseSquare,
+                        angle: cutoff,
+                        soft_edge: (cutoff - beam).max(0.0),
+                        edge: crate::light::SpotEdge::Linear,
+                    },
+                    &at,
+                )
+            }
             ("constant", ()) => {
                 let c = self.color_prop(&props, "radiance", Color::ONE)?;
                 self.b.background = super::Background::Environment(Arc::new(
@@ -932,6 +1501,207 @@ impl Reader<'_, '_> {
             (other, _) => Err(self.not_yet(n, &format!("the emitter {other:?}"))),
         }
     }
+}
+
+/// Vertex normals for a mesh file without them, as Mitsuba makes them: each face's unit
+/// normal added to its corners weighted by the face's angle there (Thürmer and Wüthrich's
+/// mean, which a vertex's fan of thin triangles does not sway).
+fn angle_weighted_normals(positions: &[[f32; 3]], indices: &[[u32; 3]]) -> Vec<[f32; 3]> {
+    let mut normals = vec![Vec3::ZERO; positions.len()];
+    let p = |i: u32| Vec3::from(positions[i as usize]);
+    for t in indices {
+        let v = [p(t[0]), p(t[1]), p(t[2])];
+        let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
+        if n == Vec3::ZERO {
+            continue;
+        }
+        for j in 0..3 {
+            let d0 = (v[(j + 1) % 3] - v[j]).normalize_or_zero();
+            let d1 = (v[(j + 2) % 3] - v[j]).normalize_or_zero();
+            normals[t[j] as usize] += n * d0.dot(d1).clamp(-1.0, 1.0).acos();
+        }
+    }
+    normals
+        .into_iter()
+        .map(|n| {
+            let n = n.normalize_or_zero();
+            [n.x, n.y, n.z]
+        })
+        .collect()
+}
+
+/// Mitsuba's conductor presets as its RGB variants see them: the complex index `eta + i k` of
+/// each, reduced from its spectral data to linear sRGB by Mitsuba itself (3.9.1, `scalar_rgb`,
+/// read back with `mi.traverse` of a `conductor` of that `material`). raydiant's own reduction
+/// of pbrt-v4's tables differs by a few percent, which Mitsuba's z-test sees.
+const MITSUBA_METALS: &[(&str, [f32; 3], [f32; 3])] = &[
+    (
+        "a-C",
+        [2.94405, 2.22714, 1.96816],
+        [0.887465, 0.799299, 0.81529],
+    ),
+    (
+        "Ag",
+        [0.155276, 0.116728, 0.138388],
+        [4.82835, 3.12222, 2.1469],
+    ),
+    ("Al", [1.6575, 0.880405, 0.521244], [9.22381, 6.2695, 4.837]),
+    (
+        "AlAs",
+        [3.6053, 3.23294, 2.21632],
+        [0.000679437, 0.0, 0.00751271],
+    ),
+    ("AlSb", [0.0, 4.13937, 4.66925], [0.0, 0.0940091, 1.30057]),
+    (
+        "Au",
+        [0.143036, 0.375307, 1.44205],
+        [3.983, 2.38556, 1.60336],
+    ),
+    (
+        "Be",
+        [4.18501, 3.18503, 2.78406],
+        [3.83547, 3.01012, 2.86899],
+    ),
+    ("Cr", [4.36967, 2.91651, 1.6549], [5.20655, 4.23131, 3.7547]),
+    ("CsI", [2.1449, 1.70232, 1.66243], [0.0, 0.0, 0.0]),
+    (
+        "Cu",
+        [0.201005, 0.92375, 1.10222],
+        [3.91326, 2.45305, 2.14209],
+    ),
+    (
+        "Cu2O",
+        [3.55177, 2.94987, 2.75188],
+        [0.114207, 0.193897, 0.606134],
+    ),
+    (
+        "CuO",
+        [3.24754, 2.44781, 2.21022],
+        [0.52109, 0.570031, 0.722179],
+    ),
+    ("d-C", [2.70872, 2.31883, 2.2289], [0.0, 0.0, 0.0]),
+    (
+        "Hg",
+        [2.39894, 1.44003, 0.90957],
+        [6.32759, 4.37192, 3.42176],
+    ),
+    (
+        "HgTe",
+        [4.77904, 3.2312, 2.6599],
+        [1.63161, 1.58081, 1.72929],
+    ),
+    (
+        "Ir",
+        [3.0863, 2.08219, 1.61791],
+        [5.59215, 4.06709, 3.26731],
+    ),
+    (
+        "K",
+        [0.0640432, 0.0464098, 0.0381849],
+        [2.1042, 1.34894, 0.913126],
+    ),
+    (
+        "Li",
+        [0.265791, 0.195618, 0.220949],
+        [3.54015, 2.31112, 1.66861],
+    ),
+    (
+        "MgO",
+        [2.08958, 1.65072, 1.59488],
+        [4.3327e-12, 0.0, 2.49865e-11],
+    ),
+    (
+        "Mo",
+        [4.48397, 3.52513, 2.77631],
+        [4.11144, 3.42083, 3.15061],
+    ),
+    (
+        "Na_palik",
+        [0.0602694, 0.0561409, 0.0619884],
+        [3.17927, 2.11249, 1.57904],
+    ),
+    (
+        "Nb",
+        [3.42007, 2.79009, 2.39563],
+        [3.44139, 2.73767, 2.57975],
+    ),
+    (
+        "Ni_palik",
+        [2.3673, 1.66337, 1.46708],
+        [4.49881, 3.05015, 2.34544],
+    ),
+    (
+        "Rh",
+        [2.58579, 1.86022, 1.55426],
+        [6.78226, 4.70299, 3.97607],
+    ),
+    (
+        "Se",
+        [4.05831, 2.84294, 2.82085],
+        [0.75405, 0.638444, 0.521808],
+    ),
+    (
+        "SiC",
+        [3.17234, 2.52597, 2.47937],
+        [7.53766e-07, 0.0, 1.01925e-05],
+    ),
+    ("SnTe", [4.52425, 1.98164, 1.28159], [0.0, 0.0, 0.0]),
+    (
+        "Ta",
+        [2.06272, 2.39294, 2.62793],
+        [2.40836, 1.74149, 1.94703],
+    ),
+    (
+        "Te",
+        [7.39023, 4.4821, 2.63711],
+        [3.25602, 3.52706, 3.29205],
+    ),
+    ("ThF4", [1.83071, 1.44223, 1.38765], [0.0, 0.0, 0.0]),
+    (
+        "TiC",
+        [3.70053, 2.83742, 2.58229],
+        [3.26564, 2.35159, 2.17279],
+    ),
+    (
+        "TiN",
+        [1.64845, 1.15052, 1.37982],
+        [3.36833, 1.9435, 1.10207],
+    ),
+    (
+        "TiO2",
+        [3.45661, 2.80174, 2.90517],
+        [0.000105265, 0.0, 0.000652887],
+    ),
+    (
+        "VC",
+        [3.65757, 2.75274, 2.53267],
+        [3.0683, 2.19869, 1.96319],
+    ),
+    (
+        "V_palik",
+        [4.27758, 3.51295, 2.76107],
+        [3.4913, 2.88945, 3.11152],
+    ),
+    (
+        "VN",
+        [2.8656, 2.11919, 1.94009],
+        [3.03224, 2.05612, 1.61631],
+    ),
+    (
+        "W",
+        [4.37082, 3.30025, 2.99841],
+        [3.50064, 2.60487, 2.27323],
+    ),
+];
+
+fn mitsuba_metal(name: &str) -> Option<Metal> {
+    MITSUBA_METALS
+        .iter()
+        .find(|(n, _, _)| *n == name)
+        .map(|(_, eta, k)| Metal {
+            eta: Color::from(*eta),
+            k: Color::from(*k),
+        })
 }
 
 /// Mitsuba's named indices of refraction (its `ior.h`).

@@ -941,6 +941,8 @@ impl<'a> Cx<'a> {
             color,
             roughness,
             roughness_v,
+            distribution: md.distribution,
+            nonlinear: md.nonlinear,
             normal_map: md.normal_map.as_ref().map(|t| self.texture(t)),
             normal_scale: md.normal_scale.0,
             emission: rgb(md.emission),

@@ -643,6 +643,12 @@ impl SceneBuilder {
             if let Some(rv) = &spec.roughness_v {
                 m += &input("roughness_v", "roughness_v_texture", rv, true)?;
             }
+            if reads.contains(&"distribution") && spec.distribution != Default::default() {
+                let _ = writeln!(m, "distribution = {}", q(spec.distribution.name()));
+            }
+            if reads.contains(&"nonlinear") && !spec.nonlinear {
+                let _ = writeln!(m, "nonlinear = false");
+            }
             let c = &spec.classic;
             let d = Classic::default();
             for (key, given, value) in [
@@ -989,14 +995,16 @@ impl SceneBuilder {
                     falloff,
                     angle,
                     soft_edge,
+                    edge,
                 } => format!(
-                    "\n[[spot_light]]\nposition = {}\nlook_at = {}\ncolor = {}\nfalloff = {}\nangle = {}\nsoft_edge = {}\n",
+                    "\n[[spot_light]]\nposition = {}\nlook_at = {}\ncolor = {}\nfalloff = {}\nangle = {}\nsoft_edge = {}\nedge = {}\n",
                     v3(*position),
                     v3(*look_at),
                     rgb(*intensity),
                     q(falloff.name()),
                     f(*angle),
-                    f(*soft_edge)
+                    f(*soft_edge),
+                    q(edge.name())
                 ),
                 LightSpec::Area {
                     object,

@@ -51,21 +51,6 @@ pub struct PbrtOptions {
     pub keep_mesh_data: bool,
 }
 
-/// A metal by its chemical symbol (`Au`, `Ag`, `Al`, `Cu`, `MgO`, `TiO2`), from pbrt-v4's
-/// measured spectra reduced to RGB (what Mitsuba names its conductors by, too).
-pub(crate) fn named_metal(symbol: &str) -> Option<Metal> {
-    let mean = |n: String| match named_spectra::named(&n) {
-        Some(named_spectra::Named::Table(t)) => {
-            Some(Color::from(spectrum::mean_rgb(spectrum::piecewise(t))))
-        }
-        _ => None,
-    };
-    Some(Metal {
-        eta: mean(format!("metal-{symbol}-eta"))?,
-        k: mean(format!("metal-{symbol}-k"))?,
-    })
-}
-
 /// Reads the pbrt-v4 scene at `path` (`.pbrt`, or gzip-compressed `.pbrt.gz`).
 pub fn load_pbrt(path: &Path, options: PbrtOptions) -> Result<Scene, Error> {
     import_pbrt(path, options)?.build()
@@ -2075,6 +2060,7 @@ impl Importer {
                     falloff: crate::light::Falloff::InverseSquare,
                     angle,
                     soft_edge: delta.min(angle),
+                    edge: crate::light::SpotEdge::Smooth,
                 }
             }
             "distant" => {
