@@ -1,0 +1,31 @@
+<scene version="3.0.0">
+	<!-- an orthographic sensor whose to_world scale sets the view (3 units across) -->
+	<default name="spp" value="64"/>
+	<default name="res" value="32"/>
+	<integrator type="path"/>
+	<sensor type="orthographic">
+		<transform name="to_world">
+			<scale x="1.5" y="1.5"/><lookat origin="0, 3, 6" target="0, 0.5, 0" up="0, 1, 0"/>
+		</transform>
+		<sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+		<film type="hdrfilm">
+			<integer name="width" value="$res"/>
+			<integer name="height" value="$res"/>
+			<rfilter type="box"/>
+		</film>
+	</sensor>
+	<shape type="rectangle">
+		<transform name="to_world"><scale value="4"/><rotate x="1" angle="-90"/></transform>
+		<bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.6, 0.5"/></bsdf>
+	</shape>
+	<shape type="sphere">
+		<point name="center" x="0" y="1" z="0"/>
+		<float name="radius" value="1"/>
+		<bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.5, 0.3"/></bsdf>
+	</shape>
+	<emitter type="constant"><rgb name="radiance" value="0.3, 0.3, 0.3"/></emitter>
+	<shape type="rectangle">
+		<transform name="to_world"><scale value="0.75"/><rotate x="1" angle="90"/><translate x="1" y="3.5"/></transform>
+		<emitter type="area"><rgb name="radiance" value="8, 8, 7"/></emitter>
+	</shape>
+</scene>

@@ -1,0 +1,31 @@
+<scene version="3.0.0">
+	<!-- a point light (intensity in W/sr) over a diffuse sphere and floor -->
+	<default name="spp" value="64"/>
+	<default name="res" value="32"/>
+	<integrator type="path"/>
+	<sensor type="perspective">
+		<float name="fov" value="40"/>
+		<transform name="to_world">
+			<lookat origin="0, 2, 6" target="0, 0.5, 0" up="0, 1, 0"/>
+		</transform>
+		<sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+		<film type="hdrfilm">
+			<integer name="width" value="$res"/>
+			<integer name="height" value="$res"/>
+			<rfilter type="box"/>
+		</film>
+	</sensor>
+	<shape type="rectangle">
+		<transform name="to_world"><scale value="4"/><rotate x="1" angle="-90"/></transform>
+		<bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.6, 0.5"/></bsdf>
+	</shape>
+	<shape type="sphere">
+		<point name="center" x="0" y="1" z="0"/>
+		<float name="radius" value="1"/>
+		<bsdf type="diffuse"><rgb name="reflectance" value="0.8, 0.3, 0.2"/></bsdf>
+	</shape>
+	<emitter type="point">
+		<point name="position" x="2" y="4" z="2"/>
+		<rgb name="intensity" value="20, 20, 20"/>
+	</emitter>
+</scene>
