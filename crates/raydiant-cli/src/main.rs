@@ -390,13 +390,14 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// `raydiant convert`: the pbrt scene or glTF model read into a builder, checked by building
-/// a copy, written.
+/// `raydiant convert`: the pbrt scene, glTF model or Mitsuba scene read into a builder,
+/// checked by building a copy, written.
 fn convert(scene: &Path, output: &Path, options: &raydiant::scene::LoadOptions) -> Result<()> {
     let gltf = raydiant::scene::gltf::is_gltf(scene);
-    if !raydiant::scene::is_pbrt(scene) && !gltf {
+    let mitsuba = raydiant::scene::mitsuba::is_mitsuba(scene);
+    if !raydiant::scene::is_pbrt(scene) && !gltf && !mitsuba {
         return Err(input(anyhow!(
-            "{}: convert reads pbrt-v4 files (.pbrt, .pbrt.gz) and glTF models (.gltf, .glb)",
+            "{}: convert reads pbrt-v4 files (.pbrt, .pbrt.gz), glTF models (.gltf, .glb) and Mitsuba 3 scenes (.xml)",
             scene.display()
         )));
     }
@@ -412,6 +413,8 @@ fn convert(scene: &Path, output: &Path, options: &raydiant::scene::LoadOptions) 
             ..options.gltf.clone()
         };
         raydiant::scene::gltf::gltf_builder(scene, &o)
+    } else if mitsuba {
+        raydiant::scene::mitsuba::mitsuba_builder_keeping_meshes(scene, &options.mitsuba)
     } else {
         let o = raydiant::scene::pbrt::PbrtOptions {
             keep_mesh_data: true,

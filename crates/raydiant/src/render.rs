@@ -170,6 +170,7 @@ pub fn render(
             progress,
             &PathTracer {
                 max_depth: s.max_depth,
+                hide_emitters: s.hide_emitters,
             },
         )?,
     };

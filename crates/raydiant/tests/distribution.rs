@@ -126,7 +126,10 @@ fn a_two_sided_area_light_lights_what_its_back_faces() {
     let got = floor_radiance(&both, 0.0);
     assert!((got - want).abs() < 0.005 * want, "{got} vs {want}");
     let path = |s: &Scene| {
-        let p = raydiant::integrator::PathTracer { max_depth: 1 };
+        let p = raydiant::integrator::PathTracer {
+            max_depth: 1,
+            hide_emitters: false,
+        };
         let ray = Ray::new(Vec3::new(0.0, 1.0, 0.0), -Vec3::Y);
         let n = 4096;
         (0..n)
@@ -142,7 +145,10 @@ fn a_two_sided_area_light_lights_what_its_back_faces() {
     assert!((got - want).abs() < 0.02 * want, "path: {got} vs {want}");
     // and the disk seen from above, from its glowing front, looks the same from below
     let seen = |s: &Scene, from: f32| {
-        let p = raydiant::integrator::PathTracer { max_depth: 1 };
+        let p = raydiant::integrator::PathTracer {
+            max_depth: 1,
+            hide_emitters: false,
+        };
         let dir = if from > 10.0 { -Vec3::Y } else { Vec3::Y };
         let ray = Ray::new(Vec3::new(0.0, from, 0.0), dir);
         let sample = SampleRef::new(SamplerKind::Sobol, 7, 0, 0, 0, 1);
@@ -189,7 +195,10 @@ fn light_through_a_diffuse_transmitter_is_t_times_the_irradiance_over_pi() {
     let s = b.build().unwrap();
     let want = 0.6 * l * r * r / (h * h + r * r);
     for depth in [1, 3] {
-        let p = raydiant::integrator::PathTracer { max_depth: depth };
+        let p = raydiant::integrator::PathTracer {
+            max_depth: depth,
+            hide_emitters: false,
+        };
         let ray = Ray::new(Vec3::new(0.0, -1.0, 0.0), Vec3::Y);
         let n = 4096;
         let got = (0..n)

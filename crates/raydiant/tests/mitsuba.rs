@@ -235,3 +235,92 @@ fn what_is_not_read_is_an_error_at_its_line() {
         assert!(e.contains(want), "{e:?} should contain {want:?}");
     }
 }
+
+#[test]
+fn every_suite_scene_converts_to_toml_that_renders_the_same_bytes() {
+    let suite = common::root().join("crates/raydiant/tests/data/mitsuba/suite");
+    let dir = std::env::temp_dir().join(format!("raydiant-mitsuba-convert-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let params = [
+        ("res".to_string(), "8".to_string()),
+        ("spp".to_string(), "2".to_string()),
+    ];
+    let mut names: Vec<_> = std::fs::read_dir(&suite)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "xml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 20, "{names:?}");
+    let rgb8 = |s: &raydiant::Scene| common::render_rgb8(s, 2, 8);
+    for xml in &names {
+        let stem = xml.file_stem().unwrap().to_string_lossy().into_owned();
+        let direct = raydiant::scene::mitsuba::mitsuba_builder(xml, &params)
+            .and_then(|b| b.build())
+            .unwrap_or_else(|e| panic!("{stem}: {e}"));
+        let b = raydiant::scene::mitsuba::mitsuba_builder_keeping_meshes(xml, &params).unwrap();
+        let toml = dir.join(&stem).join(format!("{stem}.toml"));
+        std::fs::create_dir_all(toml.parent().unwrap()).unwrap();
+        b.write_toml(&toml).unwrap();
+        let conv = raydiant::scene::load_scene(&toml).unwrap_or_else(|e| panic!("{stem}: {e}"));
+        assert_eq!(
+            rgb8(&conv),
+            rgb8(&direct),
+            "{stem}: the converted scene renders otherwise"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_cornell_box_from_its_xml_matches_the_toml_in_mean_and_noise() {
+    // the same box written both ways, the same sampler: the means within 0.5% and the noise
+    // (RMSE between two seeds) within 15%
+    let xml = common::root().join("crates/raydiant/tests/data/mitsuba/cornell-box.xml");
+    let params: Vec<(String, String)> = [("resx", "32"), ("resy", "32"), ("spp", "64")]
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let from_xml = |seed: u64| {
+        let mut s = raydiant::scene::mitsuba::load_mitsuba(&xml, &params).unwrap();
+        s.settings_mut().sampler = raydiant::sampler::SamplerKind::Sobol;
+        s.settings_mut().seed = seed;
+        common::render_image(&s)
+    };
+    let from_toml = |seed: u64| {
+        let mut s = common::scene_at("cornell-box.toml", 32, 32, 64);
+        assert_eq!(s.settings().sampler, raydiant::sampler::SamplerKind::Sobol);
+        s.settings_mut().seed = seed;
+        common::render_image(&s)
+    };
+    let mean = |a: &raydiant::Image, b: &raydiant::Image| {
+        let mut m = [0.0f64; 3];
+        for p in a.pixels.iter().chain(&b.pixels) {
+            for k in 0..3 {
+                m[k] += f64::from(p[k]);
+            }
+        }
+        m
+    };
+    let noise = |a: &raydiant::Image, b: &raydiant::Image| {
+        let s: f64 = a
+            .pixels
+            .iter()
+            .zip(&b.pixels)
+            .flat_map(|(p, q)| (0..3).map(move |k| f64::from((p[k] - q[k]).abs().min(5.0)).powi(2)))
+            .sum();
+        (s / (3 * a.pixels.len()) as f64).sqrt()
+    };
+    let (x1, x2, t1, t2) = (from_xml(1), from_xml(2), from_toml(1), from_toml(2));
+    let (mx, mt) = (mean(&x1, &x2), mean(&t1, &t2));
+    for k in 0..3 {
+        assert!(
+            (mx[k] / mt[k] - 1.0).abs() < 0.005,
+            "channel {k}: {} {}",
+            mx[k],
+            mt[k]
+        );
+    }
+    let (nx, nt) = (noise(&x1, &x2), noise(&t1, &t2));
+    assert!((nx / nt - 1.0).abs() < 0.15, "noise {nx} against {nt}");
+}

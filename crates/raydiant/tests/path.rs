@@ -492,7 +492,10 @@ fn environment_light_irradiance_matches_quadrature() {
     common::add(&mut s, Shape::Sphere(Sphere::new(Vec3::ZERO, 1.0)), m);
     s.background = Background::Environment(std::sync::Arc::new(env));
     let s = s.build().unwrap();
-    let path = PathTracer { max_depth: 2 };
+    let path = PathTracer {
+        max_depth: 2,
+        hide_emitters: false,
+    };
     let n = 8192;
     let ray = Ray::new(Vec3::new(0.0, 3.0, 0.0), -Vec3::Y);
     let mut sum = 0.0f32;

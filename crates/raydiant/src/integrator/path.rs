@@ -14,6 +14,8 @@ use crate::scene::{Background, Scene};
 pub struct PathTracer {
     /// Longest path, in segments from the camera (1: direct lighting).
     pub max_depth: u32,
+    /// Lights the camera sees directly are black ([`crate::scene::RenderSettings::hide_emitters`]).
+    pub hide_emitters: bool,
 }
 
 /// Veach's power heuristic with exponent 2: `w_a = p_a^2 / (p_a^2 + p_b^2)`, computed as
@@ -91,7 +93,9 @@ impl Integrator for PathTracer {
                     }
                     _ => 1.0,
                 };
-                l += beta * scene.background.eval(ray.d) * w;
+                if !(self.hide_emitters && depth == 0) {
+                    l += beta * scene.background.eval(ray.d) * w;
+                }
                 break;
             };
             if let Some(sigma) = inside {
@@ -108,7 +112,7 @@ impl Integrator for PathTracer {
             // side only unless it is two-sided (the sides its sampling counts); other glowing
             // surfaces on both sides.
             let le = m.emitted(&hit.tex());
-            if le != Color::ZERO {
+            if le != Color::ZERO && !(self.hide_emitters && depth == 0) {
                 let w = match (lights.index_of(hit.object), last_pdf) {
                     _ if !lights.emits_toward(hit.object, hit.front_face) => 0.0,
                     (Some(k), Some(pdf_bsdf)) => {

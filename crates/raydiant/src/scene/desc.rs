@@ -506,6 +506,9 @@ pub struct RenderDesc {
     /// BDPT's strategy images: weighted (default) or each strategy's own estimate.
     #[serde(default = "default_true")]
     pub strategy_weights: bool,
+    /// The path tracer: lights seen directly by the camera are black.
+    #[serde(default)]
+    pub hide_emitters: bool,
 }
 
 fn default_true() -> bool {
@@ -538,6 +541,7 @@ impl Default for RenderDesc {
             photon_k: None,
             strategy_images: false,
             strategy_weights: true,
+            hide_emitters: false,
         }
     }
 }

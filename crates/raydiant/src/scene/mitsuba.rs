@@ -50,6 +50,23 @@ pub fn load_mitsuba(path: &Path, params: &[(String, String)]) -> Result<Scene, E
 
 /// Reads a Mitsuba 3 scene onto a builder.
 pub fn mitsuba_builder(path: &Path, params: &[(String, String)]) -> Result<SceneBuilder, Error> {
+    read_mitsuba(path, params, false)
+}
+
+/// [`mitsuba_builder`] keeping each mesh's data in the builder, for
+/// [`SceneBuilder::write_toml`] (`convert`).
+pub fn mitsuba_builder_keeping_meshes(
+    path: &Path,
+    params: &[(String, String)],
+) -> Result<SceneBuilder, Error> {
+    read_mitsuba(path, params, true)
+}
+
+fn read_mitsuba(
+    path: &Path,
+    params: &[(String, String)],
+    keep_mesh_data: bool,
+) -> Result<SceneBuilder, Error> {
     let bytes = crate::files::read_limited(path, crate::files::MAX_SCENE_BYTES, "scene file")?;
     let text = String::from_utf8(bytes).map_err(|e| {
         Location::file(path).error(format!(
@@ -57,7 +74,7 @@ pub fn mitsuba_builder(path: &Path, params: &[(String, String)]) -> Result<Scene
             e.utf8_error().valid_up_to()
         ))
     })?;
-    parse_mitsuba(&text, path, params)
+    parse(&text, path, params, keep_mesh_data)
 }
 
 /// A Mitsuba scene's text onto a builder (`path` for messages and relative files).
@@ -65,6 +82,15 @@ pub fn parse_mitsuba(
     text: &str,
     path: &Path,
     params: &[(String, String)],
+) -> Result<SceneBuilder, Error> {
+    parse(text, path, params, false)
+}
+
+fn parse(
+    text: &str,
+    path: &Path,
+    params: &[(String, String)],
+    keep_mesh_data: bool,
 ) -> Result<SceneBuilder, Error> {
     let file: Arc<Path> = Arc::from(path);
     let doc = roxmltree::Document::parse(text).map_err(|e| {
@@ -86,37 +112,15 @@ pub fn parse_mitsuba(
         masks: HashMap::new(),
         black: None,
         meshes: HashMap::new(),
+        depth: 0,
     };
-    let root = doc.root_element();
-    if root.tag_name().name() != "scene" {
-        return Err(r.at(root).error(format!(
-            "the root element is <{}>: a Mitsuba scene is a <scene>",
-            root.tag_name().name()
-        )));
-    }
-    match root.attribute("version") {
-        Some(v) if v.starts_with("3.") || v.starts_with("2.") => {}
-        Some(v) => {
-            return Err(r.at(root).error(format!(
-                "scene version {v:?}: raydiant reads Mitsuba 3's format (versions 2 and 3)"
-            )))
-        }
-        None => return Err(r.at(root).error("the <scene> has no version")),
-    }
-    // the defaults first (a parameter given by the caller wins)
-    for n in root.children().filter(|n| n.is_element()) {
-        if n.tag_name().name() == "default" {
-            let name = r.attr_raw(n, "name")?.to_string();
-            let value = r.attr_raw(n, "value")?.to_string();
-            r.params.entry(name).or_insert(value);
-        }
+    if keep_mesh_data {
+        r.b.keep_mesh_data();
     }
     r.b.settings.integrator = crate::scene::IntegratorKind::Path;
     r.b.settings.max_depth = crate::render::MAX_DEPTH;
     (r.b.settings.width, r.b.settings.height) = (768, 576);
-    for n in root.children().filter(|n| n.is_element()) {
-        r.element(n)?;
-    }
+    r.body(doc.root_element())?;
     if let Some((fov, axis, at)) = r.fov.take() {
         r.camera_fov(fov, &axis, &at)?;
     }
@@ -151,7 +155,12 @@ struct Reader<'a, 'input> {
     black: Option<MaterialId>,
     /// Mesh files loaded, by how they were read.
     meshes: HashMap<(PathBuf, bool, bool), crate::scene::builder::MeshId>,
+    /// How many `<include>`s deep this file is.
+    depth: u32,
 }
+
+/// The deepest `<include>` of an `<include>` (a file that includes itself stops there).
+const MAX_INCLUDE_DEPTH: u32 = 16;
 
 impl Reader<'_, '_> {
     fn at(&self, n: Node) -> Location {
@@ -273,13 +282,66 @@ impl Reader<'_, '_> {
             return Ok(default);
         };
         match n.tag_name().name() {
+            "spectrum" if n.attribute("type") == Some("blackbody") => {
+                let p = self.props(n);
+                self.only(n, &p, &["temperature", "scale"])?;
+                let t = match p.get("temperature") {
+                    Some(_) => self.float_prop(&p, "temperature", 0.0)?,
+                    None => return Err(self.at(n).error("blackbody: no temperature")),
+                };
+                self.blackbody(n, t, self.float_prop(&p, "scale", 1.0)?)
+            }
+            "blackbody" => {
+                // Mitsuba 0.6's form: temperature="5000K" (kelvin) and a multiplier
+                let t = self.attr(n, "temperature")?;
+                let t = t.trim().trim_end_matches(['K', 'k']);
+                let t = self.numbers(n, t)?.first().copied().unwrap_or(0.0);
+                let scale = match n.attribute("multiplier") {
+                    Some(m) => self
+                        .numbers(n, &self.subst(m, n)?)?
+                        .first()
+                        .copied()
+                        .unwrap_or(1.0),
+                    None => 1.0,
+                };
+                self.blackbody(n, t, scale)
+            }
+            "spectrum" if self.attr(n, "value")?.contains(':') => {
+                // wavelength:value pairs, reduced to RGB as the pbrt importer reduces spectra
+                let text = self.attr(n, "value")?;
+                let mut pairs = Vec::new();
+                for item in text.split(',').map(str::trim).filter(|w| !w.is_empty()) {
+                    let bad = || {
+                        self.at(n)
+                            .error(format!("{item:?} is not wavelength:value"))
+                    };
+                    let (l, v) = item.split_once(':').ok_or_else(bad)?;
+                    let (l, v) = (l.trim().parse::<f32>(), v.trim().parse::<f32>());
+                    match (l, v) {
+                        (Ok(l), Ok(v)) if l.is_finite() && v.is_finite() && v >= 0.0 => {
+                            pairs.push((l, v))
+                        }
+                        _ => return Err(bad()),
+                    }
+                }
+                if pairs.len() < 2 || pairs.windows(2).any(|w| w[1].0 <= w[0].0) {
+                    return Err(self
+                        .at(n)
+                        .error("a spectrum of pairs needs two or more, in increasing wavelength"));
+                }
+                let rgb = super::pbrt::spectrum::mean_rgb(super::pbrt::spectrum::piecewise(&pairs));
+                Ok(Color::from(rgb.map(|c| c.max(0.0))))
+            }
             "rgb" | "spectrum" | "float" => {
                 let v = self.numbers(n, &self.attr(n, "value")?)?;
                 let c = match v[..] {
                     [x] => Color::splat(x),
                     [r, g, b] if n.tag_name().name() == "rgb" => Color::new(r, g, b),
                     _ if n.tag_name().name() == "spectrum" => {
-                        return Err(self.not_yet(n, "a spectrum of wavelength-value pairs"))
+                        return Err(self.at(n).error(format!(
+                            "{name}: a spectrum is one value or wavelength:value pairs, found {} values",
+                            v.len()
+                        )))
                     }
                     _ => {
                         return Err(self
@@ -297,6 +359,22 @@ impl Reader<'_, '_> {
                 .at(n)
                 .error(format!("{name} must be an <rgb>, found <{t}>"))),
         }
+    }
+
+    /// A black body of `t` kelvin as light: its colour of luminance 1 (as the pbrt importer
+    /// reduces one), times `scale`.
+    fn blackbody(&self, n: Node, t: f32, scale: f32) -> Result<Color, Error> {
+        if !(t > 0.0 && scale >= 0.0) {
+            return Err(self.at(n).error(format!(
+                "blackbody: temperature {t} must be above 0 K and scale {scale} at least 0"
+            )));
+        }
+        let rgb = super::pbrt::spectrum::emission_rgb(|l| super::pbrt::spectrum::blackbody(l, t))
+            .ok_or_else(|| {
+            self.at(n)
+                .error(format!("blackbody: no visible light at {t} K"))
+        })?;
+        Ok(Color::from(rgb) * scale)
     }
 
     /// A `<point>` or `<vector>`: `value="x, y, z"` (or one value for all three), or `x`, `y`,
@@ -439,9 +517,99 @@ impl Reader<'_, '_> {
                 self.textures.insert(id, t);
                 Ok(())
             }
-            "include" => Err(self.not_yet(n, "<include>")),
+            "include" => self.include(n),
             other => Err(self.not_yet(n, &format!("<{other}>"))),
         }
+    }
+
+    /// `<include filename>`: the elements of another scene file (relative to this one's
+    /// folder), read here as if written in place, its `<default>`s joining this file's.
+    fn include(&mut self, n: Node) -> Result<(), Error> {
+        let path = self.dir.join(self.attr(n, "filename")?);
+        if self.depth >= MAX_INCLUDE_DEPTH {
+            return Err(self.at(n).error(format!(
+                "include {}: more than {MAX_INCLUDE_DEPTH} includes deep (a file that includes itself?)",
+                path.display()
+            )));
+        }
+        let bytes =
+            crate::files::read_limited(&path, crate::files::MAX_SCENE_BYTES, "included file")
+                .map_err(|e| self.at(n).error(format!("include: {e}")))?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            self.at(n).error(format!(
+                "include {}: not UTF-8 text: a bad byte at offset {}",
+                path.display(),
+                e.utf8_error().valid_up_to()
+            ))
+        })?;
+        let file: Arc<Path> = Arc::from(path.as_path());
+        let doc = roxmltree::Document::parse(&text).map_err(|e| {
+            let p = e.pos();
+            Location::new(&file, p.row, p.col).error(format!("not well-formed XML: {e}"))
+        })?;
+        self.b.input(&path);
+        let placeholder = SceneBuilder::new(self.at(n));
+        let mut sub = Reader {
+            file,
+            dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+            doc: &doc,
+            b: std::mem::replace(&mut self.b, placeholder),
+            params: std::mem::take(&mut self.params),
+            bsdfs: std::mem::take(&mut self.bsdfs),
+            specs: std::mem::take(&mut self.specs),
+            objects: self.objects,
+            fov: self.fov.take(),
+            mirrored: self.mirrored,
+            textures: std::mem::take(&mut self.textures),
+            masks: std::mem::take(&mut self.masks),
+            black: self.black,
+            meshes: std::mem::take(&mut self.meshes),
+            depth: self.depth + 1,
+        };
+        let result = sub.body(doc.root_element());
+        self.b = sub.b;
+        self.params = sub.params;
+        self.bsdfs = sub.bsdfs;
+        self.specs = sub.specs;
+        self.objects = sub.objects;
+        self.fov = sub.fov;
+        self.mirrored = sub.mirrored;
+        self.textures = sub.textures;
+        self.masks = sub.masks;
+        self.black = sub.black;
+        self.meshes = sub.meshes;
+        result
+    }
+
+    /// A `<scene>`'s version, its `<default>`s (where no parameter of that name is set), then
+    /// its elements in order.
+    fn body(&mut self, root: Node) -> Result<(), Error> {
+        if root.tag_name().name() != "scene" {
+            return Err(self.at(root).error(format!(
+                "the root element is <{}>: a Mitsuba scene is a <scene>",
+                root.tag_name().name()
+            )));
+        }
+        match root.attribute("version") {
+            Some(v) if v.starts_with("3.") || v.starts_with("2.") => {}
+            Some(v) => {
+                return Err(self.at(root).error(format!(
+                    "scene version {v:?}: raydiant reads Mitsuba 3's format (versions 2 and 3)"
+                )))
+            }
+            None => return Err(self.at(root).error("the <scene> has no version")),
+        }
+        for n in root.children().filter(|n| n.is_element()) {
+            if n.tag_name().name() == "default" {
+                let name = self.attr_raw(n, "name")?.to_string();
+                let value = self.attr_raw(n, "value")?.to_string();
+                self.params.entry(name).or_insert(value);
+            }
+        }
+        for n in root.children().filter(|n| n.is_element()) {
+            self.element(n)?;
+        }
+        Ok(())
     }
 
     fn integrator(&mut self, n: Node) -> Result<(), Error> {
@@ -496,7 +664,7 @@ impl Reader<'_, '_> {
                     "{}: rr_depth is not read: raydiant's roulette starts at the second bounce",
                     self.at(p)
                 )),
-                "hide_emitters" => return Err(self.not_yet(p, "hide_emitters")),
+                "hide_emitters" => self.b.settings.hide_emitters = self.boolean(p)?,
                 other => return Err(self.not_yet(p, &format!("integrator parameter {other:?}"))),
             }
         }
@@ -547,6 +715,15 @@ impl Reader<'_, '_> {
         for c in n.children().filter(|c| c.is_element()) {
             match (c.tag_name().name(), c.attribute("name")) {
                 ("sampler", _) => {
+                    use crate::sampler::SamplerKind;
+                    // Mitsuba's samplers as raydiant's nearest: plain random numbers, strata,
+                    // or a low-discrepancy sequence
+                    self.b.settings.sampler = match self.attr(c, "type")?.as_str() {
+                        "independent" => SamplerKind::Independent,
+                        "stratified" | "multijitter" | "orthogonal" => SamplerKind::Stratified,
+                        "ldsampler" => SamplerKind::Sobol,
+                        other => return Err(self.not_yet(c, &format!("the sampler {other:?}"))),
+                    };
                     let sp = self.props(c);
                     if let Some(&s) = sp.get("sample_count") {
                         let v = self.number(s)?;
@@ -603,6 +780,15 @@ impl Reader<'_, '_> {
                         crate::film::Filter::Gaussian {
                             radius: 4.0 * sigma,
                             sigma,
+                        }
+                    }
+                    "mitchell" => {
+                        let p = self.props(c);
+                        self.only(c, &p, &["B", "C"])?;
+                        crate::film::Filter::Mitchell {
+                            radius: 2.0,
+                            b: self.float_prop(&p, "B", 1.0 / 3.0)?,
+                            c: self.float_prop(&p, "C", 1.0 / 3.0)?,
                         }
                     }
                     other => return Err(self.not_yet(c, &format!("rfilter {other:?}"))),

@@ -390,6 +390,10 @@ pub struct RenderSettings {
     /// pbrt's `visualizeweights`), or where false its own estimate of the light it can carry,
     /// without its weight (pbrt's `visualizestrategies`).
     pub strategy_weights: bool,
+    /// The path tracer: what the camera sees directly of lights (an emitting surface, the
+    /// sky) is black; their light reaches the image only by way of other surfaces (Mitsuba's
+    /// `hide_emitters`).
+    pub hide_emitters: bool,
 }
 
 impl RenderSettings {
@@ -467,6 +471,7 @@ impl Default for RenderSettings {
             photon_k: 0,
             strategy_images: false,
             strategy_weights: true,
+            hide_emitters: false,
         }
     }
 }

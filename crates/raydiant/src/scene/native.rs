@@ -336,6 +336,7 @@ impl<'a> Cx<'a> {
             photon_k: d.render.photon_k.map_or(0, |c| c.0),
             strategy_images: d.render.strategy_images,
             strategy_weights: d.render.strategy_weights,
+            hide_emitters: d.render.hide_emitters,
         };
         b.output = OutputSettings {
             file: d.output.file.as_ref().map(PathBuf::from),

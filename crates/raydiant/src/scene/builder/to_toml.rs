@@ -295,6 +295,9 @@ impl SceneBuilder {
         if s.strategy_images {
             let _ = writeln!(t, "strategy_images = true");
         }
+        if s.hide_emitters {
+            let _ = writeln!(t, "hide_emitters = true");
+        }
         if !s.strategy_weights {
             let _ = writeln!(t, "strategy_weights = false");
         }

@@ -11,7 +11,7 @@ mod lexer;
 mod named_spectra;
 mod params;
 pub(crate) mod partial;
-mod spectrum;
+pub(crate) mod spectrum;
 mod subdiv;
 
 use crate::camera::Camera;
