@@ -23,7 +23,7 @@ seeds() {
             ;;
         pbrt) echo ../crates/raydiant/tests/data/pbrt ;;
         nff) echo ../crates/raydiant/tests/data/nff ;;
-        mitsuba) echo ../crates/raydiant/tests/data/mitsuba ;;
+        mitsuba) echo ../crates/raydiant/tests/data/mitsuba ../crates/raydiant/tests/data/mitsuba/suite ;;
         gltf)
             # the test models, and one glTF file of each feature the tests write
             echo ../crates/raydiant/tests/data/gltf ../crates/raydiant/tests/data/gltf/*/

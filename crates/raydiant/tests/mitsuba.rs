@@ -324,3 +324,78 @@ fn the_cornell_box_from_its_xml_matches_the_toml_in_mean_and_noise() {
     let (nx, nt) = (noise(&x1, &x2), noise(&t1, &t2));
     assert!((nx / nt - 1.0).abs() < 0.15, "noise {nx} against {nt}");
 }
+
+#[test]
+fn includes_spectra_and_hidden_emitters() {
+    let dir = std::env::temp_dir().join(format!("raydiant-mitsuba-include-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("parts")).unwrap();
+    // the included file's default is the including file's to override, and its relative paths
+    // are its own folder's
+    std::fs::write(
+        dir.join("parts/ball.xml"),
+        r#"<scene version="3.0.0"><default name="r" value="0.25"/>
+<shape type="sphere"><float name="radius" value="$r"/></shape>
+<include filename="more.xml"/></scene>"#,
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("parts/more.xml"),
+        r#"<scene version="3.0.0"><shape type="cube"/></scene>"#,
+    )
+    .unwrap();
+    let main = dir.join("main.xml");
+    std::fs::write(
+        &main,
+        wrap(r#"<default name="r" value="0.5"/><include filename="parts/ball.xml"/>"#),
+    )
+    .unwrap();
+    let s = raydiant::scene::mitsuba::load_mitsuba(&main, &[]).unwrap();
+    assert_eq!(s.objects().len(), 2);
+    assert!((s.objects()[0].bounds().max.x - 0.5).abs() < 1e-4);
+    // a file that includes itself stops, with the chain's place
+    std::fs::write(
+        dir.join("loop.xml"),
+        r#"<scene version="3.0.0"><include filename="loop.xml"/></scene>"#,
+    )
+    .unwrap();
+    let e = raydiant::scene::mitsuba::load_mitsuba(&dir.join("loop.xml"), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("loop.xml:1:") && e.contains("includes deep"), "{e}");
+    std::fs::write(&main, wrap(r#"<include filename="nowhere.xml"/>"#)).unwrap();
+    let e = raydiant::scene::mitsuba::load_mitsuba(&main, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("main.xml:6:1") && e.contains("nowhere.xml"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+
+    // a flat spectrum of pairs is that grey; a black body is a light of luminance 1, times its
+    // scale; hide_emitters reaches the settings
+    let s = scene(
+        &wrap(
+            r#"<integrator type="path"><boolean name="hide_emitters" value="true"/></integrator>
+<shape type="sphere"><bsdf type="twosided"><bsdf type="diffuse"><spectrum name="reflectance" value="400:0.3, 700:0.3"/></bsdf></bsdf></shape>
+<shape type="rectangle"><emitter type="area"><spectrum type="blackbody" name="radiance"><float name="temperature" value="6500"/><float name="scale" value="2"/></spectrum></emitter></shape>"#,
+        ),
+        &[],
+    )
+    .unwrap();
+    assert!(s.settings().hide_emitters);
+    let grey = s.materials()[s.objects()[0].material as usize]
+        .color
+        .eval(raydiant::math::Vec2::ZERO);
+    // (within what the matching functions hold outside 400..700 nm, where the pairs end)
+    assert!((grey - Color::splat(0.3)).abs().max_element() < 3e-3, "{grey}");
+    let e = s.materials()[s.objects()[1].material as usize].emission;
+    let luminance = 0.2126 * e.x + 0.7152 * e.y + 0.0722 * e.z;
+    assert!((luminance - 2.0).abs() < 0.02, "{e} {luminance}");
+    // 6500 K is nearly white
+    assert!(e.max_element() / e.min_element() < 1.2, "{e}");
+    let bad = scene(
+        &wrap(r#"<shape type="sphere"><bsdf type="diffuse"><spectrum name="reflectance" value="500:0.3, 400:0.2"/></bsdf></shape>"#),
+        &[],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(bad.contains("increasing wavelength"), "{bad}");
+}

@@ -190,12 +190,16 @@ impl PlasticBsdf {
         fresnel_dielectric(c, 1.0 / self.eta)
     }
 
-    /// Probability of sampling the coating rather than the base, seen from `o`.
+    /// Probability of sampling the coating rather than the base, seen from `o`: the coating's
+    /// share `F` (or `1 - T` when rough) against the base's `1 - F`, weighted `w` and `1 - w`
+    /// with `w = 1 / (1 + mean(rho))` (Mitsuba's choice, which leans toward the coating: its
+    /// reflection of a small bright light is what the base's sampling would find least often).
     fn p_coat(&self, o: Vec3) -> f32 {
         let f = 1.0 - self.transmit(o.z);
-        let d = (1.0 - f) * self.albedo.max_element();
-        if f + d > 0.0 {
-            f / (f + d)
+        let w = 1.0 / (1.0 + (self.albedo.x + self.albedo.y + self.albedo.z) / 3.0);
+        let (c, d) = (f * w, (1.0 - f) * (1.0 - w));
+        if c + d > 0.0 {
+            c / (c + d)
         } else {
             1.0
         }
