@@ -361,12 +361,18 @@ fn includes_spectra_and_hidden_emitters() {
     let e = raydiant::scene::mitsuba::load_mitsuba(&dir.join("loop.xml"), &[])
         .unwrap_err()
         .to_string();
-    assert!(e.contains("loop.xml:1:") && e.contains("includes deep"), "{e}");
+    assert!(
+        e.contains("loop.xml:1:") && e.contains("includes deep"),
+        "{e}"
+    );
     std::fs::write(&main, wrap(r#"<include filename="nowhere.xml"/>"#)).unwrap();
     let e = raydiant::scene::mitsuba::load_mitsuba(&main, &[])
         .unwrap_err()
         .to_string();
-    assert!(e.contains("main.xml:6:1") && e.contains("nowhere.xml"), "{e}");
+    assert!(
+        e.contains("main.xml:6:1") && e.contains("nowhere.xml"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 
     // a flat spectrum of pairs is that grey; a black body is a light of luminance 1, times its
@@ -385,7 +391,10 @@ fn includes_spectra_and_hidden_emitters() {
         .color
         .eval(raydiant::math::Vec2::ZERO);
     // (within what the matching functions hold outside 400..700 nm, where the pairs end)
-    assert!((grey - Color::splat(0.3)).abs().max_element() < 3e-3, "{grey}");
+    assert!(
+        (grey - Color::splat(0.3)).abs().max_element() < 3e-3,
+        "{grey}"
+    );
     let e = s.materials()[s.objects()[1].material as usize].emission;
     let luminance = 0.2126 * e.x + 0.7152 * e.y + 0.0722 * e.z;
     assert!((luminance - 2.0).abs() < 0.02, "{e} {luminance}");
@@ -398,4 +407,43 @@ fn includes_spectra_and_hidden_emitters() {
     .unwrap_err()
     .to_string();
     assert!(bad.contains("increasing wavelength"), "{bad}");
+}
+
+#[test]
+fn serialized_meshes_are_read_and_bad_ones_refused() {
+    let good = common::root().join("crates/raydiant/tests/data/mitsuba/suite/meshes.serialized");
+    let (ball, faces) = raydiant::scene::serialized::load_serialized(&good, 0).unwrap();
+    assert_eq!(
+        (ball.positions.len(), ball.indices.len(), faces),
+        (66, 128, false)
+    );
+    assert!(ball.normals.is_empty());
+    let (tile, _) = raydiant::scene::serialized::load_serialized(&good, 1).unwrap();
+    assert_eq!((tile.positions.len(), tile.indices.len()), (49, 72));
+    assert_eq!(tile.normals.len(), 49);
+    let bytes = std::fs::read(&good).unwrap();
+    let dir = std::env::temp_dir().join(format!("raydiant-serialized-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = |name: &str, data: &[u8], index: u32| {
+        let p = dir.join(name);
+        std::fs::write(&p, data).unwrap();
+        raydiant::scene::serialized::load_serialized(&p, index)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    let e = bad("index.serialized", &bytes, 2);
+    assert!(e.contains("shape_index 2: the file holds 2 meshes"), "{e}");
+    let mut wrong = bytes.clone();
+    wrong[0] = 0;
+    let e = bad("magic.serialized", &wrong, 0);
+    assert!(e.contains("not a serialized mesh's 0x041c"), "{e}");
+    // cut in the middle of the first mesh's stream, its table kept
+    let mut cut = bytes[..200].to_vec();
+    cut.extend_from_slice(&bytes[bytes.len() - 20..]);
+    let e = bad("cut.serialized", &cut, 0);
+    assert!(e.contains("mesh 0"), "{e}");
+    let e = bad("short.serialized", &bytes[..5], 0);
+    assert!(e.contains("too short"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
 }

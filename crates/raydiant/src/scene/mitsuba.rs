@@ -113,6 +113,7 @@ fn parse(
         black: None,
         meshes: HashMap::new(),
         depth: 0,
+        groups: HashMap::new(),
     };
     if keep_mesh_data {
         r.b.keep_mesh_data();
@@ -154,9 +155,20 @@ struct Reader<'a, 'input> {
     /// The black back of one-sided BSDFs, once made.
     black: Option<MaterialId>,
     /// Mesh files loaded, by how they were read.
-    meshes: HashMap<(PathBuf, bool, bool), crate::scene::builder::MeshId>,
+    meshes: HashMap<(PathBuf, MeshFormat, bool, bool), crate::scene::builder::MeshId>,
     /// How many `<include>`s deep this file is.
     depth: u32,
+    /// The shapegroups, by id: their shapes, to be placed by instances.
+    groups: HashMap<String, Vec<ObjectSpec>>,
+}
+
+/// How a mesh file is read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum MeshFormat {
+    Obj,
+    Ply,
+    /// Mitsuba's serialized meshes, the one of this index.
+    Serialized(u32),
 }
 
 /// The deepest `<include>` of an `<include>` (a file that includes itself stops there).
@@ -565,6 +577,7 @@ impl Reader<'_, '_> {
             black: self.black,
             meshes: std::mem::take(&mut self.meshes),
             depth: self.depth + 1,
+            groups: std::mem::take(&mut self.groups),
         };
         let result = sub.body(doc.root_element());
         self.b = sub.b;
@@ -578,6 +591,7 @@ impl Reader<'_, '_> {
         self.masks = sub.masks;
         self.black = sub.black;
         self.meshes = sub.meshes;
+        self.groups = sub.groups;
         result
     }
 
@@ -1370,6 +1384,89 @@ impl Reader<'_, '_> {
     }
 
     fn shape(&mut self, n: Node) -> Result<(), Error> {
+        match self.attr(n, "type")?.as_str() {
+            "shapegroup" => return self.shapegroup(n),
+            "instance" => return self.instance(n),
+            _ => {}
+        }
+        let (object, light) = self.shape_object(n)?;
+        let id = self.b.object(object, &self.at(n))?;
+        self.objects += 1;
+        if let Some(at) = light {
+            self.b.light(
+                LightSpec::Area {
+                    object: ObjectRef::Id(id),
+                    samples: 1,
+                    two_sided: false,
+                },
+                &at,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// `<shape type="shapegroup" id>`: shapes kept under the id, not placed themselves.
+    fn shapegroup(&mut self, n: Node) -> Result<(), Error> {
+        let id = self.attr(n, "id")?;
+        let mut members = Vec::new();
+        for c in n.children().filter(|c| c.is_element()) {
+            if c.tag_name().name() != "shape" {
+                return Err(self.at(c).error(format!(
+                    "<{}> in a shapegroup: it holds shapes",
+                    c.tag_name().name()
+                )));
+            }
+            if matches!(c.attribute("type"), Some("shapegroup" | "instance")) {
+                return Err(self.not_yet(c, "a shapegroup or instance inside a shapegroup"));
+            }
+            let (object, light) = self.shape_object(c)?;
+            if light.is_some() {
+                return Err(self
+                    .at(c)
+                    .error("an emitter in a shapegroup (Mitsuba's instances do not emit)"));
+            }
+            members.push(object);
+        }
+        if members.is_empty() {
+            return Err(self.at(n).error(format!("shapegroup {id:?}: no shapes")));
+        }
+        self.groups.insert(id, members);
+        Ok(())
+    }
+
+    /// `<shape type="instance">`: a shapegroup's shapes placed again by the instance's
+    /// `to_world` (meshes shared, not copied).
+    fn instance(&mut self, n: Node) -> Result<(), Error> {
+        let props = self.props(n);
+        self.only(n, &props, &["to_world"])?;
+        let m = self.to_world(&props)?.map_or(Mat4::IDENTITY, |x| x.0);
+        let Some(r) = n
+            .children()
+            .find(|c| c.is_element() && c.tag_name().name() == "ref")
+        else {
+            return Err(self.at(n).error("instance: no <ref id> to a shapegroup"));
+        };
+        let id = self.attr(r, "id")?;
+        let Some(members) = self.groups.get(&id).cloned() else {
+            return Err(self
+                .at(r)
+                .error(format!("no shapegroup with id {id:?} (before this)")));
+        };
+        let at = self.at(n);
+        for mut o in members {
+            let inner = o.transform.as_ref().map_or(Affine3A::IDENTITY, |t| t.m);
+            o.transform = Some(
+                Transform::new(Affine3A::from_mat4(m) * inner)
+                    .ok_or_else(|| at.error("instance: to_world cannot be inverted"))?,
+            );
+            self.b.object(o, &at)?;
+            self.objects += 1;
+        }
+        Ok(())
+    }
+
+    /// A shape as an object, not yet added, and where its area light is (if it has one).
+    fn shape_object(&mut self, n: Node) -> Result<(ObjectSpec, Option<Location>), Error> {
         let kind = self.attr(n, "type")?;
         let props = self.props(n);
         let at = self.at(n);
@@ -1377,6 +1474,13 @@ impl Reader<'_, '_> {
             "sphere" => &["to_world", "center", "radius", "flip_normals"],
             "cylinder" => &["to_world", "p0", "p1", "radius", "flip_normals"],
             "obj" | "ply" => &["to_world", "filename", "face_normals", "flip_normals"],
+            "serialized" => &[
+                "to_world",
+                "filename",
+                "shape_index",
+                "face_normals",
+                "flip_normals",
+            ],
             "rectangle" | "disk" => &["to_world", "flip_normals"],
             _ => &["to_world"],
         };
@@ -1486,7 +1590,7 @@ impl Reader<'_, '_> {
                 o.transform = transform(m)?;
                 o
             }
-            "obj" | "ply" => {
+            "obj" | "ply" | "serialized" => {
                 let fname = match props.get("filename") {
                     Some(&f) => self.attr(f, "value")?,
                     None => return Err(at.error(format!("{kind}: no filename"))),
@@ -1495,8 +1599,25 @@ impl Reader<'_, '_> {
                     Some(&p) => self.boolean(p)?,
                     None => false,
                 };
+                let index = match props.get("shape_index") {
+                    None => 0,
+                    Some(&p) => {
+                        let v = self.number(p)?;
+                        if !(v >= 0.0 && v.fract() == 0.0 && v < u32::MAX as f32) {
+                            return Err(self
+                                .at(p)
+                                .error(format!("shape_index {v}: a whole number from 0")));
+                        }
+                        v as u32
+                    }
+                };
+                let kind = match kind.as_str() {
+                    "obj" => MeshFormat::Obj,
+                    "ply" => MeshFormat::Ply,
+                    _ => MeshFormat::Serialized(index),
+                };
                 let path = self.dir.join(fname);
-                let id = self.mesh_file(&path, kind == "obj", face_normals, flip, &at)?;
+                let id = self.mesh_file(&path, kind, face_normals, flip, &at)?;
                 let mut o = ObjectSpec::mesh(id);
                 o.transform = transform(m)?;
                 o
@@ -1549,19 +1670,7 @@ impl Reader<'_, '_> {
             object.alpha = Some(m);
         }
         object.material = Some(material.into());
-        let id = self.b.object(object, &at)?;
-        self.objects += 1;
-        if let Some((e, _)) = glow {
-            self.b.light(
-                LightSpec::Area {
-                    object: ObjectRef::Id(id),
-                    samples: 1,
-                    two_sided: false,
-                },
-                &self.at(e),
-            )?;
-        }
-        Ok(())
+        Ok((object, glow.map(|(e, _)| self.at(e))))
     }
 
     /// A mesh file as Mitsuba reads it: an OBJ's v turned over (Mitsuba's image rows run down
@@ -1571,20 +1680,30 @@ impl Reader<'_, '_> {
     fn mesh_file(
         &mut self,
         path: &Path,
-        obj: bool,
+        format: MeshFormat,
         face_normals: bool,
         flip: bool,
         at: &Location,
     ) -> Result<crate::scene::builder::MeshId, Error> {
-        let key = (path.to_path_buf(), face_normals, flip);
+        let key = (path.to_path_buf(), format, face_normals, flip);
         if let Some(&id) = self.meshes.get(&key) {
             return Ok(id);
         }
         self.b.input(path);
-        let file = super::import::load_mesh(path).map_err(|e| at.error(format!("mesh: {e}")))?;
-        let mut data = file.data;
+        let mesh_err = |e: Error| at.error(format!("mesh: {e}"));
+        let (mut data, face_normals) = match format {
+            MeshFormat::Serialized(index) => {
+                let (data, faces) =
+                    super::serialized::load_serialized(path, index).map_err(mesh_err)?;
+                (data, face_normals || faces)
+            }
+            _ => (
+                super::import::load_mesh(path).map_err(mesh_err)?.data,
+                face_normals,
+            ),
+        };
         data.materials.clear();
-        if obj {
+        if format == MeshFormat::Obj {
             for uv in &mut data.uvs {
                 uv[1] = 1.0 - uv[1];
             }

@@ -10,6 +10,7 @@ pub mod mitsuba;
 mod native;
 pub mod nff;
 pub mod pbrt;
+pub mod serialized;
 
 pub use builder::{
     Classic, Geometry, Input, LightSpec, Location, MaterialId, MaterialRef, MaterialSpec, MeshId,
