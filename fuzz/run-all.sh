@@ -7,7 +7,7 @@ cd "$(dirname "$0")"
 secs=${1:-1200}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(scene pbrt nff gltf mitsuba ply obj hdr exr pfm)
+[ ${#targets[@]} -eq 0 ] && targets=(scene pbrt nff gltf mitsuba serialized ply obj hdr exr pfm)
 # seeds beyond corpus/TARGET (where a run writes what it finds): the project's own files
 seeds() {
     case $1 in
@@ -29,6 +29,12 @@ seeds() {
             echo ../crates/raydiant/tests/data/gltf ../crates/raydiant/tests/data/gltf/*/
             ;;
         ply | obj) echo ../crates/raydiant/tests/data/mesh ;;
+        serialized)
+            local d
+            d="$(mktemp -d)"
+            cp ../crates/raydiant/tests/data/mitsuba/suite/*.serialized "$d/"
+            echo "$d"
+            ;;
         exr | pfm) echo ../crates/raydiant/tests/data ;;
         hdr) echo ../scenes ;;
     esac

@@ -23,6 +23,11 @@ const MAX_COUNT: u64 = 1 << 28;
 /// Mesh `index` of the serialized file `path`, and whether it asks for face normals.
 pub fn load_serialized(path: &Path, index: u32) -> Result<(MeshData, bool), Error> {
     let bytes = crate::files::read_limited(path, crate::files::MAX_MODEL_BYTES, "mesh file")?;
+    read_serialized(&bytes, path, index)
+}
+
+/// [`load_serialized`] of a file's bytes (`path` names it in messages).
+pub fn read_serialized(bytes: &[u8], path: &Path, index: u32) -> Result<(MeshData, bool), Error> {
     let bad = |m: String| Error::Mesh {
         path: path.to_path_buf(),
         message: m,
