@@ -117,6 +117,15 @@ pub enum Filter {
         /// Mitchell and Netravali's `C`.
         c: f32,
     },
+    /// Lanczos' windowed sinc, `sinc(x) sinc(x / tau)` inside the radius, with
+    /// `sinc(x) = sin(pi x) / (pi x)` (pbrt-v4's `sinc` filter; Mitsuba's `lanczos` with
+    /// `radius = tau = lobes`). Negative between its lobes, as Mitchell's is.
+    Lanczos {
+        /// Where it is cut off, in pixels.
+        radius: f32,
+        /// The window's width: `tau` lobes of the sinc are kept at full height.
+        tau: f32,
+    },
 }
 
 /// How samples become pixels.
@@ -146,7 +155,9 @@ impl Filter {
     pub fn radius(&self) -> f32 {
         match *self {
             Filter::Box { radius } | Filter::Tent { radius } => radius,
-            Filter::Gaussian { radius, .. } | Filter::Mitchell { radius, .. } => radius,
+            Filter::Gaussian { radius, .. }
+            | Filter::Mitchell { radius, .. }
+            | Filter::Lanczos { radius, .. } => radius,
         }
     }
 
@@ -180,6 +191,17 @@ impl Filter {
                 } else {
                     0.0
                 }
+            }
+            Filter::Lanczos { tau, .. } => {
+                let sinc = |v: f32| {
+                    let pv = std::f32::consts::PI * v;
+                    if pv.abs() < 1e-5 {
+                        1.0 - pv * pv / 6.0
+                    } else {
+                        pv.sin() / pv
+                    }
+                };
+                sinc(x) * sinc(x / tau)
             }
         }
     }
@@ -265,6 +287,10 @@ mod tests {
                 b: 1.0 / 3.0,
                 c: 1.0 / 3.0,
             },
+            Filter::Lanczos {
+                radius: 3.0,
+                tau: 3.0,
+            },
         ] {
             let s = f.sampler();
             let g = |x: f32| x * x;
@@ -279,18 +305,37 @@ mod tests {
             // the same by quadrature
             let m = 100_000;
             let r = f.radius();
-            let (mut qn, mut qd) = (0.0f64, 0.0f64);
+            let (mut qn, mut qd, mut qa) = (0.0f64, 0.0f64, 0.0f64);
             for i in 0..m {
                 let x = -r + (i as f32 + 0.5) * 2.0 * r / m as f32;
                 qn += (f.eval(x) * g(x)) as f64;
                 qd += f.eval(x) as f64;
+                qa += (f.eval(x).abs() * g(x)) as f64;
             }
+            // (relative to the mean of |f| g: a filter with negative lobes can weigh g to
+            // nearly 0, as Lanczos weighs x^2)
             let (a, b) = (num / den, qn / qd);
             assert!(
-                (a - b).abs() < 2e-3 * b.abs().max(0.01),
+                (a - b).abs() < 2e-3 * (qa / qd).max(0.01),
                 "{f:?}: {a} vs {b}"
             );
         }
+    }
+
+    #[test]
+    fn lanczos_is_the_windowed_sinc() {
+        let f = Filter::Lanczos {
+            radius: 3.0,
+            tau: 3.0,
+        };
+        // sinc(0.5) sinc(1/6) = (2 / pi) (sin(pi / 6) / (pi / 6))
+        let want = 2.0 / std::f32::consts::PI * (0.5 / (std::f32::consts::PI / 6.0));
+        assert!((f.eval(0.5) - want).abs() < 1e-5, "{}", f.eval(0.5));
+        assert!((f.eval(0.0) - 1.0).abs() < 1e-6);
+        // zero at the integers, negative in the first side lobe, nothing past the radius
+        assert!(f.eval(1.0).abs() < 1e-6 && f.eval(2.0).abs() < 1e-6);
+        assert!(f.eval(1.5) < 0.0 && f.eval(-1.5) < 0.0);
+        assert_eq!(f.eval(3.1), 0.0);
     }
 
     #[test]

@@ -447,3 +447,34 @@ fn serialized_meshes_are_read_and_bad_ones_refused() {
     assert!(e.contains("too short"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn reconstruction_filters_are_mitsubas() {
+    let with = |rfilter: &str| {
+        let xml = wrap("").replace(
+            r#"<integer name="height" value="16"/>"#,
+            &format!(r#"<integer name="height" value="16"/>{rfilter}"#),
+        );
+        scene(&xml, &[]).unwrap().settings().filter.clone()
+    };
+    use raydiant::film::Filter;
+    // no rfilter: Mitsuba's default Gaussian of deviation 0.5, cut at 4 deviations
+    assert_eq!(
+        with(""),
+        Filter::Gaussian {
+            radius: 2.0,
+            sigma: 0.5
+        }
+    );
+    assert_eq!(
+        with(r#"<rfilter type="lanczos"><integer name="lobes" value="2"/></rfilter>"#),
+        Filter::Lanczos {
+            radius: 2.0,
+            tau: 2.0
+        }
+    );
+    assert!(matches!(
+        with(r#"<rfilter type="mitchell"/>"#),
+        Filter::Mitchell { radius, .. } if radius == 2.0
+    ));
+}

@@ -445,6 +445,8 @@ pub enum FilterKind {
     Gaussian,
     /// Mitchell and Netravali's cubic.
     Mitchell,
+    /// Lanczos' windowed sinc.
+    Lanczos,
 }
 
 /// `filter = { ... }` of `[render]`.
@@ -462,6 +464,8 @@ pub struct FilterDesc {
     pub b: Option<UnitInterval>,
     /// Mitchell's `c`.
     pub c: Option<UnitInterval>,
+    /// Lanczos' window, in lobes (default 3).
+    pub tau: Option<FilterSigma>,
     /// `splat` (default) or `importance`.
     #[serde(default)]
     pub mode: FilterMode,

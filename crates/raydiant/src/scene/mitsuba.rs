@@ -805,6 +805,21 @@ impl Reader<'_, '_> {
                             c: self.float_prop(&p, "C", 1.0 / 3.0)?,
                         }
                     }
+                    "lanczos" => {
+                        let p = self.props(c);
+                        self.only(c, &p, &["lobes"])?;
+                        let lobes = self.float_prop(&p, "lobes", 3.0)?;
+                        if !(1.0..=crate::render::MAX_FILTER_RADIUS).contains(&lobes) {
+                            return Err(self.at(c).error(format!(
+                                "lanczos: lobes {lobes} must be from 1 to {}",
+                                crate::render::MAX_FILTER_RADIUS
+                            )));
+                        }
+                        crate::film::Filter::Lanczos {
+                            radius: lobes,
+                            tau: lobes,
+                        }
+                    }
                     other => return Err(self.not_yet(c, &format!("rfilter {other:?}"))),
                 };
             }

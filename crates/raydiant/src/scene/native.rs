@@ -327,6 +327,10 @@ impl<'a> Cx<'a> {
                         b: f.b.map_or(1.0 / 3.0, |b| b.0),
                         c: f.c.map_or(1.0 / 3.0, |c| c.0),
                     },
+                    FilterKind::Lanczos => Filter::Lanczos {
+                        radius: r(3.0),
+                        tau: f.tau.map_or(3.0, |t| t.0),
+                    },
                 }
             },
             filter_mode: d.render.filter.mode,

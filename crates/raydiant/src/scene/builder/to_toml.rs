@@ -267,6 +267,11 @@ impl SceneBuilder {
                 f(b),
                 f(c)
             ),
+            crate::film::Filter::Lanczos { radius, tau } => format!(
+                "kind = \"lanczos\", radius = {}, tau = {}",
+                f(radius),
+                f(tau)
+            ),
         };
         let _ = write!(
             t,

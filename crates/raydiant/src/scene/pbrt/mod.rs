@@ -1045,9 +1045,7 @@ impl Importer {
             "triangle" => (2.0, "triangle"),
             "gaussian" => (1.5, "gaussian"),
             "mitchell" => (2.0, "mitchell"),
-            "lanczos" | "sinc" => {
-                return Err(at.error(format!("PixelFilter {kind:?} is not supported yet")))
-            }
+            "sinc" => (4.0, "sinc"),
             _ => return Err(at.error(format!("PixelFilter {kind:?}: unknown filter"))),
         };
         let (x, y) = (p.float("xradius", default)?, p.float("yradius", default)?);
@@ -1071,6 +1069,15 @@ impl Importer {
                 radius,
                 sigma: p.float("sigma", 0.5)?,
             },
+            "sinc" => {
+                let tau = p.float("tau", 3.0)?;
+                if !(tau > 0.0 && tau <= 16.0) {
+                    return Err(at.error(format!(
+                        "PixelFilter sinc: tau {tau} must be above 0 and at most 16"
+                    )));
+                }
+                Filter::Lanczos { radius, tau }
+            }
             _ => Filter::Mitchell {
                 radius,
                 b: p.float("B", 1.0 / 3.0)?,
