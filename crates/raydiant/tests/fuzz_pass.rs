@@ -208,6 +208,24 @@ fn mutated_meshes_and_images_read_or_fail_cleanly() {
     mutants_of(&data.join("mesh/two_quads.mtl"), 3000, 3, |b| {
         let _ = import::read_obj(&obj, Path::new("m.obj"), &|_| import::read_mtl(b));
     });
+    mutants_of(
+        &data.join("mitsuba/suite/meshes.serialized"),
+        3000,
+        6,
+        |b| {
+            for index in 0..3 {
+                if let Ok((m, _)) = raydiant::scene::serialized::read_serialized(
+                    b,
+                    Path::new("m.serialized"),
+                    index,
+                ) {
+                    if !m.indices.is_empty() {
+                        let _ = raydiant::shape::Mesh::new(m);
+                    }
+                }
+            }
+        },
+    );
     mutants_of(&data.join("cornell-32.exr"), 300, 4, |b| {
         if let Ok(mut img) = raydiant::image_io::decode_exr(b, Path::new("i.exr")) {
             let _ = raydiant::image_io::clamp_radiance(&mut img, Path::new("i.exr"));

@@ -445,6 +445,13 @@ fn serialized_meshes_are_read_and_bad_ones_refused() {
     assert!(e.contains("mesh 0"), "{e}");
     let e = bad("short.serialized", &bytes[..5], 0);
     assert!(e.contains("too short"), "{e}");
+    // found by fuzz/ (serialized target): a mesh offset near 2^64, past which offset + 4
+    // overflowed
+    let found =
+        common::root().join("crates/raydiant/tests/data/mitsuba/fuzz/offset-overflow.serialized");
+    for index in 0..4 {
+        assert!(raydiant::scene::serialized::load_serialized(&found, index).is_err());
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -83,7 +83,7 @@ pub fn read_serialized(bytes: &[u8], path: &Path, index: u32) -> Result<(MeshDat
     } else {
         start as u64
     };
-    if !(offset + 4 <= end && end <= start as u64) {
+    if offset.checked_add(4).is_none_or(|o| o > end) || end > start as u64 {
         return Err(bad(format!(
             "mesh {index}: its offset {offset} is outside the file's meshes (0 to {start})"
         )));
