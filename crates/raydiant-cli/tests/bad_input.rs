@@ -714,6 +714,48 @@ fn item11_negative_and_nan_radiance_in_images() {
 }
 
 #[test]
+fn environment_filter_and_frame_are_checked() {
+    let d = tmp("env-frame");
+    exr::prelude::write_rgb_file(d.join("sky.exr"), 4, 2, |x, _| (0.5, 0.1 * x as f32, 0.5))
+        .unwrap();
+    let sky = |extra: &str| {
+        format!(
+            "{CAMERA}[render]\nresolution = [4, 4]\n[world]\nenvironment = \"sky.exr\"\n{extra}"
+        )
+    };
+    std::fs::write(d.join("s.toml"), sky("environment_filter = \"cubic\"\n")).unwrap();
+    assert_bad(
+        &run(&d, &["check", "s.toml"]),
+        &[
+            "s.toml:9:22",
+            "environment_filter",
+            "\"cubic\"",
+            "bilinear_poles",
+        ],
+    );
+    std::fs::write(
+        d.join("s.toml"),
+        sky("environment_transform = [{ rotate_y = 30 }, { scale = 2 }]\n"),
+    )
+    .unwrap();
+    assert_bad(
+        &run(&d, &["check", "s.toml"]),
+        &[
+            "s.toml:9:25",
+            "environment_transform",
+            "must be a rotation",
+            "determinant 8",
+        ],
+    );
+    std::fs::write(
+        d.join("s.toml"),
+        sky("environment_filter = \"bilinear\"\nenvironment_transform = [{ rotate = { axis = [1, 1, 0], degrees = 40 } }]\n"),
+    )
+    .unwrap();
+    render_ok(&d, &std::fs::read_to_string(d.join("s.toml")).unwrap());
+}
+
+#[test]
 fn item11_rgbe_signature_is_read() {
     let d = tmp("rgbe");
     // a 2x1 flat RGBE image under Mitsuba's signature: (0.5, 0.25, 0.125) in every pixel

@@ -217,6 +217,20 @@ fn what_is_not_read_is_an_error_at_its_line() {
             wrap(r#"<bsdf type="diffuse"><float name="roughness" value="0.5"/></bsdf>"#),
             "s.xml:6:22: <bsdf type=\"diffuse\">: the parameter \"roughness\" is not read yet (it reads reflectance)",
         ),
+        (
+            wrap(
+                r#"<emitter type="envmap"><string name="filename" value="sky.exr"/><transform name="to_world"><scale value="2"/></transform></emitter>"#,
+            ),
+            "s.xml:6:65: envmap: to_world must be a rotation",
+        ),
+        (
+            wrap(r#"<emitter type="envmap"><string name="filename" value="missing.exr"/></emitter>"#),
+            "s.xml:6:24: environment: ",
+        ),
+        (
+            wrap(r#"<emitter type="envmap"/>"#),
+            "s.xml:6:1: envmap: no filename",
+        ),
         ("<scene version=\"3.0.0\"><shape".to_string(), "s.xml:1:"),
         (
             "<scene><shape/></scene>".to_string(),

@@ -208,3 +208,10 @@ fn the_whole_suite() {
     println!("{} of {} pass", names.len() - failed.len(), names.len());
     assert!(failed.is_empty(), "failing: {failed:?}");
 }
+
+/// Mitsuba's envmap: its orientation and to_world, bilinear texels with the first and last rows
+/// at the poles, and a sampling density that matches them.
+#[test]
+fn environment_map_bilinear_and_turned() {
+    check("envmap");
+}

@@ -429,8 +429,31 @@ fn cornell_box_matches_the_reference() {
     assert!(rmse < 0.02, "rmse {rmse}");
 }
 
+/// The path tracer's light from a sky, read each way (texel by texel, bilinear, bilinear with
+/// the rows at the poles and turned), against quadrature of what that sky gives.
 #[test]
 fn environment_light_irradiance_matches_quadrature() {
+    use raydiant::light::{EnvFilter, EnvOptions};
+    for (filter, to_world) in [
+        (EnvFilter::Nearest, None),
+        (EnvFilter::Bilinear, None),
+        (
+            EnvFilter::BilinearPoles,
+            Some(
+                raydiant::math::Mat3A::from_rotation_x(0.4)
+                    * raydiant::math::Mat3A::from_rotation_y(1.0),
+            ),
+        ),
+    ] {
+        environment_irradiance(EnvOptions {
+            filter,
+            to_world,
+            ..EnvOptions::default()
+        });
+    }
+}
+
+fn environment_irradiance(options: raydiant::light::EnvOptions) {
     use raydiant::integrator::{Integrator, PathTracer, Stats};
     use raydiant::light::Environment;
     use raydiant::math::Ray;
@@ -449,14 +472,13 @@ fn environment_light_irradiance_matches_quadrature() {
             });
         }
     }
-    let env = Environment::new(
+    let env = Environment::build(
         raydiant::Image {
             width: w,
             height: h,
             pixels,
         },
-        1.0,
-        0.0,
+        &options,
     );
     // what a white Lambertian of albedo rho facing up reflects: rho / pi * int L cos over the hemisphere
     let rho = 0.5f32;
@@ -505,7 +527,10 @@ fn environment_light_irradiance_matches_quadrature() {
     }
     // the camera ray's own view of the sky is not part of it: only the sphere's top is hit
     let got = sum / n as f32;
-    assert!((got - want).abs() < 0.02 * want, "{got} vs {want}");
+    assert!(
+        (got - want).abs() < 0.02 * want,
+        "{options:?}: {got} vs {want}"
+    );
 }
 
 #[test]

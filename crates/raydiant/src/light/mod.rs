@@ -6,7 +6,7 @@ pub mod environment;
 
 use crate::math::{concentric_disk, orthonormal_basis, Color, Vec3};
 pub use emit::EmissionSample;
-pub use environment::Environment;
+pub use environment::{EnvFilter, EnvOptions, Environment};
 
 /// Most `samples` per side of an area light (256: 65,536 shadow feelers per shaded point).
 pub const MAX_AREA_SAMPLES: u32 = 256;

@@ -957,21 +957,29 @@ impl SceneBuilder {
         Ok(())
     }
 
-    /// Sets an environment image (`.exr` or `.hdr`) as the background and a light, scaled by
-    /// `scale` and turned by `rotation` degrees about +y.
+    /// Sets an environment image (`.exr` or `.hdr`) as the background and a light, scaled,
+    /// turned and read as `options` say.
     pub fn environment(
         &mut self,
         path: &Path,
-        scale: f32,
-        rotation: f32,
+        options: &crate::light::EnvOptions,
         at: &Location,
     ) -> Result<(), Error> {
-        let img = self
-            .linear_image(path)
-            .map_err(|e| at.error(format!("environment: {e}")))?;
-        self.background = Background::Environment(Arc::new(crate::light::Environment::new(
-            img, scale, rotation,
-        )));
+        let eight_bit = matches!(
+            crate::image_io::extension(path).as_deref(),
+            Some("png" | "jpg" | "jpeg" | "tga")
+        );
+        let img = if eight_bit {
+            // an 8-bit sky: its sRGB values decoded to linear
+            self.input(path);
+            crate::files::read_limited(path, crate::files::MAX_IMAGE_BYTES, "image")
+                .and_then(|bytes| crate::image_io::decode_8bit(&bytes, path, true))
+        } else {
+            self.linear_image(path)
+        }
+        .map_err(|e| at.error(format!("environment: {e}")))?;
+        self.background =
+            Background::Environment(Arc::new(crate::light::Environment::build(img, options)));
         Ok(())
     }
 

@@ -632,6 +632,10 @@ pub struct WorldDesc {
     /// Degrees about +y.
     #[serde(default = "zero")]
     pub environment_rotation: Real,
+    /// How the environment is read between texels: `nearest`, `bilinear`, `bilinear_poles`.
+    pub environment_filter: Option<Spanned<String>>,
+    /// A rotation of the environment (after `environment_rotation`), as an object's steps.
+    pub environment_transform: Option<Spanned<Vec<TransformOp>>>,
 }
 
 fn black() -> Rgb {

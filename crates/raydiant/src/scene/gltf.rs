@@ -694,7 +694,8 @@ impl Importer<'_> {
         // the light: an environment image, a constant sky, or the default sky
         let whole = Location::file(&self.file);
         if let Some(env) = &options.env {
-            self.b.environment(env, 1.0, 0.0, &whole)?;
+            self.b
+                .environment(env, &crate::light::EnvOptions::default(), &whole)?;
         } else if let Some(c) = options.sky {
             self.b.background =
                 Background::Environment(Arc::new(crate::light::Environment::constant(c)));

@@ -1818,6 +1818,45 @@ impl Reader<'_, '_> {
                 ));
                 Ok(())
             }
+            ("envmap", ()) => {
+                self.only(
+                    n,
+                    &props,
+                    &["filename", "scale", "to_world", "mis_compensation"],
+                )?;
+                let Some(&f) = props.get("filename") else {
+                    return Err(at.error("envmap: no filename"));
+                };
+                let path = self.dir.join(self.attr(f, "value")?);
+                // mis_compensation changes only how directions are drawn, not what they see:
+                // read and left to raydiant's own density
+                if let Some(&m) = props.get("mis_compensation") {
+                    self.boolean(m)?;
+                }
+                // Mitsuba turns the map by to_world's inverse applied to a direction: its
+                // rotation (a translation moves nothing at infinity)
+                let to_world = match self.to_world(&props)? {
+                    None => None,
+                    Some((m, tat)) => {
+                        let r = glam::Mat3A::from_mat4(m);
+                        crate::light::environment::check_rotation(r)
+                            .map_err(|e| tat.error(format!("envmap: to_world {e}")))?;
+                        Some(r)
+                    }
+                };
+                let options = crate::light::EnvOptions {
+                    scale: self.float_prop(&props, "scale", 1.0)?,
+                    rotation_degrees: 0.0,
+                    to_world,
+                    filter: crate::light::EnvFilter::BilinearPoles,
+                };
+                if !(options.scale > 0.0) {
+                    return Err(
+                        at.error(format!("envmap: scale {} must be above 0", options.scale))
+                    );
+                }
+                self.b.environment(&path, &options, &self.at(f))
+            }
             (other, _) => Err(self.not_yet(n, &format!("the emitter {other:?}"))),
         }
     }

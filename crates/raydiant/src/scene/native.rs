@@ -366,12 +366,8 @@ impl<'a> Cx<'a> {
                 (None, None, None) => match &wd.environment {
                     None => Background::Color(Color::ZERO),
                     Some(f) => {
-                        b.environment(
-                            &self.path(f.get_ref()),
-                            wd.environment_scale.0,
-                            wd.environment_rotation.0,
-                            &self.at(f.span()),
-                        )?;
+                        let options = self.environment_options(wd)?;
+                        b.environment(&self.path(f.get_ref()), &options, &self.at(f.span()))?;
                         b.background.clone()
                     }
                 },
@@ -1001,6 +997,38 @@ impl<'a> Cx<'a> {
             }
         }
         Ok(())
+    }
+
+    /// `[world]`'s environment keys but its file: scale, rotation, filter and frame.
+    fn environment_options(&self, wd: &WorldDesc) -> Result<crate::light::EnvOptions, Error> {
+        use crate::light::EnvFilter;
+        let filter = match &wd.environment_filter {
+            None => EnvFilter::Nearest,
+            Some(f) => EnvFilter::from_name(f.get_ref()).ok_or_else(|| {
+                self.err(
+                    f.span(),
+                    format!(
+                        "environment_filter: {:?} is not one of \"nearest\", \"bilinear\", \"bilinear_poles\"",
+                        f.get_ref()
+                    ),
+                )
+            })?,
+        };
+        let to_world = match &wd.environment_transform {
+            None => None,
+            Some(t) => {
+                let m = self.transform(t)?.m.matrix3;
+                crate::light::environment::check_rotation(m)
+                    .map_err(|e| self.err(t.span(), format!("environment_transform {e}")))?;
+                Some(m)
+            }
+        };
+        Ok(crate::light::EnvOptions {
+            scale: wd.environment_scale.0,
+            rotation_degrees: wd.environment_rotation.0,
+            to_world,
+            filter,
+        })
     }
 
     /// The steps compose left to right: the first listed is applied to the shape first.

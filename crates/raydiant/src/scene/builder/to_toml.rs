@@ -367,6 +367,17 @@ impl SceneBuilder {
                     f(env.scale),
                     f(deg)
                 );
+                if env.filter() != crate::light::EnvFilter::Nearest {
+                    let _ = writeln!(t, "environment_filter = {}", q(env.filter().name()));
+                }
+                if let Some(m) = env.to_world() {
+                    let frame = Transform::new(crate::math::Affine3A {
+                        matrix3: m,
+                        translation: Vec3::ZERO,
+                    })
+                    .ok_or_else(|| cannot(&self.source, "the environment's frame".to_string()))?;
+                    let _ = writeln!(t, "environment_transform = {}", matrix(&frame));
+                }
             }
         }
 
