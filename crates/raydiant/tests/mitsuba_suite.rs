@@ -215,3 +215,10 @@ fn the_whole_suite() {
 fn environment_map_bilinear_and_turned() {
     check("envmap");
 }
+
+/// Mitsuba's normalmap: no light across the unbent normal, a bent normal facing away from the
+/// viewer mirrored, and Estevez et al.'s shadowing term.
+#[test]
+fn normal_map_as_mitsuba_perturbs_its_bsdf() {
+    check("normalmap");
+}

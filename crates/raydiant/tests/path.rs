@@ -117,6 +117,8 @@ struct Case {
     name: &'static str,
     materials: Vec<Material>,
     front_face: bool,
+    /// The shading normal before a normal map bent it, for a clipped BSDF.
+    unbent: Option<Vec3>,
 }
 
 impl Case {
@@ -126,6 +128,7 @@ impl Case {
             tex: raydiant::texture::TexCoord::at(raydiant::math::Vec2::ZERO),
             dpdu: raydiant::math::orthonormal_basis(n).0,
             front_face: self.front_face,
+            unbent: self.unbent,
         };
         Bsdf::new(&self.materials, self.materials.len() as u32 - 1, &sp)
     }
@@ -185,6 +188,7 @@ fn lobes() -> Vec<Case> {
         name,
         materials: vec![m],
         front_face: true,
+        unbent: None,
     };
     vec![
         one("lambert (classic)", base.clone()),
@@ -229,12 +233,14 @@ fn lobes() -> Vec<Case> {
             name: "very rough glass, leaving",
             materials: vec![glass(0.7)],
             front_face: false,
+            unbent: None,
         },
         one("diffuse transmission", translucent.clone()),
         Case {
             name: "diffuse transmission, from the back",
             materials: vec![translucent],
             front_face: false,
+            unbent: None,
         },
         one("smooth coat over rough gold", coated(0.0, 0.4)),
         one("rough coat over rough gold", coated(0.3, 0.5)),
@@ -296,6 +302,7 @@ fn lobes() -> Vec<Case> {
                 ..glass(0.6)
             }],
             front_face: false,
+            unbent: None,
         },
         Case {
             name: "blend of diffuse and rough gold",
@@ -312,6 +319,13 @@ fn lobes() -> Vec<Case> {
                 },
             ],
             front_face: true,
+            unbent: None,
+        },
+        Case {
+            name: "rough plastic around a bent normal, clipped by the unbent one",
+            materials: vec![plastic(0.3)],
+            front_face: true,
+            unbent: Some(Vec3::new(0.5, 0.75f32.sqrt(), 0.0)),
         },
         Case {
             name: "two-sided, seen from the back (rough gold)",
@@ -324,6 +338,7 @@ fn lobes() -> Vec<Case> {
                 },
             ],
             front_face: false,
+            unbent: None,
         },
     ]
 }
@@ -383,7 +398,9 @@ fn sample_reports_the_pdf_that_pdf_gives_and_conserves_energy() {
                     // reciprocity of the reflection (transmission's generalised form is tested
                     // in dielectric.rs); near the critical angle from inside glass the Fresnel
                     // term's slope is unbounded, and the rounding between o.h and i.h shows
-                    if !s.delta && s.wi.dot(n) > 0.0 {
+                    // (a clipped BSDF's shadowing term dims the light's direction only: not
+                    // reciprocal, as in Mitsuba)
+                    if !s.delta && s.wi.dot(n) > 0.0 && case.unbent.is_none() {
                         let (f1, f2) = (bsdf.eval(wo, s.wi), bsdf.eval(s.wi, wo));
                         assert!(
                             (f1 - f2).abs().max_element() <= 1e-3 * f1.max_element().max(1.0),
@@ -587,6 +604,7 @@ fn white_plastic_and_clear_glass_lose_no_energy() {
             name: "",
             materials: vec![m],
             front_face,
+            unbent: None,
         };
         let bsdf = case.bsdf(Vec3::Z);
         let k = 100_000u32;

@@ -747,7 +747,7 @@ impl Engine {
                 break;
             };
             let m = &ctx.scene.materials()[hit.material as usize];
-            let (sp, ng) = super::shading_point(m, &hit);
+            let (sp, ng) = super::shading_point(m, &hit, -ray.d);
             let bsdf = Bsdf::new(ctx.scene.materials(), hit.material, &sp);
             let wo = -ray.d;
             path.push(Vertex {
@@ -1218,6 +1218,7 @@ mod tests {
                             tex: crate::texture::TexCoord::at(crate::math::Vec2::ZERO),
                             dpdu: Vec3::X,
                             front_face: c.front,
+                            unbent: None,
                         };
                         let _ = m;
                         Some(Bsdf::new(scene.materials(), c.material, &sp))

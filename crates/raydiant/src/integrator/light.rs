@@ -163,7 +163,7 @@ pub(crate) fn trace_photon(
             break;
         };
         let m = &scene.materials()[hit.material as usize];
-        let (sp, ng) = super::shading_point(m, &hit);
+        let (sp, ng) = super::shading_point(m, &hit, -ray.d);
         let bsdf = Bsdf::new(scene.materials(), hit.material, &sp);
         let wi = -ray.d;
         let landing = Landing {
@@ -528,7 +528,7 @@ impl LightTracer {
                 break;
             };
             let m = &scene.materials()[hit.material as usize];
-            let (sp, ng) = super::shading_point(m, &hit);
+            let (sp, ng) = super::shading_point(m, &hit, -ray.d);
             let n = sp.n;
             let bsdf = Bsdf::new(scene.materials(), hit.material, &sp);
             // wo points back along the light's way, to where it came from; the path carries

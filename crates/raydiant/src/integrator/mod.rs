@@ -20,23 +20,35 @@ use crate::scene::Scene;
 
 /// Where a path meets a surface, as its BSDF sees it: the shading normal (bent by the material's
 /// normal map) and the geometric normal, both turned to the side the ray arrives from, with the
-/// hit's surface coordinates and tangent.
+/// hit's surface coordinates and tangent. `toward` is the direction back along the ray.
 pub(crate) fn shading_point(
     m: &crate::material::Material,
     hit: &crate::scene::Hit,
+    toward: Vec3,
 ) -> (crate::material::ShadingPoint, crate::math::Vec3) {
     let tex = hit.tex();
     let ns = m.shading_normal(hit.ns, hit.dpdu, hit.bitangent_sign, &tex);
-    let (n, ng) = if hit.front_face {
+    let (mut n, ng) = if hit.front_face {
         (ns, hit.ng)
     } else {
         (-ns, -hit.ng)
     };
+    let unbent = (m.normal_map_mitsuba && m.normal_map.is_some()).then(|| {
+        let n0 = if hit.front_face { hit.ns } else { -hit.ns };
+        // a bent normal facing away from the viewer (on the other side of the view direction
+        // from the unbent one) is mirrored about the unbent normal, its tilt turned back
+        // (Schüssler et al. 2017, as Mitsuba's normalmap does)
+        if toward.dot(n0) * toward.dot(n) <= 0.0 {
+            n = (n0 * (2.0 * n0.dot(n)) - n).normalize_or(n0);
+        }
+        n0
+    });
     let sp = crate::material::ShadingPoint {
         n,
         tex,
         dpdu: hit.dpdu,
         front_face: hit.front_face,
+        unbent,
     };
     (sp, ng)
 }

@@ -128,7 +128,7 @@ impl Integrator for PathTracer {
             // the light for next-event estimation, drawn first (it does not depend on the
             // BSDF, and the work on the BSDF below overlaps its reads)
             let drawn = lights.draw(scene, || sample.get1(dim(depth, 0)), u_light);
-            let (sp, ng) = super::shading_point(m, &hit);
+            let (sp, ng) = super::shading_point(m, &hit, -ray.d);
             let n = sp.n;
             let bsdf = Bsdf::new(&scene.materials, hit.material, &sp);
             let wo = -ray.d;

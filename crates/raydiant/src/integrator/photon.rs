@@ -427,7 +427,7 @@ impl Integrator for PhotonMaps {
                 if depth == self.max_depth {
                     break;
                 }
-                let (sp, ng) = super::shading_point(m, &hit);
+                let (sp, ng) = super::shading_point(m, &hit, -ray.d);
                 let bsdf = Bsdf::new(scene.materials(), hit.material, &sp);
                 let wo = -ray.d;
                 let u_lobe = sample.get1(dim(depth, 2));
@@ -509,7 +509,7 @@ impl PhotonMaps {
                 return Color::ZERO;
             };
             let m = &scene.materials()[hit.material as usize];
-            let (sp, ng) = super::shading_point(m, &hit);
+            let (sp, ng) = super::shading_point(m, &hit, -ray.d);
             let bsdf = Bsdf::new(scene.materials(), hit.material, &sp);
             let wo = -ray.d;
             if bsdf.has_smooth_part() {

@@ -258,7 +258,7 @@ impl Sppm {
             if depth == self.max_depth {
                 break;
             }
-            let (sp, ng) = super::shading_point(mt, &hit);
+            let (sp, ng) = super::shading_point(mt, &hit, -ray.d);
             let bsdf = Bsdf::new(scene.materials(), hit.material, &sp);
             let wo = -ray.d;
             if bsdf.has_smooth_part() {

@@ -252,6 +252,10 @@ pub struct Material {
     pub normal_map: Option<Texture>,
     /// What the normal map's x and y are scaled by (1: as stored).
     pub normal_scale: f32,
+    /// Light passes only in directions on the same side of the bent shading normal as of the
+    /// unbent one (Mitsuba's `normalmap`): a map that tilts the normal cannot let light in from
+    /// below the surface it decorates. `false`: every direction the bent normal's BSDF passes.
+    pub normal_map_mitsuba: bool,
     /// What `emission` is multiplied by over the surface (an emissive texture). `None`: 1.
     pub emission_texture: Option<Texture>,
     /// Inside a closed surface of this material, light is absorbed at this rate per unit
@@ -283,6 +287,7 @@ impl Default for Material {
             distribution: microfacet::Distribution::Ggx,
             normal_map: None,
             normal_scale: 1.0,
+            normal_map_mitsuba: false,
             emission_texture: None,
             absorption: None,
         }
@@ -440,6 +445,9 @@ pub struct ShadingPoint {
     pub dpdu: Vec3,
     /// True when the ray arrives on the side the geometric normal points to (outside a solid).
     pub front_face: bool,
+    /// The shading normal before the material's normal map bent it (on the side the ray
+    /// arrives from), where the material asks that light cross neither ([`Material::normal_map_mitsuba`]).
+    pub unbent: Option<Vec3>,
 }
 
 /// How many levels of two-sided and blend materials may stand above a plain one. A blend of two
@@ -470,13 +478,65 @@ pub enum Bsdf {
     Blend(Box<BlendBsdf>),
     /// glTF's metallic-roughness material.
     MetallicRoughness(Box<MetallicRoughnessBsdf>),
+    /// Another, around a bent normal, passing light only on the unbent normal's side of it too
+    /// ([`Material::normal_map_mitsuba`]).
+    Clipped(Box<ClippedBsdf>),
+}
+
+/// A BSDF around a bent shading normal whose light is cut where a direction is on the other side
+/// of the unbent normal: `f(wo, wi) = 0` and `pdf = 0` unless `(wi . n_bent)(wi . n) > 0`, and a
+/// sampled direction across it carries nothing (Mitsuba's `normalmap` and `bumpmap`).
+///
+/// Light that passes is dimmed by Estevez et al.'s shadowing term (Ray Tracing Gems, 2019,
+/// chapter 12), which hides the hard terminator a bent normal draws where light grazes the
+/// unbent surface: the bent normal is read as a microfacet distribution of
+/// `alpha^2 = min(tan^2 theta_b / 8, 1)` around the unbent one (`theta_b` the angle between
+/// them), and a direction at `theta` from the unbent normal keeps Smith's
+/// `G1 = 2 / (1 + sqrt(1 + alpha^2 tan^2 theta))` of it.
+pub struct ClippedBsdf {
+    /// The BSDF around the bent normal.
+    pub inner: Bsdf,
+    /// The unbent shading normal.
+    pub unbent: Vec3,
+    /// The shadowing term's `alpha^2`.
+    alpha2: f32,
+}
+
+impl ClippedBsdf {
+    /// `inner` around a bent normal, `unbent` the normal before the map bent it.
+    pub fn new(inner: Bsdf, unbent: Vec3) -> ClippedBsdf {
+        let c2 = inner.normal().dot(unbent).powi(2).max(1e-12);
+        ClippedBsdf {
+            alpha2: (0.125 * (1.0 - c2) / c2).clamp(0.0, 1.0),
+            inner,
+            unbent,
+        }
+    }
+
+    /// True when `wi` is on the same side of both normals.
+    #[inline]
+    fn passes(&self, wi: Vec3) -> bool {
+        wi.dot(self.unbent) * wi.dot(self.inner.normal()) > 0.0
+    }
+
+    /// The shadowing term `G1` toward `wi`.
+    #[inline]
+    fn shadowing(&self, wi: Vec3) -> f32 {
+        let c2 = wi.dot(self.unbent).powi(2).max(1e-12);
+        let tan2 = (1.0 - c2).max(0.0) / c2;
+        2.0 / (1.0 + (1.0 + self.alpha2 * tan2).sqrt())
+    }
 }
 
 impl Bsdf {
     /// The BSDF of material `index` of `materials` at `sp` (two-sided and blend materials refer
     /// to others in the same list).
     pub fn new(materials: &[Material], index: u32, sp: &ShadingPoint) -> Bsdf {
-        Bsdf::nested(materials, index, sp, 0)
+        let inner = Bsdf::nested(materials, index, sp, 0);
+        match sp.unbent {
+            Some(unbent) => Bsdf::Clipped(Box::new(ClippedBsdf::new(inner, unbent))),
+            None => inner,
+        }
     }
 
     fn nested(materials: &[Material], index: u32, sp: &ShadingPoint, depth: u32) -> Bsdf {
@@ -594,12 +654,16 @@ impl Bsdf {
             Bsdf::CoatedConductor(b) => b.has_smooth_part(),
             Bsdf::Blend(b) => b.a.has_smooth_part() || b.b.has_smooth_part(),
             Bsdf::MetallicRoughness(b) => b.has_smooth_part(),
+            Bsdf::Clipped(c) => c.inner.has_smooth_part(),
         }
     }
 
     /// False when `sample` ignores its `u_lobe` (a single lobe).
     pub fn has_lobes(&self) -> bool {
-        !matches!(self, Bsdf::Diffuse(_) | Bsdf::Conductor(_))
+        match self {
+            Bsdf::Clipped(c) => c.inner.has_lobes(),
+            b => !matches!(b, Bsdf::Diffuse(_) | Bsdf::Conductor(_)),
+        }
     }
 
     /// `f(wo, wi)` of the lobes that are not deltas.
@@ -615,6 +679,8 @@ impl Bsdf {
             Bsdf::CoatedConductor(b) => b.eval(wo, wi),
             Bsdf::Blend(b) => b.eval(wo, wi, TransportMode::Radiance),
             Bsdf::MetallicRoughness(b) => b.eval(wo, wi),
+            Bsdf::Clipped(c) if c.passes(wi) => c.inner.eval(wo, wi) * c.shadowing(wi),
+            Bsdf::Clipped(_) => Color::ZERO,
         }
     }
 
@@ -631,6 +697,8 @@ impl Bsdf {
             Bsdf::CoatedConductor(b) => b.pdf(wo, wi),
             Bsdf::Blend(b) => b.pdf(wo, wi),
             Bsdf::MetallicRoughness(b) => b.pdf(wo, wi),
+            Bsdf::Clipped(c) if c.passes(wi) => c.inner.pdf(wo, wi),
+            Bsdf::Clipped(_) => 0.0,
         }
     }
 
@@ -647,6 +715,10 @@ impl Bsdf {
             Bsdf::CoatedConductor(b) => b.sample(wo, u_lobe, u),
             Bsdf::Blend(b) => b.sample(wo, u_lobe, u, TransportMode::Radiance),
             Bsdf::MetallicRoughness(b) => b.sample(wo, u_lobe, u),
+            Bsdf::Clipped(c) => c.inner.sample(wo, u_lobe, u).and_then(|mut s| {
+                s.weight *= c.shadowing(s.wi);
+                c.passes(s.wi).then_some(s)
+            }),
         }
     }
 
@@ -663,6 +735,7 @@ impl Bsdf {
             Bsdf::CoatedConductor(b) => b.normal(),
             Bsdf::Blend(b) => b.normal(),
             Bsdf::MetallicRoughness(b) => b.normal(),
+            Bsdf::Clipped(c) => c.inner.normal(),
         }
     }
 
@@ -676,6 +749,8 @@ impl Bsdf {
         };
         match self {
             Bsdf::Blend(b) => b.eval(wo, wi, mode),
+            Bsdf::Clipped(c) if c.passes(wi) => c.inner.eval_mode(wo, wi, mode) * c.shadowing(wi),
+            Bsdf::Clipped(_) => Color::ZERO,
             _ => {
                 let f = self.eval(wo, wi);
                 let n = self.normal();
@@ -705,8 +780,15 @@ impl Bsdf {
         let TransportMode::Importance { ng } = mode else {
             return self.sample(wo, u_lobe, u);
         };
-        if let Bsdf::Blend(b) = self {
-            return b.sample(wo, u_lobe, u, mode);
+        match self {
+            Bsdf::Blend(b) => return b.sample(wo, u_lobe, u, mode),
+            Bsdf::Clipped(c) => {
+                return c.inner.sample_mode(wo, u_lobe, u, mode).and_then(|mut s| {
+                    s.weight *= c.shadowing(s.wi);
+                    c.passes(s.wi).then_some(s)
+                })
+            }
+            _ => {}
         }
         let mut s = self.sample(wo, u_lobe, u)?;
         // (the sample's eta is what its weight was divided by twice: 1 for a reflection)
@@ -784,11 +866,62 @@ mod tests {
                 tex: TexCoord::at(Vec2::new(u, 0.5)),
                 dpdu: Vec3::X,
                 front_face: true,
+                unbent: None,
             };
             Bsdf::new(std::slice::from_ref(&m), 0, &sp)
         };
         assert!(!at(0.5).has_smooth_part());
         assert!(at(1.5).has_smooth_part());
+    }
+
+    #[test]
+    fn a_clipped_bsdf_passes_no_light_across_the_unbent_normal() {
+        let m = Material {
+            model: Model::Diffuse,
+            color: Texture::Constant(Color::splat(0.5)),
+            ..Material::default()
+        };
+        // bent 30 degrees toward +x from the unbent +z
+        let bent = Vec3::new(0.5, 0.0, 0.75f32.sqrt());
+        let sp = |unbent| ShadingPoint {
+            n: bent,
+            tex: TexCoord::at(Vec2::ZERO),
+            dpdu: Vec3::X,
+            front_face: true,
+            unbent,
+        };
+        let plain = Bsdf::new(std::slice::from_ref(&m), 0, &sp(None));
+        let clipped = Bsdf::new(std::slice::from_ref(&m), 0, &sp(Some(Vec3::Z)));
+        let wo = Vec3::Z;
+        // above the bent normal, below the unbent one: the plain BSDF passes it, the clipped not
+        let low = Vec3::new(1.0, 0.0, -0.2).normalize();
+        assert!(plain.eval(wo, low).x > 0.1 && plain.pdf(wo, low) > 0.0);
+        assert_eq!(clipped.eval(wo, low), Color::ZERO);
+        assert_eq!(clipped.pdf(wo, low), 0.0);
+        // above both: the same pdf, the value dimmed by the shadowing term: alpha^2 =
+        // tan^2(30 deg) / 8 = 1/24, and at theta from the unbent normal
+        // G1 = 2 / (1 + sqrt(1 + tan^2 theta / 24))
+        let high = Vec3::new(0.3, 0.2, 0.9).normalize();
+        assert_eq!(clipped.pdf(wo, high), plain.pdf(wo, high));
+        let tan2 = (1.0 - high.z * high.z) / (high.z * high.z);
+        let g = 2.0 / (1.0 + (1.0 + tan2 / 24.0).sqrt());
+        let (c, p) = (clipped.eval(wo, high), plain.eval(wo, high));
+        assert!((c.x - p.x * g).abs() < 1e-5 && g < 0.999, "{c} {p} {g}");
+        // grazing the unbent surface, it dims more
+        let graze = Vec3::new(1.0, 0.0, 0.05).normalize();
+        assert!(clipped.eval(wo, graze).x < 0.8 * plain.eval(wo, graze).x);
+        // no sample lands below the unbent normal; the others are the plain BSDF's
+        for k in 0..1000u32 {
+            let u = (
+                crate::sampler::uniform(4, k, 0, 0, 0),
+                crate::sampler::uniform(4, k, 0, 0, 1),
+            );
+            let p = plain.sample(wo, 0.5, u).unwrap();
+            match clipped.sample(wo, 0.5, u) {
+                Some(c) => assert!(c.wi == p.wi && c.wi.z > 0.0 && c.weight.x <= p.weight.x),
+                None => assert!(p.wi.z <= 0.0),
+            }
+        }
     }
 
     /// A direction on the sphere for `(u, v)` in `[0, 1)^2` (a few fixed ones for the tests).

@@ -414,6 +414,9 @@ pub struct MaterialSpec {
     /// What the normal map's x and y are scaled by (glTF's `normalTexture.scale`; 1: as
     /// stored).
     pub normal_scale: f32,
+    /// Light passes only on the same side of the bent and the unbent normal
+    /// ([`Material::normal_map_mitsuba`](crate::material::Material::normal_map_mitsuba)).
+    pub normal_map_mitsuba: bool,
     /// Emitted radiance.
     pub emission: Color,
     /// What `emission` is multiplied by over the surface (an emissive texture, as colour).
@@ -442,6 +445,7 @@ impl MaterialSpec {
             nonlinear: true,
             normal_map: None,
             normal_scale: 1.0,
+            normal_map_mitsuba: false,
             emission: m.emission,
             emission_texture: None,
             absorption: None,
@@ -1757,6 +1761,7 @@ impl SceneBuilder {
             emission: spec.emission,
             emission_texture,
             normal_scale: spec.normal_scale,
+            normal_map_mitsuba: spec.normal_map_mitsuba,
             absorption: spec.absorption,
             tir: c.tir,
             transmit_shadows: spec.transmit_shadows,

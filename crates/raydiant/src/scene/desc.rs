@@ -720,6 +720,9 @@ pub struct MaterialDesc {
     /// What the normal map's x and y are scaled by.
     #[serde(default = "one")]
     pub normal_scale: NonNegative,
+    /// Light passes only on the same side of the bent and the unbent normal.
+    #[serde(default)]
+    pub normal_map_mitsuba: bool,
     /// A texture that `emission` is multiplied by (as colour).
     pub emission_texture: Option<Spanned<String>>,
     /// Light absorbed per unit length inside a closed surface of this material.

@@ -930,6 +930,8 @@ impl Reader<'_, '_> {
                     _ => return Err(self.not_yet(n, "a normalmap of other than one plain BSDF")),
                 };
                 spec.normal_map = Some(map);
+                // Mitsuba's normalmap passes no light across the unbent normal
+                spec.normal_map_mitsuba = true;
                 let id = self.add_bsdf(spec, &at)?;
                 if reflecting && !in_twosided {
                     self.one_sided(id, &at)?
@@ -989,8 +991,10 @@ impl Reader<'_, '_> {
         // (the normal map bends the shading normal before a side is chosen: the wrapper holds
         // its front's)
         let normal_map = self.specs.get(&front).and_then(|s| s.normal_map.clone());
+        let normal_map_mitsuba = self.specs.get(&front).is_some_and(|s| s.normal_map_mitsuba);
         let spec = MaterialSpec {
             normal_map,
+            normal_map_mitsuba,
             ..MaterialSpec::new(ModelSpec::TwoSided {
                 front: front.into(),
                 back: back.into(),

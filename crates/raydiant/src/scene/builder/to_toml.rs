@@ -706,6 +706,9 @@ impl SceneBuilder {
             if spec.normal_scale != 1.0 {
                 let _ = writeln!(m, "normal_scale = {}", f(spec.normal_scale));
             }
+            if spec.normal_map_mitsuba {
+                let _ = writeln!(m, "normal_map_mitsuba = true");
+            }
             if let Some(e) = &spec.emission_texture {
                 let _ = writeln!(m, "emission_texture = {}", q(&tex_name(e)));
             }
