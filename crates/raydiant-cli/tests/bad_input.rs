@@ -756,6 +756,36 @@ fn environment_filter_and_frame_are_checked() {
 }
 
 #[test]
+fn a_bump_map_needs_a_shape_that_knows_dp_dv() {
+    let d = tmp("bump-shape");
+    let scene = |shape: &str| {
+        format!(
+            "{CAMERA}[render]\nresolution = [4, 4]\n[checker.h]\neven = 0\nodd = 1\n\
+             [material.b]\ntype = \"diffuse\"\nbump_map = \"h\"\nbump_scale = 0.1\n{shape}"
+        )
+    };
+    std::fs::write(
+        d.join("s.toml"),
+        scene("[[sphere]]\ncenter = [0, 0, -3]\nradius = 1\nmaterial = \"b\"\n"),
+    )
+    .unwrap();
+    assert_bad(
+        &run(&d, &["check", "s.toml"]),
+        &[
+            "s.toml:14:1",
+            "bump map needs the surface's dp/dv",
+            "quads, triangles and meshes",
+        ],
+    );
+    render_ok(
+        &d,
+        &scene(
+            "[[quad]]\ncorner = [-1, -1, -3]\nedge_u = [2, 0, 0]\nedge_v = [0, 2, 0]\nmaterial = \"b\"\n",
+        ),
+    );
+}
+
+#[test]
 fn item11_rgbe_signature_is_read() {
     let d = tmp("rgbe");
     // a 2x1 flat RGBE image under Mitsuba's signature: (0.5, 0.25, 0.125) in every pixel

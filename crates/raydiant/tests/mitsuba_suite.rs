@@ -222,3 +222,10 @@ fn environment_map_bilinear_and_turned() {
 fn normal_map_as_mitsuba_perturbs_its_bsdf() {
     check("normalmap");
 }
+
+/// Mitsuba's bumpmap: heights' slopes along dp/du and dp/dv tilt the normal, then the BSDF is
+/// perturbed as for a normal map.
+#[test]
+fn bump_map_tilts_the_normal_by_the_heights_slopes() {
+    check("bumpmap");
+}

@@ -27,13 +27,15 @@ pub(crate) fn shading_point(
     toward: Vec3,
 ) -> (crate::material::ShadingPoint, crate::math::Vec3) {
     let tex = hit.tex();
-    let ns = m.shading_normal(hit.ns, hit.dpdu, hit.bitangent_sign, &tex);
+    let ns = m
+        .bump_normal(hit.ns, hit.ng, hit.dpdu, hit.dpdv, &tex)
+        .unwrap_or_else(|| m.shading_normal(hit.ns, hit.dpdu, hit.bitangent_sign, &tex));
     let (mut n, ng) = if hit.front_face {
         (ns, hit.ng)
     } else {
         (-ns, -hit.ng)
     };
-    let unbent = (m.normal_map_mitsuba && m.normal_map.is_some()).then(|| {
+    let unbent = (m.normal_map_mitsuba && m.bends_normal()).then(|| {
         let n0 = if hit.front_face { hit.ns } else { -hit.ns };
         // a bent normal facing away from the viewer (on the other side of the view direction
         // from the unbent one) is mirrored about the unbent normal, its tilt turned back

@@ -108,7 +108,9 @@ impl Whitted {
         // Leaving a solid, the ray meets the back of the surface: flip the normals so they face the
         // ray (Heckbert's `if (d < 0) N = -N`), and the relative index becomes `1 / ior`.
         let tex = hit.tex();
-        let ns = m.shading_normal(hit.ns, hit.dpdu, hit.bitangent_sign, &tex);
+        let ns = m
+            .bump_normal(hit.ns, hit.ng, hit.dpdu, hit.dpdv, &tex)
+            .unwrap_or_else(|| m.shading_normal(hit.ns, hit.dpdu, hit.bitangent_sign, &tex));
         let (n, ng, eta) = if hit.front_face {
             (ns, hit.ng, 1.0 / m.ior)
         } else {

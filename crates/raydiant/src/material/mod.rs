@@ -256,6 +256,11 @@ pub struct Material {
     /// unbent one (Mitsuba's `normalmap`): a map that tilts the normal cannot let light in from
     /// below the surface it decorates. `false`: every direction the bent normal's BSDF passes.
     pub normal_map_mitsuba: bool,
+    /// A bump map: heights whose slope in `(u, v)` tilts the shading normal (Blinn 1978), as
+    /// Mitsuba's `bumpmap` reads it (the luminance of the texture, times `bump_scale`).
+    pub bump_map: Option<Texture>,
+    /// What the bump map's heights are multiplied by.
+    pub bump_scale: f32,
     /// What `emission` is multiplied by over the surface (an emissive texture). `None`: 1.
     pub emission_texture: Option<Texture>,
     /// Inside a closed surface of this material, light is absorbed at this rate per unit
@@ -288,6 +293,8 @@ impl Default for Material {
             normal_map: None,
             normal_scale: 1.0,
             normal_map_mitsuba: false,
+            bump_map: None,
+            bump_scale: 1.0,
             emission_texture: None,
             absorption: None,
         }
@@ -320,6 +327,50 @@ impl Material {
         } else {
             n
         }
+    }
+}
+
+impl Material {
+    /// The shading normal a bump map makes, if the material has one. A height field `h` over
+    /// the surface moves each point along the normal, `p' = p + h n`; with the derivative of `n`
+    /// left out (Mitsuba's choice, which makes a constant offset of `h` change nothing),
+    /// `dp'/du = dp/du + n dh/du` and likewise in `v`, where `dp/du` and `dp/dv` are first made
+    /// tangent to `n` (the shading normal); the bent normal is `dp'/du x dp'/dv`, normalised and
+    /// turned to `ng`'s side. The slopes are central differences over `h = 1e-4` in uv: exact
+    /// for a bilinear image (linear across a texel) but within `1e-4` of a texel's edge.
+    pub fn bump_normal(
+        &self,
+        ns: Vec3,
+        ng: Vec3,
+        dpdu: Vec3,
+        dpdv: Vec3,
+        tex: &TexCoord,
+    ) -> Option<Vec3> {
+        let map = self.bump_map.as_ref()?;
+        const H: f32 = 1e-4;
+        let height = |du: f32, dv: f32| {
+            let d = crate::math::Vec2::new(du, dv);
+            let at = TexCoord {
+                uv: tex.uv + d,
+                uv1: tex.uv1 + d,
+                color: tex.color,
+            };
+            crate::math::luminance(map.eval_at(&at))
+        };
+        let gu = (height(H, 0.0) - height(-H, 0.0)) / (2.0 * H) * self.bump_scale;
+        let gv = (height(0.0, H) - height(0.0, -H)) / (2.0 * H) * self.bump_scale;
+        let du = dpdu + ns * (gu - ns.dot(dpdu));
+        let dv = dpdv + ns * (gv - ns.dot(dpdv));
+        let n = du.cross(dv).normalize_or_zero();
+        if n == Vec3::ZERO || !n.is_finite() {
+            return Some(ns);
+        }
+        Some(if n.dot(ng) < 0.0 { -n } else { n })
+    }
+
+    /// True when the shading normal is bent by a map (normal or bump).
+    pub fn bends_normal(&self) -> bool {
+        self.normal_map.is_some() || self.bump_map.is_some()
     }
 }
 

@@ -417,6 +417,10 @@ pub struct MaterialSpec {
     /// Light passes only on the same side of the bent and the unbent normal
     /// ([`Material::normal_map_mitsuba`](crate::material::Material::normal_map_mitsuba)).
     pub normal_map_mitsuba: bool,
+    /// A bump map's heights (their luminance).
+    pub bump_map: Option<TextureRef>,
+    /// What the bump map's heights are multiplied by.
+    pub bump_scale: f32,
     /// Emitted radiance.
     pub emission: Color,
     /// What `emission` is multiplied by over the surface (an emissive texture, as colour).
@@ -446,6 +450,8 @@ impl MaterialSpec {
             normal_map: None,
             normal_scale: 1.0,
             normal_map_mitsuba: false,
+            bump_map: None,
+            bump_scale: 1.0,
             emission: m.emission,
             emission_texture: None,
             absorption: None,
@@ -1060,6 +1066,15 @@ impl SceneBuilder {
                     (Shape::Csg(Arc::new(tree)), Vec::new())
                 }
             };
+            // a bump map follows dp/du and dp/dv, which only these shapes know exactly
+            let bumped = std::iter::once(material.0)
+                .chain(slots.iter().copied())
+                .any(|m| scene.materials[m as usize].bump_map.is_some());
+            if bumped && !matches!(shape, Shape::Quad(_) | Shape::Triangle(_) | Shape::Mesh(_)) {
+                return Err(at.error(
+                    "a bump map needs the surface's dp/dv, which raydiant has exactly for quads, triangles and meshes only yet; put it on one of those",
+                ));
+            }
             let alpha = match &spec.alpha {
                 None => None,
                 Some(Input::Value(a)) if a.x >= 1.0 => None,
@@ -1601,6 +1616,10 @@ impl SceneBuilder {
             Some(t) => Some(self.texture_of(t, true, cx)?),
             None => None,
         };
+        let bump_map = match &spec.bump_map {
+            Some(t) => Some(self.texture_of(t, true, cx)?),
+            None => None,
+        };
         let emission_texture = match &spec.emission_texture {
             Some(t) => Some(self.texture_of(t, false, cx)?),
             None => None,
@@ -1762,6 +1781,8 @@ impl SceneBuilder {
             emission_texture,
             normal_scale: spec.normal_scale,
             normal_map_mitsuba: spec.normal_map_mitsuba,
+            bump_map,
+            bump_scale: spec.bump_scale,
             absorption: spec.absorption,
             tir: c.tir,
             transmit_shadows: spec.transmit_shadows,

@@ -586,6 +586,10 @@ pub struct OutputDesc {
 fn zero() -> Real {
     Real(0.0)
 }
+
+fn one_real() -> Real {
+    Real(1.0)
+}
 fn zero_exposure() -> Exposure {
     Exposure(0.0)
 }
@@ -720,9 +724,14 @@ pub struct MaterialDesc {
     /// What the normal map's x and y are scaled by.
     #[serde(default = "one")]
     pub normal_scale: NonNegative,
-    /// Light passes only on the same side of the bent and the unbent normal.
+    /// The normal map bends the BSDF as Mitsuba's does.
     #[serde(default)]
     pub normal_map_mitsuba: bool,
+    /// A texture of heights (their luminance) whose slope tilts the shading normal.
+    pub bump_map: Option<Spanned<String>>,
+    /// What the bump map's heights are multiplied by.
+    #[serde(default = "one_real")]
+    pub bump_scale: Real,
     /// A texture that `emission` is multiplied by (as colour).
     pub emission_texture: Option<Spanned<String>>,
     /// Light absorbed per unit length inside a closed surface of this material.

@@ -917,9 +917,58 @@ impl Reader<'_, '_> {
                 self.masks.insert(id, opacity);
                 id
             }
+            "bumpmap" => {
+                let props = self.props(n);
+                let texture_name = n
+                    .children()
+                    .find(|c| c.is_element() && c.tag_name().name() == "texture")
+                    .and_then(|c| c.attribute("name"))
+                    .unwrap_or("")
+                    .to_string();
+                let mut allowed = vec!["scale", "flip_invalid_normals", "use_shadowing_function"];
+                if !texture_name.is_empty() {
+                    allowed.push(texture_name.as_str());
+                }
+                self.only(n, &props, &allowed)?;
+                self.perturbation_options(&props)?;
+                let map = match n
+                    .children()
+                    .find(|c| c.is_element() && c.tag_name().name() == "texture")
+                {
+                    Some(t) => self.texture(t)?,
+                    None => return Err(at.error("bumpmap: no <texture> of heights")),
+                };
+                let bsdfs: Vec<Node> = kids
+                    .iter()
+                    .copied()
+                    .filter(|c| c.tag_name().name() != "texture")
+                    .collect();
+                let (mut spec, reflecting) = match bsdfs[..] {
+                    [one] if one.tag_name().name() == "bsdf" => self.leaf(one)?,
+                    _ => return Err(self.not_yet(n, "a bumpmap of other than one plain BSDF")),
+                };
+                spec.bump_map = Some(map);
+                spec.bump_scale = self.float_prop(&props, "scale", 1.0)?;
+                spec.normal_map_mitsuba = true;
+                let id = self.add_bsdf(spec, &at)?;
+                if reflecting && !in_twosided {
+                    self.one_sided(id, &at)?
+                } else {
+                    id
+                }
+            }
             "normalmap" => {
                 let props = self.props(n);
-                self.only(n, &props, &["normalmap"])?;
+                self.only(
+                    n,
+                    &props,
+                    &[
+                        "normalmap",
+                        "flip_invalid_normals",
+                        "use_shadowing_function",
+                    ],
+                )?;
+                self.perturbation_options(&props)?;
                 let map = match props.get("normalmap") {
                     Some(&t) if t.tag_name().name() == "texture" => self.texture(t)?,
                     Some(&t) if t.tag_name().name() == "ref" => self.texture_ref(t)?,
@@ -953,6 +1002,19 @@ impl Reader<'_, '_> {
             self.bsdfs.insert(name.to_string(), id);
         }
         Ok(id)
+    }
+
+    /// `flip_invalid_normals` and `use_shadowing_function` of a normalmap or bumpmap: raydiant
+    /// does both, as Mitsuba does by default (`normal_map_mitsuba`); without them is not read yet.
+    fn perturbation_options(&self, props: &HashMap<String, Node>) -> Result<(), Error> {
+        for key in ["flip_invalid_normals", "use_shadowing_function"] {
+            if let Some(&b) = props.get(key) {
+                if !self.boolean(b)? {
+                    return Err(self.not_yet(b, &format!("{key} false")));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// A nested `<bsdf>`, or a `<ref>` to one.
@@ -992,9 +1054,15 @@ impl Reader<'_, '_> {
         // its front's)
         let normal_map = self.specs.get(&front).and_then(|s| s.normal_map.clone());
         let normal_map_mitsuba = self.specs.get(&front).is_some_and(|s| s.normal_map_mitsuba);
+        let (bump_map, bump_scale) = self
+            .specs
+            .get(&front)
+            .map_or((None, 1.0), |s| (s.bump_map.clone(), s.bump_scale));
         let spec = MaterialSpec {
             normal_map,
             normal_map_mitsuba,
+            bump_map,
+            bump_scale,
             ..MaterialSpec::new(ModelSpec::TwoSided {
                 front: front.into(),
                 back: back.into(),

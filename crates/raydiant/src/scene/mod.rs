@@ -258,6 +258,7 @@ impl Object {
                     ns: tr.normal(h.ns),
                     uv: h.uv,
                     dpdu: tr.vector(h.dpdu),
+                    dpdv: tr.vector(h.dpdv),
                 }
             }
         }
@@ -279,6 +280,8 @@ pub struct Hit {
     pub uv: Vec2,
     /// `dp/du`, the tangent that orients a normal map.
     pub dpdu: Vec3,
+    /// `dp/dv` (exact on quads, triangles and meshes), what a bump map's slope in `v` follows.
+    pub dpdv: Vec3,
     /// The side of the bitangent `dp/dv`: `+1` where it is `ns x dpdu`, `-1` where the surface's
     /// uv are mirrored.
     pub bitangent_sign: f32,
@@ -566,6 +569,7 @@ impl SceneAccel {
                     ns: ng,
                     uv: Vec2::new(c.u, c.v),
                     dpdu: tri.b - tri.a,
+                    dpdv: tri.c - tri.a,
                 }
             }
             _ => obj.surface(ray, c),
@@ -1090,6 +1094,7 @@ impl Scene {
             ns: h.ns,
             uv: h.uv,
             dpdu: h.dpdu,
+            dpdv: h.dpdv,
             bitangent_sign,
             uv1,
             color,

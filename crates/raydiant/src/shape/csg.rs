@@ -250,6 +250,7 @@ impl Csg {
                 ns: t.normal(h.ns),
                 uv: h.uv,
                 dpdu: t.vector(h.dpdu),
+                dpdv: t.vector(h.dpdv),
             };
         }
         if c.part & 1 == 1 {

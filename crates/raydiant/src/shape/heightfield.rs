@@ -401,6 +401,7 @@ impl Heightfield {
             ns,
             uv,
             dpdu: Vec3::new(span.x, 0.0, 0.0),
+            dpdv: Vec3::new(0.0, 0.0, span.z),
         }
     }
 

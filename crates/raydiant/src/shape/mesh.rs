@@ -4,7 +4,7 @@
 
 #[cfg(doc)]
 use super::triangle::moller_trumbore_edges;
-use super::triangle::uv_tangent;
+use super::triangle::uv_frame;
 use super::{Candidate, LocalHit};
 use crate::accel::bvh::{BuildOptions, Bvh, RayInv};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
@@ -421,7 +421,7 @@ impl Mesh {
         let p = a + e1 * c.u + e2 * c.v;
         let ng = e1.cross(e2).normalize();
         let w = 1.0 - c.u - c.v;
-        let (mut ns, mut uv, mut dpdu) = (ng, Vec2::new(c.u, c.v), e1);
+        let (mut ns, mut uv, mut dpdu, mut dpdv) = (ng, Vec2::new(c.u, c.v), e1, e2);
         if let Some(idx) = self.indices.get(c.part as usize) {
             if !self.normals.is_empty() {
                 let n = idx.map(|i| Vec3::from(self.normals[i as usize]));
@@ -433,9 +433,12 @@ impl Mesh {
             if !self.uvs.is_empty() {
                 let t = idx.map(|i| Vec2::from(self.uvs[i as usize]));
                 uv = t[0] * w + t[1] * c.u + t[2] * c.v;
-                let d = uv_tangent([a, a + e1, a + e2], t);
+                let (d, dv) = uv_frame([a, a + e1, a + e2], t);
                 if d != Vec3::ZERO {
                     dpdu = d;
+                }
+                if dv != Vec3::ZERO {
+                    dpdv = dv;
                 }
             }
             if !self.tangents.is_empty() {
@@ -453,6 +456,7 @@ impl Mesh {
             ns,
             uv,
             dpdu,
+            dpdv,
         }
     }
 }

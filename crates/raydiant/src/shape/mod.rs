@@ -55,19 +55,33 @@ pub struct LocalHit {
     /// The direction in which `u` grows on the surface, `dp/du` (not unit length): the tangent
     /// that orients a normal map. A shape without a meaningful one gives any tangent.
     pub dpdu: Vec3,
+    /// The direction in which `v` grows, `dp/dv` (not unit length): what a bump map's slope in
+    /// `v` tilts the normal by. Exact on quads, triangles and meshes; elsewhere a unit tangent
+    /// perpendicular to `dpdu`'s default.
+    pub dpdv: Vec3,
 }
 
 impl LocalHit {
     /// A hit whose shading normal is its geometric normal (and some tangent).
     pub fn flat(t: f32, p: Vec3, n: Vec3, uv: Vec2) -> LocalHit {
+        let (s, t2) = crate::math::orthonormal_basis(n);
         LocalHit {
             t,
             p,
             ng: n,
             ns: n,
             uv,
-            dpdu: crate::math::orthonormal_basis(n).0,
+            dpdu: s,
+            dpdv: t2,
         }
+    }
+
+    /// The same hit with `dpdv` given (kept as it was when `d` is zero or not finite).
+    pub fn with_dpdv(mut self, d: Vec3) -> LocalHit {
+        if d.length_squared() > 0.0 && d.is_finite() {
+            self.dpdv = d;
+        }
+        self
     }
 
     /// The same hit with `dpdu` given (kept as it was when `d` is zero or not finite).

@@ -54,7 +54,9 @@ impl Quad {
     /// The surface at a hit: the normal `edge_u x edge_v`, `uv = (u, v)`.
     #[inline]
     pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
-        LocalHit::flat(c.t, ray.at(c.t), self.normal, Vec2::new(c.u, c.v)).with_dpdu(self.edge_u)
+        LocalHit::flat(c.t, ray.at(c.t), self.normal, Vec2::new(c.u, c.v))
+            .with_dpdu(self.edge_u)
+            .with_dpdv(self.edge_v)
     }
 
     /// The nearest hit with its surface details.

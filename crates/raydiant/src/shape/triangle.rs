@@ -68,12 +68,12 @@ impl Triangle {
             }
             None => ng,
         };
-        let (uv, dpdu) = match &self.uvs {
+        let (uv, (dpdu, dpdv)) = match &self.uvs {
             Some([ua, ub, uc]) => (
                 *ua * w + *ub * u + *uc * v,
-                uv_tangent([self.a, self.b, self.c], [*ua, *ub, *uc]),
+                uv_frame([self.a, self.b, self.c], [*ua, *ub, *uc]),
             ),
-            None => (Vec2::new(u, v), e1),
+            None => (Vec2::new(u, v), (e1, e2)),
         };
         LocalHit {
             t,
@@ -82,8 +82,10 @@ impl Triangle {
             ns,
             uv,
             dpdu: e1,
+            dpdv: e2,
         }
         .with_dpdu(dpdu)
+        .with_dpdv(dpdv)
     }
 
     /// The nearest hit with its surface details.
@@ -110,17 +112,20 @@ pub fn moller_trumbore(
     moller_trumbore_edges(ray, a, b - a, c - a, t_max)
 }
 
-/// `dp/du` of a triangle with corners `p` and texture coordinates `uv`: the solution of
-/// `p_i - p_2 = (u_i - u_2) dp/du + (v_i - v_2) dp/dv` for i = 0, 1 (zero when the uv are
-/// degenerate).
-pub fn uv_tangent(p: [Vec3; 3], uv: [Vec2; 3]) -> Vec3 {
+/// `dp/du` and `dp/dv` of a triangle with corners `p` and uv `uv`: the edges from the third
+/// corner are `p02 = d02.u dp/du + d02.v dp/dv` and `p12 = d12.u dp/du + d12.v dp/dv`, a 2x2
+/// system solved by Cramer's rule (zero vectors where the uv are degenerate).
+pub fn uv_frame(p: [Vec3; 3], uv: [Vec2; 3]) -> (Vec3, Vec3) {
     let (d02, d12) = (uv[0] - uv[2], uv[1] - uv[2]);
     let (p02, p12) = (p[0] - p[2], p[1] - p[2]);
     let det = d02.x * d12.y - d02.y * d12.x;
     if det == 0.0 {
-        return Vec3::ZERO;
+        return (Vec3::ZERO, Vec3::ZERO);
     }
-    (p02 * d12.y - p12 * d02.y) / det
+    (
+        (p02 * d12.y - p12 * d02.y) / det,
+        (p12 * d02.x - p02 * d12.x) / det,
+    )
 }
 
 /// `rayTriIntersect` with the edges `E1 = B - A`, `E2 = C - A` given (a mesh stores them).
@@ -158,19 +163,31 @@ mod tests {
     }
 
     #[test]
-    fn uv_tangent_is_dp_du() {
-        // u runs along the first edge (length 2), v along the second: dp/du = (2, 0, 0)
+    fn uv_frame_is_dp_du_and_dp_dv() {
+        // u runs along the first edge (length 2), v along the second (length 3)
         let p = [
             Vec3::ZERO,
             Vec3::new(2.0, 0.0, 0.0),
             Vec3::new(0.0, 3.0, 0.0),
         ];
-        let uv = [Vec2::ZERO, Vec2::X, Vec2::Y];
-        assert!((uv_tangent(p, uv) - Vec3::new(2.0, 0.0, 0.0)).length() < 1e-6);
-        // u mapped to the second edge instead
-        let uv = [Vec2::ZERO, Vec2::Y, Vec2::X];
-        assert!((uv_tangent(p, uv) - Vec3::new(0.0, 3.0, 0.0)).length() < 1e-6);
-        assert_eq!(uv_tangent(p, [Vec2::ZERO; 3]), Vec3::ZERO);
+        let close = |a: Vec3, b: Vec3| (a - b).length() < 1e-6;
+        let (du, dv) = uv_frame(p, [Vec2::ZERO, Vec2::X, Vec2::Y]);
+        assert!(close(du, Vec3::new(2.0, 0.0, 0.0)) && close(dv, Vec3::new(0.0, 3.0, 0.0)));
+        // u and v swapped
+        let (du, dv) = uv_frame(p, [Vec2::ZERO, Vec2::Y, Vec2::X]);
+        assert!(close(du, Vec3::new(0.0, 3.0, 0.0)) && close(dv, Vec3::new(2.0, 0.0, 0.0)));
+        // a sheared, scaled map: p = du u + dv v reproduces every corner
+        let uv = [
+            Vec2::new(0.1, 0.2),
+            Vec2::new(0.7, 0.3),
+            Vec2::new(0.2, 0.9),
+        ];
+        let (du, dv) = uv_frame(p, uv);
+        for k in 0..3 {
+            let d = uv[k] - uv[0];
+            assert!(close(p[0] + du * d.x + dv * d.y, p[k]), "{k}");
+        }
+        assert_eq!(uv_frame(p, [Vec2::ZERO; 3]), (Vec3::ZERO, Vec3::ZERO));
     }
 
     #[test]

@@ -709,6 +709,14 @@ impl SceneBuilder {
             if spec.normal_map_mitsuba {
                 let _ = writeln!(m, "normal_map_mitsuba = true");
             }
+            if let Some(b) = &spec.bump_map {
+                let _ = writeln!(
+                    m,
+                    "bump_map = {}\nbump_scale = {}",
+                    q(&tex_name(b)),
+                    f(spec.bump_scale)
+                );
+            }
             if let Some(e) = &spec.emission_texture {
                 let _ = writeln!(m, "emission_texture = {}", q(&tex_name(e)));
             }
