@@ -104,6 +104,7 @@ enum Density {
     /// row (the first again at the end, the map being periodic), and the distributions of its
     /// cells' integrals: over the bands between rows, and over the cells of each band.
     Bilinear {
+        grid: Grid,
         weights: Vec<f32>,
         bands: Cdf,
         cells: Vec<Cdf>,
@@ -237,6 +238,7 @@ impl Environment {
                 }
                 let total = band_sums.iter().map(|&x| x as f64).sum::<f64>() as f32;
                 Density::Bilinear {
+                    grid,
                     weights,
                     bands: Cdf::new(&band_sums),
                     cells,
@@ -302,25 +304,16 @@ impl Environment {
         )
     }
 
-    fn grid(&self) -> Grid {
-        Grid::new(
-            self.image.width as usize,
-            self.image.height as usize,
-            self.filter,
-        )
-    }
-
     /// Radiance arriving from direction `d` (unit). Nearest: the pixel it falls in, piecewise
     /// constant like its density, so that a bright sun is as sharp in both and MIS weights them
     /// consistently. Bilinear: the four grid values around it, weighted by the bilinear
     /// interpolation's `(1 - s)(1 - t)`, `s (1 - t)`, `(1 - s) t` and `s t`.
     pub fn eval(&self, d: Vec3) -> Color {
         let (u, v) = self.to_uv(d);
-        if self.filter == EnvFilter::Nearest {
+        let Density::Bilinear { grid: g, .. } = &self.density else {
             let (x, y) = self.pixel(u, v);
             return Color::from(self.image.get(x as u32, y as u32)) * self.scale;
-        }
-        let g = self.grid();
+        };
         let at = g.at(u, v);
         let w = self.image.width as usize;
         let texel = |k: usize, j: usize| Color::from(self.image.pixels[g.image_row(j) * w + k % w]);
@@ -349,9 +342,13 @@ impl Environment {
                 let (x, y) = self.pixel(u, v);
                 pdf[y * self.image.width as usize + x]
             }
-            Density::Bilinear { weights, total, .. } => {
-                let g = self.grid();
-                let at = g.at(u, v);
+            Density::Bilinear {
+                grid,
+                weights,
+                total,
+                ..
+            } => {
+                let at = grid.at(u, v);
                 let nx = self.image.width as usize + 1;
                 let wt = |k: usize, j: usize| weights[j * nx + k];
                 at.mix(
@@ -375,12 +372,12 @@ impl Environment {
                 ((x as f32 + fx) / w as f32, (y as f32 + fy) / h as f32)
             }
             Density::Bilinear {
+                grid: g,
                 weights,
                 bands,
                 cells,
                 ..
             } => {
-                let g = self.grid();
                 let nx = w + 1;
                 let (j, fy) = bands.sample(u1);
                 let (k, fx) = cells[j].sample(u2);
@@ -438,7 +435,7 @@ impl Environment {
 /// sphere (`u = (k + 1/2) / w`, the first again after the last), rows either at the texels'
 /// centres with the first and last rows repeated at the poles (`rows = h + 2`), or at
 /// `v = j / (h - 1)` from pole to pole (`rows = h`).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Grid {
     w: usize,
     h: usize,

@@ -980,10 +980,8 @@ impl SceneBuilder {
             Some("png" | "jpg" | "jpeg" | "tga")
         );
         let img = if eight_bit {
-            // an 8-bit sky: its sRGB values decoded to linear
-            self.input(path);
-            crate::files::read_limited(path, crate::files::MAX_IMAGE_BYTES, "image")
-                .and_then(|bytes| crate::image_io::decode_8bit(&bytes, path, true))
+            // an 8-bit sky: its sRGB values decoded to linear, as a colour texture's
+            self.read_image(path, None, true, false)
         } else {
             self.linear_image(path)
         }

@@ -919,25 +919,17 @@ impl Reader<'_, '_> {
             }
             "bumpmap" => {
                 let props = self.props(n);
-                let texture_name = n
+                let Some(heights) = n
                     .children()
                     .find(|c| c.is_element() && c.tag_name().name() == "texture")
-                    .and_then(|c| c.attribute("name"))
-                    .unwrap_or("")
-                    .to_string();
+                else {
+                    return Err(at.error("bumpmap: no <texture> of heights"));
+                };
                 let mut allowed = vec!["scale", "flip_invalid_normals", "use_shadowing_function"];
-                if !texture_name.is_empty() {
-                    allowed.push(texture_name.as_str());
-                }
+                allowed.extend(heights.attribute("name"));
                 self.only(n, &props, &allowed)?;
                 self.perturbation_options(&props)?;
-                let map = match n
-                    .children()
-                    .find(|c| c.is_element() && c.tag_name().name() == "texture")
-                {
-                    Some(t) => self.texture(t)?,
-                    None => return Err(at.error("bumpmap: no <texture> of heights")),
-                };
+                let map = self.texture(heights)?;
                 let bsdfs: Vec<Node> = kids
                     .iter()
                     .copied()
