@@ -229,3 +229,11 @@ fn normal_map_as_mitsuba_perturbs_its_bsdf() {
 fn bump_map_tilts_the_normal_by_the_heights_slopes() {
     check("bumpmap");
 }
+
+/// Mitsuba's specular_reflectance and specular_transmittance of glass, a pane and plastics
+/// (raydiant's specular_tint and colour), a bitmap read raw as colour, and one decoded from
+/// sRGB where it weighs a blend (Mitsuba decodes a bitmap whatever reads it).
+#[test]
+fn specular_tints_and_bitmap_encodings() {
+    check("specular_tints");
+}

@@ -21,6 +21,8 @@ pub struct DielectricBsdf {
     pub dist: Microfacet,
     /// Tints the transmitted light.
     pub tint: Color,
+    /// Tints the reflected light (1 for physical glass; Mitsuba's `specular_reflectance`).
+    pub reflect_tint: Color,
     frame: Frame,
 }
 
@@ -49,6 +51,7 @@ impl DielectricBsdf {
             eta,
             dist: Microfacet::new(alpha),
             tint,
+            reflect_tint: Color::ONE,
             frame: Frame::new(n),
         }
     }
@@ -114,7 +117,7 @@ impl DielectricBsdf {
         }
         let (o, i) = (self.frame.local(wo), self.frame.local(wi));
         match self.rough(o, i) {
-            Some((f, _)) if i.z > 0.0 => Color::splat(f),
+            Some((f, _)) if i.z > 0.0 => self.reflect_tint * f,
             Some((f, _)) => self.tint * f,
             None => Color::ZERO,
         }
@@ -141,7 +144,7 @@ impl DielectricBsdf {
             return if u_lobe < f {
                 Some(BsdfSample::delta(
                     self.frame.world(Vec3::new(-o.x, -o.y, o.z)),
-                    Color::ONE,
+                    self.reflect_tint,
                     f,
                 ))
             } else {
@@ -172,7 +175,11 @@ impl DielectricBsdf {
         if pdf <= 0.0 {
             return None;
         }
-        let tint = if i.z > 0.0 { Color::ONE } else { self.tint };
+        let tint = if i.z > 0.0 {
+            self.reflect_tint
+        } else {
+            self.tint
+        };
         Some(BsdfSample {
             wi: self.frame.world(i),
             weight: tint * (f * i.z.abs() / pdf),
@@ -186,6 +193,24 @@ impl DielectricBsdf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_reflect_tint_colours_only_what_is_reflected() {
+        let mut b = DielectricBsdf::new(1.5, 0.0, Color::new(0.5, 0.5, 0.5), Vec3::Z);
+        b.reflect_tint = Color::new(1.0, 0.0, 0.25);
+        let wo = Vec3::new(0.6, 0.0, 0.8);
+        let r = b.sample(wo, 0.0, (0.5, 0.5)).unwrap();
+        assert!(r.wi.z > 0.0 && r.weight == Color::new(1.0, 0.0, 0.25));
+        let t = b.sample(wo, 0.999, (0.5, 0.5)).unwrap();
+        assert!(t.wi.z < 0.0 && t.weight == Color::splat(0.5 / 2.25));
+        // rough: the reflection lobe is tinted, the transmission lobe is not
+        let mut rough = DielectricBsdf::new(1.5, 0.2, Color::ONE, Vec3::Z);
+        rough.reflect_tint = Color::new(1.0, 0.0, 0.25);
+        let up = rough.eval(wo, Vec3::new(-0.6, 0.0, 0.8));
+        assert!(up.x > 0.0 && up.y == 0.0 && (up.z - 0.25 * up.x).abs() < 1e-6 * up.x);
+        let down = rough.eval(wo, Vec3::new(-0.3, 0.0, -0.95).normalize());
+        assert!(down.x > 0.0 && down.x == down.y && down.y == down.z);
+    }
 
     #[test]
     fn refraction_obeys_snell() {

@@ -198,9 +198,17 @@ impl MaterialKind {
                 "roughness",
                 "total_internal_reflection",
                 "distribution",
+                "specular_tint",
             ],
-            MaterialKind::Plastic => &["color", "ior", "roughness", "distribution", "nonlinear"],
-            MaterialKind::ThinDielectric => &["ior", "color"],
+            MaterialKind::Plastic => &[
+                "color",
+                "ior",
+                "roughness",
+                "distribution",
+                "nonlinear",
+                "specular_tint",
+            ],
+            MaterialKind::ThinDielectric => &["ior", "color", "specular_tint"],
             MaterialKind::DiffuseTransmission => &["color"],
             MaterialKind::CoatedConductor => &["color", "ior", "roughness"],
             MaterialKind::MetallicRoughness => &["color", "ior", "roughness"],
@@ -267,6 +275,10 @@ pub struct Material {
     /// length (Beer's law: a path of length `d` inside keeps `exp(-absorption d)`); the path
     /// tracer follows it. `None`: nothing absorbed.
     pub absorption: Option<Color>,
+    /// What a dielectric's, thin dielectric's or plastic's specular reflection is multiplied by
+    /// (Mitsuba's `specular_reflectance`; physically 1, which `None` means). Only the reflected
+    /// light is tinted: what the surface lets through is still `1 - F`.
+    pub specular_tint: Option<Texture>,
 }
 
 impl Default for Material {
@@ -297,6 +309,7 @@ impl Default for Material {
             bump_scale: 1.0,
             emission_texture: None,
             absorption: None,
+            specular_tint: None,
         }
     }
 }
@@ -599,6 +612,11 @@ impl Bsdf {
             r * r
         };
         let dist = |a: f32| microfacet::Microfacet::new(a).with_kind(m.distribution);
+        let specular_tint = || {
+            m.specular_tint
+                .as_ref()
+                .map_or(Color::ONE, |t| t.eval_at(&sp.tex).max(Color::ZERO))
+        };
         if depth > MAX_NESTING {
             return Bsdf::Diffuse(DiffuseBsdf::new(Color::ZERO, n));
         }
@@ -633,6 +651,7 @@ impl Bsdf {
                 let eta = if sp.front_face { m.ior } else { 1.0 / m.ior };
                 let mut b = DielectricBsdf::new(eta, alpha(), color, n);
                 b.dist = b.dist.with_kind(m.distribution);
+                b.reflect_tint = specular_tint();
                 Bsdf::Dielectric(b)
             }
             Model::Plastic {
@@ -641,16 +660,18 @@ impl Bsdf {
                 rough,
             } => {
                 let a = alpha();
-                Bsdf::Plastic(
-                    PlasticBsdf::new(color, m.ior, a, *fdr_inside, n).with_coating(
-                        dist(a),
-                        *nonlinear,
-                        rough.clone(),
-                    ),
-                )
+                let mut b = PlasticBsdf::new(color, m.ior, a, *fdr_inside, n).with_coating(
+                    dist(a),
+                    *nonlinear,
+                    rough.clone(),
+                );
+                b.coat_tint = specular_tint();
+                Bsdf::Plastic(b)
             }
             Model::ThinDielectric { eta } => {
-                Bsdf::ThinDielectric(ThinDielectricBsdf::new(*eta, color, n))
+                let mut b = ThinDielectricBsdf::new(*eta, color, n);
+                b.reflect_tint = specular_tint();
+                Bsdf::ThinDielectric(b)
             }
             Model::DiffuseTransmission { transmittance } => Bsdf::DiffuseTransmission(
                 DiffuseTransmissionBsdf::new(color, transmittance.eval_at(&sp.tex), n),

@@ -134,6 +134,9 @@ pub struct PlasticBsdf {
     pub nonlinear: bool,
     /// A rough coating's tables (`None`: the smooth Fresnel terms).
     pub rough: Option<Arc<RoughCoating>>,
+    /// Tints the coating's reflection (1 for a physical coat; Mitsuba's
+    /// `specular_reflectance`); what it lets through to the base is `1 - F` still.
+    pub coat_tint: Color,
     frame: Frame,
 }
 
@@ -153,6 +156,7 @@ impl PlasticBsdf {
             fdr_inside,
             nonlinear: true,
             rough: None,
+            coat_tint: Color::ONE,
             frame: Frame::new(n),
         }
     }
@@ -192,11 +196,18 @@ impl PlasticBsdf {
 
     /// Probability of sampling the coating rather than the base, seen from `o`: the coating's
     /// share `F` (or `1 - T` when rough) against the base's `1 - F`, weighted `w` and `1 - w`
-    /// with `w = 1 / (1 + mean(rho))` (Mitsuba's choice, which leans toward the coating: its
-    /// reflection of a small bright light is what the base's sampling would find least often).
+    /// with `w = s / (s + mean(rho))`, `s` the coat tint's mean (Mitsuba's choice, which leans
+    /// toward the coating: its reflection of a small bright light is what the base's sampling
+    /// would find least often).
     fn p_coat(&self, o: Vec3) -> f32 {
         let f = 1.0 - self.transmit(o.z);
-        let w = 1.0 / (1.0 + (self.albedo.x + self.albedo.y + self.albedo.z) / 3.0);
+        let mean = |c: Color| (c.x + c.y + c.z) / 3.0;
+        let s = mean(self.coat_tint);
+        let w = if s > 0.0 {
+            s / (s + mean(self.albedo))
+        } else {
+            0.0
+        };
         let (c, d) = (f * w, (1.0 - f) * (1.0 - w));
         if c + d > 0.0 {
             c / (c + d)
@@ -225,7 +236,7 @@ impl PlasticBsdf {
         let mut f = self.base(o, i);
         if !self.is_smooth() {
             if let Some((spec, _, h)) = reflection(&self.dist, o, i) {
-                f += Color::splat(spec * self.fresnel(o.dot(h)));
+                f += self.coat_tint * (spec * self.fresnel(o.dot(h)));
             }
         }
         f
@@ -257,7 +268,7 @@ impl PlasticBsdf {
         if u_lobe < p && self.is_smooth() {
             return Some(BsdfSample::delta(
                 self.frame.world(Vec3::new(-o.x, -o.y, o.z)),
-                Color::splat(self.fresnel(o.z) / p),
+                self.coat_tint * (self.fresnel(o.z) / p),
                 p,
             ));
         }

@@ -15,6 +15,8 @@ pub struct ThinDielectricBsdf {
     pub eta: f32,
     /// Tints what passes through.
     pub tint: Color,
+    /// Tints what is reflected (1 for a physical pane; Mitsuba's `specular_reflectance`).
+    pub reflect_tint: Color,
     frame: Frame,
 }
 
@@ -29,6 +31,7 @@ impl ThinDielectricBsdf {
         ThinDielectricBsdf {
             eta,
             tint: tint.clamp(Color::ZERO, Color::ONE),
+            reflect_tint: Color::ONE,
             frame: Frame::new(n),
         }
     }
@@ -44,7 +47,7 @@ impl ThinDielectricBsdf {
     }
 
     /// Draws the mirror direction with probability `R'`, else the straight-through one; either
-    /// carries weight 1 (times the tint through the sheet).
+    /// carries weight 1 (times the tint of its side).
     pub fn sample(&self, wo: Vec3, u_lobe: f32) -> Option<BsdfSample> {
         let o = self.frame.local(wo);
         if o.z <= 0.0 {
@@ -53,7 +56,7 @@ impl ThinDielectricBsdf {
         let r = self.reflectance(o.z);
         if u_lobe < r {
             let wi = self.frame.world(Vec3::new(-o.x, -o.y, o.z));
-            Some(BsdfSample::delta(wi, Color::ONE, r))
+            Some(BsdfSample::delta(wi, self.reflect_tint, r))
         } else {
             Some(BsdfSample::delta(-wo, self.tint, 1.0 - r))
         }

@@ -132,6 +132,7 @@ impl TextureSpec {
             bytes: None,
             mapping: crate::texture::Mapping::default(),
             alpha: false,
+            encoding: ImageEncoding::ByUse,
         }
     }
 
@@ -151,6 +152,26 @@ impl Input {
         Input::Value(Color::splat(x))
     }
 }
+
+/// How an 8-bit image's values become a texture's (EXR, HDR and PFM images are linear
+/// whatever this says).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ImageEncoding {
+    /// Through the sRGB curve where a colour reads it, as stored where data does (a
+    /// roughness, a weight, a normal map): raydiant's and pbrt-v4's rule.
+    #[default]
+    ByUse,
+    /// Through the sRGB curve whatever reads it (Mitsuba's `bitmap` without `raw`).
+    Srgb,
+    /// As stored whatever reads it, a colour too (Mitsuba's `raw`).
+    Linear,
+}
+
+crate::names::named!(ImageEncoding, "image encoding" {
+    ByUse = "by_use",
+    Srgb = "srgb",
+    Linear = "linear",
+});
 
 /// What a texture is made of.
 #[derive(Clone, Debug, PartialEq)]
@@ -179,6 +200,8 @@ pub enum TextureSpec {
         /// The image's alpha channel (1 where it has none), in all three channels, instead of
         /// its colour.
         alpha: bool,
+        /// How an 8-bit image's values are read.
+        encoding: ImageEncoding,
     },
     /// The product `a b` of two textures or colours ([`Texture::Scale`]).
     Scale {
@@ -421,6 +444,9 @@ pub struct MaterialSpec {
     pub bump_map: Option<TextureRef>,
     /// What the bump map's heights are multiplied by.
     pub bump_scale: f32,
+    /// What a dielectric's, thin dielectric's or plastic's specular reflection is multiplied
+    /// by (a colour or a texture). `None`: 1.
+    pub specular_tint: Option<Input>,
     /// Emitted radiance.
     pub emission: Color,
     /// What `emission` is multiplied by over the surface (an emissive texture, as colour).
@@ -452,6 +478,7 @@ impl MaterialSpec {
             normal_map_mitsuba: false,
             bump_map: None,
             bump_scale: 1.0,
+            specular_tint: None,
             emission: m.emission,
             emission_texture: None,
             absorption: None,
@@ -471,6 +498,7 @@ impl MaterialSpec {
             ("roughness_v", self.roughness_v.is_some()),
             ("distribution", self.distribution != Default::default()),
             ("nonlinear", !self.nonlinear),
+            ("specular_tint", self.specular_tint.is_some()),
             ("diffuse", c.diffuse != d.diffuse),
             ("specular", c.specular != d.specular),
             ("shininess", c.shininess != d.shininess),
@@ -1524,8 +1552,14 @@ impl SceneBuilder {
                 bytes,
                 mapping,
                 alpha,
+                encoding,
             } => {
-                let srgb = !data && !alpha;
+                let srgb = !alpha
+                    && match encoding {
+                        ImageEncoding::ByUse => !data,
+                        ImageEncoding::Srgb => true,
+                        ImageEncoding::Linear => false,
+                    };
                 let key = (file.clone(), srgb, alpha);
                 let image = match cx.images.get(&key) {
                     Some(image) => image.clone(),
@@ -1622,6 +1656,10 @@ impl SceneBuilder {
             Some(t) => Some(self.texture_of(t, false, cx)?),
             None => None,
         };
+        let specular_tint = match &spec.specular_tint {
+            Some(i) => Some(self.input_of(i, false, cx)?),
+            None => None,
+        };
         let model = match &spec.model {
             ModelSpec::Classic => Model::Classic,
             ModelSpec::Diffuse => Model::Diffuse,
@@ -1688,12 +1726,17 @@ impl SceneBuilder {
                 Color::ZERO,
             ),
             Model::Dielectric => (
-                Color::splat(f0),
+                Color::splat(f0) * specular_tint.as_ref().map_or(Color::ONE, color_tint),
                 roughness,
                 0.0,
                 color_tint(&color) * (1.0 - f0),
             ),
-            Model::Plastic { .. } => (Color::splat(f0), roughness, 1.0 - f0, Color::ZERO),
+            Model::Plastic { .. } => (
+                Color::splat(f0) * specular_tint.as_ref().map_or(Color::ONE, color_tint),
+                roughness,
+                1.0 - f0,
+                Color::ZERO,
+            ),
             Model::Diffuse | Model::DiffuseTransmission { .. } => {
                 (Color::ZERO, 0.0, 1.0, Color::ZERO)
             }
@@ -1701,7 +1744,12 @@ impl SceneBuilder {
             // straight through (the classic ior is 1)
             Model::ThinDielectric { .. } => {
                 let r = 2.0 * f0 / (1.0 + f0);
-                (Color::splat(r), 0.0, 0.0, color_tint(&color) * (1.0 - r))
+                (
+                    Color::splat(r) * specular_tint.as_ref().map_or(Color::ONE, color_tint),
+                    0.0,
+                    0.0,
+                    color_tint(&color) * (1.0 - r),
+                )
             }
             // metal: a mirror of its base colour; dielectric: diffuse with F0's reflection;
             // glass: F0 reflected, the rest refracted (the factors; textures are the path
@@ -1782,6 +1830,7 @@ impl SceneBuilder {
             bump_map,
             bump_scale: spec.bump_scale,
             absorption: spec.absorption,
+            specular_tint,
             tir: c.tir,
             transmit_shadows: spec.transmit_shadows,
         })
@@ -1991,6 +2040,46 @@ mod tests {
 
     fn err(r: Result<impl std::fmt::Debug, Error>) -> String {
         r.expect_err("an error").to_string()
+    }
+
+    #[test]
+    fn an_images_encoding_decides_how_its_8_bit_values_are_read() {
+        // one grey texel of 128: 0.502 as stored, 0.216 through the sRGB curve
+        let mut png = Vec::new();
+        image::ImageBuffer::<image::Rgb<u8>, _>::from_pixel(1, 1, image::Rgb([128, 128, 128]))
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        let png = Arc::new(png);
+        let (stored, decoded) = (128.0 / 255.0, 0.21586);
+        for (encoding, colour, data) in [
+            (ImageEncoding::ByUse, decoded, stored),
+            (ImageEncoding::Srgb, decoded, decoded),
+            (ImageEncoding::Linear, stored, stored),
+        ] {
+            let mut b = builder();
+            let spec = TextureSpec::Image {
+                file: "grey.png".into(),
+                bytes: Some(png.clone()),
+                mapping: Default::default(),
+                alpha: false,
+                encoding,
+            };
+            let t = TextureRef::Id(b.texture(None, spec, &at(1)).unwrap());
+            let m = MaterialSpec {
+                color: Some(Input::Texture(t.clone())),
+                roughness: Input::Texture(t),
+                ..MaterialSpec::new(ModelSpec::Plastic)
+            };
+            let m = b.material(None, m, &at(2)).unwrap();
+            let mut o = ObjectSpec::new(sphere());
+            o.material = Some(m.into());
+            b.object(o, &at(3)).unwrap();
+            let scene = b.build().unwrap();
+            let m = &scene.materials()[scene.objects()[0].material as usize];
+            let (c, r) = (m.color.eval(Vec2::ZERO).x, m.roughness.eval(Vec2::ZERO).x);
+            assert!((c - colour).abs() < 1e-4, "{encoding:?}: colour {c}");
+            assert!((r - data).abs() < 1e-4, "{encoding:?}: data {r}");
+        }
     }
 
     #[test]

@@ -659,6 +659,11 @@ pub struct MaterialDesc {
     pub color: Option<Rgb>,
     /// A texture's name instead of `color`.
     pub texture: Option<Spanned<String>>,
+    /// What a dielectric's, thin dielectric's or plastic's specular reflection is multiplied
+    /// by (Mitsuba's `specular_reflectance`) ...
+    pub specular_tint: Option<Rgb>,
+    /// ... or a texture's colour.
+    pub specular_tint_texture: Option<Spanned<String>>,
     /// `k_a`.
     #[serde(default = "one")]
     pub ambient: NonNegative,
@@ -828,6 +833,10 @@ pub struct ImageTextureDesc {
     /// Read the image's alpha channel (1 where it has none) instead of its colour.
     #[serde(default)]
     pub alpha: bool,
+    /// How an 8-bit image's values are read: `"by_use"` (sRGB for colour, as stored for
+    /// data), `"srgb"` or `"linear"` whatever reads them.
+    #[serde(default)]
+    pub encoding: crate::scene::builder::ImageEncoding,
 }
 
 /// One wrap mode for both axes, or one each.

@@ -1416,6 +1416,7 @@ impl Importer<'_> {
             bytes,
             mapping,
             alpha: read == Read::Alpha,
+            encoding: crate::scene::builder::ImageEncoding::ByUse,
         };
         let id = self.b.texture(None, spec, &at)?;
         let r = TextureRef::Id(id);

@@ -22,8 +22,8 @@
 //! as the pbrt importer reports what it does not read.
 
 use super::builder::{
-    Classic, Input, LightSpec, MaterialId, MaterialSpec, ModelSpec, ObjectRef, ObjectSpec,
-    SceneBuilder, TextureRef, TextureSpec,
+    Classic, ImageEncoding, Input, LightSpec, MaterialId, MaterialSpec, ModelSpec, ObjectRef,
+    ObjectSpec, SceneBuilder, TextureRef, TextureSpec,
 };
 use super::Scene;
 use crate::error::{Error, Location};
@@ -884,7 +884,7 @@ impl Reader<'_, '_> {
             "blendbsdf" => {
                 let props = self.props(n);
                 self.only(n, &props, &["weight"])?;
-                let weight = self.input(&props, "weight", Color::splat(0.5), true)?;
+                let weight = self.input(&props, "weight", Color::splat(0.5))?;
                 let (a, b) = match kids[..] {
                     [a, b] => (
                         self.bsdf_child(a, in_twosided)?,
@@ -902,7 +902,7 @@ impl Reader<'_, '_> {
             "mask" => {
                 let props = self.props(n);
                 self.only(n, &props, &["opacity"])?;
-                let opacity = self.input(&props, "opacity", Color::splat(0.5), true)?;
+                let opacity = self.input(&props, "opacity", Color::splat(0.5))?;
                 let id = match kids[..] {
                     [one] => self.bsdf_child(one, in_twosided)?,
                     _ => return Err(at.error("mask: it holds one BSDF")),
@@ -1087,11 +1087,38 @@ impl Reader<'_, '_> {
                 &ROUGH,
             ]
             .concat(),
-            "dielectric" | "thindielectric" => vec!["int_ior", "ext_ior"],
-            "roughdielectric" => [&["int_ior", "ext_ior"][..], &ROUGH[..2], &ROUGH[4..]].concat(),
-            "plastic" => vec!["diffuse_reflectance", "int_ior", "ext_ior", "nonlinear"],
+            "dielectric" | "thindielectric" => vec![
+                "int_ior",
+                "ext_ior",
+                "specular_reflectance",
+                "specular_transmittance",
+            ],
+            "roughdielectric" => [
+                &[
+                    "int_ior",
+                    "ext_ior",
+                    "specular_reflectance",
+                    "specular_transmittance",
+                ][..],
+                &ROUGH[..2],
+                &ROUGH[4..],
+            ]
+            .concat(),
+            "plastic" => vec![
+                "diffuse_reflectance",
+                "specular_reflectance",
+                "int_ior",
+                "ext_ior",
+                "nonlinear",
+            ],
             "roughplastic" => [
-                &["diffuse_reflectance", "int_ior", "ext_ior", "nonlinear"][..],
+                &[
+                    "diffuse_reflectance",
+                    "specular_reflectance",
+                    "int_ior",
+                    "ext_ior",
+                    "nonlinear",
+                ][..],
                 &ROUGH[..2],
                 &ROUGH[4..],
             ]
@@ -1125,7 +1152,7 @@ impl Reader<'_, '_> {
         Ok(match kind.as_str() {
             "diffuse" => (
                 MaterialSpec {
-                    color: Some(self.input(&props, "reflectance", Color::splat(0.5), false)?),
+                    color: Some(self.input(&props, "reflectance", Color::splat(0.5))?),
                     ..MaterialSpec::new(ModelSpec::Diffuse)
                 },
                 true,
@@ -1164,8 +1191,7 @@ impl Reader<'_, '_> {
                 };
                 let mut s = MaterialSpec::new(ModelSpec::Conductor(metal));
                 if props.contains_key("specular_reflectance") {
-                    s.color =
-                        Some(self.input(&props, "specular_reflectance", Color::ONE, false)?);
+                    s.color = Some(self.input(&props, "specular_reflectance", Color::ONE)?);
                 }
                 if kind == "roughconductor" {
                     self.microfacet(&props, &mut s, true)?;
@@ -1186,6 +1212,10 @@ impl Reader<'_, '_> {
                     },
                     ..MaterialSpec::new(model)
                 };
+                if props.contains_key("specular_transmittance") {
+                    s.color = Some(self.input(&props, "specular_transmittance", Color::ONE)?);
+                }
+                s.specular_tint = self.specular_tint(&props)?;
                 if kind == "roughdielectric" {
                     self.microfacet(&props, &mut s, false)?;
                 }
@@ -1198,13 +1228,9 @@ impl Reader<'_, '_> {
                     None => false,
                 };
                 let mut s = MaterialSpec {
-                    color: Some(self.input(
-                        &props,
-                        "diffuse_reflectance",
-                        Color::splat(0.5),
-                        false,
-                    )?),
+                    color: Some(self.input(&props, "diffuse_reflectance", Color::splat(0.5))?),
                     nonlinear,
+                    specular_tint: self.specular_tint(&props)?,
                     classic: Classic {
                         ior: eta,
                         ..Classic::default()
@@ -1218,6 +1244,16 @@ impl Reader<'_, '_> {
             }
             _ => unreachable!("the kinds above are the ones `allowed` lets through"),
         })
+    }
+
+    /// A dielectric's or plastic's `specular_reflectance`, where given: raydiant's
+    /// `specular_tint`.
+    fn specular_tint(&mut self, props: &HashMap<String, Node>) -> Result<Option<Input>, Error> {
+        if !props.contains_key("specular_reflectance") {
+            return Ok(None);
+        }
+        self.input(props, "specular_reflectance", Color::ONE)
+            .map(Some)
     }
 
     /// Mitsuba's default BSDF: diffuse, reflectance 0.5.
@@ -1291,7 +1327,7 @@ impl Reader<'_, '_> {
         if !props.contains_key(k) {
             return Ok(None);
         }
-        match self.input(props, k, Color::splat(0.1), true)? {
+        match self.input(props, k, Color::splat(0.1))? {
             Input::Value(a) => Ok(Some(Input::scalar(a.x.max(0.0).sqrt().min(1.0)))),
             Input::Texture(_) => Err(self.not_yet(props[k], &format!("a textured {k}"))),
         }
@@ -1306,44 +1342,20 @@ impl Reader<'_, '_> {
     }
 
     /// A colour or scalar parameter that may be a texture: a value (as
-    /// [`Reader::color_prop`]), a nested `<texture>`, or a `<ref>` to a texture by id. `data`:
-    /// an 8-bit image is read as stored (roughness, weights), not as sRGB colour.
+    /// [`Reader::color_prop`]), a nested `<texture>`, or a `<ref>` to a texture by id. (An
+    /// 8-bit bitmap is decoded as Mitsuba decodes it, through the sRGB curve unless `raw`,
+    /// whatever reads it.)
     fn input(
         &mut self,
         props: &HashMap<String, Node>,
         name: &str,
         default: Color,
-        data: bool,
     ) -> Result<Input, Error> {
         match props.get(name) {
-            Some(&t) if t.tag_name().name() == "texture" => {
-                self.check_raw(t, data)?;
-                Ok(Input::Texture(self.texture(t)?))
-            }
+            Some(&t) if t.tag_name().name() == "texture" => Ok(Input::Texture(self.texture(t)?)),
             Some(&t) if t.tag_name().name() == "ref" => Ok(Input::Texture(self.texture_ref(t)?)),
             _ => Ok(Input::Value(self.color_prop(props, name, default)?)),
         }
-    }
-
-    /// Mitsuba's `raw` (no sRGB decoding) is how raydiant reads data; a colour read raw is
-    /// not (raydiant decodes 8-bit colour images as sRGB).
-    fn check_raw(&self, t: Node, data: bool) -> Result<(), Error> {
-        let tp = self.props(t);
-        if let Some(&r) = tp.get("raw") {
-            if self.boolean(r)? && !data {
-                let f = tp
-                    .get("filename")
-                    .and_then(|f| f.attribute("value"))
-                    .unwrap_or("");
-                let linear = [".exr", ".hdr", ".pfm"]
-                    .iter()
-                    .any(|e| f.to_ascii_lowercase().ends_with(e));
-                if !linear {
-                    return Err(self.not_yet(r, "an 8-bit colour image read raw"));
-                }
-            }
-        }
-        Ok(())
     }
 
     /// A `<ref id>` to a texture defined at the top of the scene.
@@ -1397,6 +1409,12 @@ impl Reader<'_, '_> {
                         }
                     },
                 };
+                // Mitsuba decodes an 8-bit image through the sRGB curve unless it is `raw`,
+                // whatever reads it (a roughness too)
+                let raw = match props.get("raw") {
+                    Some(&r) => self.boolean(r)?,
+                    None => false,
+                };
                 let wrap = match props.get("wrap_mode") {
                     None => Wrap::Repeat,
                     Some(&w) => match self.attr(w, "value")?.as_str() {
@@ -1423,6 +1441,11 @@ impl Reader<'_, '_> {
                         nearest,
                     },
                     alpha: false,
+                    encoding: if raw {
+                        ImageEncoding::Linear
+                    } else {
+                        ImageEncoding::Srgb
+                    },
                 }
             }
             "checkerboard" => {

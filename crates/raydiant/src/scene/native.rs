@@ -134,6 +134,7 @@ fn material_keys(kind: Option<MaterialKind>, metal: bool) -> Vec<&'static str> {
         keys.push(p);
         match p {
             "color" => keys.push("texture"),
+            "specular_tint" => keys.push("specular_tint_texture"),
             "roughness" => keys.push("roughness_texture"),
             "roughness_v" => keys.push("roughness_v_texture"),
             _ => {}
@@ -399,7 +400,14 @@ impl<'a> Cx<'a> {
                 self.path(td.file.get_ref()),
                 td.scale.map_or(Vec2::ONE, |[u, v]| Vec2::new(u.0, v.0)),
             );
-            if let TextureSpec::Image { mapping, alpha, .. } = &mut spec {
+            if let TextureSpec::Image {
+                mapping,
+                alpha,
+                encoding,
+                ..
+            } = &mut spec
+            {
+                *encoding = td.encoding;
                 if let Some(m) = &td.uv_transform {
                     if td.scale.is_some() {
                         return Err(
@@ -739,6 +747,19 @@ impl<'a> Cx<'a> {
             (None, None) => None,
             (None, Some(t)) => Some(Input::Texture(self.texture(t))),
         };
+        let specular_tint = match (&md.specular_tint, &md.specular_tint_texture) {
+            (Some(_), Some(t)) => {
+                return Err(self.err(
+                    t.span(),
+                    format!(
+                        "material {name:?}: give specular_tint or specular_tint_texture, not both"
+                    ),
+                ))
+            }
+            (Some(c), None) => Some(Input::Value(rgb(*c))),
+            (None, Some(t)) => Some(Input::Texture(self.texture(t))),
+            (None, None) => None,
+        };
         let metal = match (&md.metal, md.metal_eta, md.metal_k) {
             (None, None, None) => None,
             (Some(name), None, None) => Some(Metal::preset(name.get_ref()).ok_or_else(|| {
@@ -952,6 +973,7 @@ impl<'a> Cx<'a> {
             normal_map_mitsuba: md.normal_map_mitsuba,
             bump_map: md.bump_map.as_ref().map(|t| self.texture(t)),
             bump_scale: md.bump_scale.0,
+            specular_tint,
             emission: rgb(md.emission),
             emission_texture: md.emission_texture.as_ref().map(|t| self.texture(t)),
             absorption: md.absorption.map(rgb),
@@ -1196,10 +1218,45 @@ mod material_tests {
                 "type = \"conductor\"\nmetal = \"gold\"\nbase_roughness = 0.2",
                 "\"base_roughness\"",
             ),
+            (
+                "type = \"diffuse\"\nspecular_tint = [1, 0, 0]",
+                "\"specular_tint\"",
+            ),
+            (
+                "type = \"conductor\"\nmetal = \"gold\"\nspecular_tint = [1, 0, 0]",
+                "\"specular_tint\"",
+            ),
         ] {
             let e = m(&format!("[material.m]\n{t}")).unwrap_err().to_string();
             assert!(e.contains(want), "{t:?}: {e}");
         }
+    }
+
+    #[test]
+    fn glass_panes_and_plastics_read_a_specular_tint() {
+        let m = |t: &str| scene(t).map(|s| s.materials()[s.objects()[0].material as usize].clone());
+        for kind in ["dielectric", "thin_dielectric", "plastic"] {
+            let g = m(&format!(
+                "[material.m]\ntype = \"{kind}\"\nspecular_tint = [0.2, 0.5, 1]"
+            ))
+            .unwrap();
+            let tint = g.specular_tint.as_ref().map(|t| t.eval(Vec2::ZERO));
+            assert_eq!(tint, Some(Vec3::new(0.2, 0.5, 1.0)), "{kind}");
+            // the Whitted integrator's mirror term is tinted too
+            assert!(
+                g.reflect.x < g.reflect.y && g.reflect.y < g.reflect.z,
+                "{kind}"
+            );
+        }
+        let e = m("[checker.c]\neven = [1, 1, 1]\nodd = [0, 0, 0]\n[material.m]\ntype = \"plastic\"\nspecular_tint = [1, 1, 1]\nspecular_tint_texture = \"c\"")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not both"), "{e}");
+        // untinted, none
+        assert!(m("[material.m]\ntype = \"dielectric\"")
+            .unwrap()
+            .specular_tint
+            .is_none());
     }
 }
 

@@ -484,6 +484,7 @@ impl SceneBuilder {
                     bytes,
                     mapping,
                     alpha,
+                    encoding,
                 } => {
                     let file = match bytes {
                         // an image held in memory goes beside the scene, as it was encoded
@@ -542,6 +543,9 @@ impl SceneBuilder {
                     }
                     if *alpha {
                         let _ = writeln!(t, "alpha = true");
+                    }
+                    if *encoding != crate::scene::builder::ImageEncoding::ByUse {
+                        let _ = writeln!(t, "encoding = {}", q(encoding.name()));
                     }
                 }
             }
@@ -661,6 +665,9 @@ impl SceneBuilder {
             }
             if let Some(rv) = &spec.roughness_v {
                 m += &input("roughness_v", "roughness_v_texture", rv, true)?;
+            }
+            if let Some(st) = &spec.specular_tint {
+                m += &input("specular_tint", "specular_tint_texture", st, false)?;
             }
             if reads.contains(&"distribution") && spec.distribution != Default::default() {
                 let _ = writeln!(m, "distribution = {}", q(spec.distribution.name()));
