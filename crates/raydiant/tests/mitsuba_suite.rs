@@ -237,3 +237,10 @@ fn bump_map_tilts_the_normal_by_the_heights_slopes() {
 fn specular_tints_and_bitmap_encodings() {
     check("specular_tints");
 }
+
+/// Mitsuba's projector (its slide's orientation, proportions and 1 / cos^3) and a spot's
+/// texture cast through its cone.
+#[test]
+fn projector_and_textured_spot() {
+    check("projector");
+}

@@ -52,6 +52,7 @@ fn every_lights_emitted_directions_follow_their_density() {
                 cos_outer: 50f32.to_radians().cos(),
                 cos_inner: 40f32.to_radians().cos(),
                 edge: raydiant::light::SpotEdge::Smooth,
+                pattern: None,
             },
         ),
         (

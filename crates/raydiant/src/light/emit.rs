@@ -200,12 +200,17 @@ impl Light {
                 cos_outer,
                 cos_inner,
                 edge,
+                pattern,
                 ..
             } => {
                 let cos = d.dot(*axis);
                 if cos <= *cos_outer {
                     return Color::ZERO;
                 }
+                let intensity = match pattern {
+                    Some(p) => *intensity * p.factor(d, *axis),
+                    None => *intensity,
+                };
                 let s = if cos >= *cos_inner {
                     1.0
                 } else if *edge == super::SpotEdge::Linear {
@@ -216,7 +221,7 @@ impl Light {
                     let x = (cos - cos_outer) / (cos_inner - cos_outer);
                     x * x * (3.0 - 2.0 * x)
                 };
-                *intensity * s
+                intensity * s
             }
             Light::Point { intensity, .. } => *intensity,
             _ => Color::ZERO,
@@ -295,6 +300,33 @@ mod tests {
                     cos_outer: 40f32.to_radians().cos(),
                     cos_inner: 30f32.to_radians().cos(),
                     edge: crate::light::SpotEdge::Smooth,
+                    pattern: None,
+                },
+            ),
+            (
+                "spot with a gobo",
+                Light::Spot {
+                    position: Vec3::ZERO,
+                    axis: Vec3::new(0.0, -1.0, 1.0).normalize(),
+                    intensity: Color::splat(2.0),
+                    falloff: Falloff::InverseSquare,
+                    cos_outer: 40f32.to_radians().cos(),
+                    cos_inner: 30f32.to_radians().cos(),
+                    edge: crate::light::SpotEdge::Linear,
+                    pattern: Some(std::sync::Arc::new(checks(false))),
+                },
+            ),
+            (
+                "projector",
+                Light::Spot {
+                    position: Vec3::ZERO,
+                    axis: Vec3::new(0.0, -1.0, 1.0).normalize(),
+                    intensity: Color::splat(2.0),
+                    falloff: Falloff::InverseSquare,
+                    cos_outer: checks(true).cos_corner(),
+                    cos_inner: checks(true).cos_corner(),
+                    edge: crate::light::SpotEdge::Smooth,
+                    pattern: Some(std::sync::Arc::new(checks(true))),
                 },
             ),
             (
@@ -309,6 +341,28 @@ mod tests {
         ]
     }
 
+    /// A picture of 2 x 2 checks, 1 and 0.25, about the lights' axis `(0, -1, 1)`: a gobo
+    /// spanning `tan(40 degrees)`, or a slide 1.2 wide and 0.8 high at unit distance.
+    fn checks(slide: bool) -> crate::light::Pattern {
+        let axis = Vec3::new(0.0, -1.0, 1.0).normalize();
+        let u_axis = Vec3::X;
+        crate::light::Pattern {
+            u_axis,
+            v_axis: axis.cross(u_axis),
+            tan_half: if slide {
+                glam::Vec2::new(0.6, 0.4)
+            } else {
+                glam::Vec2::splat(40f32.to_radians().tan())
+            },
+            texture: crate::texture::Texture::Checker {
+                even: Color::ONE,
+                odd: Color::splat(0.25),
+                scale: 2.0,
+            },
+            slide,
+        }
+    }
+
     /// The light's power, analytically: 4 pi I for a point light; for a spot light
     /// `2 pi I (int_{cos_outer}^1 s(c) dc)` with its smooth edge integrated numerically; `pi L
     /// A` per side for an area light; `L pi r^2` through the bounding sphere's disk for a
@@ -316,6 +370,34 @@ mod tests {
     fn power(light: &Light) -> f32 {
         match light {
             Light::Point { intensity, .. } => 4.0 * PI * intensity.x,
+            // a slide: int I dw over the picture = int tex / cos^3 cos^3 dA = I mean(tex) * area
+            // of the picture at unit distance (the checks' mean is 0.625)
+            Light::Spot {
+                intensity,
+                pattern: Some(p),
+                ..
+            } if p.slide => intensity.x * 0.625 * 4.0 * p.tan_half.x * p.tan_half.y,
+            // a gobo: the cone numerically, over its angle and around it
+            Light::Spot {
+                axis,
+                cos_outer,
+                pattern: Some(_),
+                ..
+            } => {
+                let (t, b) = orthonormal_basis(*axis);
+                let (n, m) = (2000, 2000);
+                let mut s = 0.0f64;
+                for k in 0..n {
+                    let c = cos_outer + (1.0 - cos_outer) * (k as f32 + 0.5) / n as f32;
+                    let r = (1.0 - c * c).max(0.0).sqrt();
+                    for j in 0..m {
+                        let phi = 2.0 * PI * (j as f32 + 0.5) / m as f32;
+                        let d = *axis * c + (t * phi.cos() + b * phi.sin()) * r;
+                        s += light.intensity_toward(d).x as f64;
+                    }
+                }
+                (s * 2.0 * std::f64::consts::PI * (1.0 - *cos_outer as f64) / (n * m) as f64) as f32
+            }
             Light::Spot {
                 axis, cos_outer, ..
             } => {

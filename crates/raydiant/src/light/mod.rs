@@ -302,6 +302,56 @@ crate::names::named!(SpotEdge, "spot light edge" {
     Linear = "linear",
 });
 
+/// A picture a spot light casts (a gobo, a slide): its intensity toward a direction `d` is
+/// multiplied by a texture at the point where `d` pierces the picture's plane, one unit along
+/// the light's axis. With the axis `a` and the picture's axes `x_u`, `x_v` (the directions in
+/// which its `u` and `v` grow), that point is `d / (d.a)`, so
+///
+/// `u = 1/2 + (d.x_u / d.a) / (2 tan_u)`, `v = 1/2 + (d.x_v / d.a) / (2 tan_v)`:
+///
+/// the picture spans `tan_u` and `tan_v` either side of the axis at unit distance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pattern {
+    /// The direction across the picture in which `u` grows (perpendicular to the axis).
+    pub u_axis: Vec3,
+    /// The direction in which `v` grows.
+    pub v_axis: Vec3,
+    /// Half the picture's extent at unit distance, along `u` and `v`.
+    pub tan_half: glam::Vec2,
+    /// The picture.
+    pub texture: crate::texture::Texture,
+    /// A slide (a projector): nothing outside the picture, and the texture is the irradiance
+    /// on the picture's plane, so the intensity carries `1 / cos^3` (a patch `dA` of the plane
+    /// at distance `1 / cos` is seen at the angle `cos`: `dw = cos^3 dA`). Otherwise a gobo in
+    /// a spot's cone: the texture multiplies the intensity (Mitsuba's spot `texture`).
+    pub slide: bool,
+}
+
+impl Pattern {
+    /// What the intensity toward the unit direction `d` is multiplied by; `axis` is the
+    /// light's.
+    pub fn factor(&self, d: Vec3, axis: Vec3) -> Color {
+        let c = d.dot(axis);
+        if c <= 0.0 {
+            return Color::ZERO;
+        }
+        let x = glam::Vec2::new(d.dot(self.u_axis), d.dot(self.v_axis)) / c;
+        let uv = glam::Vec2::splat(0.5) + x / (2.0 * self.tan_half);
+        if self.slide {
+            if !(0.0..=1.0).contains(&uv.x) || !(0.0..=1.0).contains(&uv.y) {
+                return Color::ZERO;
+            }
+            return self.texture.eval(uv).max(Color::ZERO) / (c * c * c);
+        }
+        self.texture.eval(uv).max(Color::ZERO)
+    }
+
+    /// The cosine of the angle from the axis to the picture's corners: a slide's cone.
+    pub fn cos_corner(&self) -> f32 {
+        1.0 / (1.0 + self.tan_half.length_squared()).sqrt()
+    }
+}
+
 /// A light source.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Light {
@@ -340,6 +390,8 @@ pub enum Light {
         cos_inner: f32,
         /// How it fades between the two.
         edge: SpotEdge,
+        /// A picture it casts (a spot's gobo, a projector's slide); `None`: plain light.
+        pattern: Option<std::sync::Arc<Pattern>>,
     },
     /// An emissive object seen as a light: the lecture's "area light as many point lights", with
     /// `samples x samples` shadow feelers to stratified points of it from each shaded point.
@@ -690,6 +742,7 @@ mod tests {
             cos_outer: 30f32.to_radians().cos(),
             cos_inner: 20f32.to_radians().cos(),
             edge: SpotEdge::Smooth,
+            pattern: None,
         };
         let at = |p: Vec3| l.sample_li(p, (0.5, 0.5), 1.0);
         assert_eq!(at(Vec3::ZERO).unwrap().li, Color::ONE);

@@ -645,6 +645,25 @@ pub enum LightSpec {
         soft_edge: f32,
         /// How it fades there.
         edge: crate::light::SpotEdge,
+        /// A picture it casts through its cone (a gobo), spanning `tan(angle)` either side of
+        /// the axis at unit distance.
+        pattern: Option<PatternSpec>,
+    },
+    /// A projector: a point light casting a slide, the picture `texture` whose width spans
+    /// `fov` degrees, its height by the image's proportions (a square for a texture that is
+    /// not an image). The irradiance on the picture's plane, one unit along the axis and
+    /// facing the light, is `intensity` times the texture.
+    Projector {
+        /// Where the light is.
+        position: Vec3,
+        /// A point on its axis.
+        look_at: Vec3,
+        /// The irradiance the texture is multiplied by.
+        intensity: Color,
+        /// The angle across the picture's width (its `u`), degrees, below 180.
+        fov: f32,
+        /// The picture and its orientation.
+        pattern: PatternSpec,
     },
     /// An object whose material glows, sampled as a light.
     Area {
@@ -658,15 +677,31 @@ pub enum LightSpec {
     },
 }
 
+/// A picture a light casts, and which way it lies: `u_axis` and `v_axis` are the directions
+/// in which the texture's `u` and `v` grow across it (made perpendicular to the light's axis
+/// and `u_axis` to `v_axis`; mirrored pictures are allowed). For a picture upright as its
+/// image file shows it, `v_axis` is up and `u_axis` is the light's axis crossed with up.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PatternSpec {
+    /// The picture.
+    pub texture: TextureRef,
+    /// The direction of growing `u`.
+    pub u_axis: Vec3,
+    /// The direction of growing `v`.
+    pub v_axis: Vec3,
+}
+
 impl LightSpec {
-    /// Where raydiant's scene format lists a light of this kind: point, directional, spot, area
-    /// (the order its front end reads them in, and so the order a written scene keeps).
+    /// Where raydiant's scene format lists a light of this kind: point, directional, spot,
+    /// projector, area (the order its front end reads them in, and so the order a written
+    /// scene keeps).
     pub fn format_order(&self) -> usize {
         match self {
             LightSpec::Point { .. } => 0,
             LightSpec::Directional { .. } => 1,
             LightSpec::Spot { .. } => 2,
-            LightSpec::Area { .. } => 3,
+            LightSpec::Projector { .. } => 3,
+            LightSpec::Area { .. } => 4,
         }
     }
 }
@@ -963,6 +998,21 @@ impl SceneBuilder {
                     )));
                 }
             }
+            LightSpec::Projector {
+                position,
+                look_at,
+                fov,
+                ..
+            } => {
+                if (*look_at - *position).normalize_or_zero() == Vec3::ZERO {
+                    return Err(at.error("projector: look_at is the light's position"));
+                }
+                if !(*fov > 0.0 && *fov < 180.0) {
+                    return Err(at.error(format!(
+                        "projector: fov {fov} must be above 0 and below 180 degrees"
+                    )));
+                }
+            }
             LightSpec::Directional { direction, .. } => {
                 if direction.normalize_or_zero() == Vec3::ZERO {
                     return Err(at.error("directional light: the direction is zero"));
@@ -1149,15 +1199,50 @@ impl SceneBuilder {
                     angle,
                     soft_edge,
                     edge,
-                } => Light::Spot {
+                    pattern,
+                } => {
+                    let axis = (look_at - position).normalize();
+                    let pattern = match pattern {
+                        Some(p) => {
+                            let t = angle.to_radians().tan().abs();
+                            Some(self.pattern(&p, axis, Vec2::splat(t), false, &at, &mut cx)?)
+                        }
+                        None => None,
+                    };
+                    Light::Spot {
+                        position,
+                        axis,
+                        intensity,
+                        falloff,
+                        cos_outer: angle.to_radians().cos(),
+                        cos_inner: (angle - soft_edge).to_radians().cos(),
+                        edge,
+                        pattern,
+                    }
+                }
+                LightSpec::Projector {
                     position,
-                    axis: (look_at - position).normalize(),
+                    look_at,
                     intensity,
-                    falloff,
-                    cos_outer: angle.to_radians().cos(),
-                    cos_inner: (angle - soft_edge).to_radians().cos(),
-                    edge,
-                },
+                    fov,
+                    pattern,
+                } => {
+                    let axis = (look_at - position).normalize();
+                    let tan_u = (0.5 * fov).to_radians().tan();
+                    let p =
+                        self.pattern(&pattern, axis, Vec2::new(tan_u, 0.0), true, &at, &mut cx)?;
+                    let cos = p.cos_corner();
+                    Light::Spot {
+                        position,
+                        axis,
+                        intensity,
+                        falloff: Falloff::InverseSquare,
+                        cos_outer: cos,
+                        cos_inner: cos,
+                        edge: crate::light::SpotEdge::Smooth,
+                        pattern: Some(p),
+                    }
+                }
                 LightSpec::Area {
                     object,
                     samples,
@@ -1618,6 +1703,45 @@ impl SceneBuilder {
             Input::Value(c) => Ok(Texture::Constant(*c)),
             Input::Texture(t) => self.texture_of(t, data, cx),
         }
+    }
+
+    /// A light's picture about `axis`, `tan_half` its half-extents at unit distance (a `v`
+    /// extent of 0: the `u` one times the image's height over its width).
+    fn pattern(
+        &mut self,
+        p: &PatternSpec,
+        axis: Vec3,
+        tan_half: Vec2,
+        slide: bool,
+        at: &Location,
+        cx: &mut Textures,
+    ) -> Result<Arc<crate::light::Pattern>, Error> {
+        // Gram-Schmidt: u across the axis, v across both (each keeping its side)
+        let u = (p.u_axis - axis * p.u_axis.dot(axis)).normalize_or_zero();
+        let v = p.v_axis - axis * p.v_axis.dot(axis);
+        let v = (v - u * v.dot(u)).normalize_or_zero();
+        if u == Vec3::ZERO || v == Vec3::ZERO || !u.is_finite() || !v.is_finite() {
+            return Err(at.error(
+                "the light's picture: its u and v directions must not lie along the light's axis or along each other",
+            ));
+        }
+        let texture = self.texture_of(&p.texture, false, cx)?;
+        let tan_half = if tan_half.y > 0.0 {
+            tan_half
+        } else {
+            let aspect = match &texture {
+                Texture::Image { image, .. } => image.height as f32 / image.width as f32,
+                _ => 1.0,
+            };
+            Vec2::new(tan_half.x, tan_half.x * aspect)
+        };
+        Ok(Arc::new(crate::light::Pattern {
+            u_axis: u,
+            v_axis: v,
+            tan_half,
+            texture,
+            slide,
+        }))
     }
 
     /// The material a spec describes, its references resolved to `refs`.

@@ -348,6 +348,9 @@ pub struct SceneDesc {
     /// `[[spot_light]]`.
     #[serde(default)]
     pub spot_light: Vec<Spanned<SpotLightDesc>>,
+    /// `[[projector]]`.
+    #[serde(default)]
+    pub projector: Vec<Spanned<ProjectorDesc>>,
     /// `[[area_light]]`.
     #[serde(default)]
     pub area_light: Vec<Spanned<AreaLightDesc>>,
@@ -1480,6 +1483,62 @@ pub struct SpotLightDesc {
     /// How the light fades over the soft edge.
     #[serde(default)]
     pub edge: crate::light::SpotEdge,
+    /// A texture it casts through its cone (a gobo), spanning `tan(angle)` either side of the
+    /// axis at unit distance.
+    pub texture: Option<Spanned<String>>,
+    /// The picture's up: the direction its `v` grows in.
+    #[serde(default = "up_y")]
+    pub texture_up: Vec3D,
+    /// The direction its `u` grows in (default: the axis crossed with `texture_up`).
+    pub texture_right: Option<Vec3D>,
+}
+
+/// `[[projector]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProjectorDesc {
+    /// Where it is.
+    pub position: Vec3D,
+    /// A point on its axis.
+    pub look_at: Vec3D,
+    /// Its colour.
+    #[serde(default = "white")]
+    pub color: Rgb,
+    /// The irradiance on the picture's plane one unit away, times the texture and `color`.
+    #[serde(default = "one")]
+    pub intensity: NonNegative,
+    /// The angle across the picture's width, degrees.
+    #[serde(default = "default_spot_angle")]
+    pub fov: Positive,
+    /// The slide.
+    pub texture: Spanned<String>,
+    /// The picture's up: the direction its `v` grows in.
+    #[serde(default = "up_y")]
+    pub texture_up: Vec3D,
+    /// The direction its `u` grows in (default: the axis crossed with `texture_up`).
+    pub texture_right: Option<Vec3D>,
+}
+
+fn up_y() -> Vec3D {
+    Vec3D([0.0, 1.0, 0.0])
+}
+
+/// A light's picture: `texture_up` as `v`, `texture_right` (or the axis crossed with up) as `u`.
+fn pattern(
+    texture: &Spanned<String>,
+    position: Vec3D,
+    look_at: Vec3D,
+    up: Vec3D,
+    right: Option<Vec3D>,
+    at: &dyn Fn(std::ops::Range<usize>) -> crate::scene::Location,
+) -> crate::scene::builder::PatternSpec {
+    let up = v3(up);
+    let axis = (v3(look_at) - v3(position)).normalize_or_zero();
+    crate::scene::builder::PatternSpec {
+        texture: crate::scene::TextureRef::Name(texture.get_ref().clone(), at(texture.span())),
+        u_axis: right.map_or_else(|| axis.cross(up), v3),
+        v_axis: up,
+    }
 }
 
 fn default_spot_angle() -> Positive {
@@ -1541,7 +1600,7 @@ impl LightDesc for DirectionalLightDesc {
 impl LightDesc for SpotLightDesc {
     fn light(
         &self,
-        _: &dyn Fn(std::ops::Range<usize>) -> crate::scene::Location,
+        at: &dyn Fn(std::ops::Range<usize>) -> crate::scene::Location,
     ) -> crate::scene::LightSpec {
         crate::scene::LightSpec::Spot {
             position: v3(self.position),
@@ -1551,6 +1610,38 @@ impl LightDesc for SpotLightDesc {
             angle: self.angle.0,
             soft_edge: self.soft_edge.0,
             edge: self.edge,
+            pattern: self.texture.as_ref().map(|t| {
+                pattern(
+                    t,
+                    self.position,
+                    self.look_at,
+                    self.texture_up,
+                    self.texture_right,
+                    at,
+                )
+            }),
+        }
+    }
+}
+
+impl LightDesc for ProjectorDesc {
+    fn light(
+        &self,
+        at: &dyn Fn(std::ops::Range<usize>) -> crate::scene::Location,
+    ) -> crate::scene::LightSpec {
+        crate::scene::LightSpec::Projector {
+            position: v3(self.position),
+            look_at: v3(self.look_at),
+            intensity: rgb(self.color) * self.intensity.0,
+            fov: self.fov.0,
+            pattern: pattern(
+                &self.texture,
+                self.position,
+                self.look_at,
+                self.texture_up,
+                self.texture_right,
+                at,
+            ),
         }
     }
 }
@@ -1580,6 +1671,7 @@ impl SceneDesc {
         each(&self.point_light)
             .chain(each(&self.directional_light))
             .chain(each(&self.spot_light))
+            .chain(each(&self.projector))
             .chain(each(&self.area_light))
             .collect()
     }

@@ -985,6 +985,7 @@ impl Importer<'_> {
                     angle: outer,
                     soft_edge: outer - inner,
                     edge: crate::light::SpotEdge::Smooth,
+                    pattern: None,
                 }
             }
         };

@@ -23,7 +23,7 @@
 
 use super::builder::{
     Classic, ImageEncoding, Input, LightSpec, MaterialId, MaterialSpec, ModelSpec, ObjectRef,
-    ObjectSpec, SceneBuilder, TextureRef, TextureSpec,
+    ObjectSpec, PatternSpec, SceneBuilder, TextureRef, TextureSpec,
 };
 use super::Scene;
 use crate::error::{Error, Location};
@@ -1358,6 +1358,15 @@ impl Reader<'_, '_> {
         }
     }
 
+    /// A nested `<texture>` or a `<ref>` to one.
+    fn texture_input(&mut self, t: Node) -> Result<TextureRef, Error> {
+        if t.tag_name().name() == "ref" {
+            self.texture_ref(t)
+        } else {
+            self.texture(t)
+        }
+    }
+
     /// A `<ref id>` to a texture defined at the top of the scene.
     fn texture_ref(&self, r: Node) -> Result<TextureRef, Error> {
         let id = self.attr(r, "id")?;
@@ -1873,11 +1882,28 @@ impl Reader<'_, '_> {
                 self.only(
                     n,
                     &props,
-                    &["to_world", "intensity", "cutoff_angle", "beam_width"],
+                    &[
+                        "to_world",
+                        "intensity",
+                        "cutoff_angle",
+                        "beam_width",
+                        "texture",
+                    ],
                 )?;
                 let m = self.to_world(&props)?.map_or(Mat4::IDENTITY, |x| x.0);
                 let position = m.transform_point3a(Vec3::ZERO);
                 let dir = m.transform_vector3a(Vec3::Z);
+                // Mitsuba's spot looks its texture up at (1/2 + x / (2 z tan(cutoff)), the
+                // same in y), x, y, z the direction in the light's frame: u grows along the
+                // frame's x, Mitsuba's v along its y (found by evaluating its plugin)
+                let pattern = match props.get("texture") {
+                    Some(&t) => Some(PatternSpec {
+                        texture: self.texture_input(t)?,
+                        u_axis: m.transform_vector3a(Vec3::X),
+                        v_axis: m.transform_vector3a(Vec3::Y),
+                    }),
+                    None => None,
+                };
                 let cutoff = self.float_prop(&props, "cutoff_angle", 20.0)?;
                 let beam = self.float_prop(&props, "beam_width", cutoff * 0.75)?;
                 if !(cutoff > 0.0 && cutoff < 180.0 && beam >= 0.0) {
@@ -1894,6 +1920,53 @@ impl Reader<'_, '_> {
                         angle: cutoff,
                         soft_edge: (cutoff - beam).max(0.0),
                         edge: crate::light::SpotEdge::Linear,
+                        pattern,
+                    },
+                    &at,
+                )
+            }
+            ("projector", ()) => {
+                self.only(n, &props, &["to_world", "irradiance", "scale", "fov"])?;
+                let m = self.to_world(&props)?.map_or(Mat4::IDENTITY, |x| x.0);
+                let position = m.transform_point3a(Vec3::ZERO);
+                let dir = m.transform_vector3a(Vec3::Z);
+                let fov = self.float_prop(&props, "fov", 90.0)?;
+                if !(fov > 0.0 && fov < 180.0) {
+                    return Err(at.error(format!(
+                        "projector: fov {fov} must be above 0 and below 180"
+                    )));
+                }
+                let texture = match props.get("irradiance") {
+                    Some(&t) if matches!(t.tag_name().name(), "texture" | "ref") => {
+                        self.texture_input(t)?
+                    }
+                    Some(_) => {
+                        // one colour: a texture of it alone
+                        let c = self.color_prop(&props, "irradiance", Color::ONE)?;
+                        let constant = TextureSpec::Scale {
+                            a: Input::Value(c),
+                            b: Input::Value(Color::ONE),
+                        };
+                        TextureRef::Id(self.b.texture(None, constant, &at)?)
+                    }
+                    None => return Err(at.error("projector: no irradiance (a texture, its slide)")),
+                };
+                // Mitsuba's projector is its perspective camera turned around: u grows along
+                // the frame's -x, v along its -y, fov across the width; the intensity is
+                // pi scale times the texture over cos^3 (found by evaluating its plugin: the
+                // irradiance on the plane one unit ahead is pi scale times the texel)
+                let scale = self.float_prop(&props, "scale", 1.0)?;
+                self.b.light(
+                    LightSpec::Projector {
+                        position,
+                        look_at: position + dir,
+                        intensity: Color::splat(std::f32::consts::PI * scale),
+                        fov,
+                        pattern: PatternSpec {
+                            texture,
+                            u_axis: m.transform_vector3a(-Vec3::X),
+                            v_axis: m.transform_vector3a(-Vec3::Y),
+                        },
                     },
                     &at,
                 )

@@ -1353,3 +1353,87 @@ mod texture_tests {
         }
     }
 }
+
+#[cfg(test)]
+mod pattern_tests {
+    use super::*;
+    use crate::light::Light;
+
+    fn scene(lights: &str) -> Result<Scene, Error> {
+        let src = format!(
+            "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nfov = 40\n[checker.c]\neven = [1, 1, 1]\nodd = [0, 0, 0]\nscale = 2\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n{lights}\n"
+        );
+        parse_scene(&src, Path::new("p.toml"))
+    }
+
+    #[test]
+    fn spots_and_projectors_cast_their_pictures_the_right_way_round() {
+        // a projector from +z toward the origin, up +y: u grows along -z x y = +x
+        let s = scene("[[projector]]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 90\nintensity = 2\ntexture = \"c\"").unwrap();
+        let Light::Spot {
+            axis,
+            cos_outer,
+            intensity,
+            pattern: Some(p),
+            ..
+        } = &s.lights()[0]
+        else {
+            panic!("{:?}", s.lights()[0])
+        };
+        assert!(p.slide && *intensity == Color::splat(2.0));
+        assert!((p.u_axis - Vec3::X).length() < 1e-6 && (p.v_axis - Vec3::Y).length() < 1e-6);
+        // a checker is square: tan 45 degrees both ways, the cone reaching the corners
+        assert!((p.tan_half - Vec2::ONE).length() < 1e-6, "{}", p.tan_half);
+        assert!((cos_outer - 1.0 / 3f32.sqrt()).abs() < 1e-6);
+        // the check at the picture's (3/4, 3/4) is even (white), at (1/4, 3/4) odd (black);
+        // off the axis the slide's intensity grows as 1 / cos^3
+        let toward = |x: f32, y: f32| Vec3::new(x, y, -1.0).normalize();
+        let c3 = toward(0.5, 0.5).dot(*axis).powi(3);
+        assert!((p.factor(toward(0.5, 0.5), *axis).x - 1.0 / c3).abs() < 1e-4);
+        assert_eq!(p.factor(toward(-0.5, 0.5), *axis), Color::ZERO);
+        assert_eq!(
+            p.factor(toward(1.1, 0.0), *axis),
+            Color::ZERO,
+            "outside the slide"
+        );
+        // a spot's gobo spans tan(angle) and leaves the intensity alone on white
+        let s = scene("[[spot_light]]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nangle = 30\ntexture = \"c\"\ntexture_up = [1, 0, 0]").unwrap();
+        let Light::Spot {
+            axis,
+            pattern: Some(p),
+            ..
+        } = &s.lights()[0]
+        else {
+            panic!("{:?}", s.lights()[0])
+        };
+        assert!(!p.slide && (p.tan_half.x - 30f32.to_radians().tan()).abs() < 1e-6);
+        assert!((p.v_axis - Vec3::X).length() < 1e-6 && (p.u_axis + Vec3::Y).length() < 1e-6);
+        assert_eq!(p.factor(toward(0.2, -0.2), *axis), Color::ONE);
+        assert_eq!(p.factor(toward(0.2, 0.2), *axis), Color::ZERO);
+    }
+
+    #[test]
+    fn a_picture_along_the_axis_or_an_unknown_texture_is_an_error() {
+        for (lights, want) in [
+            (
+                "[[projector]]\nposition = [0, 4, 0]\nlook_at = [0, 0, 0]\ntexture = \"c\"",
+                "must not lie along the light's axis",
+            ),
+            (
+                "[[projector]]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 180\ntexture = \"c\"",
+                "fov 180 must be above 0 and below 180",
+            ),
+            (
+                "[[spot_light]]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\ntexture = \"nope\"",
+                "unknown texture \"nope\"",
+            ),
+            (
+                "[[projector]]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]",
+                "missing field `texture`",
+            ),
+        ] {
+            let e = scene(lights).unwrap_err().to_string();
+            assert!(e.contains(want), "{lights:?}: {e}");
+        }
+    }
+}

@@ -998,6 +998,14 @@ impl SceneBuilder {
         // lights, by kind in the format's order (each kind in the builder's order)
         let mut lights: Vec<&LightSpec> = self.lights.iter().map(|(l, _)| l).collect();
         lights.sort_by_key(|l| l.format_order());
+        let picture = |p: &super::PatternSpec| {
+            format!(
+                "texture = {}\ntexture_up = {}\ntexture_right = {}\n",
+                q(&tex_name(&p.texture)),
+                v3(p.v_axis),
+                v3(p.u_axis)
+            )
+        };
         for l in lights {
             let text = match l {
                 LightSpec::Point {
@@ -1033,15 +1041,31 @@ impl SceneBuilder {
                     angle,
                     soft_edge,
                     edge,
+                    pattern,
                 } => format!(
-                    "\n[[spot_light]]\nposition = {}\nlook_at = {}\ncolor = {}\nfalloff = {}\nangle = {}\nsoft_edge = {}\nedge = {}\n",
+                    "\n[[spot_light]]\nposition = {}\nlook_at = {}\ncolor = {}\nfalloff = {}\nangle = {}\nsoft_edge = {}\nedge = {}\n{}",
                     v3(*position),
                     v3(*look_at),
                     rgb(*intensity),
                     q(falloff.name()),
                     f(*angle),
                     f(*soft_edge),
-                    q(edge.name())
+                    q(edge.name()),
+                    pattern.as_ref().map_or(String::new(), &picture)
+                ),
+                LightSpec::Projector {
+                    position,
+                    look_at,
+                    intensity,
+                    fov,
+                    pattern,
+                } => format!(
+                    "\n[[projector]]\nposition = {}\nlook_at = {}\ncolor = {}\nfov = {}\n{}",
+                    v3(*position),
+                    v3(*look_at),
+                    rgb(*intensity),
+                    f(*fov),
+                    picture(pattern)
                 ),
                 LightSpec::Area {
                     object,

@@ -2068,6 +2068,7 @@ impl Importer {
                     angle,
                     soft_edge: delta.min(angle),
                     edge: crate::light::SpotEdge::Smooth,
+                    pattern: None,
                 }
             }
             "distant" => {
