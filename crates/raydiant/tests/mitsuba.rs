@@ -182,8 +182,14 @@ fn what_is_not_read_is_an_error_at_its_line() {
             "s.xml:6:1: the shape \"hair\" is not read yet",
         ),
         (
-            wrap(r#"<bsdf type="principled"/>"#),
-            "s.xml:6:1: the BSDF \"principled\" is not read yet",
+            wrap(r#"<bsdf type="principledthin"/>"#),
+            "s.xml:6:1: the BSDF \"principledthin\" is not read yet",
+        ),
+        (
+            wrap(
+                r#"<bsdf type="principled"><float name="eta" value="1.3"/><float name="specular" value="0.5"/></bsdf>"#,
+            ),
+            "s.xml:6:25: principled: give eta or specular, not both",
         ),
         (
             wrap(

@@ -244,3 +244,10 @@ fn specular_tints_and_bitmap_encodings() {
 fn projector_and_textured_spot() {
     check("projector");
 }
+
+/// Mitsuba's principled BSDF: its diffuse, retro-reflection, sheen, clear coat, tinted and
+/// metallic specular, transmission, anisotropy and flatness.
+#[test]
+fn principled_bsdf() {
+    check("principled");
+}

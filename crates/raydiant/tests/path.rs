@@ -149,6 +149,14 @@ fn lobes() -> Vec<Case> {
         model: Model::Diffuse,
         ..base.clone()
     };
+    // the principled weights in PRINCIPLED_WEIGHTS' order
+    let principled = |c: Color, r: f32, eta: f32, w: [f32; 9]| Material {
+        model: Model::Principled(Box::new(w.map(|x| Texture::Constant(Color::splat(x))))),
+        color: Texture::Constant(c),
+        ior: eta,
+        roughness: rough(r),
+        ..base.clone()
+    };
     let glass = |r: f32| Material {
         model: Model::Dielectric,
         color: Texture::Constant(Color::ONE),
@@ -322,6 +330,39 @@ fn lobes() -> Vec<Case> {
             unbent: None,
         },
         Case {
+            name: "principled: metal, tinted specular, sheen and a clear coat",
+            materials: vec![principled(
+                Color::new(0.2, 0.5, 0.9),
+                0.3,
+                1.6,
+                [0.4, 0.0, 0.0, 0.6, 0.7, 0.5, 0.8, 0.3, 0.0],
+            )],
+            front_face: true,
+            unbent: None,
+        },
+        Case {
+            name: "principled glass, anisotropic, entering",
+            materials: vec![principled(
+                Color::new(0.9, 0.8, 0.6),
+                0.45,
+                1.45,
+                [0.0, 0.7, 0.5, 0.0, 0.0, 0.0, 0.5, 0.9, 0.4],
+            )],
+            front_face: true,
+            unbent: None,
+        },
+        Case {
+            name: "principled glass, leaving",
+            materials: vec![principled(
+                Color::new(0.9, 0.8, 0.6),
+                0.45,
+                1.45,
+                [0.0, 0.7, 0.0, 0.0, 0.0, 0.0, 0.5, 0.9, 0.0],
+            )],
+            front_face: false,
+            unbent: None,
+        },
+        Case {
             name: "rough plastic around a bent normal, clipped by the unbent one",
             materials: vec![plastic(0.3)],
             front_face: true,
@@ -410,8 +451,15 @@ fn sample_reports_the_pdf_that_pdf_gives_and_conserves_energy() {
                     }
                 }
             }
+            // (Disney's principled model adds its sheen and coat to the base without taking
+            // them from it, as Mitsuba's does: up to 5% more than arrives at grazing angles)
+            let most = if name.starts_with("principled") {
+                1.1
+            } else {
+                1.02
+            };
             assert!(
-                albedo.max_element() <= 1.0 + 0.02,
+                albedo.max_element() <= most,
                 "{name}: albedo {albedo:?} at {wo:?}"
             );
         }

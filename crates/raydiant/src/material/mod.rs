@@ -10,6 +10,7 @@ pub mod diffuse;
 pub mod gltf;
 pub mod microfacet;
 pub mod plastic;
+pub mod principled;
 pub mod thin;
 pub mod translucent;
 pub mod twosided;
@@ -24,6 +25,7 @@ pub use dielectric::DielectricBsdf;
 pub use diffuse::DiffuseBsdf;
 pub use gltf::{MetalRough, MetallicRoughnessBsdf};
 pub use plastic::PlasticBsdf;
+pub use principled::{Principled, PrincipledBsdf};
 pub use thin::ThinDielectricBsdf;
 pub use translucent::DiffuseTransmissionBsdf;
 use twosided::two_sided_pick;
@@ -90,7 +92,25 @@ pub enum Model {
     /// glTF's metallic-roughness material ([`MetallicRoughnessBsdf`]): base colour `color`,
     /// `roughness`, index `ior`, and the rest here.
     MetallicRoughness(Box<MetalRoughMaps>),
+    /// Disney's principled BSDF as Mitsuba has it ([`PrincipledBsdf`]): base colour `color`,
+    /// `roughness`, index `ior`, and the weights named by [`PRINCIPLED_WEIGHTS`] (each a
+    /// texture's first channel), in that order.
+    Principled(Box<[Texture; 9]>),
 }
+
+/// The principled material's weights besides its colour, roughness and index, in the order
+/// [`Model::Principled`] holds them: Mitsuba's names, and raydiant's keys.
+pub const PRINCIPLED_WEIGHTS: [&str; 9] = [
+    "metallic",
+    "spec_trans",
+    "anisotropic",
+    "spec_tint",
+    "sheen",
+    "sheen_tint",
+    "clearcoat",
+    "clearcoat_gloss",
+    "flatness",
+];
 
 /// The parameters of glTF's metallic-roughness material besides its base colour, roughness
 /// and index, each a texture's first channel (or colour).
@@ -151,6 +171,8 @@ pub enum MaterialKind {
     TwoSided,
     /// glTF's metallic-roughness material.
     MetallicRoughness,
+    /// Disney's principled BSDF, as Mitsuba has it.
+    Principled,
     /// A blend of two materials.
     Blend,
 }
@@ -167,6 +189,7 @@ crate::names::named!(MaterialKind, "material type" {
     TwoSided = "two_sided",
     Blend = "blend",
     MetallicRoughness = "metallic_roughness",
+    Principled = "principled",
 });
 
 impl MaterialKind {
@@ -211,7 +234,9 @@ impl MaterialKind {
             MaterialKind::ThinDielectric => &["ior", "color", "specular_tint"],
             MaterialKind::DiffuseTransmission => &["color"],
             MaterialKind::CoatedConductor => &["color", "ior", "roughness"],
-            MaterialKind::MetallicRoughness => &["color", "ior", "roughness"],
+            MaterialKind::MetallicRoughness | MaterialKind::Principled => {
+                &["color", "ior", "roughness"]
+            }
         }
     }
 }
@@ -542,6 +567,8 @@ pub enum Bsdf {
     Blend(Box<BlendBsdf>),
     /// glTF's metallic-roughness material.
     MetallicRoughness(Box<MetallicRoughnessBsdf>),
+    /// Disney's principled BSDF as Mitsuba has it.
+    Principled(Box<PrincipledBsdf>),
     /// Another, around a bent normal, passing light only on the unbent normal's side of it too
     /// ([`Material::normal_map_mitsuba`]).
     Clipped(Box<ClippedBsdf>),
@@ -710,6 +737,24 @@ impl Bsdf {
                 };
                 Bsdf::MetallicRoughness(Box::new(MetallicRoughnessBsdf::new(p, n, sp.front_face)))
             }
+            Model::Principled(w) => {
+                let at = |k: usize| w[k].eval_at(&sp.tex).x;
+                let p = Principled {
+                    base: color,
+                    roughness: m.roughness.eval_at(&sp.tex).x,
+                    anisotropic: at(2),
+                    metallic: at(0),
+                    spec_trans: at(1),
+                    eta: m.ior,
+                    spec_tint: at(3),
+                    sheen: at(4),
+                    sheen_tint: at(5),
+                    clearcoat: at(6),
+                    clearcoat_gloss: at(7),
+                    flatness: at(8),
+                };
+                Bsdf::Principled(Box::new(PrincipledBsdf::new(p, n, sp.dpdu, sp.front_face)))
+            }
         }
     }
 
@@ -726,6 +771,7 @@ impl Bsdf {
             Bsdf::CoatedConductor(b) => b.has_smooth_part(),
             Bsdf::Blend(b) => b.a.has_smooth_part() || b.b.has_smooth_part(),
             Bsdf::MetallicRoughness(b) => b.has_smooth_part(),
+            Bsdf::Principled(_) => true,
             Bsdf::Clipped(c) => c.inner.has_smooth_part(),
         }
     }
@@ -751,6 +797,7 @@ impl Bsdf {
             Bsdf::CoatedConductor(b) => b.eval(wo, wi),
             Bsdf::Blend(b) => b.eval(wo, wi, TransportMode::Radiance),
             Bsdf::MetallicRoughness(b) => b.eval(wo, wi),
+            Bsdf::Principled(b) => b.eval(wo, wi),
             Bsdf::Clipped(c) if c.passes(wi) => c.inner.eval(wo, wi) * c.shadowing(wi),
             Bsdf::Clipped(_) => Color::ZERO,
         }
@@ -769,6 +816,7 @@ impl Bsdf {
             Bsdf::CoatedConductor(b) => b.pdf(wo, wi),
             Bsdf::Blend(b) => b.pdf(wo, wi),
             Bsdf::MetallicRoughness(b) => b.pdf(wo, wi),
+            Bsdf::Principled(b) => b.pdf(wo, wi),
             Bsdf::Clipped(c) if c.passes(wi) => c.inner.pdf(wo, wi),
             Bsdf::Clipped(_) => 0.0,
         }
@@ -787,6 +835,7 @@ impl Bsdf {
             Bsdf::CoatedConductor(b) => b.sample(wo, u_lobe, u),
             Bsdf::Blend(b) => b.sample(wo, u_lobe, u, TransportMode::Radiance),
             Bsdf::MetallicRoughness(b) => b.sample(wo, u_lobe, u),
+            Bsdf::Principled(b) => b.sample(wo, u_lobe, u),
             Bsdf::Clipped(c) => c.inner.sample(wo, u_lobe, u).and_then(|mut s| {
                 s.weight *= c.shadowing(s.wi);
                 c.passes(s.wi).then_some(s)
@@ -807,6 +856,7 @@ impl Bsdf {
             Bsdf::CoatedConductor(b) => b.normal(),
             Bsdf::Blend(b) => b.normal(),
             Bsdf::MetallicRoughness(b) => b.normal(),
+            Bsdf::Principled(b) => b.normal(),
             Bsdf::Clipped(c) => c.inner.normal(),
         }
     }
@@ -831,6 +881,9 @@ impl Bsdf {
                 let eta2 = match self {
                     Bsdf::Dielectric(b) if wo.dot(n) * wi.dot(n) < 0.0 => b.eta * b.eta,
                     Bsdf::MetallicRoughness(b) if wo.dot(n) * wi.dot(n) < 0.0 => {
+                        b.refraction_eta() * b.refraction_eta()
+                    }
+                    Bsdf::Principled(b) if wo.dot(n) * wi.dot(n) < 0.0 => {
                         b.refraction_eta() * b.refraction_eta()
                     }
                     _ => 1.0,

@@ -330,6 +330,10 @@ pub enum ModelSpec {
     /// glTF's metallic-roughness material: base colour `color`, perceptual `roughness`, index
     /// `classic.ior`, and the rest here.
     MetallicRoughness(Box<MetalRoughSpec>),
+    /// Disney's principled BSDF as Mitsuba has it: base colour `color`, `roughness`, index
+    /// `classic.ior`, and the weights [`crate::material::PRINCIPLED_WEIGHTS`] names, in its
+    /// order (each a value or a texture's first channel).
+    Principled(Box<[Input; 9]>),
 }
 
 /// What glTF's metallic-roughness material has besides its base colour, roughness and index:
@@ -383,7 +387,8 @@ impl ModelSpec {
             | MaterialKind::Blend
             | MaterialKind::DiffuseTransmission
             | MaterialKind::CoatedConductor
-            | MaterialKind::MetallicRoughness => None,
+            | MaterialKind::MetallicRoughness
+            | MaterialKind::Principled => None,
         }
     }
 
@@ -401,6 +406,7 @@ impl ModelSpec {
             ModelSpec::TwoSided { .. } => MaterialKind::TwoSided,
             ModelSpec::Blend { .. } => MaterialKind::Blend,
             ModelSpec::MetallicRoughness(_) => MaterialKind::MetallicRoughness,
+            ModelSpec::Principled(_) => MaterialKind::Principled,
         }
     }
 }
@@ -1836,6 +1842,16 @@ impl SceneBuilder {
                     clearcoat_roughness: self.input_of(&g.clearcoat_roughness, true, cx)?,
                 }))
             }
+            ModelSpec::Principled(w) => {
+                let mut made = Vec::with_capacity(w.len());
+                for i in w.iter() {
+                    made.push(self.input_of(i, true, cx)?);
+                }
+                let made: [Texture; 9] = made
+                    .try_into()
+                    .map_err(|_| Error::Internal("principled: nine weights".into()))?;
+                Model::Principled(Box::new(made))
+            }
         };
         // The Whitted integrator reads the classic coefficients: a metal is a mirror of its
         // normal-incidence colour, glass a clear refractor with its normal-incidence reflection
@@ -1890,6 +1906,22 @@ impl SceneBuilder {
                     roughness,
                     (1.0 - metal) * (1.0 - glass) * (1.0 - f0),
                     tint * ((1.0 - metal) * glass * (1.0 - f0)),
+                )
+            }
+            // the same reading of the principled weights: metal, glass (tinted by the
+            // colour's square root, as its transmission is) and a diffuse base
+            Model::Principled(w) => {
+                let v = |t: &Texture| match t {
+                    Texture::Constant(c) => c.x.clamp(0.0, 1.0),
+                    _ => 0.0,
+                };
+                let (metal, glass) = (v(&w[0]), v(&w[1]));
+                let tint = given_color.as_ref().map_or(Color::splat(0.8), color_tint);
+                (
+                    tint * metal + Color::splat(f0 * (1.0 - metal)),
+                    roughness,
+                    (1.0 - metal) * (1.0 - glass) * (1.0 - f0),
+                    tint.map(f32::sqrt) * ((1.0 - metal) * glass * (1.0 - f0)),
                 )
             }
             // the coat's reflection, and the metal's through the coat twice

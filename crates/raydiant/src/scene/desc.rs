@@ -744,7 +744,7 @@ pub struct MaterialDesc {
     pub emission_texture: Option<Spanned<String>>,
     /// Light absorbed per unit length inside a closed surface of this material.
     pub absorption: Option<Rgb>,
-    /// metallic_roughness: 0 (dielectric) to 1 (metal) ...
+    /// metallic_roughness and principled: 0 (dielectric) to 1 (metal) ...
     pub metallic: Option<Spanned<NonNegative>>,
     /// ... or a texture's first channel.
     pub metallic_texture: Option<Spanned<String>>,
@@ -762,7 +762,7 @@ pub struct MaterialDesc {
     pub transmission_texture: Option<Spanned<String>>,
     /// metallic_roughness: the glass bounds a volume and refracts (else a thin wall).
     pub volume: Option<bool>,
-    /// metallic_roughness: the clear coat's weight, 0 to 1 ...
+    /// metallic_roughness and principled: the clear coat's weight, 0 to 1 ...
     pub clearcoat: Option<Spanned<NonNegative>>,
     /// ... or a texture's first channel.
     pub clearcoat_texture: Option<Spanned<String>>,
@@ -770,6 +770,34 @@ pub struct MaterialDesc {
     pub clearcoat_roughness: Option<Spanned<NonNegative>>,
     /// ... or a texture's first channel.
     pub clearcoat_roughness_texture: Option<Spanned<String>>,
+    /// principled: the share of the dielectric that transmits, 0 to 1 ...
+    pub spec_trans: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub spec_trans_texture: Option<Spanned<String>>,
+    /// principled: 0 isotropic, toward 1 stretched along dp/du ...
+    pub anisotropic: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub anisotropic_texture: Option<Spanned<String>>,
+    /// principled: how much of the dielectric's reflection the base colour tints ...
+    pub spec_tint: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub spec_tint_texture: Option<Spanned<String>>,
+    /// principled: the sheen's weight ...
+    pub sheen: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub sheen_texture: Option<Spanned<String>>,
+    /// principled: how much the base colour tints the sheen ...
+    pub sheen_tint: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub sheen_tint_texture: Option<Spanned<String>>,
+    /// principled: the clear coat's gloss ...
+    pub clearcoat_gloss: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub clearcoat_gloss_texture: Option<Spanned<String>>,
+    /// principled: the diffuse lobe's blend toward a flattened subsurface look ...
+    pub flatness: Option<Spanned<NonNegative>>,
+    /// ... or a texture's first channel.
+    pub flatness_texture: Option<Spanned<String>>,
     /// two_sided: the materials of the front and back sides.
     pub front: Option<Spanned<String>>,
     /// two_sided: the back side's material.

@@ -1123,6 +1123,19 @@ impl Reader<'_, '_> {
                 &ROUGH[4..],
             ]
             .concat(),
+            "principled" => [
+                &[
+                    "base_color",
+                    "roughness",
+                    "eta",
+                    "specular",
+                    "main_specular_sampling_rate",
+                    "clearcoat_sampling_rate",
+                    "diffuse_reflectance_sampling_rate",
+                ][..],
+                &crate::material::PRINCIPLED_WEIGHTS[..],
+            ]
+            .concat(),
             other => return Err(self.not_yet(n, &format!("the BSDF {other:?}"))),
         };
         self.only(n, &props, &allowed)?;
@@ -1242,7 +1255,70 @@ impl Reader<'_, '_> {
                 }
                 (s, true)
             }
+            "principled" => (self.principled(&props)?, false),
             _ => unreachable!("the kinds above are the ones `allowed` lets through"),
+        })
+    }
+
+    /// `principled`: raydiant's principled material, which handles both sides as Mitsuba's
+    /// does (black from inside unless it transmits). `eta`, or `specular` (0.5 by default)
+    /// standing for `eta = 2 / (1 - sqrt(0.08 specular)) - 1`; the sampling rates change only
+    /// the noise, and raydiant keeps its own (a warning says so).
+    fn principled(&mut self, props: &HashMap<String, Node>) -> Result<MaterialSpec, Error> {
+        let eta = match (props.get("eta"), props.get("specular")) {
+            (Some(&e), Some(_)) => {
+                return Err(self
+                    .at(e)
+                    .error("principled: give eta or specular, not both"))
+            }
+            (Some(&e), None) => self.number(e)?,
+            (None, s) => {
+                let specular = match s {
+                    Some(&s) => self.number(s)?,
+                    None => 0.5,
+                };
+                if !(0.0..12.5).contains(&specular) {
+                    return Err(self.at(props["specular"]).error(format!(
+                        "principled: specular {specular} must be at least 0 and below 12.5"
+                    )));
+                }
+                crate::material::principled::eta_of_specular(specular.max(1e-3))
+            }
+        };
+        if !(eta > 0.0 && eta.is_finite()) {
+            return Err(self
+                .at(props["eta"])
+                .error(format!("principled: eta {eta} must be above 0")));
+        }
+        for k in [
+            "main_specular_sampling_rate",
+            "clearcoat_sampling_rate",
+            "diffuse_reflectance_sampling_rate",
+        ] {
+            if let Some(&r) = props.get(k) {
+                self.number(r)?;
+                self.b.warn(format!(
+                    "{}: principled's {k} changes only how it is sampled; raydiant samples by its own rates (the same image, other noise)",
+                    self.at(r)
+                ));
+            }
+        }
+        let mut w = Vec::with_capacity(9);
+        for k in crate::material::PRINCIPLED_WEIGHTS {
+            let default = Color::ZERO;
+            w.push(self.input(props, k, default)?);
+        }
+        let w: [Input; 9] = w
+            .try_into()
+            .map_err(|_| Error::Internal("principled: nine weights".into()))?;
+        Ok(MaterialSpec {
+            color: Some(self.input(props, "base_color", Color::splat(0.5))?),
+            roughness: self.input(props, "roughness", Color::splat(0.5))?,
+            classic: Classic {
+                ior: eta,
+                ..Classic::default()
+            },
+            ..MaterialSpec::new(ModelSpec::Principled(Box::new(w)))
         })
     }
 

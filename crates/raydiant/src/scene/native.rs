@@ -112,6 +112,26 @@ fn material_keys(kind: Option<MaterialKind>, metal: bool) -> Vec<&'static str> {
         MaterialKind::DiffuseTransmission => &["transmittance", "transmittance_texture"],
         MaterialKind::TwoSided => &["front", "back"],
         MaterialKind::Blend => &["a", "b", "weight", "weight_texture"],
+        MaterialKind::Principled => &[
+            "metallic",
+            "metallic_texture",
+            "spec_trans",
+            "spec_trans_texture",
+            "anisotropic",
+            "anisotropic_texture",
+            "spec_tint",
+            "spec_tint_texture",
+            "sheen",
+            "sheen_texture",
+            "sheen_tint",
+            "sheen_tint_texture",
+            "clearcoat",
+            "clearcoat_texture",
+            "clearcoat_gloss",
+            "clearcoat_gloss_texture",
+            "flatness",
+            "flatness_texture",
+        ],
         MaterialKind::MetallicRoughness => &[
             "metallic",
             "metallic_texture",
@@ -732,6 +752,38 @@ impl<'a> Cx<'a> {
         TextureRef::Name(n, at)
     }
 
+    /// A share from 0 to 1 given as `key` or as a texture `{key}_texture` (its first channel),
+    /// `default` where neither is.
+    fn share(
+        &self,
+        name: &str,
+        key: &str,
+        v: &Option<Spanned<NonNegative>>,
+        t: &Option<Spanned<String>>,
+        default: f32,
+    ) -> Result<Input, Error> {
+        Ok(match (v, t) {
+            (Some(_), Some(t)) => {
+                return Err(self.err(
+                    t.span(),
+                    format!("material {name:?}: give {key} or {key}_texture, not both"),
+                ))
+            }
+            (Some(v), None) if v.get_ref().0 > 1.0 => {
+                return Err(self.err(
+                    v.span(),
+                    format!(
+                        "material {name:?}: {key} {} must be between 0 and 1",
+                        v.get_ref().0
+                    ),
+                ))
+            }
+            (Some(v), None) => Input::scalar(v.get_ref().0),
+            (None, Some(t)) => Input::Texture(self.texture(t)),
+            (None, None) => Input::scalar(default),
+        })
+    }
+
     /// A material's table as the builder's [`MaterialSpec`]: which model it is (a `type`, or a
     /// conductor where it names a metal), and each key where the model reads it.
     fn material(&self, name: &str, m: &Spanned<MaterialDesc>) -> Result<MaterialSpec, Error> {
@@ -846,34 +898,33 @@ impl<'a> Cx<'a> {
                     (None, None) => Input::scalar(0.5),
                 },
             },
+            (Some(MaterialKind::Principled), None) => {
+                let given = [
+                    (&md.metallic, &md.metallic_texture),
+                    (&md.spec_trans, &md.spec_trans_texture),
+                    (&md.anisotropic, &md.anisotropic_texture),
+                    (&md.spec_tint, &md.spec_tint_texture),
+                    (&md.sheen, &md.sheen_texture),
+                    (&md.sheen_tint, &md.sheen_tint_texture),
+                    (&md.clearcoat, &md.clearcoat_texture),
+                    (&md.clearcoat_gloss, &md.clearcoat_gloss_texture),
+                    (&md.flatness, &md.flatness_texture),
+                ];
+                let mut w = Vec::with_capacity(9);
+                for (key, (v, t)) in crate::material::PRINCIPLED_WEIGHTS.iter().zip(given) {
+                    w.push(self.share(name, key, v, t, 0.0)?);
+                }
+                let w: [Input; 9] = w
+                    .try_into()
+                    .map_err(|_| Error::Internal("principled: nine weights".into()))?;
+                ModelSpec::Principled(Box::new(w))
+            }
             (Some(MaterialKind::MetallicRoughness), None) => {
                 // a share from 0 to 1, or a texture's first channel
                 let share = |key: &str,
                              v: &Option<Spanned<NonNegative>>,
                              t: &Option<Spanned<String>>,
-                             default: f32|
-                 -> Result<Input, Error> {
-                    Ok(match (v, t) {
-                        (Some(_), Some(t)) => {
-                            return Err(self.err(
-                                t.span(),
-                                format!("material {name:?}: give {key} or {key}_texture, not both"),
-                            ))
-                        }
-                        (Some(v), None) if v.get_ref().0 > 1.0 => {
-                            return Err(self.err(
-                                v.span(),
-                                format!(
-                                    "material {name:?}: {key} {} must be between 0 and 1",
-                                    v.get_ref().0
-                                ),
-                            ))
-                        }
-                        (Some(v), None) => Input::scalar(v.get_ref().0),
-                        (None, Some(t)) => Input::Texture(self.texture(t)),
-                        (None, None) => Input::scalar(default),
-                    })
-                };
+                             default: f32| self.share(name, key, v, t, default);
                 ModelSpec::MetallicRoughness(Box::new(crate::scene::MetalRoughSpec {
                     metallic: share("metallic", &md.metallic, &md.metallic_texture, 1.0)?,
                     specular: share(
@@ -1228,6 +1279,32 @@ mod material_tests {
             ),
         ] {
             let e = m(&format!("[material.m]\n{t}")).unwrap_err().to_string();
+            assert!(e.contains(want), "{t:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_principled_material_reads_its_weights_in_order() {
+        let m = |t: &str| scene(t).map(|s| s.materials()[s.objects()[0].material as usize].clone());
+        let p = m("[checker.c]\neven = [1, 1, 1]\nodd = [0, 0, 0]\n[material.m]\ntype = \"principled\"\ncolor = [0.2, 0.4, 0.6]\nroughness = 0.3\nior = 1.4\nmetallic = 0.1\nspec_trans = 0.2\nanisotropic = 0.3\nspec_tint = 0.4\nsheen = 0.5\nsheen_tint = 0.6\nclearcoat = 0.7\nclearcoat_gloss = 0.8\nflatness_texture = \"c\"").unwrap();
+        let Model::Principled(w) = &p.model else {
+            panic!("{:?}", p.model)
+        };
+        let got: Vec<f32> = w[..8].iter().map(|t| t.eval(Vec2::ZERO).x).collect();
+        assert_eq!(got, [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]);
+        assert!(matches!(w[8], crate::texture::Texture::Checker { .. }));
+        assert_eq!((p.ior, p.roughness.eval(Vec2::ZERO).x), (1.4, 0.3));
+        for (t, want) in [
+            ("sheen = 1.5", "sheen 1.5 must be between 0 and 1"),
+            ("volume = true", "\"volume\" is not read"),
+            (
+                "flatness = 0.2\nflatness_texture = \"c\"",
+                "give flatness or flatness_texture, not both",
+            ),
+        ] {
+            let e = m(&format!("[checker.c]\neven = [1, 1, 1]\nodd = [0, 0, 0]\n[material.m]\ntype = \"principled\"\n{t}"))
+                .unwrap_err()
+                .to_string();
             assert!(e.contains(want), "{t:?}: {e}");
         }
     }

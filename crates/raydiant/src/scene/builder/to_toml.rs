@@ -655,6 +655,11 @@ impl SceneBuilder {
                         true,
                     )?;
                 }
+                ModelSpec::Principled(w) => {
+                    for (key, i) in crate::material::PRINCIPLED_WEIGHTS.iter().zip(w.iter()) {
+                        m += &input(key, &format!("{key}_texture"), i, true)?;
+                    }
+                }
                 _ => {}
             }
             if let Some(c) = &spec.color {
