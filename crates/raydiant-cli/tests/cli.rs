@@ -390,7 +390,7 @@ fn every_material_key_is_read_by_its_type() {
             &[
                 "scene.toml:7:1",
                 "is not read by a \"diffuse\" material",
-                "(it reads type, emission, emission_texture, normal_map, normal_scale, normal_map_mitsuba, bump_map, bump_scale, absorption, ambient, transmit_shadows, color, texture)",
+                "(it reads type, emission, emission_texture, normal_map, normal_scale, normal_map_mitsuba, normal_map_flip, normal_map_shadowing, bump_map, bump_scale, absorption, ambient, transmit_shadows, color, texture)",
             ],
         );
     }

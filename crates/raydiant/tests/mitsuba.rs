@@ -430,6 +430,52 @@ fn includes_spectra_and_hidden_emitters() {
 }
 
 #[test]
+fn a_spectrum_file_is_read_as_its_pairs_are() {
+    let dir = std::env::temp_dir().join(format!("raydiant-mitsuba-spd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let pairs = "400:0.1, 450:0.3, 500:0.8, 550:0.6, 600:0.2, 650:0.4, 700:0.9";
+    let file = pairs
+        .split(", ")
+        .map(|p| p.replace(':', "  "))
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(dir.join("r.spd"), format!("# a reflectance\n{file}\n\n")).unwrap();
+    std::fs::write(dir.join("bad.spd"), "400 0.1\n500 x\n").unwrap();
+    let colour = |body: &str| -> Result<Color, String> {
+        let main = dir.join("s.xml");
+        std::fs::write(
+            &main,
+            wrap(&format!(
+                r#"<shape type="sphere"><bsdf type="twosided"><bsdf type="diffuse">{body}</bsdf></bsdf></shape>"#
+            )),
+        )
+        .unwrap();
+        let s = raydiant::scene::mitsuba::load_mitsuba(&main, &[]).map_err(|e| e.to_string())?;
+        Ok(s.materials()[s.objects()[0].material as usize]
+            .color
+            .eval(raydiant::math::Vec2::ZERO))
+    };
+    let inline = colour(&format!(
+        r#"<spectrum name="reflectance" value="{pairs}"/>"#
+    ))
+    .unwrap();
+    let read = colour(r#"<spectrum name="reflectance" filename="r.spd"/>"#).unwrap();
+    assert_eq!(read, inline);
+    assert!(
+        inline.y > inline.x.min(inline.z),
+        "{inline}: the 500-550 nm hump is green"
+    );
+    let e = colour(r#"<spectrum name="reflectance" filename="bad.spd"/>"#).unwrap_err();
+    assert!(
+        e.contains("s.xml:6:") && e.contains("bad.spd:2: \"500 x\""),
+        "{e}"
+    );
+    let e = colour(r#"<spectrum name="reflectance" filename="none.spd"/>"#).unwrap_err();
+    assert!(e.contains("s.xml:6:") && e.contains("none.spd"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn serialized_meshes_are_read_and_bad_ones_refused() {
     let good = common::root().join("crates/raydiant/tests/data/mitsuba/suite/meshes.serialized");
     let (ball, faces) = raydiant::scene::serialized::load_serialized(&good, 0).unwrap();

@@ -251,3 +251,10 @@ fn projector_and_textured_spot() {
 fn principled_bsdf() {
     check("principled");
 }
+
+/// Mitsuba's normalmap without its flip of normals facing away from the viewer or its
+/// shadowing term.
+#[test]
+fn normal_map_without_flip_or_shadowing() {
+    check("normalmap_options");
+}

@@ -40,7 +40,7 @@ pub(crate) fn shading_point(
         // a bent normal facing away from the viewer (on the other side of the view direction
         // from the unbent one) is mirrored about the unbent normal, its tilt turned back
         // (Schüssler et al. 2017, as Mitsuba's normalmap does)
-        if toward.dot(n0) * toward.dot(n) <= 0.0 {
+        if m.normal_map_flip && toward.dot(n0) * toward.dot(n) <= 0.0 {
             n = (n0 * (2.0 * n0.dot(n)) - n).normalize_or(n0);
         }
         n0

@@ -289,6 +289,12 @@ pub struct Material {
     /// unbent one (Mitsuba's `normalmap`): a map that tilts the normal cannot let light in from
     /// below the surface it decorates. `false`: every direction the bent normal's BSDF passes.
     pub normal_map_mitsuba: bool,
+    /// With `normal_map_mitsuba`: a bent normal facing away from the viewer is mirrored about
+    /// the unbent one (Mitsuba's `flip_invalid_normals`, on by default).
+    pub normal_map_flip: bool,
+    /// With `normal_map_mitsuba`: light is dimmed by Estevez et al.'s shadowing term
+    /// ([`ClippedBsdf`]; Mitsuba's `use_shadowing_function`, on by default).
+    pub normal_map_shadowing: bool,
     /// A bump map: heights whose slope in `(u, v)` tilts the shading normal (Blinn 1978), as
     /// Mitsuba's `bumpmap` reads it (the luminance of the texture, times `bump_scale`).
     pub bump_map: Option<Texture>,
@@ -330,6 +336,8 @@ impl Default for Material {
             normal_map: None,
             normal_scale: 1.0,
             normal_map_mitsuba: false,
+            normal_map_flip: true,
+            normal_map_shadowing: true,
             bump_map: None,
             bump_scale: 1.0,
             emission_texture: None,
@@ -595,10 +603,16 @@ pub struct ClippedBsdf {
 
 impl ClippedBsdf {
     /// `inner` around a bent normal, `unbent` the normal before the map bent it.
-    pub fn new(inner: Bsdf, unbent: Vec3) -> ClippedBsdf {
+    /// Without `shadowing`, the light that passes is not dimmed.
+    pub fn new(inner: Bsdf, unbent: Vec3, shadowing: bool) -> ClippedBsdf {
         let c2 = inner.normal().dot(unbent).powi(2).max(1e-12);
         ClippedBsdf {
-            alpha2: (0.125 * (1.0 - c2) / c2).clamp(0.0, 1.0),
+            // (alpha 0: G1 = 1, no shadowing)
+            alpha2: if shadowing {
+                (0.125 * (1.0 - c2) / c2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            },
             inner,
             unbent,
         }
@@ -625,7 +639,12 @@ impl Bsdf {
     pub fn new(materials: &[Material], index: u32, sp: &ShadingPoint) -> Bsdf {
         let inner = Bsdf::nested(materials, index, sp, 0);
         match sp.unbent {
-            Some(unbent) => Bsdf::Clipped(Box::new(ClippedBsdf::new(inner, unbent))),
+            Some(unbent) => {
+                let shadowing = materials
+                    .get(index as usize)
+                    .is_none_or(|m| m.normal_map_shadowing);
+                Bsdf::Clipped(Box::new(ClippedBsdf::new(inner, unbent, shadowing)))
+            }
             None => inner,
         }
     }

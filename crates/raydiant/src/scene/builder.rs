@@ -446,6 +446,10 @@ pub struct MaterialSpec {
     /// Light passes only on the same side of the bent and the unbent normal
     /// ([`Material::normal_map_mitsuba`](crate::material::Material::normal_map_mitsuba)).
     pub normal_map_mitsuba: bool,
+    /// With `normal_map_mitsuba`: a bent normal facing away from the viewer is mirrored.
+    pub normal_map_flip: bool,
+    /// With `normal_map_mitsuba`: the shadowing term dims the light.
+    pub normal_map_shadowing: bool,
     /// A bump map's heights (their luminance).
     pub bump_map: Option<TextureRef>,
     /// What the bump map's heights are multiplied by.
@@ -482,6 +486,8 @@ impl MaterialSpec {
             normal_map: None,
             normal_scale: 1.0,
             normal_map_mitsuba: false,
+            normal_map_flip: true,
+            normal_map_shadowing: true,
             bump_map: None,
             bump_scale: 1.0,
             specular_tint: None,
@@ -1983,6 +1989,8 @@ impl SceneBuilder {
             emission_texture,
             normal_scale: spec.normal_scale,
             normal_map_mitsuba: spec.normal_map_mitsuba,
+            normal_map_flip: spec.normal_map_flip,
+            normal_map_shadowing: spec.normal_map_shadowing,
             bump_map,
             bump_scale: spec.bump_scale,
             absorption: spec.absorption,

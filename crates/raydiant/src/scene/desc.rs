@@ -735,6 +735,12 @@ pub struct MaterialDesc {
     /// The normal map bends the BSDF as Mitsuba's does.
     #[serde(default)]
     pub normal_map_mitsuba: bool,
+    /// With `normal_map_mitsuba`: a bent normal facing away from the viewer is mirrored.
+    #[serde(default = "yes")]
+    pub normal_map_flip: bool,
+    /// With `normal_map_mitsuba`: the shadowing term dims the light.
+    #[serde(default = "yes")]
+    pub normal_map_shadowing: bool,
     /// A texture of heights (their luminance) whose slope tilts the shading normal.
     pub bump_map: Option<Spanned<String>>,
     /// What the bump map's heights are multiplied by.

@@ -114,6 +114,7 @@ fn parse(
         meshes: HashMap::new(),
         depth: 0,
         groups: HashMap::new(),
+        spectra: Default::default(),
     };
     if keep_mesh_data {
         r.b.keep_mesh_data();
@@ -122,6 +123,9 @@ fn parse(
     r.b.settings.max_depth = crate::render::MAX_DEPTH;
     (r.b.settings.width, r.b.settings.height) = (768, 576);
     r.body(doc.root_element())?;
+    for p in r.spectra.take() {
+        r.b.input(&p);
+    }
     if let Some((fov, axis, at)) = r.fov.take() {
         r.camera_fov(fov, &axis, &at)?;
     }
@@ -158,6 +162,9 @@ struct Reader<'a, 'input> {
     meshes: HashMap<(PathBuf, MeshFormat, bool, bool), crate::scene::builder::MeshId>,
     /// How many `<include>`s deep this file is.
     depth: u32,
+    /// Spectrum files read (the scene's inputs, told to the builder at the end: a colour is
+    /// read where the reader is not mutable).
+    spectra: std::cell::RefCell<Vec<PathBuf>>,
     /// The shapegroups, by id: their shapes, to be placed by instances.
     groups: HashMap<String, Vec<ObjectSpec>>,
 }
@@ -318,6 +325,43 @@ impl Reader<'_, '_> {
                 };
                 self.blackbody(n, t, scale)
             }
+            "spectrum" if n.attribute("filename").is_some() => {
+                // a file of "wavelength value" lines ('#' comments), as Mitsuba reads one
+                if n.attribute("value").is_some() {
+                    return Err(self
+                        .at(n)
+                        .error("a spectrum is a value or a filename, not both"));
+                }
+                let path = self.dir.join(self.attr(n, "filename")?);
+                let bytes = crate::files::read_limited(
+                    &path,
+                    crate::files::MAX_SCENE_BYTES,
+                    "spectrum file",
+                )
+                .map_err(|e| self.at(n).error(format!("spectrum: {e}")))?;
+                let text = String::from_utf8_lossy(&bytes);
+                let mut pairs = Vec::new();
+                for (k, line) in text.lines().enumerate() {
+                    let line = line.split('#').next().unwrap_or("").trim();
+                    if line.is_empty() {
+                        continue;
+                    }
+                    let bad = || {
+                        self.at(n).error(format!(
+                            "spectrum {}:{}: {line:?} is not a wavelength and a value",
+                            path.display(),
+                            k + 1
+                        ))
+                    };
+                    let mut w = line.split_whitespace().map(str::parse::<f32>);
+                    match (w.next(), w.next(), w.next()) {
+                        (Some(Ok(l)), Some(Ok(v)), None) => pairs.push((l, v)),
+                        _ => return Err(bad()),
+                    }
+                }
+                self.spectra.borrow_mut().push(path.clone());
+                self.pairs_rgb(n, &pairs, &format!("spectrum {}", path.display()))
+            }
             "spectrum" if self.attr(n, "value")?.contains(':') => {
                 // wavelength:value pairs, reduced to RGB as the pbrt importer reduces spectra
                 let text = self.attr(n, "value")?;
@@ -328,21 +372,12 @@ impl Reader<'_, '_> {
                             .error(format!("{item:?} is not wavelength:value"))
                     };
                     let (l, v) = item.split_once(':').ok_or_else(bad)?;
-                    let (l, v) = (l.trim().parse::<f32>(), v.trim().parse::<f32>());
-                    match (l, v) {
-                        (Ok(l), Ok(v)) if l.is_finite() && v.is_finite() && v >= 0.0 => {
-                            pairs.push((l, v))
-                        }
+                    match (l.trim().parse::<f32>(), v.trim().parse::<f32>()) {
+                        (Ok(l), Ok(v)) => pairs.push((l, v)),
                         _ => return Err(bad()),
                     }
                 }
-                if pairs.len() < 2 || pairs.windows(2).any(|w| w[1].0 <= w[0].0) {
-                    return Err(self
-                        .at(n)
-                        .error("a spectrum of pairs needs two or more, in increasing wavelength"));
-                }
-                let rgb = super::pbrt::spectrum::mean_rgb(super::pbrt::spectrum::piecewise(&pairs));
-                Ok(Color::from(rgb.map(|c| c.max(0.0))))
+                self.pairs_rgb(n, &pairs, "a spectrum of pairs")
             }
             "rgb" | "spectrum" | "float" => {
                 let v = self.numbers(n, &self.attr(n, "value")?)?;
@@ -371,6 +406,27 @@ impl Reader<'_, '_> {
                 .at(n)
                 .error(format!("{name} must be an <rgb>, found <{t}>"))),
         }
+    }
+
+    /// Wavelength-value pairs reduced to RGB as the pbrt importer reduces spectra (each
+    /// channel's matching-function-weighted mean): two or more, finite, in increasing
+    /// wavelength, values at least 0.
+    fn pairs_rgb(&self, n: Node, pairs: &[(f32, f32)], what: &str) -> Result<Color, Error> {
+        if let Some((l, v)) = pairs
+            .iter()
+            .find(|(l, v)| !(l.is_finite() && v.is_finite() && *v >= 0.0))
+        {
+            return Err(self.at(n).error(format!(
+                "{what}: {l}:{v} must be a finite wavelength and a value of at least 0"
+            )));
+        }
+        if pairs.len() < 2 || pairs.windows(2).any(|w| w[1].0 <= w[0].0) {
+            return Err(self.at(n).error(format!(
+                "{what}: needs two or more pairs, in increasing wavelength"
+            )));
+        }
+        let rgb = super::pbrt::spectrum::mean_rgb(super::pbrt::spectrum::piecewise(pairs));
+        Ok(Color::from(rgb.map(|c| c.max(0.0))))
     }
 
     /// A black body of `t` kelvin as light: its colour of luminance 1 (as the pbrt importer
@@ -578,8 +634,10 @@ impl Reader<'_, '_> {
             meshes: std::mem::take(&mut self.meshes),
             depth: self.depth + 1,
             groups: std::mem::take(&mut self.groups),
+            spectra: Default::default(),
         };
         let result = sub.body(doc.root_element());
+        self.spectra.borrow_mut().extend(sub.spectra.take());
         self.b = sub.b;
         self.params = sub.params;
         self.bsdfs = sub.bsdfs;
@@ -928,7 +986,7 @@ impl Reader<'_, '_> {
                 let mut allowed = vec!["scale", "flip_invalid_normals", "use_shadowing_function"];
                 allowed.extend(heights.attribute("name"));
                 self.only(n, &props, &allowed)?;
-                self.perturbation_options(&props)?;
+                let (flip, shadowing) = self.perturbation_options(&props)?;
                 let map = self.texture(heights)?;
                 let bsdfs: Vec<Node> = kids
                     .iter()
@@ -942,6 +1000,8 @@ impl Reader<'_, '_> {
                 spec.bump_map = Some(map);
                 spec.bump_scale = self.float_prop(&props, "scale", 1.0)?;
                 spec.normal_map_mitsuba = true;
+                spec.normal_map_flip = flip;
+                spec.normal_map_shadowing = shadowing;
                 let id = self.add_bsdf(spec, &at)?;
                 if reflecting && !in_twosided {
                     self.one_sided(id, &at)?
@@ -960,7 +1020,7 @@ impl Reader<'_, '_> {
                         "use_shadowing_function",
                     ],
                 )?;
-                self.perturbation_options(&props)?;
+                let (flip, shadowing) = self.perturbation_options(&props)?;
                 let map = match props.get("normalmap") {
                     Some(&t) if t.tag_name().name() == "texture" => self.texture(t)?,
                     Some(&t) if t.tag_name().name() == "ref" => self.texture_ref(t)?,
@@ -973,6 +1033,8 @@ impl Reader<'_, '_> {
                 spec.normal_map = Some(map);
                 // Mitsuba's normalmap passes no light across the unbent normal
                 spec.normal_map_mitsuba = true;
+                spec.normal_map_flip = flip;
+                spec.normal_map_shadowing = shadowing;
                 let id = self.add_bsdf(spec, &at)?;
                 if reflecting && !in_twosided {
                     self.one_sided(id, &at)?
@@ -996,17 +1058,17 @@ impl Reader<'_, '_> {
         Ok(id)
     }
 
-    /// `flip_invalid_normals` and `use_shadowing_function` of a normalmap or bumpmap: raydiant
-    /// does both, as Mitsuba does by default (`normal_map_mitsuba`); without them is not read yet.
-    fn perturbation_options(&self, props: &HashMap<String, Node>) -> Result<(), Error> {
-        for key in ["flip_invalid_normals", "use_shadowing_function"] {
-            if let Some(&b) = props.get(key) {
-                if !self.boolean(b)? {
-                    return Err(self.not_yet(b, &format!("{key} false")));
-                }
-            }
-        }
-        Ok(())
+    /// `flip_invalid_normals` and `use_shadowing_function` of a normalmap or bumpmap (both true
+    /// by default): raydiant's `normal_map_flip` and `normal_map_shadowing`.
+    fn perturbation_options(&self, props: &HashMap<String, Node>) -> Result<(bool, bool), Error> {
+        let flag = |key: &str| match props.get(key) {
+            Some(&b) => self.boolean(b),
+            None => Ok(true),
+        };
+        Ok((
+            flag("flip_invalid_normals")?,
+            flag("use_shadowing_function")?,
+        ))
     }
 
     /// A nested `<bsdf>`, or a `<ref>` to one.
@@ -1046,6 +1108,10 @@ impl Reader<'_, '_> {
         // its front's)
         let normal_map = self.specs.get(&front).and_then(|s| s.normal_map.clone());
         let normal_map_mitsuba = self.specs.get(&front).is_some_and(|s| s.normal_map_mitsuba);
+        let (normal_map_flip, normal_map_shadowing) =
+            self.specs.get(&front).map_or((true, true), |s| {
+                (s.normal_map_flip, s.normal_map_shadowing)
+            });
         let (bump_map, bump_scale) = self
             .specs
             .get(&front)
@@ -1053,6 +1119,8 @@ impl Reader<'_, '_> {
         let spec = MaterialSpec {
             normal_map,
             normal_map_mitsuba,
+            normal_map_flip,
+            normal_map_shadowing,
             bump_map,
             bump_scale,
             ..MaterialSpec::new(ModelSpec::TwoSided {

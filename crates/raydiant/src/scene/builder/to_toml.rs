@@ -721,6 +721,12 @@ impl SceneBuilder {
             if spec.normal_map_mitsuba {
                 let _ = writeln!(m, "normal_map_mitsuba = true");
             }
+            if !spec.normal_map_flip {
+                let _ = writeln!(m, "normal_map_flip = false");
+            }
+            if !spec.normal_map_shadowing {
+                let _ = writeln!(m, "normal_map_shadowing = false");
+            }
             if let Some(b) = &spec.bump_map {
                 let _ = writeln!(
                     m,
