@@ -430,6 +430,32 @@ fn includes_spectra_and_hidden_emitters() {
 }
 
 #[test]
+fn path_adds_a_folder_files_are_looked_for_in() {
+    let dir = std::env::temp_dir().join(format!("raydiant-mitsuba-path-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    std::fs::copy(
+        common::root().join("crates/raydiant/tests/data/mitsuba/suite/ball.obj"),
+        dir.join("meshes/ball.obj"),
+    )
+    .unwrap();
+    let load = |body: &str| {
+        let main = dir.join("s.xml");
+        std::fs::write(&main, wrap(body)).unwrap();
+        raydiant::scene::mitsuba::load_mitsuba(&main, &[]).map_err(|e| e.to_string())
+    };
+    let obj = r#"<shape type="obj"><string name="filename" value="ball.obj"/></shape>"#;
+    let s = load(&format!(r#"<path value="meshes"/>{obj}"#)).unwrap();
+    assert_eq!(s.objects().len(), 1);
+    assert!(s.inputs().iter().any(|p| p.ends_with("meshes/ball.obj")));
+    // without it, the file is looked for beside the scene, and is not there
+    let e = load(obj).unwrap_err();
+    assert!(e.contains("ball.obj"), "{e}");
+    let e = load(r#"<path value="nowhere"/>"#).unwrap_err();
+    assert!(e.contains("s.xml:6:1") && e.contains("not a folder"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn a_spectrum_file_is_read_as_its_pairs_are() {
     let dir = std::env::temp_dir().join(format!("raydiant-mitsuba-spd-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

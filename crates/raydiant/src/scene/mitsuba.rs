@@ -115,6 +115,7 @@ fn parse(
         depth: 0,
         groups: HashMap::new(),
         spectra: Default::default(),
+        search: Vec::new(),
     };
     if keep_mesh_data {
         r.b.keep_mesh_data();
@@ -167,6 +168,9 @@ struct Reader<'a, 'input> {
     spectra: std::cell::RefCell<Vec<PathBuf>>,
     /// The shapegroups, by id: their shapes, to be placed by instances.
     groups: HashMap<String, Vec<ObjectSpec>>,
+    /// Folders `<path>` added, searched for files before this file's folder, the latest
+    /// first (Mitsuba's file resolver, to which `<path>` prepends).
+    search: Vec<PathBuf>,
 }
 
 /// How a mesh file is read.
@@ -332,7 +336,7 @@ impl Reader<'_, '_> {
                         .at(n)
                         .error("a spectrum is a value or a filename, not both"));
                 }
-                let path = self.dir.join(self.attr(n, "filename")?);
+                let path = self.resolve(&self.attr(n, "filename")?);
                 let bytes = crate::files::read_limited(
                     &path,
                     crate::files::MAX_SCENE_BYTES,
@@ -586,14 +590,39 @@ impl Reader<'_, '_> {
                 Ok(())
             }
             "include" => self.include(n),
+            "path" => {
+                // a folder to look for files in, relative to this file's
+                let dir = self.dir.join(self.attr(n, "value")?);
+                if !dir.is_dir() {
+                    return Err(self
+                        .at(n)
+                        .error(format!("path {}: not a folder", dir.display())));
+                }
+                self.search.insert(0, dir);
+                Ok(())
+            }
             other => Err(self.not_yet(n, &format!("<{other}>"))),
         }
+    }
+
+    /// A file named in the scene: an absolute path as it is; a relative one in the first of
+    /// the `<path>` folders that has it, else in this file's folder.
+    fn resolve(&self, name: &str) -> PathBuf {
+        let name = Path::new(name);
+        if name.is_absolute() {
+            return name.to_path_buf();
+        }
+        self.search
+            .iter()
+            .map(|d| d.join(name))
+            .find(|p| p.exists())
+            .unwrap_or_else(|| self.dir.join(name))
     }
 
     /// `<include filename>`: the elements of another scene file (relative to this one's
     /// folder), read here as if written in place, its `<default>`s joining this file's.
     fn include(&mut self, n: Node) -> Result<(), Error> {
-        let path = self.dir.join(self.attr(n, "filename")?);
+        let path = self.resolve(&self.attr(n, "filename")?);
         if self.depth >= MAX_INCLUDE_DEPTH {
             return Err(self.at(n).error(format!(
                 "include {}: more than {MAX_INCLUDE_DEPTH} includes deep (a file that includes itself?)",
@@ -635,8 +664,10 @@ impl Reader<'_, '_> {
             depth: self.depth + 1,
             groups: std::mem::take(&mut self.groups),
             spectra: Default::default(),
+            search: std::mem::take(&mut self.search),
         };
         let result = sub.body(doc.root_element());
+        self.search = std::mem::take(&mut sub.search);
         self.spectra.borrow_mut().extend(sub.spectra.take());
         self.b = sub.b;
         self.params = sub.params;
@@ -1547,7 +1578,7 @@ impl Reader<'_, '_> {
                     &["filename", "filter_type", "wrap_mode", "raw", "to_uv"],
                 )?;
                 let file = match props.get("filename") {
-                    Some(&f) => self.dir.join(self.attr(f, "value")?),
+                    Some(&f) => self.resolve(&self.attr(f, "value")?),
                     None => return Err(at.error("bitmap: no filename")),
                 };
                 let nearest = match props.get("filter_type") {
@@ -1871,7 +1902,7 @@ impl Reader<'_, '_> {
                     "ply" => MeshFormat::Ply,
                     _ => MeshFormat::Serialized(index),
                 };
-                let path = self.dir.join(fname);
+                let path = self.resolve(&fname);
                 let id = self.mesh_file(&path, kind, face_normals, flip, &at)?;
                 let mut o = ObjectSpec::mesh(id);
                 o.transform = transform(m)?;
@@ -2131,7 +2162,7 @@ impl Reader<'_, '_> {
                 let Some(&f) = props.get("filename") else {
                     return Err(at.error("envmap: no filename"));
                 };
-                let path = self.dir.join(self.attr(f, "value")?);
+                let path = self.resolve(&self.attr(f, "value")?);
                 // mis_compensation changes only how directions are drawn, not what they see:
                 // read and left to raydiant's own density
                 if let Some(&m) = props.get("mis_compensation") {
