@@ -118,6 +118,9 @@ pub struct PrincipledBsdf {
     spec: Microfacet,
     /// The coat's GTR1 `a^2`.
     coat_a2: f32,
+    /// The base colour over its luminance (white where it is black): the tint of the
+    /// specular and the sheen.
+    tint: Color,
     frame: Frame,
 }
 
@@ -164,12 +167,15 @@ impl PrincipledBsdf {
             Microfacet::new(r2.max(0.001))
         };
         let a = 0.1 + (0.001 - 0.1) * p.clearcoat_gloss;
+        let lum = luminance(p.base);
+        let tint = if lum > 0.0 { p.base / lum } else { Color::ONE };
         PrincipledBsdf {
             p,
             front,
             eta_path: if front { eta } else { 1.0 / eta },
             spec,
             coat_a2: a * a,
+            tint,
             frame: Frame::with_tangent(n, dpdu),
         }
     }
@@ -190,16 +196,6 @@ impl PrincipledBsdf {
 
     fn bsdf(&self) -> f32 {
         (1.0 - self.p.metallic) * self.p.spec_trans
-    }
-
-    /// The base colour over its luminance (white where it is black).
-    fn tint(&self) -> Color {
-        let lum = luminance(self.p.base);
-        if lum > 0.0 {
-            self.p.base / lum
-        } else {
-            Color::ONE
-        }
     }
 
     /// The dielectric's Fresnel term for the cosine `c` to the microfacet, seen from the ray's
@@ -232,7 +228,7 @@ impl PrincipledBsdf {
             f += self.schlick(self.p.base, c) * m;
         }
         if st > 0.0 {
-            f += self.schlick(self.tint() * r0, c) * ((1.0 - m) * st);
+            f += self.schlick(self.tint * r0, c) * ((1.0 - m) * st);
         }
         f
     }
@@ -356,7 +352,7 @@ impl PrincipledBsdf {
                 }
                 f += self.p.base * (brdf * FRAC_1_PI * k);
                 if self.p.sheen > 0.0 && self.p.metallic < 1.0 {
-                    let sheen = Color::ONE + (self.tint() - Color::ONE) * self.p.sheen_tint;
+                    let sheen = Color::ONE + (self.tint - Color::ONE) * self.p.sheen_tint;
                     f += sheen
                         * (self.p.sheen * (1.0 - self.p.metallic) * schlick_weight(cos_d.abs()));
                 }

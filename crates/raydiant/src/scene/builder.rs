@@ -1849,13 +1849,11 @@ impl SceneBuilder {
                 }))
             }
             ModelSpec::Principled(w) => {
-                let mut made = Vec::with_capacity(w.len());
-                for i in w.iter() {
-                    made.push(self.input_of(i, true, cx)?);
+                let mut made: [Texture; 9] =
+                    std::array::from_fn(|_| Texture::Constant(Color::ZERO));
+                for (slot, i) in made.iter_mut().zip(w.iter()) {
+                    *slot = self.input_of(i, true, cx)?;
                 }
-                let made: [Texture; 9] = made
-                    .try_into()
-                    .map_err(|_| Error::Internal("principled: nine weights".into()))?;
                 Model::Principled(Box::new(made))
             }
         };

@@ -1030,15 +1030,7 @@ impl Reader<'_, '_> {
                 };
                 spec.bump_map = Some(map);
                 spec.bump_scale = self.float_prop(&props, "scale", 1.0)?;
-                spec.normal_map_mitsuba = true;
-                spec.normal_map_flip = flip;
-                spec.normal_map_shadowing = shadowing;
-                let id = self.add_bsdf(spec, &at)?;
-                if reflecting && !in_twosided {
-                    self.one_sided(id, &at)?
-                } else {
-                    id
-                }
+                self.perturbed(spec, reflecting, (flip, shadowing), in_twosided, &at)?
             }
             "normalmap" => {
                 let props = self.props(n);
@@ -1053,8 +1045,9 @@ impl Reader<'_, '_> {
                 )?;
                 let (flip, shadowing) = self.perturbation_options(&props)?;
                 let map = match props.get("normalmap") {
-                    Some(&t) if t.tag_name().name() == "texture" => self.texture(t)?,
-                    Some(&t) if t.tag_name().name() == "ref" => self.texture_ref(t)?,
+                    Some(&t) if matches!(t.tag_name().name(), "texture" | "ref") => {
+                        self.texture_input(t)?
+                    }
                     _ => return Err(at.error("normalmap: no <texture name=\"normalmap\">")),
                 };
                 let (mut spec, reflecting) = match kids[..] {
@@ -1062,16 +1055,7 @@ impl Reader<'_, '_> {
                     _ => return Err(self.not_yet(n, "a normalmap of other than one plain BSDF")),
                 };
                 spec.normal_map = Some(map);
-                // Mitsuba's normalmap passes no light across the unbent normal
-                spec.normal_map_mitsuba = true;
-                spec.normal_map_flip = flip;
-                spec.normal_map_shadowing = shadowing;
-                let id = self.add_bsdf(spec, &at)?;
-                if reflecting && !in_twosided {
-                    self.one_sided(id, &at)?
-                } else {
-                    id
-                }
+                self.perturbed(spec, reflecting, (flip, shadowing), in_twosided, &at)?
             }
             _ => {
                 let (spec, reflecting) = self.leaf(n)?;
@@ -1087,6 +1071,28 @@ impl Reader<'_, '_> {
             self.bsdfs.insert(name.to_string(), id);
         }
         Ok(id)
+    }
+
+    /// The BSDF of a normalmap or bumpmap: `spec` (its map set) perturbed as Mitsuba perturbs
+    /// it (no light across the unbent normal; the flip of a normal facing away and the
+    /// shadowing term where `flip` and `shadowing` say), black from behind where it only reflects.
+    fn perturbed(
+        &mut self,
+        mut spec: MaterialSpec,
+        reflecting: bool,
+        (flip, shadowing): (bool, bool),
+        in_twosided: bool,
+        at: &Location,
+    ) -> Result<MaterialId, Error> {
+        spec.normal_map_mitsuba = true;
+        spec.normal_map_flip = flip;
+        spec.normal_map_shadowing = shadowing;
+        let id = self.add_bsdf(spec, at)?;
+        if reflecting && !in_twosided {
+            self.one_sided(id, at)
+        } else {
+            Ok(id)
+        }
     }
 
     /// `flip_invalid_normals` and `use_shadowing_function` of a normalmap or bumpmap (both true
@@ -1402,14 +1408,10 @@ impl Reader<'_, '_> {
                 ));
             }
         }
-        let mut w = Vec::with_capacity(9);
-        for k in crate::material::PRINCIPLED_WEIGHTS {
-            let default = Color::ZERO;
-            w.push(self.input(props, k, default)?);
+        let mut w: [Input; 9] = std::array::from_fn(|_| Input::scalar(0.0));
+        for (slot, k) in w.iter_mut().zip(crate::material::PRINCIPLED_WEIGHTS) {
+            *slot = self.input(props, k, Color::ZERO)?;
         }
-        let w: [Input; 9] = w
-            .try_into()
-            .map_err(|_| Error::Internal("principled: nine weights".into()))?;
         Ok(MaterialSpec {
             color: Some(self.input(props, "base_color", Color::splat(0.5))?),
             roughness: self.input(props, "roughness", Color::splat(0.5))?,
@@ -1527,8 +1529,9 @@ impl Reader<'_, '_> {
         default: Color,
     ) -> Result<Input, Error> {
         match props.get(name) {
-            Some(&t) if t.tag_name().name() == "texture" => Ok(Input::Texture(self.texture(t)?)),
-            Some(&t) if t.tag_name().name() == "ref" => Ok(Input::Texture(self.texture_ref(t)?)),
+            Some(&t) if matches!(t.tag_name().name(), "texture" | "ref") => {
+                Ok(Input::Texture(self.texture_input(t)?))
+            }
             _ => Ok(Input::Value(self.color_prop(props, name, default)?)),
         }
     }

@@ -494,26 +494,13 @@ impl<'a> Cx<'a> {
         }
         for (name, t) in &d.mix_texture {
             let td = t.get_ref();
-            let amount = match (&td.amount, &td.amount_texture) {
-                (Some(_), Some(a)) => {
-                    return Err(self.err(
-                        a.span(),
-                        format!("texture {name:?}: give amount or amount_texture, not both"),
-                    ))
-                }
-                (Some(a), None) if a.get_ref().0 > 1.0 => {
-                    return Err(self.err(
-                        a.span(),
-                        format!(
-                            "texture {name:?}: amount {} must be between 0 and 1",
-                            a.get_ref().0
-                        ),
-                    ))
-                }
-                (Some(a), None) => Input::scalar(a.get_ref().0),
-                (None, Some(a)) => Input::Texture(self.texture(a)),
-                (None, None) => Input::scalar(0.5),
-            };
+            let amount = self.share(
+                &format!("texture {name:?}"),
+                "amount",
+                &td.amount,
+                &td.amount_texture,
+                0.5,
+            )?;
             let spec = TextureSpec::Mix {
                 a: either(name, "a", &td.a, td.a_color, Color::ZERO)?,
                 b: either(name, "b", &td.b, td.b_color, Color::ONE)?,
@@ -755,10 +742,10 @@ impl<'a> Cx<'a> {
     }
 
     /// A share from 0 to 1 given as `key` or as a texture `{key}_texture` (its first channel),
-    /// `default` where neither is.
+    /// `default` where neither is; `what` names the table in errors (`material "m"`).
     fn share(
         &self,
-        name: &str,
+        what: &str,
         key: &str,
         v: &Option<Spanned<NonNegative>>,
         t: &Option<Spanned<String>>,
@@ -768,21 +755,40 @@ impl<'a> Cx<'a> {
             (Some(_), Some(t)) => {
                 return Err(self.err(
                     t.span(),
-                    format!("material {name:?}: give {key} or {key}_texture, not both"),
+                    format!("{what}: give {key} or {key}_texture, not both"),
                 ))
             }
             (Some(v), None) if v.get_ref().0 > 1.0 => {
                 return Err(self.err(
                     v.span(),
-                    format!(
-                        "material {name:?}: {key} {} must be between 0 and 1",
-                        v.get_ref().0
-                    ),
+                    format!("{what}: {key} {} must be between 0 and 1", v.get_ref().0),
                 ))
             }
             (Some(v), None) => Input::scalar(v.get_ref().0),
             (None, Some(t)) => Input::Texture(self.texture(t)),
             (None, None) => Input::scalar(default),
+        })
+    }
+
+    /// A colour given as `key` or as a texture `{key}_texture`, `None` where neither is;
+    /// `what` names the table in errors.
+    fn colour_or_texture(
+        &self,
+        what: &str,
+        key: &str,
+        c: &Option<Rgb>,
+        t: &Option<Spanned<String>>,
+    ) -> Result<Option<Input>, Error> {
+        Ok(match (c, t) {
+            (Some(_), Some(t)) => {
+                return Err(self.err(
+                    t.span(),
+                    format!("{what}: give {key} or {key}_texture, not both"),
+                ))
+            }
+            (Some(c), None) => Some(Input::Value(rgb(*c))),
+            (None, Some(t)) => Some(Input::Texture(self.texture(t))),
+            (None, None) => None,
         })
     }
 
@@ -801,19 +807,13 @@ impl<'a> Cx<'a> {
             (None, None) => None,
             (None, Some(t)) => Some(Input::Texture(self.texture(t))),
         };
-        let specular_tint = match (&md.specular_tint, &md.specular_tint_texture) {
-            (Some(_), Some(t)) => {
-                return Err(self.err(
-                    t.span(),
-                    format!(
-                        "material {name:?}: give specular_tint or specular_tint_texture, not both"
-                    ),
-                ))
-            }
-            (Some(c), None) => Some(Input::Value(rgb(*c))),
-            (None, Some(t)) => Some(Input::Texture(self.texture(t))),
-            (None, None) => None,
-        };
+        let what = format!("material {name:?}");
+        let specular_tint = self.colour_or_texture(
+            &what,
+            "specular_tint",
+            &md.specular_tint,
+            &md.specular_tint_texture,
+        )?;
         let metal = match (&md.metal, md.metal_eta, md.metal_k) {
             (None, None, None) => None,
             (Some(name), None, None) => Some(Metal::preset(name.get_ref()).ok_or_else(|| {
@@ -888,17 +888,14 @@ impl<'a> Cx<'a> {
             }
             (None, None) => ModelSpec::Classic,
             (Some(MaterialKind::DiffuseTransmission), None) => ModelSpec::DiffuseTransmission {
-                transmittance: match (&md.transmittance, &md.transmittance_texture) {
-                    (Some(_), Some(t)) => {
-                        return Err(self.err(
-                            t.span(),
-                            format!("material {name:?}: give transmittance or transmittance_texture, not both"),
-                        ))
-                    }
-                    (Some(c), None) => Input::Value(rgb(*c)),
-                    (None, Some(t)) => Input::Texture(self.texture(t)),
-                    (None, None) => Input::scalar(0.5),
-                },
+                transmittance: self
+                    .colour_or_texture(
+                        &what,
+                        "transmittance",
+                        &md.transmittance,
+                        &md.transmittance_texture,
+                    )?
+                    .unwrap_or(Input::scalar(0.5)),
             },
             (Some(MaterialKind::Principled), None) => {
                 let given = [
@@ -912,13 +909,14 @@ impl<'a> Cx<'a> {
                     (&md.clearcoat_gloss, &md.clearcoat_gloss_texture),
                     (&md.flatness, &md.flatness_texture),
                 ];
-                let mut w = Vec::with_capacity(9);
-                for (key, (v, t)) in crate::material::PRINCIPLED_WEIGHTS.iter().zip(given) {
-                    w.push(self.share(name, key, v, t, 0.0)?);
+                let mut w: [Input; 9] = std::array::from_fn(|_| Input::scalar(0.0));
+                for ((slot, key), (v, t)) in w
+                    .iter_mut()
+                    .zip(crate::material::PRINCIPLED_WEIGHTS)
+                    .zip(given)
+                {
+                    *slot = self.share(&what, key, v, t, 0.0)?;
                 }
-                let w: [Input; 9] = w
-                    .try_into()
-                    .map_err(|_| Error::Internal("principled: nine weights".into()))?;
                 ModelSpec::Principled(Box::new(w))
             }
             (Some(MaterialKind::MetallicRoughness), None) => {
@@ -926,7 +924,7 @@ impl<'a> Cx<'a> {
                 let share = |key: &str,
                              v: &Option<Spanned<NonNegative>>,
                              t: &Option<Spanned<String>>,
-                             default: f32| self.share(name, key, v, t, default);
+                             default: f32| self.share(&what, key, v, t, default);
                 ModelSpec::MetallicRoughness(Box::new(crate::scene::MetalRoughSpec {
                     metallic: share("metallic", &md.metallic, &md.metallic_texture, 1.0)?,
                     specular: share(
@@ -935,17 +933,14 @@ impl<'a> Cx<'a> {
                         &md.specular_weight_texture,
                         1.0,
                     )?,
-                    specular_color: match (&md.specular_color, &md.specular_color_texture) {
-                        (Some(_), Some(t)) => {
-                            return Err(self.err(
-                                t.span(),
-                                format!("material {name:?}: give specular_color or specular_color_texture, not both"),
-                            ))
-                        }
-                        (Some(c), None) => Input::Value(rgb(*c)),
-                        (None, Some(t)) => Input::Texture(self.texture(t)),
-                        (None, None) => Input::scalar(1.0),
-                    },
+                    specular_color: self
+                        .colour_or_texture(
+                            &what,
+                            "specular_color",
+                            &md.specular_color,
+                            &md.specular_color_texture,
+                        )?
+                        .unwrap_or(Input::scalar(1.0)),
                     transmission: share(
                         "transmission",
                         &md.transmission,
