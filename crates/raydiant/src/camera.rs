@@ -47,6 +47,11 @@ pub struct Camera {
     pub shutter: [f32; 2],
     /// Where the camera is when the shutter closes, `(position, look_at, up)`, if it moves.
     pub motion_end: Option<(Vec3, Vec3, Vec3)>,
+    /// The clipping planes, `[near, far]`: distances along the view direction between which
+    /// camera rays find surfaces (Mitsuba's `near_clip` and `far_clip`). A camera ray starts
+    /// on the near plane and ends on the far one; what lies outside is not seen (though it
+    /// still casts shadows and reflects). `[0, inf]`: everything.
+    pub clip: [f32; 2],
     /// `(position, look_at, up)` when the shutter opens (kept to interpolate the motion).
     start: (Vec3, Vec3, Vec3),
 }
@@ -127,6 +132,7 @@ impl Camera {
             focus_distance: 1.0,
             shutter: [0.0, 0.0],
             motion_end: None,
+            clip: [0.0, f32::INFINITY],
             start: (position, look_at, up),
         })
     }
@@ -156,6 +162,11 @@ impl Camera {
     /// the lens point: that point is `o + d (focus_distance / (d . forward))` for the pinhole ray
     /// `d`, and the ray leaves the lens point toward it. Points off that plane spread over a circle
     /// of confusion of diameter `2 lens_radius |z - focus| / focus` at distance `z`.
+    ///
+    /// Clipping planes: every ray leaves a point of the plane through the eye perpendicular to
+    /// the view (the eye, a lens point, an orthographic ray's start), so a ray of direction `d`
+    /// reaches depth `z` along the view at `t = z / (d . forward)`. It starts at the near
+    /// plane's `t` and reaches as far as the far plane's.
     #[inline]
     pub fn generate_ray(
         &self,
@@ -172,35 +183,70 @@ impl Camera {
         } else {
             0.0
         };
-        let moved;
-        let cam = match &self.motion_end {
-            Some((p1, l1, u1)) if self.shutter[1] > self.shutter[0] => {
-                let s = time_u;
-                let (p0, l0, u0) = self.start;
-                moved = Camera::look_at(
-                    p0.lerp(*p1, s),
-                    l0.lerp(*l1, s),
-                    u0.lerp(*u1, s),
-                    self.fov_degrees,
-                )
-                .map(|mut c| {
-                    c.screen_window = self.screen_window;
-                    c.projection = self.projection;
-                    c
-                })
-                .unwrap_or_else(|_| self.clone());
-                &moved
-            }
-            _ => self,
-        };
+        let moved = self.moved(time_u);
+        let cam = moved.as_ref().unwrap_or(self);
         let pinhole = cam.ray(width, height, x, y);
-        if self.lens_radius <= 0.0 {
-            return pinhole.at_time(time);
+        let ray = if self.lens_radius <= 0.0 {
+            pinhole
+        } else {
+            let focus = pinhole.o + pinhole.d * (self.focus_distance / pinhole.d.dot(cam.forward));
+            let (lx, ly) = crate::math::concentric_disk(lens.0, lens.1);
+            let o = pinhole.o + (cam.right * lx + cam.up * ly) * self.lens_radius;
+            Ray::new(o, (focus - o).normalize())
+        };
+        self.clipped(ray, cam.forward).at_time(time)
+    }
+
+    /// The camera where it is at the moment `s` (0 to 1) of the shutter, if it moves then.
+    fn moved(&self, s: f32) -> Option<Camera> {
+        let (p1, l1, u1) = self.motion_end?;
+        if self.shutter[1] <= self.shutter[0] {
+            return None;
         }
-        let focus = pinhole.o + pinhole.d * (self.focus_distance / pinhole.d.dot(cam.forward));
-        let (lx, ly) = crate::math::concentric_disk(lens.0, lens.1);
-        let o = pinhole.o + (cam.right * lx + cam.up * ly) * self.lens_radius;
-        Ray::new(o, (focus - o).normalize()).at_time(time)
+        let (p0, l0, u0) = self.start;
+        let mut c = Camera::look_at(
+            p0.lerp(p1, s),
+            l0.lerp(l1, s),
+            u0.lerp(u1, s),
+            self.fov_degrees,
+        )
+        .ok()?;
+        c.screen_window = self.screen_window;
+        c.projection = self.projection;
+        Some(c)
+    }
+
+    /// Where a ray made by [`Camera::generate_ray`] left the plane through the eye (the eye, a
+    /// lens point): its origin, unless a near clipping plane moved that forward. Light
+    /// transport that measures distances from the camera (bidirectional methods) starts here.
+    pub fn ray_start(&self, ray: &Ray) -> Vec3 {
+        if self.clip[0] <= 0.0 {
+            return ray.o;
+        }
+        let moved = self.moved(ray.time);
+        let forward = moved.as_ref().unwrap_or(self).forward;
+        ray.o - ray.d * (self.clip[0] / ray.d.dot(forward))
+    }
+
+    /// `ray` between the clipping planes, for the view direction `forward`.
+    #[inline]
+    fn clipped(&self, mut ray: Ray, forward: Vec3) -> Ray {
+        let [near, far] = self.clip;
+        if near > 0.0 || far < f32::INFINITY {
+            let inv_z = 1.0 / ray.d.dot(forward);
+            let t_near = near * inv_z;
+            ray.o += ray.d * t_near;
+            ray.t_max = far * inv_z - t_near;
+        }
+        ray
+    }
+
+    /// Whether the point `p` lies between the clipping planes, seen from the eye `from` (the
+    /// eye or a lens point).
+    #[inline]
+    pub fn within_clip(&self, from: Vec3, p: Vec3) -> bool {
+        let z = (p - from).dot(self.forward);
+        z >= self.clip[0] && z <= self.clip[1]
     }
 
     /// A ray through the raster position `(x, y)`, with `x` in `[0, w]` from the left and `y` in
@@ -240,6 +286,10 @@ pub struct ImportanceSample {
     pub dist: f32,
     /// The lens point.
     pub lens_point: Vec3,
+    /// Where the segment from the lens point to the point crosses the near clipping plane
+    /// (the lens point when there is none): the segment from the point to here must be clear,
+    /// as a camera ray finds only what lies beyond the near plane.
+    pub near_point: Vec3,
     /// The camera's importance `W_e` for the ray from the lens point toward the point.
     pub we: f32,
     /// The density of the lens point, over solid angle seen from the point.
@@ -330,7 +380,8 @@ impl Camera {
     /// The camera seen from the point `p`: a lens point (`u` on the aperture), the importance
     /// of the ray from it to `p`, its density over solid angle from `p`, and the pixel it
     /// reaches (through the thin lens, the pixel whose pinhole ray crosses the focus plane where
-    /// the ray from the lens point to `p` does). `None` outside the image or for an
+    /// the ray from the lens point to `p` does). `None` outside the image or the clipping
+    /// planes, or for an
     /// orthographic camera (whose rays no point's light can be aimed into), at the shutter's
     /// open.
     pub fn sample_importance(
@@ -344,7 +395,8 @@ impl Camera {
         let lens_point = self.position + (self.right * lx + self.up * ly) * self.lens_radius;
         let to = p - lens_point;
         let dist = to.length();
-        if !(dist > 0.0) {
+        // (a point outside the clipping planes is one no camera ray sees)
+        if !(dist > 0.0) || !self.within_clip(lens_point, p) {
             return None;
         }
         let d = to / dist;
@@ -369,6 +421,12 @@ impl Camera {
             wi: -d,
             dist,
             lens_point,
+            // (within a near plane at depth > 0, cos > 0)
+            near_point: if self.clip[0] > 0.0 {
+                lens_point + d * (self.clip[0] / cos)
+            } else {
+                lens_point
+            },
             we,
             pdf,
             raster,
@@ -588,5 +646,59 @@ mod tests {
             Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 180.0),
             Err(CameraError::BadFov)
         );
+    }
+
+    #[test]
+    fn clipped_rays_run_from_the_near_plane_to_the_far_one() {
+        // a tilted camera, so that depth along the view is not a coordinate
+        let base = Camera::look_at(
+            Vec3::new(1.0, 2.0, 3.0),
+            Vec3::new(-2.0, 0.5, -4.0),
+            Vec3::Y,
+            70.0,
+        )
+        .unwrap();
+        let depth = |c: &Camera, p: Vec3| (p - c.position).dot(c.forward);
+        for kind in 0..3 {
+            let mut c = base.clone();
+            c.clip = [1.5, 6.0];
+            match kind {
+                1 => (c.lens_radius, c.focus_distance) = (0.3, 4.0),
+                2 => c.projection = Projection::Orthographic { half_width: 2.0 },
+                _ => {}
+            }
+            for (x, y) in [(0.5, 0.5), (31.0, 3.0), (16.0, 12.0)] {
+                let r = c.generate_ray(32, 24, x, y, (0.8, 0.3), 0.0);
+                let near = depth(&c, r.o);
+                let far = depth(&c, r.at(r.t_max));
+                assert!(
+                    (near - 1.5).abs() < 1e-4 && (far - 6.0).abs() < 1e-4,
+                    "{kind}: {near} {far}"
+                );
+                // the ray's start on the plane through the eye, on the same line
+                let o = c.ray_start(&r);
+                assert!(depth(&c, o).abs() < 1e-4, "{kind}: {}", depth(&c, o));
+                assert!((r.o - o).cross(r.d).length() < 1e-4);
+                // without clipping planes: the same line, from that start, for ever
+                let mut open = c.clone();
+                open.clip = [0.0, f32::INFINITY];
+                let u = open.generate_ray(32, 24, x, y, (0.8, 0.3), 0.0);
+                assert!((u.o - o).length() < 1e-4 && (u.d - r.d).length() < 1e-6);
+                assert_eq!(u.t_max, f32::INFINITY);
+                assert_eq!(open.ray_start(&u), u.o);
+            }
+        }
+        // light joined to the camera only from between the planes, and clear only to the near one
+        let mut c = base.clone();
+        c.clip = [1.5, 6.0];
+        for (z, seen) in [(1.0, false), (2.0, true), (5.9, true), (6.5, false)] {
+            let p = c.position + c.forward * z + c.right * 0.1;
+            let got = c.sample_importance(32, 24, p, (0.5, 0.5));
+            assert_eq!(got.is_some(), seen, "depth {z}");
+            if let Some(cs) = got {
+                assert!((depth(&c, cs.near_point) - 1.5).abs() < 1e-4);
+                assert!((cs.near_point - c.position).cross(p - c.position).length() < 1e-4);
+            }
+        }
     }
 }

@@ -20,12 +20,21 @@ pub struct Ray {
     pub d: Vec3,
     /// The moment in the shutter interval the ray samples (for motion blur).
     pub time: f32,
+    /// How far along the ray a surface may be found: infinite, except for a camera ray whose
+    /// camera has a far clipping plane (its `t` at that plane). Integrators pass it to
+    /// [`Scene::intersect`](crate::scene::Scene::intersect) as the search's `t_max`.
+    pub t_max: f32,
 }
 
 impl Ray {
-    /// A ray from `o` along `d` (not normalised here) at time 0.
+    /// A ray from `o` along `d` (not normalised here) at time 0, reaching for ever.
     pub fn new(o: Vec3, d: Vec3) -> Ray {
-        Ray { o, d, time: 0.0 }
+        Ray {
+            o,
+            d,
+            time: 0.0,
+            t_max: f32::INFINITY,
+        }
     }
 
     /// The same ray at moment `time`.

@@ -145,3 +145,45 @@ fn parts_of_rows_and_samples_merge_into_the_same_bits_in_any_order() {
     let other = raydiant::film::SplatFilm::new(16, 20).unwrap();
     assert!(merged.merge(&other).is_err());
 }
+
+#[test]
+fn every_integrator_sees_past_the_near_clipping_plane() {
+    // a closed diffuse sphere (albedo 1/2, radius 1) with a point light of intensity pi at its
+    // centre: inside, the radiance is uniform, L = (rho / pi) (I / r^2 + pi L), so L = 1. The
+    // camera's near plane cuts the cap facing it, and every pixel (the fov small enough) sees
+    // the inside. Light paths joined to the camera must pass the cut cap as camera rays do.
+    let src = r#"
+[render]
+resolution = [12, 12]
+spp = 512
+max_depth = 40
+filter = { kind = "box" }
+
+[camera]
+position = [0, 0, 5]
+look_at = [0, 0, 0]
+fov = 15
+near_clip = 4.5
+
+[material.white]
+type = "diffuse"
+color = 0.5
+
+[[sphere]]
+center = [0, 0, 0]
+radius = 1
+material = "white"
+
+[[point_light]]
+position = [0, 0, 0]
+intensity = 3.14159265
+"#;
+    let mut s = raydiant::parse_scene(src, std::path::Path::new("clipped.toml")).unwrap();
+    use raydiant::scene::IntegratorKind::{Bdpt, Light, Path, Sppm, Vcm};
+    for kind in [Path, Light, Bdpt, Vcm, Sppm] {
+        s.settings_mut().integrator = kind;
+        let img = common::render_image(&s);
+        let got = img.mean()[1];
+        assert!((got - 1.0).abs() < 0.03, "{kind:?}: {got}");
+    }
+}

@@ -246,6 +246,12 @@ fn what_is_not_read_is_an_error_at_its_line() {
             wrap(r#"<integrator type="path"><integer name="max_depth" value="1"/></integrator>"#),
             "max_depth 1: raydiant renders 2 (direct light)",
         ),
+        (
+            r#"<scene version="3.0.0"><sensor type="perspective">
+<float name="near_clip" value="5"/><float name="far_clip" value="2"/></sensor></scene>"#
+                .to_string(),
+            "s.xml:2:36: sensor: near_clip 5 and far_clip 2: need 0 <= near_clip < far_clip",
+        ),
     ];
     for (xml, want) in &cases {
         let e = scene(xml, &[])

@@ -258,3 +258,10 @@ fn principled_bsdf() {
 fn normal_map_without_flip_or_shadowing() {
     check("normalmap_options");
 }
+
+/// Mitsuba's near_clip and far_clip: a sphere opened by the near plane (its inside lit by a
+/// point light), a floor cut and a wall hidden by the far one, the sky seen past them.
+#[test]
+fn clipping_planes() {
+    check("clip");
+}

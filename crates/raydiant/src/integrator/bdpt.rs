@@ -659,7 +659,8 @@ impl Engine {
         sample: &SampleRef,
         st: &mut Stats,
     ) -> Vec<Vertex> {
-        let cam = Vertex::endpoint(Kind::Camera, ray.o, Vec3::ZERO, Color::ONE, 1.0);
+        let o = ctx.cam.ray_start(ray);
+        let cam = Vertex::endpoint(Kind::Camera, o, Vec3::ZERO, Color::ONE, 1.0);
         let mut path = vec![cam];
         self.walk(
             ctx,
@@ -743,7 +744,7 @@ impl Engine {
         let mut prev_delta = false;
         for bounce in 0..max {
             st.secondary_rays += (bounce > 0 || importance) as u64;
-            let Some(hit) = ctx.scene.intersect(&ray, f32::INFINITY) else {
+            let Some(hit) = ctx.scene.intersect(&ray, ray.t_max) else {
                 break;
             };
             let m = &ctx.scene.materials()[hit.material as usize];
@@ -938,7 +939,9 @@ impl Engine {
         let f = qs.f(&cv, TransportMode::Importance { ng: qs.ng });
         let cos = cs.wi.dot(qs.ns).abs();
         let c = qs.beta * f * cv.beta * cos;
-        if c == Color::ZERO || !ctx.visible(qs, &cv, time, st) {
+        // (clear as far as the near clipping plane, where camera rays start)
+        let near = Vertex::endpoint(Kind::Camera, cs.near_point, Vec3::ZERO, Color::ZERO, 0.0);
+        if c == Color::ZERO || !ctx.visible(qs, &near, time, st) {
             return None;
         }
         let w = self.mis_weight(ctx, light, s, camera, 1, Some(&cv), None);

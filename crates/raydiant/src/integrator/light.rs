@@ -159,7 +159,7 @@ pub(crate) fn trace_photon(
     let mut specular_only = true;
     for q in 0..max_depth {
         st.secondary_rays += 1;
-        let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
+        let Some(hit) = scene.intersect(&ray, ray.t_max) else {
             break;
         };
         let m = &scene.materials()[hit.material as usize];
@@ -512,7 +512,7 @@ impl LightTracer {
                 } else {
                     cs.wi.dot(n)
                 };
-                if cos > 0.0 && self.visible(scene, es.ray.o, n, cs.lens_point, time, stats) {
+                if cos > 0.0 && self.visible(scene, es.ray.o, n, cs.near_point, time, stats) {
                     let c = es.le * (cos * cs.we / (p_light * es.pdf_pos * cs.pdf));
                     Self::splat(scene, setup, cs.raster, c, out, stats);
                 }
@@ -524,7 +524,7 @@ impl LightTracer {
         // the path tracer's max_depth allows up to max_depth of (1: direct lighting)
         for depth in 1..=self.max_depth {
             stats.secondary_rays += 1;
-            let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
+            let Some(hit) = scene.intersect(&ray, ray.t_max) else {
                 break;
             };
             let m = &scene.materials()[hit.material as usize];
@@ -540,7 +540,7 @@ impl LightTracer {
                 if let Some(cs) = cam.sample_importance(w, h, hit.p, sample.get2(block)) {
                     let f = bsdf.eval_mode(wo, cs.wi, mode);
                     if f != Color::ZERO
-                        && self.visible(scene, hit.p, ng, cs.lens_point, time, stats)
+                        && self.visible(scene, hit.p, ng, cs.near_point, time, stats)
                     {
                         let c = beta * f * (cs.wi.dot(n).abs() * cs.we / cs.pdf);
                         Self::splat(scene, setup, cs.raster, c, out, stats);

@@ -85,7 +85,7 @@ impl Integrator for PathTracer {
                 Some(Some(u)) => *u,
                 _ => sample.get2(dim(depth, 1)),
             };
-            let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
+            let Some(hit) = scene.intersect(&ray, ray.t_max) else {
                 // the sky: weighted against the chance that light sampling found the same direction
                 let w = match (&scene.background, last_pdf) {
                     (Background::Environment(env), Some(pdf_bsdf)) => {

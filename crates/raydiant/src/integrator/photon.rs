@@ -415,7 +415,7 @@ impl Integrator for PhotonMaps {
         NEAREST.with(|scratch| {
             let scratch = &mut scratch.borrow_mut();
             for depth in 0..=self.max_depth {
-                let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
+                let Some(hit) = scene.intersect(&ray, ray.t_max) else {
                     l += beta * scene.background().eval(ray.d);
                     break;
                 };
@@ -505,7 +505,7 @@ impl PhotonMaps {
         let mut beta = Color::ONE;
         for depth in first..self.max_depth.max(first + 1) {
             stats.secondary_rays += 1;
-            let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
+            let Some(hit) = scene.intersect(&ray, ray.t_max) else {
                 return Color::ZERO;
             };
             let m = &scene.materials()[hit.material as usize];

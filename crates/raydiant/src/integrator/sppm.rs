@@ -244,7 +244,7 @@ impl Sppm {
         let mut l = Color::ZERO;
         let dim = |depth: u32, k: u32| dims::PATH.at(depth, k);
         for depth in 0..=self.max_depth {
-            let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
+            let Some(hit) = scene.intersect(&ray, ray.t_max) else {
                 // the sky, seen directly or through mirrors and glass
                 l += beta * scene.background().eval(ray.d);
                 break;

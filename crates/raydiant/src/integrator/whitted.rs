@@ -64,7 +64,7 @@ impl Integrator for Whitted {
                 // (a reflected or refracted ray is counted when it is traced, not when queued:
                 // the tree's budget may drop it)
                 stats.secondary_rays += (br.depth > 1) as u64;
-                let local = match scene.intersect(&br.ray, f32::INFINITY) {
+                let local = match scene.intersect(&br.ray, br.ray.t_max) {
                     None => scene.background.eval(br.ray.d),
                     Some(hit) => {
                         self.shade(scene, &br, &hit, sample, stats, &mut |child: Branch| {

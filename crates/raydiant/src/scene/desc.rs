@@ -410,6 +410,10 @@ pub struct CameraDesc {
     pub position_end: Option<Spanned<Vec3D>>,
     /// Where the camera looks when the shutter closes.
     pub look_at_end: Option<Spanned<Vec3D>>,
+    /// The near clipping plane's distance along the view: nearer surfaces are not seen.
+    pub near_clip: Option<Spanned<NonNegative>>,
+    /// The far clipping plane's distance along the view: farther surfaces are not seen.
+    pub far_clip: Option<Spanned<Positive>>,
 }
 
 fn perspective_spanned() -> Spanned<ProjectionKind> {

@@ -814,6 +814,16 @@ impl Reader<'_, '_> {
             cam.lens_radius = radius;
             cam.focus_distance = focus;
         }
+        // Mitsuba's clipping planes, its defaults too: distances along the view
+        let near = self.float_prop(&props, "near_clip", 0.01)?;
+        let far = self.float_prop(&props, "far_clip", 10000.0)?;
+        if !(near >= 0.0 && far > near) {
+            let at = props.get("far_clip").or(props.get("near_clip")).copied();
+            return Err(self.at(at.unwrap_or(n)).error(format!(
+                "sensor: near_clip {near} and far_clip {far}: need 0 <= near_clip < far_clip"
+            )));
+        }
+        cam.clip = [near, far];
         self.b.camera = Some(cam);
         for c in n.children().filter(|c| c.is_element()) {
             match (c.tag_name().name(), c.attribute("name")) {
@@ -843,10 +853,7 @@ impl Reader<'_, '_> {
                 (_, Some("fov" | "fov_axis" | "to_world")) if kind != "orthographic" => {}
                 (_, Some("to_world")) => {}
                 (_, Some("aperture_radius" | "focus_distance")) if kind == "thinlens" => {}
-                (_, Some(k @ ("near_clip" | "far_clip"))) => self.b.warn(format!(
-                    "{}: {k} is not read: raydiant's camera rays start at the eye and go on for ever",
-                    self.at(c)
-                )),
+                (_, Some("near_clip" | "far_clip")) => {}
                 (t, _) => return Err(self.not_yet(c, &format!("<{t}> in a sensor"))),
             }
         }

@@ -324,6 +324,22 @@ impl<'a> Cx<'a> {
                 .moving_to(p, l, up)
                 .map_err(|e| self.err(at(span), format!("camera at the shutter's close: {e}")))?;
         }
+        let near = c.near_clip.as_ref().map_or(0.0, |n| n.get_ref().0);
+        if let Some(far) = &c.far_clip {
+            if far.get_ref().0 <= near {
+                return Err(self.err(
+                    at(far.span()),
+                    format!(
+                        "camera: far_clip {} is not beyond near_clip {near}",
+                        far.get_ref().0
+                    ),
+                ));
+            }
+        }
+        camera.clip = [
+            near,
+            c.far_clip.as_ref().map_or(f32::INFINITY, |f| f.get_ref().0),
+        ];
         let mut b = SceneBuilder::new(Location::file(&self.file));
         if self.file.exists() {
             b.input(&self.file);
@@ -1510,6 +1526,42 @@ mod pattern_tests {
         ] {
             let e = scene(lights).unwrap_err().to_string();
             assert!(e.contains(want), "{lights:?}: {e}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod clip_tests {
+    use super::*;
+
+    fn camera(keys: &str) -> Result<Scene, Error> {
+        let src = format!(
+            "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nfov = 40\n{keys}\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n"
+        );
+        parse_scene(&src, Path::new("c.toml"))
+    }
+
+    #[test]
+    fn clipping_planes_are_read_and_checked() {
+        assert_eq!(camera("").unwrap().camera().clip, [0.0, f32::INFINITY]);
+        assert_eq!(
+            camera("near_clip = 0.5\nfar_clip = 20")
+                .unwrap()
+                .camera()
+                .clip,
+            [0.5, 20.0]
+        );
+        assert_eq!(camera("far_clip = 3").unwrap().camera().clip, [0.0, 3.0]);
+        for (keys, want) in [
+            (
+                "near_clip = 2\nfar_clip = 2",
+                "c.toml:6:12: camera: far_clip 2 is not beyond near_clip 2",
+            ),
+            ("near_clip = -1", "c.toml:5:13: "),
+            ("far_clip = 0", "c.toml:5:12: "),
+        ] {
+            let e = camera(keys).unwrap_err().to_string();
+            assert!(e.starts_with(want), "{keys:?}:\n  got  {e}\n  want {want}");
         }
     }
 }

@@ -132,7 +132,7 @@ impl Vcm {
                             let light = engine.light_subpath(ctx, &sample, ray.time, &mut st);
                             let lens = [Vertex::endpoint(
                                 Kind::Camera,
-                                ray.o,
+                                ctx.cam.ray_start(&ray),
                                 Vec3::ZERO,
                                 Color::ONE,
                                 1.0,

@@ -237,6 +237,12 @@ impl SceneBuilder {
             f(cam.shutter[0]),
             f(cam.shutter[1])
         );
+        if cam.clip[0] > 0.0 {
+            let _ = writeln!(t, "near_clip = {}", f(cam.clip[0]));
+        }
+        if cam.clip[1] < f32::INFINITY {
+            let _ = writeln!(t, "far_clip = {}", f(cam.clip[1]));
+        }
         if let Some((p1, l1, u1)) = cam.motion_end {
             if u1 != up {
                 return Err(cannot(
