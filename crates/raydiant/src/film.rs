@@ -10,38 +10,69 @@
 
 use crate::sampler::Cdf;
 
-/// A [`SplatFilm`]'s unit: a splat is kept as the nearest integer multiple of `2^-32`.
-pub const SPLAT_SCALE: f64 = 4_294_967_296.0;
+/// The unit of a film's fixed-point sums ([`Film`], [`SplatFilm`]): a value is kept as the
+/// nearest integer multiple of `2^-32`.
+pub const FIXED_SCALE: f64 = 4_294_967_296.0;
+
+/// A fixed-point sum: a count of `1 / FIXED_SCALE`. 128 bits give a resolution of `2.3e-10`
+/// and a range of `4e28`: a sun of radiance `1e9` seen by a pixel for `1e7` samples fits 10^11
+/// times over (64 bits held `2e9` at this resolution, which such a pixel overflows).
+pub type Fixed = i128;
+
+/// `v` in units of `1 / FIXED_SCALE` (`as` saturates, and takes NaN to 0). Through 64 bits
+/// where the value fits them (the usual case: a cheaper conversion).
+#[inline]
+fn fixed(v: f32) -> Fixed {
+    let x = (v as f64 * FIXED_SCALE).round();
+    if x.abs() < 9.0e18 {
+        x as i64 as Fixed
+    } else {
+        x as Fixed
+    }
+}
 
 /// Light splatted onto an image from anywhere (light paths), each pixel's sum kept in fixed
-/// point (`i64` multiples of `1 / SPLAT_SCALE`, saturating). Integer addition is associative,
+/// point ([`Fixed`] multiples of `1 / FIXED_SCALE`, saturating). Integer addition is associative,
 /// so the sums do not depend on the order of the splats: not on the threads' timing, nor on the
 /// batches the paths were traced in, nor on how the work was split into parts, which merge
 /// exactly ([`SplatFilm::merge`]) wherever they were rendered. (Floating-point sums would
 /// differ in the last bits with the order; the resolution here, `2.3e-10`, is far below any
-/// light a pixel can show, and the range, `2^31`, above any it can hold.)
+/// light a pixel can show, and the range, `4e28`, above any sum of its samples.)
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SplatFilm {
     width: u32,
     height: u32,
-    sums: Vec<[i64; 3]>,
+    sums: Vec<[Fixed; 3]>,
+}
+
+/// `n` zeroed sums; an error naming the resolution where the memory cannot be had.
+fn zeroed<T: Clone + Default>(width: u32, height: u32) -> Result<Vec<T>, crate::Error> {
+    let n = width as usize * height as usize;
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| {
+        crate::Error::Options(format!(
+            "resolution {width}x{height}: not enough memory for the image"
+        ))
+    })?;
+    v.resize(n, T::default());
+    Ok(v)
+}
+
+/// The error of merging a film of another size.
+fn other_size(a: (u32, u32), b: (u32, u32)) -> crate::Error {
+    crate::Error::Options(format!(
+        "cannot merge a {}x{} film into a {}x{} one",
+        b.0, b.1, a.0, a.1
+    ))
 }
 
 impl SplatFilm {
     /// An empty film of `width x height` pixels; an error where the memory cannot be had.
     pub fn new(width: u32, height: u32) -> Result<SplatFilm, crate::Error> {
-        let n = width as usize * height as usize;
-        let mut sums = Vec::new();
-        sums.try_reserve_exact(n).map_err(|_| {
-            crate::Error::Options(format!(
-                "resolution {width}x{height}: not enough memory for the image"
-            ))
-        })?;
-        sums.resize(n, [0; 3]);
         Ok(SplatFilm {
             width,
             height,
-            sums,
+            sums: zeroed(width, height)?,
         })
     }
 
@@ -55,9 +86,7 @@ impl SplatFilm {
     pub fn add(&mut self, index: usize, c: [f32; 3]) {
         let p = &mut self.sums[index];
         for k in 0..3 {
-            // (`as` saturates, and takes NaN to 0)
-            let v = (c[k] as f64 * SPLAT_SCALE).round() as i64;
-            p[k] = p[k].saturating_add(v);
+            p[k] = p[k].saturating_add(fixed(c[k]));
         }
     }
 
@@ -65,10 +94,7 @@ impl SplatFilm {
     /// had received both parts' splats, in any order.
     pub fn merge(&mut self, other: &SplatFilm) -> Result<(), crate::Error> {
         if other.size() != self.size() {
-            return Err(crate::Error::Options(format!(
-                "cannot merge a {}x{} film into a {}x{} one",
-                other.width, other.height, self.width, self.height
-            )));
+            return Err(other_size(self.size(), other.size()));
         }
         for (a, b) in self.sums.iter_mut().zip(&other.sums) {
             for k in 0..3 {
@@ -80,11 +106,227 @@ impl SplatFilm {
 
     /// The image: each pixel's sum over `spp`, negative sums (a filter's negative lobes) as 0.
     pub fn image(&self, spp: u32) -> Vec<[f32; 3]> {
-        let inv = 1.0 / (SPLAT_SCALE * spp.max(1) as f64);
+        let inv = 1.0 / (FIXED_SCALE * spp.max(1) as f64);
         self.sums
             .iter()
             .map(|p| p.map(|v| (v.max(0) as f64 * inv) as f32))
             .collect()
+    }
+
+    /// The raw sums, row by row (for a part's file).
+    pub fn sums(&self) -> &[[Fixed; 3]] {
+        &self.sums
+    }
+
+    /// A film of the given sums (read from a part's file); an error where their count is not
+    /// `width * height`.
+    pub fn from_sums(
+        width: u32,
+        height: u32,
+        sums: Vec<[Fixed; 3]>,
+    ) -> Result<SplatFilm, crate::Error> {
+        if sums.len() != width as usize * height as usize {
+            return Err(crate::Error::Options(format!(
+                "{} splat sums for a {width}x{height} film",
+                sums.len()
+            )));
+        }
+        Ok(SplatFilm {
+            width,
+            height,
+            sums,
+        })
+    }
+}
+
+/// What a share of a render's samples adds up to: per pixel, the filter-weighted sums of the
+/// camera samples' radiance and of their filter weights (`[r, g, b, w]`), and the light that
+/// light paths splatted onto the image ([`SplatFilm`]). Every sum is kept in fixed point, so
+/// that any split of the work (tiles, threads, crops, ranges of sample indices, machines)
+/// merges into the same bits: this is the film contract that parts of a render and a farm
+/// rely on. A pixel is `sum / w` of its camera samples plus its splats over the samples per
+/// pixel ([`Film::image`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Film {
+    width: u32,
+    height: u32,
+    pixels: Vec<[Fixed; 4]>,
+    splats: Option<SplatFilm>,
+}
+
+impl Film {
+    /// An empty film of `width x height` pixels; an error where the memory cannot be had.
+    pub fn new(width: u32, height: u32) -> Result<Film, crate::Error> {
+        Ok(Film {
+            width,
+            height,
+            pixels: zeroed(width, height)?,
+            splats: None,
+        })
+    }
+
+    /// The film's size in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Adds a camera sample's filter-weighted sums `[w r, w g, w b, w]` to pixel `index`.
+    #[inline]
+    pub fn add(&mut self, index: usize, sums: [Fixed; 4]) {
+        let p = &mut self.pixels[index];
+        for k in 0..4 {
+            p[k] = p[k].saturating_add(sums[k]);
+        }
+    }
+
+    /// The light splatted onto the film (allocated when first asked for).
+    pub fn splats_mut(&mut self) -> Result<&mut SplatFilm, crate::Error> {
+        if self.splats.is_none() {
+            self.splats = Some(SplatFilm::new(self.width, self.height)?);
+        }
+        Ok(self.splats.as_mut().expect("just made"))
+    }
+
+    /// The splats, if any were made.
+    pub fn splats(&self) -> Option<&SplatFilm> {
+        self.splats.as_ref()
+    }
+
+    /// The camera samples' sums `[w r, w g, w b, w]`, row by row (for a part's file).
+    pub fn sums(&self) -> &[[Fixed; 4]] {
+        &self.pixels
+    }
+
+    /// A film of the given sums (read from a part's file).
+    pub fn from_sums(
+        width: u32,
+        height: u32,
+        pixels: Vec<[Fixed; 4]>,
+        splats: Option<SplatFilm>,
+    ) -> Result<Film, crate::Error> {
+        if pixels.len() != width as usize * height as usize
+            || splats.as_ref().is_some_and(|s| s.size() != (width, height))
+        {
+            return Err(crate::Error::Options(format!(
+                "{} pixel sums for a {width}x{height} film",
+                pixels.len()
+            )));
+        }
+        Ok(Film {
+            width,
+            height,
+            pixels,
+            splats,
+        })
+    }
+
+    /// Adds another part's film (the same size): the same bits as one film given both
+    /// parts' samples, in any order.
+    pub fn merge(&mut self, other: &Film) -> Result<(), crate::Error> {
+        if other.size() != self.size() {
+            return Err(other_size(self.size(), other.size()));
+        }
+        for (a, b) in self.pixels.iter_mut().zip(&other.pixels) {
+            for k in 0..4 {
+                a[k] = a[k].saturating_add(b[k]);
+            }
+        }
+        if let Some(o) = &other.splats {
+            self.splats_mut()?.merge(o)?;
+        }
+        Ok(())
+    }
+
+    /// The image: each pixel its camera samples' `sum / w` (none where the weights sum to 0 or
+    /// less, as a filter with negative lobes can make them) plus its splats over `spp`; every
+    /// pixel finite and not negative.
+    pub fn image(&self, spp: u32) -> Vec<[f32; 3]> {
+        let splat = self.splats.as_ref().map(|s| s.image(spp));
+        self.pixels
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                let own = if a[3] > 0 {
+                    let inv = 1.0 / a[3] as f64;
+                    [a[0], a[1], a[2]].map(|v| (v as f64 * inv) as f32)
+                } else {
+                    [0.0; 3]
+                };
+                let extra = splat.as_ref().map_or([0.0; 3], |s| s[i]);
+                [0, 1, 2].map(|k| {
+                    let x = own[k] + extra[k];
+                    if x > 0.0 && x.is_finite() {
+                        x
+                    } else {
+                        0.0
+                    }
+                })
+            })
+            .collect()
+    }
+}
+
+/// A camera sample's contribution `[f r, f g, f b, f]` to a pixel, in fixed point: its
+/// radiance `c` weighted by the filter's `f`.
+#[inline]
+pub fn weighted(c: [f32; 3], f: f32) -> [Fixed; 4] {
+    [fixed(f * c[0]), fixed(f * c[1]), fixed(f * c[2]), fixed(f)]
+}
+
+/// The image of the whole render of `scene`, made by an integrator's `render_part`: what the
+/// integrators' own `render` is.
+pub(crate) fn whole_image(
+    scene: &crate::Scene,
+    render_part: impl FnOnce(&Part) -> Result<(Film, crate::integrator::Stats), crate::Error>,
+) -> Result<(Vec<[f32; 3]>, crate::integrator::Stats), crate::Error> {
+    let s = scene.settings();
+    let (film, stats) = render_part(&Part::whole(s.width, s.height, s.spp))?;
+    Ok((film.image(s.spp), stats))
+}
+
+/// A share of a render's work: the samples with indices in `samples` of the pixels in
+/// `crop`, `[x0, y0, x1, y1)` (their light may land beyond it: a filter's reach, light paths).
+/// Parts whose crops and sample ranges cover the image's pixels and samples once merge into
+/// the film of the whole render, bit for bit.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Part {
+    /// The pixels, `[x0, y0, x1, y1)`.
+    pub crop: [u32; 4],
+    /// The sample indices.
+    pub samples: std::ops::Range<u32>,
+}
+
+impl Part {
+    /// The whole render: every pixel of a `width x height` image, every sample of `spp`.
+    pub fn whole(width: u32, height: u32, spp: u32) -> Part {
+        Part {
+            crop: [0, 0, width, height],
+            samples: 0..spp,
+        }
+    }
+
+    /// Whether this is the whole of a `width x height` render of `spp` samples.
+    pub fn is_whole(&self, width: u32, height: u32, spp: u32) -> bool {
+        *self == Part::whole(width, height, spp)
+    }
+
+    /// An error unless the part lies within a `width x height` image of `spp` samples and is
+    /// not empty.
+    pub fn check(&self, width: u32, height: u32, spp: u32) -> Result<(), crate::Error> {
+        let [x0, y0, x1, y1] = self.crop;
+        if !(x0 < x1 && y0 < y1 && x1 <= width && y1 <= height) {
+            return Err(crate::Error::Options(format!(
+                "crop {x0},{y0},{x1},{y1} is empty or outside the {width}x{height} image (x0,y0,x1,y1 with x0 < x1 <= {width} and y0 < y1 <= {height})"
+            )));
+        }
+        let r = &self.samples;
+        if !(r.start < r.end && r.end <= spp) {
+            return Err(crate::Error::Options(format!(
+                "samples {}..{} is empty or outside the {spp} samples of a pixel (A..B with A < B <= {spp})",
+                r.start, r.end
+            )));
+        }
+        Ok(())
     }
 }
 

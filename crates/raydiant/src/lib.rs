@@ -47,5 +47,5 @@ pub use camera::Camera;
 pub use error::Error;
 pub use image_io::{check_output_path, read_rgb8, write_image, Image};
 pub use names::Named;
-pub use render::{render, RenderOptions, Rendered};
+pub use render::{render, render_part, RenderOptions, Rendered, RenderedPart};
 pub use scene::{load_scene, parse_scene, Scene};

@@ -3,7 +3,7 @@
 //! number of threads or the order in which tiles finish.
 
 use crate::error::Error;
-use crate::film::{FilterMode, FilterSampler};
+use crate::film::{Film, FilterMode, FilterSampler, Part};
 use crate::image_io::Image;
 use crate::integrator::{Integrator, PathTracer, Stats, Whitted};
 use crate::math::Color;
@@ -72,6 +72,73 @@ pub fn render(
 ) -> Result<Rendered, Error> {
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
+    let start = Instant::now();
+    let (film, stats, strategies) =
+        render_film(scene, options, &Part::whole(w, h, s.spp), progress)?;
+    Ok(Rendered {
+        image: Image {
+            width: w,
+            height: h,
+            pixels: film.image(s.spp),
+        },
+        stats,
+        seconds: start.elapsed().as_secs_f64(),
+        strategies: strategies
+            .into_iter()
+            .map(|(st, pixels)| {
+                (
+                    st,
+                    Image {
+                        width: w,
+                        height: h,
+                        pixels,
+                    },
+                )
+            })
+            .collect(),
+    })
+}
+
+/// A rendered part: its film (which merges with the other parts' into the whole render's,
+/// [`Film::merge`]) and the rays it traced.
+#[derive(Clone, Debug)]
+pub struct RenderedPart {
+    /// The part's sums, on a film of the whole image.
+    pub film: Film,
+    /// Rays traced, by kind, and samples dropped.
+    pub stats: Stats,
+    /// Wall-clock seconds spent rendering.
+    pub seconds: f64,
+}
+
+/// Renders one part of `scene`: the samples `part.samples` of the pixels in `part.crop`. The
+/// films of parts that cover every pixel and sample once, merged, are the film [`render`]
+/// makes, bit for bit, for every integrator. SPPM, whose passes build on the passes before,
+/// splits by crop only.
+pub fn render_part(
+    scene: &Scene,
+    options: &RenderOptions,
+    part: &Part,
+    progress: Option<Progress>,
+) -> Result<RenderedPart, Error> {
+    let start = Instant::now();
+    let (film, stats, _) = render_film(scene, options, part, progress)?;
+    Ok(RenderedPart {
+        film,
+        stats,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The film of a part, the rays traced, and BDPT's strategy images (of a whole render only).
+fn render_film(
+    scene: &Scene,
+    options: &RenderOptions,
+    part: &Part,
+    progress: Option<Progress>,
+) -> Result<(Film, Stats, crate::integrator::bdpt::StrategyImages), Error> {
+    let s = &scene.settings;
+    let (w, h) = (s.width, s.height);
     if w == 0 || h == 0 || w as u64 * h as u64 > MAX_PIXELS {
         return Err(Error::Options(format!(
             "resolution {w}x{h} is out of range: each side must be at least 1 and the image at most {MAX_PIXELS} pixels"
@@ -111,21 +178,27 @@ pub fn render(
     if options.tile_size == 0 {
         return Err(Error::Options("tile size must be at least 1".into()));
     }
-    let start = Instant::now();
+    part.check(w, h, s.spp)?;
     let mut strategies = Vec::new();
-    let (pixels, stats) = match s.integrator {
+    let (film, stats) = match s.integrator {
         IntegratorKind::Light => crate::integrator::LightTracer {
             max_depth: s.max_depth,
         }
-        .render(scene, options.threads, progress)?,
+        .render_part(scene, part, options.threads, progress)?,
         IntegratorKind::Sppm => {
+            if part.samples != (0..s.spp) {
+                return Err(Error::Options(format!(
+                    "SPPM cannot take a range of samples ({}..{}): each of its passes shrinks the radius the next one gathers with, so it splits by crop or tile only",
+                    part.samples.start, part.samples.end
+                )));
+            }
             let bound = crate::integrator::light::scene_bound(scene);
             crate::integrator::Sppm {
                 max_depth: s.max_depth,
                 photons: s.photons_per_pass(),
                 initial_radius: s.photon_radius_for(bound),
             }
-            .render(scene, options.threads, progress)?
+            .render_crop(scene, part.crop, options.threads, progress)?
         }
         IntegratorKind::Bdpt => {
             let (img, st, per) = crate::integrator::bdpt::Bdpt {
@@ -133,6 +206,7 @@ pub fn render(
             }
             .render_all(
                 scene,
+                part,
                 options.threads,
                 progress,
                 s.strategy_images.then_some(s.strategy_weights),
@@ -150,15 +224,16 @@ pub fn render(
                 crate::integrator::vcm::Vcm::default_radius(bound, w as u64 * h as u64)
             },
         }
-        .render(scene, options.threads, progress)?,
+        .render_part(scene, part, options.threads, progress)?,
         IntegratorKind::Photon => {
             let bound = crate::integrator::light::scene_bound(scene);
             let maps = crate::integrator::photon::PhotonMaps::build(scene, options.threads, bound)?;
-            camera_paths(scene, options, progress, &maps)?
+            camera_paths(scene, options, part, progress, &maps)?
         }
         IntegratorKind::Whitted => camera_paths(
             scene,
             options,
+            part,
             progress,
             &Whitted {
                 max_depth: s.max_depth,
@@ -167,6 +242,7 @@ pub fn render(
         IntegratorKind::Path => camera_paths(
             scene,
             options,
+            part,
             progress,
             &PathTracer {
                 max_depth: s.max_depth,
@@ -174,56 +250,34 @@ pub fn render(
             },
         )?,
     };
-    Ok(Rendered {
-        image: Image {
-            width: w,
-            height: h,
-            pixels,
-        },
-        stats,
-        seconds: start.elapsed().as_secs_f64(),
-        strategies: strategies
-            .into_iter()
-            .map(|(st, pixels)| {
-                (
-                    st,
-                    Image {
-                        width: w,
-                        height: h,
-                        pixels,
-                    },
-                )
-            })
-            .collect(),
-    })
+    Ok((film, stats, strategies))
 }
 
-/// The image of camera samples (the Whitted and path integrators): tiles in parallel, each
-/// sample splatted or importance-filtered, the tiles gathered in their fixed order.
+/// The film of camera samples (the Whitted, path and photon-map integrators) of a part:
+/// tiles of its crop in parallel, each sample splatted or importance-filtered in fixed point,
+/// so that the film does not depend on the tiles, the threads or the parts.
 fn camera_paths(
     scene: &Scene,
     options: &RenderOptions,
+    part: &Part,
     progress: Option<Progress>,
     integrator: &dyn Integrator,
-) -> Result<(Vec<[f32; 3]>, Stats), Error> {
+) -> Result<(Film, Stats), Error> {
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
-    // filter-weighted sums of radiance and of the weights, `[r, g, b, w]` per pixel
-    let mut acc: Vec<[f32; 4]> = Vec::new();
-    acc.try_reserve_exact(w as usize * h as usize)
-        .map_err(|_| {
-            Error::Options(format!(
-                "resolution {w}x{h}: not enough memory for the image"
-            ))
-        })?;
-    acc.resize(w as usize * h as usize, [0.0; 4]);
+    let mut film = Film::new(w, h)?;
 
     // (the filter's sampling table only when samples are drawn from it)
     let filter = (s.filter_mode == FilterMode::Importance).then(|| s.filter.sampler());
     let ts = options.tile_size;
-    let tiles_x = w.div_ceil(ts);
-    let tiles: Vec<(u32, u32)> = (0..h.div_ceil(ts))
-        .flat_map(|ty| (0..tiles_x).map(move |tx| (tx * ts, ty * ts)))
+    let [cx0, cy0, cx1, cy1] = part.crop;
+    let tiles: Vec<[u32; 4]> = (cy0..cy1)
+        .step_by(ts as usize)
+        .flat_map(|y| {
+            (cx0..cx1)
+                .step_by(ts as usize)
+                .map(move |x| [x, y, (x + ts).min(cx1), (y + ts).min(cy1)])
+        })
         .collect();
     let total = tiles.len();
     let done = AtomicUsize::new(0);
@@ -231,10 +285,10 @@ fn camera_paths(
     let work = || {
         tiles
             .par_iter()
-            .map(|&(x0, y0)| {
+            .map(|&rect| {
                 let tile = match &filter {
-                    None => splat_tile(scene, integrator, x0, y0, ts),
-                    Some(f) => render_tile(scene, integrator, f, x0, y0, ts),
+                    None => splat_tile(scene, integrator, rect, &part.samples),
+                    Some(f) => render_tile(scene, integrator, f, rect, &part.samples),
                 };
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(p) = progress {
@@ -246,8 +300,7 @@ fn camera_paths(
     };
     let results = on_threads(options.threads, work)?;
 
-    // Tiles are gathered in their fixed order, whichever thread rendered them and whenever, so
-    // the sums (and so the bytes of the image) do not depend on the number of threads.
+    // (integer sums: the order the tiles are added in changes no bit)
     let mut stats = Stats::default();
     for tile in results {
         stats.add(&tile.stats);
@@ -261,43 +314,20 @@ fn camera_paths(
                 if x < 0 || x >= w as i64 {
                     continue;
                 }
-                let a = &mut acc[y as usize * w as usize + x as usize];
-                for k in 0..4 {
-                    a[k] += v[k];
-                }
+                film.add(y as usize * w as usize + x as usize, *v);
             }
         }
     }
-    // A pixel is its weighted sum over the sum of its weights. A filter with negative lobes
-    // (Mitchell's) can bring a pixel's weight sum near or below zero, or its value below zero at
-    // a sharp edge: such pixels are black, and every pixel is finite and not negative.
-    let pixels = acc
-        .iter()
-        .map(|a| {
-            if a[3] > 0.0 {
-                [a[0], a[1], a[2]].map(|v| {
-                    let x = v / a[3];
-                    if x > 0.0 && x.is_finite() {
-                        x
-                    } else {
-                        0.0
-                    }
-                })
-            } else {
-                [0.0; 3]
-            }
-        })
-        .collect();
-    Ok((pixels, stats))
+    Ok((film, stats))
 }
 
-/// A rendered tile: filter-weighted sums of radiance and the sums of the weights (`[r, g, b, w]`)
-/// over a rectangle of pixels, which with splatting reaches past the tile by the filter's radius.
+/// A rendered tile: filter-weighted sums of radiance and the sums of the weights (`[r, g, b, w]`,
+/// in fixed point) over a rectangle of pixels, which with splatting reaches past the tile by the filter's radius.
 struct Tile {
     x0: i64,
     y0: i64,
     width: u32,
-    sums: Vec<[f32; 4]>,
+    sums: Vec<[crate::film::Fixed; 4]>,
     stats: Stats,
 }
 
@@ -353,16 +383,20 @@ pub(crate) fn camera_ray(scene: &Scene, sample: &SampleRef, px: f32, py: f32) ->
 /// `sum f L / sum f`. Each pixel's estimate so draws on the samples of its neighbours too (for a
 /// tent of radius 1, 2.25 times as many effective samples as one pixel's own). The tile keeps a
 /// border as wide as the filter's reach, gathered into the image in tile order.
-fn splat_tile(scene: &Scene, integrator: &dyn Integrator, x0: u32, y0: u32, ts: u32) -> Tile {
+fn splat_tile(
+    scene: &Scene,
+    integrator: &dyn Integrator,
+    [x0, y0, x1, y1]: [u32; 4],
+    samples: &std::ops::Range<u32>,
+) -> Tile {
     let s = &scene.settings;
     let filter = &s.filter;
     let r = filter.radius();
     // samples lie in [x, x + 1): pixel centres within r of them are at most this far away
     let m = (r - 0.5).ceil().max(0.0) as u32;
-    let (x1, y1) = ((x0 + ts).min(s.width), (y0 + ts).min(s.height));
     let bw = x1 - x0 + 2 * m;
     let bh = y1 - y0 + 2 * m;
-    let mut sums = vec![[0.0f32; 4]; (bw * bh) as usize];
+    let mut sums = vec![[0 as crate::film::Fixed; 4]; (bw * bh) as usize];
     let mut stats = Stats::default();
     let span = (2 * m + 1) as usize;
     let mut wx = vec![0.0f32; span];
@@ -370,7 +404,7 @@ fn splat_tile(scene: &Scene, integrator: &dyn Integrator, x0: u32, y0: u32, ts: 
     for y in y0..y1 {
         for x in x0..x1 {
             let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
-            for i in 0..s.spp {
+            for i in samples.clone() {
                 sample.set_index(i);
                 // one sample per pixel goes through its centre
                 let (u, v) = if s.spp == 1 {
@@ -385,6 +419,7 @@ fn splat_tile(scene: &Scene, integrator: &dyn Integrator, x0: u32, y0: u32, ts: 
                 else {
                     continue;
                 };
+                let c = c.to_array();
                 for k in 0..span {
                     let d = k as f32 - m as f32 + 0.5;
                     wx[k] = filter.eval(x as f32 + d - px);
@@ -401,10 +436,10 @@ fn splat_tile(scene: &Scene, integrator: &dyn Integrator, x0: u32, y0: u32, ts: 
                         let f = fx * fy;
                         if f != 0.0 {
                             let a = &mut sums[row + k];
-                            a[0] += f * c.x;
-                            a[1] += f * c.y;
-                            a[2] += f * c.z;
-                            a[3] += f;
+                            let v = crate::film::weighted(c, f);
+                            for q in 0..4 {
+                                a[q] = a[q].saturating_add(v[q]);
+                            }
                         }
                     }
                 }
@@ -427,21 +462,18 @@ fn render_tile(
     scene: &Scene,
     integrator: &dyn Integrator,
     filter: &FilterSampler,
-    x0: u32,
-    y0: u32,
-    ts: u32,
+    [x0, y0, x1, y1]: [u32; 4],
+    samples: &std::ops::Range<u32>,
 ) -> Tile {
     let s = &scene.settings;
-    let (x1, y1) = ((x0 + ts).min(s.width), (y0 + ts).min(s.height));
     let mut out = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
     let mut stats = Stats::default();
     for y in y0..y1 {
         for x in x0..x1 {
-            let mut sum = Color::ZERO;
-            let mut weight = 0.0f32;
+            let mut sums = [0 as crate::film::Fixed; 4];
             // the pixel's hash once; each sample differs only in its index
             let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
-            for i in 0..s.spp {
+            for i in samples.clone() {
                 sample.set_index(i);
                 let (dx, dy, w) = if s.spp == 1 {
                     (0.0, 0.0, 1.0)
@@ -452,12 +484,14 @@ fn render_tile(
                 let ray = camera_ray(scene, &sample, x as f32 + 0.5 + dx, y as f32 + 0.5 + dy);
                 let c = integrator.li(scene, &ray, &sample, &mut stats);
                 if let Some(c) = film_sample(c, &mut stats) {
-                    sum += c * w;
-                    weight += w;
+                    let v = crate::film::weighted(c.to_array(), w);
+                    for q in 0..4 {
+                        sums[q] = sums[q].saturating_add(v[q]);
+                    }
                 }
             }
             // stored as sums so that both reconstructions gather the same way
-            out.push([sum.x, sum.y, sum.z, weight]);
+            out.push(sums);
         }
     }
     Tile {

@@ -4,6 +4,7 @@
 
 mod common;
 
+use raydiant::film::Part;
 use raydiant::material::{Material, Model};
 use raydiant::math::{Color, Vec3};
 use raydiant::scene::{IntegratorKind, LightSpec, Location};
@@ -103,26 +104,28 @@ fn what_light_paths_cannot_render_is_an_error() {
 }
 
 #[test]
-fn parts_of_rows_and_samples_merge_into_the_same_bits_in_any_order() {
-    // the film contract for splats: light paths split by rows and by sample indices, rendered
+fn parts_of_crops_and_samples_merge_into_the_same_bits_in_any_order() {
+    // the film contract for splats: light paths split by crops and by sample indices, rendered
     // apart on different thread counts and merged in reverse order, are the whole render's film
     let mut s = common::scene_at("cornell-box.toml", 20, 16, 6);
     s.settings_mut().integrator = IntegratorKind::Light;
     let lt = raydiant::integrator::LightTracer {
         max_depth: s.settings().max_depth,
     };
-    let (whole, whole_stats) = lt.render_part(&s, 0..16, 0..6, Some(2), None).unwrap();
+    let whole_part = Part::whole(20, 16, 6);
+    let (whole, whole_stats) = lt.render_part(&s, &whole_part, Some(2), None).unwrap();
     let mut parts = Vec::new();
-    for (k, rows) in [0..5, 5..16].into_iter().enumerate() {
+    for (k, crop) in [[0, 0, 20, 5], [0, 5, 7, 16], [7, 5, 20, 16]]
+        .into_iter()
+        .enumerate()
+    {
         for samples in [0..2, 2..3, 3..6] {
             let threads = Some(1 + k % 2);
-            parts.push(
-                lt.render_part(&s, rows.clone(), samples, threads, None)
-                    .unwrap(),
-            );
+            let part = Part { crop, samples };
+            parts.push(lt.render_part(&s, &part, threads, None).unwrap());
         }
     }
-    let mut merged = raydiant::film::SplatFilm::new(20, 16).unwrap();
+    let mut merged = raydiant::film::Film::new(20, 16).unwrap();
     let mut rays = 0;
     for (film, stats) in parts.iter().rev() {
         merged.merge(film).unwrap();
@@ -140,9 +143,13 @@ fn parts_of_rows_and_samples_merge_into_the_same_bits_in_any_order() {
     );
     assert!(img.mean()[0] > 0.0);
     // a part outside the image is an error; so is merging films of two sizes
-    let e = lt.render_part(&s, 0..17, 0..6, None, None).unwrap_err();
-    assert!(e.to_string().contains("0..17"), "{e}");
-    let other = raydiant::film::SplatFilm::new(16, 20).unwrap();
+    let outside = Part {
+        crop: [0, 0, 20, 17],
+        samples: 0..6,
+    };
+    let e = lt.render_part(&s, &outside, None, None).unwrap_err();
+    assert!(e.to_string().contains("crop 0,0,20,17"), "{e}");
+    let other = raydiant::film::Film::new(16, 20).unwrap();
     assert!(merged.merge(&other).is_err());
 }
 

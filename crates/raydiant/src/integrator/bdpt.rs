@@ -26,7 +26,7 @@
 use super::light::{PathStart, Setup};
 use super::Stats;
 use crate::camera::Camera;
-use crate::film::SplatFilm;
+use crate::film::{Film, Part, SplatFilm};
 use crate::light::Light;
 use crate::material::{Bsdf, TransportMode};
 use crate::math::{offset_ray_origin, Color, Ray, Vec3};
@@ -353,20 +353,34 @@ impl Bdpt {
         threads: Option<usize>,
         progress: Option<crate::render::Progress>,
     ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
-        self.render_all(scene, threads, progress, None)
-            .map(|(img, st, _)| (img, st))
+        crate::film::whole_image(scene, |part| {
+            self.render_all(scene, part, threads, progress, None)
+                .map(|(film, st, _)| (film, st))
+        })
     }
 
     /// [`Bdpt::render`], and with `strategies` also the image of each strategy (at most
     /// [`MAX_STRATEGY_DEPTH`] bounces): its weighted contribution (`Some(true)`; they sum to the
     /// image) or its own estimate of the light it can carry, without its weight (`Some(false)`).
+    ///
+    /// Of a part of the render (`part`): the film of its camera samples and their splats, which
+    /// merges with the other parts' into the whole render's (strategy images of whole renders
+    /// only).
     pub fn render_all(
         &self,
         scene: &Scene,
+        part: &Part,
         threads: Option<usize>,
         progress: Option<crate::render::Progress>,
         strategies: Option<bool>,
-    ) -> Result<(Vec<[f32; 3]>, Stats, StrategyImages), crate::Error> {
+    ) -> Result<(Film, Stats, StrategyImages), crate::Error> {
+        let s = scene.settings();
+        part.check(s.width, s.height, s.spp)?;
+        if strategies.is_some() && !part.is_whole(s.width, s.height, s.spp) {
+            return Err(crate::Error::Options(
+                "strategy_images are made by a whole render, not by a part of one".into(),
+            ));
+        }
         if strategies.is_some() && self.max_depth > MAX_STRATEGY_DEPTH {
             return Err(crate::Error::Options(format!(
                 "strategy_images needs max_depth at most {MAX_STRATEGY_DEPTH} (an image for each of the strategies), not {}",
@@ -380,7 +394,7 @@ impl Bdpt {
             eta: 0.0,
             strategy_weights: strategies.unwrap_or(true),
         };
-        let run = || engine.rows(&ctx, progress, strategies.is_some());
+        let run = || engine.rows(&ctx, part, progress, strategies.is_some());
         crate::render::on_threads(threads, run)?
     }
 }
@@ -433,17 +447,20 @@ impl Engine {
     fn rows(
         &self,
         ctx: &Ctx,
+        part: &Part,
         progress: Option<crate::render::Progress>,
         by_strategy: bool,
-    ) -> Result<(Vec<[f32; 3]>, Stats, StrategyImages), crate::Error> {
+    ) -> Result<(Film, Stats, StrategyImages), crate::Error> {
         let s = ctx.scene.settings();
         let (w, h) = (s.width, s.height);
+        let [x0, y0, x1, y1] = part.crop;
         let list = if by_strategy {
             strategies(self.max_depth)
         } else {
             Vec::new()
         };
         let ns = list.len();
+        let mut film = Film::new(w, h)?;
         let splats = std::sync::Mutex::new(SplatFilm::new(w, h)?);
         // (each strategy's splats apart, when its image is asked for)
         let strategy_splats = std::sync::Mutex::new(
@@ -452,37 +469,41 @@ impl Engine {
                 .collect::<Result<Vec<_>, _>>()?,
         );
         let done = std::sync::atomic::AtomicUsize::new(0);
-        type Row = (Vec<[f32; 3]>, Vec<[f32; 3]>, Stats);
-        let rows: Vec<Row> = (0..h)
+        type Row = (Vec<[crate::film::Fixed; 4]>, Vec<[f32; 3]>, Stats);
+        let rows: Vec<Row> = (y0..y1)
             .into_par_iter()
             .map(|y| {
                 let mut st = Stats::default();
-                let mut row = vec![[0.0f32; 3]; w as usize];
-                let mut row_strat = vec![[0.0f32; 3]; w as usize * ns];
+                let mut row = vec![[0 as crate::film::Fixed; 4]; (x1 - x0) as usize];
+                let mut row_strat = vec![[0.0f32; 3]; (x1 - x0) as usize * ns];
                 let mut film = Vec::new();
                 let mut per = vec![[0.0f64; 3]; ns];
-                for x in 0..w {
-                    let (mut sum, mut wsum) = ([0.0f64; 3], 0.0f64);
+                for x in x0..x1 {
+                    let i = (x - x0) as usize;
+                    let (mut sum, mut wsum) = ([0 as crate::film::Fixed; 4], 0.0f64);
                     per.iter_mut().for_each(|p| *p = [0.0; 3]);
                     let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
-                    for i in 0..s.spp {
-                        sample.set_index(i);
+                    for k in part.samples.clone() {
+                        sample.set_index(k);
                         let (c, wt) = self.sample(ctx, x, y, &sample, &mut film, &mut per, &mut st);
                         wsum += wt as f64;
-                        if c.is_finite() {
-                            for (a, v) in sum.iter_mut().zip(c.to_array()) {
-                                *a += (wt * v.max(0.0)) as f64;
-                            }
+                        // (the filter-weighted sums of the samples, as the importance-sampled
+                        // filter makes them: weights of 1, or of the sign for Mitchell's lobes)
+                        let c = if c.is_finite() {
+                            c.max(Color::ZERO)
                         } else {
                             st.bad_samples += 1;
+                            Color::ZERO
+                        };
+                        let v = crate::film::weighted(c.to_array(), wt);
+                        for q in 0..4 {
+                            sum[q] = sum[q].saturating_add(v[q]);
                         }
                     }
-                    // (the filter-weighted mean of the samples, as the importance-sampled
-                    // filter makes it: weights of 1, or of the sign for Mitchell's lobes)
+                    row[i] = sum;
                     let norm = if wsum > 0.0 { 1.0 / wsum } else { 0.0 };
-                    row[x as usize] = sum.map(|v| (v * norm) as f32);
                     for (k, p) in per.iter().enumerate() {
-                        row_strat[x as usize * ns + k] = p.map(|v| (v * norm) as f32);
+                        row_strat[i * ns + k] = p.map(|v| (v * norm) as f32);
                     }
                 }
                 {
@@ -499,43 +520,40 @@ impl Engine {
                 }
                 if let Some(p) = progress {
                     let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                    p(n, h as usize);
+                    p(n, (y1 - y0) as usize);
                 }
                 (row, row_strat, st)
             })
             .collect();
-        let splat = splats.into_inner().expect("a splat film").image(s.spp);
         let mut stats = Stats::default();
-        let mut image = Vec::with_capacity((w * h) as usize);
         let mut per_image: Vec<Vec<[f32; 3]>> = (0..ns)
             .map(|_| Vec::with_capacity((w * h) as usize))
             .collect();
-        for (row, row_strat, st) in rows {
+        for (y, (row, row_strat, st)) in (y0..y1).zip(rows) {
             stats.add(&st);
-            image.extend(row);
-            for x in 0..w as usize {
+            for (i, v) in row.into_iter().enumerate() {
+                film.add((y * w + x0) as usize + i, v);
+            }
+            for x in 0..(x1 - x0) as usize {
                 for (k, img) in per_image.iter_mut().enumerate() {
                     img.push(row_strat[x * ns + k]);
                 }
             }
         }
+        film.splats_mut()?
+            .merge(&splats.into_inner().expect("a splat film"))?;
         let clean = |v: f32| if v > 0.0 && v.is_finite() { v } else { 0.0 };
-        for (p, q) in image.iter_mut().zip(&splat) {
-            for k in 0..3 {
-                p[k] = clean(p[k] + q[k]);
-            }
-        }
         let films = strategy_splats.into_inner().expect("the strategies' films");
         let mut out = Vec::with_capacity(ns);
-        for ((st_, mut img), film) in list.into_iter().zip(per_image).zip(films) {
-            for (p, q) in img.iter_mut().zip(film.image(s.spp)) {
+        for ((st_, mut img), f) in list.into_iter().zip(per_image).zip(films) {
+            for (p, q) in img.iter_mut().zip(f.image(s.spp)) {
                 for k in 0..3 {
                     p[k] = clean(p[k] + q[k]);
                 }
             }
             out.push((st_, img));
         }
-        Ok((image, stats, out))
+        Ok((film, stats, out))
     }
 
     /// One camera sample of pixel `(x, y)`: its light for the pixel, and its splats (pixel,

@@ -23,7 +23,7 @@
 
 use super::Stats;
 use crate::camera::Camera;
-use crate::film::SplatFilm;
+use crate::film::{Film, Part, SplatFilm};
 use crate::light::{EmissionSample, Light};
 use crate::material::{Bsdf, TransportMode};
 use crate::math::{offset_ray_origin, Color, Ray, Vec3};
@@ -350,40 +350,33 @@ impl LightTracer {
         threads: Option<usize>,
         progress: Option<crate::render::Progress>,
     ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
-        let s = scene.settings();
-        let (film, stats) = self.render_part(scene, 0..s.height, 0..s.spp, threads, progress)?;
-        Ok((film.image(s.spp), stats))
+        crate::film::whole_image(scene, |part| {
+            self.render_part(scene, part, threads, progress)
+        })
     }
 
-    /// One part of the render: the light paths of the pixels in `rows` (light path `k` belongs
-    /// to pixel `k div spp`) and, of each, the sample indices `samples`; their splats, which
-    /// land anywhere on the image, on a film of the whole image. Parts that cover every row and
-    /// sample once, merged ([`SplatFilm::merge`]) in any order, are the same bits as
-    /// [`LightTracer::render`]'s film: the unit a farm or a pass splits the work into.
+    /// One part of the render: the light paths of the pixels in `part.crop` (light path `k`
+    /// belongs to pixel `k div spp`) and, of each, the sample indices `part.samples`; their
+    /// splats, which land anywhere on the image, on a film of the whole image. Parts that cover
+    /// every pixel and sample once, merged ([`Film::merge`]) in any order, are the same bits
+    /// as the whole render's film: the unit a farm or a pass splits the work into.
     pub fn render_part(
         &self,
         scene: &Scene,
-        rows: std::ops::Range<u32>,
-        samples: std::ops::Range<u32>,
+        part: &Part,
         threads: Option<usize>,
         progress: Option<crate::render::Progress>,
-    ) -> Result<(SplatFilm, Stats), crate::Error> {
+    ) -> Result<(Film, Stats), crate::Error> {
         let s = scene.settings();
         let (w, h) = (s.width, s.height);
-        if rows.start > rows.end
-            || rows.end > h
-            || samples.start > samples.end
-            || samples.end > s.spp
-        {
-            return Err(crate::Error::Options(format!(
-                "a part of rows {rows:?} and samples {samples:?} lies outside the image's {h} rows and {} samples",
-                s.spp
-            )));
-        }
+        part.check(w, h, s.spp)?;
+        let [x0, y0, x1, y1] = part.crop;
+        let (rows, samples) = (y0..y1, part.samples.clone());
         // what light paths cannot render yet is an error, not a picture missing it
         check_light_paths(scene, "the light tracer", true)?;
         let setup = Setup::new(scene);
-        let mut film = SplatFilm::new(w, h)?;
+        let mut film = Film::new(w, h)?;
+        let splat_film = film.splats_mut()?;
         let mut stats = Stats::default();
         let rounds = (rows.end - rows.start).div_ceil(ROWS_PER_ROUND);
         let run = |film: &mut SplatFilm, stats: &mut Stats| {
@@ -395,7 +388,7 @@ impl LightTracer {
                     .map(|&y| {
                         let mut splats = Vec::new();
                         let mut st = Stats::default();
-                        for x in 0..w {
+                        for x in x0..x1 {
                             let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
                             for i in samples.clone() {
                                 sample.set_index(i);
@@ -417,7 +410,7 @@ impl LightTracer {
                 }
             }
         };
-        crate::render::on_threads(threads, || run(&mut film, &mut stats))?;
+        crate::render::on_threads(threads, || run(splat_film, &mut stats))?;
         Ok((film, stats))
     }
 

@@ -96,6 +96,28 @@ impl Sppm {
         threads: Option<usize>,
         progress: Option<crate::render::Progress>,
     ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
+        crate::film::whole_image(scene, |part| {
+            self.render_crop(scene, part.crop, threads, progress)
+        })
+    }
+
+    /// The pixels of `crop`, `[x0, y0, x1, y1)`, on a film of the whole image (each pixel its
+    /// value, with a weight of 1), which merges with the other crops' into the whole render's.
+    /// Every pass traces all its photons (they land anywhere): a crop differs from the whole
+    /// only in the camera paths it traces.
+    pub fn render_crop(
+        &self,
+        scene: &Scene,
+        crop: [u32; 4],
+        threads: Option<usize>,
+        progress: Option<crate::render::Progress>,
+    ) -> Result<(crate::film::Film, Stats), crate::Error> {
+        let s = scene.settings();
+        crate::film::Part {
+            crop,
+            samples: 0..s.spp,
+        }
+        .check(s.width, s.height, s.spp)?;
         super::light::check_light_paths(scene, "photon mapping", false)?;
         if self.photons == 0 || self.photons > MAX_PHOTONS {
             return Err(crate::Error::Options(format!(
@@ -109,15 +131,16 @@ impl Sppm {
                 self.initial_radius
             )));
         }
-        let run = || self.passes(scene, progress);
+        let run = || self.passes(scene, crop, progress);
         crate::render::on_threads(threads, run)?
     }
 
     fn passes(
         &self,
         scene: &Scene,
+        [x0, y0, x1, y1]: [u32; 4],
         progress: Option<crate::render::Progress>,
-    ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
+    ) -> Result<(crate::film::Film, Stats), crate::Error> {
         let s = scene.settings();
         let (w, h) = (s.width as usize, s.height as usize);
         let mut pixels: Vec<Pixel> = Vec::new();
@@ -145,7 +168,15 @@ impl Sppm {
                 .enumerate()
                 .map(|(y, row)| {
                     let mut st = Stats::default();
-                    for (x, px) in row.iter_mut().enumerate() {
+                    if !(y0..y1).contains(&(y as u32)) {
+                        return st;
+                    }
+                    for (x, px) in row
+                        .iter_mut()
+                        .enumerate()
+                        .take(x1 as usize)
+                        .skip(x0 as usize)
+                    {
                         self.camera_path(scene, x as u32, y as u32, pass, px, &mut st);
                     }
                     st
@@ -201,21 +232,24 @@ impl Sppm {
             }
         }
         let np = s.spp as f64 * self.photons as f64;
-        let image = pixels
-            .iter()
-            .map(|px| {
+        let mut film = crate::film::Film::new(s.width, s.height)?;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let i = (y * s.width + x) as usize;
+                let px = &pixels[i];
                 let r2 = px.radius as f64 * px.radius as f64;
-                std::array::from_fn(|k| {
+                let c: [f32; 3] = std::array::from_fn(|k| {
                     let v = px.ld[k] / s.spp as f64 + px.tau[k] / (np * std::f64::consts::PI * r2);
                     if v > 0.0 && v.is_finite() {
                         v as f32
                     } else {
                         0.0
                     }
-                })
-            })
-            .collect();
-        Ok((image, stats))
+                });
+                film.add(i, crate::film::weighted(c, 1.0));
+            }
+        }
+        Ok((film, stats))
     }
 
     /// Pass `pass`'s camera path of pixel `(x, y)`: its direct light and visible point.

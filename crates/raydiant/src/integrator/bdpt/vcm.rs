@@ -33,7 +33,7 @@
 //! `max_depth` a subpath, one subpath a pixel).
 
 use super::{check, is_delta_light, technique_weight, Ctx, Engine, Joins, Kind, Technique, Vertex};
-use crate::film::SplatFilm;
+use crate::film::{Film, Part, SplatFilm};
 use crate::integrator::grid::Grid;
 use crate::integrator::Stats;
 use crate::material::TransportMode;
@@ -70,6 +70,23 @@ impl Vcm {
         threads: Option<usize>,
         progress: Option<crate::render::Progress>,
     ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
+        crate::film::whole_image(scene, |part| {
+            self.render_part(scene, part, threads, progress)
+        })
+    }
+
+    /// One part of the render: the passes `part.samples`, and in each the camera subpaths of
+    /// the pixels in `part.crop` and the joins to the camera of their light subpaths. Merging
+    /// draws on every pixel's light subpath, so each part traces all of them.
+    pub fn render_part(
+        &self,
+        scene: &Scene,
+        part: &Part,
+        threads: Option<usize>,
+        progress: Option<crate::render::Progress>,
+    ) -> Result<(Film, Stats), crate::Error> {
+        let s = scene.settings();
+        part.check(s.width, s.height, s.spp)?;
         check(scene, "vcm")?;
         if !(self.initial_radius > 0.0 && self.initial_radius.is_finite()) {
             return Err(crate::Error::Options(format!(
@@ -78,7 +95,7 @@ impl Vcm {
             )));
         }
         let ctx = Ctx::new(scene);
-        crate::render::on_threads(threads, || self.passes(&ctx, progress))?
+        crate::render::on_threads(threads, || self.passes(&ctx, part, progress))?
     }
 
     /// The first pass's radius for a scene whose bounding sphere has radius `bound`, rendered
@@ -97,16 +114,18 @@ impl Vcm {
     fn passes(
         &self,
         ctx: &Ctx,
+        part: &Part,
         progress: Option<crate::render::Progress>,
-    ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
+    ) -> Result<(Film, Stats), crate::Error> {
         let set = ctx.scene.settings();
         let (w, h) = (set.width, set.height);
+        let [x0, y0, x1, y1] = part.crop;
         let pixels = w as usize * h as usize;
         // per pixel: the filter-weighted sums of its samples' light and of their weights
-        let mut acc = vec![[0.0f64; 4]; pixels];
+        let mut film = Film::new(w, h)?;
         let mut splats = SplatFilm::new(w, h)?;
         let mut stats = Stats::default();
-        for pass in 0..set.spp {
+        for pass in part.samples.clone() {
             let r = self.radius(pass);
             let engine = Engine {
                 max_depth: self.max_depth,
@@ -130,6 +149,10 @@ impl Vcm {
                             let sample = sample_of(x, y);
                             let (ray, _) = ctx.camera_ray(x, y, &sample);
                             let light = engine.light_subpath(ctx, &sample, ray.time, &mut st);
+                            // (a light subpath joins the camera in its own pixel's part)
+                            if !(x0..x1).contains(&x) || !(y0..y1).contains(&y) {
+                                return light;
+                            }
                             let lens = [Vertex::endpoint(
                                 Kind::Camera,
                                 ctx.cam.ray_start(&ray),
@@ -195,12 +218,12 @@ impl Vcm {
                 r2: r * r,
             };
             // every pixel's camera subpath: its connections and its merges
-            let rows: Vec<(Vec<[f64; 4]>, Stats)> = (0..h)
+            let rows: Vec<(Vec<[crate::film::Fixed; 4]>, Stats)> = (y0..y1)
                 .into_par_iter()
                 .map(|y| {
                     let mut st = Stats::default();
                     let mut film = Vec::new();
-                    let row = (0..w)
+                    let row = (x0..x1)
                         .map(|x| {
                             let sample = sample_of(x, y);
                             let (ray, wt) = ctx.camera_ray(x, y, &sample);
@@ -221,45 +244,26 @@ impl Vcm {
                             c += merging.merge(ctx, &camera);
                             if !c.is_finite() {
                                 st.bad_samples += 1;
-                                return [0.0, 0.0, 0.0, wt as f64];
+                                return crate::film::weighted([0.0; 3], wt);
                             }
-                            let c = c.to_array().map(|v| (wt * v.max(0.0)) as f64);
-                            [c[0], c[1], c[2], wt as f64]
+                            crate::film::weighted(c.max(Color::ZERO).to_array(), wt)
                         })
                         .collect();
                     (row, st)
                 })
                 .collect();
-            for (y, (row, st)) in rows.into_iter().enumerate() {
-                for (x, v) in row.into_iter().enumerate() {
-                    let a = &mut acc[y * w as usize + x];
-                    for k in 0..4 {
-                        a[k] += v[k];
-                    }
+            for (y, (row, st)) in (y0..y1).zip(rows) {
+                for (i, v) in row.into_iter().enumerate() {
+                    film.add((y * w + x0) as usize + i, v);
                 }
                 stats.add(&st);
             }
             if let Some(p) = progress {
-                p(pass as usize + 1, set.spp as usize);
+                p((pass - part.samples.start) as usize + 1, part.samples.len());
             }
         }
-        let splat = splats.image(set.spp);
-        let clean = |v: f64| {
-            if v > 0.0 && v.is_finite() {
-                v as f32
-            } else {
-                0.0
-            }
-        };
-        let image = acc
-            .iter()
-            .zip(&splat)
-            .map(|(a, q)| {
-                let norm = if a[3] > 0.0 { 1.0 / a[3] } else { 0.0 };
-                [0, 1, 2].map(|k| clean(a[k] * norm + q[k] as f64))
-            })
-            .collect();
-        Ok((image, stats))
+        film.splats_mut()?.merge(&splats)?;
+        Ok((film, stats))
     }
 }
 
