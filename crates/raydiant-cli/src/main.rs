@@ -58,7 +58,23 @@ enum Command {
         /// Sample pattern.
         #[arg(long, value_parser = names::<SamplerKind>())]
         sampler: Option<SamplerKind>,
+        #[command(flatten)]
+        split: SplitArgs,
         /// No progress bar and no summary.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Merge the parts of a render (written by render with --crop, --tile or --samples) into
+    /// its image: the same bytes as the render on one machine. The parts must be of one scene
+    /// and settings, and cover every pixel's samples once.
+    Merge {
+        /// The part files (.exr).
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// The image to write (PNG, PPM, OpenEXR or Radiance HDR).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// No summary.
         #[arg(short, long)]
         quiet: bool,
     },
@@ -149,6 +165,79 @@ enum BenchCommand {
         #[command(flatten)]
         run: BenchRun,
     },
+}
+
+/// Which part of the render to make (for a farm): the result is a part file (OpenEXR) that
+/// `raydiant merge` joins with the others.
+#[derive(clap::Args, Clone, Default)]
+struct SplitArgs {
+    /// Render only the pixels X0 <= x < X1, Y0 <= y < Y1.
+    #[arg(long, value_name = "X0,Y0,X1,Y1", conflicts_with = "tile")]
+    crop: Option<String>,
+    /// Render part I of N (from 0): bands of rows of about equal cost. `auto/N` takes I from
+    /// SLURM_ARRAY_TASK_ID (a Slurm job array) or JOB_COMPLETION_INDEX (a Kubernetes Indexed Job).
+    #[arg(long, value_name = "I/N")]
+    tile: Option<String>,
+    /// Render only the sample indices A <= i < B of each pixel.
+    #[arg(long, value_name = "A..B")]
+    samples: Option<String>,
+}
+
+impl SplitArgs {
+    /// The part of `scene` asked for, if any.
+    fn part(&self, scene: &raydiant::Scene) -> Result<Option<raydiant::film::Part>> {
+        if self.crop.is_none() && self.tile.is_none() && self.samples.is_none() {
+            return Ok(None);
+        }
+        let s = scene.settings();
+        let mut part = raydiant::film::Part::whole(s.width, s.height, s.spp);
+        if let Some(c) = &self.crop {
+            let v: Vec<u32> = c
+                .split(',')
+                .map(|x| x.trim().parse::<u32>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| input(anyhow!("--crop {c:?}: four whole numbers, X0,Y0,X1,Y1")))?;
+            let [x0, y0, x1, y1] = v[..] else {
+                return Err(input(anyhow!(
+                    "--crop {c:?}: four whole numbers, X0,Y0,X1,Y1"
+                )));
+            };
+            part.crop = [x0, y0, x1, y1];
+        }
+        if let Some(t) = &self.tile {
+            let bad = || input(anyhow!("--tile {t:?}: I/N (from 0), or auto/N"));
+            let (i, n) = t.split_once('/').ok_or_else(bad)?;
+            let n: u32 = n.trim().parse().map_err(|_| bad())?;
+            let i: u32 = if i.trim() == "auto" {
+                let (var, v) = ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX"]
+                    .iter()
+                    .find_map(|k| std::env::var(k).ok().map(|v| (*k, v)))
+                    .ok_or_else(|| {
+                        input(anyhow!(
+                            "--tile {t:?}: neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX is set"
+                        ))
+                    })?;
+                v.trim()
+                    .parse()
+                    .map_err(|_| input(anyhow!("--tile {t:?}: {var} is {v:?}, not an index")))?
+            } else {
+                i.trim().parse().map_err(|_| bad())?
+            };
+            part.crop = raydiant::part::tile(scene, i, n).map_err(lib_err)?.crop;
+        }
+        if let Some(r) = &self.samples {
+            let bad = || {
+                input(anyhow!(
+                    "--samples {r:?}: A..B, the sample indices A <= i < B"
+                ))
+            };
+            let (a, b) = r.split_once("..").ok_or_else(bad)?;
+            part.samples =
+                a.trim().parse().map_err(|_| bad())?..b.trim().parse().map_err(|_| bad())?;
+        }
+        part.check(s.width, s.height, s.spp).map_err(lib_err)?;
+        Ok(Some(part))
+    }
 }
 
 /// What to take of a glTF model: which scene and camera, and what light where it has none.
@@ -374,6 +463,7 @@ fn run(cli: Cli) -> Result<()> {
             threads,
             integrator,
             sampler,
+            split,
             quiet,
         } => render(
             &scene,
@@ -385,8 +475,14 @@ fn run(cli: Cli) -> Result<()> {
             threads,
             integrator,
             sampler,
+            &split,
             quiet,
         ),
+        Command::Merge {
+            parts,
+            output,
+            quiet,
+        } => merge(&parts, &output, quiet),
     }
 }
 
@@ -448,6 +544,7 @@ fn render(
     threads: Option<u32>,
     integrator: Option<IntegratorKind>,
     sampler: Option<SamplerKind>,
+    split: &SplitArgs,
     quiet: bool,
 ) -> Result<()> {
     let mut scene = load(scene_path, options)?;
@@ -477,6 +574,13 @@ fn render(
             ))
         })?;
     warn(scene.warnings());
+    let part = split.part(&scene)?;
+    if part.is_some() && out.extension().is_none_or(|e| e != "exr") {
+        return Err(input(anyhow!(
+            "{}: a part of a render (--crop, --tile, --samples) is written as OpenEXR: name it .exr",
+            out.display()
+        )));
+    }
     raydiant::check_output_path(&out, scene.inputs())
         .map_err(lib_err)
         .context("cannot write the output image")?;
@@ -521,6 +625,30 @@ fn render(
         threads: threads.map(|t| t as usize),
         ..RenderOptions::default()
     };
+    if let Some(part) = part {
+        let info = raydiant::part::PartInfo::new(&scene, &part).map_err(lib_err)?;
+        let done =
+            raydiant::render_part(&scene, &options, &part, Some(&progress)).map_err(lib_err)?;
+        bar.finish_and_clear();
+        raydiant::part::write_part(&out, &done.film, &info)
+            .map_err(lib_err)
+            .context("cannot write the part")?;
+        if !quiet {
+            let [x0, y0, x1, y1] = part.crop;
+            eprintln!(
+                "{}: part {x0},{y0},{x1},{y1} samples {}..{} of {}x{} at {} spp, {:.3} s, {:.2} M rays",
+                out.display(),
+                part.samples.start,
+                part.samples.end,
+                scene.settings().width,
+                scene.settings().height,
+                scene.settings().spp,
+                done.seconds,
+                done.stats.total_rays() as f64 * 1e-6
+            );
+        }
+        return Ok(());
+    }
     let done = raydiant::render(&scene, &options, Some(&progress)).map_err(lib_err)?;
     bar.finish_and_clear();
     raydiant::write_image(&done.image, &out, scene.output())
@@ -559,6 +687,34 @@ fn render(
                 st.bad_samples
             );
         }
+    }
+    Ok(())
+}
+
+/// `raydiant merge`: the parts checked, their films added, the image written as the single
+/// render writes it.
+fn merge(parts: &[PathBuf], output: &Path, quiet: bool) -> Result<()> {
+    raydiant::check_output_path(output, parts)
+        .map_err(lib_err)
+        .context("cannot write the merged image")?;
+    let (info, film) = raydiant::part::merge(parts).map_err(lib_err)?;
+    let image = raydiant::Image {
+        width: info.width,
+        height: info.height,
+        pixels: film.image(info.spp),
+    };
+    raydiant::write_image(&image, output, &info.output)
+        .map_err(lib_err)
+        .context("cannot write the merged image")?;
+    if !quiet {
+        eprintln!(
+            "{}: {} parts merged, {}x{} at {} spp",
+            output.display(),
+            parts.len(),
+            info.width,
+            info.height,
+            info.spp
+        );
     }
     Ok(())
 }

@@ -37,6 +37,7 @@ pub mod material;
 pub mod math;
 pub mod names;
 pub mod noise;
+pub mod part;
 pub mod render;
 pub mod sampler;
 pub mod scene;
