@@ -118,7 +118,12 @@ fn item2_huge_exposure_is_refused_and_no_pixel_is_nan() {
          [world]\nbackground = 1e30\n[[sphere]]\ncenter = [0, 0, -3]\nradius = 1\n"
     );
     let img = render_ok(&d, &s);
-    assert_eq!(img.get(0, 0), [f32::MAX; 3], "1e30 * 2^64 saturates");
+    // (the film holds a sample's radiance up to 2^60, 1.2e18: film::FIXED_MAX; 2^60 * 2^64)
+    assert_eq!(
+        img.get(0, 0),
+        [2f32.powi(124); 3],
+        "1e30, clipped by the film, * 2^64"
+    );
 }
 
 const EMPTY_HDR: &[u8] = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 0 +X 0\n";

@@ -19,15 +19,33 @@ pub const FIXED_SCALE: f64 = 4_294_967_296.0;
 /// times over (64 bits held `2e9` at this resolution, which such a pixel overflows).
 pub type Fixed = i128;
 
-/// `v` in units of `1 / FIXED_SCALE` (`as` saturates, and takes NaN to 0). Through 64 bits
-/// where the value fits them (the usual case: a cheaper conversion).
+/// The largest magnitude one value takes, `2^92` units (radiance `1.2e18`): the sums a pixel
+/// gathers, at most `2^24` samples from each of the `33^2` pixels the widest filter reaches,
+/// stay within `i128`, so the adds that gather them need no saturation.
+const FIXED_MAX: f64 = 4_951_760_157_141_521_099_596_496_896.0;
+
+/// `v` in units of `1 / FIXED_SCALE`, truncated toward zero (any rule that is the same
+/// everywhere does: a truncation is one instruction, where rounding calls the C library on the
+/// baseline x86-64; its bias, half a unit, is 1e-10 of radiance a sample). Through 64 bits
+/// where the value fits them, the usual case; NaN is 0.
 #[inline]
-fn fixed(v: f32) -> Fixed {
-    let x = (v as f64 * FIXED_SCALE).round();
+pub(crate) fn fixed(v: f32) -> Fixed {
+    let x = v as f64 * FIXED_SCALE;
     if x.abs() < 9.0e18 {
         x as i64 as Fixed
     } else {
-        x as Fixed
+        x.clamp(-FIXED_MAX, FIXED_MAX) as Fixed
+    }
+}
+
+/// `v` as a float: through 64 bits where it fits them (one instruction, where a 128-bit
+/// conversion calls a library routine).
+#[inline]
+fn to_f64(v: Fixed) -> f64 {
+    if v == v as i64 as Fixed {
+        v as i64 as f64
+    } else {
+        v as f64
     }
 }
 
@@ -109,7 +127,7 @@ impl SplatFilm {
         let inv = 1.0 / (FIXED_SCALE * spp.max(1) as f64);
         self.sums
             .iter()
-            .map(|p| p.map(|v| (v.max(0) as f64 * inv) as f32))
+            .map(|p| p.map(|v| (to_f64(v.max(0)) * inv) as f32))
             .collect()
     }
 
@@ -242,27 +260,28 @@ impl Film {
     /// pixel finite and not negative.
     pub fn image(&self, spp: u32) -> Vec<[f32; 3]> {
         let splat = self.splats.as_ref().map(|s| s.image(spp));
-        self.pixels
-            .iter()
-            .enumerate()
-            .map(|(i, a)| {
-                let own = if a[3] > 0 {
-                    let inv = 1.0 / a[3] as f64;
-                    [a[0], a[1], a[2]].map(|v| (v as f64 * inv) as f32)
-                } else {
-                    [0.0; 3]
-                };
-                let extra = splat.as_ref().map_or([0.0; 3], |s| s[i]);
-                [0, 1, 2].map(|k| {
-                    let x = own[k] + extra[k];
-                    if x > 0.0 && x.is_finite() {
-                        x
-                    } else {
-                        0.0
-                    }
-                })
-            })
-            .collect()
+        let mut out = Vec::with_capacity(self.pixels.len());
+        for (i, a) in self.pixels.iter().enumerate() {
+            let mut px = [0.0f32; 3];
+            if a[3] > 0 {
+                let inv = 1.0 / to_f64(a[3]);
+                for k in 0..3 {
+                    px[k] = (to_f64(a[k]) * inv) as f32;
+                }
+            }
+            if let Some(sp) = &splat {
+                for k in 0..3 {
+                    px[k] += sp[i][k];
+                }
+            }
+            for v in &mut px {
+                if !(*v > 0.0 && v.is_finite()) {
+                    *v = 0.0;
+                }
+            }
+            out.push(px);
+        }
+        out
     }
 }
 

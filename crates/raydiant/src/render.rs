@@ -438,7 +438,7 @@ fn splat_tile(
                             let a = &mut sums[row + k];
                             let v = crate::film::weighted(c, f);
                             for q in 0..4 {
-                                a[q] = a[q].saturating_add(v[q]);
+                                a[q] += v[q];
                             }
                         }
                     }
@@ -486,7 +486,7 @@ fn render_tile(
                 if let Some(c) = film_sample(c, &mut stats) {
                     let v = crate::film::weighted(c.to_array(), w);
                     for q in 0..4 {
-                        sums[q] = sums[q].saturating_add(v[q]);
+                        sums[q] += v[q];
                     }
                 }
             }

@@ -497,7 +497,7 @@ impl Engine {
                         };
                         let v = crate::film::weighted(c.to_array(), wt);
                         for q in 0..4 {
-                            sum[q] = sum[q].saturating_add(v[q]);
+                            sum[q] += v[q];
                         }
                     }
                     row[i] = sum;
