@@ -292,17 +292,6 @@ pub fn weighted(c: [f32; 3], f: f32) -> [Fixed; 4] {
     [fixed(f * c[0]), fixed(f * c[1]), fixed(f * c[2]), fixed(f)]
 }
 
-/// The image of the whole render of `scene`, made by an integrator's `render_part`: what the
-/// integrators' own `render` is.
-pub(crate) fn whole_image(
-    scene: &crate::Scene,
-    render_part: impl FnOnce(&Part) -> Result<(Film, crate::integrator::Stats), crate::Error>,
-) -> Result<(Vec<[f32; 3]>, crate::integrator::Stats), crate::Error> {
-    let s = scene.settings();
-    let (film, stats) = render_part(&Part::whole(s.width, s.height, s.spp))?;
-    Ok((film.image(s.spp), stats))
-}
-
 /// A share of a render's work: the samples with indices in `samples` of the pixels in
 /// `crop`, `[x0, y0, x1, y1)` (their light may land beyond it: a filter's reach, light paths).
 /// Parts whose crops and sample ranges cover the image's pixels and samples once merge into

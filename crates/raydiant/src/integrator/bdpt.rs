@@ -345,27 +345,12 @@ pub const MAX_STRATEGY_DEPTH: u32 = 15;
 pub type StrategyImages = Vec<((u32, u32), Vec<[f32; 3]>)>;
 
 impl Bdpt {
-    /// Renders the image: each pixel's samples' mean, plus the splats of light subpaths joined
-    /// to the camera; and the rays traced.
-    pub fn render(
-        &self,
-        scene: &Scene,
-        threads: Option<usize>,
-        progress: Option<crate::render::Progress>,
-    ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
-        crate::film::whole_image(scene, |part| {
-            self.render_all(scene, part, threads, progress, None)
-                .map(|(film, st, _)| (film, st))
-        })
-    }
-
-    /// [`Bdpt::render`], and with `strategies` also the image of each strategy (at most
+    /// A part of the render (`part`): the film of its pixels' camera samples (each pixel's
+    /// samples' mean) and of the splats of their light subpaths joined to the camera, which
+    /// merges with the other parts' into the whole render's; and the rays traced. With
+    /// `strategies` (whole renders only) also the image of each strategy (at most
     /// [`MAX_STRATEGY_DEPTH`] bounces): its weighted contribution (`Some(true)`; they sum to the
     /// image) or its own estimate of the light it can carry, without its weight (`Some(false)`).
-    ///
-    /// Of a part of the render (`part`): the film of its camera samples and their splats, which
-    /// merges with the other parts' into the whole render's (strategy images of whole renders
-    /// only).
     pub fn render_all(
         &self,
         scene: &Scene,

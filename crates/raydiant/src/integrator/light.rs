@@ -342,19 +342,6 @@ impl Setup {
 }
 
 impl LightTracer {
-    /// Renders the image: the sums of every pixel's splats over `spp` (filter-weighted), and
-    /// the rays traced.
-    pub fn render(
-        &self,
-        scene: &Scene,
-        threads: Option<usize>,
-        progress: Option<crate::render::Progress>,
-    ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
-        crate::film::whole_image(scene, |part| {
-            self.render_part(scene, part, threads, progress)
-        })
-    }
-
     /// One part of the render: the light paths of the pixels in `part.crop` (light path `k`
     /// belongs to pixel `k div spp`) and, of each, the sample indices `part.samples`; their
     /// splats, which land anywhere on the image, on a film of the whole image. Parts that cover

@@ -89,22 +89,11 @@ struct Pixel {
 }
 
 impl Sppm {
-    /// Renders the image: `spp` passes, and the rays traced (photons among the secondary rays).
-    pub fn render(
-        &self,
-        scene: &Scene,
-        threads: Option<usize>,
-        progress: Option<crate::render::Progress>,
-    ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
-        crate::film::whole_image(scene, |part| {
-            self.render_crop(scene, part.crop, threads, progress)
-        })
-    }
-
     /// The pixels of `crop`, `[x0, y0, x1, y1)`, on a film of the whole image (each pixel its
     /// value, with a weight of 1), which merges with the other crops' into the whole render's.
-    /// Every pass traces all its photons (they land anywhere): a crop differs from the whole
-    /// only in the camera paths it traces.
+    /// `spp` passes; every pass traces all its photons (they land anywhere): a crop differs
+    /// from the whole only in the camera paths it traces. And the rays traced (photons among
+    /// the secondary rays).
     pub fn render_crop(
         &self,
         scene: &Scene,

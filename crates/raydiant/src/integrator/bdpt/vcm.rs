@@ -63,18 +63,6 @@ const MIN_NORMAL_COSINE: f32 = 0.9;
 type LightPoint = (u32, u32);
 
 impl Vcm {
-    /// Renders the image and counts the rays traced.
-    pub fn render(
-        &self,
-        scene: &Scene,
-        threads: Option<usize>,
-        progress: Option<crate::render::Progress>,
-    ) -> Result<(Vec<[f32; 3]>, Stats), crate::Error> {
-        crate::film::whole_image(scene, |part| {
-            self.render_part(scene, part, threads, progress)
-        })
-    }
-
     /// One part of the render: the passes `part.samples`, and in each the camera subpaths of
     /// the pixels in `part.crop` and the joins to the camera of their light subpaths. Merging
     /// draws on every pixel's light subpath, so each part traces all of them.
