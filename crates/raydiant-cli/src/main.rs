@@ -60,6 +60,8 @@ enum Command {
         sampler: Option<SamplerKind>,
         #[command(flatten)]
         split: SplitArgs,
+        #[command(flatten)]
+        long: Box<LongArgs>,
         /// No progress bar and no summary.
         #[arg(short, long)]
         quiet: bool,
@@ -240,6 +242,90 @@ impl SplitArgs {
     }
 }
 
+/// How a long render stops, resumes and shows itself. Ctrl-C (SIGINT) and SIGTERM finish the
+/// pass in flight, write the image so far and a checkpoint, and exit with 130 or 143.
+#[derive(clap::Args, Clone, Default)]
+struct LongArgs {
+    /// Stop after the last whole pass that fits in this time of rendering (30s, 5m, 2h, or
+    /// seconds), and write the image of the samples made, and a checkpoint.
+    #[arg(long, value_name = "TIME", value_parser = seconds)]
+    time_limit: Option<f64>,
+    /// Where a stopped render writes its checkpoint (default: beside the output,
+    /// NAME.checkpoint.exr).
+    #[arg(long, value_name = "FILE")]
+    checkpoint: Option<PathBuf>,
+    /// Go on from a checkpoint to the requested samples: the result is the same bytes as a
+    /// render that was never stopped. The scene, its files and the settings must be the same.
+    #[arg(long, value_name = "CHECKPOINT")]
+    resume: Option<PathBuf>,
+    /// Rewrite the output (atomically) with the samples so far, this often (10s, 1m, ...).
+    #[arg(long, value_name = "TIME", value_parser = seconds)]
+    preview_every: Option<f64>,
+}
+
+impl LongArgs {
+    fn any(&self) -> bool {
+        self.time_limit.is_some()
+            || self.checkpoint.is_some()
+            || self.resume.is_some()
+            || self.preview_every.is_some()
+    }
+}
+
+/// A span of time: a number of seconds, or a number with `ms`, `s`, `m` or `h`.
+fn seconds(text: &str) -> std::result::Result<f64, String> {
+    let t = text.trim();
+    let (num, unit) = match t.find(|c: char| c.is_ascii_alphabetic()) {
+        Some(i) => t.split_at(i),
+        None => (t, "s"),
+    };
+    let scale = match unit {
+        "ms" => 1e-3,
+        "s" => 1.0,
+        "m" | "min" => 60.0,
+        "h" => 3600.0,
+        _ => return Err(format!("{text:?}: a time is a number with s, m, h or ms")),
+    };
+    match num.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v * scale),
+        _ => Err(format!("{text:?}: a time above 0 (30s, 5m, 2h)")),
+    }
+}
+
+/// Which signal asked the render to stop (0: none), set by the handlers of [`stop_signals`].
+static SIGNALLED: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(0);
+
+/// SIGINT and SIGTERM, from now on, set [`SIGNALLED`] instead of ending the process; the same
+/// signal a second time ends it at once (with 130 or 143).
+#[cfg(unix)]
+fn stop_signals() -> Result<()> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    for sig in [SIGINT, SIGTERM] {
+        let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, flag.clone())
+            .context("cannot catch signals")?;
+        signal_hook::flag::register(sig, flag).context("cannot catch signals")?;
+        // SAFETY: the action only stores to an atomic, which is async-signal-safe
+        unsafe {
+            signal_hook::low_level::register(sig, move || {
+                let _ = SIGNALLED.compare_exchange(
+                    0,
+                    sig,
+                    std::sync::atomic::Ordering::SeqCst,
+                    std::sync::atomic::Ordering::SeqCst,
+                );
+            })
+        }
+        .context("cannot catch signals")?;
+    }
+    Ok(())
+}
+
+#[cfg(not(unix))]
+fn stop_signals() -> Result<()> {
+    Ok(())
+}
+
 /// What to take of a glTF model: which scene and camera, and what light where it has none.
 #[derive(clap::Args, Clone, Default)]
 struct ModelArgs {
@@ -381,7 +467,7 @@ fn lib_err(e: Error) -> anyhow::Error {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             // bad input wherever the marker sits in the chain of contexts (a context layer is
             // anyhow's own type: the marker is found by downcasting the whole error, and
@@ -402,8 +488,8 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cli: Cli) -> Result<()> {
-    match cli.command {
+fn run(cli: Cli) -> Result<ExitCode> {
+    let done: Result<()> = match cli.command {
         Command::Check {
             scene,
             strict,
@@ -464,26 +550,31 @@ fn run(cli: Cli) -> Result<()> {
             integrator,
             sampler,
             split,
+            long,
             quiet,
-        } => render(
-            &scene,
-            &model.options(&scene, strict)?,
-            output,
-            resolution,
-            spp,
-            seed,
-            threads,
-            integrator,
-            sampler,
-            &split,
-            quiet,
-        ),
+        } => {
+            return render(
+                &scene,
+                &model.options(&scene, strict)?,
+                output,
+                resolution,
+                spp,
+                seed,
+                threads,
+                integrator,
+                sampler,
+                &split,
+                &long,
+                quiet,
+            )
+        }
         Command::Merge {
             parts,
             output,
             quiet,
         } => merge(&parts, &output, quiet),
-    }
+    };
+    done.map(|()| ExitCode::SUCCESS)
 }
 
 /// `raydiant convert`: the pbrt scene, glTF model or Mitsuba scene read into a builder,
@@ -545,8 +636,9 @@ fn render(
     integrator: Option<IntegratorKind>,
     sampler: Option<SamplerKind>,
     split: &SplitArgs,
+    long: &LongArgs,
     quiet: bool,
-) -> Result<()> {
+) -> Result<ExitCode> {
     let mut scene = load(scene_path, options)?;
     if let Some(i) = integrator {
         scene.settings_mut().integrator = i;
@@ -625,29 +717,26 @@ fn render(
         threads: threads.map(|t| t as usize),
         ..RenderOptions::default()
     };
-    if let Some(part) = part {
-        let info = raydiant::part::PartInfo::new(&scene, &part).map_err(lib_err)?;
-        let done =
-            raydiant::render_part(&scene, &options, &part, Some(&progress)).map_err(lib_err)?;
-        bar.finish_and_clear();
-        raydiant::part::write_part(&out, &done.film, &info)
-            .map_err(lib_err)
-            .context("cannot write the part")?;
-        if !quiet {
-            let [x0, y0, x1, y1] = part.crop;
-            eprintln!(
-                "{}: part {x0},{y0},{x1},{y1} samples {}..{} of {}x{} at {} spp, {:.3} s, {:.2} M rays",
-                out.display(),
-                part.samples.start,
-                part.samples.end,
-                scene.settings().width,
-                scene.settings().height,
-                scene.settings().spp,
-                done.seconds,
-                done.stats.total_rays() as f64 * 1e-6
-            );
+    let strategies =
+        settings.strategy_images && settings.integrator == raydiant::scene::IntegratorKind::Bdpt;
+    if strategies && long.any() {
+        return Err(input(anyhow!(
+            "BDPT's strategy images come from a whole render in one go: not with --time-limit, --checkpoint, --resume or --preview-every"
+        )));
+    }
+    if !strategies {
+        let whole = part.is_none();
+        let target = part.unwrap_or_else(|| {
+            raydiant::film::Part::whole(settings.width, settings.height, settings.spp)
+        });
+        if !whole && long.preview_every.is_some() {
+            return Err(input(anyhow!(
+                "--preview-every rewrites the image: a part of a render (--crop, --tile, --samples) has none"
+            )));
         }
-        return Ok(());
+        return render_long(
+            &scene, &options, &out, &target, whole, long, &progress, &bar, quiet,
+        );
     }
     let done = raydiant::render(&scene, &options, Some(&progress)).map_err(lib_err)?;
     bar.finish_and_clear();
@@ -660,35 +749,281 @@ fn render(
             .context("cannot write a strategy's image")?;
     }
     if !quiet {
-        let st = &done.stats;
-        eprintln!(
-            "{}: {}x{}, {} spp, {:.3} s, {:.2} M rays ({:.2} M camera, {:.2} M secondary, {:.2} M shadow), {:.1} M rays/s",
-            out.display(),
-            scene.settings().width,
-            scene.settings().height,
-            scene.settings().spp,
-            done.seconds,
-            st.total_rays() as f64 * 1e-6,
-            st.camera_rays as f64 * 1e-6,
-            st.secondary_rays as f64 * 1e-6,
-            st.shadow_rays as f64 * 1e-6,
-            st.total_rays() as f64 * 1e-6 / done.seconds.max(1e-9)
+        summary(&scene, &out, &done.stats, done.seconds);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The checkpoint's place: `--checkpoint`, or NAME.checkpoint.exr beside the output.
+fn checkpoint_path(long: &LongArgs, out: &Path) -> PathBuf {
+    long.checkpoint.clone().unwrap_or_else(|| {
+        let stem = out
+            .file_stem()
+            .map(|x| x.to_string_lossy())
+            .unwrap_or_default();
+        out.with_file_name(format!("{stem}.checkpoint.exr"))
+    })
+}
+
+/// That the checkpoint `ck` (read as `got`) is of this render (`info`, the part `target`):
+/// the same scene, files, settings and output, and the first samples of the same crop.
+fn check_checkpoint(
+    ck: &Path,
+    got: &raydiant::part::PartInfo,
+    info: &raydiant::part::PartInfo,
+    target: &raydiant::film::Part,
+) -> Result<()> {
+    let other = |what: &str, a: String, b: String| {
+        Err(input(anyhow!(
+            "{}: a checkpoint of another render: its {what} is {a}, not {b}",
+            ck.display()
+        )))
+    };
+    if (got.width, got.height, got.spp) != (info.width, info.height, info.spp) {
+        return other(
+            "frame",
+            format!("{}x{} at {} spp", got.width, got.height, got.spp),
+            format!("{}x{} at {} spp", info.width, info.height, info.spp),
         );
-        if st.cut_trees > 0 {
+    }
+    if got.scene_hash != info.scene_hash {
+        return other(
+            "scene (the files it read)",
+            format!("{:016x}", got.scene_hash),
+            format!("{:016x}", info.scene_hash),
+        );
+    }
+    if got.settings_hash != info.settings_hash {
+        return other("settings", got.settings.clone(), info.settings.clone());
+    }
+    if got.output != info.output {
+        return other(
+            "output",
+            format!("{:?}", got.output),
+            format!("{:?}", info.output),
+        );
+    }
+    let (c, t) = (got.part.crop, target.crop);
+    if c != t {
+        return other(
+            "crop",
+            format!("{},{},{},{}", c[0], c[1], c[2], c[3]),
+            format!("{},{},{},{}", t[0], t[1], t[2], t[3]),
+        );
+    }
+    let r = &got.part.samples;
+    if r.start != target.samples.start || r.end > target.samples.end {
+        return other(
+            "sample range",
+            format!("{}..{}", r.start, r.end),
+            format!(
+                "the first samples of {}..{}",
+                target.samples.start, target.samples.end
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// A render in rounds of whole passes: the whole image or a part, from a checkpoint if one is
+/// given, stopped by a time limit or a signal (SIGINT, SIGTERM), with previews.
+#[allow(clippy::too_many_arguments)]
+fn render_long(
+    scene: &raydiant::Scene,
+    options: &RenderOptions,
+    out: &Path,
+    target: &raydiant::film::Part,
+    whole: bool,
+    long: &LongArgs,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    bar: &ProgressBar,
+    quiet: bool,
+) -> Result<ExitCode> {
+    let s = scene.settings();
+    let sppm = s.integrator == raydiant::scene::IntegratorKind::Sppm;
+    let ck_path = checkpoint_path(long, out);
+    if ck_path == out {
+        return Err(input(anyhow!(
+            "{}: the checkpoint cannot be the output",
+            ck_path.display()
+        )));
+    }
+    if ck_path.extension().is_none_or(|e| e != "exr") {
+        return Err(input(anyhow!(
+            "{}: a checkpoint is written as OpenEXR: name it .exr",
+            ck_path.display()
+        )));
+    }
+    if sppm && long.resume.is_some() {
+        return Err(input(anyhow!(
+            "SPPM cannot go on from a checkpoint: each of its passes shrinks the radius the next one gathers with"
+        )));
+    }
+    raydiant::check_output_path(&ck_path, scene.inputs())
+        .map_err(lib_err)
+        .context("cannot write the checkpoint")?;
+    let info = raydiant::part::PartInfo::new(scene, target).map_err(lib_err)?;
+
+    let mut from = target.samples.start;
+    let mut film = None;
+    if let Some(ck) = &long.resume {
+        let (got, f) = raydiant::part::read_part(ck).map_err(lib_err)?;
+        check_checkpoint(ck, &got, &info, target)?;
+        from = got.part.samples.end;
+        film = Some(f);
+    }
+
+    stop_signals()?;
+    let signalled = || SIGNALLED.load(std::sync::atomic::Ordering::SeqCst) != 0;
+    let mut last_preview = std::time::Instant::now();
+    let mut preview = |film: &raydiant::film::Film, end: u32| -> std::result::Result<(), Error> {
+        match long.preview_every {
+            Some(every)
+                if end < target.samples.end && last_preview.elapsed().as_secs_f64() >= every =>
+            {
+                last_preview = std::time::Instant::now();
+                let image = raydiant::Image {
+                    width: s.width,
+                    height: s.height,
+                    pixels: film.image(end),
+                };
+                raydiant::write_image(&image, out, scene.output())
+            }
+            _ => Ok(()),
+        }
+    };
+    let mut rounds = raydiant::Rounds {
+        time_limit: long.time_limit,
+        stop: Some(&signalled),
+        round_seconds: long.preview_every.map(|p| p.min(1.0)),
+        after_round: Some(&mut preview),
+    };
+    let rest = raydiant::film::Part {
+        crop: target.crop,
+        samples: from..target.samples.end,
+    };
+    let done = match film {
+        // (a checkpoint that already holds every sample)
+        Some(film) if from == target.samples.end => raydiant::RenderedRounds {
+            film,
+            end: from,
+            stopped: None,
+            stats: Default::default(),
+            seconds: 0.0,
+        },
+        film => raydiant::render_rounds(scene, options, &rest, film, &mut rounds, Some(progress))
+            .map_err(lib_err)?,
+    };
+    bar.finish_and_clear();
+    let held = target.samples.start..done.end;
+    let image = |n: u32| raydiant::Image {
+        width: s.width,
+        height: s.height,
+        pixels: done.film.image(n),
+    };
+    if let Some(why) = done.stopped {
+        let part = raydiant::film::Part {
+            crop: target.crop,
+            samples: held.clone(),
+        };
+        if !sppm {
+            let ck = raydiant::part::PartInfo::new(scene, &part).map_err(lib_err)?;
+            raydiant::part::write_part(&ck_path, &done.film, &ck)
+                .map_err(lib_err)
+                .context("cannot write the checkpoint")?;
+        }
+        if whole {
+            raydiant::write_image(&image(done.end), out, scene.output())
+                .map_err(lib_err)
+                .context("cannot write the output image")?;
+        }
+        let sig = SIGNALLED.load(std::sync::atomic::Ordering::SeqCst);
+        let (reason, code) = match why {
+            raydiant::render::Stopped::TimeLimit => ("the time limit", 0),
+            raydiant::render::Stopped::Asked if sig == 15 => ("SIGTERM", 143),
+            raydiant::render::Stopped::Asked => ("SIGINT", 130),
+        };
+        if !quiet || code != 0 {
+            let wrote = match (whole, sppm) {
+                (true, true) => format!("{} (SPPM keeps no checkpoint)", out.display()),
+                (true, false) => {
+                    format!("{} and the checkpoint {}", out.display(), ck_path.display())
+                }
+                (false, _) => format!(
+                    "the checkpoint {} (the part itself is written when complete)",
+                    ck_path.display()
+                ),
+            };
+            let resume = if sppm {
+                String::new()
+            } else {
+                format!("; go on with --resume {}", ck_path.display())
+            };
             eprintln!(
-                "warning: {} samples had ray trees of more than {} rays, cut there (reflect and transmit summing to more than 1?)",
-                st.cut_trees,
-                raydiant::integrator::whitted::MAX_TREE_RAYS
+                "raydiant: stopped by {reason} after samples {}..{} of {}..{} ({:.3} s): wrote {wrote}{resume}",
+                held.start, held.end, target.samples.start, target.samples.end, done.seconds,
             );
         }
-        if st.bad_samples > 0 {
+        return Ok(ExitCode::from(code));
+    }
+    if whole {
+        raydiant::write_image(&image(s.spp), out, scene.output())
+            .map_err(lib_err)
+            .context("cannot write the output image")?;
+    } else {
+        raydiant::part::write_part(out, &done.film, &info)
+            .map_err(lib_err)
+            .context("cannot write the part")?;
+    }
+    if !quiet {
+        if whole {
+            summary(scene, out, &done.stats, done.seconds);
+        } else {
+            let [x0, y0, x1, y1] = target.crop;
             eprintln!(
-                "warning: {} samples were NaN or infinite and were dropped",
-                st.bad_samples
+                "{}: part {x0},{y0},{x1},{y1} samples {}..{} of {}x{} at {} spp, {:.3} s, {:.2} M rays",
+                out.display(),
+                target.samples.start,
+                target.samples.end,
+                s.width,
+                s.height,
+                s.spp,
+                done.seconds,
+                done.stats.total_rays() as f64 * 1e-6
             );
         }
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The summary of a whole render: size, time, rays, and warnings of samples cut or dropped.
+fn summary(scene: &raydiant::Scene, out: &Path, st: &raydiant::integrator::Stats, seconds: f64) {
+    eprintln!(
+        "{}: {}x{}, {} spp, {:.3} s, {:.2} M rays ({:.2} M camera, {:.2} M secondary, {:.2} M shadow), {:.1} M rays/s",
+        out.display(),
+        scene.settings().width,
+        scene.settings().height,
+        scene.settings().spp,
+        seconds,
+        st.total_rays() as f64 * 1e-6,
+        st.camera_rays as f64 * 1e-6,
+        st.secondary_rays as f64 * 1e-6,
+        st.shadow_rays as f64 * 1e-6,
+        st.total_rays() as f64 * 1e-6 / seconds.max(1e-9)
+    );
+    if st.cut_trees > 0 {
+        eprintln!(
+            "warning: {} samples had ray trees of more than {} rays, cut there (reflect and transmit summing to more than 1?)",
+            st.cut_trees,
+            raydiant::integrator::whitted::MAX_TREE_RAYS
+        );
+    }
+    if st.bad_samples > 0 {
+        eprintln!(
+            "warning: {} samples were NaN or infinite and were dropped",
+            st.bad_samples
+        );
+    }
 }
 
 /// `raydiant merge`: the parts checked, their films added, the image written as the single

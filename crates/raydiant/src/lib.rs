@@ -48,5 +48,8 @@ pub use camera::Camera;
 pub use error::Error;
 pub use image_io::{check_output_path, read_rgb8, write_image, Image};
 pub use names::Named;
-pub use render::{render, render_part, RenderOptions, Rendered, RenderedPart};
+pub use render::{
+    render, render_part, render_rounds, RenderOptions, Rendered, RenderedPart, RenderedRounds,
+    Rounds,
+};
 pub use scene::{load_scene, parse_scene, Scene};

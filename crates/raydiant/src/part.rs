@@ -91,7 +91,11 @@ impl PartInfo {
             scene_hash,
             settings_hash,
             settings,
-            output: scene.output().clone(),
+            // (how to write the image; where is the merge's to say)
+            output: OutputSettings {
+                file: None,
+                ..scene.output().clone()
+            },
         })
     }
 }

@@ -73,8 +73,14 @@ pub fn render(
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
     let start = Instant::now();
-    let (film, stats, strategies) =
-        render_film(scene, options, &Part::whole(w, h, s.spp), progress)?;
+    let (film, stats, strategies, _) = render_film(
+        scene,
+        options,
+        &Part::whole(w, h, s.spp),
+        progress,
+        &mut None,
+        None,
+    )?;
     Ok(Rendered {
         image: Image {
             width: w,
@@ -122,7 +128,7 @@ pub fn render_part(
     progress: Option<Progress>,
 ) -> Result<RenderedPart, Error> {
     let start = Instant::now();
-    let (film, stats, _) = render_film(scene, options, part, progress)?;
+    let (film, stats, ..) = render_film(scene, options, part, progress, &mut None, None)?;
     Ok(RenderedPart {
         film,
         stats,
@@ -130,13 +136,192 @@ pub fn render_part(
     })
 }
 
-/// The film of a part, the rays traced, and BDPT's strategy images (of a whole render only).
+/// How a render in rounds ([`render_rounds`]) may stop before its last sample, and what it
+/// does between rounds. A round is a run of whole passes (a pass: one sample index of every
+/// pixel of the crop); the film after any round is a valid render of the samples so far.
+#[derive(Default)]
+pub struct Rounds<'a> {
+    /// Stop after the last whole pass that fits in this many seconds of rendering (counted
+    /// from the call; the first pass is always made, so that there is an image).
+    pub time_limit: Option<f64>,
+    /// Asked after each round (and by SPPM after each pass): `true` stops the render there,
+    /// as a signal handler's flag does.
+    pub stop: Option<&'a (dyn Fn() -> bool + Sync)>,
+    /// The longest a round should take, in seconds (default 1): how soon `stop` is heard.
+    pub round_seconds: Option<f64>,
+    /// Called after each round with the film so far and the end of the sample indices it
+    /// holds (a preview, a checkpoint); its error ends the render.
+    pub after_round: Option<AfterRound<'a>>,
+}
+
+/// What [`Rounds::after_round`] is: given the film so far and the end of its sample indices.
+pub type AfterRound<'a> = &'a mut dyn FnMut(&Film, u32) -> Result<(), Error>;
+
+/// Why a render in rounds stopped before its last sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stopped {
+    /// The next pass would not have fitted in [`Rounds::time_limit`].
+    TimeLimit,
+    /// [`Rounds::stop`] said so.
+    Asked,
+}
+
+/// A render in rounds: its film, the samples it holds, and why it stopped short (if it did).
+#[derive(Clone, Debug)]
+pub struct RenderedRounds {
+    /// The film: the one given to [`render_rounds`] plus the samples `part.samples.start..end`.
+    pub film: Film,
+    /// The end of the sample indices rendered (`part.samples.end` unless stopped).
+    pub end: u32,
+    /// `None` when every sample of the part was rendered.
+    pub stopped: Option<Stopped>,
+    /// Rays traced, by kind, and samples dropped.
+    pub stats: Stats,
+    /// Wall-clock seconds spent rendering.
+    pub seconds: f64,
+}
+
+/// Renders `part` of `scene` in rounds of whole passes, added to `film` (a checkpoint of the
+/// samples before `part.samples.start`, or `None` for an empty film), stopping early where
+/// `rounds` says. The film it returns is, bit for bit, the film of [`render_part`] for the
+/// samples it holds, however the rounds fell: the film contract's integer sums do not depend
+/// on how the passes were grouped. So a render stopped and resumed from its film makes the
+/// same bytes as one that ran through. SPPM's passes build on each other: it renders every
+/// pass of the crop in one round (it can stop early, but not resume).
+pub fn render_rounds(
+    scene: &Scene,
+    options: &RenderOptions,
+    part: &Part,
+    film: Option<Film>,
+    rounds: &mut Rounds,
+    progress: Option<Progress>,
+) -> Result<RenderedRounds, Error> {
+    let start = Instant::now();
+    let s = &scene.settings;
+    part.check(s.width, s.height, s.spp)?;
+    let mut film = match film {
+        Some(f) => {
+            if f.size() != (s.width, s.height) {
+                return Err(Error::Options(format!(
+                    "a {}x{} film cannot go on as a {}x{} render",
+                    f.size().0,
+                    f.size().1,
+                    s.width,
+                    s.height
+                )));
+            }
+            f
+        }
+        None => Film::new(s.width, s.height)?,
+    };
+    let limit = rounds.time_limit.unwrap_or(f64::INFINITY);
+    let round_seconds = rounds.round_seconds.unwrap_or(1.0).max(1e-3);
+    let ask = rounds.stop;
+    let asked = move || ask.is_some_and(|f| f());
+    let (first, end) = (part.samples.start, part.samples.end);
+    let total = (end - first) as f64;
+    let mut stats = Stats::default();
+    let mut stopped = None;
+
+    if s.integrator == IntegratorKind::Sppm {
+        if part.samples != (0..s.spp) || film.sums().iter().any(|p| p[3] != 0) {
+            return Err(Error::Options(
+                "SPPM cannot go on from a checkpoint: each of its passes shrinks the radius the next one gathers with, and that state is not in the film".into(),
+            ));
+        }
+        // SPPM asks after each of its own passes: stop, or would the next one not fit?
+        let stop = |done: u32| {
+            let t = start.elapsed().as_secs_f64();
+            asked() || t + t / done as f64 > limit
+        };
+        let (f, st, _, done) = render_film(scene, options, part, progress, &mut None, Some(&stop))?;
+        if done < end {
+            stopped = Some(if asked() {
+                Stopped::Asked
+            } else {
+                Stopped::TimeLimit
+            });
+        }
+        film.merge(&f)?;
+        if let Some(cb) = rounds.after_round.as_mut() {
+            cb(&film, done)?;
+        }
+        return Ok(RenderedRounds {
+            film,
+            end: done,
+            stopped,
+            stats: st,
+            seconds: start.elapsed().as_secs_f64(),
+        });
+    }
+
+    let mut maps = None;
+    let mut next = first;
+    let mut n = 1u32;
+    while next < end {
+        let round = Part {
+            crop: part.crop,
+            samples: next..next + n,
+        };
+        let base = (next - first) as f64;
+        let step = n as f64;
+        let scaled = |done: usize, of: usize| {
+            if let Some(p) = progress {
+                let f = (base + step * done as f64 / of.max(1) as f64) / total;
+                p((f * 1e6) as usize, 1_000_000);
+            }
+        };
+        let t0 = start.elapsed().as_secs_f64();
+        let (f, st, ..) = render_film(scene, options, &round, Some(&scaled), &mut maps, None)?;
+        film.merge(&f)?;
+        stats.add(&st);
+        next += n;
+        if let Some(cb) = rounds.after_round.as_mut() {
+            cb(&film, next)?;
+        }
+        if next == end {
+            break;
+        }
+        if asked() {
+            stopped = Some(Stopped::Asked);
+            break;
+        }
+        // the next round: as many passes as fit in a round's time (and in the time left), by
+        // the time a pass took so far (the first round's, which builds photon maps, aside)
+        let t = start.elapsed().as_secs_f64();
+        let per_pass = if next - first > n {
+            (t - t0) / n as f64
+        } else {
+            t / (next - first) as f64
+        }
+        .max(1e-9);
+        let fit = ((limit - t) / per_pass).floor();
+        if fit < 1.0 {
+            stopped = Some(Stopped::TimeLimit);
+            break;
+        }
+        n = ((round_seconds / per_pass).floor().clamp(1.0, fit) as u32).min(end - next);
+    }
+    Ok(RenderedRounds {
+        film,
+        end: next,
+        stopped,
+        stats,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The film of a part, the rays traced, BDPT's strategy images (of a whole render only), and
+/// the end of the sample indices rendered (`part.samples.end`, unless SPPM's `stop` cut it
+/// short).
 fn render_film(
     scene: &Scene,
     options: &RenderOptions,
     part: &Part,
     progress: Option<Progress>,
-) -> Result<(Film, Stats, crate::integrator::bdpt::StrategyImages), Error> {
+    maps: &mut Option<crate::integrator::photon::PhotonMaps>,
+    stop: Option<&(dyn Fn(u32) -> bool + Sync)>,
+) -> Result<(Film, Stats, crate::integrator::bdpt::StrategyImages, u32), Error> {
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
     if w == 0 || h == 0 || w as u64 * h as u64 > MAX_PIXELS {
@@ -180,6 +365,7 @@ fn render_film(
     }
     part.check(w, h, s.spp)?;
     let mut strategies = Vec::new();
+    let mut end = part.samples.end;
     let (film, stats) = match s.integrator {
         IntegratorKind::Light => crate::integrator::LightTracer {
             max_depth: s.max_depth,
@@ -193,12 +379,14 @@ fn render_film(
                 )));
             }
             let bound = crate::integrator::light::scene_bound(scene);
-            crate::integrator::Sppm {
+            let (film, stats, passes) = crate::integrator::Sppm {
                 max_depth: s.max_depth,
                 photons: s.photons_per_pass(),
                 initial_radius: s.photon_radius_for(bound),
             }
-            .render_crop(scene, part.crop, options.threads, progress)?
+            .render_crop(scene, part.crop, options.threads, progress, stop)?;
+            end = passes;
+            (film, stats)
         }
         IntegratorKind::Bdpt => {
             let (img, st, per) = crate::integrator::bdpt::Bdpt {
@@ -226,9 +414,22 @@ fn render_film(
         }
         .render_part(scene, part, options.threads, progress)?,
         IntegratorKind::Photon => {
-            let bound = crate::integrator::light::scene_bound(scene);
-            let maps = crate::integrator::photon::PhotonMaps::build(scene, options.threads, bound)?;
-            camera_paths(scene, options, part, progress, &maps)?
+            // (built once for every round of a render in rounds)
+            if maps.is_none() {
+                let bound = crate::integrator::light::scene_bound(scene);
+                *maps = Some(crate::integrator::photon::PhotonMaps::build(
+                    scene,
+                    options.threads,
+                    bound,
+                )?);
+            }
+            camera_paths(
+                scene,
+                options,
+                part,
+                progress,
+                maps.as_ref().expect("built"),
+            )?
         }
         IntegratorKind::Whitted => camera_paths(
             scene,
@@ -250,7 +451,7 @@ fn render_film(
             },
         )?,
     };
-    Ok((film, stats, strategies))
+    Ok((film, stats, strategies, end))
 }
 
 /// The film of camera samples (the Whitted, path and photon-map integrators) of a part:

@@ -100,7 +100,8 @@ impl Sppm {
         crop: [u32; 4],
         threads: Option<usize>,
         progress: Option<crate::render::Progress>,
-    ) -> Result<(crate::film::Film, Stats), crate::Error> {
+        stop: Option<&(dyn Fn(u32) -> bool + Sync)>,
+    ) -> Result<(crate::film::Film, Stats, u32), crate::Error> {
         let s = scene.settings();
         crate::film::Part {
             crop,
@@ -120,7 +121,7 @@ impl Sppm {
                 self.initial_radius
             )));
         }
-        let run = || self.passes(scene, crop, progress);
+        let run = || self.passes(scene, crop, progress, stop);
         crate::render::on_threads(threads, run)?
     }
 
@@ -129,7 +130,8 @@ impl Sppm {
         scene: &Scene,
         [x0, y0, x1, y1]: [u32; 4],
         progress: Option<crate::render::Progress>,
-    ) -> Result<(crate::film::Film, Stats), crate::Error> {
+        stop: Option<&(dyn Fn(u32) -> bool + Sync)>,
+    ) -> Result<(crate::film::Film, Stats, u32), crate::Error> {
         let s = scene.settings();
         let (w, h) = (s.width as usize, s.height as usize);
         let mut pixels: Vec<Pixel> = Vec::new();
@@ -150,7 +152,12 @@ impl Sppm {
         let setup = Setup::new(scene);
         let unit = setup.total_power.max(f32::MIN_POSITIVE) as f64 / FLUX_SCALE;
         let mut stats = Stats::default();
+        let mut passes = 0;
         for pass in 0..s.spp {
+            if pass > 0 && stop.is_some_and(|f| f(pass)) {
+                break;
+            }
+            passes = pass + 1;
             // the camera pass: each pixel's visible point and direct light
             let st = pixels
                 .par_chunks_mut(w)
@@ -220,7 +227,7 @@ impl Sppm {
                 p(pass as usize + 1, s.spp as usize);
             }
         }
-        let np = s.spp as f64 * self.photons as f64;
+        let np = passes as f64 * self.photons as f64;
         let mut film = crate::film::Film::new(s.width, s.height)?;
         for y in y0..y1 {
             for x in x0..x1 {
@@ -228,7 +235,7 @@ impl Sppm {
                 let px = &pixels[i];
                 let r2 = px.radius as f64 * px.radius as f64;
                 let c: [f32; 3] = std::array::from_fn(|k| {
-                    let v = px.ld[k] / s.spp as f64 + px.tau[k] / (np * std::f64::consts::PI * r2);
+                    let v = px.ld[k] / passes as f64 + px.tau[k] / (np * std::f64::consts::PI * r2);
                     if v > 0.0 && v.is_finite() {
                         v as f32
                     } else {
@@ -238,7 +245,7 @@ impl Sppm {
                 film.add(i, crate::film::weighted(c, 1.0));
             }
         }
-        Ok((film, stats))
+        Ok((film, stats, passes))
     }
 
     /// Pass `pass`'s camera path of pixel `(x, y)`: its direct light and visible point.
