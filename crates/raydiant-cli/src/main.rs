@@ -261,6 +261,23 @@ struct LongArgs {
     /// Rewrite the output (atomically) with the samples so far, this often (10s, 1m, ...).
     #[arg(long, value_name = "TIME", value_parser = seconds)]
     preview_every: Option<f64>,
+    /// AOVs to write beside the image, comma-separated: albedo, normal, depth, position,
+    /// object_id, material_id, variance, samples. Into the same OpenEXR file as layers, or
+    /// for another format as NAME.AOV.exr beside it.
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = names::<raydiant::aov::Aov>())]
+    aov: Option<Vec<raydiant::aov::Aov>>,
+    /// Adaptive sampling: a pixel stops taking samples once the estimated relative error of
+    /// its value is below this (checked every 16 passes); the samples AOV is written too.
+    #[arg(long, value_name = "THRESHOLD", value_parser = threshold)]
+    adaptive: Option<f32>,
+}
+
+/// An adaptive sampling threshold: a number above 0.
+fn threshold(text: &str) -> std::result::Result<f32, String> {
+    match text.trim().parse::<f32>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("{text:?}: a relative error above 0, such as 0.01")),
+    }
 }
 
 impl LongArgs {
@@ -658,6 +675,25 @@ fn render(
     if let Some(s) = seed {
         scene.settings_mut().seed = s;
     }
+    if let Some(list) = &long.aov {
+        let aovs = &mut scene.settings_mut().aovs;
+        for a in list {
+            if !aovs.contains(a) {
+                aovs.push(*a);
+            }
+        }
+    }
+    if let Some(a) = long.adaptive {
+        scene.settings_mut().adaptive = a;
+    }
+    let whole = split.crop.is_none() && split.tile.is_none() && split.samples.is_none();
+    {
+        let s = scene.settings_mut();
+        if s.adaptive > 0.0 && whole && !s.aovs.contains(&raydiant::aov::Aov::Samples) {
+            // (adaptive sampling's map of samples per pixel)
+            s.aovs.push(raydiant::aov::Aov::Samples);
+        }
+    }
     let out = output
         .or_else(|| scene.output().file.clone())
         .ok_or_else(|| {
@@ -676,6 +712,23 @@ fn render(
     raydiant::check_output_path(&out, scene.inputs())
         .map_err(lib_err)
         .context("cannot write the output image")?;
+    if !scene.settings().aovs.is_empty() {
+        if part.is_some() {
+            return Err(input(anyhow!(
+                "AOVs are written beside a whole image: not with --crop, --tile or --samples"
+            )));
+        }
+        if out.extension().is_none_or(|e| e != "exr") {
+            for a in &scene.settings().aovs {
+                raydiant::check_output_path(
+                    &raydiant::image_io::aov_path(&out, *a),
+                    scene.inputs(),
+                )
+                .map_err(lib_err)
+                .context("cannot write an AOV")?;
+            }
+        }
+    }
     // BDPT's strategy images, beside the output: NAME-s{s}-t{t}.EXT
     let strategy_path = |(s, t): (u32, u32)| {
         let stem = out
@@ -740,7 +793,7 @@ fn render(
     }
     let done = raydiant::render(&scene, &options, Some(&progress)).map_err(lib_err)?;
     bar.finish_and_clear();
-    raydiant::write_image(&done.image, &out, scene.output())
+    raydiant::image_io::write_image_and_aovs(&done.image, &done.aovs, &out, scene.output())
         .map_err(lib_err)
         .context("cannot write the output image")?;
     for (st, img) in &done.strategies {
@@ -779,29 +832,8 @@ fn check_checkpoint(
             ck.display()
         )))
     };
-    if (got.width, got.height, got.spp) != (info.width, info.height, info.spp) {
-        return other(
-            "frame",
-            format!("{}x{} at {} spp", got.width, got.height, got.spp),
-            format!("{}x{} at {} spp", info.width, info.height, info.spp),
-        );
-    }
-    if got.scene_hash != info.scene_hash {
-        return other(
-            "scene (the files it read)",
-            format!("{:016x}", got.scene_hash),
-            format!("{:016x}", info.scene_hash),
-        );
-    }
-    if got.settings_hash != info.settings_hash {
-        return other("settings", got.settings.clone(), info.settings.clone());
-    }
-    if got.output != info.output {
-        return other(
-            "output",
-            format!("{:?}", got.output),
-            format!("{:?}", info.output),
-        );
+    if let Err((what, a, b)) = got.same_render(info) {
+        return other(what, a, b);
     }
     let (c, t) = (got.part.crop, target.crop);
     if c != t {
@@ -933,9 +965,7 @@ fn render_long(
                 .context("cannot write the checkpoint")?;
         }
         if whole {
-            raydiant::write_image(&image(done.end), out, scene.output())
-                .map_err(lib_err)
-                .context("cannot write the output image")?;
+            write_whole(scene, options, out, &image(done.end), &done.film)?;
         }
         let sig = SIGNALLED.load(std::sync::atomic::Ordering::SeqCst);
         let (reason, code) = match why {
@@ -967,9 +997,7 @@ fn render_long(
         return Ok(ExitCode::from(code));
     }
     if whole {
-        raydiant::write_image(&image(s.spp), out, scene.output())
-            .map_err(lib_err)
-            .context("cannot write the output image")?;
+        write_whole(scene, options, out, &image(s.spp), &done.film)?;
     } else {
         raydiant::part::write_part(out, &done.film, &info)
             .map_err(lib_err)
@@ -994,6 +1022,21 @@ fn render_long(
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Writes a whole render's image and the AOVs its settings ask for.
+fn write_whole(
+    scene: &raydiant::Scene,
+    options: &RenderOptions,
+    out: &Path,
+    image: &raydiant::Image,
+    film: &raydiant::film::Film,
+) -> Result<()> {
+    let aovs = raydiant::render::aovs_of(scene, options, film).map_err(lib_err)?;
+    raydiant::image_io::write_image_and_aovs(image, &aovs, out, scene.output())
+        .map_err(lib_err)
+        .context("cannot write the output image")?;
+    Ok(())
 }
 
 /// The summary of a whole render: size, time, rays, and warnings of samples cut or dropped.

@@ -382,3 +382,113 @@ fn checkpoints_of_other_renders_are_refused_and_nothing_is_overwritten() {
     );
     assert!(read(d.join("a.png")) == before);
 }
+
+/// The channel names of an OpenEXR file's first layer.
+fn exr_channels(p: &Path) -> Vec<String> {
+    let img = exr::prelude::read_all_flat_layers_from_file(p).unwrap();
+    img.layer_data[0]
+        .channel_data
+        .list
+        .iter()
+        .map(|c| c.name.to_string())
+        .collect()
+}
+
+#[test]
+fn aovs_go_into_the_exr_as_layers_or_beside_another_format_and_adaptive_writes_its_map() {
+    let d = Scratch::new("long", "aov");
+    scene(&d);
+    let list = "albedo,normal,depth,position,object_id,material_id,variance,samples";
+    ok(&raydiant(&args("a.exr", "8", &["-q", "--aov", list]), &d));
+    let names = exr_channels(&d.join("a.exr"));
+    for want in [
+        "R",
+        "G",
+        "B",
+        "albedo.R",
+        "normal.X",
+        "depth.Z",
+        "position.Z",
+        "object_id.id",
+        "material_id.id",
+        "variance.B",
+        "samples.N",
+    ] {
+        assert!(names.iter().any(|n| n == want), "{want} not in {names:?}");
+    }
+    // the beauty layer is the image the render writes without AOVs
+    ok(&raydiant(&args("plain.exr", "8", &["-q"]), &d));
+    let read = |p: &str| raydiant::image_io::read_exr(&d.join(p)).unwrap();
+    assert_eq!(read("a.exr").pixels, read("plain.exr").pixels);
+    // another format: the AOVs beside it
+    ok(&raydiant(
+        &args("b.png", "8", &["-q", "--aov", "albedo,depth"]),
+        &d,
+    ));
+    assert_eq!(exr_channels(&d.join("b.albedo.exr")).len(), 3);
+    assert_eq!(exr_channels(&d.join("b.depth.exr")), vec!["depth.Z"]);
+    assert!(!d.join("b.normal.exr").exists());
+    // adaptive sampling writes its map of samples per pixel
+    ok(&raydiant(
+        &args("c.exr", "64", &["-q", "--adaptive", "0.05"]),
+        &d,
+    ));
+    assert!(exr_channels(&d.join("c.exr")).contains(&"samples.N".to_string()));
+    // an adaptive render stopped and resumed is the one that ran through
+    ok(&raydiant(
+        &args("e.exr", "400", &["-q", "--adaptive", "0.02"]),
+        &d,
+    ));
+    let err = ok(&raydiant(
+        &args(
+            "f.exr",
+            "400",
+            &["--adaptive", "0.02", "--time-limit", "50ms"],
+        ),
+        &d,
+    ));
+    assert!(samples_made(&err) < 400, "{err}");
+    ok(&raydiant(
+        &args(
+            "f.exr",
+            "400",
+            &["-q", "--adaptive", "0.02", "--resume", "f.checkpoint.exr"],
+        ),
+        &d,
+    ));
+    assert!(read_bytes(&d, "e.exr") == read_bytes(&d, "f.exr"));
+    // refusals
+    bad(
+        &raydiant(
+            &args("t.exr", "8", &["--tile", "0/2", "--aov", "depth"]),
+            &d,
+        ),
+        "AOVs are written beside a whole image",
+    );
+    bad(
+        &raydiant(
+            &args("t.exr", "8", &["--samples", "0..4", "--adaptive", "0.1"]),
+            &d,
+        ),
+        "adaptive sampling cannot take a range of samples",
+    );
+    bad(
+        &raydiant(&args("t.exr", "8", &["--aov", "shadows"]), &d),
+        "shadows",
+    );
+    bad(
+        &raydiant(&args("t.exr", "8", &["--adaptive", "0"]), &d),
+        "a relative error above 0",
+    );
+    bad(
+        &raydiant(
+            &args("t.exr", "8", &["--integrator", "bdpt", "--aov", "variance"]),
+            &d,
+        ),
+        "count each pixel's own camera samples",
+    );
+}
+
+fn read_bytes(d: &Path, name: &str) -> Vec<u8> {
+    read(d.join(name))
+}

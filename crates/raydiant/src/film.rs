@@ -170,6 +170,83 @@ pub struct Film {
     height: u32,
     pixels: Vec<[Fixed; 4]>,
     splats: Option<SplatFilm>,
+    moments: Option<Vec<Moments>>,
+}
+
+/// A pixel's own camera samples' moments, for its variance, and for adaptive sampling: the
+/// sums of their radiance and of its square per channel (in fixed point, so that they merge
+/// exactly as the film does), and their count (dropped samples included: the count is the
+/// samples the pixel took).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Moments {
+    /// The sum of the samples' radiance, per channel.
+    pub sum: [Fixed; 3],
+    /// The sum of its square, per channel.
+    pub sum_sq: [Fixed; 3],
+    /// The samples taken.
+    pub n: u64,
+}
+
+impl Moments {
+    /// Counts one sample of radiance `c` (`None`: a sample dropped as NaN or infinite).
+    #[inline]
+    pub fn add(&mut self, c: Option<[f32; 3]>) {
+        self.n += 1;
+        if let Some(c) = c {
+            for (k, v) in c.into_iter().enumerate() {
+                self.sum[k] = self.sum[k].saturating_add(fixed(v));
+                self.sum_sq[k] = self.sum_sq[k].saturating_add(fixed(v * v));
+            }
+        }
+    }
+
+    /// Adds another part's moments of the same pixel.
+    pub fn merge(&mut self, o: &Moments) {
+        for k in 0..3 {
+            self.sum[k] = self.sum[k].saturating_add(o.sum[k]);
+            self.sum_sq[k] = self.sum_sq[k].saturating_add(o.sum_sq[k]);
+        }
+        self.n += o.n;
+    }
+
+    /// The samples taken.
+    pub fn count(&self) -> u64 {
+        self.n
+    }
+
+    /// The mean radiance of the samples, per channel.
+    pub fn mean(&self) -> [f64; 3] {
+        let n = self.n.max(1) as f64;
+        self.sum.map(|v| to_f64(v) / FIXED_SCALE / n)
+    }
+
+    /// The variance of the mean, `s^2 / n` per channel: `s^2 = (sum c^2 - (sum c)^2 / n) /
+    /// (n - 1)`, the unbiased sample variance (0 with fewer than two samples).
+    pub fn variance_of_mean(&self) -> [f32; 3] {
+        if self.n < 2 {
+            return [0.0; 3];
+        }
+        let n = self.n as f64;
+        std::array::from_fn(|k| {
+            let s = to_f64(self.sum[k]) / FIXED_SCALE;
+            let q = to_f64(self.sum_sq[k]) / FIXED_SCALE;
+            let var = ((q - s * s / n) / (n - 1.0)).max(0.0);
+            (var / n) as f32
+        })
+    }
+
+    /// The estimated relative error of the pixel's value: the standard error of the mean
+    /// luminance over the mean luminance (`sqrt(s^2 / n) / max(Y, 1e-3)`: a pixel darker than
+    /// 1e-3 is judged by its absolute error). Luminance by Rec. 709's weights, the variance
+    /// of `Y = sum w_k c_k` taken as `sum w_k^2 var_k` (the channels' covariance left out).
+    pub fn relative_error(&self) -> f64 {
+        const W: [f64; 3] = [0.2126, 0.7152, 0.0722];
+        let v = self.variance_of_mean();
+        let m = self.mean();
+        let var: f64 = (0..3).map(|k| W[k] * W[k] * v[k] as f64).sum();
+        let y: f64 = (0..3).map(|k| W[k] * m[k]).sum();
+        var.sqrt() / y.max(1e-3)
+    }
 }
 
 impl Film {
@@ -180,6 +257,7 @@ impl Film {
             height,
             pixels: zeroed(width, height)?,
             splats: None,
+            moments: None,
         })
     }
 
@@ -210,6 +288,34 @@ impl Film {
         self.splats.as_ref()
     }
 
+    /// Each pixel's own samples' moments (allocated when first asked for).
+    pub fn moments_mut(&mut self) -> Result<&mut [Moments], crate::Error> {
+        if self.moments.is_none() {
+            self.moments = Some(zeroed(self.width, self.height)?);
+        }
+        Ok(self.moments.as_mut().expect("just made"))
+    }
+
+    /// The moments, if they were kept (for the variance and samples AOVs, and adaptive
+    /// sampling).
+    pub fn moments(&self) -> Option<&[Moments]> {
+        self.moments.as_deref()
+    }
+
+    /// This film with the given moments (read from a part's file).
+    pub fn with_moments(mut self, moments: Vec<Moments>) -> Result<Film, crate::Error> {
+        if moments.len() != self.pixels.len() {
+            return Err(crate::Error::Options(format!(
+                "{} pixel moments for a {}x{} film",
+                moments.len(),
+                self.width,
+                self.height
+            )));
+        }
+        self.moments = Some(moments);
+        Ok(self)
+    }
+
     /// The camera samples' sums `[w r, w g, w b, w]`, row by row (for a part's file).
     pub fn sums(&self) -> &[[Fixed; 4]] {
         &self.pixels
@@ -235,6 +341,7 @@ impl Film {
             height,
             pixels,
             splats,
+            moments: None,
         })
     }
 
@@ -251,6 +358,11 @@ impl Film {
         }
         if let Some(o) = &other.splats {
             self.splats_mut()?.merge(o)?;
+        }
+        if let Some(o) = &other.moments {
+            for (a, b) in self.moments_mut()?.iter_mut().zip(o) {
+                a.merge(b);
+            }
         }
         Ok(())
     }

@@ -230,6 +230,110 @@ pub(crate) fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
+/// Writes an OpenEXR file of one layer of `channels` (any order: they are sorted by name as the
+/// format wants), ZIP-compressed scanlines in increasing order (so the same image is the same
+/// bytes, however the compression's threads finish), atomically: under a temporary name,
+/// renamed into place.
+pub(crate) fn write_exr_channels(
+    path: &Path,
+    (w, h): (u32, u32),
+    channels: Vec<exr::prelude::AnyChannel<exr::prelude::FlatSamples>>,
+    attrs: exr::prelude::LayerAttributes,
+) -> Result<(), Error> {
+    use exr::prelude::{AnyChannels, Layer, WritableImage};
+    let layer = Layer::new(
+        (w as usize, h as usize),
+        attrs,
+        exr::image::Encoding {
+            compression: exr::compression::Compression::ZIP16,
+            blocks: exr::image::Blocks::ScanLines,
+            line_order: exr::meta::attribute::LineOrder::Increasing,
+        },
+        AnyChannels::sort(channels.into()),
+    );
+    let tmp = temp_path(path);
+    let io_err = |error| Error::Io {
+        path: path.to_path_buf(),
+        error,
+    };
+    crate::files::check_output_target(path, &[])?;
+    let written = exr::prelude::Image::from_layer(layer)
+        .write()
+        .to_file(&tmp)
+        .map_err(|e| match e {
+            exr::error::Error::Io(error) => io_err(error),
+            other => Error::Internal(format!("{}: {other}", path.display())),
+        });
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::rename(&tmp, path).map_err(io_err)
+}
+
+/// Where an AOV goes when the image is not OpenEXR: `NAME.AOV.exr` beside it.
+pub fn aov_path(image: &Path, aov: crate::aov::Aov) -> PathBuf {
+    let stem = image
+        .file_stem()
+        .map(|x| x.to_string_lossy())
+        .unwrap_or_default();
+    image.with_file_name(format!("{stem}.{}.exr", aov.name()))
+}
+
+/// Writes `image` and its AOVs: into one OpenEXR file as named layers (`R`, `G`, `B` and
+/// `albedo.R`, `normal.X`, ...) where `path` is `.exr`, else the image in its format and each
+/// AOV as its own OpenEXR file ([`aov_path`]). The AOVs are data: no exposure, and values as
+/// they are. The files written, in order.
+pub fn write_image_and_aovs(
+    image: &Image,
+    aovs: &[crate::aov::AovImage],
+    path: &Path,
+    out: &OutputSettings,
+) -> Result<Vec<PathBuf>, Error> {
+    use exr::prelude::{AnyChannel, FlatSamples, LayerAttributes};
+    let plane = |name: &str, v: Vec<f32>| AnyChannel::new(name, FlatSamples::F32(v));
+    let size = (image.width, image.height);
+    if aovs.is_empty() || Format::from_path(path)? != Format::Exr {
+        write_image(image, path, out)?;
+        let mut written = vec![path.to_path_buf()];
+        for a in aovs {
+            let p = aov_path(path, a.aov);
+            let channels = a
+                .aov
+                .channels()
+                .iter()
+                .zip(&a.planes)
+                .map(|(n, v)| plane(n, v.clone()))
+                .collect();
+            write_exr_channels(&p, size, channels, LayerAttributes::named(a.aov.name()))?;
+            written.push(p);
+        }
+        return Ok(written);
+    }
+    let scale = exposure_scale(out.exposure);
+    let mut channels: Vec<_> = ["R", "G", "B"]
+        .iter()
+        .enumerate()
+        .map(|(k, n)| {
+            plane(
+                n,
+                image
+                    .pixels
+                    .iter()
+                    .map(|p| saturate(p[k] * scale))
+                    .collect(),
+            )
+        })
+        .collect();
+    for a in aovs {
+        for (n, v) in a.aov.channels().iter().zip(&a.planes) {
+            channels.push(plane(n, v.clone()));
+        }
+    }
+    write_exr_channels(path, size, channels, LayerAttributes::default())?;
+    Ok(vec![path.to_path_buf()])
+}
+
 /// Writes `image` to `path` in the format its extension names.
 pub fn write_image(image: &Image, path: &Path, out: &OutputSettings) -> Result<(), Error> {
     let format = Format::from_path(path)?;

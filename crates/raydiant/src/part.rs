@@ -100,6 +100,39 @@ impl PartInfo {
     }
 }
 
+impl PartInfo {
+    /// That this part is of the same render as `other`: the frame, the scene's files, the
+    /// settings and the output. Where not: what differs, this part's value and `other`'s.
+    pub fn same_render(&self, other: &PartInfo) -> Result<(), (&'static str, String, String)> {
+        let (i, o) = (self, other);
+        if (i.width, i.height, i.spp) != (o.width, o.height, o.spp) {
+            return Err((
+                "frame",
+                format!("{}x{} at {} spp", i.width, i.height, i.spp),
+                format!("{}x{} at {} spp", o.width, o.height, o.spp),
+            ));
+        }
+        if i.scene_hash != o.scene_hash {
+            return Err((
+                "scene (the files it read)",
+                format!("{:016x}", i.scene_hash),
+                format!("{:016x}", o.scene_hash),
+            ));
+        }
+        if i.settings_hash != o.settings_hash {
+            return Err(("settings", i.settings.clone(), o.settings.clone()));
+        }
+        if i.output != o.output {
+            return Err((
+                "output",
+                format!("{:?}", i.output),
+                format!("{:?}", o.output),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The header attribute: lines of `key value`.
 const HEADER: &str = "raydiant.part";
 
@@ -119,13 +152,21 @@ mod key {
 /// to `.0`).
 const SUMS: [&str; 4] = ["sum.R", "sum.G", "sum.B", "sum.W"];
 const SPLATS: [&str; 3] = ["splat.R", "splat.G", "splat.B"];
+/// The channels of the samples' moments ([`crate::film::Moments`], where kept): the sums of
+/// radiance, of its square, and the count.
+const MOMENTS: [&str; 7] = [
+    "moment.R",
+    "moment.G",
+    "moment.B",
+    "moment.RR",
+    "moment.GG",
+    "moment.BB",
+    "moment.N",
+];
 
 /// Writes `film` as the part file `path` (atomically: a temporary file renamed into place).
 pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<(), Error> {
-    use exr::prelude::{
-        AnyChannel, AnyChannels, AttributeValue, FlatSamples, Layer, LayerAttributes, Text,
-        WritableImage,
-    };
+    use exr::prelude::{AnyChannel, AttributeValue, FlatSamples, LayerAttributes, Text};
     if path.extension().is_none_or(|e| e != "exr") {
         return Err(Error::Options(format!(
             "{}: a part of a render is written as OpenEXR (.exr)",
@@ -157,6 +198,16 @@ pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<(), Error
     if let Some(sp) = film.splats() {
         for (k, name) in SPLATS.iter().enumerate() {
             push(name, words(&mut sp.sums().iter().map(|p| p[k])));
+        }
+    }
+    if let Some(m) = film.moments() {
+        for (k, name) in MOMENTS.iter().enumerate() {
+            let v = &mut m.iter().map(|p| match k {
+                0..=2 => p.sum[k],
+                3..=5 => p.sum_sq[k - 3],
+                _ => p.n as Fixed,
+            });
+            push(name, words(v));
         }
     }
     // the part's own picture: its samples' estimate (a share of the samples: noisier)
@@ -207,36 +258,7 @@ pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<(), Error
         Text::from(HEADER),
         AttributeValue::Text(Text::from(header.as_str())),
     );
-    let layer = Layer::new(
-        (w as usize, h as usize),
-        attrs,
-        // (blocks in increasing order: the same part is the same bytes, however the
-        // compression's threads finish)
-        exr::image::Encoding {
-            compression: exr::compression::Compression::ZIP16,
-            blocks: exr::image::Blocks::ScanLines,
-            line_order: exr::meta::attribute::LineOrder::Increasing,
-        },
-        AnyChannels::sort(channels.into()),
-    );
-    let tmp = crate::image_io::temp_path(path);
-    let io_err = |error| Error::Io {
-        path: path.to_path_buf(),
-        error,
-    };
-    crate::files::check_output_target(path, &[])?;
-    let written = exr::prelude::Image::from_layer(layer)
-        .write()
-        .to_file(&tmp)
-        .map_err(|e| match e {
-            exr::error::Error::Io(error) => io_err(error),
-            other => Error::Internal(format!("{}: {other}", path.display())),
-        });
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
-    std::fs::rename(&tmp, path).map_err(io_err)
+    crate::image_io::write_exr_channels(path, (w, h), channels, attrs)
 }
 
 /// Reads the part file `path`: its header and its film. Anything else (another EXR, a
@@ -386,7 +408,21 @@ pub fn read_part(path: &Path) -> Result<(PartInfo, Film), Error> {
     } else {
         None
     };
-    let film = Film::from_sums(width, height, sums, splats)?;
+    let mut film = Film::from_sums(width, height, sums, splats)?;
+    if channel(&format!("{}.0", MOMENTS[0])).is_some() {
+        let mut m = vec![crate::film::Moments::default(); n];
+        for (k, name) in MOMENTS.iter().enumerate() {
+            let v = sums_of(name).ok_or_else(|| bad(format!("no u32 channels {name}.3 to .0")))?;
+            for (p, x) in m.iter_mut().zip(v) {
+                match k {
+                    0..=2 => p.sum[k] = x,
+                    3..=5 => p.sum_sq[k - 3] = x,
+                    _ => p.n = x as u64,
+                }
+            }
+        }
+        film = film.with_moments(m)?;
+    }
     Ok((info, film))
 }
 
@@ -401,37 +437,13 @@ pub fn merge(paths: &[PathBuf]) -> Result<(PartInfo, Film), Error> {
     let mut parts = vec![(first.clone(), info.part.clone())];
     for p in &paths[1..] {
         let (i, f) = read_part(p)?;
-        let other = |what: &str, a: String, b: String| {
-            Err(Error::Options(format!(
+        i.same_render(&info).map_err(|(what, a, b)| {
+            Error::Options(format!(
                 "{}: a part of another render than {}: its {what} is {a}, not {b}",
                 p.display(),
                 first.display()
-            )))
-        };
-        if (i.width, i.height, i.spp) != (info.width, info.height, info.spp) {
-            return other(
-                "frame",
-                format!("{}x{} at {} spp", i.width, i.height, i.spp),
-                format!("{}x{} at {} spp", info.width, info.height, info.spp),
-            );
-        }
-        if i.scene_hash != info.scene_hash {
-            return other(
-                "scene (the files it read)",
-                format!("{:016x}", i.scene_hash),
-                format!("{:016x}", info.scene_hash),
-            );
-        }
-        if i.settings_hash != info.settings_hash {
-            return other("settings", i.settings.clone(), info.settings.clone());
-        }
-        if i.output != info.output {
-            return other(
-                "output",
-                format!("{:?}", i.output),
-                format!("{:?}", info.output),
-            );
-        }
+            ))
+        })?;
         if let Some((q, _)) = parts.iter().find(|(q, _)| q == p) {
             return Err(Error::Options(format!(
                 "{}: given twice (as {})",

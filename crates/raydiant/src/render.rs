@@ -3,7 +3,7 @@
 //! number of threads or the order in which tiles finish.
 
 use crate::error::Error;
-use crate::film::{Film, FilterMode, FilterSampler, Part};
+use crate::film::{Film, FilterMode, FilterSampler, Moments, Part};
 use crate::image_io::Image;
 use crate::integrator::{Integrator, PathTracer, Stats, Whitted};
 use crate::math::Color;
@@ -62,6 +62,32 @@ pub struct Rendered {
     /// image (they sum to `image`), or with `strategy_weights = false` its own unweighted
     /// estimate; empty otherwise.
     pub strategies: Vec<((u32, u32), Image)>,
+    /// The AOVs the settings ask for ([`crate::aov`]), in their order.
+    pub aovs: Vec<crate::aov::AovImage>,
+}
+
+/// The AOVs `scene`'s settings ask for, of a render whose film is `film`, in their order.
+pub fn aovs_of(
+    scene: &Scene,
+    options: &RenderOptions,
+    film: &Film,
+) -> Result<Vec<crate::aov::AovImage>, Error> {
+    let asked = &scene.settings.aovs;
+    let mut all = crate::aov::render_aovs(scene, options.threads, asked)?;
+    all.extend(crate::aov::moment_aovs(film, asked)?);
+    Ok(asked
+        .iter()
+        .filter_map(|a| all.iter().find(|i| i.aov == *a).cloned())
+        .collect())
+}
+
+/// Passes between adaptive sampling's checks (and the samples every pixel takes first).
+pub const ADAPTIVE_STEP: u32 = 16;
+
+/// True where the settings need each pixel's sample moments ([`crate::film::Moments`]):
+/// adaptive sampling, or the variance or samples AOVs.
+pub fn keeps_moments(s: &crate::scene::RenderSettings) -> bool {
+    s.adaptive > 0.0 || s.aovs.iter().any(|a| a.from_moments())
 }
 
 /// Renders `scene` with its own settings (resolution, samples, seed, depth).
@@ -73,14 +99,24 @@ pub fn render(
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
     let start = Instant::now();
-    let (film, stats, strategies, _) = render_film(
-        scene,
-        options,
-        &Part::whole(w, h, s.spp),
-        progress,
-        &mut None,
-        None,
-    )?;
+    let whole = Part::whole(w, h, s.spp);
+    let (film, stats, strategies) = if s.adaptive > 0.0 {
+        // (adaptive sampling decides between rounds of passes)
+        let r = render_rounds(
+            scene,
+            options,
+            &whole,
+            None,
+            &mut Rounds::default(),
+            progress,
+        )?;
+        (r.film, r.stats, Vec::new())
+    } else {
+        let (film, stats, strategies, _) =
+            render_film(scene, options, &whole, progress, &mut None, None, None)?;
+        (film, stats, strategies)
+    };
+    let aovs = aovs_of(scene, options, &film)?;
     Ok(Rendered {
         image: Image {
             width: w,
@@ -89,6 +125,7 @@ pub fn render(
         },
         stats,
         seconds: start.elapsed().as_secs_f64(),
+        aovs,
         strategies: strategies
             .into_iter()
             .map(|(st, pixels)| {
@@ -128,7 +165,22 @@ pub fn render_part(
     progress: Option<Progress>,
 ) -> Result<RenderedPart, Error> {
     let start = Instant::now();
-    let (film, stats, ..) = render_film(scene, options, part, progress, &mut None, None)?;
+    if scene.settings.adaptive > 0.0 {
+        let spp = scene.settings.spp;
+        if part.samples != (0..spp) {
+            return Err(Error::Options(format!(
+                "adaptive sampling cannot take a range of samples ({}..{} of 0..{spp}): whether a pixel goes on depends on all its samples so far, so it splits by crop or tile only",
+                part.samples.start, part.samples.end
+            )));
+        }
+        let r = render_rounds(scene, options, part, None, &mut Rounds::default(), progress)?;
+        return Ok(RenderedPart {
+            film: r.film,
+            stats: r.stats,
+            seconds: start.elapsed().as_secs_f64(),
+        });
+    }
+    let (film, stats, ..) = render_film(scene, options, part, progress, &mut None, None, None)?;
     Ok(RenderedPart {
         film,
         stats,
@@ -215,7 +267,7 @@ pub fn render_rounds(
         None => Film::new(s.width, s.height)?,
     };
     let limit = rounds.time_limit.unwrap_or(f64::INFINITY);
-    let round_seconds = rounds.round_seconds.unwrap_or(1.0).max(1e-3);
+    let round_seconds = rounds.round_seconds.unwrap_or(1.0).max(0.0);
     let ask = rounds.stop;
     let asked = move || ask.is_some_and(|f| f());
     let (first, end) = (part.samples.start, part.samples.end);
@@ -224,7 +276,8 @@ pub fn render_rounds(
     let mut stopped = None;
 
     if s.integrator == IntegratorKind::Sppm {
-        if part.samples != (0..s.spp) || film.sums().iter().any(|p| p[3] != 0) {
+        // (a range of samples is refused by render_film, saying why)
+        if film.sums().iter().any(|p| p[3] != 0) {
             return Err(Error::Options(
                 "SPPM cannot go on from a checkpoint: each of its passes shrinks the radius the next one gathers with, and that state is not in the film".into(),
             ));
@@ -234,7 +287,8 @@ pub fn render_rounds(
             let t = start.elapsed().as_secs_f64();
             asked() || t + t / done as f64 > limit
         };
-        let (f, st, _, done) = render_film(scene, options, part, progress, &mut None, Some(&stop))?;
+        let (f, st, _, done) =
+            render_film(scene, options, part, progress, &mut None, Some(&stop), None)?;
         if done < end {
             stopped = Some(if asked() {
                 Stopped::Asked
@@ -255,10 +309,34 @@ pub fn render_rounds(
         });
     }
 
+    let adaptive = s.adaptive > 0.0;
+    if adaptive && (end != s.spp || (first != 0 && film.sums().iter().all(|p| p[3] == 0))) {
+        return Err(Error::Options(format!(
+            "adaptive sampling cannot take a range of samples ({first}..{end}): whether a pixel goes on depends on all its samples so far, so it splits by crop or tile only"
+        )));
+    }
+    if keeps_moments(s) && film.moments().is_none() {
+        if film.sums().iter().any(|p| p[3] != 0) {
+            return Err(Error::Options(
+                "the film to go on from has no sample moments (it was rendered without adaptive sampling or the variance and samples AOVs)".into(),
+            ));
+        }
+        film.moments_mut()?;
+    }
     let mut maps = None;
     let mut next = first;
     let mut n = 1u32;
+    let mut active: Vec<bool> = Vec::new();
     while next < end {
+        if adaptive {
+            // a round ends on each multiple of the step, where pixels are checked
+            n = n.min((next / ADAPTIVE_STEP + 1) * ADAPTIVE_STEP - next);
+            active = adaptive_mask(&film, next, s.adaptive, part.crop, s.width);
+            if !active.iter().any(|&a| a) {
+                break;
+            }
+        }
+        let mask = adaptive.then_some(active.as_slice());
         let round = Part {
             crop: part.crop,
             samples: next..next + n,
@@ -272,7 +350,8 @@ pub fn render_rounds(
             }
         };
         let t0 = start.elapsed().as_secs_f64();
-        let (f, st, ..) = render_film(scene, options, &round, Some(&scaled), &mut maps, None)?;
+        let (f, st, ..) =
+            render_film(scene, options, &round, Some(&scaled), &mut maps, None, mask)?;
         film.merge(&f)?;
         stats.add(&st);
         next += n;
@@ -311,6 +390,25 @@ pub fn render_rounds(
     })
 }
 
+/// Which pixels take the passes from `next` on, under adaptive sampling with `threshold`: those
+/// that took every pass so far, less, on a multiple of [`ADAPTIVE_STEP`], those whose relative
+/// error is below the threshold. The mask is a function of the film alone (a pixel that
+/// stopped has fewer samples than the passes so far), so a render resumed from a checkpoint
+/// between two checks goes on as the one that ran through.
+fn adaptive_mask(film: &Film, next: u32, threshold: f32, crop: [u32; 4], width: u32) -> Vec<bool> {
+    let m = film.moments().unwrap_or(&[]);
+    let check = next > 0 && next.is_multiple_of(ADAPTIVE_STEP);
+    let mut active = vec![false; m.len()];
+    for y in crop[1]..crop[3] {
+        for x in crop[0]..crop[2] {
+            let i = (y * width + x) as usize;
+            let p = &m[i];
+            active[i] = p.n == next as u64 && !(check && p.relative_error() < threshold as f64);
+        }
+    }
+    active
+}
+
 /// The film of a part, the rays traced, BDPT's strategy images (of a whole render only), and
 /// the end of the sample indices rendered (`part.samples.end`, unless SPPM's `stop` cut it
 /// short).
@@ -321,6 +419,7 @@ fn render_film(
     progress: Option<Progress>,
     maps: &mut Option<crate::integrator::photon::PhotonMaps>,
     stop: Option<&(dyn Fn(u32) -> bool + Sync)>,
+    active: Option<&[bool]>,
 ) -> Result<(Film, Stats, crate::integrator::bdpt::StrategyImages, u32), Error> {
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
@@ -364,6 +463,28 @@ fn render_film(
         return Err(Error::Options("tile size must be at least 1".into()));
     }
     part.check(w, h, s.spp)?;
+    if !(s.adaptive >= 0.0 && s.adaptive.is_finite()) {
+        return Err(Error::Options(format!(
+            "adaptive threshold {} is out of range: above 0 (or 0 for off)",
+            s.adaptive
+        )));
+    }
+    if keeps_moments(s)
+        && !matches!(
+            s.integrator,
+            IntegratorKind::Path | IntegratorKind::Whitted | IntegratorKind::Photon
+        )
+    {
+        return Err(Error::Options(format!(
+            "adaptive sampling and the variance and samples AOVs count each pixel's own camera samples: the {} integrator's light paths land on any pixel, so they are for the path, whitted and photon integrators",
+            s.integrator.name()
+        )));
+    }
+    if s.adaptive > 0.0 && active.is_none() {
+        return Err(Error::Internal(
+            "adaptive sampling renders in rounds".into(),
+        ));
+    }
     let mut strategies = Vec::new();
     let mut end = part.samples.end;
     let (film, stats) = match s.integrator {
@@ -429,6 +550,7 @@ fn render_film(
                 part,
                 progress,
                 maps.as_ref().expect("built"),
+                active,
             )?
         }
         IntegratorKind::Whitted => camera_paths(
@@ -439,6 +561,7 @@ fn render_film(
             &Whitted {
                 max_depth: s.max_depth,
             },
+            active,
         )?,
         IntegratorKind::Path => camera_paths(
             scene,
@@ -449,6 +572,7 @@ fn render_film(
                 max_depth: s.max_depth,
                 hide_emitters: s.hide_emitters,
             },
+            active,
         )?,
     };
     Ok((film, stats, strategies, end))
@@ -463,13 +587,26 @@ fn camera_paths(
     part: &Part,
     progress: Option<Progress>,
     integrator: &dyn Integrator,
+    active: Option<&[bool]>,
 ) -> Result<(Film, Stats), Error> {
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
     let mut film = Film::new(w, h)?;
+    let how = Sampling {
+        samples: part.samples.clone(),
+        moments: keeps_moments(s),
+        active,
+    };
+    if how.moments {
+        film.moments_mut()?;
+    }
 
-    // (the filter's sampling table only when samples are drawn from it)
-    let filter = (s.filter_mode == FilterMode::Importance).then(|| s.filter.sampler());
+    // (the filter's sampling table only when samples are drawn from it). Adaptive sampling
+    // draws from it whatever the mode: a splatted sample counts for its neighbours too, and
+    // where they took different numbers of samples the weights would no longer be the
+    // filter's (a ceiling pixel beside a light whose pixels stopped early came out 4% dark)
+    let filter =
+        (s.filter_mode == FilterMode::Importance || s.adaptive > 0.0).then(|| s.filter.sampler());
     let ts = options.tile_size;
     let [cx0, cy0, cx1, cy1] = part.crop;
     let tiles: Vec<[u32; 4]> = (cy0..cy1)
@@ -488,8 +625,8 @@ fn camera_paths(
             .par_iter()
             .map(|&rect| {
                 let tile = match &filter {
-                    None => splat_tile(scene, integrator, rect, &part.samples),
-                    Some(f) => render_tile(scene, integrator, f, rect, &part.samples),
+                    None => splat_tile(scene, integrator, rect, &how),
+                    Some(f) => render_tile(scene, integrator, f, rect, &how),
                 };
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(p) = progress {
@@ -505,6 +642,16 @@ fn camera_paths(
     let mut stats = Stats::default();
     for tile in results {
         stats.add(&tile.stats);
+        if how.moments {
+            let m = film.moments_mut()?;
+            let [x0, y0, x1, _] = tile.own;
+            for (j, row) in tile.moments.chunks((x1 - x0).max(1) as usize).enumerate() {
+                let i = (y0 as usize + j) * w as usize + x0 as usize;
+                for (a, b) in m[i..i + row.len()].iter_mut().zip(row) {
+                    a.merge(b);
+                }
+            }
+        }
         for (j, row) in tile.sums.chunks(tile.width as usize).enumerate() {
             let y = tile.y0 + j as i64;
             if y < 0 || y >= h as i64 {
@@ -530,6 +677,29 @@ struct Tile {
     width: u32,
     sums: Vec<[crate::film::Fixed; 4]>,
     stats: Stats,
+    /// The tile's own pixels `[x0, y0, x1, y1)`, and their samples' moments (row by row;
+    /// empty where they are not kept).
+    own: [u32; 4],
+    moments: Vec<Moments>,
+}
+
+/// Which samples a tile takes: the indices, whether it keeps their moments, and (adaptive
+/// sampling) which pixels take them.
+struct Sampling<'a> {
+    samples: std::ops::Range<u32>,
+    moments: bool,
+    active: Option<&'a [bool]>,
+}
+
+impl Sampling<'_> {
+    /// The samples pixel `(x, y)` of a `width`-wide image takes.
+    #[inline]
+    fn of(&self, x: u32, y: u32, width: u32) -> std::ops::Range<u32> {
+        match self.active {
+            Some(a) if !a[(y * width + x) as usize] => 0..0,
+            _ => self.samples.clone(),
+        }
+    }
 }
 
 /// What of a sample's radiance reaches the film: NaN and infinity never do (such a sample is
@@ -588,10 +758,16 @@ fn splat_tile(
     scene: &Scene,
     integrator: &dyn Integrator,
     [x0, y0, x1, y1]: [u32; 4],
-    samples: &std::ops::Range<u32>,
+    how: &Sampling,
 ) -> Tile {
     let s = &scene.settings;
     let filter = &s.filter;
+    let own = if how.moments {
+        ((x1 - x0) * (y1 - y0)) as usize
+    } else {
+        0
+    };
+    let mut moments = vec![Moments::default(); own];
     let r = filter.radius();
     // samples lie in [x, x + 1): pixel centres within r of them are at most this far away
     let m = (r - 0.5).ceil().max(0.0) as u32;
@@ -605,7 +781,8 @@ fn splat_tile(
     for y in y0..y1 {
         for x in x0..x1 {
             let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
-            for i in samples.clone() {
+            let mi = ((y - y0) * (x1 - x0) + (x - x0)) as usize;
+            for i in how.of(x, y, s.width) {
                 sample.set_index(i);
                 // one sample per pixel goes through its centre
                 let (u, v) = if s.spp == 1 {
@@ -615,12 +792,14 @@ fn splat_tile(
                 };
                 let (px, py) = (x as f32 + u, y as f32 + v);
                 let ray = camera_ray(scene, &sample, px, py);
-                let Some(c) =
-                    film_sample(integrator.li(scene, &ray, &sample, &mut stats), &mut stats)
-                else {
+                let c = film_sample(integrator.li(scene, &ray, &sample, &mut stats), &mut stats)
+                    .map(|c| c.to_array());
+                if let Some(m) = moments.get_mut(mi) {
+                    m.add(c);
+                }
+                let Some(c) = c else {
                     continue;
                 };
-                let c = c.to_array();
                 for k in 0..span {
                     let d = k as f32 - m as f32 + 0.5;
                     wx[k] = filter.eval(x as f32 + d - px);
@@ -653,6 +832,8 @@ fn splat_tile(
         width: bw,
         sums,
         stats,
+        own: [x0, y0, x1, y1],
+        moments,
     }
 }
 
@@ -664,9 +845,10 @@ fn render_tile(
     integrator: &dyn Integrator,
     filter: &FilterSampler,
     [x0, y0, x1, y1]: [u32; 4],
-    samples: &std::ops::Range<u32>,
+    how: &Sampling,
 ) -> Tile {
     let s = &scene.settings;
+    let mut moments = Vec::new();
     let mut out = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
     let mut stats = Stats::default();
     for y in y0..y1 {
@@ -674,7 +856,8 @@ fn render_tile(
             let mut sums = [0 as crate::film::Fixed; 4];
             // the pixel's hash once; each sample differs only in its index
             let mut sample = SampleRef::new(s.sampler, s.seed, x, y, 0, s.spp);
-            for i in samples.clone() {
+            let mut mo = Moments::default();
+            for i in how.of(x, y, s.width) {
                 sample.set_index(i);
                 let (dx, dy, w) = if s.spp == 1 {
                     (0.0, 0.0, 1.0)
@@ -684,12 +867,19 @@ fn render_tile(
                 };
                 let ray = camera_ray(scene, &sample, x as f32 + 0.5 + dx, y as f32 + 0.5 + dy);
                 let c = integrator.li(scene, &ray, &sample, &mut stats);
-                if let Some(c) = film_sample(c, &mut stats) {
-                    let v = crate::film::weighted(c.to_array(), w);
+                let c = film_sample(c, &mut stats).map(|c| c.to_array());
+                if how.moments {
+                    mo.add(c);
+                }
+                if let Some(c) = c {
+                    let v = crate::film::weighted(c, w);
                     for q in 0..4 {
                         sums[q] += v[q];
                     }
                 }
+            }
+            if how.moments {
+                moments.push(mo);
             }
             // stored as sums so that both reconstructions gather the same way
             out.push(sums);
@@ -701,5 +891,7 @@ fn render_tile(
         width: x1 - x0,
         sums: out,
         stats,
+        own: [x0, y0, x1, y1],
+        moments,
     }
 }

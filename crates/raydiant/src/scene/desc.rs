@@ -520,6 +520,11 @@ pub struct RenderDesc {
     /// The path tracer: lights seen directly by the camera are black.
     #[serde(default)]
     pub hide_emitters: bool,
+    /// AOVs to render beside the image, by name.
+    #[serde(default)]
+    pub aovs: Vec<crate::aov::Aov>,
+    /// Adaptive sampling's threshold on a pixel's relative error; default: off.
+    pub adaptive: Option<Positive>,
 }
 
 fn default_true() -> bool {
@@ -553,6 +558,8 @@ impl Default for RenderDesc {
             strategy_images: false,
             strategy_weights: true,
             hide_emitters: false,
+            aovs: Vec::new(),
+            adaptive: None,
         }
     }
 }

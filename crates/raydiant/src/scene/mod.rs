@@ -398,6 +398,12 @@ pub struct RenderSettings {
     /// sky) is black; their light reaches the image only by way of other surfaces (Mitsuba's
     /// `hide_emitters`).
     pub hide_emitters: bool,
+    /// The AOVs to render beside the image ([`crate::aov`]), in the order given.
+    pub aovs: Vec<crate::aov::Aov>,
+    /// Adaptive sampling: a pixel takes no more samples once the estimated relative error of
+    /// its value falls below this (checked every [`crate::render::ADAPTIVE_STEP`] passes);
+    /// 0: off, every pixel takes `spp`.
+    pub adaptive: f32,
 }
 
 impl RenderSettings {
@@ -474,6 +480,8 @@ impl Default for RenderSettings {
             caustic_photons: 0,
             photon_k: 0,
             strategy_images: false,
+            aovs: Vec::new(),
+            adaptive: 0.0,
             strategy_weights: true,
             hide_emitters: false,
         }

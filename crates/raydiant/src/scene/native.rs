@@ -383,6 +383,8 @@ impl<'a> Cx<'a> {
             strategy_images: d.render.strategy_images,
             strategy_weights: d.render.strategy_weights,
             hide_emitters: d.render.hide_emitters,
+            aovs: d.render.aovs.clone(),
+            adaptive: d.render.adaptive.map_or(0.0, |a| a.0),
         };
         b.output = OutputSettings {
             file: d.output.file.as_ref().map(PathBuf::from),

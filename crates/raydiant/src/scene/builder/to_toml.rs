@@ -312,6 +312,13 @@ impl SceneBuilder {
         if !s.strategy_weights {
             let _ = writeln!(t, "strategy_weights = false");
         }
+        if !s.aovs.is_empty() {
+            let names: Vec<String> = s.aovs.iter().map(|a| q(a.name())).collect();
+            let _ = writeln!(t, "aovs = [{}]", names.join(", "));
+        }
+        if s.adaptive > 0.0 {
+            let _ = writeln!(t, "adaptive = {}", f(s.adaptive));
+        }
         let o = &self.output;
         let _ = write!(t, "\n[output]\n");
         if let Some(file) = &o.file {
