@@ -917,7 +917,7 @@ fn render_long(
                 let image = raydiant::Image {
                     width: s.width,
                     height: s.height,
-                    pixels: film.image(end),
+                    pixels: raydiant::render::image_of(scene, film, end),
                 };
                 raydiant::write_image(&image, out, scene.output())
             }
@@ -951,7 +951,7 @@ fn render_long(
     let image = |n: u32| raydiant::Image {
         width: s.width,
         height: s.height,
-        pixels: done.film.image(n),
+        pixels: raydiant::render::image_of(scene, &done.film, n),
     };
     if let Some(why) = done.stopped {
         let part = raydiant::film::Part {
@@ -1079,7 +1079,7 @@ fn merge(parts: &[PathBuf], output: &Path, quiet: bool) -> Result<()> {
     let image = raydiant::Image {
         width: info.width,
         height: info.height,
-        pixels: film.image(info.spp),
+        pixels: info.image(&film),
     };
     raydiant::write_image(&image, output, &info.output)
         .map_err(lib_err)

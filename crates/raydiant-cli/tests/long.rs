@@ -457,6 +457,28 @@ fn aovs_go_into_the_exr_as_layers_or_beside_another_format_and_adaptive_writes_i
         &d,
     ));
     assert!(read_bytes(&d, "e.exr") == read_bytes(&d, "f.exr"));
+    // adaptive tiles merge into the bytes of the adaptive render on one machine (the tent
+    // filter splats across the tiles' border, so the merge weighs the pixels that stopped as
+    // the single render does; the light's pixels stop at the first check)
+    ok(&raydiant(
+        &args("g.exr", "200", &["-q", "--adaptive", "0.02"]),
+        &d,
+    ));
+    assert!(exr_channels(&d.join("g.exr")).contains(&"samples.N".to_string()));
+    for t in 0..2 {
+        let tile = format!("{t}/2");
+        let name = format!("gt{t}.exr");
+        ok(&raydiant(
+            &args(&name, "200", &["-q", "--adaptive", "0.02", "--tile", &tile]),
+            &d,
+        ));
+    }
+    ok(&raydiant(
+        &["merge", "gt0.exr", "gt1.exr", "-o", "gm.exr", "-q"],
+        &d,
+    ));
+    // (the single render's file holds the samples layer too: the beauty layers are compared)
+    assert!(read("gm.exr").pixels == read("g.exr").pixels);
     // refusals
     bad(
         &raydiant(

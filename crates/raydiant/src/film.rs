@@ -371,14 +371,86 @@ impl Film {
     /// less, as a filter with negative lobes can make them) plus its splats over `spp`; every
     /// pixel finite and not negative.
     pub fn image(&self, spp: u32) -> Vec<[f32; 3]> {
+        self.image_adding(spp, None)
+    }
+
+    /// The image of an adaptive render of `passes` passes whose samples were splatted through
+    /// `filter`: as [`Film::image`], but each pixel `q` that stopped after `n_q` samples
+    /// counts for its neighbours as though it had taken every pass, its missing `passes -
+    /// n_q` samples each adding the filter's mean weight over the pixel, `w(p - q)`, times
+    /// its mean radiance. Without this a pixel beside ones that stopped early would weigh its
+    /// neighbours' samples by their counts rather than by the filter (a ceiling pixel beside
+    /// the Cornell box's light, whose pixels stop at the first check, came out 4% dark). A
+    /// pixel that took every pass adds nothing, so the image of a render where none stopped
+    /// is [`Film::image`]'s.
+    pub fn adaptive_image(&self, passes: u32, filter: &Filter) -> Vec<[f32; 3]> {
+        let Some(moments) = &self.moments else {
+            return self.image(passes);
+        };
+        let r = filter.radius();
+        let m = (r - 0.5).ceil().max(0.0) as i64;
+        // w(k): the filter's mean weight at a pixel k away from a sample uniform in its pixel,
+        // integral over u in [0, 1) of f(k + 0.5 - u), by the midpoint rule
+        const STEPS: usize = 256;
+        let w1: Vec<f64> = (-m..=m)
+            .map(|k| {
+                (0..STEPS)
+                    .map(|j| {
+                        let u = (j as f32 + 0.5) / STEPS as f32;
+                        filter.eval(k as f32 + 0.5 - u) as f64
+                    })
+                    .sum::<f64>()
+                    / STEPS as f64
+            })
+            .collect();
+        let (w, h) = (self.width as i64, self.height as i64);
+        let mut extra = vec![[0.0f64; 4]; self.pixels.len()];
+        for (q, mo) in moments.iter().enumerate() {
+            if mo.n == 0 || mo.n >= passes as u64 {
+                continue;
+            }
+            let missing = (passes as u64 - mo.n) as f64;
+            let mean = mo.mean();
+            let (qx, qy) = (q as i64 % w, q as i64 / w);
+            for (j, wy) in w1.iter().enumerate() {
+                let py = qy + j as i64 - m;
+                if py < 0 || py >= h {
+                    continue;
+                }
+                for (i, wx) in w1.iter().enumerate() {
+                    let px = qx + i as i64 - m;
+                    if px < 0 || px >= w {
+                        continue;
+                    }
+                    let f = wx * wy * missing;
+                    let e = &mut extra[(py * w + px) as usize];
+                    for k in 0..3 {
+                        e[k] += f * mean[k];
+                    }
+                    e[3] += f;
+                }
+            }
+        }
+        self.image_adding(passes, Some(&extra))
+    }
+
+    /// The image, with `extra` sums `[w r, w g, w b, w]` (in radiance, not fixed point) added to
+    /// each pixel's camera samples'.
+    fn image_adding(&self, spp: u32, extra: Option<&[[f64; 4]]>) -> Vec<[f32; 3]> {
         let splat = self.splats.as_ref().map(|s| s.image(spp));
         let mut out = Vec::with_capacity(self.pixels.len());
         for (i, a) in self.pixels.iter().enumerate() {
             let mut px = [0.0f32; 3];
-            if a[3] > 0 {
-                let inv = 1.0 / to_f64(a[3]);
+            let mut sums: [f64; 4] = a.map(|v| to_f64(v) / FIXED_SCALE);
+            if let Some(e) = extra {
+                for k in 0..4 {
+                    sums[k] += e[i][k];
+                }
+            }
+            if sums[3] > 0.0 {
+                let inv = 1.0 / sums[3];
                 for k in 0..3 {
-                    px[k] = (to_f64(a[k]) * inv) as f32;
+                    px[k] = (sums[k] * inv) as f32;
                 }
             }
             if let Some(sp) = &splat {

@@ -38,6 +38,57 @@ pub struct PartInfo {
     pub settings: String,
     /// How the merged image is to be written.
     pub output: OutputSettings,
+    /// For an adaptive render whose samples were splatted, the filter: its image is
+    /// [`Film::adaptive_image`]'s (`None`: [`Film::image`]'s).
+    pub adaptive_filter: Option<crate::film::Filter>,
+}
+
+/// A filter in a header's words: its kind and its numbers, each as the hexadecimal bits of an
+/// `f32` (so that it reads back to the bit).
+fn filter_text(f: &crate::film::Filter) -> String {
+    use crate::film::Filter as F;
+    let (kind, v): (&str, Vec<f32>) = match *f {
+        F::Box { radius } => ("box", vec![radius]),
+        F::Tent { radius } => ("tent", vec![radius]),
+        F::Gaussian { radius, sigma } => ("gaussian", vec![radius, sigma]),
+        F::Mitchell { radius, b, c } => ("mitchell", vec![radius, b, c]),
+        F::Lanczos { radius, tau } => ("lanczos", vec![radius, tau]),
+    };
+    let mut t = kind.to_string();
+    for x in v {
+        t.push_str(&format!(" {:08x}", x.to_bits()));
+    }
+    t
+}
+
+/// The filter of [`filter_text`]'s words.
+fn parse_filter(t: &str) -> Option<crate::film::Filter> {
+    use crate::film::Filter as F;
+    let mut w = t.split_whitespace();
+    let kind = w.next()?;
+    let v: Vec<f32> = w
+        .map(|x| u32::from_str_radix(x, 16).ok().map(f32::from_bits))
+        .collect::<Option<_>>()?;
+    let f = match (kind, &v[..]) {
+        ("box", &[radius]) => F::Box { radius },
+        ("tent", &[radius]) => F::Tent { radius },
+        ("gaussian", &[radius, sigma]) => F::Gaussian { radius, sigma },
+        ("mitchell", &[radius, b, c]) => F::Mitchell { radius, b, c },
+        ("lanczos", &[radius, tau]) => F::Lanczos { radius, tau },
+        _ => return None,
+    };
+    (f.radius() > 0.0 && f.radius() <= crate::render::MAX_FILTER_RADIUS).then_some(f)
+}
+
+impl PartInfo {
+    /// The image of `film`, a render of this header's samples (the merge of every part):
+    /// as the single render makes it ([`crate::render::image_of`]).
+    pub fn image(&self, film: &Film) -> Vec<[f32; 3]> {
+        match &self.adaptive_filter {
+            Some(f) => film.adaptive_image(self.spp, f),
+            None => film.image(self.spp),
+        }
+    }
 }
 
 /// 64-bit FNV-1a, continued from `h` (start with `FNV_START`).
@@ -96,6 +147,7 @@ impl PartInfo {
                 file: None,
                 ..scene.output().clone()
             },
+            adaptive_filter: crate::render::adaptive_filter(s),
         })
     }
 }
@@ -146,6 +198,7 @@ mod key {
     pub const SETTINGS_HASH: &str = "raydiant.settings_hash";
     pub const SETTINGS: &str = "raydiant.settings";
     pub const OUTPUT: &str = "raydiant.output";
+    pub const ADAPTIVE_FILTER: &str = "raydiant.adaptive_filter";
 }
 
 /// The channels of the sums: `sum.R`, `sum.G`, `sum.B`, `sum.W`, `splat.R`, ... (each as `.3`
@@ -251,6 +304,9 @@ pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<(), Error
         ),
     ] {
         header.push_str(&format!("{k} {v}\n"));
+    }
+    if let Some(f) = &info.adaptive_filter {
+        header.push_str(&format!("{} {}\n", key::ADAPTIVE_FILTER, filter_text(f)));
     }
     // (one attribute, its lines in a fixed order: the header's map of attributes is written
     // in no fixed order, and the same part should be the same bytes)
@@ -369,6 +425,13 @@ pub fn read_part(path: &Path) -> Result<(PartInfo, Film), Error> {
         settings_hash: hex(key::SETTINGS_HASH)?,
         settings: attr(key::SETTINGS)?,
         output,
+        adaptive_filter: match attr(key::ADAPTIVE_FILTER) {
+            Err(_) => None,
+            Ok(t) => Some(
+                parse_filter(&t)
+                    .ok_or_else(|| bad(format!("{} {t:?}: not a filter", key::ADAPTIVE_FILTER)))?,
+            ),
+        },
     };
     let n = width as usize * height as usize;
     let channel = |name: &str| -> Option<Vec<u32>> {

@@ -81,6 +81,22 @@ pub fn aovs_of(
         .collect())
 }
 
+/// The image of `film`, which holds `passes` passes of `scene`: [`Film::image`], or for an
+/// adaptive render whose samples were splatted, [`Film::adaptive_image`] (the pixels that
+/// stopped early weighed as though they had taken every pass).
+pub fn image_of(scene: &Scene, film: &Film, passes: u32) -> Vec<[f32; 3]> {
+    match adaptive_filter(&scene.settings) {
+        Some(f) => film.adaptive_image(passes, &f),
+        None => film.image(passes),
+    }
+}
+
+/// The filter of an adaptive render whose samples are splatted (its image is
+/// [`Film::adaptive_image`]'s); `None` for every other render.
+pub fn adaptive_filter(s: &crate::scene::RenderSettings) -> Option<crate::film::Filter> {
+    (s.adaptive > 0.0 && s.filter_mode == FilterMode::Splat && s.spp > 1).then(|| s.filter.clone())
+}
+
 /// Passes between adaptive sampling's checks (and the samples every pixel takes first).
 pub const ADAPTIVE_STEP: u32 = 16;
 
@@ -121,7 +137,7 @@ pub fn render(
         image: Image {
             width: w,
             height: h,
-            pixels: film.image(s.spp),
+            pixels: image_of(scene, &film, s.spp),
         },
         stats,
         seconds: start.elapsed().as_secs_f64(),
@@ -398,12 +414,36 @@ pub fn render_rounds(
 fn adaptive_mask(film: &Film, next: u32, threshold: f32, crop: [u32; 4], width: u32) -> Vec<bool> {
     let m = film.moments().unwrap_or(&[]);
     let check = next > 0 && next.is_multiple_of(ADAPTIVE_STEP);
+    let height = (m.len() / width.max(1) as usize) as u32;
+    // each pixel's error, and a pixel stops only where the largest over its 3x3 neighbourhood
+    // is below the threshold: an estimate from few samples can miss what the pixel has not yet
+    // seen (a pixel 90% on a light whose 16 samples all found the light has no variance), and
+    // its neighbours, which did see it, keep it going
+    let err: Vec<f64> = if check {
+        m.iter().map(|p| p.relative_error()).collect()
+    } else {
+        Vec::new()
+    };
     let mut active = vec![false; m.len()];
     for y in crop[1]..crop[3] {
         for x in crop[0]..crop[2] {
             let i = (y * width + x) as usize;
-            let p = &m[i];
-            active[i] = p.n == next as u64 && !(check && p.relative_error() < threshold as f64);
+            if m[i].n != next as u64 {
+                continue;
+            }
+            active[i] = !check || {
+                let mut worst = 0.0f64;
+                for ny in y.saturating_sub(1)..(y + 2).min(height) {
+                    for nx in x.saturating_sub(1)..(x + 2).min(width) {
+                        let j = (ny * width + nx) as usize;
+                        // (a neighbour outside the crop has no samples: it does not count)
+                        if m[j].n > 0 {
+                            worst = worst.max(err[j]);
+                        }
+                    }
+                }
+                worst >= threshold as f64
+            };
         }
     }
     active
@@ -601,12 +641,8 @@ fn camera_paths(
         film.moments_mut()?;
     }
 
-    // (the filter's sampling table only when samples are drawn from it). Adaptive sampling
-    // draws from it whatever the mode: a splatted sample counts for its neighbours too, and
-    // where they took different numbers of samples the weights would no longer be the
-    // filter's (a ceiling pixel beside a light whose pixels stopped early came out 4% dark)
-    let filter =
-        (s.filter_mode == FilterMode::Importance || s.adaptive > 0.0).then(|| s.filter.sampler());
+    // (the filter's sampling table only when samples are drawn from it)
+    let filter = (s.filter_mode == FilterMode::Importance).then(|| s.filter.sampler());
     let ts = options.tile_size;
     let [cx0, cy0, cx1, cy1] = part.crop;
     let tiles: Vec<[u32; 4]> = (cy0..cy1)

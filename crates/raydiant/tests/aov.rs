@@ -375,6 +375,83 @@ samples = 1
 }
 
 #[test]
+fn adaptive_splatting_weighs_the_pixels_that_stopped_as_though_they_went_on() {
+    // the emitter's pixels away from the floor stop at the first check; the floor's take
+    // every pass and, through a tent of radius 2.5, draw on the emitter's samples too. Their
+    // value must be the uniform render's: weighing the emitter's 16 samples against the
+    // floor's 256 would pull them toward the floor
+    let src = |adaptive: &str| {
+        format!(
+            r#"
+[camera]
+position = [0, 0, 4]
+look_at = [0, 0, 0]
+up = [0, 1, 0]
+fov = 40
+[render]
+resolution = [16, 8]
+spp = 256
+integrator = "path"
+filter = {{ kind = "tent", radius = 2.5 }}
+{adaptive}
+[material.glow]
+type = "diffuse"
+color = 0
+emission = 1
+[material.floor]
+type = "diffuse"
+color = 0.7
+[[quad]]
+corner = [-10, -10, 0]
+edge_u = [10, 0, 0]
+edge_v = [0, 20, 0]
+material = "glow"
+[[quad]]
+corner = [0, -10, 0]
+edge_u = [10, 0, 0]
+edge_v = [0, 20, 0]
+material = "floor"
+[[point_light]]
+position = [2, 0, 1]
+intensity = 0.5
+"#
+        )
+    };
+    let opts = RenderOptions::default();
+    let uniform = raydiant::render(&scene(&src("")), &opts, None).unwrap();
+    let s = scene(&src("adaptive = 1e-6\naovs = [\"samples\"]"));
+    let adaptive = raydiant::render(&s, &opts, None).unwrap();
+    let n = &aov(&adaptive.aovs, Aov::Samples)[0];
+    assert!(n[3 * 16 + 2] == 16.0 && n[3 * 16 + 12] == 256.0, "{n:?}");
+    // the floor's pixels within the tent's reach of the emitter (x = 8, 9), by rows
+    let plain = raydiant::render::image_of(&scene(&src("")), &adaptive_film(&s), 256);
+    for y in 0..8 {
+        for x in 8..10 {
+            let i = y * 16 + x;
+            let (u, a, p) = (uniform.image.pixels[i], adaptive.image.pixels[i], plain[i]);
+            for k in 0..3 {
+                assert!(
+                    (a[k] - u[k]).abs() <= 0.01 * u[k] + 1e-4,
+                    "({x}, {y}): adaptive {a:?}, uniform {u:?}"
+                );
+            }
+            // weighed by their counts instead, the same film is far off (the check's teeth)
+            if x == 8 {
+                assert!((p[0] - u[0]).abs() > 0.03 * u[0], "({x}, {y}): {p:?} {u:?}");
+            }
+        }
+    }
+}
+
+/// The film of an adaptive render of `s`.
+fn adaptive_film(s: &Scene) -> raydiant::film::Film {
+    let w = Part::whole(s.settings().width, s.settings().height, s.settings().spp);
+    raydiant::render_part(s, &RenderOptions::default(), &w, None)
+        .unwrap()
+        .film
+}
+
+#[test]
 fn adaptive_rounds_stopped_and_resumed_are_the_film_that_ran_through() {
     let s = noisy(100, 3, "adaptive = 0.05");
     let opts = RenderOptions::default();
