@@ -267,21 +267,23 @@ pub fn render_rounds(
     let start = Instant::now();
     let s = &scene.settings;
     part.check(s.width, s.height, s.spp)?;
-    let mut film = match film {
-        Some(f) => {
-            if f.size() != (s.width, s.height) {
-                return Err(Error::Options(format!(
-                    "a {}x{} film cannot go on as a {}x{} render",
-                    f.size().0,
-                    f.size().1,
-                    s.width,
-                    s.height
-                )));
-            }
-            f
+    if let Some(f) = &film {
+        if f.size() != (s.width, s.height) {
+            return Err(Error::Options(format!(
+                "a {}x{} film cannot go on as a {}x{} render",
+                f.size().0,
+                f.size().1,
+                s.width,
+                s.height
+            )));
         }
-        None => Film::new(s.width, s.height)?,
-    };
+    }
+    // (no film given: the first round's film is taken as it is, without a merge into an
+    // empty one, which at 1 spp cost 3% of a megapixel render)
+    let mut film = film;
+    let resumed = film
+        .as_ref()
+        .is_some_and(|f| f.sums().iter().any(|p| p[3] != 0));
     let limit = rounds.time_limit.unwrap_or(f64::INFINITY);
     let round_seconds = rounds.round_seconds.unwrap_or(1.0).max(0.0);
     let ask = rounds.stop;
@@ -293,7 +295,7 @@ pub fn render_rounds(
 
     if s.integrator == IntegratorKind::Sppm {
         // (a range of samples is refused by render_film, saying why)
-        if film.sums().iter().any(|p| p[3] != 0) {
+        if resumed {
             return Err(Error::Options(
                 "SPPM cannot go on from a checkpoint: each of its passes shrinks the radius the next one gathers with, and that state is not in the film".into(),
             ));
@@ -312,7 +314,13 @@ pub fn render_rounds(
                 Stopped::TimeLimit
             });
         }
-        film.merge(&f)?;
+        let film = match film {
+            Some(mut acc) => {
+                acc.merge(&f)?;
+                acc
+            }
+            None => f,
+        };
         if let Some(cb) = rounds.after_round.as_mut() {
             cb(&film, done)?;
         }
@@ -326,18 +334,21 @@ pub fn render_rounds(
     }
 
     let adaptive = s.adaptive > 0.0;
-    if adaptive && (end != s.spp || (first != 0 && film.sums().iter().all(|p| p[3] == 0))) {
+    if adaptive && (end != s.spp || (first != 0 && !resumed)) {
         return Err(Error::Options(format!(
             "adaptive sampling cannot take a range of samples ({first}..{end}): whether a pixel goes on depends on all its samples so far, so it splits by crop or tile only"
         )));
     }
-    if keeps_moments(s) && film.moments().is_none() {
-        if film.sums().iter().any(|p| p[3] != 0) {
+    if let Some(f) = film
+        .as_mut()
+        .filter(|f| keeps_moments(s) && f.moments().is_none())
+    {
+        if resumed {
             return Err(Error::Options(
                 "the film to go on from has no sample moments (it was rendered without adaptive sampling or the variance and samples AOVs)".into(),
             ));
         }
-        film.moments_mut()?;
+        f.moments_mut()?;
     }
     let mut maps = None;
     let mut next = first;
@@ -347,7 +358,13 @@ pub fn render_rounds(
         if adaptive {
             // a round ends on each multiple of the step, where pixels are checked
             n = n.min((next / ADAPTIVE_STEP + 1) * ADAPTIVE_STEP - next);
-            active = adaptive_mask(&film, next, s.adaptive, part.crop, s.width);
+            active = adaptive_mask(
+                film.as_ref(),
+                next,
+                s.adaptive,
+                part.crop,
+                (s.width, s.height),
+            );
             if !active.iter().any(|&a| a) {
                 break;
             }
@@ -368,11 +385,17 @@ pub fn render_rounds(
         let t0 = start.elapsed().as_secs_f64();
         let (f, st, ..) =
             render_film(scene, options, &round, Some(&scaled), &mut maps, None, mask)?;
-        film.merge(&f)?;
+        let acc = match film.as_mut() {
+            Some(acc) => {
+                acc.merge(&f)?;
+                acc
+            }
+            None => film.insert(f),
+        };
         stats.add(&st);
         next += n;
         if let Some(cb) = rounds.after_round.as_mut() {
-            cb(&film, next)?;
+            cb(acc, next)?;
         }
         if next == end {
             break;
@@ -398,7 +421,10 @@ pub fn render_rounds(
         n = ((round_seconds / per_pass).floor().clamp(1.0, fit) as u32).min(end - next);
     }
     Ok(RenderedRounds {
-        film,
+        film: match film {
+            Some(f) => f,
+            None => Film::new(s.width, s.height)?,
+        },
         end: next,
         stopped,
         stats,
@@ -411,33 +437,39 @@ pub fn render_rounds(
 /// error is below the threshold. The mask is a function of the film alone (a pixel that
 /// stopped has fewer samples than the passes so far), so a render resumed from a checkpoint
 /// between two checks goes on as the one that ran through.
-fn adaptive_mask(film: &Film, next: u32, threshold: f32, crop: [u32; 4], width: u32) -> Vec<bool> {
-    let m = film.moments().unwrap_or(&[]);
+fn adaptive_mask(
+    film: Option<&Film>,
+    next: u32,
+    threshold: f32,
+    crop: [u32; 4],
+    (width, height): (u32, u32),
+) -> Vec<bool> {
+    // (no film yet: no pixel has a sample)
+    let m = film.and_then(|f| f.moments());
+    let n_of = |i: usize| m.map_or(0, |m| m[i].n);
     let check = next > 0 && next.is_multiple_of(ADAPTIVE_STEP);
-    let height = (m.len() / width.max(1) as usize) as u32;
     // each pixel's error, and a pixel stops only where the largest over its 3x3 neighbourhood
     // is below the threshold: an estimate from few samples can miss what the pixel has not yet
     // seen (a pixel 90% on a light whose 16 samples all found the light has no variance), and
     // its neighbours, which did see it, keep it going
-    let err: Vec<f64> = if check {
-        m.iter().map(|p| p.relative_error()).collect()
-    } else {
-        Vec::new()
+    let err: Vec<f64> = match m {
+        Some(m) if check => m.iter().map(|p| p.relative_error()).collect(),
+        _ => Vec::new(),
     };
-    let mut active = vec![false; m.len()];
+    let mut active = vec![false; width as usize * height as usize];
     for y in crop[1]..crop[3] {
         for x in crop[0]..crop[2] {
             let i = (y * width + x) as usize;
-            if m[i].n != next as u64 {
+            if n_of(i) != next as u64 {
                 continue;
             }
-            active[i] = !check || {
+            active[i] = !check || err.is_empty() || {
                 let mut worst = 0.0f64;
                 for ny in y.saturating_sub(1)..(y + 2).min(height) {
                     for nx in x.saturating_sub(1)..(x + 2).min(width) {
                         let j = (ny * width + nx) as usize;
                         // (a neighbour outside the crop has no samples: it does not count)
-                        if m[j].n > 0 {
+                        if n_of(j) > 0 {
                             worst = worst.max(err[j]);
                         }
                     }
