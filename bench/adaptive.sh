@@ -4,7 +4,11 @@
 # uniform image at SPP samples, then the adaptive one (up to 16 x SPP samples a pixel, stopped by
 # --time-limit at the uniform render's own rendering time), with the same seed; the rounds
 # alternate the two, and the script prints each round and the median and range of the ratio
-# RMSE(uniform) / RMSE(adaptive) (above 1: adaptive is better).
+# RMSE(uniform) / RMSE(adaptive) (above 1: adaptive is better). A second figure runs the adaptive
+# render to its end (up to 4 x SPP) and scales its RMSE to the uniform render's time by
+# RMSE ~ 1 / sqrt(time), which a time limit's last partial round and a sample count that is not a
+# power of two (a Sobol pattern's best prefixes) do not blur; it flatters the longer render
+# somewhat, since Sobol samples converge faster than 1 / sqrt(samples) where the light is smooth.
 #
 #   bash bench/adaptive.sh            # ROUNDS=5, THRESHOLDS="0.05 0.1", references cached in $OUT
 #
@@ -28,7 +32,7 @@ bench() {
         echo "$name: reference at $refspp spp ..."
         "$R" render "$scene" --resolution "$res" --spp "$refspp" --seed 1000 -q -o "$ref"
     fi
-    local ratios=()
+    local ratios=() effs=()
     for round in $(seq 1 "$ROUNDS"); do
         local t
         t=$("$R" render "$scene" --resolution "$res" --spp "$spp" --seed "$round" \
@@ -43,8 +47,18 @@ bench() {
         local ratio
         ratio=$(awk -v u="$u" -v a="$a" 'BEGIN {printf "%.3f", u / a}')
         ratios+=("$ratio")
-        echo "$name round $round: ${t} s; uniform $spp spp RMSE $u; adaptive (threshold $thr, up to ${made:-?} passes) RMSE $a; ratio $ratio"
+        # and by efficiency: the adaptive render run to its own end (up to 4 x SPP), its RMSE
+        # scaled to the uniform render's time (RMSE goes as 1 / sqrt(time))
+        local ta ae eff
+        ta=$("$R" render "$scene" --resolution "$res" --spp $((spp * 4)) --seed "$round" \
+            --adaptive "$thr" -o "$OUT/$name-adaptive-full.exr" 2>&1 | awk -F', ' '/spp,/ {sub(/ s$/, "", $3); print $3}')
+        ae=$(rmse "$OUT/$name-adaptive-full.exr" "$ref")
+        eff=$(awk -v u="$u" -v tu="$t" -v a="$ae" -v ta="$ta" 'BEGIN {printf "%.3f", (u * sqrt(tu)) / (a * sqrt(ta))}')
+        effs+=("$eff")
+        echo "$name round $round: ${t} s; uniform $spp spp RMSE $u; adaptive (threshold $thr, up to ${made:-?} passes) RMSE $a; ratio $ratio; run to its end: ${ta} s, RMSE $ae, at equal time $eff"
     done
+    printf '%s\n' "${effs[@]}" | sort -n | awk -v n="$name" '{v[NR] = $1}
+        END {printf "%s: by efficiency, RMSE(uniform) / RMSE(adaptive) at equal time median %s, range %s-%s\n", n, v[int((NR + 1) / 2)], v[1], v[NR]}'
     printf '%s\n' "${ratios[@]}" | sort -n | awk -v n="$name" '{v[NR] = $1}
         END {printf "%s: RMSE(uniform) / RMSE(adaptive) median %s, range %s-%s over %d rounds\n", n, v[int((NR + 1) / 2)], v[1], v[NR], NR}'
 }
