@@ -686,10 +686,10 @@ fn render(
     if let Some(a) = long.adaptive {
         scene.settings_mut().adaptive = a;
     }
-    let whole = split.crop.is_none() && split.tile.is_none() && split.samples.is_none();
+    let part = split.part(&scene)?;
     {
         let s = scene.settings_mut();
-        if s.adaptive > 0.0 && whole && !s.aovs.contains(&raydiant::aov::Aov::Samples) {
+        if s.adaptive > 0.0 && part.is_none() && !s.aovs.contains(&raydiant::aov::Aov::Samples) {
             // (adaptive sampling's map of samples per pixel)
             s.aovs.push(raydiant::aov::Aov::Samples);
         }
@@ -702,7 +702,6 @@ fn render(
             ))
         })?;
     warn(scene.warnings());
-    let part = split.part(&scene)?;
     if part.is_some() && out.extension().is_none_or(|e| e != "exr") {
         return Err(input(anyhow!(
             "{}: a part of a render (--crop, --tile, --samples) is written as OpenEXR: name it .exr",
@@ -731,15 +730,11 @@ fn render(
     }
     // BDPT's strategy images, beside the output: NAME-s{s}-t{t}.EXT
     let strategy_path = |(s, t): (u32, u32)| {
-        let stem = out
-            .file_stem()
-            .map(|x| x.to_string_lossy())
-            .unwrap_or_default();
         let ext = out
             .extension()
             .map(|x| x.to_string_lossy())
             .unwrap_or_default();
-        out.with_file_name(format!("{stem}-s{s}-t{t}.{ext}"))
+        raydiant::image_io::beside(&out, &format!("-s{s}-t{t}.{ext}"))
     };
     let settings = scene.settings();
     if settings.strategy_images && settings.integrator == raydiant::scene::IntegratorKind::Bdpt {
@@ -809,13 +804,9 @@ fn render(
 
 /// The checkpoint's place: `--checkpoint`, or NAME.checkpoint.exr beside the output.
 fn checkpoint_path(long: &LongArgs, out: &Path) -> PathBuf {
-    long.checkpoint.clone().unwrap_or_else(|| {
-        let stem = out
-            .file_stem()
-            .map(|x| x.to_string_lossy())
-            .unwrap_or_default();
-        out.with_file_name(format!("{stem}.checkpoint.exr"))
-    })
+    long.checkpoint
+        .clone()
+        .unwrap_or_else(|| raydiant::image_io::beside(out, ".checkpoint.exr"))
 }
 
 /// That the checkpoint `ck` (read as `got`) is of this render (`info`, the part `target`):
@@ -959,7 +950,9 @@ fn render_long(
             samples: held.clone(),
         };
         if !sppm {
-            let ck = raydiant::part::PartInfo::new(scene, &part).map_err(lib_err)?;
+            // (this render's header, of the samples it holds: the scene's files are not read
+            // and hashed again)
+            let ck = raydiant::part::PartInfo { part, ..info };
             raydiant::part::write_part(&ck_path, &done.film, &ck)
                 .map_err(lib_err)
                 .context("cannot write the checkpoint")?;

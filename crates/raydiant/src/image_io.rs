@@ -271,13 +271,19 @@ pub(crate) fn write_exr_channels(
     std::fs::rename(&tmp, path).map_err(io_err)
 }
 
-/// Where an AOV goes when the image is not OpenEXR: `NAME.AOV.exr` beside it.
-pub fn aov_path(image: &Path, aov: crate::aov::Aov) -> PathBuf {
-    let stem = image
+/// A file beside `path`, named by `path`'s stem followed by `tail` (`beside("a/x.png",
+/// ".checkpoint.exr")` is `a/x.checkpoint.exr`): where the files written with an image go.
+pub fn beside(path: &Path, tail: &str) -> PathBuf {
+    let stem = path
         .file_stem()
         .map(|x| x.to_string_lossy())
         .unwrap_or_default();
-    image.with_file_name(format!("{stem}.{}.exr", aov.name()))
+    path.with_file_name(format!("{stem}{tail}"))
+}
+
+/// Where an AOV goes when the image is not OpenEXR: `NAME.AOV.exr` beside it.
+pub fn aov_path(image: &Path, aov: crate::aov::Aov) -> PathBuf {
+    beside(image, &format!(".{}.exr", aov.name()))
 }
 
 /// Writes `image` and its AOVs: into one OpenEXR file as named layers (`R`, `G`, `B` and
