@@ -329,6 +329,11 @@ impl Film {
         self.moments.as_deref()
     }
 
+    /// The moments to add to, if they are kept.
+    pub fn moments_if_kept_mut(&mut self) -> Option<&mut [Moments]> {
+        self.moments.as_deref_mut()
+    }
+
     /// This film with the given moments (read from a part's file).
     pub fn with_moments(mut self, moments: Vec<Moments>) -> Result<Film, crate::Error> {
         if moments.len() != self.pixels.len() {

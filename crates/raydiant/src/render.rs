@@ -778,52 +778,31 @@ fn camera_paths(
     let total = tiles.len();
     let done = AtomicUsize::new(0);
 
+    // Each tile is added to the film as it finishes (integer sums: the order the tiles are
+    // added in changes no bit), so that the tiles' buffers are never all held at once: at
+    // 2048x2048 they were as large as the film, and allocating and faulting in their memory
+    // took a sixth of a Whitted render.
+    let gathered = std::sync::Mutex::new((film, Stats::default()));
     let work = || {
-        tiles
-            .par_iter()
-            .map(|&rect| {
-                let tile = match &filter {
-                    None => splat_tile(scene, integrator, rect, &how),
-                    Some(f) => render_tile(scene, integrator, f, rect, &how),
-                };
-                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if let Some(p) = progress {
-                    p(n, total);
-                }
-                tile
-            })
-            .collect::<Vec<_>>()
+        tiles.par_iter().for_each(|&rect| {
+            let tile = match &filter {
+                None => splat_tile(scene, integrator, rect, &how),
+                Some(f) => render_tile(scene, integrator, f, rect, &how),
+            };
+            {
+                let mut g = gathered.lock().unwrap_or_else(|e| e.into_inner());
+                let (film, stats) = &mut *g;
+                stats.add(&tile.stats);
+                tile.add_to(film);
+            }
+            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Some(p) = progress {
+                p(n, total);
+            }
+        })
     };
-    let results = on_threads(options.threads, work)?;
-
-    // (integer sums: the order the tiles are added in changes no bit)
-    let mut stats = Stats::default();
-    for tile in results {
-        stats.add(&tile.stats);
-        if how.moments {
-            let m = film.moments_mut()?;
-            let [x0, y0, x1, _] = tile.own;
-            for (j, row) in tile.moments.chunks((x1 - x0).max(1) as usize).enumerate() {
-                let i = (y0 as usize + j) * w as usize + x0 as usize;
-                for (a, b) in m[i..i + row.len()].iter_mut().zip(row) {
-                    a.merge(b);
-                }
-            }
-        }
-        for (j, row) in tile.sums.chunks(tile.width as usize).enumerate() {
-            let y = tile.y0 + j as i64;
-            if y < 0 || y >= h as i64 {
-                continue;
-            }
-            for (i, v) in row.iter().enumerate() {
-                let x = tile.x0 + i as i64;
-                if x < 0 || x >= w as i64 {
-                    continue;
-                }
-                film.add(y as usize * w as usize + x as usize, *v);
-            }
-        }
-    }
+    on_threads(options.threads, work)?;
+    let (film, stats) = gathered.into_inner().unwrap_or_else(|e| e.into_inner());
     Ok((film, stats))
 }
 
@@ -839,6 +818,36 @@ struct Tile {
     /// empty where they are not kept).
     own: [u32; 4],
     moments: Vec<Moments>,
+}
+
+impl Tile {
+    /// Adds the tile's sums (and its pixels' moments, where it kept them) to `film`; pixels
+    /// of its border beyond the image are dropped.
+    fn add_to(&self, film: &mut Film) {
+        let (w, h) = film.size();
+        if let Some(m) = film.moments_if_kept_mut() {
+            let [x0, y0, x1, _] = self.own;
+            for (j, row) in self.moments.chunks((x1 - x0).max(1) as usize).enumerate() {
+                let i = (y0 as usize + j) * w as usize + x0 as usize;
+                for (a, b) in m[i..i + row.len()].iter_mut().zip(row) {
+                    a.merge(b);
+                }
+            }
+        }
+        for (j, row) in self.sums.chunks(self.width as usize).enumerate() {
+            let y = self.y0 + j as i64;
+            if y < 0 || y >= h as i64 {
+                continue;
+            }
+            for (i, v) in row.iter().enumerate() {
+                let x = self.x0 + i as i64;
+                if x < 0 || x >= w as i64 {
+                    continue;
+                }
+                film.add(y as usize * w as usize + x as usize, *v);
+            }
+        }
+    }
 }
 
 /// Which samples a tile takes: the indices, whether it keeps their moments, and (adaptive
