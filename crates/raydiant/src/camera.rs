@@ -19,6 +19,11 @@ pub enum Projection {
     },
 }
 
+/// `f = tan(fov / 2)`: half the image plane's width at distance 1.
+fn half_fov_tan(fov_degrees: f32) -> f32 {
+    (fov_degrees.to_radians() * 0.5).tan()
+}
+
 /// A pinhole camera placed by position, look-at point and up vector.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Camera {
@@ -54,6 +59,10 @@ pub struct Camera {
     pub clip: [f32; 2],
     /// `(position, look_at, up)` when the shutter opens (kept to interpolate the motion).
     start: (Vec3, Vec3, Vec3),
+    /// `[fov_degrees, tan(fov / 2)]` as of construction: the tangent is what every camera ray
+    /// needs (a `tanf` per ray was 2% of a Whitted render); [`Camera::unit`] recomputes it if
+    /// `fov_degrees` has been changed since.
+    tan_half_fov: [f32; 2],
 }
 
 /// Why a camera cannot be built.
@@ -134,7 +143,15 @@ impl Camera {
             motion_end: None,
             clip: [0.0, f32::INFINITY],
             start: (position, look_at, up),
+            tan_half_fov: [fov_degrees, half_fov_tan(fov_degrees)],
         })
+    }
+
+    /// Sets the horizontal field of view, in degrees (what assigning `fov_degrees` does, with
+    /// the tangent every ray needs computed once here rather than per ray).
+    pub fn set_fov_degrees(&mut self, fov_degrees: f32) {
+        self.fov_degrees = fov_degrees;
+        self.tan_half_fov = [fov_degrees, half_fov_tan(fov_degrees)];
     }
 
     /// `(position, look_at, up)` as the camera was placed (what [`Camera::look_at`] was given).
@@ -304,7 +321,14 @@ impl Camera {
     #[inline]
     fn unit(&self) -> f32 {
         match self.projection {
-            Projection::Perspective => (self.fov_degrees.to_radians() * 0.5).tan(),
+            Projection::Perspective => {
+                let [fov, tan] = self.tan_half_fov;
+                if fov.to_bits() == self.fov_degrees.to_bits() {
+                    tan
+                } else {
+                    half_fov_tan(self.fov_degrees)
+                }
+            }
             Projection::Orthographic { half_width } => half_width,
         }
     }
@@ -509,6 +533,25 @@ mod tests {
 
     fn cam() -> Camera {
         Camera::look_at(Vec3::ZERO, Vec3::new(0.0, 0.0, -1.0), Vec3::Y, 90.0).unwrap()
+    }
+
+    /// The field of view's tangent is kept from construction: a camera whose `fov_degrees` is
+    /// changed afterwards, by the field or by `set_fov_degrees`, makes the rays of a camera
+    /// built with that field of view.
+    #[test]
+    fn a_changed_field_of_view_is_the_one_rays_see() {
+        let built = Camera::look_at(Vec3::ZERO, Vec3::new(0.0, 0.0, -1.0), Vec3::Y, 30.0).unwrap();
+        let mut by_field = cam();
+        by_field.fov_degrees = 30.0;
+        let mut by_setter = cam();
+        by_setter.set_fov_degrees(30.0);
+        assert_eq!(by_setter, built);
+        for (x, y) in [(0.0, 0.0), (3.5, 7.25), (64.0, 48.0)] {
+            let want = built.generate_ray(64, 48, x, y, (0.5, 0.5), 0.0);
+            assert_eq!(by_field.generate_ray(64, 48, x, y, (0.5, 0.5), 0.0), want);
+            assert_eq!(by_setter.generate_ray(64, 48, x, y, (0.5, 0.5), 0.0), want);
+            assert_ne!(cam().generate_ray(64, 48, x, y, (0.5, 0.5), 0.0).d, want.d);
+        }
     }
 
     #[test]

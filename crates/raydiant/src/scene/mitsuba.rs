@@ -948,7 +948,7 @@ impl Reader<'_, '_> {
             )));
         }
         if let Some(c) = &mut self.b.camera {
-            c.fov_degrees = hfov;
+            c.set_fov_degrees(hfov);
         }
         Ok(())
     }
