@@ -138,6 +138,19 @@ pub enum Texture {
 }
 
 impl Texture {
+    /// Whether the texture's value depends on the surface coordinates (uv) of the point: a
+    /// shape whose materials' textures do not need them need not work them out (a sphere's
+    /// are an `atan2` and an `acos`).
+    pub fn reads_uv(&self) -> bool {
+        match self {
+            Texture::Constant(_) | Texture::VertexColor | Texture::VertexAlpha => false,
+            Texture::Checker { .. } | Texture::Image { .. } => true,
+            Texture::Channel(t, _) | Texture::Threshold(t, _) => t.reads_uv(),
+            Texture::Scale(a, b) => a.reads_uv() || b.reads_uv(),
+            Texture::Mix { a, b, amount } => a.reads_uv() || b.reads_uv() || amount.reads_uv(),
+        }
+    }
+
     /// The colour at `uv` (no second set, no vertex colour).
     #[inline]
     pub fn eval(&self, uv: Vec2) -> Color {

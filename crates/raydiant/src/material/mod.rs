@@ -348,6 +348,33 @@ impl Default for Material {
 }
 
 impl Material {
+    /// Whether shading a hit with this material may read the hit's uv: any texture of it that
+    /// depends on them, and every model this does not look inside (a two-sided material's
+    /// sides, glTF's and the principled model's maps), counted as reading them.
+    pub fn reads_uv(&self) -> bool {
+        let own = [
+            Some(&self.color),
+            Some(&self.roughness),
+            self.roughness_v.as_ref(),
+            self.normal_map.as_ref(),
+            self.bump_map.as_ref(),
+            self.emission_texture.as_ref(),
+            self.specular_tint.as_ref(),
+        ];
+        let model = !matches!(
+            &self.model,
+            Model::Classic
+                | Model::Diffuse
+                | Model::Conductor(_)
+                | Model::Dielectric
+                | Model::Plastic { .. }
+                | Model::ThinDielectric { .. }
+        );
+        model || own.into_iter().flatten().any(Texture::reads_uv)
+    }
+}
+
+impl Material {
     /// The shading normal at a hit: `ns` itself, or bent by the normal map. The map's texel
     /// `c` in `[0, 1]^3` is the normal `2 c - 1` in the tangent frame `(T, B, N)`: `N = ns`,
     /// `T` the surface's `dp/du` made perpendicular to it (Gram-Schmidt), `B = N x T` (times
@@ -944,6 +971,49 @@ impl Bsdf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A material reads uv where some texture of it depends on them, however deep, and where
+    /// its model is one `reads_uv` does not look inside.
+    #[test]
+    fn which_materials_read_uv() {
+        use crate::texture::Texture;
+        let checker = Texture::Checker {
+            even: Color::ONE,
+            odd: Color::ZERO,
+            scale: 1.0,
+        };
+        let plain = Material::default();
+        assert!(!plain.reads_uv());
+        assert!(Material {
+            color: checker.clone(),
+            ..Material::default()
+        }
+        .reads_uv());
+        let mixed = Texture::Mix {
+            a: Box::new(Texture::Constant(Color::ONE)),
+            b: Box::new(Texture::VertexColor),
+            amount: Box::new(Texture::Channel(Box::new(checker.clone()), 0)),
+        };
+        assert!(Material {
+            bump_map: Some(mixed),
+            ..Material::default()
+        }
+        .reads_uv());
+        let vertex = Texture::Scale(
+            Box::new(Texture::VertexColor),
+            Box::new(Texture::Constant(Color::ONE)),
+        );
+        assert!(!Material {
+            color: vertex,
+            ..Material::default()
+        }
+        .reads_uv());
+        assert!(Material {
+            model: Model::TwoSided { front: 0, back: 0 },
+            ..Material::default()
+        }
+        .reads_uv());
+    }
     use crate::math::Vec2;
 
     #[test]

@@ -240,6 +240,12 @@ impl Object {
     /// back through the inverse transpose.
     #[inline]
     pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
+        self.surface_with(ray, c, true)
+    }
+
+    /// [`Object::surface`], with the uv worked out only if `uv` (else they may be zero).
+    #[inline]
+    pub fn surface_with(&self, ray: &Ray, c: &Candidate, uv: bool) -> LocalHit {
         let moving;
         let transform = if self.transform_end.is_some() {
             moving = self.transform_at(ray.time);
@@ -248,9 +254,9 @@ impl Object {
             &self.transform
         };
         match transform {
-            None => self.shape.surface(ray, c),
+            None => self.shape.surface_with(ray, c, uv),
             Some(tr) => {
-                let h = self.shape.surface(&tr.ray_to_local(ray), c);
+                let h = self.shape.surface_with(&tr.ray_to_local(ray), c, uv);
                 LocalHit {
                     t: h.t,
                     p: tr.point(h.p),
@@ -512,6 +518,16 @@ pub struct Scene {
     accel: SceneAccel,
 }
 
+/// The nearest hit along a ray, before its surface is worked out: the object, its position in
+/// the scene's BVH when the BVH found it (a world-space triangle's surface is written down
+/// there), and the shape's candidate.
+#[derive(Clone, Copy, Debug)]
+struct Nearest {
+    object: u32,
+    bvh_position: Option<u32>,
+    c: Candidate,
+}
+
 /// Up to this many bounded objects, the scene tests them in a loop rather than through its BVH.
 const LINEAR_OBJECTS: usize = 4;
 
@@ -528,9 +544,11 @@ struct SceneAccel {
     transmit_shadows: bool,
     /// Whether any object has a cut-out (else the nearest hit is the answer).
     has_alpha: bool,
-    /// For each object in BVH order that is a single triangle in world coordinates (not moving):
-    /// its corner and edges, tested in the leaf without going through the object.
-    triangles: Vec<Option<[Vec3; 3]>>,
+    /// For each object in BVH order: its shape, where the scene tests it without going through
+    /// the object ([`Direct`]).
+    direct: Vec<Direct>,
+    /// The same for the unbounded objects, in their order.
+    unbounded_direct: Vec<Direct>,
     /// For the same objects, when the triangle has no vertex normals or uv: its unit normal, so
     /// that the hit's surface is written down here without going through the object.
     flat_normals: Vec<Option<Vec3>>,
@@ -538,33 +556,74 @@ struct SceneAccel {
     /// in `blocks` of those triangles laid out for one four-wide test (else `NO_BLOCK`).
     leaf_block: Vec<u32>,
     blocks: Vec<Tri4>,
+    /// For each object (by index): whether nothing reads the uv of its hits (no cut-out, and
+    /// its one material's textures do not depend on them), so they are not worked out.
+    uv_unread: Vec<bool>,
 }
 
 /// No block for the leaf starting here.
 const NO_BLOCK: u32 = u32::MAX;
 
+/// An object's shape as the scene tests it: a sphere, a plane or a triangle in world
+/// coordinates (not moving) directly, with the shape's own arithmetic (so the same bits), and
+/// anything else through its object. On a scene of a few spheres and a plane, going through
+/// the object (its transform's checks, then the match over every kind of shape, whose tag is
+/// folded into another field's spare values) cost as much as the test itself.
+#[derive(Clone, Debug, PartialEq)]
+enum Direct {
+    /// A triangle's corner and edges.
+    Triangle([Vec3; 3]),
+    Sphere(crate::shape::Sphere),
+    Plane(crate::shape::Plane),
+    Object,
+}
+
+impl Direct {
+    fn of(o: &Object) -> Direct {
+        match (&o.shape, &o.transform, &o.transform_end) {
+            (Shape::Triangle(t), None, None) => Direct::Triangle([t.a, t.b - t.a, t.c - t.a]),
+            (Shape::Sphere(s), None, None) => Direct::Sphere(s.clone()),
+            (Shape::Plane(p), None, None) => Direct::Plane(p.clone()),
+            _ => Direct::Object,
+        }
+    }
+
+    /// The nearest hit of object `i` (whose shape this is) in `(0, t_max)`.
+    #[inline(always)]
+    fn hit(&self, objects: &[Object], i: u32, ray: &Ray, t_max: f32) -> Option<Candidate> {
+        match self {
+            Direct::Triangle([a, e1, e2]) => {
+                let (t, u, v) = moller_trumbore_edges(ray, *a, *e1, *e2, t_max)?;
+                Some(Candidate { t, u, v, part: 0 })
+            }
+            Direct::Sphere(s) => s.hit(ray, t_max),
+            Direct::Plane(p) => p.hit(ray, t_max),
+            Direct::Object => objects[i as usize].hit(ray, t_max),
+        }
+    }
+
+    /// Whether object `i` is hit anywhere in `(0, t_max)`.
+    #[inline(always)]
+    fn occluded(&self, objects: &[Object], i: u32, ray: &Ray, t_max: f32) -> bool {
+        match self {
+            Direct::Object => objects[i as usize].occluded(ray, t_max),
+            d => d.hit(objects, i, ray, t_max).is_some(),
+        }
+    }
+}
+
 impl SceneAccel {
-    /// The object at BVH position `k` and its hit, if any: a world-space triangle directly (the
-    /// same arithmetic as [`crate::shape::Triangle::hit`], so the same bits), else the object.
+    /// The object at BVH position `k` and its hit, if any.
     #[inline]
     fn hit(&self, objects: &[Object], k: u32, ray: &Ray, t_max: f32) -> Option<(u32, Candidate)> {
         let i = self.order[k as usize];
-        let c = match &self.triangles[k as usize] {
-            Some([a, e1, e2]) => {
-                let (t, u, v) = moller_trumbore_edges(ray, *a, *e1, *e2, t_max)?;
-                Candidate { t, u, v, part: 0 }
-            }
-            None => objects[i as usize].hit(ray, t_max)?,
-        };
+        let c = self.direct[k as usize].hit(objects, i, ray, t_max)?;
         Some((i, c))
     }
 
     #[inline]
     fn occluded(&self, objects: &[Object], k: u32, ray: &Ray, t_max: f32) -> bool {
-        match &self.triangles[k as usize] {
-            Some([a, e1, e2]) => moller_trumbore_edges(ray, *a, *e1, *e2, t_max).is_some(),
-            None => objects[self.order[k as usize] as usize].occluded(ray, t_max),
-        }
+        self.direct[k as usize].occluded(objects, self.order[k as usize], ray, t_max)
     }
 
     /// The surface at a hit of the object at BVH position `k`: for a flat world-space triangle,
@@ -941,7 +1000,7 @@ impl Scene {
     /// Builds the BVH over the objects and the light sampler, once, when the builder is done.
     pub(crate) fn commit(&mut self) {
         let boxes: Vec<Aabb> = self.objects.iter().map(|o| o.bounds()).collect();
-        let unbounded = (0..self.objects.len() as u32)
+        let unbounded: Vec<u32> = (0..self.objects.len() as u32)
             .filter(|&i| !boxes[i as usize].is_finite())
             .collect();
         let options = BuildOptions {
@@ -952,20 +1011,29 @@ impl Scene {
         // per object in BVH order: a world-space triangle's corner and edges, and for one
         // without vertex normals or uv its unit normal (as Triangle::surface computes it, so the
         // same bits)
-        let (triangles, flat_normals): (Vec<Option<[Vec3; 3]>>, Vec<Option<Vec3>>) = order
+        let direct: Vec<Direct> = order
             .iter()
-            .map(|&i| {
-                let o = &self.objects[i as usize];
-                match (&o.shape, &o.transform, &o.transform_end) {
-                    (Shape::Triangle(t), None, None) => {
-                        let (e1, e2) = (t.b - t.a, t.c - t.a);
-                        let flat = t.normals.is_none() && t.uvs.is_none();
-                        (Some([t.a, e1, e2]), flat.then(|| e1.cross(e2).normalize()))
-                    }
-                    _ => (None, None),
-                }
+            .map(|&i| Direct::of(&self.objects[i as usize]))
+            .collect();
+        let triangles: Vec<Option<[Vec3; 3]>> = direct
+            .iter()
+            .map(|d| match d {
+                Direct::Triangle(t) => Some(*t),
+                _ => None,
             })
-            .unzip();
+            .collect();
+        let flat_normals: Vec<Option<Vec3>> = order
+            .iter()
+            .zip(&triangles)
+            .map(|(&i, tri)| match (&self.objects[i as usize].shape, tri) {
+                (Shape::Triangle(t), Some([_, e1, e2]))
+                    if t.normals.is_none() && t.uvs.is_none() =>
+                {
+                    Some(e1.cross(*e2).normalize())
+                }
+                _ => None,
+            })
+            .collect();
         // leaves of up to four world-space triangles, each as one block: one SIMD test instead of
         // a scalar one per triangle, no branch per triangle (same t, u, v, bit for bit)
         let mut leaf_block = vec![NO_BLOCK; order.len()];
@@ -985,7 +1053,11 @@ impl Scene {
         self.accel = SceneAccel {
             leaf_block,
             blocks,
-            triangles,
+            unbounded_direct: unbounded
+                .iter()
+                .map(|&i| Direct::of(&self.objects[i as usize]))
+                .collect(),
+            direct,
             flat_normals,
             bvh,
             order,
@@ -996,6 +1068,19 @@ impl Scene {
             ),
             transmit_shadows: self.materials.iter().any(|m| m.transmit_shadows),
             has_alpha: self.objects.iter().any(|o| o.alpha.is_some()),
+            uv_unread: self
+                .objects
+                .iter()
+                .map(|o| {
+                    o.alpha.is_none()
+                        && o.slot_materials.is_empty()
+                        && !matches!(o.shape, Shape::Csg(_))
+                        && self
+                            .materials
+                            .get(o.material as usize)
+                            .is_some_and(|m| !m.reads_uv())
+                })
+                .collect(),
         };
     }
 
@@ -1036,11 +1121,20 @@ impl Scene {
     }
 
     /// The nearest surface along `ray` before `t_max`, cut out or not.
+    #[inline]
     fn first_surface(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
+        let n = self.nearest(ray, t_max)?;
+        Some(self.surface_of(ray, &n))
+    }
+
+    /// The nearest hit along `ray` before `t_max`, cut out or not, without its surface: what a
+    /// shadow feeler needs to know which object (and so which material) is in its way.
+    fn nearest(&self, ray: &Ray, t_max: f32) -> Option<Nearest> {
         let mut best: Option<(u32, Candidate)> = None;
         let mut t_best = t_max;
-        for &i in &self.accel.unbounded {
-            if let Some(c) = self.objects[i as usize].hit(ray, t_best) {
+        let accel = &self.accel;
+        for (&i, d) in accel.unbounded.iter().zip(&accel.unbounded_direct) {
+            if let Some(c) = d.hit(&self.objects, i, ray, t_best) {
                 t_best = c.t;
                 best = Some((i, c));
             }
@@ -1049,8 +1143,8 @@ impl Scene {
         let mut best_k = None;
         if self.accel.order.len() <= LINEAR_OBJECTS {
             // a handful of objects: testing them all costs less than a traversal
-            for &i in &self.accel.order {
-                if let Some(c) = self.objects[i as usize].hit(ray, t_best) {
+            for (&i, d) in accel.order.iter().zip(&accel.direct) {
+                if let Some(c) = d.hit(&self.objects, i, ray, t_best) {
                     t_best = c.t;
                     best = Some((i, c));
                 }
@@ -1058,7 +1152,6 @@ impl Scene {
         } else {
             let inv = RayInv::new(ray);
             let r4 = Ray4::new(ray);
-            let accel = &self.accel;
             accel
                 .bvh
                 .closest_leaves(&inv, t_best, |first, count, t_max| {
@@ -1083,11 +1176,29 @@ impl Scene {
                     found
                 });
         }
-        let (i, c) = best?;
+        let (object, c) = best?;
+        Some(Nearest {
+            object,
+            bvh_position: best_k,
+            c,
+        })
+    }
+
+    /// The surface at the hit [`Scene::nearest`] found along `ray`.
+    fn surface_of(&self, ray: &Ray, n: &Nearest) -> Hit {
+        let (i, c, best_k) = (n.object, n.c, n.bvh_position);
         let obj = &self.objects[i as usize];
         let h = match best_k {
             Some(k) => self.accel.surface(&self.objects, k, ray, &c),
-            None => obj.surface(ray, &c),
+            None => {
+                let uv = !self
+                    .accel
+                    .uv_unread
+                    .get(i as usize)
+                    .copied()
+                    .unwrap_or(false);
+                obj.surface_with(ray, &c, uv)
+            }
         };
         let (mut uv1, mut color, mut bitangent_sign) = (h.uv, [1.0; 4], 1.0);
         if let Shape::Mesh(m) = &obj.shape {
@@ -1100,7 +1211,7 @@ impl Scene {
                 bitangent_sign = if mirrored { -sign } else { sign };
             }
         }
-        Some(Hit {
+        Hit {
             t: h.t,
             p: h.p,
             ng: h.ng,
@@ -1115,7 +1226,7 @@ impl Scene {
             object: i,
             material: obj.material_at(&c),
             time: ray.time,
-        })
+        }
     }
 
     /// Is anything in the way along `ray` before `t_max`? When the light has a `body`, a feeler
@@ -1125,20 +1236,28 @@ impl Scene {
             // (a cut-out needs the hit's surface coordinates: the nearest hit that is there)
             None if self.accel.has_alpha => self.intersect(ray, t_max).is_some(),
             None => {
-                self.accel
+                let accel = &self.accel;
+                let objects = &self.objects;
+                accel
                     .unbounded
                     .iter()
-                    .any(|&i| self.objects[i as usize].occluded(ray, t_max))
-                    || if self.accel.order.len() <= LINEAR_OBJECTS {
-                        self.accel
+                    .zip(&accel.unbounded_direct)
+                    .any(|(&i, d)| d.occluded(objects, i, ray, t_max))
+                    || if accel.order.len() <= LINEAR_OBJECTS {
+                        accel
                             .order
                             .iter()
-                            .any(|&i| self.objects[i as usize].occluded(ray, t_max))
+                            .zip(&accel.direct)
+                            .any(|(&i, d)| d.occluded(objects, i, ray, t_max))
                     } else {
                         self.accel.bvh.any(&RayInv::new(ray), t_max, |k, t_max| {
                             self.accel.occluded(&self.objects, k, ray, t_max)
                         })
                     }
+            }
+            // (without cut-outs, which object is first is all a feeler needs: no surface)
+            Some(b) if !self.accel.has_alpha => {
+                self.nearest(ray, t_max).is_some_and(|n| n.object != b)
             }
             Some(b) => match self.intersect(ray, t_max) {
                 Some(h) => h.object != b,
@@ -1163,8 +1282,26 @@ impl Scene {
         let mut t_left = t_max;
         // each crossing moves the ray past one surface; a bound keeps a degenerate case finite
         for _ in 0..64 {
-            let Some(h) = self.intersect(&r, t_left) else {
-                return through;
+            // Which object is first, and its material, decide whether the feeler goes on; only
+            // a surface it crosses needs its point and normal worked out (a cut-out needs the
+            // surface to tell whether it is there at all).
+            let h = if self.accel.has_alpha {
+                let Some(h) = self.intersect(&r, t_left) else {
+                    return through;
+                };
+                h
+            } else {
+                let Some(n) = self.nearest(&r, t_left) else {
+                    return through;
+                };
+                if Some(n.object) == body {
+                    return through;
+                }
+                let material = self.objects[n.object as usize].material_at(&n.c);
+                if !self.materials[material as usize].transmit_shadows {
+                    return Color::ZERO;
+                }
+                self.surface_of(&r, &n)
             };
             if Some(h.object) == body {
                 return through;
@@ -1358,11 +1495,20 @@ mod tests {
             !scene.accel.blocks.is_empty(),
             "leaves of triangles become blocks"
         );
-        let mut hits = 0;
-        for i in 0..3000 {
+        let rays = (0..3000).map(|i| {
             let o = point(1000 + i, 0) * 1.5;
-            let d = (point(1000 + i, 3) - o).normalize();
-            let ray = Ray::new(o, d);
+            Ray::new(o, (point(1000 + i, 3) - o).normalize())
+        });
+        let hits = nearest_is_brute_force(&scene, rays);
+        assert!(hits > 300, "{hits}");
+    }
+
+    /// Checks the scene's nearest hit of each ray against a loop over its objects' own tests:
+    /// the same `t` (bit for bit) and object, the object's own surface (its uv wherever the
+    /// material reads them), and feelers that agree. Returns the number of rays that hit.
+    fn nearest_is_brute_force(scene: &Scene, rays: impl Iterator<Item = Ray>) -> usize {
+        let mut hits = 0;
+        for (i, ray) in rays.enumerate() {
             let mut want: Option<(u32, Candidate)> = None;
             for (k, obj) in scene.objects.iter().enumerate() {
                 let t_max = want.map_or(f32::INFINITY, |w| w.1.t);
@@ -1372,18 +1518,82 @@ mod tests {
             }
             let got = scene.intersect(&ray, f32::INFINITY);
             match (want, got) {
-                (None, None) => {}
+                (None, None) => assert!(!scene.occluded(&ray, f32::INFINITY, None)),
                 (Some((k, c)), Some(h)) => {
                     hits += 1;
                     assert_eq!(h.t.to_bits(), c.t.to_bits(), "ray {i}");
                     assert_eq!(h.object, k, "ray {i}");
                     let s = scene.objects[k as usize].surface(&ray, &c);
-                    assert_eq!((h.p, h.ng, h.uv, h.dpdu), (s.p, s.ng, s.uv, s.dpdu));
-                    assert!(scene.occluded(&ray, h.t * 1.0001, None));
+                    assert_eq!((h.p, h.ng, h.dpdu), (s.p, s.ng, s.dpdu), "ray {i}");
+                    if scene.materials[h.material as usize].reads_uv() {
+                        assert_eq!(h.uv, s.uv, "ray {i}");
+                    }
+                    assert!(scene.occluded(&ray, h.t * 1.0001, None), "ray {i}");
+                    assert!(!scene.occluded(&ray, h.t * 0.9999, None), "ray {i}");
                 }
                 (w, g) => panic!("ray {i}: {w:?} vs {g:?}"),
             }
         }
-        assert!(hits > 300, "{hits}");
+        hits
+    }
+
+    /// Spheres and planes, which the scene tests itself (`Direct`), in a scene small enough to
+    /// be tested in a loop and in one with a BVH (with a placed sphere, which goes through its
+    /// object): the same hits as the objects' own tests; and the uv of a hit are there wherever
+    /// its material reads them (a checker), though they are skipped for a plain colour.
+    #[test]
+    fn spheres_and_planes_tested_directly_find_what_the_objects_find() {
+        let u = |i: u32, k: u32| crate::sampler::uniform(4, i, 0, 0, k);
+        let point = |i: u32, k: u32| Vec3::new(u(i, k), u(i, k + 1), u(i, k + 2)) * 4.0 - 2.0;
+        for spheres in [2, 40] {
+            let at = Location::in_code();
+            let mut b = SceneBuilder::new(at.clone());
+            b.camera = Some(crate::Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0).unwrap());
+            let plane = Plane::new(Vec3::new(0.0, -1.5, 0.0), Vec3::new(0.1, 1.0, 0.0));
+            b.object(ObjectSpec::new(Shape::Plane(plane)), &at).unwrap();
+            for i in 0..spheres {
+                let s = Sphere::new(point(i, 0), 0.1 + 0.5 * u(i, 3));
+                b.object(ObjectSpec::new(Shape::Sphere(s)), &at).unwrap();
+            }
+            if spheres > LINEAR_OBJECTS as u32 {
+                let m = Affine3A::from_translation(glam::Vec3::new(0.3, 0.2, 0.1))
+                    * Affine3A::from_scale(glam::Vec3::new(1.0, 2.0, 0.5));
+                let s = ObjectSpec::new(Shape::Sphere(Sphere::new(Vec3::ZERO, 0.4)))
+                    .with_transform(Transform::new(m).unwrap());
+                b.object(s, &at).unwrap();
+            }
+            let mut scene = b.build().unwrap();
+            // every other object reads its uv through a checker
+            scene.materials.push(Material {
+                color: crate::texture::Texture::Checker {
+                    even: Color::ONE,
+                    odd: Color::ZERO,
+                    scale: 8.0,
+                },
+                ..Material::default()
+            });
+            let checker = scene.materials.len() as u32 - 1;
+            for o in scene.objects.iter_mut().step_by(2) {
+                o.material = checker;
+            }
+            scene.commit();
+            let direct = scene
+                .accel
+                .direct
+                .iter()
+                .chain(&scene.accel.unbounded_direct);
+            assert!(direct.clone().any(|d| matches!(d, Direct::Sphere(_))));
+            assert!(direct.clone().any(|d| matches!(d, Direct::Plane(_))));
+            assert_eq!(
+                direct.clone().any(|d| matches!(d, Direct::Object)),
+                spheres > LINEAR_OBJECTS as u32
+            );
+            let rays = (0..3000).map(|i| {
+                let o = point(1000 + i, 0) * 1.5;
+                Ray::new(o, (point(1000 + i, 3) - o).normalize())
+            });
+            let hits = nearest_is_brute_force(&scene, rays);
+            assert!(hits > 500, "{spheres} spheres: {hits}");
+        }
     }
 }

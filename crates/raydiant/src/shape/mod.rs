@@ -161,6 +161,19 @@ impl Shape {
     /// [`Shape::surface`] needs.
     #[inline]
     pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
+        // The sphere's and the plane's tests are a few lines: written out where they are called,
+        // they skip the call into the whole match (its saved registers and its chain of
+        // compares on the enum's tag were half of a sphere test's instructions).
+        match self {
+            Shape::Sphere(s) => s.hit(ray, t_max),
+            Shape::Plane(s) => s.hit(ray, t_max),
+            s => s.hit_any(ray, t_max),
+        }
+    }
+
+    /// [`Shape::hit`] for every shape, not inlined.
+    #[inline(never)]
+    fn hit_any(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
         match self {
             Shape::Sphere(s) => s.hit(ray, t_max),
             Shape::Plane(s) => s.hit(ray, t_max),
@@ -177,6 +190,17 @@ impl Shape {
             Shape::Blob(s) => s.hit(ray, t_max),
             Shape::Csg(s) => s.hit(ray, t_max),
             Shape::Heightfield(s) => s.hit(ray, t_max),
+        }
+    }
+
+    /// [`Shape::surface`], with the uv worked out only if `uv`: a sphere's need an `atan2`
+    /// and an `acos`, which a material without uv-dependent textures never reads (they are
+    /// zero then).
+    #[inline]
+    pub fn surface_with(&self, ray: &Ray, c: &Candidate, uv: bool) -> LocalHit {
+        match self {
+            Shape::Sphere(s) => s.surface_with(ray, c, uv),
+            s => s.surface(ray, c),
         }
     }
 

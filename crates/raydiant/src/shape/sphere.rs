@@ -48,14 +48,25 @@ impl Sphere {
     /// The normal is `(p - p_c) / r`; uv are longitude and colatitude, with +y as the pole.
     #[inline]
     pub fn surface(&self, ray: &Ray, c: &Candidate) -> LocalHit {
+        self.surface_with(ray, c, true)
+    }
+
+    /// [`Sphere::surface`], with the uv zero unless `uv`.
+    #[inline]
+    pub fn surface_with(&self, ray: &Ray, c: &Candidate, uv: bool) -> LocalHit {
         let t = c.t;
         let p = ray.at(t);
         let n = (p - self.center) / self.radius;
         let n = n.normalize();
-        let u = 0.5 + n.z.atan2(n.x) / (2.0 * PI);
-        let v = n.y.clamp(-1.0, 1.0).acos() / PI;
+        let uv = if uv {
+            let u = 0.5 + n.z.atan2(n.x) / (2.0 * PI);
+            let v = n.y.clamp(-1.0, 1.0).acos() / PI;
+            Vec2::new(u, v)
+        } else {
+            Vec2::ZERO
+        };
         // u = 1/2 + atan2(z, x) / 2 pi grows along (-z, 0, x)
-        LocalHit::flat(t, p, n, Vec2::new(u, v)).with_dpdu(Vec3::new(-n.z, 0.0, n.x))
+        LocalHit::flat(t, p, n, uv).with_dpdu(Vec3::new(-n.z, 0.0, n.x))
     }
 
     /// The nearest hit with its surface details.
