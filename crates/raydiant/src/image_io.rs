@@ -171,14 +171,28 @@ fn encode(v: f32, enc: Encoding) -> u8 {
 
 /// [`encode`] as a table: the least value that encodes to each byte from 1 to 255. `encode` is
 /// monotone, so a value's byte is the number of steps at or below it, the same byte `encode`
-/// gives (a test compares them), found in 8 comparisons instead of a `powf` and a rounding for
-/// each channel of each pixel: the transfer curve was 12% of a 1 spp Whitted render's
-/// instructions (`whitted-povray.toml`).
-struct Steps([f32; 255]);
+/// gives (a test compares them): the transfer curve was 12% of a 1 spp Whitted render's
+/// instructions (`whitted-povray.toml`), a `powf` and a rounding for each channel of each pixel.
+/// The count starts from a second table, indexed by a float's top 16 bits (its exponent and 7
+/// bits of mantissa), of the steps at or below the least float with those bits; where no such
+/// bucket holds more than one step (sRGB's steps are all wider than its buckets), one
+/// comparison finishes it. A binary search over the steps took 8 unpredictable branches a
+/// channel: 6% of the render's time at 1024x1024.
+struct Steps {
+    edges: [f32; 255],
+    /// For each bucket of floats in `[0, 1)` (`bits >> BUCKET_SHIFT`): the steps at or below
+    /// its least float.
+    start: Vec<u8>,
+    /// Whether every bucket holds at most one step above its least float.
+    one_each: bool,
+}
+
+/// A float's bucket in [`Steps`] is its bits shifted right by this.
+const BUCKET_SHIFT: u32 = 16;
 
 impl Steps {
     fn new(enc: Encoding) -> Steps {
-        Steps(std::array::from_fn(|k| {
+        let edges: [f32; 255] = std::array::from_fn(|k| {
             // the least positive float (by bits: they order as the floats) encoding to k + 1 or
             // more; every value above 1 encodes to 255, so the search ends at 1
             let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
@@ -191,7 +205,21 @@ impl Steps {
                 }
             }
             f32::from_bits(hi)
-        }))
+        });
+        let buckets = (1.0f32.to_bits() >> BUCKET_SHIFT) as usize;
+        let least = |b: usize| f32::from_bits((b as u32) << BUCKET_SHIFT);
+        let start: Vec<u8> = (0..buckets)
+            .map(|b| edges.partition_point(|&t| t <= least(b)) as u8)
+            .collect();
+        let one_each = (0..buckets).all(|b| {
+            // the steps below the next bucket's least float, less those at or below this one's
+            edges.partition_point(|&t| t < least(b + 1)) - start[b] as usize <= 1
+        });
+        Steps {
+            edges,
+            start,
+            one_each,
+        }
     }
 
     #[inline]
@@ -199,7 +227,18 @@ impl Steps {
         if !(v > 0.0) {
             return 0; // also NaN
         }
-        self.0.partition_point(|&t| t <= v) as u8
+        let Some(&k) = self.start.get((v.to_bits() >> BUCKET_SHIFT) as usize) else {
+            return 255; // 1 and above (every step is at most 1)
+        };
+        let mut k = k as usize;
+        if self.one_each {
+            k += self.edges.get(k).is_some_and(|&t| t <= v) as usize;
+        } else {
+            while self.edges.get(k).is_some_and(|&t| t <= v) {
+                k += 1;
+            }
+        }
+        k as u8
     }
 }
 
@@ -978,11 +1017,18 @@ mod tests {
 
     #[test]
     fn the_table_of_steps_encodes_as_the_curve_does() {
-        for enc in [Encoding::Srgb, Encoding::Gamma(1.0), Encoding::Gamma(2.2)] {
+        // (a gamma below 1 crowds several steps into a bucket near 1: the loop's path)
+        for (enc, one_each) in [
+            (Encoding::Srgb, true),
+            (Encoding::Gamma(1.0), true),
+            (Encoding::Gamma(2.2), true),
+            (Encoding::Gamma(0.3), false),
+        ] {
             let steps = Steps::new(enc);
+            assert_eq!(steps.one_each, one_each, "{enc:?}");
             let check = |v: f32| assert_eq!(steps.encode(v), encode(v, enc), "{v:e} {enc:?}");
             // every step's edge and the floats beside it
-            for &t in &steps.0 {
+            for &t in &steps.edges {
                 let b = t.to_bits();
                 for d in b.saturating_sub(64)..b + 64 {
                     check(f32::from_bits(d));

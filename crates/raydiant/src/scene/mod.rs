@@ -547,8 +547,9 @@ struct SceneAccel {
     /// For each object in BVH order: its shape, where the scene tests it without going through
     /// the object ([`Direct`]).
     direct: Vec<Direct>,
-    /// The same for the unbounded objects, in their order.
-    unbounded_direct: Vec<Direct>,
+    /// The objects tested one by one, in order, with their shapes: the unbounded ones, then,
+    /// where there are at most [`LINEAR_OBJECTS`] others, those too (else the BVH has them).
+    linear: Vec<(u32, Direct)>,
     /// For the same objects, when the triangle has no vertex normals or uv: its unit normal, so
     /// that the hit's surface is written down here without going through the object.
     flat_normals: Vec<Option<Vec3>>,
@@ -1053,9 +1054,15 @@ impl Scene {
         self.accel = SceneAccel {
             leaf_block,
             blocks,
-            unbounded_direct: unbounded
+            linear: unbounded
                 .iter()
-                .map(|&i| Direct::of(&self.objects[i as usize]))
+                .map(|&i| (i, Direct::of(&self.objects[i as usize])))
+                .chain(
+                    (order.len() <= LINEAR_OBJECTS)
+                        .then(|| order.iter().copied().zip(direct.iter().cloned()))
+                        .into_iter()
+                        .flatten(),
+                )
                 .collect(),
             direct,
             flat_normals,
@@ -1092,12 +1099,20 @@ impl Scene {
     /// The lecture's `intersect(ray)`: for each object, find the minimum `t > 0` where the ray
     /// hits it; the nearest over all objects wins. A hit where an object's alpha cuts it out is
     /// passed through, and the search goes on beyond it.
+    #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
-        let h = self.first_surface(ray, t_max)?;
+        // (inlined, so that the hit is written where the caller keeps it: copying it out of
+        // nested calls was 7% of a Whitted render's time)
         if !self.accel.has_alpha {
-            return Some(h);
+            return self.first_surface(ray, t_max);
         }
-        let mut h = h;
+        self.intersect_cut_outs(ray, t_max)
+    }
+
+    /// [`Scene::intersect`] in a scene where some object has a cut-out.
+    #[inline(never)]
+    fn intersect_cut_outs(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
+        let mut h = self.first_surface(ray, t_max)?;
         let mut r = *ray;
         let mut t_left = t_max;
         // each cut-out moves the ray past one surface; a bound keeps a degenerate case finite
@@ -1130,61 +1145,68 @@ impl Scene {
     /// The nearest hit along `ray` before `t_max`, cut out or not, without its surface: what a
     /// shadow feeler needs to know which object (and so which material) is in its way.
     fn nearest(&self, ray: &Ray, t_max: f32) -> Option<Nearest> {
-        let mut best: Option<(u32, Candidate)> = None;
+        let mut best = None;
         let mut t_best = t_max;
-        let accel = &self.accel;
-        for (&i, d) in accel.unbounded.iter().zip(&accel.unbounded_direct) {
-            if let Some(c) = d.hit(&self.objects, i, ray, t_best) {
+        // (a handful of bounded objects are in the list too: testing them all costs less than
+        // a traversal)
+        for (i, d) in &self.accel.linear {
+            if let Some(c) = d.hit(&self.objects, *i, ray, t_best) {
                 t_best = c.t;
-                best = Some((i, c));
-            }
-        }
-        // the BVH position of the best hit, when the BVH found it (it is tried last)
-        let mut best_k = None;
-        if self.accel.order.len() <= LINEAR_OBJECTS {
-            // a handful of objects: testing them all costs less than a traversal
-            for (&i, d) in accel.order.iter().zip(&accel.direct) {
-                if let Some(c) = d.hit(&self.objects, i, ray, t_best) {
-                    t_best = c.t;
-                    best = Some((i, c));
-                }
-            }
-        } else {
-            let inv = RayInv::new(ray);
-            let r4 = Ray4::new(ray);
-            accel
-                .bvh
-                .closest_leaves(&inv, t_best, |first, count, t_max| {
-                    if let Some(b) = accel.blocks.get(accel.leaf_block[first as usize] as usize) {
-                        let (lane, t, u, v) = b.nearest(&r4, t_max)?;
-                        let k = first + lane as u32;
-                        let c = Candidate { t, u, v, part: 0 };
-                        best = Some((accel.order[k as usize], c));
-                        best_k = Some(k);
-                        return Some(t);
-                    }
-                    let mut t_max = t_max;
-                    let mut found = None;
-                    for k in first..first + count {
-                        if let Some((i, c)) = accel.hit(&self.objects, k, ray, t_max) {
-                            t_max = c.t;
-                            found = Some(c.t);
-                            best = Some((i, c));
-                            best_k = Some(k);
-                        }
-                    }
-                    found
+                best = Some(Nearest {
+                    object: *i,
+                    bvh_position: None,
+                    c,
                 });
+            }
         }
-        let (object, c) = best?;
-        Some(Nearest {
-            object,
-            bvh_position: best_k,
-            c,
-        })
+        if self.accel.order.len() <= LINEAR_OBJECTS {
+            best
+        } else {
+            self.nearest_in_bvh(ray, t_best).or(best)
+        }
+    }
+
+    /// The nearest hit before `t_max` of the objects in the scene's BVH. (Apart from the loop
+    /// over a few objects, so that the loop's frame is not the traversal's.)
+    #[inline(never)]
+    fn nearest_in_bvh(&self, ray: &Ray, t_max: f32) -> Option<Nearest> {
+        let accel = &self.accel;
+        let mut best = None;
+        let inv = RayInv::new(ray);
+        let r4 = Ray4::new(ray);
+        accel
+            .bvh
+            .closest_leaves(&inv, t_max, |first, count, t_max| {
+                if let Some(b) = accel.blocks.get(accel.leaf_block[first as usize] as usize) {
+                    let (lane, t, u, v) = b.nearest(&r4, t_max)?;
+                    let k = first + lane as u32;
+                    best = Some(Nearest {
+                        object: accel.order[k as usize],
+                        bvh_position: Some(k),
+                        c: Candidate { t, u, v, part: 0 },
+                    });
+                    return Some(t);
+                }
+                let mut t_max = t_max;
+                let mut found = None;
+                for k in first..first + count {
+                    if let Some((i, c)) = accel.hit(&self.objects, k, ray, t_max) {
+                        t_max = c.t;
+                        found = Some(c.t);
+                        best = Some(Nearest {
+                            object: i,
+                            bvh_position: Some(k),
+                            c,
+                        });
+                    }
+                }
+                found
+            });
+        best
     }
 
     /// The surface at the hit [`Scene::nearest`] found along `ray`.
+    #[inline]
     fn surface_of(&self, ray: &Ray, n: &Nearest) -> Hit {
         let (i, c, best_k) = (n.object, n.c, n.bvh_position);
         let obj = &self.objects[i as usize];
@@ -1239,21 +1261,13 @@ impl Scene {
                 let accel = &self.accel;
                 let objects = &self.objects;
                 accel
-                    .unbounded
+                    .linear
                     .iter()
-                    .zip(&accel.unbounded_direct)
-                    .any(|(&i, d)| d.occluded(objects, i, ray, t_max))
-                    || if accel.order.len() <= LINEAR_OBJECTS {
-                        accel
-                            .order
-                            .iter()
-                            .zip(&accel.direct)
-                            .any(|(&i, d)| d.occluded(objects, i, ray, t_max))
-                    } else {
-                        self.accel.bvh.any(&RayInv::new(ray), t_max, |k, t_max| {
-                            self.accel.occluded(&self.objects, k, ray, t_max)
-                        })
-                    }
+                    .any(|(i, d)| d.occluded(objects, *i, ray, t_max))
+                    || (accel.order.len() > LINEAR_OBJECTS
+                        && accel.bvh.any(&RayInv::new(ray), t_max, |k, t_max| {
+                            accel.occluded(objects, k, ray, t_max)
+                        }))
             }
             // (without cut-outs, which object is first is all a feeler needs: no surface)
             Some(b) if !self.accel.has_alpha => {
@@ -1581,7 +1595,7 @@ mod tests {
                 .accel
                 .direct
                 .iter()
-                .chain(&scene.accel.unbounded_direct);
+                .chain(scene.accel.linear.iter().map(|l| &l.1));
             assert!(direct.clone().any(|d| matches!(d, Direct::Sphere(_))));
             assert!(direct.clone().any(|d| matches!(d, Direct::Plane(_))));
             assert_eq!(
