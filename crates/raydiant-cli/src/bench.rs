@@ -92,6 +92,69 @@ pub fn trace(mesh: &Mesh, rays: &RaySet) -> (Hits, f64) {
     })
 }
 
+/// Whether each ray is blocked before its length (`Mesh::occluded`, any hit in `(0, len)`),
+/// on the current rayon pool; and the seconds taken.
+pub fn occluded(mesh: &Mesh, rays: &RaySet, lengths: &[f32]) -> (Vec<bool>, f64) {
+    let start = Instant::now();
+    let out = rays
+        .origins
+        .par_iter()
+        .zip(rays.dirs.par_iter())
+        .zip(lengths.par_iter())
+        .with_min_len(4096)
+        .map(|((o, d), &len)| mesh.occluded(&Ray::new(Vec3::from(*o), Vec3::from(*d)), len))
+        .collect();
+    (out, start.elapsed().as_secs_f64())
+}
+
+/// Feelers along a ray set: each ray's length, and whether Embree found it blocked.
+pub struct Feelers {
+    /// How far each ray reaches.
+    pub lengths: Vec<f32>,
+    /// Embree's answer for each: blocked before its length.
+    pub blocked: Vec<bool>,
+}
+
+/// The feelers' lengths and Embree's answers that `bench/embree_occluded.py` wrote beside a ray
+/// dump (`DIR/{mesh}_incoherent_dist.f32`, `_occluded.u8`), if it did, for `n` rays.
+pub fn read_feelers(dir: &Path, mesh: &str, n: usize) -> Result<Option<Feelers>, Error> {
+    let base = |s: &str| dir.join(format!("{mesh}_incoherent_{s}"));
+    if !base("dist.f32").exists() {
+        return Ok(None);
+    }
+    let lengths = read_f32s(&base("dist.f32"))?;
+    let path = base("occluded.u8");
+    let blocked: Vec<bool> = std::fs::read(&path)
+        .map_err(|e| Error::Mesh {
+            path: path.clone(),
+            message: e.to_string(),
+        })?
+        .into_iter()
+        .map(|b| b != 0)
+        .collect();
+    if lengths.len() != n || blocked.len() != n {
+        return Err(Error::Mesh {
+            path,
+            message: format!(
+                "{} lengths and {} answers for {n} rays",
+                lengths.len(),
+                blocked.len()
+            ),
+        });
+    }
+    if let Some((k, v)) = lengths
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(**v > 0.0 && v.is_finite()))
+    {
+        return Err(Error::Mesh {
+            path: base("dist.f32"),
+            message: format!("ray {k}: length {v} is not a positive number"),
+        });
+    }
+    Ok(Some(Feelers { lengths, blocked }))
+}
+
 /// The finite bounds of a scene's objects (infinite planes left out); `None` when there are none.
 pub fn scene_bounds(scene: &Scene) -> Option<Aabb> {
     let b = scene

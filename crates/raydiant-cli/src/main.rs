@@ -142,7 +142,9 @@ enum BenchCommand {
     Mesh {
         /// A .ply or .obj file.
         path: PathBuf,
-        /// Trace instead the ray sets that `embree_rays.py --dump DIR` wrote, and report agreement.
+        /// Trace instead the ray sets that `embree_rays.py --dump DIR` wrote, and report agreement;
+        /// where `bench/embree_occluded.py` gave the incoherent rays lengths, also time them as
+        /// shadow feelers (any hit before the length).
         #[arg(long, value_name = "DIR")]
         rays: Option<PathBuf>,
         /// Use only the first N triangles of the mesh.
@@ -1129,6 +1131,7 @@ fn bench_mesh(
     let build_s = median(builds);
     let n_tri = mesh.triangle_count();
     let bytes_per_tri = mesh.accel_bytes() as f64 / n_tri.max(1) as f64;
+    let mut feelers = None;
     let (primary, incoherent, reference) = match rays {
         None => {
             let side = (count as f64).sqrt().round() as usize;
@@ -1142,6 +1145,7 @@ fn bench_mesh(
             let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("mesh");
             let (p, ph) = bench::read_embree_dump(dir, stem, "primary").map_err(lib_err)?;
             let (i, ih) = bench::read_embree_dump(dir, stem, "incoherent").map_err(lib_err)?;
+            feelers = bench::read_feelers(dir, stem, i.origins.len()).map_err(lib_err)?;
             (p, i, Some((ph, ih)))
         }
     };
@@ -1171,6 +1175,22 @@ fn bench_mesh(
     let hit_frac =
         |h: &bench::Hits| h.iter().filter(|x| x.is_some()).count() as f64 / h.len().max(1) as f64;
     let agree = reference.map(|(rp, ri)| (bench::agreement(&ph, &rp), bench::agreement(&ih, &ri)));
+    // the same incoherent rays as feelers of the lengths embree_occluded.py gave them
+    let shadow = feelers.map(|f: bench::Feelers| {
+        let (lengths, theirs) = (f.lengths, f.blocked);
+        let mut times = Vec::new();
+        let mut ours = Vec::new();
+        for _ in 0..repeat {
+            let (o, t) = pool.install(|| bench::occluded(&mesh, &incoherent, &lengths));
+            times.push(t);
+            ours = o;
+        }
+        let n = ours.len().max(1) as f64;
+        let mrays = ours.len() as f64 / median(times) / 1e6;
+        let blocked = ours.iter().filter(|&&b| b).count() as f64 / n;
+        let agree = ours.iter().zip(&theirs).filter(|(a, b)| a == b).count() as f64 / n;
+        (mrays, blocked, agree)
+    });
     if json {
         let mut s = format!(
             "{{\"mesh\": {:?}, \"triangles\": {n_tri}, \"threads\": {threads_used}, \"build_s\": {build_s:.6}, \"bytes_per_triangle\": {bytes_per_tri:.2}, \"primary_mrays_s\": {p_mrays:.4}, \"incoherent_mrays_s\": {i_mrays:.4}, \"primary_hit_fraction\": {:.5}, \"incoherent_hit_fraction\": {:.5}",
@@ -1180,6 +1200,9 @@ fn bench_mesh(
         );
         if let Some((a, b)) = agree {
             s += &format!(", \"primary_agreement\": {a:.6}, \"incoherent_agreement\": {b:.6}");
+        }
+        if let Some((m, f, a)) = shadow {
+            s += &format!(", \"occluded_mrays_s\": {m:.4}, \"occluded_fraction\": {f:.5}, \"occluded_agreement\": {a:.6}");
         }
         println!("{s}}}");
     } else {
@@ -1202,6 +1225,13 @@ fn bench_mesh(
                 "  agreement with the reference hits: primary {:.4}%, incoherent {:.4}%",
                 100.0 * a,
                 100.0 * b
+            );
+        }
+        if let Some((m, f, a)) = shadow {
+            println!(
+                "  feelers          {m:.3} Mrays/s ({:.2}% blocked, {:.4}% as Embree answered)",
+                100.0 * f,
+                100.0 * a
             );
         }
     }

@@ -834,6 +834,52 @@ fn item11_bench_refuses_bad_ray_dumps() {
     assert_bad(&run(&d, &args), &["primary_dir.f32", "ray 0"]);
     write("primary", &[], &[]);
     assert_bad(&run(&d, &args), &["no rays"]);
+
+    // feelers: the incoherent rays with lengths and Embree's answers written beside them
+    // (bench/embree_occluded.py): checked, then timed and compared with the answers
+    write("primary", &[0.2, 0.2, -5.0], &[0.0, 0.0, 1.0]);
+    write(
+        "incoherent",
+        &[0.2, 0.2, -5.0, 0.2, 0.2, -5.0],
+        &[0.0, 0.0, 1.0, 0.0, 0.0, 1.0],
+    );
+    let feel = |lengths: &[f32], answers: &[u8]| {
+        let b: Vec<u8> = lengths.iter().flat_map(|x| x.to_le_bytes()).collect();
+        std::fs::write(d.join("tetra_ascii_incoherent_dist.f32"), b).unwrap();
+        std::fs::write(d.join("tetra_ascii_incoherent_occluded.u8"), answers).unwrap();
+    };
+    feel(&[10.0], &[1]);
+    assert_bad(
+        &run(&d, &args),
+        &[
+            "incoherent_occluded.u8",
+            "1 lengths and 1 answers for 2 rays",
+        ],
+    );
+    feel(&[10.0, -1.0], &[1, 0]);
+    assert_bad(
+        &run(&d, &args),
+        &[
+            "incoherent_dist.f32",
+            "ray 1",
+            "-1 is not a positive number",
+        ],
+    );
+    // the face at z = 0 is 5 along: the feeler of length 10 is blocked, that of length 1 not
+    feel(&[10.0, 1.0], &[1, 0]);
+    let json = [&args[..], &["--json", "--repeat", "1"]].concat();
+    let out = run(&d, &json);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("\"occluded_fraction\": 0.50000"), "{text}");
+    assert!(text.contains("\"occluded_agreement\": 1.000000"), "{text}");
+    feel(&[10.0, 1.0], &[0, 0]);
+    let text = String::from_utf8_lossy(&run(&d, &json).stdout).to_string();
+    assert!(text.contains("\"occluded_agreement\": 0.500000"), "{text}");
 }
 
 #[test]
