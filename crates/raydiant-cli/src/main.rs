@@ -917,7 +917,7 @@ fn render_long(
                 let image = raydiant::Image {
                     width: s.width,
                     height: s.height,
-                    pixels: raydiant::render::image_of(scene, film, end),
+                    pixels: raydiant::render::image_on(scene, film, end, options.threads)?,
                 };
                 raydiant::write_image(&image, out, scene.output())
             }
@@ -948,10 +948,13 @@ fn render_long(
     };
     bar.finish_and_clear();
     let held = target.samples.start..done.end;
-    let image = |n: u32| raydiant::Image {
-        width: s.width,
-        height: s.height,
-        pixels: raydiant::render::image_of(scene, &done.film, n),
+    let image = |n: u32| -> Result<raydiant::Image> {
+        Ok(raydiant::Image {
+            width: s.width,
+            height: s.height,
+            pixels: raydiant::render::image_on(scene, &done.film, n, options.threads)
+                .map_err(lib_err)?,
+        })
     };
     if let Some(why) = done.stopped {
         let part = raydiant::film::Part {
@@ -967,7 +970,7 @@ fn render_long(
                 .context("cannot write the checkpoint")?;
         }
         if whole {
-            write_whole(scene, options, out, &image(done.end), &done.film)?;
+            write_whole(scene, options, out, &image(done.end)?, &done.film)?;
         }
         let sig = SIGNALLED.load(std::sync::atomic::Ordering::SeqCst);
         let (reason, code) = match why {
@@ -999,7 +1002,7 @@ fn render_long(
         return Ok(ExitCode::from(code));
     }
     if whole {
-        write_whole(scene, options, out, &image(s.spp), &done.film)?;
+        write_whole(scene, options, out, &image(s.spp)?, &done.film)?;
     } else {
         raydiant::part::write_part(out, &done.film, &info)
             .map_err(lib_err)

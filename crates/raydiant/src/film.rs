@@ -468,36 +468,42 @@ impl Film {
 
     /// The image, with `extra` sums `[w r, w g, w b, w]` (in radiance, not fixed point) added to
     /// each pixel's camera samples'.
+    /// Each pixel on its own, on the current rayon pool (the render's, where it runs in one):
+    /// 0.12 s of a 2048x2048 render, which one thread would spend while the others wait.
     fn image_adding(&self, spp: u32, extra: Option<&[[f64; 4]]>) -> Vec<[f32; 3]> {
+        use rayon::prelude::*;
         let splat = self.splats.as_ref().map(|s| s.image(spp));
-        let mut out = Vec::with_capacity(self.pixels.len());
-        for (i, a) in self.pixels.iter().enumerate() {
-            let mut px = [0.0f32; 3];
-            let mut sums: [f64; 4] = a.map(|v| to_f64(v) / FIXED_SCALE);
-            if let Some(e) = extra {
-                for k in 0..4 {
-                    sums[k] += e[i][k];
+        self.pixels
+            .par_iter()
+            .enumerate()
+            .with_min_len(4096)
+            .map(|(i, a)| {
+                let mut px = [0.0f32; 3];
+                let mut sums: [f64; 4] = a.map(|v| to_f64(v) / FIXED_SCALE);
+                if let Some(e) = extra {
+                    for k in 0..4 {
+                        sums[k] += e[i][k];
+                    }
                 }
-            }
-            if sums[3] > 0.0 {
-                let inv = 1.0 / sums[3];
-                for k in 0..3 {
-                    px[k] = (sums[k] * inv) as f32;
+                if sums[3] > 0.0 {
+                    let inv = 1.0 / sums[3];
+                    for k in 0..3 {
+                        px[k] = (sums[k] * inv) as f32;
+                    }
                 }
-            }
-            if let Some(sp) = &splat {
-                for k in 0..3 {
-                    px[k] += sp[i][k];
+                if let Some(sp) = &splat {
+                    for k in 0..3 {
+                        px[k] += sp[i][k];
+                    }
                 }
-            }
-            for v in &mut px {
-                if !(*v > 0.0 && v.is_finite()) {
-                    *v = 0.0;
+                for v in &mut px {
+                    if !(*v > 0.0 && v.is_finite()) {
+                        *v = 0.0;
+                    }
                 }
-            }
-            out.push(px);
-        }
-        out
+                px
+            })
+            .collect()
     }
 }
 

@@ -91,6 +91,16 @@ pub fn image_of(scene: &Scene, film: &Film, passes: u32) -> Vec<[f32; 3]> {
     }
 }
 
+/// [`image_of`] on `threads` threads (every core for `None`), as the render itself ran.
+pub fn image_on(
+    scene: &Scene,
+    film: &Film,
+    passes: u32,
+    threads: Option<usize>,
+) -> Result<Vec<[f32; 3]>, Error> {
+    on_threads(threads, || image_of(scene, film, passes))
+}
+
 /// The filter of an adaptive render whose samples are splatted (its image is
 /// [`Film::adaptive_image`]'s); `None` for every other render.
 pub fn adaptive_filter(s: &crate::scene::RenderSettings) -> Option<crate::film::Filter> {
@@ -145,7 +155,7 @@ pub fn render(
         image: Image {
             width: w,
             height: h,
-            pixels: image_of(scene, &film, s.spp),
+            pixels: image_on(scene, &film, s.spp, options.threads)?,
         },
         stats,
         seconds: start.elapsed().as_secs_f64(),
@@ -920,7 +930,7 @@ pub(crate) fn camera_ray(scene: &Scene, sample: &SampleRef, px: f32, py: f32) ->
 /// and adds `f(p - x) L` and `f(p - x)` to every pixel `p` within the filter's radius; a pixel is
 /// `sum f L / sum f`. Each pixel's estimate so draws on the samples of its neighbours too (for a
 /// tent of radius 1, 2.25 times as many effective samples as one pixel's own). The tile keeps a
-/// border as wide as the filter's reach, gathered into the image in tile order.
+/// border as wide as the filter's reach, added into the film (in fixed point) as the tile finishes.
 fn splat_tile(
     scene: &Scene,
     integrator: &dyn Integrator,
