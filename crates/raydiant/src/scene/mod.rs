@@ -547,7 +547,7 @@ struct SceneAccel {
     /// For each object in BVH order: its shape, where the scene tests it without going through
     /// the object ([`Direct`]).
     direct: Vec<Direct>,
-    /// The objects tested one by one, in order, with their shapes: the unbounded ones, then,
+    /// The objects tested in a loop, in order, with their shapes: the unbounded ones, then,
     /// where there are at most [`LINEAR_OBJECTS`] others, those too (else the BVH has them).
     linear: Vec<(u32, Direct)>,
     /// For the same objects, when the triangle has no vertex normals or uv: its unit normal, so
@@ -574,8 +574,11 @@ const NO_BLOCK: u32 = u32::MAX;
 enum Direct {
     /// A triangle's corner and edges.
     Triangle([Vec3; 3]),
+    /// A sphere, tested as [`crate::shape::Sphere::hit`].
     Sphere(crate::shape::Sphere),
+    /// A plane, tested as [`crate::shape::Plane::hit`].
     Plane(crate::shape::Plane),
+    /// Any other object (placed, moving, or of another shape): through [`Object::hit`].
     Object,
 }
 
