@@ -1160,16 +1160,8 @@ fn bench_mesh(
         };
         bench::trace(&mesh, &warm);
     });
-    let timed = |set: &bench::RaySet| {
-        let mut times = Vec::new();
-        let mut hits = Vec::new();
-        for _ in 0..repeat {
-            let (h, t) = pool.install(|| bench::trace(&mesh, set));
-            times.push(t);
-            hits = h;
-        }
-        (hits, median(times))
-    };
+    let timed =
+        |set: &bench::RaySet| repeated(repeat, || pool.install(|| bench::trace(&mesh, set)));
     let (ph, pt) = timed(&primary);
     let (ih, it) = timed(&incoherent);
     let threads_used = pool.current_num_threads();
@@ -1180,16 +1172,12 @@ fn bench_mesh(
     let agree = reference.map(|(rp, ri)| (bench::agreement(&ph, &rp), bench::agreement(&ih, &ri)));
     // the same incoherent rays as feelers of the lengths embree_occluded.py gave them
     let shadow = feelers.map(|f: bench::Feelers| {
-        let (lengths, theirs) = (f.lengths, f.blocked);
-        let mut times = Vec::new();
-        let mut ours = Vec::new();
-        for _ in 0..repeat {
-            let (o, t) = pool.install(|| bench::occluded(&mesh, &incoherent, &lengths));
-            times.push(t);
-            ours = o;
-        }
+        let (ours, seconds) = repeated(repeat, || {
+            pool.install(|| bench::occluded(&mesh, &incoherent, &f.lengths))
+        });
+        let theirs = f.blocked;
         let n = ours.len().max(1) as f64;
-        let mrays = ours.len() as f64 / median(times) / 1e6;
+        let mrays = ours.len() as f64 / seconds / 1e6;
         let blocked = ours.iter().filter(|&&b| b).count() as f64 / n;
         let agree = ours.iter().zip(&theirs).filter(|(a, b)| a == b).count() as f64 / n;
         (mrays, blocked, agree)
@@ -1361,6 +1349,19 @@ fn warn(warnings: &[String]) {
 }
 
 /// The median of a benchmark's timings.
+/// `run` (a result and the seconds it took) `repeat` times: the last result and the median
+/// time.
+fn repeated<T>(repeat: u32, run: impl Fn() -> (T, f64)) -> (T, f64) {
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..repeat {
+        let (out, t) = run();
+        times.push(t);
+        last = Some(out);
+    }
+    (last.expect("at least one run"), median(times))
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]

@@ -468,6 +468,7 @@ impl Film {
 
     /// The image, with `extra` sums `[w r, w g, w b, w]` (in radiance, not fixed point) added to
     /// each pixel's camera samples'.
+    ///
     /// Each pixel on its own, on the current rayon pool (the render's, where it runs in one):
     /// 0.12 s of a 2048x2048 render, which one thread would spend while the others wait.
     fn image_adding(&self, spp: u32, extra: Option<&[[f64; 4]]>) -> Vec<[f32; 3]> {

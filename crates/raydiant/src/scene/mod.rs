@@ -1012,9 +1012,9 @@ impl Scene {
             ..BuildOptions::default()
         };
         let (bvh, order) = Bvh::build(&boxes, options);
-        // per object in BVH order: a world-space triangle's corner and edges, and for one
-        // without vertex normals or uv its unit normal (as Triangle::surface computes it, so the
-        // same bits)
+        // per object in BVH order: its shape as the scene tests it, and for a world-space
+        // triangle without vertex normals or uv its unit normal (as Triangle::surface computes
+        // it, so the same bits)
         let direct: Vec<Direct> = order
             .iter()
             .map(|&i| Direct::of(&self.objects[i as usize]))
@@ -1302,32 +1302,35 @@ impl Scene {
             // Which object is first, and its material, decide whether the feeler goes on; only
             // a surface it crosses needs its point and normal worked out (a cut-out needs the
             // surface to tell whether it is there at all).
+            // The feeler ends at the light's body (all of it got through so far) or at an
+            // opaque surface (none did); else it crosses the surface.
+            let ends = |object: u32, material: u32| {
+                if Some(object) == body {
+                    Some(through)
+                } else if !self.materials[material as usize].transmit_shadows {
+                    Some(Color::ZERO)
+                } else {
+                    None
+                }
+            };
             let h = if self.accel.has_alpha {
                 let Some(h) = self.intersect(&r, t_left) else {
                     return through;
                 };
+                if let Some(c) = ends(h.object, h.material) {
+                    return c;
+                }
                 h
             } else {
                 let Some(n) = self.nearest(&r, t_left) else {
                     return through;
                 };
-                if Some(n.object) == body {
-                    return through;
-                }
-                let material = self.objects[n.object as usize].material_at(&n.c);
-                if !self.materials[material as usize].transmit_shadows {
-                    return Color::ZERO;
+                if let Some(c) = ends(n.object, self.objects[n.object as usize].material_at(&n.c)) {
+                    return c;
                 }
                 self.surface_of(&r, &n)
             };
-            if Some(h.object) == body {
-                return through;
-            }
-            let m = &self.materials[h.material as usize];
-            if !m.transmit_shadows {
-                return Color::ZERO;
-            }
-            through *= m.transmit;
+            through *= self.materials[h.material as usize].transmit;
             if through == Color::ZERO {
                 return through;
             }
