@@ -8,7 +8,7 @@ use raydiant::error::Error;
 use raydiant::math::{Aabb, Ray, Vec3};
 use raydiant::sampler::uniform;
 use raydiant::scene::Scene;
-use raydiant::shape::{Mesh, MeshData};
+use raydiant::shape::{Candidate, Mesh, MeshData};
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
@@ -83,18 +83,52 @@ fn timed_map<T: Send>(rays: &RaySet, f: impl Fn(&Ray) -> T + Sync) -> (Vec<T>, f
     (out, start.elapsed().as_secs_f64())
 }
 
-/// Traces every ray (closest hit, `t` in `(0, inf)`) on the current rayon pool; returns the hits
-/// and the seconds taken.
-pub fn trace(mesh: &Mesh, rays: &RaySet) -> (Hits, f64) {
-    timed_map(rays, |ray| {
-        mesh.hit(ray, f32::INFINITY)
-            .map(|c| (mesh.original_index(c.part), c.t))
+/// `f` over the rays in chunks of [`CHUNK`], in order, on the current rayon pool (a chunk's
+/// results written to its slice of the output), and the seconds taken.
+fn timed_chunks<T: Send + Clone + Default>(
+    rays: &RaySet,
+    f: impl Fn(usize, &[Ray], &mut [T]) + Sync,
+) -> (Vec<T>, f64) {
+    let start = Instant::now();
+    let mut out = vec![T::default(); rays.origins.len()];
+    out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+        let at = c * CHUNK;
+        let batch: Vec<Ray> = (at..at + out.len())
+            .map(|i| Ray::new(Vec3::from(rays.origins[i]), Vec3::from(rays.dirs[i])))
+            .collect();
+        f(at, &batch, out);
+    });
+    (out, start.elapsed().as_secs_f64())
+}
+
+/// Rays handed to [`Mesh::hit_many`] and [`Mesh::occluded_many`] at once.
+pub const CHUNK: usize = 4096;
+
+/// Traces every ray (closest hit, `t` in `(0, inf)`) on the current rayon pool, one at a time
+/// ([`Mesh::hit`]) or as streams ([`Mesh::hit_many`]); returns the hits and the seconds taken.
+pub fn trace(mesh: &Mesh, rays: &RaySet, stream: bool) -> (Hits, f64) {
+    let hit = |c: Candidate| (mesh.original_index(c.part), c.t);
+    if !stream {
+        return timed_map(rays, |ray| mesh.hit(ray, f32::INFINITY).map(hit));
+    }
+    timed_chunks(rays, |_, batch, out| {
+        let mut found = vec![None; batch.len()];
+        mesh.hit_many(batch, &vec![f32::INFINITY; batch.len()], &mut found);
+        for (o, c) in out.iter_mut().zip(found) {
+            *o = c.map(hit);
+        }
     })
 }
 
-/// Whether each ray is blocked before its length (`Mesh::occluded`, any hit in `(0, len)`),
-/// on the current rayon pool; and the seconds taken.
-pub fn occluded(mesh: &Mesh, rays: &RaySet, lengths: &[f32]) -> (Vec<bool>, f64) {
+/// Whether each ray is blocked before its length (any hit in `(0, len)`), on the current rayon
+/// pool, one at a time ([`Mesh::occluded`]) or as streams ([`Mesh::occluded_many`]); and the
+/// seconds taken.
+pub fn occluded(mesh: &Mesh, rays: &RaySet, lengths: &[f32], stream: bool) -> (Vec<bool>, f64) {
+    if stream {
+        return timed_chunks(rays, |at, batch, out| {
+            mesh.occluded_many(batch, &lengths[at..at + batch.len()], out)
+        });
+    }
     let start = Instant::now();
     let out = rays
         .origins

@@ -1158,33 +1158,45 @@ fn bench_mesh(
             origins: primary.origins.iter().take(10_000).copied().collect(),
             dirs: primary.dirs.iter().take(10_000).copied().collect(),
         };
-        bench::trace(&mesh, &warm);
+        bench::trace(&mesh, &warm, true);
     });
-    let timed =
-        |set: &bench::RaySet| repeated(repeat, || pool.install(|| bench::trace(&mesh, set)));
-    let (ph, pt) = timed(&primary);
-    let (ih, it) = timed(&incoherent);
+    // each set one ray at a time and as streams: the two must give the same hits
+    let mut same = true;
+    let mut timed = |set: &bench::RaySet| {
+        let [(h, single), (streamed, s)] = [false, true]
+            .map(|stream| repeated(repeat, || pool.install(|| bench::trace(&mesh, set, stream))));
+        same &= h == streamed;
+        let mrays = |s: f64| set.origins.len() as f64 / s / 1e6;
+        (h, mrays(s), mrays(single))
+    };
+    let (ph, p_mrays, p_single) = timed(&primary);
+    let (ih, i_mrays, i_single) = timed(&incoherent);
     let threads_used = pool.current_num_threads();
-    let p_mrays = primary.origins.len() as f64 / pt / 1e6;
-    let i_mrays = incoherent.origins.len() as f64 / it / 1e6;
     let hit_frac =
         |h: &bench::Hits| h.iter().filter(|x| x.is_some()).count() as f64 / h.len().max(1) as f64;
     let agree = reference.map(|(rp, ri)| (bench::agreement(&ph, &rp), bench::agreement(&ih, &ri)));
     // the same incoherent rays as feelers of the lengths embree_occluded.py gave them
     let shadow = feelers.map(|f: bench::Feelers| {
-        let (ours, seconds) = repeated(repeat, || {
-            pool.install(|| bench::occluded(&mesh, &incoherent, &f.lengths))
+        let [(ours, single), (streamed, seconds)] = [false, true].map(|stream| {
+            repeated(repeat, || {
+                pool.install(|| bench::occluded(&mesh, &incoherent, &f.lengths, stream))
+            })
         });
+        same &= ours == streamed;
         let theirs = f.blocked;
         let n = ours.len().max(1) as f64;
-        let mrays = ours.len() as f64 / seconds / 1e6;
+        let mrays = |s: f64| ours.len() as f64 / s / 1e6;
         let blocked = ours.iter().filter(|&&b| b).count() as f64 / n;
         let agree = ours.iter().zip(&theirs).filter(|(a, b)| a == b).count() as f64 / n;
-        (mrays, blocked, agree)
+        (mrays(seconds), mrays(single), blocked, agree)
     });
+    if !same {
+        // (a defect, not bad input: the streams must reproduce the single-ray walk)
+        anyhow::bail!("the streamed rays' answers differ from the same rays traced one at a time");
+    }
     if json {
         let mut s = format!(
-            "{{\"mesh\": {:?}, \"triangles\": {n_tri}, \"threads\": {threads_used}, \"build_s\": {build_s:.6}, \"bytes_per_triangle\": {bytes_per_tri:.2}, \"primary_mrays_s\": {p_mrays:.4}, \"incoherent_mrays_s\": {i_mrays:.4}, \"primary_hit_fraction\": {:.5}, \"incoherent_hit_fraction\": {:.5}",
+            "{{\"mesh\": {:?}, \"triangles\": {n_tri}, \"threads\": {threads_used}, \"build_s\": {build_s:.6}, \"bytes_per_triangle\": {bytes_per_tri:.2}, \"primary_mrays_s\": {p_mrays:.4}, \"incoherent_mrays_s\": {i_mrays:.4}, \"primary_single_mrays_s\": {p_single:.4}, \"incoherent_single_mrays_s\": {i_single:.4}, \"primary_hit_fraction\": {:.5}, \"incoherent_hit_fraction\": {:.5}",
             path.display().to_string(),
             hit_frac(&ph),
             hit_frac(&ih)
@@ -1192,8 +1204,8 @@ fn bench_mesh(
         if let Some((a, b)) = agree {
             s += &format!(", \"primary_agreement\": {a:.6}, \"incoherent_agreement\": {b:.6}");
         }
-        if let Some((m, f, a)) = shadow {
-            s += &format!(", \"occluded_mrays_s\": {m:.4}, \"occluded_fraction\": {f:.5}, \"occluded_agreement\": {a:.6}");
+        if let Some((m, single, f, a)) = shadow {
+            s += &format!(", \"occluded_mrays_s\": {m:.4}, \"occluded_single_mrays_s\": {single:.4}, \"occluded_fraction\": {f:.5}, \"occluded_agreement\": {a:.6}");
         }
         println!("{s}}}");
     } else {
@@ -1204,11 +1216,11 @@ fn bench_mesh(
         );
         println!("  build            {build_s:.4} s, {bytes_per_tri:.1} bytes per triangle");
         println!(
-            "  primary rays     {p_mrays:.3} Mrays/s ({:.2}% hit)",
+            "  primary rays     {p_mrays:.3} Mrays/s as streams, {p_single:.3} one at a time ({:.2}% hit)",
             100.0 * hit_frac(&ph)
         );
         println!(
-            "  incoherent rays  {i_mrays:.3} Mrays/s ({:.2}% hit)",
+            "  incoherent rays  {i_mrays:.3} Mrays/s as streams, {i_single:.3} one at a time ({:.2}% hit)",
             100.0 * hit_frac(&ih)
         );
         if let Some((a, b)) = agree {
@@ -1218,9 +1230,9 @@ fn bench_mesh(
                 100.0 * b
             );
         }
-        if let Some((m, f, a)) = shadow {
+        if let Some((m, single, f, a)) = shadow {
             println!(
-                "  feelers          {m:.3} Mrays/s ({:.2}% blocked, {:.4}% as Embree answered)",
+                "  feelers          {m:.3} Mrays/s as streams, {single:.3} one at a time ({:.2}% blocked, {:.4}% as Embree answered)",
                 100.0 * f,
                 100.0 * a
             );

@@ -53,10 +53,6 @@ impl Ray {
 /// Relative size of the offset that moves a spawned ray's origin off the surface it leaves.
 pub const OFFSET_SCALE: f32 = 1.0 / 8192.0;
 
-/// The lecture's "self-shadowing" problem: a shadow feeler (or any secondary ray) started exactly at
-/// the hit point may hit the surface it starts on, because the point computed in floating point lies a
-/// little above or below it. The cure is to move the start point a little, along the normal, to the
-/// side the new ray goes. How far: floating-point error grows with the magnitude of the coordinates,
 /// Asks the processor to bring `r`'s cache line in, without waiting for it: for memory read at
 /// random a little later (an emissive mesh's triangle), so that the miss overlaps other work.
 /// A hint only: no effect on any value, and none at all off x86-64.
@@ -74,6 +70,34 @@ pub fn prefetch<T>(r: &T) {
     let _ = r;
 }
 
+/// [`prefetch`] for every cache line of the `len` values from `r` (a node, a leaf's triangles):
+/// the lines are asked for together, so their misses overlap each other and other work.
+#[inline(always)]
+pub fn prefetch_lines<T>(r: &T, len: usize) {
+    let start = r as *const T as usize;
+    let bytes = std::mem::size_of::<T>() * len;
+    if bytes == 0 {
+        return;
+    }
+    // from the line the first byte is on to the line the last byte is on
+    let mut line = start & !63;
+    while line < start + bytes {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: a prefetch reads nothing into the program and cannot fault, whatever the
+        // address (here the start of a line the values lie on)
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                line as *const i8,
+            );
+        }
+        line += 64;
+    }
+}
+
+/// The lecture's "self-shadowing" problem: a shadow feeler (or any secondary ray) started exactly at
+/// the hit point may hit the surface it starts on, because the point computed in floating point lies a
+/// little above or below it. The cure is to move the start point a little, along the normal, to the
+/// side the new ray goes. How far: floating-point error grows with the magnitude of the coordinates,
 /// so the offset is scaled by the largest coordinate of the point (as pbrt does), not one fixed epsilon.
 #[inline]
 pub fn offset_ray_origin(p: Vec3, n: Vec3, dir: Vec3) -> Vec3 {

@@ -11,7 +11,7 @@
 //! Nodes are in depth-first order. Traversal visits children nearest first, pushes the others with
 //! their entry distances, and keeps a fixed-size stack: no allocation per ray.
 
-use crate::math::{Aabb, Ray, Vec3};
+use crate::math::{prefetch, prefetch_lines, Aabb, Ray, Vec3};
 use glam::Vec4;
 
 /// A flattened node: 32 bytes, two to a cache line.
@@ -105,9 +105,11 @@ impl RayInv {
         for g in 0..WIDTH / 4 {
             let at = |k: usize| {
                 let k = k + 4 * g;
-                // (offsets are row starts: the compiler drops this check)
-                assert!(k + 4 <= b.len());
-                // SAFETY: the four floats from `k` lie inside `b`, as just asserted
+                // (checked where `RayInv::new` makes the offsets: a check here cost 3% of a
+                // stream walk, where the offsets are read back from memory at every node)
+                debug_assert!(k + 4 <= b.len());
+                // SAFETY: an offset is a row start, `a * WIDTH` or `(3 + a) * WIDTH` with
+                // `a < 3`, so the four floats from it plus `4 * g < WIDTH` lie inside `b`
                 Vec4::from_array(unsafe { b.as_ptr().add(k).cast::<[f32; 4]>().read() })
             };
             let (e, x) = (&self.entry, &self.exit);
@@ -431,74 +433,206 @@ impl Bvh {
         t_max: f32,
         mut leaf: F,
     ) -> Option<f32> {
-        let mut found = None;
-        let mut t_max = t_max;
-        let mut search = |first: u32, count: u32, t_max: &mut f32| {
-            if let Some(t) = leaf(first, count, *t_max) {
-                *t_max = t;
-                found = Some(t);
-            }
-        };
-        let mut t_root = t_max;
-        let start = self.start(ray, t_max, |f, c| search(f, c, &mut t_root));
-        t_max = t_root;
-        let Some(mut cur) = start else {
-            return found;
-        };
         let mut buffer = std::mem::MaybeUninit::uninit();
-        let mut stack = Stack::<(u32, f32)>::new(&mut buffer);
+        let mut w = Closest::new(Stack::new(&mut buffer));
+        if !self.start_closest(ray, t_max, &mut w, &mut leaf) {
+            return w.found;
+        }
         loop {
-            let n = &self.nodes[cur];
-            let (mask, near) = ray.hits(n, t_max);
-            // the children hit, nearest first (insertion sort)
-            let mut order = [(0f32, 0usize); WIDTH];
-            let mut m = 0;
-            #[allow(clippy::needless_range_loop)] // (a fixed-length loop the compiler unrolls)
-            for k in 0..WIDTH {
-                if mask & (1 << k) != 0 {
-                    let d = near[k];
-                    let mut j = m;
-                    while j > 0 && order[j - 1].0 > d {
-                        order[j] = order[j - 1];
-                        j -= 1;
-                    }
-                    order[j] = (d, k);
-                    m += 1;
-                }
-            }
-            let mut next: Option<usize> = None;
-            let mut pending = [(0u32, 0f32); WIDTH];
-            let mut np = 0;
-            for &(d, k) in &order[..m] {
-                if d > t_max {
-                    break;
-                }
-                if n.count[k] != INTERIOR {
-                    search(n.child[k], n.count[k], &mut t_max);
-                } else if next.is_none() {
-                    next = Some(n.child[k] as usize);
-                } else {
-                    pending[np] = (n.child[k], d);
-                    np += 1;
-                }
-            }
-            // farthest pushed first, so the nearer pop first
-            for &e in pending[..np].iter().rev() {
-                stack.push(e);
-            }
-            match next {
-                Some(c) => cur = c,
-                None => loop {
-                    let Some((c, t_near)) = stack.pop() else {
-                        return found;
-                    };
-                    if t_near <= t_max {
-                        cur = c as usize;
-                        break;
-                    }
-                },
+            self.sort_hits(ray, &mut w, |_, _| {});
+            if !self.take_hits(&mut w, &mut leaf) {
+                return w.found;
             }
         }
+    }
+
+    /// [`Bvh::closest_leaves`] for many rays at once (`ray(i)` the `i`-th, `t_max[i]` its
+    /// reach), each one's nearest hit handed to `done(i, hit)` as its walk ends; `leaf(i, first,
+    /// count, t_max)` searches a leaf for ray `i`.
+    ///
+    /// [`IN_FLIGHT`] rays are walked down the tree in turn, half a node each: a step tests a
+    /// node and asks for the memory its children hit lie in (a node's first line, a leaf's
+    /// triangles through `prefetch_leaf(first, count)`); the ray's next step takes those
+    /// children, searching the leaves, and asks for the node it moves to. The other rays' steps
+    /// run while the memory arrives, so on a tree larger than the caches the misses of several
+    /// rays overlap. A ray's steps are the single-ray walk's, in the same order, so every answer
+    /// is bit for bit what [`Bvh::closest_leaves`] gives. Where the tree is in cache (a small
+    /// mesh, coherent camera rays) the turn-taking costs more than it saves.
+    pub fn closest_many<R, F, P, D>(
+        &self,
+        t_max: &[f32],
+        ray: R,
+        mut leaf: F,
+        mut prefetch_leaf: P,
+        mut done: D,
+    ) where
+        R: Fn(usize) -> RayInv,
+        F: FnMut(usize, u32, u32, f32) -> Option<f32>,
+        P: FnMut(u32, u32),
+        D: FnMut(usize, Option<f32>),
+    {
+        let mut buffers = [const { std::mem::MaybeUninit::uninit() }; IN_FLIGHT];
+        let mut lanes = buffers.each_mut().map(|b| Lane {
+            ray: IDLE,
+            index: usize::MAX,
+            sorted: false,
+            walk: Closest::new(Stack::new(b)),
+        });
+        let mut next = 0;
+        loop {
+            let mut live = false;
+            for lane in &mut lanes {
+                // an idle lane takes the next ray that reaches below the root
+                while lane.index == usize::MAX && next < t_max.len() {
+                    lane.ray = ray(next);
+                    let below = self.start_closest(
+                        &lane.ray,
+                        t_max[next],
+                        &mut lane.walk,
+                        &mut |f, c, t| leaf(next, f, c, t),
+                    );
+                    if below {
+                        (lane.index, lane.sorted) = (next, false);
+                    } else {
+                        done(next, lane.walk.found);
+                    }
+                    next += 1;
+                }
+                let Lane {
+                    ray,
+                    index,
+                    sorted,
+                    walk: w,
+                } = lane;
+                if *index == usize::MAX {
+                    continue;
+                }
+                live = true;
+                if !*sorted {
+                    // the memory the children hit lie in asked for: a leaf's triangles, a
+                    // node's first line (the hardware brings the lines after it)
+                    self.sort_hits(ray, w, |n, k| {
+                        if n.count[k] != INTERIOR {
+                            prefetch_leaf(n.child[k], n.count[k]);
+                        } else {
+                            prefetch(&self.nodes[n.child[k] as usize]);
+                        }
+                    });
+                    *sorted = true;
+                } else {
+                    let at = *index;
+                    if self.take_hits(w, &mut |f, c, t| leaf(at, f, c, t)) {
+                        prefetch_lines(&self.nodes[w.cur], 1);
+                        *sorted = false;
+                    } else {
+                        done(at, w.found);
+                        *index = usize::MAX;
+                    }
+                }
+            }
+            if !live {
+                return;
+            }
+        }
+    }
+
+    /// A closest-hit walk's first step: the root. False when there is nothing below it to walk
+    /// (after searching a leaf root).
+    #[inline(always)]
+    fn start_closest<F: FnMut(u32, u32, f32) -> Option<f32>>(
+        &self,
+        ray: &RayInv,
+        t_max: f32,
+        w: &mut Closest,
+        leaf: &mut F,
+    ) -> bool {
+        w.t_max = t_max;
+        let mut t_root = t_max;
+        let mut found = None;
+        let start = self.start(ray, t_max, |f, c| {
+            if let Some(t) = leaf(f, c, t_root) {
+                t_root = t;
+                found = Some(t);
+            }
+        });
+        (w.t_max, w.found) = (t_root, found);
+        w.cur = 0;
+        start.is_some()
+    }
+
+    /// The node a walk is at, tested: the children the ray enters, nearest first (insertion
+    /// sort).
+    /// `each(node, k)` is told of each child `k` hit.
+    #[inline(always)]
+    fn sort_hits(&self, ray: &RayInv, w: &mut Closest, mut each: impl FnMut(&WideNode, usize)) {
+        let n = &self.nodes[w.cur];
+        let (mask, near) = ray.hits(n, w.t_max);
+        let mut m = 0;
+        let mut bits = mask;
+        while bits != 0 {
+            let k = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            each(n, k);
+            let d = near[k];
+            let mut j = m;
+            while j > 0 && w.order[j - 1].0 > d {
+                w.order[j] = w.order[j - 1];
+                j -= 1;
+            }
+            w.order[j] = (d, k as u32);
+            m += 1;
+        }
+        w.m = m;
+    }
+
+    /// The sorted children taken: leaves are searched at once, the nearest interior child is
+    /// the next node, the others are pushed with their entry distances, all while they are
+    /// nearer than the nearest hit so far. Then the walk moves to the next node, or to the
+    /// nearest pushed one still nearer than the hit; false when there is none.
+    #[inline(always)]
+    fn take_hits<F: FnMut(u32, u32, f32) -> Option<f32>>(
+        &self,
+        w: &mut Closest,
+        leaf: &mut F,
+    ) -> bool {
+        let n = &self.nodes[w.cur];
+        let mut next: Option<usize> = None;
+        let mut pending = [(0u32, 0f32); WIDTH];
+        let mut np = 0;
+        for &(d, k) in &w.order[..w.m] {
+            let k = k as usize;
+            if d > w.t_max {
+                break;
+            }
+            if n.count[k] != INTERIOR {
+                if let Some(t) = leaf(n.child[k], n.count[k], w.t_max) {
+                    w.t_max = t;
+                    w.found = Some(t);
+                }
+            } else if next.is_none() {
+                next = Some(n.child[k] as usize);
+            } else {
+                pending[np] = (n.child[k], d);
+                np += 1;
+            }
+        }
+        // farthest pushed first, so the nearer pop first
+        for &e in pending[..np].iter().rev() {
+            w.stack.push(e);
+        }
+        match next {
+            Some(c) => w.cur = c,
+            None => loop {
+                let Some((c, t_near)) = w.stack.pop() else {
+                    return false;
+                };
+                if t_near <= w.t_max {
+                    w.cur = c as usize;
+                    break;
+                }
+            },
+        }
+        true
     }
 
     /// Any hit: true as soon as `leaf(i, t_max)` reports a hit (early exit, for shadow rays).
@@ -519,39 +653,202 @@ impl Bvh {
     ) -> bool {
         let mut hit = false;
         let start = self.start(ray, t_max, |f, c| hit = leaf(f, c, t_max));
-        let Some(mut cur) = start else {
+        if start.is_none() {
             return hit;
-        };
+        }
         let mut buffer = std::mem::MaybeUninit::uninit();
-        let mut stack = Stack::<u32>::new(&mut buffer);
+        let mut w = AnyWalk {
+            cur: 0,
+            mask: 0,
+            stack: Stack::new(&mut buffer),
+        };
         loop {
-            let n = &self.nodes[cur];
-            let (mask, _) = ray.hits(n, t_max);
-            let mut next = None;
-            // the children hit, lowest slot first
-            let mut m = mask;
-            while m != 0 {
-                let k = m.trailing_zeros() as usize;
-                m &= m - 1;
-                if n.count[k] != INTERIOR {
-                    if leaf(n.child[k], n.count[k], t_max) {
-                        return true;
-                    }
-                } else if next.is_none() {
-                    next = Some(n.child[k] as usize);
-                } else {
-                    stack.push(n.child[k]);
-                }
-            }
-            match next {
-                Some(c) => cur = c,
-                None => match stack.pop() {
-                    Some(c) => cur = c as usize,
-                    None => return false,
-                },
+            w.mask = ray.hits(&self.nodes[w.cur], t_max).0;
+            if let Some(done) = self.take_any(&mut w, t_max, &mut leaf) {
+                return done;
             }
         }
     }
+
+    /// [`Bvh::any_leaves`] for `n` rays at once, walked in turn as [`Bvh::closest_many`] walks
+    /// them: `blocked[i]` is whether ray `i` hits anything before `t_max[i]`, bit for bit what
+    /// [`Bvh::any_leaves`] answers.
+    pub fn any_many<R, F, P>(
+        &self,
+        t_max: &[f32],
+        ray: R,
+        mut leaf: F,
+        mut prefetch_leaf: P,
+        blocked: &mut [bool],
+    ) where
+        R: Fn(usize) -> RayInv,
+        F: FnMut(usize, u32, u32, f32) -> bool,
+        P: FnMut(u32, u32),
+    {
+        assert_eq!(t_max.len(), blocked.len());
+        let mut buffers = [const { std::mem::MaybeUninit::uninit() }; IN_FLIGHT];
+        let mut lanes = buffers.each_mut().map(|b| Lane {
+            ray: IDLE,
+            index: usize::MAX,
+            sorted: false,
+            walk: AnyWalk {
+                cur: 0,
+                mask: 0,
+                stack: Stack::new(b),
+            },
+        });
+        let mut next = 0;
+        loop {
+            let mut live = false;
+            for lane in &mut lanes {
+                while lane.index == usize::MAX && next < t_max.len() {
+                    lane.ray = ray(next);
+                    let mut hit = false;
+                    let start = self.start(&lane.ray, t_max[next], |f, c| {
+                        hit = leaf(next, f, c, t_max[next])
+                    });
+                    if start.is_some() {
+                        lane.walk.cur = 0;
+                        (lane.index, lane.sorted) = (next, false);
+                    } else {
+                        blocked[next] = hit;
+                    }
+                    next += 1;
+                }
+                let Lane {
+                    ray,
+                    index,
+                    sorted: tested,
+                    walk: w,
+                } = lane;
+                if *index == usize::MAX {
+                    continue;
+                }
+                live = true;
+                let reach = t_max[*index];
+                let n = &self.nodes[w.cur];
+                if !*tested {
+                    w.mask = ray.hits(n, reach).0;
+                    let mut m = w.mask;
+                    while m != 0 {
+                        let k = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        if n.count[k] != INTERIOR {
+                            prefetch_leaf(n.child[k], n.count[k]);
+                        } else {
+                            prefetch(&self.nodes[n.child[k] as usize]);
+                        }
+                    }
+                    *tested = true;
+                } else {
+                    let at = *index;
+                    match self.take_any(w, reach, &mut |f, c, t| leaf(at, f, c, t)) {
+                        None => {
+                            prefetch_lines(&self.nodes[w.cur], 1);
+                            *tested = false;
+                        }
+                        Some(done) => {
+                            blocked[at] = done;
+                            *index = usize::MAX;
+                        }
+                    }
+                }
+            }
+            if !live {
+                return;
+            }
+        }
+    }
+
+    /// The children an any-hit walk's ray enters (`w.mask`), taken lowest slot first: a leaf is
+    /// searched at once, the first interior child is the next node, the others are pushed.
+    /// `Some(answer)` when the walk is over: a hit, or nothing left to visit.
+    #[inline(always)]
+    fn take_any<F: FnMut(u32, u32, f32) -> bool>(
+        &self,
+        w: &mut AnyWalk,
+        t_max: f32,
+        leaf: &mut F,
+    ) -> Option<bool> {
+        let n = &self.nodes[w.cur];
+        let mut next = None;
+        let mut m = w.mask;
+        while m != 0 {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            if n.count[k] != INTERIOR {
+                if leaf(n.child[k], n.count[k], t_max) {
+                    return Some(true);
+                }
+            } else if next.is_none() {
+                next = Some(n.child[k] as usize);
+            } else {
+                w.stack.push(n.child[k]);
+            }
+        }
+        match next {
+            Some(c) => w.cur = c,
+            None => match w.stack.pop() {
+                Some(c) => w.cur = c as usize,
+                None => return Some(false),
+            },
+        }
+        None
+    }
+}
+
+/// Rays a stream walk ([`Bvh::closest_many`], [`Bvh::any_many`]) keeps in flight.
+pub const IN_FLIGHT: usize = 8;
+
+/// Where a closest-hit walk is: the node it is at and its children hit, sorted; the nearest hit
+/// so far; the nodes still to visit.
+struct Closest<'a> {
+    cur: usize,
+    order: [(f32, u32); WIDTH],
+    m: usize,
+    t_max: f32,
+    found: Option<f32>,
+    stack: Stack<'a, (u32, f32)>,
+}
+
+impl<'a> Closest<'a> {
+    #[inline(always)]
+    fn new(stack: Stack<'a, (u32, f32)>) -> Closest<'a> {
+        Closest {
+            cur: 0,
+            order: [(0.0, 0); WIDTH],
+            m: 0,
+            t_max: 0.0,
+            found: None,
+            stack,
+        }
+    }
+}
+
+/// A ray in a stream walk, and where its walk is; `index` is `usize::MAX` when the lane is
+/// idle. `sorted`: the walk's node has been tested, its children are to be taken next.
+struct Lane<W> {
+    ray: RayInv,
+    index: usize,
+    sorted: bool,
+    walk: W,
+}
+
+/// The ray of an idle lane (never traced).
+const IDLE: RayInv = RayInv {
+    o: [Vec4::ZERO; 3],
+    inv: [Vec4::ZERO; 3],
+    entry: [0; 3],
+    exit: [0; 3],
+    valid: false,
+};
+
+/// Where an any-hit walk is: its node, the children there the ray enters, the nodes still to
+/// visit.
+struct AnyWalk<'a> {
+    cur: usize,
+    mask: u32,
+    stack: Stack<'a, u32>,
 }
 
 /// A traversal stack: `STACK` entries in a buffer on the caller's stack (no allocation per
@@ -885,6 +1182,72 @@ mod tests {
         ];
         let (bvh, _) = Bvh::build(&b, BuildOptions::default());
         assert!(bvh.leaves().iter().all(|l| l.1 as usize <= 8));
+    }
+
+    /// The stream walks give what the single-ray walks give, ray by ray, when the leaves are
+    /// boxes hit at their centre's distance.
+    #[test]
+    fn stream_walks_match_single_walks() {
+        let b = boxes(2000);
+        let (bvh, order) = Bvh::build(&b, BuildOptions::default());
+        let rays: Vec<Ray> = (0..700u32)
+            .map(|i| {
+                let u = |k| crate::sampler::uniform(2, i, k, 0, 0);
+                let o = Vec3::new(u(0), u(1), u(2)) * 12.0 - 1.0;
+                let d = (Vec3::new(u(3), u(4), u(5)) - 0.5).normalize();
+                Ray::new(o, d)
+            })
+            .collect();
+        let reach: Vec<f32> = (0..rays.len())
+            .map(|i| [f32::INFINITY, 4.0][i % 2])
+            .collect();
+        // a primitive is "hit" where the ray passes within 0.2 of its box's centre
+        let t_of = |r: &Ray, p: u32, t_max: f32| {
+            let bb = b[order[p as usize] as usize];
+            let c = (bb.min + bb.max) * 0.5;
+            let t = (c - r.o).dot(r.d);
+            (t > 0.0 && t < t_max && (r.o + r.d * t - c).length() < 0.2).then_some(t)
+        };
+        let single: Vec<Option<f32>> = rays
+            .iter()
+            .zip(&reach)
+            .map(|(r, &t)| bvh.closest(&RayInv::new(r), t, |p, t_max| t_of(r, p, t_max)))
+            .collect();
+        let mut many = vec![None; rays.len()];
+        bvh.closest_many(
+            &reach,
+            |i| RayInv::new(&rays[i]),
+            |i, first, count, t_max| {
+                let mut t_max = t_max;
+                let mut found = None;
+                for p in first..first + count {
+                    if let Some(t) = t_of(&rays[i], p, t_max) {
+                        (t_max, found) = (t, Some(t));
+                    }
+                }
+                found
+            },
+            |_, _| {},
+            |i, t| many[i] = t,
+        );
+        assert_eq!(many, single);
+        assert!(single.iter().filter(|t| t.is_some()).count() > 50);
+        let single: Vec<bool> = rays
+            .iter()
+            .zip(&reach)
+            .map(|(r, &t)| bvh.any(&RayInv::new(r), t, |p, t_max| t_of(r, p, t_max).is_some()))
+            .collect();
+        let mut many = vec![false; rays.len()];
+        bvh.any_many(
+            &reach,
+            |i| RayInv::new(&rays[i]),
+            |i, first, count, t_max| {
+                (first..first + count).any(|p| t_of(&rays[i], p, t_max).is_some())
+            },
+            |_, _| {},
+            &mut many,
+        );
+        assert_eq!(many, single);
     }
 
     #[test]

@@ -383,24 +383,36 @@ impl Mesh {
         let mut best = None;
         self.bvh
             .closest_leaves(&inv, t_max, |first, count, t_max| {
-                let mut t_best = t_max;
-                let mut found = None;
-                for b in first..first + count.div_ceil(LANES) {
-                    if let Some((lane, t, u, v)) = self.tris[b as usize].nearest(&r4, t_best) {
-                        t_best = t;
-                        found = Some(Candidate {
-                            t,
-                            u,
-                            v,
-                            part: b * LANES + lane as u32,
-                        });
-                    }
-                }
-                let c = found?;
+                let c = self.search_leaf(&r4, first, count, t_max).1?;
                 best = Some(c);
                 Some(c.t)
             })?;
         best
+    }
+
+    /// The nearest triangle hit in a leaf's blocks before `t_max`, and the reach left.
+    #[inline(always)]
+    fn search_leaf(
+        &self,
+        r4: &Ray4,
+        first: u32,
+        count: u32,
+        t_max: f32,
+    ) -> (f32, Option<Candidate>) {
+        let mut t_best = t_max;
+        let mut found = None;
+        for b in first..first + count.div_ceil(LANES) {
+            if let Some((lane, t, u, v)) = self.tris[b as usize].nearest(r4, t_best) {
+                t_best = t;
+                found = Some(Candidate {
+                    t,
+                    u,
+                    v,
+                    part: b * LANES + lane as u32,
+                });
+            }
+        }
+        (t_best, found)
     }
 
     /// Is any triangle hit before `t_max`? Stops at the first one found.
@@ -412,6 +424,50 @@ impl Mesh {
             (first..first + count.div_ceil(LANES))
                 .any(|b| self.tris[b as usize].hit(&r4, t_max).0 != 0)
         })
+    }
+
+    /// [`Mesh::hit`] for many rays at once (each up to its `t_max`), walked through the BVH
+    /// together ([`Bvh::closest_many`]) so that one ray's cache misses overlap the others' work.
+    /// `out[i]` is bit for bit what `hit(&rays[i], t_max[i])` returns.
+    pub fn hit_many(&self, rays: &[Ray], t_max: &[f32], out: &mut [Option<Candidate>]) {
+        assert!(rays.len() == t_max.len() && rays.len() == out.len());
+        out.fill(None);
+        self.bvh.closest_many(
+            t_max,
+            |i| RayInv::new(&rays[i]),
+            |i, first, count, t_max| {
+                let r4 = Ray4::new(&rays[i]);
+                let (t_best, found) = self.search_leaf(&r4, first, count, t_max);
+                if found.is_some() {
+                    out[i] = found;
+                }
+                found.map(|_| t_best)
+            },
+            |first, count| self.prefetch_leaf(first, count),
+            |_, _| {},
+        );
+    }
+
+    /// [`Mesh::occluded`] for many rays at once, as [`Mesh::hit_many`]: `out[i]` is whether
+    /// `rays[i]` is blocked before `t_max[i]`.
+    pub fn occluded_many(&self, rays: &[Ray], t_max: &[f32], out: &mut [bool]) {
+        self.bvh.any_many(
+            t_max,
+            |i| RayInv::new(&rays[i]),
+            |i, first, count, t_max| {
+                let r4 = Ray4::new(&rays[i]);
+                (first..first + count.div_ceil(LANES))
+                    .any(|b| self.tris[b as usize].hit(&r4, t_max).0 != 0)
+            },
+            |first, count| self.prefetch_leaf(first, count),
+            out,
+        );
+    }
+
+    /// Asks for a leaf's triangle blocks ahead of its test.
+    #[inline(always)]
+    fn prefetch_leaf(&self, first: u32, count: u32) {
+        crate::math::prefetch_lines(&self.tris[first as usize], count.div_ceil(LANES) as usize);
     }
 
     /// Point, face normal, interpolated vertex normal (or the face normal), and uv (interpolated,
@@ -514,6 +570,7 @@ impl Mesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::accel::bvh::IN_FLIGHT;
     use crate::shape::Triangle;
 
     /// A random soup of triangles.
@@ -570,6 +627,64 @@ mod tests {
             }
         }
         assert!(hits > 100, "{hits}");
+    }
+
+    /// Streams ([`Mesh::hit_many`], [`Mesh::occluded_many`]) answer every ray bit for bit as
+    /// the single-ray walks do: a big mesh (many nodes, stacks), a tiny one (a leaf root),
+    /// rays that miss, start inside, carry NaN or are cut short, in batches of every length
+    /// around the number of rays kept in flight.
+    #[test]
+    fn streams_answer_as_single_rays() {
+        for (n, seed) in [(3000, 5), (3, 7)] {
+            let mesh = Mesh::new(soup(n, seed));
+            let rays: Vec<(Ray, f32)> = (0..1500u32)
+                .map(|i| {
+                    let u = |k| crate::sampler::uniform(13, i, k, 0, 0);
+                    let o = Vec3::new(u(0), u(1), u(2)) * 8.0 - 2.0;
+                    // aimed near a triangle, so that most rays hit even three of them
+                    let [a, b, c] = mesh.triangle(i % n as u32);
+                    let p = a + (b - a) * u(3) + (c - a) * (1.0 - u(3)) * u(4);
+                    let mut d = (p - o + Vec3::splat(0.1 * (u(5) - 0.5))).normalize();
+                    if i % 97 == 0 {
+                        d.y = f32::NAN;
+                    }
+                    let reach = match i % 3 {
+                        0 => f32::INFINITY,
+                        _ => 0.5 + 6.0 * u(6),
+                    };
+                    (Ray::new(o, d), reach)
+                })
+                .collect();
+            let mut hits = 0;
+            let mut blocked = 0;
+            let mut at = 0;
+            for len in (0..=2 * IN_FLIGHT + 1).cycle() {
+                if at >= rays.len() {
+                    break;
+                }
+                let batch = &rays[at..(at + len).min(rays.len())];
+                at += batch.len();
+                let (r, t): (Vec<Ray>, Vec<f32>) = batch.iter().copied().unzip();
+                let mut found = vec![None; r.len()];
+                let mut occluded = vec![true; r.len()];
+                mesh.hit_many(&r, &t, &mut found);
+                mesh.occluded_many(&r, &t, &mut occluded);
+                for (k, ray) in r.iter().enumerate() {
+                    let one = mesh.hit(ray, t[k]);
+                    assert_eq!(
+                        found[k].map(|c| (c.t.to_bits(), c.u.to_bits(), c.v.to_bits(), c.part)),
+                        one.map(|c| (c.t.to_bits(), c.u.to_bits(), c.v.to_bits(), c.part))
+                    );
+                    assert_eq!(occluded[k], mesh.occluded(ray, t[k]));
+                    hits += one.is_some() as usize;
+                    blocked += occluded[k] as usize;
+                }
+            }
+            assert!(
+                hits > 50 && blocked > 50,
+                "{n}: {hits} hits, {blocked} blocked"
+            );
+        }
     }
 
     #[test]
