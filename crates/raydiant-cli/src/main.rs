@@ -1196,8 +1196,9 @@ fn bench_mesh(
     }
     if json {
         let mut s = format!(
-            "{{\"mesh\": {:?}, \"triangles\": {n_tri}, \"threads\": {threads_used}, \"build_s\": {build_s:.6}, \"bytes_per_triangle\": {bytes_per_tri:.2}, \"primary_mrays_s\": {p_mrays:.4}, \"incoherent_mrays_s\": {i_mrays:.4}, \"primary_single_mrays_s\": {p_single:.4}, \"incoherent_single_mrays_s\": {i_single:.4}, \"primary_hit_fraction\": {:.5}, \"incoherent_hit_fraction\": {:.5}",
+            "{{\"mesh\": {:?}, \"triangles\": {n_tri}, \"threads\": {threads_used}, \"simd\": {:?}, \"build_s\": {build_s:.6}, \"bytes_per_triangle\": {bytes_per_tri:.2}, \"primary_mrays_s\": {p_mrays:.4}, \"incoherent_mrays_s\": {i_mrays:.4}, \"primary_single_mrays_s\": {p_single:.4}, \"incoherent_single_mrays_s\": {i_single:.4}, \"primary_hit_fraction\": {:.5}, \"incoherent_hit_fraction\": {:.5}",
             path.display().to_string(),
+            raydiant::accel::simd::name(),
             hit_frac(&ph),
             hit_frac(&ih)
         );
@@ -1210,9 +1211,10 @@ fn bench_mesh(
         println!("{s}}}");
     } else {
         println!(
-            "{}: {n_tri} triangles ({} degenerate skipped), {threads_used} threads",
+            "{}: {n_tri} triangles ({} degenerate skipped), {threads_used} threads, {} node tests",
             path.display(),
-            mesh.degenerate
+            mesh.degenerate,
+            raydiant::accel::simd::name()
         );
         println!("  build            {build_s:.4} s, {bytes_per_tri:.1} bytes per triangle");
         println!(

@@ -283,6 +283,42 @@ fn same_bytes_on_one_thread_and_four() {
     );
 }
 
+/// The traversal's SSE path (held to by `RAYDIANT_SIMD=sse`) and the AVX path chosen on a CPU
+/// that has AVX give the same bytes: a mesh in a BVH, and the scene of shapes in its own.
+#[test]
+fn same_bytes_at_every_simd_level() {
+    let d = tmp("simd");
+    for scene in ["scenes/bunny.toml", "scenes/shapes.toml"] {
+        let path = root().join(scene);
+        let mut images = Vec::new();
+        for level in ["sse", "native"] {
+            let out = Command::new(env!("CARGO_BIN_EXE_raydiant"))
+                .args([
+                    "render",
+                    path.to_str().unwrap(),
+                    "-o",
+                    &format!("{level}.ppm"),
+                    "--resolution",
+                    "96x72",
+                    "--spp",
+                    "2",
+                    "-q",
+                ])
+                .env("RAYDIANT_SIMD", level)
+                .current_dir(&*d)
+                .output()
+                .expect("runs");
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            images.push(std::fs::read(d.join(format!("{level}.ppm"))).unwrap());
+        }
+        assert!(images[0] == images[1], "{scene}: SSE and native differ");
+    }
+}
+
 #[test]
 fn bad_material_models() {
     bad_scene(

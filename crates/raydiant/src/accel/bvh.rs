@@ -11,6 +11,7 @@
 //! Nodes are in depth-first order. Traversal visits children nearest first, pushes the others with
 //! their entry distances, and keeps a fixed-size stack: no allocation per ray.
 
+use super::simd;
 use crate::math::{prefetch, prefetch_lines, Aabb, Ray, Vec3};
 use glam::Vec4;
 
@@ -149,6 +150,65 @@ impl RayInv {
         let entry = [plane(e[0], 0), plane(e[1], 1), plane(e[2], 2)];
         let exit = [plane(x[0], 0), plane(x[1], 1), plane(x[2], 2)];
         self.slabs(entry, exit, Vec4::splat(t_max)).0 & 1 != 0
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl RayInv {
+    /// [`RayInv::hits`] with 8-wide AVX registers: all eight children in one pass, with the same
+    /// operations on each lane in the same order (subtract, multiply, then `max`/`min` with the
+    /// operands as the 4-wide test orders them, no fused multiply-add), so the mask and the
+    /// entry distances are bit for bit the 4-wide test's.
+    ///
+    /// # Safety
+    /// The CPU must have AVX ([`simd::avx`] says so).
+    #[target_feature(enable = "avx")]
+    #[inline]
+    unsafe fn hits_avx(&self, n: &WideNode, t_max: f32) -> (u32, [f32; WIDTH]) {
+        use std::arch::x86_64::*;
+        const _: () = assert!(WIDTH == 8, "one AVX register holds a row");
+        let b = n.bounds().as_ptr();
+        let (e, x) = (&self.entry, &self.exit);
+        // SAFETY: each offset is a row start (`a * WIDTH` or `(3 + a) * WIDTH`, `a < 3`), so
+        // the eight floats from it lie inside the node's bounds
+        let slab = |a: usize, at: usize| {
+            let row = unsafe { _mm256_loadu_ps(b.add(at)) };
+            let o = _mm256_set1_ps(self.o[a].x);
+            let inv = _mm256_set1_ps(self.inv[a].x);
+            _mm256_mul_ps(_mm256_sub_ps(row, o), inv)
+        };
+        let (x0, y0, z0) = (slab(0, e[0]), slab(1, e[1]), slab(2, e[2]));
+        let (x1, y1, z1) = (slab(0, x[0]), slab(1, x[1]), slab(2, x[2]));
+        let near = _mm256_max_ps(
+            _mm256_max_ps(_mm256_max_ps(x0, y0), z0),
+            _mm256_setzero_ps(),
+        );
+        let far = _mm256_min_ps(
+            _mm256_mul_ps(
+                _mm256_min_ps(_mm256_min_ps(x1, y1), z1),
+                _mm256_set1_ps(1.0 + 2.0 * GAMMA3),
+            ),
+            _mm256_set1_ps(t_max),
+        );
+        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OS>(near, far)) as u32;
+        let mut out = [0.0f32; WIDTH];
+        // SAFETY: `out` holds eight floats
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), near) };
+        (mask, out)
+    }
+}
+
+impl RayInv {
+    /// The node test of the SIMD level a walk was compiled for: [`RayInv::hits_avx`] inside the
+    /// walks compiled for AVX (`AVX` true), [`RayInv::hits`] elsewhere.
+    #[inline(always)]
+    fn test<const AVX: bool>(&self, n: &WideNode, t_max: f32) -> (u32, [f32; WIDTH]) {
+        #[cfg(target_arch = "x86_64")]
+        if AVX {
+            // SAFETY: `AVX` is true only in the walks `simd::avx` chose, on a CPU with AVX
+            return unsafe { self.hits_avx(n, t_max) };
+        }
+        self.hits(n, t_max)
     }
 }
 
@@ -431,6 +491,36 @@ impl Bvh {
         &self,
         ray: &RayInv,
         t_max: f32,
+        leaf: F,
+    ) -> Option<f32> {
+        #[cfg(target_arch = "x86_64")]
+        if simd::avx() {
+            // SAFETY: the CPU has AVX
+            return unsafe { self.closest_leaves_avx(ray, t_max, leaf) };
+        }
+        self.closest_leaves_in::<false, F>(ray, t_max, leaf)
+    }
+
+    /// [`Bvh::closest_leaves`] compiled for AVX.
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn closest_leaves_avx<F: FnMut(u32, u32, f32) -> Option<f32>>(
+        &self,
+        ray: &RayInv,
+        t_max: f32,
+        leaf: F,
+    ) -> Option<f32> {
+        self.closest_leaves_in::<true, F>(ray, t_max, leaf)
+    }
+
+    #[inline(always)]
+    fn closest_leaves_in<const AVX: bool, F: FnMut(u32, u32, f32) -> Option<f32>>(
+        &self,
+        ray: &RayInv,
+        t_max: f32,
         mut leaf: F,
     ) -> Option<f32> {
         let mut buffer = std::mem::MaybeUninit::uninit();
@@ -439,7 +529,7 @@ impl Bvh {
             return w.found;
         }
         loop {
-            self.sort_hits(ray, &mut w, |_, _| {});
+            self.sort_hits::<AVX>(ray, &mut w, |_, _| {});
             if !self.take_hits(&mut w, &mut leaf) {
                 return w.found;
             }
@@ -459,6 +549,50 @@ impl Bvh {
     /// is bit for bit what [`Bvh::closest_leaves`] gives. Where the tree is in cache (a small
     /// mesh, coherent camera rays) the turn-taking costs more than it saves.
     pub fn closest_many<R, F, P, D>(
+        &self,
+        t_max: &[f32],
+        ray: R,
+        leaf: F,
+        prefetch_leaf: P,
+        done: D,
+    ) where
+        R: Fn(usize) -> RayInv,
+        F: FnMut(usize, u32, u32, f32) -> Option<f32>,
+        P: FnMut(u32, u32),
+        D: FnMut(usize, Option<f32>),
+    {
+        #[cfg(target_arch = "x86_64")]
+        if simd::avx() {
+            // SAFETY: the CPU has AVX
+            return unsafe { self.closest_many_avx(t_max, ray, leaf, prefetch_leaf, done) };
+        }
+        self.closest_many_in::<false, R, F, P, D>(t_max, ray, leaf, prefetch_leaf, done)
+    }
+
+    /// [`Bvh::closest_many`] compiled for AVX.
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn closest_many_avx<R, F, P, D>(
+        &self,
+        t_max: &[f32],
+        ray: R,
+        leaf: F,
+        prefetch_leaf: P,
+        done: D,
+    ) where
+        R: Fn(usize) -> RayInv,
+        F: FnMut(usize, u32, u32, f32) -> Option<f32>,
+        P: FnMut(u32, u32),
+        D: FnMut(usize, Option<f32>),
+    {
+        self.closest_many_in::<true, R, F, P, D>(t_max, ray, leaf, prefetch_leaf, done)
+    }
+
+    #[inline(always)]
+    fn closest_many_in<const AVX: bool, R, F, P, D>(
         &self,
         t_max: &[f32],
         ray: R,
@@ -511,7 +645,7 @@ impl Bvh {
                 if !*sorted {
                     // the memory the children hit lie in asked for: a leaf's triangles, a
                     // node's first line (the hardware brings the lines after it)
-                    self.sort_hits(ray, w, |n, k| {
+                    self.sort_hits::<AVX>(ray, w, |n, k| {
                         if n.count[k] != INTERIOR {
                             prefetch_leaf(n.child[k], n.count[k]);
                         } else {
@@ -564,9 +698,14 @@ impl Bvh {
     /// sort).
     /// `each(node, k)` is told of each child `k` hit.
     #[inline(always)]
-    fn sort_hits(&self, ray: &RayInv, w: &mut Closest, mut each: impl FnMut(&WideNode, usize)) {
+    fn sort_hits<const AVX: bool>(
+        &self,
+        ray: &RayInv,
+        w: &mut Closest,
+        mut each: impl FnMut(&WideNode, usize),
+    ) {
         let n = &self.nodes[w.cur];
-        let (mask, near) = ray.hits(n, w.t_max);
+        let (mask, near) = ray.test::<AVX>(n, w.t_max);
         let mut m = 0;
         let mut bits = mask;
         while bits != 0 {
@@ -649,6 +788,36 @@ impl Bvh {
         &self,
         ray: &RayInv,
         t_max: f32,
+        leaf: F,
+    ) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if simd::avx() {
+            // SAFETY: the CPU has AVX
+            return unsafe { self.any_leaves_avx(ray, t_max, leaf) };
+        }
+        self.any_leaves_in::<false, F>(ray, t_max, leaf)
+    }
+
+    /// [`Bvh::any_leaves`] compiled for AVX.
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn any_leaves_avx<F: FnMut(u32, u32, f32) -> bool>(
+        &self,
+        ray: &RayInv,
+        t_max: f32,
+        leaf: F,
+    ) -> bool {
+        self.any_leaves_in::<true, F>(ray, t_max, leaf)
+    }
+
+    #[inline(always)]
+    fn any_leaves_in<const AVX: bool, F: FnMut(u32, u32, f32) -> bool>(
+        &self,
+        ray: &RayInv,
+        t_max: f32,
         mut leaf: F,
     ) -> bool {
         let mut hit = false;
@@ -663,7 +832,7 @@ impl Bvh {
             stack: Stack::new(&mut buffer),
         };
         loop {
-            w.mask = ray.hits(&self.nodes[w.cur], t_max).0;
+            w.mask = ray.test::<AVX>(&self.nodes[w.cur], t_max).0;
             if let Some(done) = self.take_any(&mut w, t_max, &mut leaf) {
                 return done;
             }
@@ -674,6 +843,48 @@ impl Bvh {
     /// them: `blocked[i]` is whether ray `i` hits anything before `t_max[i]`, bit for bit what
     /// [`Bvh::any_leaves`] answers.
     pub fn any_many<R, F, P>(
+        &self,
+        t_max: &[f32],
+        ray: R,
+        leaf: F,
+        prefetch_leaf: P,
+        blocked: &mut [bool],
+    ) where
+        R: Fn(usize) -> RayInv,
+        F: FnMut(usize, u32, u32, f32) -> bool,
+        P: FnMut(u32, u32),
+    {
+        #[cfg(target_arch = "x86_64")]
+        if simd::avx() {
+            // SAFETY: the CPU has AVX
+            return unsafe { self.any_many_avx(t_max, ray, leaf, prefetch_leaf, blocked) };
+        }
+        self.any_many_in::<false, R, F, P>(t_max, ray, leaf, prefetch_leaf, blocked)
+    }
+
+    /// [`Bvh::any_many`] compiled for AVX.
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn any_many_avx<R, F, P>(
+        &self,
+        t_max: &[f32],
+        ray: R,
+        leaf: F,
+        prefetch_leaf: P,
+        blocked: &mut [bool],
+    ) where
+        R: Fn(usize) -> RayInv,
+        F: FnMut(usize, u32, u32, f32) -> bool,
+        P: FnMut(u32, u32),
+    {
+        self.any_many_in::<true, R, F, P>(t_max, ray, leaf, prefetch_leaf, blocked)
+    }
+
+    #[inline(always)]
+    fn any_many_in<const AVX: bool, R, F, P>(
         &self,
         t_max: &[f32],
         ray: R,
@@ -728,7 +939,7 @@ impl Bvh {
                 let reach = t_max[*index];
                 let n = &self.nodes[w.cur];
                 if !*tested {
-                    w.mask = ray.hits(n, reach).0;
+                    w.mask = ray.test::<AVX>(n, reach).0;
                     let mut m = w.mask;
                     while m != 0 {
                         let k = m.trailing_zeros() as usize;
@@ -1248,6 +1459,67 @@ mod tests {
             &mut many,
         );
         assert_eq!(many, single);
+    }
+
+    /// The 8-wide AVX node test gives the 4-wide SSE test's bits: mask and entry distances, for
+    /// nodes with empty slots and boxes the ray touches, misses or starts in, and rays with
+    /// zero, negative-zero and tiny direction components. Both walks (single and stream) at
+    /// both levels give the same answers.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx_and_sse_node_tests_agree_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            eprintln!("no AVX on this CPU: only the SSE path runs here");
+            return;
+        }
+        let b = boxes(3000);
+        let (bvh, order) = Bvh::build(&b, BuildOptions::default());
+        let mut checked = 0;
+        for i in 0..4000u32 {
+            let u = |k| crate::sampler::uniform(4, i, k, 0, 0);
+            let o = Vec3::new(u(0), u(1), u(2)) * 12.0 - 1.0;
+            let mut d = (Vec3::new(u(3), u(4), u(5)) - 0.5).normalize();
+            match i % 5 {
+                0 => d.x = 0.0,
+                1 => d.y = -0.0,
+                2 => d.z = 1e-35,
+                // at a box's corner: the slabs' entries and exits meet there, and rounding
+                // (and the exit's widening) decide whether the ray touches it
+                _ => d = (b[i as usize % b.len()].max - o).normalize(),
+            }
+            let r = RayInv::new(&Ray::new(o, d));
+            let t_max = [f32::INFINITY, 3.0, 0.0][i as usize % 3];
+            for n in &bvh.nodes {
+                let (m4, n4) = r.hits(n, t_max);
+                // SAFETY: the CPU has AVX, as checked above
+                let (m8, n8) = unsafe { r.hits_avx(n, t_max) };
+                assert_eq!(m4, m8);
+                assert_eq!(n4.map(f32::to_bits), n8.map(f32::to_bits));
+                checked += m4.count_ones();
+            }
+            let leaf = |p: u32, t_max: f32| (order[p as usize] % 3 == 0).then_some(t_max * 0.5);
+            let at = |avx: bool| {
+                let mut found = None;
+                let mut count = |first: u32, c: u32, t_max: f32| {
+                    let mut t_max = t_max;
+                    for p in first..first + c {
+                        if let Some(t) = leaf(p, t_max) {
+                            (t_max, found) = (t, Some((t, p)));
+                        }
+                    }
+                    found.map(|f| f.0)
+                };
+                let t = if avx {
+                    // SAFETY: the CPU has AVX
+                    unsafe { bvh.closest_leaves_avx(&r, 50.0, &mut count) }
+                } else {
+                    bvh.closest_leaves_in::<false, _>(&r, 50.0, &mut count)
+                };
+                (t, found)
+            };
+            assert_eq!(at(false), at(true));
+        }
+        assert!(checked > 1000, "{checked} children hit");
     }
 
     #[test]

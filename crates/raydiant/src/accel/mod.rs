@@ -2,5 +2,6 @@
 //! `O(n)` per ray; a bounding volume hierarchy cuts that to about `O(log n)`.
 
 pub mod bvh;
+pub mod simd;
 
 pub use bvh::{Bvh, RayInv};
