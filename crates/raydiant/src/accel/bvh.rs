@@ -494,7 +494,7 @@ impl Bvh {
         leaf: F,
     ) -> Option<f32> {
         #[cfg(target_arch = "x86_64")]
-        if simd::avx() {
+        if self.nodes.len() >= AVX_NODES && simd::avx() {
             // SAFETY: the CPU has AVX
             return unsafe { self.closest_leaves_avx(ray, t_max, leaf) };
         }
@@ -562,7 +562,7 @@ impl Bvh {
         D: FnMut(usize, Option<f32>),
     {
         #[cfg(target_arch = "x86_64")]
-        if simd::avx() {
+        if self.nodes.len() >= AVX_NODES && simd::avx() {
             // SAFETY: the CPU has AVX
             return unsafe { self.closest_many_avx(t_max, ray, leaf, prefetch_leaf, done) };
         }
@@ -791,7 +791,7 @@ impl Bvh {
         leaf: F,
     ) -> bool {
         #[cfg(target_arch = "x86_64")]
-        if simd::avx() {
+        if self.nodes.len() >= AVX_NODES && simd::avx() {
             // SAFETY: the CPU has AVX
             return unsafe { self.any_leaves_avx(ray, t_max, leaf) };
         }
@@ -855,7 +855,7 @@ impl Bvh {
         P: FnMut(u32, u32),
     {
         #[cfg(target_arch = "x86_64")]
-        if simd::avx() {
+        if self.nodes.len() >= AVX_NODES && simd::avx() {
             // SAFETY: the CPU has AVX
             return unsafe { self.any_many_avx(t_max, ray, leaf, prefetch_leaf, blocked) };
         }
@@ -1007,6 +1007,13 @@ impl Bvh {
         None
     }
 }
+
+/// Trees of fewer wide nodes are walked with the SSE test even on a CPU with AVX. The AVX walks
+/// are functions of their own (a `#[target_feature]` function is not inlined into code compiled
+/// without it), and for a scene's tree of a few nodes that call cost more than the wider test
+/// saves: the Cornell box (64x64, 16 spp) took 494.8 M instructions with AVX walks everywhere,
+/// 493.0 M with SSE ones.
+const AVX_NODES: usize = 16;
 
 /// Rays a stream walk ([`Bvh::closest_many`], [`Bvh::any_many`]) keeps in flight.
 pub const IN_FLIGHT: usize = 8;
@@ -1180,6 +1187,16 @@ fn leaf_node(b: &Aabb, first: usize, count: usize) -> Node {
 ///
 /// `span` is the primitives' box and centroid box, which the parent computed while partitioning:
 /// each level streams through its primitives twice, once to bin them and once to partition.
+/// The bin of a centroid coordinate scaled to bins (`x`), the last bin being `top`: `x`
+/// truncated and clamped to `[0, top]`, a NaN in bin 0. This is `(x as usize).min(top)` without
+/// the saturating conversion's checks, which took a fifth of a mesh's build.
+#[inline(always)]
+fn bin(x: f32, top: f32) -> usize {
+    // SAFETY: `max` returns 0 for a NaN and `min` caps at `top` (at most 15), so the value is in
+    // `[0, top]`, which a u32 holds
+    unsafe { x.max(0.0).min(top).to_int_unchecked::<u32>() as usize }
+}
+
 fn build_recursive(
     prims: &mut [Prim],
     span: Span,
@@ -1207,9 +1224,10 @@ fn build_recursive(
         Vec3::splat(nb as f32) / extent,
         Vec3::ZERO,
     );
+    let top = (nb - 1) as f32;
     let bin_of = |c: Vec3| -> [usize; 3] {
         let b = (c - cbounds.min) * scale;
-        [0, 1, 2].map(|a| (b[a] as usize).min(nb - 1))
+        [bin(b.x, top), bin(b.y, top), bin(b.z, top)]
     };
     let mut counts = [[0u32; BINS]; 3];
     let mut boxes = [[Aabb::EMPTY; BINS]; 3];
@@ -1257,10 +1275,10 @@ fn build_recursive(
         sah < n.div_ceil(opt.block) as f32 || n > opt.max_leaf
     });
     let (mid, spans) = match split {
-        Some((_, axis, bin)) if depth < SAH_DEPTH => {
+        Some((_, axis, last)) if depth < SAH_DEPTH => {
             let (lo, sc) = (cbounds.min[axis], scale[axis]);
             partition(prims, |p| {
-                ((((p.min[axis] + p.max[axis]) - lo) * sc) as usize).min(nb - 1) <= bin
+                bin(((p.min[axis] + p.max[axis]) - lo) * sc, top) <= last
             })
         }
         None if n <= opt.max_leaf => {
@@ -1366,6 +1384,32 @@ mod tests {
                 }
             }
             assert!(seen.iter().all(|&s| s == 1));
+        }
+    }
+
+    /// `bin` gives the bins of the saturating conversion it replaced, `(x as usize).min(top)`,
+    /// so the trees (and every image) stay the same.
+    #[test]
+    fn bins_are_the_saturating_conversions() {
+        let mut xs = vec![
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.0,
+            0.0,
+            -1e-30,
+            1e30,
+            f32::MAX,
+        ];
+        for k in 0..=17 {
+            let k = k as f32;
+            xs.extend([k, k.next_down(), k.next_up(), k + 0.5]);
+        }
+        xs.extend((0..1000).map(|i| crate::sampler::uniform(9, i, 0, 0, 0) * 20.0 - 2.0));
+        for nb in [8usize, BINS] {
+            for &x in &xs {
+                assert_eq!(bin(x, (nb - 1) as f32), (x as usize).min(nb - 1), "{x}");
+            }
         }
     }
 
