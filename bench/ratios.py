@@ -14,7 +14,7 @@ rounds = open(sys.argv[1]).read().split("=== round")[1:]
 rows = {}
 for r in rounds:
     embree = {(m, k): float(v)
-              for m, k, v in re.findall(r"RESULT embree\.(\w+)\.t1\.(\w+)=([0-9.]+)", r)}
+              for m, k, v in re.findall(r"RESULT embree\.(\w+)\.t\d+\.(\w+)=([0-9.]+)", r)}
     for line in r.splitlines():
         if not line.startswith("{"):
             continue
