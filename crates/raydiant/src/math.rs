@@ -58,16 +58,19 @@ pub const OFFSET_SCALE: f32 = 1.0 / 8192.0;
 /// A hint only: no effect on any value, and none at all off x86-64.
 #[inline(always)]
 pub fn prefetch<T>(r: &T) {
+    prefetch_address(r as *const T as usize);
+}
+
+/// The prefetch instruction itself, for any address.
+#[inline(always)]
+fn prefetch_address(address: usize) {
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: a prefetch reads nothing into the program and cannot fault; the pointer comes
-    // from a reference, so it is valid anyway.
+    // SAFETY: a prefetch reads nothing into the program and cannot fault, whatever the address
     unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
-            (r as *const T).cast::<i8>(),
-        );
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(address as *const i8);
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = r;
+    let _ = address;
 }
 
 /// [`prefetch`] for every cache line of the `len` values from `r` (a node, a leaf's triangles):
@@ -82,14 +85,7 @@ pub fn prefetch_lines<T>(r: &T, len: usize) {
     // from the line the first byte is on to the line the last byte is on
     let mut line = start & !63;
     while line < start + bytes {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: a prefetch reads nothing into the program and cannot fault, whatever the
-        // address (here the start of a line the values lie on)
-        unsafe {
-            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
-                line as *const i8,
-            );
-        }
+        prefetch_address(line);
         line += 64;
     }
 }

@@ -440,6 +440,14 @@ impl Bvh {
         self.root.as_ref().map_or(Aabb::EMPTY, node_box)
     }
 
+    /// Whether the walks take their AVX versions on this tree: the CPU has AVX and the tree has
+    /// [`AVX_NODES`] nodes or more.
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    fn avx(&self) -> bool {
+        self.nodes.len() >= AVX_NODES && simd::avx()
+    }
+
     /// The node to start from, or `None` when there is nothing below the root to traverse (after
     /// handing a leaf root's primitives to `leaf`).
     #[inline]
@@ -494,7 +502,7 @@ impl Bvh {
         leaf: F,
     ) -> Option<f32> {
         #[cfg(target_arch = "x86_64")]
-        if self.nodes.len() >= AVX_NODES && simd::avx() {
+        if self.avx() {
             // SAFETY: the CPU has AVX
             return unsafe { self.closest_leaves_avx(ray, t_max, leaf) };
         }
@@ -562,7 +570,7 @@ impl Bvh {
         D: FnMut(usize, Option<f32>),
     {
         #[cfg(target_arch = "x86_64")]
-        if self.nodes.len() >= AVX_NODES && simd::avx() {
+        if self.avx() {
             // SAFETY: the CPU has AVX
             return unsafe { self.closest_many_avx(t_max, ray, leaf, prefetch_leaf, done) };
         }
@@ -791,7 +799,7 @@ impl Bvh {
         leaf: F,
     ) -> bool {
         #[cfg(target_arch = "x86_64")]
-        if self.nodes.len() >= AVX_NODES && simd::avx() {
+        if self.avx() {
             // SAFETY: the CPU has AVX
             return unsafe { self.any_leaves_avx(ray, t_max, leaf) };
         }
@@ -855,7 +863,7 @@ impl Bvh {
         P: FnMut(u32, u32),
     {
         #[cfg(target_arch = "x86_64")]
-        if self.nodes.len() >= AVX_NODES && simd::avx() {
+        if self.avx() {
             // SAFETY: the CPU has AVX
             return unsafe { self.any_many_avx(t_max, ray, leaf, prefetch_leaf, blocked) };
         }

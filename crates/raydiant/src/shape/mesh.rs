@@ -383,22 +383,16 @@ impl Mesh {
         let mut best = None;
         self.bvh
             .closest_leaves(&inv, t_max, |first, count, t_max| {
-                let c = self.search_leaf(&r4, first, count, t_max).1?;
+                let c = self.search_leaf(&r4, first, count, t_max)?;
                 best = Some(c);
                 Some(c.t)
             })?;
         best
     }
 
-    /// The nearest triangle hit in a leaf's blocks before `t_max`, and the reach left.
+    /// The nearest triangle hit in a leaf's blocks before `t_max`.
     #[inline(always)]
-    fn search_leaf(
-        &self,
-        r4: &Ray4,
-        first: u32,
-        count: u32,
-        t_max: f32,
-    ) -> (f32, Option<Candidate>) {
+    fn search_leaf(&self, r4: &Ray4, first: u32, count: u32, t_max: f32) -> Option<Candidate> {
         let mut t_best = t_max;
         let mut found = None;
         for b in first..first + count.div_ceil(LANES) {
@@ -412,7 +406,13 @@ impl Mesh {
                 });
             }
         }
-        (t_best, found)
+        found
+    }
+
+    /// Is any triangle in a leaf's blocks hit before `t_max`?
+    #[inline(always)]
+    fn leaf_blocked(&self, r4: &Ray4, first: u32, count: u32, t_max: f32) -> bool {
+        (first..first + count.div_ceil(LANES)).any(|b| self.tris[b as usize].hit(r4, t_max).0 != 0)
     }
 
     /// Is any triangle hit before `t_max`? Stops at the first one found.
@@ -421,8 +421,7 @@ impl Mesh {
         let inv = RayInv::new(ray);
         let r4 = Ray4::new(ray);
         self.bvh.any_leaves(&inv, t_max, |first, count, t_max| {
-            (first..first + count.div_ceil(LANES))
-                .any(|b| self.tris[b as usize].hit(&r4, t_max).0 != 0)
+            self.leaf_blocked(&r4, first, count, t_max)
         })
     }
 
@@ -436,12 +435,9 @@ impl Mesh {
             t_max,
             |i| RayInv::new(&rays[i]),
             |i, first, count, t_max| {
-                let r4 = Ray4::new(&rays[i]);
-                let (t_best, found) = self.search_leaf(&r4, first, count, t_max);
-                if found.is_some() {
-                    out[i] = found;
-                }
-                found.map(|_| t_best)
+                let c = self.search_leaf(&Ray4::new(&rays[i]), first, count, t_max)?;
+                out[i] = Some(c);
+                Some(c.t)
             },
             |first, count| self.prefetch_leaf(first, count),
             |_, _| {},
@@ -454,11 +450,7 @@ impl Mesh {
         self.bvh.any_many(
             t_max,
             |i| RayInv::new(&rays[i]),
-            |i, first, count, t_max| {
-                let r4 = Ray4::new(&rays[i]);
-                (first..first + count.div_ceil(LANES))
-                    .any(|b| self.tris[b as usize].hit(&r4, t_max).0 != 0)
-            },
+            |i, first, count, t_max| self.leaf_blocked(&Ray4::new(&rays[i]), first, count, t_max),
             |first, count| self.prefetch_leaf(first, count),
             out,
         );
