@@ -211,8 +211,10 @@ fn a_tile_stopped_and_resumed_is_the_part_it_would_have_been() {
             &[
                 "--tile",
                 "1/3",
+                // (a third of the picture: an optimised build renders all 3000 samples of it
+                // in about 0.1 s)
                 "--time-limit",
-                "0.1s",
+                "20ms",
                 "--checkpoint",
                 "ck.exr",
             ],
