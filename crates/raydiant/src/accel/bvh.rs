@@ -15,9 +15,11 @@ use super::simd;
 use crate::math::{prefetch, prefetch_lines, Aabb, Ray, Vec3};
 use glam::Vec4;
 
-/// A flattened node: 32 bytes, two to a cache line.
+/// A node of the binary tree the build makes (and the root): 32 bytes. (Aligned to no more than
+/// its fields, so that the build's array of them can come zeroed from the allocator: see
+/// [`unused_slots`].)
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(32))]
+#[repr(C)]
 pub struct Node {
     min: [f32; 3],
     /// Leaf: first primitive. Interior: index of the second child (the first is the next node).
@@ -28,13 +30,29 @@ pub struct Node {
 }
 
 const INTERIOR: u32 = 1 << 31;
-/// A node slot the build did not use (count 0 is neither a leaf nor an interior node).
-const UNUSED: Node = Node {
-    min: [0.0; 3],
-    index: 0,
-    max: [0.0; 3],
-    count: 0,
-};
+
+/// `len` node slots that the build has not used, all bits zero (count 0 is neither a leaf nor an
+/// interior node). They come from `alloc_zeroed`: a large block is fresh pages from the system,
+/// already zero, so the slots the build never writes (a subtree's share is sized for leaves of
+/// one primitive) are never touched, and the others are first touched by the thread that builds
+/// them. (`vec![node; len]` wrote all 64 bytes a primitive up front, on one thread: 56 MB for the
+/// dragon.)
+fn unused_slots(len: usize) -> Vec<Node> {
+    if len == 0 {
+        return Vec::new();
+    }
+    let layout = std::alloc::Layout::array::<Node>(len).expect("node slots fit in memory");
+    // SAFETY: the layout is non-zero in size; all-zero bits are a valid `Node` (f32 and u32
+    // fields); the block comes from the global allocator with the layout of a `Vec<Node>` of
+    // capacity `len`, so the `Vec` may own and free it
+    unsafe {
+        let p = std::alloc::alloc_zeroed(layout) as *mut Node;
+        if p.is_null() {
+            std::alloc::handle_alloc_error(layout);
+        }
+        Vec::from_raw_parts(p, len, len)
+    }
+}
 
 impl Node {
     #[inline]
@@ -292,7 +310,9 @@ const SAH_DEPTH: usize = 64;
 
 impl Bvh {
     /// Builds over one box per primitive. Returns the BVH and the order in which the primitives
-    /// must be stored: leaf ranges index into that order. Empty input gives an empty BVH.
+    /// must be stored: leaf ranges index into that order. A box that is not finite or is
+    /// inverted (such as [`Aabb::EMPTY`]) is left out: no leaf holds it, and the order does
+    /// not name it. Empty input gives an empty BVH.
     pub fn build(boxes: &[Aabb], options: BuildOptions) -> (Bvh, Vec<u32>) {
         let mut prims: Vec<Prim> = boxes
             .iter()
@@ -312,7 +332,7 @@ impl Bvh {
         // A subtree over n primitives has at most 2n - 1 nodes: each subtree writes into its own
         // slice of that size (so subtrees can be built in parallel); the used slots are then laid
         // out as sibling pairs.
-        let mut slots = vec![UNUSED; 2 * prims.len() - 1];
+        let mut slots = unused_slots(2 * prims.len() - 1);
         build_recursive(&mut prims, span, 0, &mut slots, 0, 0, options);
         let order = prims.iter().map(|p| p.index).collect();
         let mut nodes = Vec::new();
@@ -1190,6 +1210,48 @@ fn leaf_node(b: &Aabb, first: usize, count: usize) -> Node {
     }
 }
 
+/// Nodes with at least this many primitives bin them on several threads.
+const PARALLEL_BINNING: usize = 1 << 16;
+
+/// Per axis, the number of centroids in each bin and the box of their primitives.
+#[derive(Clone, Copy)]
+struct Bins {
+    counts: [[u32; BINS]; 3],
+    boxes: [[Aabb; BINS]; 3],
+}
+
+impl Bins {
+    const EMPTY: Bins = Bins {
+        counts: [[0; BINS]; 3],
+        boxes: [[Aabb::EMPTY; BINS]; 3],
+    };
+
+    /// Drops each primitive's (doubled) centroid into its bin on all three axes in one pass:
+    /// bin `(c - lo) * scale`, truncated, the last one `top`.
+    #[inline]
+    fn add(&mut self, prims: &[Prim], lo: Vec3, scale: Vec3, top: f32) {
+        for p in prims {
+            let b = (p.centroid2() - lo) * scale;
+            let b = [bin(b.x, top), bin(b.y, top), bin(b.z, top)];
+            let pb = p.bounds();
+            for (a, &k) in b.iter().enumerate() {
+                self.counts[a][k] += 1;
+                self.boxes[a][k] = self.boxes[a][k].union(pb);
+            }
+        }
+    }
+
+    fn merge(mut self, o: Bins) -> Bins {
+        for a in 0..3 {
+            for b in 0..BINS {
+                self.counts[a][b] += o.counts[a][b];
+                self.boxes[a][b] = self.boxes[a][b].union(o.boxes[a][b]);
+            }
+        }
+        self
+    }
+}
+
 /// Builds the subtree over `prims` (which start at `offset` in the final order) into `nodes`, a
 /// slice of `2 n - 1` slots whose first slot, at index `base` of the whole array, is the root.
 ///
@@ -1233,21 +1295,35 @@ fn build_recursive(
         Vec3::ZERO,
     );
     let top = (nb - 1) as f32;
-    let bin_of = |c: Vec3| -> [usize; 3] {
-        let b = (c - cbounds.min) * scale;
-        [bin(b.x, top), bin(b.y, top), bin(b.z, top)]
-    };
-    let mut counts = [[0u32; BINS]; 3];
-    let mut boxes = [[Aabb::EMPTY; BINS]; 3];
-    for p in prims.iter() {
-        let b = bin_of(p.centroid2());
-        let pb = p.bounds();
-        for a in 0..3 {
-            counts[a][b[a]] += 1;
-            boxes[a][b[a]] = boxes[a][b[a]].union(pb);
-        }
+    // (the top levels' primitives are binned in chunks on rayon's threads, and the chunks' bins
+    // summed: counts add and boxes unite exactly, in any order, so the bins are the same)
+    let mut bins = Bins::EMPTY;
+    if n >= PARALLEL_BINNING && n > opt.parallel_threshold {
+        use rayon::prelude::*;
+        bins = prims
+            .par_chunks(PARALLEL_BINNING / 4)
+            .map(|c| {
+                let mut b = Bins::EMPTY;
+                b.add(c, cbounds.min, scale, top);
+                b
+            })
+            .reduce(|| Bins::EMPTY, Bins::merge);
+    } else {
+        bins.add(prims, cbounds.min, scale, top);
     }
-    let mut best: Option<(f32, usize, usize)> = None; // (cost, axis, last bin on the left)
+    let Bins { counts, boxes } = &bins;
+    // The best split so far: (cost, axis, last bin on the left), the first valid split and then
+    // each one strictly cheaper. A side's count of block tests is a shift when the block is a
+    // power of two (a mesh's four lanes), not a division.
+    let (mut found, mut best_cost, mut best_axis, mut best_bin) = (false, 0.0f32, 0, 0);
+    let shift = opt
+        .block
+        .is_power_of_two()
+        .then(|| opt.block.trailing_zeros());
+    let blocks = |n: u32| match shift {
+        Some(s) => ((n + (1 << s) - 1) >> s) as f32,
+        None => n.div_ceil(opt.block as u32) as f32,
+    };
     for axis in 0..3 {
         if !(extent[axis] > 0.0) {
             continue;
@@ -1266,17 +1342,17 @@ fn build_recursive(
         for b in 0..nb - 1 {
             acc = acc.union(boxes[b]);
             cnt += counts[b];
-            if cnt == 0 || right_count[b + 1] == 0 {
-                continue;
-            }
-            let blocks = |n: u32| n.div_ceil(opt.block as u32) as f32;
-            let cost =
-                half_area(&acc) * blocks(cnt) + right_area[b + 1] * blocks(right_count[b + 1]);
-            if best.is_none_or(|(c, _, _)| cost < c) {
-                best = Some((cost, axis, b));
-            }
+            let right = right_count[b + 1];
+            let cost = half_area(&acc) * blocks(cnt) + right_area[b + 1] * blocks(right);
+            let valid = (cnt != 0) & (right != 0);
+            let better = valid & (!found | (cost < best_cost));
+            best_cost = if better { cost } else { best_cost };
+            best_axis = if better { axis } else { best_axis };
+            best_bin = if better { b } else { best_bin };
+            found |= valid;
         }
     }
+    let best = found.then_some((best_cost, best_axis, best_bin));
     let parent_area = half_area(&bounds).max(f32::MIN_POSITIVE);
     let split = best.filter(|&(cost, _, _)| {
         let sah = opt.traversal_cost + cost / parent_area;
@@ -1333,18 +1409,28 @@ fn build_recursive(
 
 /// Moves the primitives for which `left` holds to the front; returns how many there are, and the
 /// spans of the two sides, gathered on the way.
+///
+/// Lomuto's partition: `prims[..i]` go left, `prims[i..j]` right; a primitive going left at `j`
+/// swaps with the one at `i`. Written without a branch on the side: a centroid's side is a coin
+/// toss to the branch predictor (under callgrind, that branch took 45% of the bunny's build's
+/// mispredictions). Every step writes both slots: slot `i`'s primitive to `l` and slot `j`'s to
+/// `k`, where `(k, l)` is `(i, j)` for a swap and `(j, i)`, each back where it was, for none;
+/// and the span of the primitive's side grows. The result is the branching version's,
+/// primitive for primitive.
 fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> (usize, Option<(Span, Span)>) {
-    let (mut ls, mut rs) = (Span::EMPTY, Span::EMPTY);
+    let mut sides = [Span::EMPTY; 2];
     let mut i = 0;
     for j in 0..prims.len() {
-        if left(&prims[j]) {
-            ls.add(&prims[j]);
-            prims.swap(i, j);
-            i += 1;
-        } else {
-            rs.add(&prims[j]);
-        }
+        let (p, q) = (prims[j], prims[i]);
+        let go = left(&p);
+        let k = if go { i } else { j };
+        let l = i + j - k;
+        prims[l] = q;
+        prims[k] = p;
+        i += go as usize;
+        sides[!go as usize].add(&p);
     }
+    let [ls, rs] = sides;
     (i, Some((ls, rs)))
 }
 
@@ -1419,6 +1505,94 @@ mod tests {
                 assert_eq!(bin(x, (nb - 1) as f32), (x as usize).min(nb - 1), "{x}");
             }
         }
+    }
+
+    /// The branch-free partition moves every primitive where Lomuto's branching partition does,
+    /// and gathers the same spans, bit for bit (the index and padding bits too).
+    #[test]
+    fn branch_free_partition_is_lomutos() {
+        fn lomuto(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> (usize, Span, Span) {
+            let (mut ls, mut rs) = (Span::EMPTY, Span::EMPTY);
+            let mut i = 0;
+            for j in 0..prims.len() {
+                if left(&prims[j]) {
+                    ls.add(&prims[j]);
+                    prims.swap(i, j);
+                    i += 1;
+                } else {
+                    rs.add(&prims[j]);
+                }
+            }
+            (i, ls, rs)
+        }
+        let bits = |p: &Prim| {
+            let b = |v: [f32; 3]| v.map(f32::to_bits);
+            (b(p.min), p.index, b(p.max), p._pad)
+        };
+        let span_bits = |s: &Span| {
+            [s.bounds.min, s.bounds.max, s.cbounds.min, s.cbounds.max]
+                .map(|v| v.to_array().map(f32::to_bits))
+        };
+        for (n, seed) in [(0, 1), (1, 2), (2, 3), (7, 4), (100, 5), (1000, 6)] {
+            let prims: Vec<Prim> = boxes(n)
+                .iter()
+                .enumerate()
+                .map(|(i, b)| Prim {
+                    min: b.min.to_array(),
+                    index: i as u32 ^ 0xdead_0000,
+                    max: b.max.to_array(),
+                    _pad: i as u32 * 7,
+                })
+                .collect();
+            for cut in [-1.0, 2.0, 5.0, 9.5, 11.0] {
+                let left =
+                    |p: &Prim| p.min[seed % 3] + p.max[(seed + 1) % 3] < cut + p.index as f32 * 0.0;
+                let (mut a, mut b) = (prims.clone(), prims.clone());
+                let (i, ls, rs) = lomuto(&mut a, left);
+                let (j, spans) = partition(&mut b, left);
+                let (ls2, rs2) = spans.unwrap();
+                assert_eq!(i, j, "n {n} cut {cut}");
+                assert!(
+                    a.iter().zip(&b).all(|(p, q)| bits(p) == bits(q)),
+                    "n {n} cut {cut}"
+                );
+                assert_eq!(span_bits(&ls), span_bits(&ls2));
+                assert_eq!(span_bits(&rs), span_bits(&rs2));
+            }
+        }
+    }
+
+    /// A tree built on many threads, with its top levels binned in parallel, is the tree built
+    /// on one: the same nodes to the bit and the same primitive order.
+    #[test]
+    fn parallel_build_is_the_serial_build() {
+        let n = 3 * PARALLEL_BINNING;
+        let mut bs = boxes(n);
+        // clusters and coincident boxes, so that some splits fall back to halving
+        for (i, b) in bs.iter_mut().enumerate().step_by(5) {
+            let c = Vec3::splat((i % 7) as f32);
+            *b = Aabb {
+                min: c,
+                max: c + Vec3::splat(0.01),
+            };
+        }
+        let opt = BuildOptions {
+            block: 4,
+            ..BuildOptions::default()
+        };
+        let serial = BuildOptions {
+            parallel_threshold: usize::MAX,
+            ..opt
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(4)
+            .build()
+            .unwrap();
+        let (tree, order) = pool.install(|| Bvh::build(&bs, opt));
+        let (tree1, order1) = Bvh::build(&bs, serial);
+        assert!(tree.node_count() > n / 40);
+        assert_eq!(order, order1);
+        assert_eq!(tree, tree1);
     }
 
     #[test]

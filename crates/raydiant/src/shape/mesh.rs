@@ -9,6 +9,7 @@ use super::{Candidate, LocalHit};
 use crate::accel::bvh::{BuildOptions, Bvh, RayInv};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 use glam::Vec4;
+use rayon::prelude::*;
 
 /// Four triangles prepared for intersection together, one per SIMD lane: `A`, `E1 = B - A`,
 /// `E2 = C - A`, each coordinate a row of four (144 bytes, 36 per triangle). A leaf of the BVH is
@@ -212,21 +213,24 @@ impl Mesh {
             materials.len() == indices.len() && materials.iter().any(|&m| m != materials[0]);
         let pos = |i: u32| Vec3::from(positions[i as usize]);
 
-        let mut kept: Vec<u32> = Vec::with_capacity(indices.len());
-        let mut boxes: Vec<Aabb> = Vec::with_capacity(indices.len());
-        for (t, idx) in indices.iter().enumerate() {
-            if idx.iter().any(|&i| i as usize >= n_v) {
-                continue;
-            }
-            let [a, b, c] = idx.map(pos);
-            let area2 = (b - a).cross(c - a).length_squared();
-            if !(area2 > 0.0) || !area2.is_finite() {
-                continue;
-            }
-            kept.push(t as u32);
-            boxes.push(Aabb::from_points([a, b, c]));
-        }
-        let degenerate = indices.len() - kept.len();
+        // Each triangle's box, on rayon's threads; a degenerate triangle (or one naming a vertex
+        // the file lacks) gets the empty box, which the build leaves out of the tree, so that
+        // the order it returns holds the kept triangles' numbers in the file.
+        let boxes: Vec<Aabb> = indices
+            .par_iter()
+            .map(|idx| {
+                if idx.iter().any(|&i| i as usize >= n_v) {
+                    return Aabb::EMPTY;
+                }
+                let [a, b, c] = idx.map(pos);
+                let area2 = (b - a).cross(c - a).length_squared();
+                if !(area2 > 0.0) || !area2.is_finite() {
+                    return Aabb::EMPTY;
+                }
+                Aabb::from_points([a, b, c])
+            })
+            .collect();
+
         // SAH in units of four-triangle block tests, a node test costing about one block:
         // leaves up to 8 (two blocks). Measured on the bunny and the dragon against leaves of 8
         // single triangles: ~53 instead of ~72 bytes per triangle, and faster; leaves of 12
@@ -238,19 +242,17 @@ impl Mesh {
             ..BuildOptions::default()
         };
         let (mut bvh, order) = Bvh::build(&boxes, opt);
+        drop(boxes);
+        let degenerate = indices.len() - order.len();
         // Each leaf's triangles go into blocks of four of their own: a leaf's `first` becomes its
         // first block, and the stored order gains empty lanes.
         let mut leaves: Vec<(u32, u32)> = bvh.leaves().iter().map(|&(f, c, _)| (f, c)).collect();
-        leaves.sort_unstable();
+        leaves.par_sort_unstable();
         let mut original = Vec::with_capacity(order.len() + order.len() / 2);
         let mut block_of = Vec::with_capacity(leaves.len());
         for &(first, count) in &leaves {
             block_of.push(original.len() as u32 / LANES);
-            original.extend(
-                order[first as usize..(first + count) as usize]
-                    .iter()
-                    .map(|&k| kept[k as usize]),
-            );
+            original.extend_from_slice(&order[first as usize..(first + count) as usize]);
             while original.len() % LANES as usize != 0 {
                 original.push(PADDING);
             }
@@ -259,13 +261,20 @@ impl Mesh {
             let i = leaves.partition_point(|&(f, _)| f < first);
             block_of[i]
         });
-        let mut tris = vec![Tri4::EMPTY; original.len() / LANES as usize];
-        for (i, &t) in original.iter().enumerate() {
-            if t != PADDING {
-                let [a, b, c] = indices[t as usize].map(pos);
-                tris[i / LANES as usize].set(i % LANES as usize, a, b - a, c - a);
-            }
-        }
+        // (on rayon's threads, each block written once, straight into the vector)
+        let tris: Vec<Tri4> = original
+            .par_chunks(LANES as usize)
+            .map(|slots| {
+                let mut block = Tri4::EMPTY;
+                for (lane, &t) in slots.iter().enumerate() {
+                    if t != PADDING {
+                        let [a, b, c] = indices[t as usize].map(pos);
+                        block.set(lane, a, b - a, c - a);
+                    }
+                }
+                block
+            })
+            .collect();
         let keep_indices = !normals.is_empty()
             || !uvs.is_empty()
             || !uvs1.is_empty()
@@ -293,7 +302,7 @@ impl Mesh {
             } else {
                 None
             },
-            triangles: kept.len(),
+            triangles: order.len(),
             original,
             bvh,
             vertex_count: n_v,
