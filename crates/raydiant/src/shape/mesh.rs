@@ -246,21 +246,27 @@ impl Mesh {
         let degenerate = indices.len() - order.len();
         // Each leaf's triangles go into blocks of four of their own: a leaf's `first` becomes its
         // first block, and the stored order gains empty lanes.
-        let mut leaves: Vec<(u32, u32)> = bvh.leaves().iter().map(|&(f, c, _)| (f, c)).collect();
-        leaves.par_sort_unstable();
+        // The leaves tile the order in runs: each leaf's count is noted at its first position,
+        // the runs are walked in order (giving each its first block, which replaces the count),
+        // and every leaf then looks its block up: no list of leaves to sort and search.
+        let mut at = vec![0u32; order.len()];
+        bvh.map_leaves(|first, count| {
+            at[first as usize] = count;
+            first
+        });
         let mut original = Vec::with_capacity(order.len() + order.len() / 2);
-        let mut block_of = Vec::with_capacity(leaves.len());
-        for &(first, count) in &leaves {
-            block_of.push(original.len() as u32 / LANES);
-            original.extend_from_slice(&order[first as usize..(first + count) as usize]);
+        let mut first = 0;
+        while first < order.len() {
+            // (a count of at least one: a walk that met no leaf start could not move on)
+            let count = (at[first] as usize).max(1);
+            at[first] = original.len() as u32 / LANES;
+            original.extend_from_slice(&order[first..(first + count).min(order.len())]);
             while original.len() % LANES as usize != 0 {
                 original.push(PADDING);
             }
+            first += count;
         }
-        bvh.map_leaves(|first, _| {
-            let i = leaves.partition_point(|&(f, _)| f < first);
-            block_of[i]
-        });
+        bvh.map_leaves(|first, _| at[first as usize]);
         // (on rayon's threads, each block written once, straight into the vector)
         let tris: Vec<Tri4> = original
             .par_chunks(LANES as usize)
