@@ -314,27 +314,19 @@ impl Bvh {
     /// inverted (such as [`Aabb::EMPTY`]) is left out: no leaf holds it, and the order does
     /// not name it. Empty input gives an empty BVH.
     pub fn build(boxes: &[Aabb], options: BuildOptions) -> (Bvh, Vec<u32>) {
-        let mut prims: Vec<Prim> = boxes
-            .iter()
-            .enumerate()
-            .filter(|(_, b)| b.is_finite() && b.min.cmple(b.max).all())
-            .map(|(i, b)| Prim {
-                min: b.min.to_array(),
-                index: i as u32,
-                max: b.max.to_array(),
-                _pad: 0,
-            })
-            .collect();
+        let (mut prims, span) = primitives(boxes, &options);
         if prims.is_empty() {
             return (Bvh::default(), Vec::new());
         }
-        let span = Span::of(&prims);
         // A subtree over n primitives has at most 2n - 1 nodes: each subtree writes into its own
         // slice of that size (so subtrees can be built in parallel); the used slots are then laid
         // out as sibling pairs.
         let mut slots = unused_slots(2 * prims.len() - 1);
         build_recursive(&mut prims, span, 0, &mut slots, 0, 0, options);
-        let order = prims.iter().map(|p| p.index).collect();
+        let order = {
+            use rayon::prelude::*;
+            prims.par_iter().map(|p| p.index).collect()
+        };
         let mut nodes = Vec::new();
         let root = slots[0];
         if !root.is_leaf() {
@@ -1187,6 +1179,14 @@ impl Span {
         self.cbounds = self.cbounds.grow(p.centroid2());
     }
 
+    /// The span of two sets of primitives together.
+    fn union(self, o: Span) -> Span {
+        Span {
+            bounds: self.bounds.union(o.bounds),
+            cbounds: self.cbounds.union(o.cbounds),
+        }
+    }
+
     fn of(prims: &[Prim]) -> Span {
         let mut s = Span::EMPTY;
         for p in prims {
@@ -1208,6 +1208,73 @@ fn leaf_node(b: &Aabb, first: usize, count: usize) -> Node {
         max: b.max.to_array(),
         count: count as u32,
     }
+}
+
+/// The primitives of the boxes that are finite and not inverted, in the boxes' order, and their
+/// span. Past the parallel threshold, in chunks on rayon's threads: each chunk counts the boxes
+/// it keeps, the counts give each chunk its share of the array, and each chunk writes its share
+/// and its span; the spans are united in the chunks' order. (Where two equal coordinates differ
+/// in sign, `min` and `max` keep the last of them however the chunks group, so the span is the
+/// one pass's to the bit.)
+fn primitives(boxes: &[Aabb], opt: &BuildOptions) -> (Vec<Prim>, Span) {
+    use rayon::prelude::*;
+    const CHUNK: usize = 1 << 14;
+    let keep = |b: &Aabb| b.is_finite() && b.min.cmple(b.max).all();
+    let prim = |i: usize, b: &Aabb| Prim {
+        min: b.min.to_array(),
+        index: i as u32,
+        max: b.max.to_array(),
+        _pad: 0,
+    };
+    if boxes.len() <= opt.parallel_threshold.max(CHUNK) {
+        let prims: Vec<Prim> = (boxes.iter().enumerate())
+            .filter(|(_, b)| keep(b))
+            .map(|(i, b)| prim(i, b))
+            .collect();
+        let span = Span::of(&prims);
+        return (prims, span);
+    }
+    let counts: Vec<usize> = boxes
+        .par_chunks(CHUNK)
+        .map(|c| c.iter().filter(|b| keep(b)).count())
+        .collect();
+    let total = counts.iter().sum();
+    let mut prims: Vec<Prim> = Vec::with_capacity(total);
+    let mut shares = Vec::with_capacity(counts.len());
+    let mut rest = &mut prims.spare_capacity_mut()[..total];
+    for &c in &counts {
+        let (share, tail) = rest.split_at_mut(c);
+        shares.push(share);
+        rest = tail;
+    }
+    let span = boxes
+        .par_chunks(CHUNK)
+        .zip(shares)
+        .enumerate()
+        .map(|(k, (chunk, share))| {
+            let (mut span, mut w) = (Span::EMPTY, 0);
+            for (j, b) in chunk.iter().enumerate() {
+                if keep(b) {
+                    let p = prim(k * CHUNK + j, b);
+                    span.add(&p);
+                    share[w].write(p);
+                    w += 1;
+                }
+            }
+            // (the count and the writes come from the same test; a share left short would
+            // leave memory unwritten below `total`)
+            assert_eq!(
+                w,
+                share.len(),
+                "a chunk's kept boxes changed between passes"
+            );
+            span
+        })
+        .reduce(|| Span::EMPTY, Span::union);
+    // SAFETY: the shares tile `..total` of the capacity, and each chunk wrote every slot of its
+    // share (the assertion above), so the first `total` elements are initialised
+    unsafe { prims.set_len(total) };
+    (prims, span)
 }
 
 /// Nodes with at least this many primitives bin them on several threads.
@@ -1568,12 +1635,30 @@ mod tests {
     fn parallel_build_is_the_serial_build() {
         let n = 3 * PARALLEL_BINNING;
         let mut bs = boxes(n);
-        // clusters and coincident boxes, so that some splits fall back to halving
+        // clusters and coincident boxes, so that some splits fall back to halving; boxes that
+        // are empty, infinite or NaN, which are left out; signed zeros
         for (i, b) in bs.iter_mut().enumerate().step_by(5) {
             let c = Vec3::splat((i % 7) as f32);
             *b = Aabb {
                 min: c,
                 max: c + Vec3::splat(0.01),
+            };
+        }
+        for (i, b) in bs.iter_mut().enumerate().skip(3).step_by(1001) {
+            *b = match i % 4 {
+                0 => Aabb::EMPTY,
+                1 => Aabb {
+                    min: Vec3::splat(f32::NEG_INFINITY),
+                    max: Vec3::ZERO,
+                },
+                2 => Aabb {
+                    min: Vec3::splat(f32::NAN),
+                    max: Vec3::ONE,
+                },
+                _ => Aabb {
+                    min: Vec3::new(-0.0, 0.0, -0.0),
+                    max: Vec3::new(0.0, -0.0, 0.5),
+                },
             };
         }
         let opt = BuildOptions {
@@ -1591,6 +1676,7 @@ mod tests {
         let (tree, order) = pool.install(|| Bvh::build(&bs, opt));
         let (tree1, order1) = Bvh::build(&bs, serial);
         assert!(tree.node_count() > n / 40);
+        assert!(order.len() < n && order.len() > n - n / 1000);
         assert_eq!(order, order1);
         assert_eq!(tree, tree1);
     }
