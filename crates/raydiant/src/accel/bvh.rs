@@ -17,7 +17,7 @@ use glam::Vec4;
 
 /// A node of the binary tree the build makes (and the root): 32 bytes. (Aligned to no more than
 /// its fields, so that the build's array of them can come zeroed from the allocator: see
-/// [`unused_slots`].)
+/// `unused_slots`.)
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
 pub struct Node {
