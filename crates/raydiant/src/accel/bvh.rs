@@ -14,6 +14,7 @@
 use super::simd;
 use crate::math::{prefetch, prefetch_lines, Aabb, Ray, Vec3};
 use glam::Vec4;
+use rayon::prelude::*;
 
 /// A node of the binary tree the build makes (and the root): 32 bytes. (Aligned to no more than
 /// its fields, so that the build's array of them can come zeroed from the allocator: see
@@ -323,10 +324,7 @@ impl Bvh {
         // out as sibling pairs.
         let mut slots = unused_slots(2 * prims.len() - 1);
         build_recursive(&mut prims, span, 0, &mut slots, 0, 0, options);
-        let order = {
-            use rayon::prelude::*;
-            prims.par_iter().map(|p| p.index).collect()
-        };
+        let order = prims.par_iter().map(|p| p.index).collect();
         let mut nodes = Vec::new();
         let root = slots[0];
         if !root.is_leaf() {
@@ -1217,8 +1215,6 @@ fn leaf_node(b: &Aabb, first: usize, count: usize) -> Node {
 /// in sign, `min` and `max` keep the last of them however the chunks group, so the span is the
 /// one pass's to the bit.)
 fn primitives(boxes: &[Aabb], opt: &BuildOptions) -> (Vec<Prim>, Span) {
-    use rayon::prelude::*;
-    const CHUNK: usize = 1 << 14;
     let keep = |b: &Aabb| b.is_finite() && b.min.cmple(b.max).all();
     let prim = |i: usize, b: &Aabb| Prim {
         min: b.min.to_array(),
@@ -1226,7 +1222,7 @@ fn primitives(boxes: &[Aabb], opt: &BuildOptions) -> (Vec<Prim>, Span) {
         max: b.max.to_array(),
         _pad: 0,
     };
-    if boxes.len() <= opt.parallel_threshold.max(CHUNK) {
+    if boxes.len() <= opt.parallel_threshold.max(PARALLEL_CHUNK) {
         let prims: Vec<Prim> = (boxes.iter().enumerate())
             .filter(|(_, b)| keep(b))
             .map(|(i, b)| prim(i, b))
@@ -1235,7 +1231,7 @@ fn primitives(boxes: &[Aabb], opt: &BuildOptions) -> (Vec<Prim>, Span) {
         return (prims, span);
     }
     let counts: Vec<usize> = boxes
-        .par_chunks(CHUNK)
+        .par_chunks(PARALLEL_CHUNK)
         .map(|c| c.iter().filter(|b| keep(b)).count())
         .collect();
     let total = counts.iter().sum();
@@ -1248,14 +1244,14 @@ fn primitives(boxes: &[Aabb], opt: &BuildOptions) -> (Vec<Prim>, Span) {
         rest = tail;
     }
     let span = boxes
-        .par_chunks(CHUNK)
+        .par_chunks(PARALLEL_CHUNK)
         .zip(shares)
         .enumerate()
         .map(|(k, (chunk, share))| {
             let (mut span, mut w) = (Span::EMPTY, 0);
             for (j, b) in chunk.iter().enumerate() {
                 if keep(b) {
-                    let p = prim(k * CHUNK + j, b);
+                    let p = prim(k * PARALLEL_CHUNK + j, b);
                     span.add(&p);
                     share[w].write(p);
                     w += 1;
@@ -1277,8 +1273,12 @@ fn primitives(boxes: &[Aabb], opt: &BuildOptions) -> (Vec<Prim>, Span) {
     (prims, span)
 }
 
+/// Primitives a rayon task takes at once where the build splits one pass over them between
+/// threads (making the primitives' array, binning a node).
+const PARALLEL_CHUNK: usize = 1 << 14;
+
 /// Nodes with at least this many primitives bin them on several threads.
-const PARALLEL_BINNING: usize = 1 << 16;
+const PARALLEL_BINNING: usize = 4 * PARALLEL_CHUNK;
 
 /// Per axis, the number of centroids in each bin and the box of their primitives.
 #[derive(Clone, Copy)]
@@ -1366,9 +1366,8 @@ fn build_recursive(
     // summed: counts add and boxes unite exactly, in any order, so the bins are the same)
     let mut bins = Bins::EMPTY;
     if n >= PARALLEL_BINNING && n > opt.parallel_threshold {
-        use rayon::prelude::*;
         bins = prims
-            .par_chunks(PARALLEL_BINNING / 4)
+            .par_chunks(PARALLEL_CHUNK)
             .map(|c| {
                 let mut b = Bins::EMPTY;
                 b.add(c, cbounds.min, scale, top);
@@ -1612,8 +1611,7 @@ mod tests {
                 })
                 .collect();
             for cut in [-1.0, 2.0, 5.0, 9.5, 11.0] {
-                let left =
-                    |p: &Prim| p.min[seed % 3] + p.max[(seed + 1) % 3] < cut + p.index as f32 * 0.0;
+                let left = |p: &Prim| p.min[seed % 3] + p.max[(seed + 1) % 3] < cut;
                 let (mut a, mut b) = (prims.clone(), prims.clone());
                 let (i, ls, rs) = lomuto(&mut a, left);
                 let (j, spans) = partition(&mut b, left);
