@@ -315,20 +315,15 @@ impl Bvh {
     /// inverted (such as [`Aabb::EMPTY`]) is left out: no leaf holds it, and the order does
     /// not name it. Empty input gives an empty BVH.
     pub fn build(boxes: &[Aabb], options: BuildOptions) -> (Bvh, Vec<u32>) {
-        let (mut prims, span) = primitives(boxes, &options);
-        if prims.is_empty() {
+        let Some((mut slots, order)) = binary(boxes, options) else {
             return (Bvh::default(), Vec::new());
-        }
-        // A subtree over n primitives has at most 2n - 1 nodes: each subtree writes into its own
-        // slice of that size (so subtrees can be built in parallel); the used slots are then laid
-        // out as sibling pairs.
-        let mut slots = unused_slots(2 * prims.len() - 1);
-        build_recursive(&mut prims, span, 0, &mut slots, 0, 0, options);
-        let order = prims.par_iter().map(|p| p.index).collect();
+        };
         let mut nodes = Vec::new();
-        let root = slots[0];
+        let mut root = slots[0];
         if !root.is_leaf() {
+            costs(&mut slots, 0);
             collapse(&slots, 0, &mut nodes);
+            root.count = INTERIOR;
         }
         (
             Bvh {
@@ -386,27 +381,133 @@ fn node_box(n: &Node) -> Aabb {
     }
 }
 
+/// The binary tree over `boxes` (its slots, the root at 0) and the order of the primitives,
+/// or `None` when no box is kept.
+fn binary(boxes: &[Aabb], options: BuildOptions) -> Option<(Vec<Node>, Vec<u32>)> {
+    let (mut prims, span) = primitives(boxes, &options);
+    if prims.is_empty() {
+        return None;
+    }
+    // A subtree over n primitives has at most 2n - 1 nodes: each subtree writes into its own
+    // slice of that size (so subtrees can be built in parallel); the used slots are then laid
+    // out as sibling pairs.
+    let mut slots = unused_slots(2 * prims.len() - 1);
+    build_recursive(&mut prims, span, 0, &mut slots, 0, 0, options);
+    let order = prims.par_iter().map(|p| p.index).collect();
+    Some((slots, order))
+}
+
+/// For a binary subtree, the least cost of laying it out as at most `i` children of a wide
+/// node, at index `i - 1` for `i = 1..=WIDTH`: the sum over the wide nodes made of their half
+/// areas (a wide node's test costs the same whoever its children are, and a ray meets it with a
+/// chance in proportion to its area; the leaves' own tests are the same however the tree is
+/// laid out, so they count 0).
+type Costs = [f32; WIDTH];
+
+/// Subtrees of at least this many slots have their costs worked out on another rayon task.
+const PARALLEL_COSTS: usize = 1 << 14;
+
+/// Bits of an interior slot's `count` (below [`INTERIOR`]) that hold one choice of [`costs`].
+const CHOICE_BITS: u32 = 3;
+const _: () = assert!(WIDTH <= 1 << CHOICE_BITS && CHOICE_BITS * WIDTH as u32 <= 31);
+
+/// The [`Costs`] of the binary subtree whose slots are `slots`, the first of them at position
+/// `base` of the whole array (its root; the first child next, the second at the root's
+/// `index`), worked out children first; each interior slot's `count` keeps what was chosen
+/// ([`choice`]). A leaf is one child: 0 for every `i`. An interior node either is one child (a
+/// wide node of its own, whose cost is its area plus that of its best [`WIDTH`] children) or
+/// gives `j` of its `i` places to its first child's subtree and `i - j` to its second's,
+/// whichever costs less (Ylitie, Karras and Laine 2017's dynamic program, for wide nodes over
+/// the binary tree's leaves as they are). No table: the costs go up the recursion, the choices
+/// into the slots.
+fn costs(slots: &mut [Node], base: usize) -> Costs {
+    let (root, below) = slots.split_first_mut().expect("a subtree has a root");
+    if root.is_leaf() {
+        return [0.0; WIDTH];
+    }
+    let second = root.index as usize;
+    let (a_slots, b_slots) = below.split_at_mut(second - base - 1);
+    let (a, b) = if a_slots.len() + b_slots.len() >= PARALLEL_COSTS {
+        rayon::join(|| costs(a_slots, base + 1), || costs(b_slots, second))
+    } else {
+        (costs(a_slots, base + 1), costs(b_slots, second))
+    };
+    let (own, j_own) = split(&a, &b, WIDTH);
+    let own = half_area(&node_box(root)) + own;
+    let mut c = [own; WIDTH];
+    let mut chosen = j_own as u32;
+    for i in 2..=WIDTH {
+        let (shared, j) = split(&a, &b, i);
+        // (a wide node of its own where that costs no more)
+        if shared < own {
+            c[i - 1] = shared;
+            chosen |= (j as u32) << (CHOICE_BITS * (i as u32 - 1));
+        }
+    }
+    root.count = INTERIOR | chosen;
+    c
+}
+
+/// What [`costs`] chose at an interior slot: for `i` of 2 to [`WIDTH`] places, 0 to be one
+/// child, else how many go to the first child's subtree; for `i = 1`, how many of the wide
+/// node's own places go to its first child's subtree.
+#[inline]
+fn choice(n: &Node, i: usize) -> usize {
+    let shift = if i == 1 {
+        0
+    } else {
+        CHOICE_BITS * (i as u32 - 1)
+    };
+    ((n.count >> shift) & ((1 << CHOICE_BITS) - 1)) as usize
+}
+
+/// The cheapest way to share `i` places between two sibling subtrees of costs `a` and `b`:
+/// the cost, and how many the first takes (at least one each; the first of equal costs).
+#[inline]
+fn split(a: &Costs, b: &Costs, i: usize) -> (f32, usize) {
+    let mut best = (f32::INFINITY, 1);
+    for j in 1..i {
+        let c = a[j - 1] + b[i - j - 1];
+        if c < best.0 {
+            best = (c, j);
+        }
+    }
+    best
+}
+
+/// The children of a wide node that the binary subtree at slot `s` gives when it has `i` places
+/// among them ([`costs`] chose how): itself, or its children's shares.
+fn gather(slots: &[Node], s: usize, i: usize, kids: &mut [usize; WIDTH], len: &mut usize) {
+    let n = &slots[s];
+    if !n.is_leaf() && i > 1 {
+        let j = choice(n, i);
+        if j != 0 {
+            gather(slots, s + 1, j, kids, len);
+            gather(slots, n.index as usize, i - j, kids, len);
+            return;
+        }
+    }
+    kids[*len] = s;
+    *len += 1;
+}
+
 /// Collapses the binary subtree at slot `s` (an interior node: first child next, second at
-/// `index`) into wide nodes: starting from its two children, the interior child with the
-/// largest surface area is replaced by its own two children until there are [`WIDTH`]. Returns the
-/// index of the node made; children are laid out after their parent, depth first.
+/// `index`; [`costs`] has made its choices) into wide nodes, each with the children found
+/// cheapest. Returns the index of the node made; children are laid out after their parent,
+/// depth first.
 fn collapse(slots: &[Node], s: usize, out: &mut Vec<WideNode>) -> u32 {
     // (a fixed array: no allocation per node)
     let mut kids = [0usize; WIDTH];
-    (kids[0], kids[1]) = (s + 1, slots[s].index as usize);
-    let mut len = 2;
-    while len < WIDTH {
-        let area = |k: usize| half_area(&node_box(&slots[k]));
-        let widest = kids[..len]
-            .iter()
-            .enumerate()
-            .filter(|(_, &k)| !slots[k].is_leaf())
-            .max_by(|a, b| area(*a.1).total_cmp(&area(*b.1)));
-        let Some((i, &k)) = widest else { break };
-        kids[i] = k + 1;
-        kids[len] = slots[k].index as usize;
-        len += 1;
-    }
+    let mut len = 0;
+    let j = choice(&slots[s], 1);
+    gather(slots, s + 1, j, &mut kids, &mut len);
+    gather(
+        slots,
+        slots[s].index as usize,
+        WIDTH - j,
+        &mut kids,
+        &mut len,
+    );
     let kids = &kids[..len];
     let at = out.len();
     out.push(WideNode::EMPTY);
@@ -1502,6 +1603,147 @@ fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> (usize, Option
 
 #[cfg(test)]
 mod tests {
+
+    /// The box of half size `h` around `c`.
+    fn around(c: Vec3, h: Vec3) -> Aabb {
+        Aabb {
+            min: c - h,
+            max: c + h,
+        }
+    }
+
+    /// The collapse builds the tree whose cost its program found, the least over the ways of
+    /// laying the binary tree out in wide nodes: every leaf once, every wide node with two
+    /// children or more, and the sum of the wide nodes' half areas what `costs` says.
+    /// (Checked on clustered and uniform boxes, leaves of one and of up to eight.)
+    #[test]
+    fn collapse_builds_the_tree_its_costs_promise() {
+        fn walk(b: &Bvh, n: usize, leaves: &mut Vec<(u32, u32)>) -> (f64, usize) {
+            let node = &b.nodes[n];
+            let mut bx = Aabb::EMPTY;
+            let (mut cost, mut nodes, mut kids) = (0.0, 1, 0);
+            for c in 0..WIDTH {
+                if node.count[c] == 0 {
+                    continue;
+                }
+                kids += 1;
+                bx = bx.union(Aabb {
+                    min: Vec3::new(node.min[0][c], node.min[1][c], node.min[2][c]),
+                    max: Vec3::new(node.max[0][c], node.max[1][c], node.max[2][c]),
+                });
+                if node.count[c] == INTERIOR {
+                    let (k, m) = walk(b, node.child[c] as usize, leaves);
+                    cost += k;
+                    nodes += m;
+                } else {
+                    leaves.push((node.child[c], node.count[c]));
+                }
+            }
+            assert!(kids >= 2, "a wide node with {kids} children");
+            (cost + half_area(&bx) as f64, nodes)
+        }
+        for (n, clustered, max_leaf) in [(3000, false, 1), (3000, true, 1), (20000, true, 8)] {
+            let boxes: Vec<Aabb> = (0..n as u32)
+                .map(|i| {
+                    let u = |k| crate::sampler::uniform(11, i, k, 0, 0);
+                    let c = if clustered {
+                        Vec3::new((i % 7) as f32 * 10.0, (i % 3) as f32 * 5.0, 0.0)
+                            + Vec3::new(u(0), u(1), u(2))
+                    } else {
+                        Vec3::new(u(0), u(1), u(2)) * 100.0
+                    };
+                    let h = Vec3::new(u(3), u(4), u(5)) * 0.5;
+                    around(c, h)
+                })
+                .collect();
+            let options = BuildOptions {
+                max_leaf,
+                ..BuildOptions::default()
+            };
+            let (mut slots, _) = binary(&boxes, options).unwrap();
+            let cost = costs(&mut slots, 0);
+            let (b, _) = Bvh::build(&boxes, options);
+            let mut leaves = Vec::new();
+            let (total, nodes) = walk(&b, 0, &mut leaves);
+            assert_eq!(nodes, b.nodes.len());
+            let want = cost[0] as f64;
+            assert!(
+                (total - want).abs() <= 1e-4 * want,
+                "{total} against {want}"
+            );
+            // every primitive in one leaf
+            leaves.sort();
+            let mut next = 0;
+            for (first, count) in leaves {
+                assert_eq!(first, next);
+                next += count;
+            }
+            assert_eq!(next as usize, n);
+        }
+    }
+
+    /// The program's cost is the least over every way of laying a small binary tree out in
+    /// wide nodes, found by trying them all: each wide node's children are a cut of the
+    /// binary subtree below it, of at most [`WIDTH`] subtrees.
+    #[test]
+    fn collapse_costs_are_the_least_of_all_layouts() {
+        // the cuts of the subtree at `s` of at most WIDTH members: itself, or a cut of each child
+        fn cuts(slots: &[Node], s: usize) -> Vec<Vec<usize>> {
+            let mut all = vec![vec![s]];
+            if !slots[s].is_leaf() {
+                let (a, b) = (cuts(slots, s + 1), cuts(slots, slots[s].index as usize));
+                for x in &a {
+                    for y in &b {
+                        if x.len() + y.len() <= WIDTH {
+                            all.push([x.clone(), y.clone()].concat());
+                        }
+                    }
+                }
+            }
+            all
+        }
+        // the least cost of the subtree at `s` as a wide node of its own
+        fn best(slots: &[Node], s: usize) -> f64 {
+            let (a, b) = (cuts(slots, s + 1), cuts(slots, slots[s].index as usize));
+            let mut least = f64::INFINITY;
+            for x in &a {
+                for y in &b {
+                    if x.len() + y.len() <= WIDTH {
+                        let c: f64 = x
+                            .iter()
+                            .chain(y)
+                            .filter(|&&k| !slots[k].is_leaf())
+                            .map(|&k| best(slots, k))
+                            .sum();
+                        least = least.min(c);
+                    }
+                }
+            }
+            half_area(&node_box(&slots[s])) as f64 + least
+        }
+        for seed in 0..6 {
+            let boxes: Vec<Aabb> = (0..22u32)
+                .map(|i| {
+                    let u = |k| crate::sampler::uniform(seed, i, k, 0, 0);
+                    let c = Vec3::new(u(0), u(1), u(2) * 0.2) * 10.0;
+                    let h = Vec3::new(u(3), u(4), u(5)) * 0.7;
+                    around(c, h)
+                })
+                .collect();
+            let options = BuildOptions {
+                max_leaf: 1,
+                ..BuildOptions::default()
+            };
+            let (mut slots, _) = binary(&boxes, options).unwrap();
+            let got = costs(&mut slots, 0)[0] as f64;
+            let want = best(&slots, 0);
+            assert!(
+                (got - want).abs() <= 1e-5 * want,
+                "seed {seed}: {got} against {want}"
+            );
+        }
+    }
+
     use super::*;
 
     #[test]
