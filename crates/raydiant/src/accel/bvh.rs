@@ -26,7 +26,8 @@ pub struct Node {
     /// Leaf: first primitive. Interior: index of the second child (the first is the next node).
     index: u32,
     max: [f32; 3],
-    /// Leaf: number of primitives (at least 1). Interior: `INTERIOR | split axis`.
+    /// Leaf: number of primitives (at least 1). Interior: `INTERIOR` and the layout in wide
+    /// nodes chosen for the subtree ([`choice`]).
     count: u32,
 }
 
@@ -315,13 +316,12 @@ impl Bvh {
     /// inverted (such as [`Aabb::EMPTY`]) is left out: no leaf holds it, and the order does
     /// not name it. Empty input gives an empty BVH.
     pub fn build(boxes: &[Aabb], options: BuildOptions) -> (Bvh, Vec<u32>) {
-        let Some((mut slots, order)) = binary(boxes, options) else {
+        let Some((slots, order, _)) = binary(boxes, options) else {
             return (Bvh::default(), Vec::new());
         };
         let mut nodes = Vec::new();
         let mut root = slots[0];
         if !root.is_leaf() {
-            costs(&mut slots, 0);
             collapse(&slots, 0, &mut nodes);
             root.count = INTERIOR;
         }
@@ -383,7 +383,7 @@ fn node_box(n: &Node) -> Aabb {
 
 /// The binary tree over `boxes` (its slots, the root at 0) and the order of the primitives,
 /// or `None` when no box is kept.
-fn binary(boxes: &[Aabb], options: BuildOptions) -> Option<(Vec<Node>, Vec<u32>)> {
+fn binary(boxes: &[Aabb], options: BuildOptions) -> Option<(Vec<Node>, Vec<u32>, Costs)> {
     let (mut prims, span) = primitives(boxes, &options);
     if prims.is_empty() {
         return None;
@@ -392,9 +392,9 @@ fn binary(boxes: &[Aabb], options: BuildOptions) -> Option<(Vec<Node>, Vec<u32>)
     // slice of that size (so subtrees can be built in parallel); the used slots are then laid
     // out as sibling pairs.
     let mut slots = unused_slots(2 * prims.len() - 1);
-    build_recursive(&mut prims, span, 0, &mut slots, 0, 0, options);
+    let cost = build_recursive(&mut prims, span, 0, &mut slots, 0, 0, options);
     let order = prims.par_iter().map(|p| p.index).collect();
-    Some((slots, order))
+    Some((slots, order, cost))
 }
 
 /// For a binary subtree, the least cost of laying it out as at most `i` children of a wide
@@ -404,48 +404,32 @@ fn binary(boxes: &[Aabb], options: BuildOptions) -> Option<(Vec<Node>, Vec<u32>)
 /// laid out, so they count 0).
 type Costs = [f32; WIDTH];
 
-/// Subtrees of at least this many slots have their costs worked out on another rayon task.
-const PARALLEL_COSTS: usize = 1 << 14;
-
 /// Bits of an interior slot's `count` (below [`INTERIOR`]) that hold one choice of [`costs`].
 const CHOICE_BITS: u32 = 3;
 const _: () = assert!(WIDTH <= 1 << CHOICE_BITS && CHOICE_BITS * WIDTH as u32 <= 31);
 
-/// The [`Costs`] of the binary subtree whose slots are `slots`, the first of them at position
-/// `base` of the whole array (its root; the first child next, the second at the root's
-/// `index`), worked out children first; each interior slot's `count` keeps what was chosen
-/// ([`choice`]). A leaf is one child: 0 for every `i`. An interior node either is one child (a
-/// wide node of its own, whose cost is its area plus that of its best [`WIDTH`] children) or
-/// gives `j` of its `i` places to its first child's subtree and `i - j` to its second's,
-/// whichever costs less (Ylitie, Karras and Laine 2017's dynamic program, for wide nodes over
-/// the binary tree's leaves as they are). No table: the costs go up the recursion, the choices
-/// into the slots.
-fn costs(slots: &mut [Node], base: usize) -> Costs {
-    let (root, below) = slots.split_first_mut().expect("a subtree has a root");
-    if root.is_leaf() {
-        return [0.0; WIDTH];
-    }
-    let second = root.index as usize;
-    let (a_slots, b_slots) = below.split_at_mut(second - base - 1);
-    let (a, b) = if a_slots.len() + b_slots.len() >= PARALLEL_COSTS {
-        rayon::join(|| costs(a_slots, base + 1), || costs(b_slots, second))
-    } else {
-        (costs(a_slots, base + 1), costs(b_slots, second))
-    };
-    let (own, j_own) = split(&a, &b, WIDTH);
-    let own = half_area(&node_box(root)) + own;
+/// The [`Costs`] of a binary interior node of half area `area` whose children's subtrees cost
+/// `a` and `b`, and what it chose, as its slot's `count` keeps it ([`choice`]). A leaf is one
+/// child: 0 for every `i`. An interior node either is one child (a wide node of its own, whose
+/// cost is its area plus that of its best [`WIDTH`] children) or gives `j` of its `i` places
+/// to its first child's subtree and `i - j` to its second's, whichever costs less (Ylitie,
+/// Karras and Laine 2017's dynamic program, for wide nodes over the binary tree's leaves as
+/// they are). The build works it out as each subtree finishes, so it needs no table and no
+/// pass of its own.
+fn costs(area: f32, a: &Costs, b: &Costs) -> (Costs, u32) {
+    let (own, j_own) = split(a, b, WIDTH);
+    let own = area + own;
     let mut c = [own; WIDTH];
     let mut chosen = j_own as u32;
     for i in 2..=WIDTH {
-        let (shared, j) = split(&a, &b, i);
+        let (shared, j) = split(a, b, i);
         // (a wide node of its own where that costs no more)
         if shared < own {
             c[i - 1] = shared;
             chosen |= (j as u32) << (CHOICE_BITS * (i as u32 - 1));
         }
     }
-    root.count = INTERIOR | chosen;
-    c
+    (c, chosen)
 }
 
 /// What [`costs`] chose at an interior slot: for `i` of 2 to [`WIDTH`] places, 0 to be one
@@ -1443,12 +1427,12 @@ fn build_recursive(
     base: usize,
     depth: usize,
     opt: BuildOptions,
-) {
+) -> Costs {
     let n = prims.len();
     let Span { bounds, cbounds } = span;
     if n == 1 {
         nodes[0] = leaf_node(&bounds, offset, 1);
-        return;
+        return [0.0; WIDTH];
     }
     let extent = cbounds.max - cbounds.min;
 
@@ -1534,7 +1518,7 @@ fn build_recursive(
         }
         None if n <= opt.max_leaf => {
             nodes[0] = leaf_node(&bounds, offset, n);
-            return;
+            return [0.0; WIDTH];
         }
         // all centroids coincide, or the tree is already deep: split in half
         _ => (n / 2, None),
@@ -1544,34 +1528,32 @@ fn build_recursive(
     } else {
         (mid, spans)
     };
-    let widest = if extent.x >= extent.y && extent.x >= extent.z {
-        0
-    } else if extent.y >= extent.z {
-        1
-    } else {
-        2
-    };
-    let axis = split.map_or(widest, |(_, a, _)| a);
 
     let (left, right) = prims.split_at_mut(mid);
     let (ls, rs) = spans.unwrap_or_else(|| (Span::of(left), Span::of(right)));
     let right_base = base + 2 * mid;
-    nodes[0] = Node {
-        min: bounds.min.to_array(),
-        index: right_base as u32,
-        max: bounds.max.to_array(),
-        count: INTERIOR | axis as u32,
-    };
-    let (l_nodes, r_nodes) = nodes[1..].split_at_mut(2 * mid - 1);
-    if n > opt.parallel_threshold {
+    let (node, below) = nodes.split_first_mut().expect("a slot for the node");
+    let (l_nodes, r_nodes) = below.split_at_mut(2 * mid - 1);
+    let (a, b) = if n > opt.parallel_threshold {
         rayon::join(
             || build_recursive(left, ls, offset, l_nodes, base + 1, depth + 1, opt),
             || build_recursive(right, rs, offset + mid, r_nodes, right_base, depth + 1, opt),
-        );
+        )
     } else {
-        build_recursive(left, ls, offset, l_nodes, base + 1, depth + 1, opt);
-        build_recursive(right, rs, offset + mid, r_nodes, right_base, depth + 1, opt);
-    }
+        (
+            build_recursive(left, ls, offset, l_nodes, base + 1, depth + 1, opt),
+            build_recursive(right, rs, offset + mid, r_nodes, right_base, depth + 1, opt),
+        )
+    };
+    // the layout in wide nodes chosen as the subtrees finish (`costs`)
+    let (c, chosen) = costs(half_area(&bounds), &a, &b);
+    *node = Node {
+        min: bounds.min.to_array(),
+        index: right_base as u32,
+        max: bounds.max.to_array(),
+        count: INTERIOR | chosen,
+    };
+    c
 }
 
 /// Moves the primitives for which `left` holds to the front; returns how many there are, and the
@@ -1660,8 +1642,7 @@ mod tests {
                 max_leaf,
                 ..BuildOptions::default()
             };
-            let (mut slots, _) = binary(&boxes, options).unwrap();
-            let cost = costs(&mut slots, 0);
+            let (_, _, cost) = binary(&boxes, options).unwrap();
             let (b, _) = Bvh::build(&boxes, options);
             let mut leaves = Vec::new();
             let (total, nodes) = walk(&b, 0, &mut leaves);
@@ -1734,8 +1715,8 @@ mod tests {
                 max_leaf: 1,
                 ..BuildOptions::default()
             };
-            let (mut slots, _) = binary(&boxes, options).unwrap();
-            let got = costs(&mut slots, 0)[0] as f64;
+            let (slots, _, cost) = binary(&boxes, options).unwrap();
+            let got = cost[0] as f64;
             let want = best(&slots, 0);
             assert!(
                 (got - want).abs() <= 1e-5 * want,
