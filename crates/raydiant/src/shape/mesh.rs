@@ -709,6 +709,8 @@ mod tests {
     fn memory_per_triangle() {
         let m = Mesh::new(soup(20_000, 2));
         let per = m.accel_bytes() as f64 / m.triangle_count() as f64;
-        assert!(per < 64.0, "{per} bytes per triangle");
+        // 44.9 with the wide nodes laid out by the dynamic program, 45.9 with the greedy
+        // collapse before it (the soup and the build are deterministic)
+        assert!(per < 45.5, "{per} bytes per triangle");
     }
 }
