@@ -286,6 +286,14 @@ impl WideNode {
         unsafe { &*(self as *const WideNode as *const [f32; 6 * WIDTH]) }
     }
 
+    /// The box of child `k`.
+    fn child_box(&self, k: usize) -> Aabb {
+        Aabb {
+            min: Vec3::new(self.min[0][k], self.min[1][k], self.min[2][k]),
+            max: Vec3::new(self.max[0][k], self.max[1][k], self.max[2][k]),
+        }
+    }
+
     const EMPTY: WideNode = WideNode {
         min: [[f32::INFINITY; WIDTH]; 3],
         max: [[f32::NEG_INFINITY; WIDTH]; 3],
@@ -362,11 +370,7 @@ impl Bvh {
         for n in &self.nodes {
             for k in 0..WIDTH {
                 if n.count[k] != 0 && n.count[k] != INTERIOR {
-                    let b = Aabb {
-                        min: Vec3::new(n.min[0][k], n.min[1][k], n.min[2][k]),
-                        max: Vec3::new(n.max[0][k], n.max[1][k], n.max[2][k]),
-                    };
-                    out.push((n.child[k], n.count[k], b));
+                    out.push((n.child[k], n.count[k], n.child_box(k)));
                 }
             }
         }
@@ -417,12 +421,12 @@ const _: () = assert!(WIDTH <= 1 << CHOICE_BITS && CHOICE_BITS * WIDTH as u32 <=
 /// they are). The build works it out as each subtree finishes, so it needs no table and no
 /// pass of its own.
 fn costs(area: f32, a: &Costs, b: &Costs) -> (Costs, u32) {
-    let (own, j_own) = split(a, b, WIDTH);
-    let own = area + own;
+    let full = split(a, b, WIDTH);
+    let own = area + full.0;
     let mut c = [own; WIDTH];
-    let mut chosen = j_own as u32;
+    let mut chosen = full.1 as u32;
     for i in 2..=WIDTH {
-        let (shared, j) = split(a, b, i);
+        let (shared, j) = if i == WIDTH { full } else { split(a, b, i) };
         // (a wide node of its own where that costs no more)
         if shared < own {
             c[i - 1] = shared;
@@ -437,12 +441,7 @@ fn costs(area: f32, a: &Costs, b: &Costs) -> (Costs, u32) {
 /// node's own places go to its first child's subtree.
 #[inline]
 fn choice(n: &Node, i: usize) -> usize {
-    let shift = if i == 1 {
-        0
-    } else {
-        CHOICE_BITS * (i as u32 - 1)
-    };
-    ((n.count >> shift) & ((1 << CHOICE_BITS) - 1)) as usize
+    ((n.count >> (CHOICE_BITS * (i as u32 - 1))) & ((1 << CHOICE_BITS) - 1)) as usize
 }
 
 /// The cheapest way to share `i` places between two sibling subtrees of costs `a` and `b`:
@@ -1585,6 +1584,7 @@ fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> (usize, Option
 
 #[cfg(test)]
 mod tests {
+    use super::*;
 
     /// The box of half size `h` around `c`.
     fn around(c: Vec3, h: Vec3) -> Aabb {
@@ -1600,7 +1600,7 @@ mod tests {
     /// (Checked on clustered and uniform boxes, leaves of one and of up to eight.)
     #[test]
     fn collapse_builds_the_tree_its_costs_promise() {
-        fn walk(b: &Bvh, n: usize, leaves: &mut Vec<(u32, u32)>) -> (f64, usize) {
+        fn walk(b: &Bvh, n: usize) -> (f64, usize) {
             let node = &b.nodes[n];
             let mut bx = Aabb::EMPTY;
             let (mut cost, mut nodes, mut kids) = (0.0, 1, 0);
@@ -1609,16 +1609,11 @@ mod tests {
                     continue;
                 }
                 kids += 1;
-                bx = bx.union(Aabb {
-                    min: Vec3::new(node.min[0][c], node.min[1][c], node.min[2][c]),
-                    max: Vec3::new(node.max[0][c], node.max[1][c], node.max[2][c]),
-                });
+                bx = bx.union(node.child_box(c));
                 if node.count[c] == INTERIOR {
-                    let (k, m) = walk(b, node.child[c] as usize, leaves);
+                    let (k, m) = walk(b, node.child[c] as usize);
                     cost += k;
                     nodes += m;
-                } else {
-                    leaves.push((node.child[c], node.count[c]));
                 }
             }
             assert!(kids >= 2, "a wide node with {kids} children");
@@ -1644,8 +1639,7 @@ mod tests {
             };
             let (_, _, cost) = binary(&boxes, options).unwrap();
             let (b, _) = Bvh::build(&boxes, options);
-            let mut leaves = Vec::new();
-            let (total, nodes) = walk(&b, 0, &mut leaves);
+            let (total, nodes) = walk(&b, 0);
             assert_eq!(nodes, b.nodes.len());
             let want = cost[0] as f64;
             assert!(
@@ -1653,9 +1647,10 @@ mod tests {
                 "{total} against {want}"
             );
             // every primitive in one leaf
-            leaves.sort();
+            let mut leaves = b.leaves();
+            leaves.sort_by_key(|l| l.0);
             let mut next = 0;
-            for (first, count) in leaves {
+            for (first, count, _) in leaves {
                 assert_eq!(first, next);
                 next += count;
             }
@@ -1724,8 +1719,6 @@ mod tests {
             );
         }
     }
-
-    use super::*;
 
     #[test]
     fn wide_nodes_are_whole_cache_lines() {
