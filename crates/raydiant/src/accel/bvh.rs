@@ -10,6 +10,13 @@
 //! all eight, and a ray takes a third as many dependent steps (cache misses) from the root to a leaf.
 //! Nodes are in depth-first order. Traversal visits children nearest first, pushes the others with
 //! their entry distances, and keeps a fixed-size stack: no allocation per ray.
+//!
+//! Packets of up to eight rays that share a direction octant and main axis (coherent camera
+//! rays) walk the tree together ([`Bvh::closest_packet`]), each node's children tested for all
+//! of them at once, a lane a ray. They take the children in a fixed order for their octant and
+//! axes, which the collapse prepares by putting each child in the slot of the octant it lies
+//! in from its parent's centre; so a ray's walk depends on its own ray alone, and a ray finds
+//! in a packet bit for bit what it finds alone in that order ([`Bvh::closest_in_order`]).
 
 use super::simd;
 use crate::math::{prefetch, prefetch_lines, Aabb, Ray, Vec3};
@@ -76,6 +83,10 @@ pub struct RayInv {
     /// offsets needs no branch or blend per node.
     entry: [usize; 3],
     exit: [usize; 3],
+    /// Which of [`ORDER`]'s orders a walk in order ([`Bvh::closest_in_order`], packets) takes
+    /// a node's children in: the ray's axes from the one it runs along most to the one it runs
+    /// along least, and its direction octant.
+    pub(crate) order: u32,
     /// False for a ray with a NaN or infinite component: it hits nothing.
     pub valid: bool,
 }
@@ -107,6 +118,7 @@ impl RayInv {
             inv: [inv(0), inv(1), inv(2)],
             entry: [entry(0), entry(1), entry(2)],
             exit: [exit(0), exit(1), exit(2)],
+            order: order_of(ray.d),
             valid: ray.o.is_finite() && ray.d.is_finite() && ray.d != Vec3::ZERO,
         }
     }
@@ -474,6 +486,123 @@ fn gather(slots: &[Node], s: usize, i: usize, kids: &mut [usize; WIDTH], len: &m
     *len += 1;
 }
 
+/// The axis permutations: the axis a ray runs along most, then the next, then the least.
+const PERMS: [[usize; 3]; 6] = [
+    [0, 1, 2],
+    [0, 2, 1],
+    [1, 0, 2],
+    [1, 2, 0],
+    [2, 0, 1],
+    [2, 1, 0],
+];
+
+/// The index in [`ORDER`] of the order a ray of direction `d` takes a node's children in.
+#[inline]
+fn order_of(d: Vec3) -> u32 {
+    let a = d.abs();
+    let p = if a.x >= a.y {
+        if a.y >= a.z {
+            0
+        } else if a.x >= a.z {
+            1
+        } else {
+            4
+        }
+    } else if a.x >= a.z {
+        2
+    } else if a.y >= a.z {
+        3
+    } else {
+        5
+    };
+    let o = d.x.is_sign_negative() as u32
+        | (d.y.is_sign_negative() as u32) << 1
+        | (d.z.is_sign_negative() as u32) << 2;
+    p * 8 + o
+}
+
+/// For each of the 48 orders (an axis permutation of [`PERMS`] times 8, plus an octant): the
+/// mask of children hit, a bit a slot, turned into a mask of places in the visiting order, and
+/// each place's slot. The `i`-th child visited is in the slot whose octant bits are `i`'s bits
+/// (the highest for the ray's main axis) spread to the axes, flipped where the ray runs
+/// backwards: a ray meets first the children on the side it comes from along its main axis,
+/// and among them first those on the side it comes from along the next.
+static ORDER: [([u8; 1 << WIDTH], [u8; WIDTH]); 48] = {
+    let mut t = [([0u8; 1 << WIDTH], [0u8; WIDTH]); 48];
+    let mut q = 0;
+    while q < 48 {
+        let (perm, o) = (PERMS[q / 8], q % 8);
+        let mut slot = [0u8; WIDTH];
+        let mut i = 0;
+        while i < WIDTH {
+            let s = ((i >> 2) & 1) << perm[0] | ((i >> 1) & 1) << perm[1] | (i & 1) << perm[2];
+            // slot bit set: the positive side; a ray running backwards comes from it
+            slot[i] = (s ^ o) as u8;
+            i += 1;
+        }
+        let mut m = 0;
+        while m < 1 << WIDTH {
+            let mut r = 0u8;
+            let mut i = 0;
+            while i < WIDTH {
+                if m & (1 << slot[i]) != 0 {
+                    r |= 1 << i;
+                }
+                i += 1;
+            }
+            t[q].0[m] = r;
+            m += 1;
+        }
+        t[q].1 = slot;
+        q += 1;
+    }
+    t
+};
+
+/// The slots of a wide node's children (`boxes`, at most [`WIDTH`]): slot `s` names an octant
+/// around the parent's centre (bit `a` of `s` set: the positive side of axis `a`), and each
+/// child goes to the slot of the octant its centre lies in, where that slot is free; the
+/// children that find theirs taken then go, in turn, to the free slot whose octant they lie
+/// in most (`(c - p) . sign(s)` largest). (Ylitie, Karras and Laine 2017 assign the slots
+/// greedily over all pairs of child and slot: that made the dragon's build 7% slower, this
+/// is within the noise, and the packets walk 2.6% fewer instructions over its layout.)
+fn place(boxes: &[Aabb]) -> [usize; WIDTH] {
+    let centre = |b: &Aabb| b.min + b.max;
+    let parent = boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(*b));
+    let p = centre(&parent);
+    let mut slot = [usize::MAX; WIDTH];
+    let mut taken = 0u32;
+    let mut offsets = [Vec3::ZERO; WIDTH];
+    for (c, b) in boxes.iter().enumerate() {
+        let d = centre(b) - p;
+        offsets[c] = d;
+        let s = (d.x > 0.0) as usize | ((d.y > 0.0) as usize) << 1 | ((d.z > 0.0) as usize) << 2;
+        if taken & (1 << s) == 0 {
+            slot[c] = s;
+            taken |= 1 << s;
+        }
+    }
+    for c in 0..boxes.len() {
+        if slot[c] != usize::MAX {
+            continue;
+        }
+        let d = offsets[c];
+        let score = |s: usize| {
+            let sign = |a: usize| if s & (1 << a) != 0 { 1.0 } else { -1.0 };
+            d.x * sign(0) + d.y * sign(1) + d.z * sign(2)
+        };
+        let mut best = usize::MAX;
+        for s in Lanes(!taken & ((1 << WIDTH) - 1)) {
+            if best == usize::MAX || score(s) > score(best) {
+                best = s;
+            }
+        }
+        slot[c] = best;
+        taken |= 1 << best;
+    }
+    slot
+}
+
 /// Collapses the binary subtree at slot `s` (an interior node: first child next, second at
 /// `index`; [`costs`] has made its choices) into wide nodes, each with the children found
 /// cheapest. Returns the index of the node made; children are laid out after their parent,
@@ -495,7 +624,12 @@ fn collapse(slots: &[Node], s: usize, out: &mut Vec<WideNode>) -> u32 {
     let at = out.len();
     out.push(WideNode::EMPTY);
     let mut node = WideNode::EMPTY;
-    for (c, &k) in kids.iter().enumerate() {
+    let mut boxes = [Aabb::EMPTY; WIDTH];
+    for (b, &k) in boxes.iter_mut().zip(kids) {
+        *b = node_box(&slots[k]);
+    }
+    let place = place(&boxes[..kids.len()]);
+    for (&c, &k) in place.iter().zip(kids) {
         let n = &slots[k];
         for a in 0..3 {
             node.min[a][c] = n.min[a];
@@ -876,6 +1010,151 @@ impl Bvh {
         true
     }
 
+    /// The nearest hits of a packet of rays that share an order ([`Packet`]), walked through
+    /// the tree together: `t_max[l]` is lane `l`'s reach, and drops to each nearer hit found;
+    /// `leaf(first, count, lanes, t_max)` searches a leaf for the lanes in the bit mask `lanes`
+    /// (each up to its `t_max`) and lowers the `t_max` of those that hit.
+    ///
+    /// The walk takes each node's children in the packet's order (fixed for its octant and
+    /// axes, the collapse having put each child in the slot of its octant), not nearest
+    /// first: a leaf is searched at once for the lanes that enter it and are not yet past
+    /// their nearest hit; the interior children are pushed, each with the lanes that enter it
+    /// and their entry distances, and popped in that order for the lanes still nearer than
+    /// their hit. So each lane's steps (the nodes it tests, with its own reach at the time, and
+    /// the leaves it searches) depend on its own ray alone: a ray in a packet finds bit for bit
+    /// what it finds in a packet of its own ([`Bvh::closest_in_order`]), whichever rays share
+    /// its packet. Only the occupied children of a node are tested, each for all lanes at once.
+    #[inline]
+    pub fn closest_packet<F: FnMut(u32, u32, u32, &mut [f32; PACKET])>(
+        &self,
+        packet: &Packet,
+        t_max: &mut [f32; PACKET],
+        leaf: F,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx() {
+            // SAFETY: the CPU has AVX
+            return unsafe { self.closest_packet_avx(packet, t_max, leaf) };
+        }
+        self.closest_packet_in::<false, F>(packet, t_max, leaf)
+    }
+
+    /// [`Bvh::closest_packet`] compiled for AVX.
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn closest_packet_avx<F: FnMut(u32, u32, u32, &mut [f32; PACKET])>(
+        &self,
+        packet: &Packet,
+        t_max: &mut [f32; PACKET],
+        leaf: F,
+    ) {
+        self.closest_packet_in::<true, F>(packet, t_max, leaf)
+    }
+
+    /// One ray's nearest hit by the walk of a packet ([`Bvh::closest_packet`]): what the ray
+    /// finds in any packet. `leaf(first, count, t_max)` searches a leaf.
+    #[inline]
+    pub fn closest_in_order<F: FnMut(u32, u32, f32) -> Option<f32>>(
+        &self,
+        ray: &RayInv,
+        t_max: f32,
+        mut leaf: F,
+    ) -> Option<f32> {
+        let packet = Packet::new(std::slice::from_ref(ray));
+        let mut reach = [t_max; PACKET];
+        let mut found = None;
+        self.closest_packet(&packet, &mut reach, |first, count, _, t| {
+            if let Some(h) = leaf(first, count, t[0]) {
+                t[0] = h;
+                found = Some(h);
+            }
+        });
+        found
+    }
+
+    /// [`Bvh::closest_packet`] with the node tests of one SIMD level: AVX's (`AVX` true, only
+    /// on a CPU with AVX, from code compiled for it) or SSE's.
+    #[inline(always)]
+    pub(crate) fn closest_packet_in<
+        const AVX: bool,
+        F: FnMut(u32, u32, u32, &mut [f32; PACKET]),
+    >(
+        &self,
+        p: &Packet,
+        t_max: &mut [f32; PACKET],
+        mut leaf: F,
+    ) {
+        let Some(root) = &self.root else {
+            return;
+        };
+        if p.lanes == 0 {
+            return;
+        }
+        if root.is_leaf() {
+            let b = node_box(root);
+            let mut lanes = 0;
+            for l in Lanes(p.lanes) {
+                if p.rays[l].hits_box(&b, t_max[l]) {
+                    lanes |= 1 << l;
+                }
+            }
+            if lanes != 0 {
+                leaf(root.index, root.count, lanes, t_max);
+            }
+            return;
+        }
+        let (table, slot) = &ORDER[p.order as usize];
+        let mut buffer = std::mem::MaybeUninit::uninit();
+        let mut stack: Stack<(u32, u32, [f32; PACKET])> = Stack::new(&mut buffer);
+        // (the root's box is not tested: its children's boxes lie inside it)
+        let (mut cur, mut lanes) = (0usize, p.lanes);
+        let mut hit = [0u32; WIDTH];
+        let mut near = [[0.0f32; PACKET]; WIDTH];
+        loop {
+            let n = &self.nodes[cur];
+            p.test::<AVX>(n, lanes, t_max, &mut hit, &mut near);
+            let mut any = 0;
+            for (c, &h) in hit.iter().enumerate() {
+                any |= ((h != 0) as u32) << c;
+            }
+            let mut pending = [(0u32, 0u32); WIDTH];
+            let mut np = 0;
+            let mut bits = table[any as usize] as u32;
+            while bits != 0 {
+                let c = slot[bits.trailing_zeros() as usize] as usize;
+                bits &= bits - 1;
+                // (the lanes past their nearest hit, found in a leaf before this one, drop it)
+                let l = hit[c] & within::<AVX>(&near[c], t_max);
+                if l == 0 {
+                    continue;
+                }
+                if n.count[c] != INTERIOR {
+                    leaf(n.child[c], n.count[c], l, t_max);
+                } else {
+                    pending[np] = (c as u32, l);
+                    np += 1;
+                }
+            }
+            // the last pushed first, so they pop in order
+            for &(c, l) in pending[..np].iter().rev() {
+                stack.push((n.child[c as usize], l, near[c as usize]));
+            }
+            loop {
+                let Some((c, l, d)) = stack.pop() else {
+                    return;
+                };
+                let l = l & within::<AVX>(&d, t_max);
+                if l != 0 {
+                    (cur, lanes) = (c as usize, l);
+                    break;
+                }
+            }
+        }
+    }
+
     /// Any hit: true as soon as `leaf(i, t_max)` reports a hit (early exit, for shadow rays).
     #[inline]
     pub fn any<F: FnMut(u32, f32) -> bool>(&self, ray: &RayInv, t_max: f32, mut leaf: F) -> bool {
@@ -1117,6 +1396,183 @@ impl Bvh {
 /// 493.0 M with SSE ones.
 const AVX_NODES: usize = 16;
 
+/// Rays in a packet ([`Bvh::closest_packet`]).
+pub const PACKET: usize = 8;
+
+/// The lanes set in a bit mask, lowest first.
+struct Lanes(u32);
+
+impl Iterator for Lanes {
+    type Item = usize;
+    #[inline(always)]
+    fn next(&mut self) -> Option<usize> {
+        if self.0 == 0 {
+            return None;
+        }
+        let l = self.0.trailing_zeros() as usize;
+        self.0 &= self.0 - 1;
+        Some(l)
+    }
+}
+
+/// The lanes of `lanes` whose entry distance `near[l]` is not past `t_max[l]` (`!(near >
+/// t_max)`, a single walk's test for dropping a child).
+#[inline(always)]
+fn within<const AVX: bool>(near: &[f32; PACKET], t_max: &[f32; PACKET]) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        use std::arch::x86_64::*;
+        // SAFETY: `AVX` is true only in the walks compiled for AVX, on a CPU with it; the
+        // arrays hold eight floats each
+        return unsafe {
+            let (a, b) = (
+                _mm256_loadu_ps(near.as_ptr()),
+                _mm256_loadu_ps(t_max.as_ptr()),
+            );
+            _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_NGT_UQ>(a, b)) as u32
+        };
+    }
+    let mut m = 0;
+    for l in 0..PACKET {
+        m |= (!(near[l] > t_max[l]) as u32) << l;
+    }
+    m
+}
+
+/// Up to [`PACKET`] rays that a walk takes through the tree together ([`Bvh::closest_packet`]):
+/// those of the rays given that are valid and share the first valid one's order, in the lanes
+/// of their places (`lanes`, a bit mask). The others are left to the caller, to be walked
+/// alone.
+pub struct Packet<'a> {
+    /// Each lane's ray (a lane outside the packet holds the first one's).
+    rays: [&'a RayInv; PACKET],
+    /// Per axis, each lane's origin and reciprocal direction.
+    o: [[f32; PACKET]; 3],
+    inv: [[f32; PACKET]; 3],
+    order: u32,
+    /// The lanes in the packet.
+    pub lanes: u32,
+}
+
+impl<'a> Packet<'a> {
+    /// The packet of `rays` (at most [`PACKET`], and at least one).
+    #[inline]
+    pub fn new(rays: &'a [RayInv]) -> Packet<'a> {
+        assert!(
+            !rays.is_empty() && rays.len() <= PACKET,
+            "from 1 to {PACKET} rays in a packet"
+        );
+        let first = rays.iter().find(|r| r.valid).unwrap_or(&rays[0]);
+        let mut p = Packet {
+            rays: [first; PACKET],
+            o: [[0.0; PACKET]; 3],
+            inv: [[0.0; PACKET]; 3],
+            order: first.order,
+            lanes: 0,
+        };
+        for (l, r) in rays.iter().enumerate() {
+            if r.valid && r.order == p.order {
+                p.rays[l] = r;
+                p.lanes |= 1 << l;
+            }
+        }
+        for l in 0..PACKET {
+            for a in 0..3 {
+                p.o[a][l] = p.rays[l].o[a].x;
+                p.inv[a][l] = p.rays[l].inv[a].x;
+            }
+        }
+        p
+    }
+
+    /// The node test for the lanes `lanes`, each with its reach: per child, the lanes that
+    /// enter its box (`hit`), and each lane's entry distance (`near`, written only for the
+    /// children some lane may hit). Lane for lane the single ray's test ([`RayInv::hits`],
+    /// [`RayInv::hits_avx`]): the AVX version tests the occupied children one at a time for
+    /// all eight lanes, with the same operations in the same order.
+    #[inline(always)]
+    fn test<const AVX: bool>(
+        &self,
+        n: &WideNode,
+        lanes: u32,
+        t_max: &[f32; PACKET],
+        hit: &mut [u32; WIDTH],
+        near: &mut [[f32; PACKET]; WIDTH],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if AVX {
+            // SAFETY: `AVX` is true only in the walks compiled for AVX, on a CPU with it
+            return unsafe { self.test_avx(n, lanes, t_max, hit, near) };
+        }
+        *hit = [0; WIDTH];
+        for l in Lanes(lanes) {
+            let (mask, d) = self.rays[l].hits(n, t_max[l]);
+            for c in Lanes(mask) {
+                hit[c] |= 1 << l;
+                near[c][l] = d[c];
+            }
+        }
+    }
+
+    /// [`Packet::test`] with AVX registers, a lane a ray.
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[inline]
+    unsafe fn test_avx(
+        &self,
+        n: &WideNode,
+        lanes: u32,
+        t_max: &[f32; PACKET],
+        hit: &mut [u32; WIDTH],
+        near: &mut [[f32; PACKET]; WIDTH],
+    ) {
+        use std::arch::x86_64::*;
+        const _: () = assert!(PACKET == 8, "one AVX register holds a packet's lanes");
+        let b = n.bounds().as_ptr();
+        // (the lanes share an octant, so the planes each enters by and leaves by: the rows at
+        // these offsets, whose `WIDTH` floats lie inside the node's bounds)
+        let (e, x) = (&self.rays[0].entry, &self.rays[0].exit);
+        let rows = [e[0], e[1], e[2], x[0], x[1], x[2]].map(|at| unsafe { b.add(at) });
+        let ld = |v: &[f32; PACKET]| unsafe { _mm256_loadu_ps(v.as_ptr()) };
+        let (o, inv) = (
+            [ld(&self.o[0]), ld(&self.o[1]), ld(&self.o[2])],
+            [ld(&self.inv[0]), ld(&self.inv[1]), ld(&self.inv[2])],
+        );
+        let tm = ld(t_max);
+        let widen = _mm256_set1_ps(1.0 + 2.0 * GAMMA3);
+        // the occupied slots: an empty one's box is `WideNode::EMPTY`'s, its minima infinite
+        let occupied = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_NEQ_UQ>(
+            ld(&n.min[0]),
+            _mm256_set1_ps(f32::INFINITY),
+        )) as u32;
+        *hit = [0; WIDTH];
+        for c in Lanes(occupied) {
+            // SAFETY: `c < WIDTH`, inside each row
+            let slab = |k: usize, a: usize| unsafe {
+                _mm256_mul_ps(
+                    _mm256_sub_ps(_mm256_broadcast_ss(&*rows[k].add(c)), o[a]),
+                    inv[a],
+                )
+            };
+            let (x0, y0, z0) = (slab(0, 0), slab(1, 1), slab(2, 2));
+            let (x1, y1, z1) = (slab(3, 0), slab(4, 1), slab(5, 2));
+            let nr = _mm256_max_ps(
+                _mm256_max_ps(_mm256_max_ps(x0, y0), z0),
+                _mm256_setzero_ps(),
+            );
+            let far = _mm256_min_ps(
+                _mm256_mul_ps(_mm256_min_ps(_mm256_min_ps(x1, y1), z1), widen),
+                tm,
+            );
+            hit[c] = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OS>(nr, far)) as u32 & lanes;
+            _mm256_storeu_ps(near[c].as_mut_ptr(), nr);
+        }
+    }
+}
+
 /// Rays a stream walk ([`Bvh::closest_many`], [`Bvh::any_many`]) keeps in flight.
 pub const IN_FLIGHT: usize = 8;
 
@@ -1160,6 +1616,7 @@ const IDLE: RayInv = RayInv {
     inv: [Vec4::ZERO; 3],
     entry: [0; 3],
     exit: [0; 3],
+    order: 0,
     valid: false,
 };
 
@@ -1598,6 +2055,48 @@ mod tests {
     /// laying the binary tree out in wide nodes: every leaf once, every wide node with two
     /// children or more, and the sum of the wide nodes' half areas what `costs` says.
     /// (Checked on clustered and uniform boxes, leaves of one and of up to eight.)
+    /// Each of the 48 visiting orders takes every slot once, the slots in the order of the
+    /// ray's axes (the main axis's side it comes from first), and the table of masks moves
+    /// each slot's bit to its place in that order.
+    #[test]
+    fn visiting_orders_are_permutations_from_the_side_the_ray_comes_from() {
+        let dirs = [
+            Vec3::new(1.0, 0.5, 0.2),
+            Vec3::new(-0.3, 1.0, -0.6),
+            Vec3::new(0.1, -0.4, -1.0),
+            Vec3::new(-1.0, -0.9, 0.8),
+        ];
+        for d in dirs {
+            let q = order_of(d) as usize;
+            let (table, slot) = &ORDER[q];
+            let mut seen = 0u32;
+            for &s in slot {
+                seen |= 1 << s;
+            }
+            assert_eq!(seen, (1 << WIDTH) - 1, "{d}: {slot:?}");
+            // the first slot is the octant the ray comes from: negative where it runs forward
+            let from = (d.x < 0.0) as u8 | ((d.y < 0.0) as u8) << 1 | ((d.z < 0.0) as u8) << 2;
+            assert_eq!(slot[0], from, "{d}");
+            // the first four share the main axis's side the ray comes from, the last four the other
+            let main = (0..3)
+                .max_by(|&a, &b| d[a].abs().total_cmp(&d[b].abs()))
+                .unwrap();
+            for (i, &s) in slot.iter().enumerate() {
+                assert_eq!(
+                    (s >> main) & 1 == (from >> main) & 1,
+                    i < 4,
+                    "{d}: {slot:?}"
+                );
+            }
+            for (m, &t) in table.iter().enumerate() {
+                let t = t as usize;
+                for (i, &s) in slot.iter().enumerate() {
+                    assert_eq!((t >> i) & 1, (m >> s) & 1);
+                }
+            }
+        }
+    }
+
     #[test]
     fn collapse_builds_the_tree_its_costs_promise() {
         fn walk(b: &Bvh, n: usize) -> (f64, usize) {

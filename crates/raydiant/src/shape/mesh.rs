@@ -6,7 +6,7 @@
 use super::triangle::moller_trumbore_edges;
 use super::triangle::uv_frame;
 use super::{Candidate, LocalHit};
-use crate::accel::bvh::{BuildOptions, Bvh, RayInv};
+use crate::accel::bvh::{BuildOptions, Bvh, Packet, RayInv, PACKET};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 use glam::Vec4;
 use rayon::prelude::*;
@@ -112,6 +112,39 @@ impl Ray4 {
         Ray4 {
             o: [0, 1, 2].map(|k| Vec4::splat(ray.o[k])),
             d: [0, 1, 2].map(|k| Vec4::splat(ray.d[k])),
+        }
+    }
+}
+
+/// Eight rays, a lane each: their origins' and directions' coordinates (for a packet's leaf
+/// tests, [`Mesh::hit_packets`]).
+pub(crate) struct Ray8 {
+    #[cfg(target_arch = "x86_64")]
+    o: [std::arch::x86_64::__m256; 3],
+    #[cfg(target_arch = "x86_64")]
+    d: [std::arch::x86_64::__m256; 3],
+}
+
+impl Ray8 {
+    #[inline(always)]
+    fn new(rays: [&Ray; PACKET]) -> Ray8 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let row = |f: &dyn Fn(&Ray) -> f32| {
+                let v: [f32; PACKET] = std::array::from_fn(|l| f(rays[l]));
+                // SAFETY: `__m256` is eight `f32` lanes, the array's size, and any bits are a
+                // valid value of it (no instruction is run: the value is moved as it is)
+                unsafe { std::mem::transmute::<[f32; PACKET], std::arch::x86_64::__m256>(v) }
+            };
+            Ray8 {
+                o: [row(&|r| r.o.x), row(&|r| r.o.y), row(&|r| r.o.z)],
+                d: [row(&|r| r.d.x), row(&|r| r.d.y), row(&|r| r.d.z)],
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = rays;
+            Ray8 {}
         }
     }
 }
@@ -405,6 +438,200 @@ impl Mesh {
         best
     }
 
+    /// Nearest triangle hit by the walk packets take ([`Bvh::closest_in_order`]): what
+    /// [`Mesh::hit_packets`] finds for the ray in any packet. (The same triangle as
+    /// [`Mesh::hit`] but where two are hit at the same distance.)
+    #[inline]
+    pub fn hit_in_order(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
+        let inv = RayInv::new(ray);
+        let r4 = Ray4::new(ray);
+        let mut best = None;
+        self.bvh
+            .closest_in_order(&inv, t_max, |first, count, t_max| {
+                let c = self.search_leaf(&r4, first, count, t_max)?;
+                best = Some(c);
+                Some(c.t)
+            })?;
+        best
+    }
+
+    /// [`Mesh::hit_in_order`] for each of `rays` (each up to its `t_max`), walked through the
+    /// BVH [`PACKET`] at a time: each run of consecutive rays that share a direction octant and
+    /// main axis goes as one packet ([`Bvh::closest_packet`]), the rest alone. `out[i]` is bit
+    /// for bit `hit_in_order(&rays[i], t_max[i])`, however the rays fall into packets.
+    pub fn hit_packets(&self, rays: &[Ray], t_max: &[f32], out: &mut [Option<Candidate>]) {
+        assert!(rays.len() == t_max.len() && rays.len() == out.len());
+        #[cfg(target_arch = "x86_64")]
+        if crate::accel::simd::avx() {
+            // SAFETY: the CPU has AVX
+            return unsafe { self.hit_packets_avx(rays, t_max, out) };
+        }
+        self.hit_packets_in::<false>(rays, t_max, out)
+    }
+
+    /// [`Mesh::hit_packets`] compiled for AVX, its leaves searched for all lanes at once.
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn hit_packets_avx(&self, rays: &[Ray], t_max: &[f32], out: &mut [Option<Candidate>]) {
+        self.hit_packets_in::<true>(rays, t_max, out)
+    }
+
+    #[inline(always)]
+    fn hit_packets_in<const AVX: bool>(
+        &self,
+        rays: &[Ray],
+        t_max: &[f32],
+        out: &mut [Option<Candidate>],
+    ) {
+        for ((rays, t_max), out) in rays
+            .chunks(PACKET)
+            .zip(t_max.chunks(PACKET))
+            .zip(out.chunks_mut(PACKET))
+        {
+            let ray = |l: usize| rays.get(l).unwrap_or(&rays[0]);
+            let inv: [RayInv; PACKET] = std::array::from_fn(|l| RayInv::new(ray(l)));
+            let packet = Packet::new(&inv[..rays.len()]);
+            let r8 = Ray8::new(std::array::from_fn(ray));
+            let mut reach = [0.0f32; PACKET];
+            reach[..rays.len()].copy_from_slice(t_max);
+            out.fill(None);
+            self.bvh
+                .closest_packet_in::<AVX, _>(&packet, &mut reach, |first, count, lanes, t| {
+                    #[cfg(target_arch = "x86_64")]
+                    if AVX {
+                        // SAFETY: `AVX` is true only on a CPU with AVX
+                        return unsafe { self.search_leaf_avx(&r8, first, count, lanes, t, out) };
+                    }
+                    let _ = &r8;
+                    let mut m = lanes;
+                    while m != 0 {
+                        let l = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        if let Some(c) = self.search_leaf(&Ray4::new(ray(l)), first, count, t[l]) {
+                            t[l] = c.t;
+                            out[l] = Some(c);
+                        }
+                    }
+                });
+            // the rays of another order than the packet's, alone
+            for l in 0..rays.len() {
+                if packet.lanes & (1 << l) == 0 {
+                    out[l] = self.hit_in_order(&rays[l], t_max[l]);
+                }
+            }
+        }
+    }
+
+    /// A leaf searched for the lanes `lanes` of a packet, each up to its `t[l]`, a triangle at
+    /// a time for all eight rays ([`Tri4::hit`]'s operations lane for lane, so each ray's `t`,
+    /// `u`, `v` are bit for bit the block test's): a lane takes a triangle nearer than its
+    /// nearest so far, which is the block test's choice (the nearest lane of a block, the first
+    /// of equal ones, if nearer than the blocks before).
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[inline]
+    unsafe fn search_leaf_avx(
+        &self,
+        r: &Ray8,
+        first: u32,
+        count: u32,
+        lanes: u32,
+        t: &mut [f32; PACKET],
+        out: &mut [Option<Candidate>],
+    ) {
+        use std::arch::x86_64::*;
+        let mut tm = _mm256_loadu_ps(t.as_ptr());
+        let (zero, one) = (_mm256_setzero_ps(), _mm256_set1_ps(1.0));
+        let inf = _mm256_set1_ps(f32::INFINITY);
+        let abs = _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX));
+        let d = &r.d;
+        for k in 0..count {
+            let part = first * LANES + k;
+            let b = &self.tris[(part / LANES) as usize];
+            let lane = (part % LANES) as usize;
+            let g = |m: &[[f32; 4]; 3]| m.map(|row| _mm256_set1_ps(row[lane]));
+            let (a, e1, e2) = (g(&b.a), g(&b.e1), g(&b.e2));
+            let (sub, mul, add) = (_mm256_sub_ps, _mm256_mul_ps, _mm256_add_ps);
+            // (each operation as `Tri4::hit` writes it, its operands in the same order)
+            let p = [
+                sub(mul(d[1], e2[2]), mul(e2[1], d[2])),
+                sub(mul(d[2], e2[0]), mul(e2[2], d[0])),
+                sub(mul(d[0], e2[1]), mul(e2[0], d[1])),
+            ];
+            let det = add(add(mul(p[0], e1[0]), mul(p[1], e1[1])), mul(p[2], e1[2]));
+            let f = _mm256_div_ps(one, det);
+            let s = [sub(r.o[0], a[0]), sub(r.o[1], a[1]), sub(r.o[2], a[2])];
+            let u = mul(
+                f,
+                add(add(mul(p[0], s[0]), mul(p[1], s[1])), mul(p[2], s[2])),
+            );
+            let q = [
+                sub(mul(s[1], e1[2]), mul(e1[1], s[2])),
+                sub(mul(s[2], e1[0]), mul(e1[2], s[0])),
+                sub(mul(s[0], e1[1]), mul(e1[0], s[1])),
+            ];
+            let v = mul(
+                f,
+                add(add(mul(q[0], d[0]), mul(q[1], d[1])), mul(q[2], d[2])),
+            );
+            let tt = mul(
+                f,
+                add(add(mul(q[0], e2[0]), mul(q[1], e2[1])), mul(q[2], e2[2])),
+            );
+            let and = _mm256_and_ps;
+            let ok = and(
+                and(
+                    and(
+                        _mm256_cmp_ps::<_CMP_NEQ_UQ>(det, zero),
+                        _mm256_cmp_ps::<_CMP_LT_OS>(and(det, abs), inf),
+                    ),
+                    and(
+                        _mm256_cmp_ps::<_CMP_GE_OS>(u, zero),
+                        _mm256_cmp_ps::<_CMP_LE_OS>(u, one),
+                    ),
+                ),
+                and(
+                    and(
+                        _mm256_cmp_ps::<_CMP_GE_OS>(v, zero),
+                        _mm256_cmp_ps::<_CMP_LE_OS>(add(u, v), one),
+                    ),
+                    and(
+                        _mm256_cmp_ps::<_CMP_GT_OS>(tt, zero),
+                        _mm256_cmp_ps::<_CMP_LT_OS>(tt, tm),
+                    ),
+                ),
+            );
+            let m = _mm256_movemask_ps(ok) as u32 & lanes;
+            if m == 0 {
+                continue;
+            }
+            let mut tv = [0.0f32; PACKET];
+            let mut uv = [[0.0f32; PACKET]; 2];
+            _mm256_storeu_ps(tv.as_mut_ptr(), tt);
+            _mm256_storeu_ps(uv[0].as_mut_ptr(), u);
+            _mm256_storeu_ps(uv[1].as_mut_ptr(), v);
+            let mut bits = m;
+            while bits != 0 {
+                let l = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                t[l] = tv[l];
+                out[l] = Some(Candidate {
+                    t: tv[l],
+                    u: uv[0][l],
+                    v: uv[1][l],
+                    part,
+                });
+            }
+            tm = _mm256_loadu_ps(t.as_ptr());
+        }
+    }
+
     /// The nearest triangle hit in a leaf's blocks before `t_max`.
     #[inline(always)]
     fn search_leaf(&self, r4: &Ray4, first: u32, count: u32, t_max: f32) -> Option<Candidate> {
@@ -691,6 +918,94 @@ mod tests {
                 hits > 50 && blocked > 50,
                 "{n}: {hits} hits, {blocked} blocked"
             );
+        }
+    }
+
+    /// Packets ([`Mesh::hit_packets`]) answer each ray bit for bit as the walk in order does
+    /// for it alone ([`Mesh::hit_in_order`]), whichever rays share its packet: with the AVX
+    /// tests and with the SSE ones; camera rays from several eyes (packets of one order, and
+    /// packets whose rays run into several octants), rays that miss, carry NaN or are cut
+    /// short, in runs of every length up to two packets. The walk in order finds the nearest
+    /// hit: the distance the brute force finds, to the bit.
+    #[test]
+    fn packets_answer_as_each_ray_alone_in_order() {
+        for (n, seed) in [(3000, 5), (3, 7)] {
+            let data = soup(n, seed);
+            let mesh = Mesh::new(data.clone());
+            let tris: Vec<Triangle> = data
+                .indices
+                .iter()
+                .map(|i| {
+                    let [a, b, c] = i.map(|k| Vec3::from(data.positions[k as usize]));
+                    Triangle::new(a, b, c)
+                })
+                .collect();
+            let mut rays = Vec::new();
+            // camera rays: a 24 x 24 image from each of three eyes, in raster order
+            for (e, eye) in [
+                Vec3::new(2.0, 2.0, 12.0),
+                Vec3::new(-6.0, 3.0, -5.0),
+                Vec3::new(2.1, 9.0, 1.9),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let fwd = (Vec3::splat(2.0) - eye).normalize();
+                let right = fwd.cross(Vec3::Y + Vec3::X * 0.01).normalize();
+                let up = right.cross(fwd);
+                for j in 0..24 {
+                    for i in 0..24 {
+                        let (x, y) = ((i as f32 - 11.5) / 24.0, (j as f32 - 11.5) / 24.0);
+                        let d = (fwd + right * x + up * y).normalize();
+                        let reach = if (i + j + e) % 5 == 0 {
+                            9.0
+                        } else {
+                            f32::INFINITY
+                        };
+                        rays.push((Ray::new(eye, d), reach));
+                    }
+                }
+            }
+            // rays every which way, aimed near a triangle
+            for i in 0..600u32 {
+                let u = |k| crate::sampler::uniform(17, i, k, 0, 0);
+                let o = Vec3::new(u(0), u(1), u(2)) * 8.0 - 2.0;
+                let [a, b, c] = mesh.triangle(i % n as u32);
+                let p = a + (b - a) * u(3) + (c - a) * (1.0 - u(3)) * u(4);
+                let mut d = (p - o + Vec3::splat(0.1 * (u(5) - 0.5))).normalize();
+                if i % 97 == 0 {
+                    d.z = f32::NAN;
+                }
+                rays.push((Ray::new(o, d), if i % 3 == 0 { 2.0 } else { f32::INFINITY }));
+            }
+            let bits = |c: Option<Candidate>| {
+                c.map(|c| (c.t.to_bits(), c.u.to_bits(), c.v.to_bits(), c.part))
+            };
+            let (mut hits, mut at) = (0, 0);
+            for len in (1..=2 * PACKET + 1).cycle() {
+                if at >= rays.len() {
+                    break;
+                }
+                let batch = &rays[at..(at + len).min(rays.len())];
+                at += batch.len();
+                let (r, t): (Vec<Ray>, Vec<f32>) = batch.iter().copied().unzip();
+                let mut sse = vec![None; r.len()];
+                mesh.hit_packets_in::<false>(&r, &t, &mut sse);
+                let mut avx = vec![None; r.len()];
+                mesh.hit_packets(&r, &t, &mut avx);
+                for (k, ray) in r.iter().enumerate() {
+                    let alone = mesh.hit_in_order(ray, t[k]);
+                    assert_eq!(bits(sse[k]), bits(alone), "ray {}", at - r.len() + k);
+                    assert_eq!(bits(avx[k]), bits(alone), "ray {}", at - r.len() + k);
+                    let brute = tris
+                        .iter()
+                        .filter_map(|tri| tri.hit(ray, t[k]).map(|c| c.t))
+                        .min_by(f32::total_cmp);
+                    assert_eq!(alone.map(|c| c.t.to_bits()), brute.map(f32::to_bits));
+                    hits += alone.is_some() as usize;
+                }
+            }
+            assert!(hits > 100, "{n}: {hits} hits");
         }
     }
 
