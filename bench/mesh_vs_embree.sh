@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # raydiant's BVH against Embree 4 (embreex), single thread, on the bunny and the dragon, in one
 # command: Embree times its build and 1M primary + 1M incoherent closest-hit rays and dumps the
-# ray sets; raydiant traces exactly those rays (one at a time and as streams) and reports
+# ray sets; raydiant traces exactly those rays (one at a time, as streams, and camera rays as packets) and reports
 # agreement with Embree's hits. ROUNDS (default 1) alternate the two; with more than one, the
 # ratios of every round are summarised at the end as median and range (bench/ratios.py).
 # Needs the peers (bash ../shared/bench/setup.sh) and ../shared from the project root.

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Summarises the rounds of bench/mesh_vs_embree.sh: for each mesh, raydiant's rays per second
-over Embree's (camera and incoherent rays, one ray at a time and as streams) and raydiant's BVH
+over Embree's (camera and incoherent rays, one ray at a time and as streams; camera rays as
+packets) and raydiant's BVH
 build time over Embree's, as the median and range over the rounds.
 
 usage: ratios.py LOG   (the rounds' output: Embree's RESULT lines, then raydiant's JSON lines)
@@ -23,6 +24,7 @@ for r in rounds:
         for ours, theirs, name in [
             ("primary_single_mrays_s", "primary_mrays_s", "camera rays, one at a time"),
             ("primary_mrays_s", "primary_mrays_s", "camera rays, streams"),
+            ("primary_packet_mrays_s", "primary_mrays_s", "camera rays, packets of 8"),
             ("incoherent_single_mrays_s", "incoherent_mrays_s", "incoherent rays, one at a time"),
             ("incoherent_mrays_s", "incoherent_mrays_s", "incoherent rays, streams"),
         ]:

@@ -104,20 +104,78 @@ fn timed_chunks<T: Send + Clone + Default>(
 /// Rays handed to [`Mesh::hit_many`] and [`Mesh::occluded_many`] at once.
 pub const CHUNK: usize = 4096;
 
-/// Traces every ray (closest hit, `t` in `(0, inf)`) on the current rayon pool, one at a time
-/// ([`Mesh::hit`]) or as streams ([`Mesh::hit_many`]); returns the hits and the seconds taken.
-pub fn trace(mesh: &Mesh, rays: &RaySet, stream: bool) -> (Hits, f64) {
-    let hit = |c: Candidate| (mesh.original_index(c.part), c.t);
-    if !stream {
-        return timed_map(rays, |ray| mesh.hit(ray, f32::INFINITY).map(hit));
+/// A square image's rays (raster order) reordered as blocks of 4 x 2 pixels, and for each ray
+/// of the image its place in the new order. Other sets are left as they are.
+fn blocks(rays: &RaySet) -> (RaySet, Vec<usize>) {
+    let n = rays.origins.len();
+    let side = (n as f64).sqrt().round() as usize;
+    if side * side != n || !side.is_multiple_of(4) {
+        return (rays.clone(), (0..n).collect());
     }
-    timed_chunks(rays, |_, batch, out| {
-        let mut found = vec![None; batch.len()];
-        mesh.hit_many(batch, &vec![f32::INFINITY; batch.len()], &mut found);
-        for (o, c) in out.iter_mut().zip(found) {
-            *o = c.map(hit);
+    let mut order = Vec::with_capacity(n);
+    for by in (0..side).step_by(2) {
+        for bx in (0..side).step_by(4) {
+            for y in by..by + 2 {
+                for x in bx..bx + 4 {
+                    order.push(y * side + x);
+                }
+            }
         }
-    })
+    }
+    let mut back = vec![0; n];
+    for (k, &i) in order.iter().enumerate() {
+        back[i] = k;
+    }
+    let set = RaySet {
+        origins: order.iter().map(|&i| rays.origins[i]).collect(),
+        dirs: order.iter().map(|&i| rays.dirs[i]).collect(),
+    };
+    (set, back)
+}
+
+/// How [`trace`] walks the rays through the mesh's BVH.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Walk {
+    /// One at a time, children nearest first ([`Mesh::hit`]).
+    Single,
+    /// As streams ([`Mesh::hit_many`]): the single walk's answers.
+    Streams,
+    /// One at a time in the packets' order ([`Mesh::hit_in_order`]).
+    InOrder,
+    /// Eight consecutive rays at a time as packets ([`Mesh::hit_packets`]): the walk in
+    /// order's answers.
+    Packets,
+}
+
+/// Traces every ray (closest hit, `t` in `(0, inf)`) on the current rayon pool by `walk`;
+/// returns the hits and the seconds taken.
+pub fn trace(mesh: &Mesh, rays: &RaySet, walk: Walk) -> (Hits, f64) {
+    let hit = |c: Candidate| (mesh.original_index(c.part), c.t);
+    match walk {
+        Walk::Single => timed_map(rays, |ray| mesh.hit(ray, f32::INFINITY).map(hit)),
+        Walk::InOrder => timed_map(rays, |ray| mesh.hit_in_order(ray, f32::INFINITY).map(hit)),
+        Walk::Packets => {
+            // (camera rays in raster order go as blocks of 4 x 2 pixels, which lie closer
+            // together than rows of 8; put back in raster order outside the timing)
+            let (set, back) = blocks(rays);
+            let (h, s) = timed_chunks(&set, |_, batch, out| {
+                let mut found = vec![None; batch.len()];
+                mesh.hit_packets(batch, &vec![f32::INFINITY; batch.len()], &mut found);
+                for (o, c) in out.iter_mut().zip(found) {
+                    *o = c.map(hit);
+                }
+            });
+            (back.iter().map(|&i| h[i]).collect(), s)
+        }
+        Walk::Streams => timed_chunks(rays, |_, batch, out| {
+            let mut found = vec![None; batch.len()];
+            let t_max = vec![f32::INFINITY; batch.len()];
+            mesh.hit_many(batch, &t_max, &mut found);
+            for (o, c) in out.iter_mut().zip(found) {
+                *o = c.map(hit);
+            }
+        }),
+    }
 }
 
 /// Whether each ray is blocked before its length (any hit in `(0, len)`), on the current rayon

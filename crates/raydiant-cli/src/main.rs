@@ -1158,19 +1158,28 @@ fn bench_mesh(
             origins: primary.origins.iter().take(10_000).copied().collect(),
             dirs: primary.dirs.iter().take(10_000).copied().collect(),
         };
-        bench::trace(&mesh, &warm, true);
+        bench::trace(&mesh, &warm, bench::Walk::Streams);
     });
     // each set one ray at a time and as streams: the two must give the same hits
     let mut same = true;
+    let walked = |set: &bench::RaySet, walk| {
+        repeated(repeat, || pool.install(|| bench::trace(&mesh, set, walk)))
+    };
     let mut timed = |set: &bench::RaySet| {
-        let [(h, single), (streamed, s)] = [false, true]
-            .map(|stream| repeated(repeat, || pool.install(|| bench::trace(&mesh, set, stream))));
+        let (h, single) = walked(set, bench::Walk::Single);
+        let (streamed, s) = walked(set, bench::Walk::Streams);
         same &= h == streamed;
         let mrays = |s: f64| set.origins.len() as f64 / s / 1e6;
         (h, mrays(s), mrays(single))
     };
     let (ph, p_mrays, p_single) = timed(&primary);
     let (ih, i_mrays, i_single) = timed(&incoherent);
+    // the camera rays in the packets' order, one at a time and as packets: the same hits
+    let (in_order, p_in_order_s) = walked(&primary, bench::Walk::InOrder);
+    let (packets, p_packets_s) = walked(&primary, bench::Walk::Packets);
+    let packets_same = in_order == packets;
+    let p_in_order = primary.origins.len() as f64 / p_in_order_s / 1e6;
+    let p_packets = primary.origins.len() as f64 / p_packets_s / 1e6;
     let threads_used = pool.current_num_threads();
     let hit_frac =
         |h: &bench::Hits| h.iter().filter(|x| x.is_some()).count() as f64 / h.len().max(1) as f64;
@@ -1194,6 +1203,15 @@ fn bench_mesh(
         // (a defect, not bad input: the streams must reproduce the single-ray walk)
         anyhow::bail!("the streamed rays' answers differ from the same rays traced one at a time");
     }
+    if !packets_same {
+        // (a defect too: a ray in a packet must find what it finds alone in order)
+        anyhow::bail!(
+            "the packets' answers differ from the same rays traced one at a time in order"
+        );
+    }
+    // (the share of camera rays whose hit is the nearest-first walk's to the bit)
+    let p_agree_single =
+        packets.iter().zip(&ph).filter(|(a, b)| a == b).count() as f64 / ph.len().max(1) as f64;
     if json {
         let mut s = format!(
             "{{\"mesh\": {:?}, \"triangles\": {n_tri}, \"threads\": {threads_used}, \"simd\": {:?}, \"build_s\": {build_s:.6}, \"bytes_per_triangle\": {bytes_per_tri:.2}, \"primary_mrays_s\": {p_mrays:.4}, \"incoherent_mrays_s\": {i_mrays:.4}, \"primary_single_mrays_s\": {p_single:.4}, \"incoherent_single_mrays_s\": {i_single:.4}, \"primary_hit_fraction\": {:.5}, \"incoherent_hit_fraction\": {:.5}",
@@ -1202,6 +1220,7 @@ fn bench_mesh(
             hit_frac(&ph),
             hit_frac(&ih)
         );
+        s += &format!(", \"primary_packet_mrays_s\": {p_packets:.4}, \"primary_in_order_mrays_s\": {p_in_order:.4}, \"packet_agreement_with_single\": {p_agree_single:.6}");
         if let Some((a, b)) = agree {
             s += &format!(", \"primary_agreement\": {a:.6}, \"incoherent_agreement\": {b:.6}");
         }
@@ -1224,6 +1243,11 @@ fn bench_mesh(
         println!(
             "  incoherent rays  {i_mrays:.3} Mrays/s as streams, {i_single:.3} one at a time ({:.2}% hit)",
             100.0 * hit_frac(&ih)
+        );
+        println!(
+            "  primary rays     {p_packets:.3} Mrays/s as packets of {}, {p_in_order:.3} one at a time in their order ({:.4}% the nearest-first walk's hits)",
+            raydiant::accel::bvh::PACKET,
+            100.0 * p_agree_single
         );
         if let Some((a, b)) = agree {
             println!(
