@@ -1115,11 +1115,7 @@ impl Bvh {
         let mut near = [[0.0f32; PACKET]; WIDTH];
         loop {
             let n = &self.nodes[cur];
-            p.test::<AVX>(n, lanes, t_max, &mut hit, &mut near);
-            let mut any = 0;
-            for (c, &h) in hit.iter().enumerate() {
-                any |= ((h != 0) as u32) << c;
-            }
+            let any = p.test::<AVX>(n, lanes, t_max, &mut hit, &mut near);
             let mut pending = [(0u32, 0u32); WIDTH];
             let mut np = 0;
             let mut bits = table[any as usize] as u32;
@@ -1487,7 +1483,7 @@ impl<'a> Packet<'a> {
 
     /// The node test for the lanes `lanes`, each with its reach: per child, the lanes that
     /// enter its box (`hit`), and each lane's entry distance (`near`, written only for the
-    /// children some lane may hit). Lane for lane the single ray's test ([`RayInv::hits`],
+    /// children some lane may hit); returned, the children some lane enters, a bit each. Lane for lane the single ray's test ([`RayInv::hits`],
     /// [`RayInv::hits_avx`]): the AVX version tests the occupied children one at a time for
     /// all eight lanes, with the same operations in the same order.
     #[inline(always)]
@@ -1498,20 +1494,23 @@ impl<'a> Packet<'a> {
         t_max: &[f32; PACKET],
         hit: &mut [u32; WIDTH],
         near: &mut [[f32; PACKET]; WIDTH],
-    ) {
+    ) -> u32 {
         #[cfg(target_arch = "x86_64")]
         if AVX {
             // SAFETY: `AVX` is true only in the walks compiled for AVX, on a CPU with it
             return unsafe { self.test_avx(n, lanes, t_max, hit, near) };
         }
         *hit = [0; WIDTH];
+        let mut any = 0;
         for l in Lanes(lanes) {
             let (mask, d) = self.rays[l].hits(n, t_max[l]);
+            any |= mask;
             for c in Lanes(mask) {
                 hit[c] |= 1 << l;
                 near[c][l] = d[c];
             }
         }
+        any
     }
 
     /// [`Packet::test`] with AVX registers, a lane a ray.
@@ -1528,7 +1527,7 @@ impl<'a> Packet<'a> {
         t_max: &[f32; PACKET],
         hit: &mut [u32; WIDTH],
         near: &mut [[f32; PACKET]; WIDTH],
-    ) {
+    ) -> u32 {
         use std::arch::x86_64::*;
         const _: () = assert!(PACKET == 8, "one AVX register holds a packet's lanes");
         let b = n.bounds().as_ptr();
@@ -1549,6 +1548,7 @@ impl<'a> Packet<'a> {
             _mm256_set1_ps(f32::INFINITY),
         )) as u32;
         *hit = [0; WIDTH];
+        let mut any = 0;
         for c in Lanes(occupied) {
             // SAFETY: `c < WIDTH`, inside each row
             let slab = |k: usize, a: usize| unsafe {
@@ -1568,8 +1568,10 @@ impl<'a> Packet<'a> {
                 tm,
             );
             hit[c] = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OS>(nr, far)) as u32 & lanes;
+            any |= ((hit[c] != 0) as u32) << c;
             _mm256_storeu_ps(near[c].as_mut_ptr(), nr);
         }
+        any
     }
 }
 

@@ -130,15 +130,21 @@ impl Ray8 {
     fn new(rays: [&Ray; PACKET]) -> Ray8 {
         #[cfg(target_arch = "x86_64")]
         {
-            let row = |f: &dyn Fn(&Ray) -> f32| {
-                let v: [f32; PACKET] = std::array::from_fn(|l| f(rays[l]));
-                // SAFETY: `__m256` is eight `f32` lanes, the array's size, and any bits are a
-                // valid value of it (no instruction is run: the value is moved as it is)
-                unsafe { std::mem::transmute::<[f32; PACKET], std::arch::x86_64::__m256>(v) }
+            let mut rows = [[0.0f32; PACKET]; 6];
+            for (l, r) in rays.iter().enumerate() {
+                for a in 0..3 {
+                    rows[a][l] = r.o[a];
+                    rows[3 + a][l] = r.d[a];
+                }
+            }
+            // SAFETY: `__m256` is eight `f32` lanes, the array's size, and any bits are a
+            // valid value of it (no instruction is run: the value is moved as it is)
+            let v = |k: usize| unsafe {
+                std::mem::transmute::<[f32; PACKET], std::arch::x86_64::__m256>(rows[k])
             };
             Ray8 {
-                o: [row(&|r| r.o.x), row(&|r| r.o.y), row(&|r| r.o.z)],
-                d: [row(&|r| r.d.x), row(&|r| r.d.y), row(&|r| r.d.z)],
+                o: [v(0), v(1), v(2)],
+                d: [v(3), v(4), v(5)],
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
