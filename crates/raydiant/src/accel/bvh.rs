@@ -1448,6 +1448,10 @@ pub struct Packet<'a> {
     order: u32,
     /// The lanes in the packet.
     pub lanes: u32,
+    /// Per axis, the least and greatest origin and reciprocal direction of the packet's lanes:
+    /// the bounds a node test for the whole packet works with.
+    o_range: [[f32; 2]; 3],
+    inv_range: [[f32; 2]; 3],
 }
 
 impl<'a> Packet<'a> {
@@ -1465,6 +1469,8 @@ impl<'a> Packet<'a> {
             inv: [[0.0; PACKET]; 3],
             order: first.order,
             lanes: 0,
+            o_range: [[0.0; 2]; 3],
+            inv_range: [[0.0; 2]; 3],
         };
         for (l, r) in rays.iter().enumerate() {
             if r.valid && r.order == p.order {
@@ -1477,6 +1483,16 @@ impl<'a> Packet<'a> {
                 p.o[a][l] = p.rays[l].o[a].x;
                 p.inv[a][l] = p.rays[l].inv[a].x;
             }
+        }
+        // (the lanes outside the packet hold the first ray, which is in it)
+        for a in 0..3 {
+            let range = |v: &[f32; PACKET]| {
+                let lo = v.iter().copied().fold(f32::INFINITY, f32::min);
+                let hi = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                [lo, hi]
+            };
+            p.o_range[a] = range(&p.o[a]);
+            p.inv_range[a] = range(&p.inv[a]);
         }
         p
     }
@@ -1547,9 +1563,45 @@ impl<'a> Packet<'a> {
             ld(&n.min[0]),
             _mm256_set1_ps(f32::INFINITY),
         )) as u32;
+        // First the whole packet against all eight boxes at once, by interval arithmetic: per
+        // axis, `plane - o` and its product with `1 / d` bounded over the lanes (each of the
+        // correctly rounded operations is monotone in its operands, so every lane's value lies
+        // between the bounds worked out from the extremes). A box whose least entry is past
+        // its greatest exit (or the farthest reach) is missed by every lane; only the others
+        // are tested lane by lane, and those tests alone decide, as a single ray's would.
+        let maybe = {
+            let bound = |k: usize, a: usize| {
+                let row = _mm256_loadu_ps(rows[k]);
+                let [o_lo, o_hi] = self.o_range[a];
+                let [i_lo, i_hi] = self.inv_range[a];
+                let (x_lo, x_hi) = (
+                    _mm256_sub_ps(row, _mm256_set1_ps(o_hi)),
+                    _mm256_sub_ps(row, _mm256_set1_ps(o_lo)),
+                );
+                let (i_lo, i_hi) = (_mm256_set1_ps(i_lo), _mm256_set1_ps(i_hi));
+                let (p1, p2) = (_mm256_mul_ps(x_lo, i_lo), _mm256_mul_ps(x_lo, i_hi));
+                let (p3, p4) = (_mm256_mul_ps(x_hi, i_lo), _mm256_mul_ps(x_hi, i_hi));
+                (
+                    _mm256_min_ps(_mm256_min_ps(p1, p2), _mm256_min_ps(p3, p4)),
+                    _mm256_max_ps(_mm256_max_ps(p1, p2), _mm256_max_ps(p3, p4)),
+                )
+            };
+            let (x0, y0, z0) = (bound(0, 0).0, bound(1, 1).0, bound(2, 2).0);
+            let (x1, y1, z1) = (bound(3, 0).1, bound(4, 1).1, bound(5, 2).1);
+            let reach = t_max.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            let nr = _mm256_max_ps(
+                _mm256_max_ps(_mm256_max_ps(x0, y0), z0),
+                _mm256_setzero_ps(),
+            );
+            let far = _mm256_min_ps(
+                _mm256_mul_ps(_mm256_min_ps(_mm256_min_ps(x1, y1), z1), widen),
+                _mm256_set1_ps(reach),
+            );
+            _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OS>(nr, far)) as u32
+        };
         *hit = [0; WIDTH];
         let mut any = 0;
-        for c in Lanes(occupied) {
+        for c in Lanes(occupied & maybe) {
             // SAFETY: `c < WIDTH`, inside each row
             let slab = |k: usize, a: usize| unsafe {
                 _mm256_mul_ps(
