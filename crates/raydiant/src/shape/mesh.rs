@@ -462,9 +462,10 @@ impl Mesh {
     }
 
     /// [`Mesh::hit_in_order`] for each of `rays` (each up to its `t_max`), walked through the
-    /// BVH [`PACKET`] at a time: each run of consecutive rays that share a direction octant and
-    /// main axis goes as one packet ([`Bvh::closest_packet`]), the rest alone. `out[i]` is bit
-    /// for bit `hit_in_order(&rays[i], t_max[i])`, however the rays fall into packets.
+    /// BVH [`PACKET`] at a time: of each [`PACKET`] consecutive rays, those that share the first
+    /// valid one's direction octant and main axis go as one packet ([`Bvh::closest_packet`]),
+    /// the others alone. `out[i]` is bit for bit `hit_in_order(&rays[i], t_max[i])`, however
+    /// the rays fall into packets.
     pub fn hit_packets(&self, rays: &[Ray], t_max: &[f32], out: &mut [Option<Candidate>]) {
         assert!(rays.len() == t_max.len() && rays.len() == out.len());
         #[cfg(target_arch = "x86_64")]
