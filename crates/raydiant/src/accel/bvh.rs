@@ -85,7 +85,8 @@ pub struct RayInv {
     exit: [usize; 3],
     /// Which of [`ORDER`]'s orders a walk in order ([`Bvh::closest_in_order`], packets) takes
     /// a node's children in: the ray's axes from the one it runs along most to the one it runs
-    /// along least, and its direction octant.
+    /// along least, and its direction octant. Set by [`RayInv::in_order`] (0 from
+    /// [`RayInv::new`], whose nearest-first walks do not read it).
     pub(crate) order: u32,
     /// False for a ray with a NaN or infinite component: it hits nothing.
     pub valid: bool,
@@ -118,8 +119,18 @@ impl RayInv {
             inv: [inv(0), inv(1), inv(2)],
             entry: [entry(0), entry(1), entry(2)],
             exit: [exit(0), exit(1), exit(2)],
-            order: order_of(ray.d),
+            order: 0,
             valid: ray.o.is_finite() && ray.d.is_finite() && ray.d != Vec3::ZERO,
+        }
+    }
+
+    /// [`RayInv::new`] with the order in which a walk in order (a packet's) takes a node's
+    /// children worked out: the rays given to [`Bvh::closest_in_order`] and [`Packet::new`].
+    #[inline]
+    pub fn in_order(ray: &Ray) -> RayInv {
+        RayInv {
+            order: order_of(ray.d),
+            ..RayInv::new(ray)
         }
     }
 
@@ -1055,7 +1066,8 @@ impl Bvh {
     }
 
     /// One ray's nearest hit by the walk of a packet ([`Bvh::closest_packet`]): what the ray
-    /// finds in any packet. `leaf(first, count, t_max)` searches a leaf.
+    /// finds in any packet. `leaf(first, count, t_max)` searches a leaf. (`ray` from
+    /// [`RayInv::in_order`].)
     #[inline]
     pub fn closest_in_order<F: FnMut(u32, u32, f32) -> Option<f32>>(
         &self,
@@ -1455,7 +1467,8 @@ pub struct Packet<'a> {
 }
 
 impl<'a> Packet<'a> {
-    /// The packet of `rays` (at most [`PACKET`], and at least one).
+    /// The packet of `rays` (at most [`PACKET`], and at least one, each from
+    /// [`RayInv::in_order`]).
     #[inline]
     pub fn new(rays: &'a [RayInv]) -> Packet<'a> {
         assert!(

@@ -432,16 +432,7 @@ impl Mesh {
     /// Nearest triangle hit: `part` is the stored triangle, `(u, v)` its barycentrics.
     #[inline]
     pub fn hit(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
-        let inv = RayInv::new(ray);
-        let r4 = Ray4::new(ray);
-        let mut best = None;
-        self.bvh
-            .closest_leaves(&inv, t_max, |first, count, t_max| {
-                let c = self.search_leaf(&r4, first, count, t_max)?;
-                best = Some(c);
-                Some(c.t)
-            })?;
-        best
+        self.nearest(ray, t_max, false)
     }
 
     /// Nearest triangle hit by the walk packets take ([`Bvh::closest_in_order`]): what
@@ -449,15 +440,25 @@ impl Mesh {
     /// [`Mesh::hit`] but where two are hit at the same distance.)
     #[inline]
     pub fn hit_in_order(&self, ray: &Ray, t_max: f32) -> Option<Candidate> {
-        let inv = RayInv::new(ray);
+        self.nearest(ray, t_max, true)
+    }
+
+    /// The nearest triangle hit by the nearest-first walk, or by the walk in order.
+    #[inline(always)]
+    fn nearest(&self, ray: &Ray, t_max: f32, in_order: bool) -> Option<Candidate> {
         let r4 = Ray4::new(ray);
         let mut best = None;
-        self.bvh
-            .closest_in_order(&inv, t_max, |first, count, t_max| {
-                let c = self.search_leaf(&r4, first, count, t_max)?;
-                best = Some(c);
-                Some(c.t)
-            })?;
+        let leaf = |first, count, t_max| {
+            let c = self.search_leaf(&r4, first, count, t_max)?;
+            best = Some(c);
+            Some(c.t)
+        };
+        if in_order {
+            self.bvh
+                .closest_in_order(&RayInv::in_order(ray), t_max, leaf)?;
+        } else {
+            self.bvh.closest_leaves(&RayInv::new(ray), t_max, leaf)?;
+        }
         best
     }
 
@@ -499,7 +500,7 @@ impl Mesh {
             .zip(out.chunks_mut(PACKET))
         {
             let ray = |l: usize| rays.get(l).unwrap_or(&rays[0]);
-            let inv: [RayInv; PACKET] = std::array::from_fn(|l| RayInv::new(ray(l)));
+            let inv: [RayInv; PACKET] = std::array::from_fn(|l| RayInv::in_order(ray(l)));
             let packet = Packet::new(&inv[..rays.len()]);
             let r8 = Ray8::new(std::array::from_fn(ray));
             let mut reach = [0.0f32; PACKET];
